@@ -1,0 +1,47 @@
+cmake_minimum_required(VERSION 3.25)
+project(ero VERSION 0.1.0 LANGUAGES CXX)
+
+# Release unless the caller chose otherwise.
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(ERO_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(ERO_BUILD_BENCH "Build the benchmark programs" ON)
+
+# Dependencies: all from Debian packages (scripts/setup.sh installs them).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(ODE REQUIRED IMPORTED_TARGET ode)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Protobuf REQUIRED)
+find_package(gRPC CONFIG REQUIRED)
+find_package(spdlog CONFIG REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)
+find_package(fmt CONFIG REQUIRED)
+find_package(Threads REQUIRED)
+
+# Warnings for our own code, through one INTERFACE target.
+add_library(ero_warnings INTERFACE)
+target_compile_options(ero_warnings INTERFACE
+  -Wall -Wextra -Wshadow -Wconversion -Wno-sign-conversion -Wnon-virtual-dtor
+  -Wold-style-cast -Wcast-align -Woverloaded-virtual -Wpedantic -Wnull-dereference
+  -Wdouble-promotion -Wimplicit-fallthrough)
+
+add_subdirectory(proto)
+add_subdirectory(common)
+add_subdirectory(worker)
+add_subdirectory(client)
+
+if(ERO_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+
+if(ERO_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

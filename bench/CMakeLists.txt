@@ -1,0 +1,3 @@
+# Benchmarks and calibration tools: they print numbers, they assert nothing.
+add_executable(calibrate calibrate.cpp)
+target_link_libraries(calibrate PRIVATE ero_sim ero_genome ero_warnings)

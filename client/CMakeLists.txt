@@ -1,0 +1,11 @@
+# The `ero` command line client. Commands live in a library so tests can run them.
+add_library(ero_commands
+  commands/simulate_command.cpp
+  commands/trajectory_writer.cpp)
+target_include_directories(ero_commands PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(ero_commands
+  PUBLIC ero_sim ero_genome ero_status
+  PRIVATE ero_warnings fmt::fmt)
+
+add_executable(ero main.cpp)
+target_link_libraries(ero PRIVATE ero_commands CLI11::CLI11 ero_warnings)

@@ -1,0 +1,86 @@
+#include "commands/simulate_command.h"
+
+#include <fmt/format.h>
+
+#include <ostream>
+
+#include <google/protobuf/util/json_util.h>
+
+#include "commands/trajectory_writer.h"
+#include "genome/genome_io.h"
+#include "sim/evaluation.h"
+#include "sim/evaluation_proto.h"
+
+namespace ero {
+
+int RunSimulate(const SimulateArgs& args, std::ostream& out, std::ostream& err) {
+  EvaluationOptions options;
+  const auto environment = Environment::Named(args.environment);
+  if (!environment) {
+    err << "error: --env: unknown environment '" << args.environment
+        << "' (choose water, sea-floor or low-viscosity)\n";
+    return 1;
+  }
+  options.environment = *environment;
+  if (!(args.seconds > 0.0) || args.seconds > 3600.0) {
+    err << "error: --seconds: must be in (0, 3600], got " << args.seconds << "\n";
+    return 1;
+  }
+  options.seconds = args.seconds;
+  if (args.fitness == "distance") {
+    options.fitness = FitnessMeasure::kDistance;
+  } else if (args.fitness == "speed") {
+    options.fitness = FitnessMeasure::kSpeed;
+  } else {
+    err << "error: --fitness: unknown measure '" << args.fitness << "' (choose distance or speed)\n";
+    return 1;
+  }
+
+  const StatusOr<Genome> genome = LoadGenomeFile(args.genome_path);
+  if (!genome.ok()) {
+    err << "error: " << genome.status().message() << "\n";
+    return 1;
+  }
+
+  std::unique_ptr<TrajectoryWriter> trajectory;
+  if (!args.trajectory_path.empty()) {
+    trajectory = std::make_unique<TrajectoryWriter>(args.trajectory_path);
+    if (const Status s = trajectory->status(); !s.ok()) {
+      err << "error: --trajectory: " << s.message() << "\n";
+      return 1;
+    }
+  }
+
+  const EvaluationResult result = Evaluate(*genome, options, args.seed, trajectory.get());
+  if (trajectory) {
+    if (const Status s = trajectory->status(); !s.ok()) {
+      err << "error: --trajectory: " << s.message() << "\n";
+      return 1;
+    }
+  }
+
+  if (args.json) {
+    google::protobuf::util::JsonPrintOptions print;
+    print.preserve_proto_field_names = true;
+    print.always_print_primitive_fields = true;
+    std::string text;
+    (void)google::protobuf::util::MessageToJsonString(ToProto(result), &text, print);
+    out << text << "\n";
+    return 0;
+  }
+  const char* unit = options.fitness == FitnessMeasure::kSpeed ? "m/s" : "m";
+  out << fmt::format("genome       {}\n", args.genome_path)
+      << fmt::format("environment  {}, {:g} s\n", options.environment.name, options.seconds)
+      << fmt::format("parts        {} (volume {:.4g} m^3)\n", result.parts, result.volume)
+      << fmt::format("fitness      {:.6g} {}\n", result.fitness, unit)
+      << fmt::format("start        ({:.4f}, {:.4f}, {:.4f})\n", result.start_centre.x(),
+                         result.start_centre.y(), result.start_centre.z())
+      << fmt::format("final        ({:.4f}, {:.4f}, {:.4f})\n", result.final_centre.x(),
+                         result.final_centre.y(), result.final_centre.z())
+      << fmt::format("steps        {} of {}\n", result.steps, result.max_steps)
+      << fmt::format("stopped      {}{}{}\n", StopReasonName(result.stop_reason),
+                         result.stop_detail.empty() ? "" : ": ", result.stop_detail);
+  return 0;
+}
+
+}  // namespace ero

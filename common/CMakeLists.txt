@@ -1,0 +1,6 @@
+add_subdirectory(status)
+add_subdirectory(io)
+add_subdirectory(math)
+add_subdirectory(random)
+add_subdirectory(genome)
+add_subdirectory(phenotype)

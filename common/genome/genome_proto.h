@@ -1,0 +1,18 @@
+// Conversion between the domain Genome and its file/wire form ero.v1.Genome.
+#pragma once
+
+#include "status/status.h"
+#include "ero/v1/genome.pb.h"
+#include "genome/genome.h"
+#include "genome/genome_limits.h"
+
+namespace ero {
+
+// The proto form of `genome`. Never fails.
+v1::Genome ToProto(const Genome& genome);
+
+// The domain form of `proto`, validated against `limits`; InvalidArgument naming the field
+// otherwise (an unset enum, an out-of-range value, a dangling reference, ...).
+StatusOr<Genome> FromProto(const v1::Genome& proto, const GenomeLimits& limits = {});
+
+}  // namespace ero

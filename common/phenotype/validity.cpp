@@ -1,0 +1,46 @@
+#include "phenotype/validity.h"
+
+#include <fmt/format.h>
+
+#include "math/obb.h"
+
+namespace ero {
+
+ValidityResult TestValidity(const Phenotype& phenotype, const ValidityOptions& options) {
+  // (1) Part count.
+  if (phenotype.truncated || static_cast<int>(phenotype.parts.size()) > options.max_parts) {
+    return {false, fmt::format("more than {} parts", options.max_parts)};
+  }
+  // (3) Part volumes.
+  for (std::size_t i = 0; i < phenotype.parts.size(); ++i) {
+    const double volume = phenotype.parts[i].volume();
+    if (volume < options.min_part_volume) {
+      return {false, fmt::format("part {} (node {}) has volume {:.6g}, below {:.6g}", i,
+                                     phenotype.parts[i].node, volume, options.min_part_volume)};
+    }
+  }
+  // (2) Initial overlaps, except between parts joined by a joint.
+  std::vector<OrientedBox> boxes;
+  boxes.reserve(phenotype.parts.size());
+  for (const PhenotypePart& p : phenotype.parts) {
+    boxes.push_back(OrientedBox{p.position, p.rotation(), p.half_extents});
+  }
+  for (std::size_t i = 0; i < boxes.size(); ++i) {
+    for (std::size_t j = i + 1; j < boxes.size(); ++j) {
+      const auto& a = phenotype.parts[i];
+      const auto& b = phenotype.parts[j];
+      if (a.parent == static_cast<int>(j) || b.parent == static_cast<int>(i)) continue;
+      const double depth = PenetrationDepth(boxes[i], boxes[j]);
+      if (depth > options.overlap_tolerance) {
+        return {false, fmt::format("parts {} and {} overlap by {:.4g} m", i, j, depth)};
+      }
+    }
+  }
+  return {};
+}
+
+ValidityResult TestValidity(const Genome& genome, const ValidityOptions& options) {
+  return TestValidity(BuildPhenotype(genome, options.max_parts), options);
+}
+
+}  // namespace ero

@@ -1,0 +1,29 @@
+// The validity test run before simulation and on every new genotype (thesis 2.2.5).
+#pragma once
+
+#include <string>
+
+#include "genome/genome.h"
+#include "phenotype/phenotype.h"
+
+namespace ero {
+
+struct ValidityOptions {
+  int max_parts = 40;              // 2.2.5 (1): phenotype node count limit (open point)
+  double min_part_volume = 0.001;  // 2.2.5 (3): smallest phenotype part volume, m^3 (open point)
+  double overlap_tolerance = 1e-4; // 2.2.5 (2): penetration depth still counted as touching, m
+};
+
+struct ValidityResult {
+  bool valid = true;
+  std::string reason;  // why not, naming the parts; empty when valid
+};
+
+// Tests a built phenotype: part count, part volumes, and no initial overlap between parts other
+// than a parent and its child.
+ValidityResult TestValidity(const Phenotype& phenotype, const ValidityOptions& options = {});
+
+// Builds the phenotype of `genome` and tests it.
+ValidityResult TestValidity(const Genome& genome, const ValidityOptions& options = {});
+
+}  // namespace ero

@@ -1,0 +1,9 @@
+# The one schema for files and the wire: generated C++ for every message in ero/v1.
+add_library(ero_proto
+  ero/v1/genome.proto
+  ero/v1/evaluation.proto)
+protobuf_generate(TARGET ero_proto LANGUAGE cpp
+  IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR}
+  PROTOC_OUT_DIR ${CMAKE_CURRENT_BINARY_DIR})
+target_include_directories(ero_proto PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
+target_link_libraries(ero_proto PUBLIC protobuf::libprotobuf)

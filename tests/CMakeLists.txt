@@ -1,0 +1,27 @@
+# Unit and integration tests: one GoogleTest binary, every TEST registered with ctest.
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+add_executable(ero_tests
+  status_test.cpp
+  genome_validation_test.cpp
+  genome_io_test.cpp
+  anchor_test.cpp
+  phenotype_test.cpp
+  obb_test.cpp
+  validity_test.cpp
+  transfer_function_test.cpp
+  effector_filter_test.cpp
+  controller_test.cpp
+  drag_test.cpp
+  ode_runtime_test.cpp
+  watchdog_test.cpp
+  simulation_test.cpp
+  evaluation_test.cpp
+  simulate_command_test.cpp)
+target_include_directories(ero_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(ero_tests PRIVATE
+  ero_commands ero_sim ero_control ero_phenotype ero_genome ero_io ero_status ero_math ero_random
+  GTest::gtest GTest::gtest_main GTest::gmock fmt::fmt Threads::Threads ero_warnings)
+target_compile_definitions(ero_tests PRIVATE ERO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(ero_tests DISCOVERY_TIMEOUT 60)

@@ -1,0 +1,419 @@
+#include "sim/simulation.h"
+
+#include <algorithm>
+#include <cstdint>
+#include <limits>
+
+#include <ode/ode.h>
+
+#include "sim/ode_runtime.h"
+
+namespace ero {
+namespace {
+
+constexpr int kMaxContactsPerPair = 4;
+constexpr std::intptr_t kStaticGeom = -1;
+
+void SetRotation(dBodyID body, const Eigen::Matrix3d& r) {
+  dMatrix3 m;
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) m[4 * i + j] = r(i, j);
+    m[4 * i + 3] = 0.0;
+  }
+  dBodySetRotation(body, m);
+}
+
+Eigen::Matrix3d GetRotation(dBodyID body) {
+  const dReal* m = dBodyGetRotation(body);
+  Eigen::Matrix3d r;
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) r(i, j) = m[4 * i + j];
+  }
+  return r;
+}
+
+Eigen::Vector3d ToEigen(const dReal* v) { return {v[0], v[1], v[2]}; }
+
+// Sets a universal joint's axes. ODE recomputes its reference rotation after each setter and
+// complains when the two axes are momentarily parallel, so the order avoids that.
+void SetUniversalAxes(dJointID j, const Eigen::Vector3d& first, const Eigen::Vector3d& second) {
+  dVector3 current;
+  dJointGetUniversalAxis2(j, current);
+  auto set1 = [&](const Eigen::Vector3d& v) { dJointSetUniversalAxis1(j, v.x(), v.y(), v.z()); };
+  auto set2 = [&](const Eigen::Vector3d& v) { dJointSetUniversalAxis2(j, v.x(), v.y(), v.z()); };
+  if (std::abs(first.dot(ToEigen(current))) < 0.9) {
+    set1(first);
+    set2(second);
+    return;
+  }
+  dJointGetUniversalAxis1(j, current);
+  if (std::abs(second.dot(ToEigen(current))) < 0.9) {
+    set2(second);
+    set1(first);
+    return;
+  }
+  // The axes swap: go through a third axis perpendicular to both.
+  set1(first.cross(second).normalized());
+  set2(second);
+  set1(first);
+}
+
+// Lowest z of any corner of any box.
+double LowestPoint(const Phenotype& phenotype) {
+  double lowest = std::numeric_limits<double>::infinity();
+  for (const PhenotypePart& p : phenotype.parts) {
+    const Eigen::Matrix3d r = p.rotation();
+    const double extent = std::abs(r(2, 0)) * p.half_extents.x() +
+                          std::abs(r(2, 1)) * p.half_extents.y() +
+                          std::abs(r(2, 2)) * p.half_extents.z();
+    lowest = std::min(lowest, p.position.z() - extent);
+  }
+  return lowest;
+}
+
+}  // namespace
+
+void Simulation::WorldDeleter::operator()(dxWorld* w) const { dWorldDestroy(w); }
+void Simulation::SpaceDeleter::operator()(dxSpace* s) const { dSpaceDestroy(s); }
+void Simulation::GroupDeleter::operator()(dxJointGroup* g) const { dJointGroupDestroy(g); }
+
+Simulation::Simulation(const Genome& genome, const Phenotype& phenotype,
+                       const EvaluationOptions& options, std::uint32_t ode_seed)
+    : options_(options),
+      dt_(1.0 / options.physics.steps_per_second),
+      ode_seed_(ode_seed),
+      controller_(genome, phenotype),
+      watchdog_(options.watchdog, static_cast<int>(phenotype.parts.size())) {
+  EnsureOdeThreadData();
+  world_.reset(dWorldCreate());
+  space_.reset(dSimpleSpaceCreate(nullptr));
+  contacts_.reset(dJointGroupCreate(0));
+
+  dWorldSetGravity(world_.get(), 0.0, 0.0, -options.environment.gravity);
+  dWorldSetCFM(world_.get(), options.physics.cfm);
+  dWorldSetERP(world_.get(), options.physics.erp);
+  dWorldSetQuickStepNumIterations(world_.get(), options.physics.solver_iterations);
+  dWorldSetAutoDisableFlag(world_.get(), 0);
+
+  // Sea floor: a plane at z = 0 with the creature's lowest point on it (3.4).
+  if (options.environment.floor) {
+    dGeomID plane = dCreatePlane(space_.get(), 0.0, 0.0, 1.0, 0.0);
+    dGeomSetData(plane, reinterpret_cast<void*>(kStaticGeom));
+    offset_.z() = -LowestPoint(phenotype);
+  }
+
+  CreateBodies(phenotype);
+  kinematics_.resize(parts_.size());
+  for (std::size_t i = 0; i < parts_.size(); ++i) {
+    if (parts_[i].parent >= 0) gaps_.push_back(JointGap{static_cast<int>(i), Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()});
+  }
+}
+
+Simulation::~Simulation() {
+  // Bodies and joints go with the world, geoms with the space (members' deleters).
+}
+
+void Simulation::CreateBodies(const Phenotype& phenotype) {
+  const std::size_t n = phenotype.parts.size();
+  parts_.resize(n);
+  joined_.assign(n * n, 0);
+  const double drag = options_.physics.drag * options_.environment.drag_factor;
+
+  for (std::size_t i = 0; i < n; ++i) {
+    const PhenotypePart& spec = phenotype.parts[i];
+    Part& part = parts_[i];
+    const Eigen::Vector3d sides = 2.0 * spec.half_extents;
+
+    part.body = dBodyCreate(world_.get());
+    dMass m;
+    dMassSetBox(&m, options_.physics.density, sides.x(), sides.y(), sides.z());
+    dBodySetMass(part.body, &m);
+    part.mass = m.mass;
+    const Eigen::Vector3d position = spec.position + offset_;
+    dBodySetPosition(part.body, position.x(), position.y(), position.z());
+    SetRotation(part.body, spec.rotation());
+
+    part.geom = dCreateBox(space_.get(), sides.x(), sides.y(), sides.z());
+    dGeomSetBody(part.geom, part.body);
+    dGeomSetData(part.geom, reinterpret_cast<void*>(static_cast<std::intptr_t>(i)));
+
+    const Eigen::Vector3d inertia(m.I[0], m.I[5], m.I[10]);
+    part.drag = StableDragCoefficients(BoxDragCoefficients(spec.half_extents, drag), part.mass,
+                                       inertia, dt_);
+    for (auto& filter : part.filters) filter = EffectorFilter(options_.physics.effector_window);
+  }
+
+  for (std::size_t i = 0; i < n; ++i) {
+    const PhenotypePart& spec = phenotype.parts[i];
+    if (spec.parent < 0) continue;
+    Part& part = parts_[i];
+    part.parent = spec.parent;
+    part.joint = spec.joint;
+    part.dof = DegreesOfFreedom(spec.joint);
+    part.torque_scale =
+        options_.physics.torque_per_mass * std::min(part.mass, parts_[spec.parent].mass);
+    joined_[i * n + spec.parent] = joined_[spec.parent * n + i] = 1;
+    // The anchor as each body carries it, for the watchdog's separation test.
+    const PhenotypePart& parent = phenotype.parts[spec.parent];
+    part.anchor_on_parent = parent.rotation().transpose() * (spec.joint_anchor - parent.position);
+    part.anchor_on_child = spec.rotation().transpose() * (spec.joint_anchor - spec.position);
+    CreateJoint(spec, part);
+  }
+}
+
+void Simulation::CreateJoint(const PhenotypePart& spec, Part& part) {
+  dWorldID world = world_.get();
+  dBodyID parent = parts_[part.parent].body;
+  const Eigen::Vector3d a = spec.joint_anchor + offset_;
+  const Eigen::Vector3d n = spec.joint_axes.col(0);
+  const Eigen::Vector3d u = spec.joint_axes.col(1);
+  const Eigen::Vector3d v = spec.joint_axes.col(2);
+  const double limit = options_.physics.joint_limit;
+
+  auto hinge = [&](const Eigen::Vector3d& axis) {
+    dJointID j = dJointCreateHinge(world, nullptr);
+    dJointAttach(j, parent, part.body);
+    dJointSetHingeAnchor(j, a.x(), a.y(), a.z());
+    dJointSetHingeAxis(j, axis.x(), axis.y(), axis.z());
+    dJointSetHingeParam(j, dParamLoStop, -limit);
+    dJointSetHingeParam(j, dParamHiStop, limit);
+    return j;
+  };
+  // Universal joint: `first` fixed in the parent, `second` turning with the child (Table 2.1's
+  // order of rotations).
+  auto universal = [&](const Eigen::Vector3d& first, const Eigen::Vector3d& second) {
+    dJointID j = dJointCreateUniversal(world, nullptr);
+    dJointAttach(j, parent, part.body);
+    dJointSetUniversalAnchor(j, a.x(), a.y(), a.z());
+    SetUniversalAxes(j, first, second);
+    dJointSetUniversalParam(j, dParamLoStop, -limit);
+    dJointSetUniversalParam(j, dParamHiStop, limit);
+    dJointSetUniversalParam(j, dParamLoStop2, -limit);
+    dJointSetUniversalParam(j, dParamHiStop2, limit);
+    return j;
+  };
+
+  switch (spec.joint) {
+    case JointType::kFixed:
+      part.main_joint = dJointCreateFixed(world, nullptr);
+      dJointAttach(part.main_joint, parent, part.body);
+      dJointSetFixed(part.main_joint);
+      break;
+    case JointType::kHinge:
+      part.main_joint = hinge(u);
+      break;
+    case JointType::kTwist:
+      part.main_joint = hinge(n);
+      break;
+    case JointType::kHingeTwist:
+      part.main_joint = universal(u, n);
+      break;
+    case JointType::kTwistHinge:
+      part.main_joint = universal(n, u);
+      break;
+    case JointType::kUniversal:
+      part.main_joint = universal(u, v);
+      break;
+    case JointType::kSpherical: {
+      // Ball joint plus an Euler angular motor: n fixed in the parent, v in the child, the
+      // middle axis u = v x n; ODE needs the middle angle inside (-pi/2, pi/2).
+      part.main_joint = dJointCreateBall(world, nullptr);
+      dJointAttach(part.main_joint, parent, part.body);
+      dJointSetBallAnchor(part.main_joint, a.x(), a.y(), a.z());
+      part.motor = dJointCreateAMotor(world, nullptr);
+      dJointAttach(part.motor, parent, part.body);
+      dJointSetAMotorMode(part.motor, dAMotorEuler);
+      dJointSetAMotorAxis(part.motor, 0, 1, n.x(), n.y(), n.z());
+      dJointSetAMotorAxis(part.motor, 2, 2, v.x(), v.y(), v.z());
+      const double middle = std::min(limit, 1.5);
+      dJointSetAMotorParam(part.motor, dParamLoStop, -limit);
+      dJointSetAMotorParam(part.motor, dParamHiStop, limit);
+      dJointSetAMotorParam(part.motor, dParamLoStop2, -middle);
+      dJointSetAMotorParam(part.motor, dParamHiStop2, middle);
+      dJointSetAMotorParam(part.motor, dParamLoStop3, -limit);
+      dJointSetAMotorParam(part.motor, dParamHiStop3, limit);
+      break;
+    }
+  }
+}
+
+void Simulation::ReadSensors() {
+  for (int i = 0; i < part_count(); ++i) {
+    const Part& part = parts_[i];
+    std::span<double> angles = controller_.joint_angles(i);
+    if (part.parent < 0) continue;
+    switch (part.joint) {
+      case JointType::kFixed:
+        break;
+      case JointType::kHinge:
+      case JointType::kTwist:
+        angles[0] = dJointGetHingeAngle(part.main_joint);
+        break;
+      case JointType::kHingeTwist:
+      case JointType::kTwistHinge:
+      case JointType::kUniversal:
+        angles[0] = dJointGetUniversalAngle1(part.main_joint);
+        angles[1] = dJointGetUniversalAngle2(part.main_joint);
+        break;
+      case JointType::kSpherical:
+        for (int d = 0; d < 3; ++d) angles[d] = dJointGetAMotorAngle(part.motor, d);
+        break;
+    }
+  }
+}
+
+void Simulation::ApplyTorques() {
+  for (int i = 0; i < part_count(); ++i) {
+    Part& part = parts_[i];
+    if (part.parent < 0 || part.dof == 0) continue;
+    // 2.2.2: clip, scale by the lighter part's mass, average the last ten values.
+    double torque[kMaxDegreesOfFreedom] = {0.0, 0.0, 0.0};
+    for (int d = 0; d < part.dof; ++d) {
+      torque[d] = part.torque_scale * part.filters[d].Push(controller_.effector(i, d));
+    }
+    switch (part.joint) {
+      case JointType::kFixed:
+        break;
+      case JointType::kHinge:
+      case JointType::kTwist:
+        dJointAddHingeTorque(part.main_joint, torque[0]);
+        break;
+      case JointType::kHingeTwist:
+      case JointType::kTwistHinge:
+      case JointType::kUniversal:
+        dJointAddUniversalTorques(part.main_joint, torque[0], torque[1]);
+        break;
+      case JointType::kSpherical:
+        dJointAddAMotorTorques(part.motor, torque[0], torque[1], torque[2]);
+        break;
+    }
+  }
+}
+
+void Simulation::ApplyDrag() {
+  for (Part& part : parts_) {
+    const Wrench w = DragWrench(part.drag, GetRotation(part.body),
+                                ToEigen(dBodyGetLinearVel(part.body)),
+                                ToEigen(dBodyGetAngularVel(part.body)));
+    dBodyAddForce(part.body, w.force.x(), w.force.y(), w.force.z());
+    dBodyAddTorque(part.body, w.torque.x(), w.torque.y(), w.torque.z());
+  }
+}
+
+void Simulation::NearCallback(void* data, dGeomID a, dGeomID b) {
+  static_cast<Simulation*>(data)->Collide(a, b);
+}
+
+void Simulation::Collide(dGeomID a, dGeomID b) {
+  const auto ia = reinterpret_cast<std::intptr_t>(dGeomGetData(a));
+  const auto ib = reinterpret_cast<std::intptr_t>(dGeomGetData(b));
+  if (ia == kStaticGeom && ib == kStaticGeom) return;
+  // Parts joined by a joint do not collide with each other.
+  if (ia >= 0 && ib >= 0 && joined_[static_cast<std::size_t>(ia) * parts_.size() + ib]) return;
+
+  dContact contact[kMaxContactsPerPair];
+  const int count = dCollide(a, b, kMaxContactsPerPair, &contact[0].geom, sizeof(dContact));
+  for (int k = 0; k < count; ++k) {
+    contact[k].surface.mode = dContactApprox1 | dContactSoftCFM;
+    contact[k].surface.mu = options_.physics.friction;
+    contact[k].surface.soft_cfm = options_.physics.cfm;
+    dJointID j = dJointCreateContact(world_.get(), contacts_.get(), &contact[k]);
+    dJointAttach(j, dGeomGetBody(a), dGeomGetBody(b));
+  }
+}
+
+void Simulation::PhysicsStep() {
+  dSpaceCollide(space_.get(), this, &Simulation::NearCallback);
+  {
+    // The solver's random stream belongs to this run, not to the thread (ode_runtime.h).
+    struct SeedSwap {
+      std::uint32_t& run;
+      std::uint32_t thread = OdeThreadSeed();
+      explicit SeedSwap(std::uint32_t& r) : run(r) { SetOdeThreadSeed(run); }
+      ~SeedSwap() {
+        run = OdeThreadSeed();
+        SetOdeThreadSeed(thread);
+      }
+    } swap(ode_seed_);
+    dWorldQuickStep(world_.get(), dt_);
+  }
+  dJointGroupEmpty(contacts_.get());
+}
+
+void Simulation::CheckWatchdog() {
+  for (int i = 0; i < part_count(); ++i) {
+    dBodyID body = parts_[i].body;
+    kinematics_[i].position = ToEigen(dBodyGetPosition(body));
+    kinematics_[i].velocity = ToEigen(dBodyGetLinearVel(body));
+    kinematics_[i].angular_velocity = ToEigen(dBodyGetAngularVel(body));
+  }
+  for (JointGap& gap : gaps_) {
+    const Part& child = parts_[gap.child];
+    dVector3 p;
+    dBodyGetRelPointPos(parts_[child.parent].body, child.anchor_on_parent.x(),
+                        child.anchor_on_parent.y(), child.anchor_on_parent.z(), p);
+    gap.on_parent = ToEigen(p);
+    dBodyGetRelPointPos(child.body, child.anchor_on_child.x(), child.anchor_on_child.y(),
+                        child.anchor_on_child.z(), p);
+    gap.on_child = ToEigen(p);
+  }
+  stop_ = watchdog_.Check(kinematics_, gaps_);
+}
+
+bool Simulation::Step() {
+  if (stop_) return false;
+  try {
+    ReadSensors();
+    controller_.Step(dt_);
+    ApplyTorques();
+    ApplyDrag();
+    PhysicsStep();
+  } catch (const OdeError& e) {
+    // ODE gave up on this world (ode_runtime.h): the run ends like any other blow-up.
+    ++steps_;
+    stop_ = Stop{StopReason::kNotFinite, e.what()};
+    return false;
+  }
+  ++steps_;
+  CheckWatchdog();
+  return !stop_.has_value();
+}
+
+void Simulation::StepBare() {
+  PhysicsStep();
+  ++steps_;
+}
+
+PartPose Simulation::pose(int part) const {
+  PartPose pose;
+  pose.position = ToEigen(dBodyGetPosition(parts_[part].body));
+  const dReal* q = dBodyGetQuaternion(parts_[part].body);
+  pose.orientation = Eigen::Quaterniond(q[0], q[1], q[2], q[3]);
+  return pose;
+}
+
+Eigen::Vector3d Simulation::linear_velocity(int part) const {
+  return ToEigen(dBodyGetLinearVel(parts_[part].body));
+}
+
+Eigen::Vector3d Simulation::angular_velocity(int part) const {
+  return ToEigen(dBodyGetAngularVel(parts_[part].body));
+}
+
+double Simulation::max_joint_gap() const {
+  double gap = 0.0;
+  for (const JointGap& j : gaps_) gap = std::max(gap, (j.on_parent - j.on_child).norm());
+  return gap;
+}
+
+Eigen::Vector3d Simulation::CentreOfMass() const {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  double mass = 0.0;
+  for (const Part& part : parts_) {
+    sum += part.mass * ToEigen(dBodyGetPosition(part.body));
+    mass += part.mass;
+  }
+  return sum / mass;
+}
+
+}  // namespace ero

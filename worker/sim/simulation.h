@@ -1,0 +1,128 @@
+// One creature in its own ODE world (thesis 2.2.4): the phenotype's boxes as bodies, its
+// joints (Table 2.1, docs/physics.md), its controller, water drag, and the watchdog.
+//
+// Each step: sensors -> neural network -> smoothed torques (and drag) -> collisions and one ODE
+// QuickStep -> watchdog. Everything the step needs is allocated at construction.
+//
+// A Simulation owns its ODE world and is used from one thread at a time; any number of
+// simulations may run on different threads at once (ode_runtime.h keeps them independent).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "control/controller.h"
+#include "control/effector_filter.h"
+#include "genome/genome.h"
+#include "phenotype/phenotype.h"
+#include "sim/drag.h"
+#include "sim/sim_options.h"
+#include "sim/watchdog.h"
+
+// ODE's opaque handles.
+struct dxWorld;
+struct dxSpace;
+struct dxJointGroup;
+struct dxBody;
+struct dxGeom;
+struct dxJoint;
+
+namespace ero {
+
+struct PartPose {
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();
+  Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();
+};
+
+class Simulation {
+ public:
+  // Builds the world for `phenotype` (built from the valid `genome`). `ode_seed` seeds the
+  // solver's constraint reordering for this run.
+  Simulation(const Genome& genome, const Phenotype& phenotype, const EvaluationOptions& options,
+             std::uint32_t ode_seed);
+  ~Simulation();
+  Simulation(const Simulation&) = delete;
+  Simulation& operator=(const Simulation&) = delete;
+
+  // One full step; false once the watchdog has stopped the run (then it stays stopped).
+  bool Step();
+
+  // Physics only, the baseline of bench/sim_bench: collisions and the ODE step, without
+  // sensors, controller, torques, drag or watchdog.
+  void StepBare();
+
+  int steps() const { return steps_; }
+  double time() const { return steps_ * dt_; }
+  const std::optional<Stop>& stop() const { return stop_; }
+
+  int part_count() const { return static_cast<int>(parts_.size()); }
+  PartPose pose(int part) const;
+  Eigen::Vector3d CentreOfMass() const;
+  Eigen::Vector3d linear_velocity(int part) const;
+  Eigen::Vector3d angular_velocity(int part) const;
+  // Largest distance between the two anchor points of any joint after the last step.
+  double max_joint_gap() const;
+  double mass(int part) const { return parts_[part].mass; }
+  const Controller& controller() const { return controller_; }
+
+ private:
+  struct Part {
+    dxBody* body = nullptr;
+    dxGeom* geom = nullptr;
+    double mass = 0.0;
+    DragCoefficients drag;
+    // Joint to the parent (parent >= 0).
+    int parent = -1;
+    JointType joint = JointType::kFixed;
+    dxJoint* main_joint = nullptr;
+    dxJoint* motor = nullptr;  // spherical joints: the Euler angular motor
+    int dof = 0;
+    double torque_scale = 0.0;  // torque_per_mass * mass of the lighter part
+    std::array<EffectorFilter, kMaxDegreesOfFreedom> filters;
+    Eigen::Vector3d anchor_on_parent = Eigen::Vector3d::Zero();  // parent-body coordinates
+    Eigen::Vector3d anchor_on_child = Eigen::Vector3d::Zero();   // child-body coordinates
+  };
+
+  void CreateBodies(const Phenotype& phenotype);
+  void CreateJoint(const PhenotypePart& spec, Part& part);
+  void ReadSensors();
+  void ApplyTorques();
+  void ApplyDrag();
+  void PhysicsStep();
+  void CheckWatchdog();
+  static void NearCallback(void* data, dxGeom* a, dxGeom* b);
+  void Collide(dxGeom* a, dxGeom* b);
+
+  struct WorldDeleter {
+    void operator()(dxWorld* w) const;
+  };
+  struct SpaceDeleter {
+    void operator()(dxSpace* s) const;
+  };
+  struct GroupDeleter {
+    void operator()(dxJointGroup* g) const;
+  };
+
+  EvaluationOptions options_;
+  double dt_;
+  std::uint32_t ode_seed_;
+  Eigen::Vector3d offset_ = Eigen::Vector3d::Zero();  // phenotype to world (sea floor lift)
+  std::unique_ptr<dxWorld, WorldDeleter> world_;
+  std::unique_ptr<dxSpace, SpaceDeleter> space_;
+  std::unique_ptr<dxJointGroup, GroupDeleter> contacts_;
+  std::vector<Part> parts_;
+  std::vector<std::uint8_t> joined_;  // parts_ x parts_: 1 where a joint links the pair
+  Controller controller_;
+  Watchdog watchdog_;
+  std::vector<PartKinematics> kinematics_;
+  std::vector<JointGap> gaps_;
+  int steps_ = 0;
+  std::optional<Stop> stop_;
+};
+
+}  // namespace ero

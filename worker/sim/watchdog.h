@@ -1,0 +1,62 @@
+// The simulation watchdog of thesis 2.2.4: joined parts drifting apart, parts moving or
+// spinning too fast, rapid oscillation, and non-finite state each stop a run with zero fitness
+// and a stated reason. Pure: it sees kinematics, not ODE. Allocates only when it stops a run.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "sim/sim_options.h"
+
+namespace ero {
+
+enum class StopReason : std::uint8_t {
+  kFinished,      // ran for the whole test
+  kInvalid,       // failed the validity test (2.2.5); never simulated
+  kSeparation,    // a joint's anchors drifted apart
+  kLinearSpeed,   // a part moved too fast
+  kAngularSpeed,  // a part spun too fast
+  kOscillation,   // a part oscillated unrealistically fast
+  kNotFinite,     // NaN or infinity in the state
+};
+std::string_view StopReasonName(StopReason reason);
+
+struct Stop {
+  StopReason reason = StopReason::kFinished;
+  std::string detail;  // human-readable, naming the part and the value
+};
+
+struct PartKinematics {
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();
+  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();
+  Eigen::Vector3d angular_velocity = Eigen::Vector3d::Zero();
+};
+
+// A joint's anchor as carried by each of its two parts, in world coordinates.
+struct JointGap {
+  int child = 0;  // part index of the joint's child
+  Eigen::Vector3d on_parent = Eigen::Vector3d::Zero();
+  Eigen::Vector3d on_child = Eigen::Vector3d::Zero();
+};
+
+class Watchdog {
+ public:
+  Watchdog(const WatchdogOptions& options, int parts);
+
+  // Checks the state after a step; a Stop when the run must end.
+  std::optional<Stop> Check(std::span<const PartKinematics> parts, std::span<const JointGap> joints);
+
+ private:
+  WatchdogOptions options_;
+  std::uint64_t window_mask_;
+  std::vector<Eigen::Vector3d> previous_velocity_;
+  std::vector<std::uint64_t> reversals_;  // per part: one bit per step of the window
+};
+
+}  // namespace ero
