@@ -1,5 +1,6 @@
 #include "commands/simulate_command.h"
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -19,7 +20,7 @@ const std::string kSnake = std::string(ERO_SOURCE_DIR) + "/examples/creatures/sn
 
 TEST(SimulateCommandTest, PrintsFitnessAndStopReason) {
   SimulateArgs args;
-  args.genome_path = kSnake;
+  args.genome_paths = {kSnake};
   args.seconds = 2.0;
   std::ostringstream out, err;
   ASSERT_EQ(RunSimulate(args, out, err), 0) << err.str();
@@ -30,7 +31,7 @@ TEST(SimulateCommandTest, PrintsFitnessAndStopReason) {
 
 TEST(SimulateCommandTest, JsonOutputIsTheResultMessage) {
   SimulateArgs args;
-  args.genome_path = kSnake;
+  args.genome_paths = {kSnake};
   args.seconds = 2.0;
   args.json = true;
   std::ostringstream out, err;
@@ -43,10 +44,36 @@ TEST(SimulateCommandTest, JsonOutputIsTheResultMessage) {
   EXPECT_GT(result.fitness(), 0.0);
 }
 
+TEST(SimulateCommandTest, SeveralGenomesMakeATable) {
+  SimulateArgs args;
+  const std::string box = std::string(ERO_SOURCE_DIR) + "/examples/creatures/box.json";
+  args.genome_paths = {box, kSnake};
+  args.seconds = 1.0;
+  std::ostringstream out, err;
+  ASSERT_EQ(RunSimulate(args, out, err), 0) << err.str();
+  const std::string text = out.str();
+  EXPECT_EQ(std::count(text.begin(), text.end(), '\n'), 3);  // header and two rows
+  EXPECT_THAT(text, HasSubstr("box.json"));
+  EXPECT_THAT(text, HasSubstr("60/60"));
+  // --json: one result message per line.
+  args.json = true;
+  std::ostringstream json;
+  ASSERT_EQ(RunSimulate(args, json, err), 0);
+  std::istringstream lines(json.str());
+  std::string line;
+  int count = 0;
+  while (std::getline(lines, line)) {
+    v1::EvaluationResult result;
+    EXPECT_TRUE(google::protobuf::util::JsonStringToMessage(line, &result).ok()) << line;
+    ++count;
+  }
+  EXPECT_EQ(count, 2);
+}
+
 TEST(SimulateCommandTest, WritesTheTrajectory) {
   const auto path = std::filesystem::temp_directory_path() / "ero_trajectory_test.csv";
   SimulateArgs args;
-  args.genome_path = kSnake;
+  args.genome_paths = {kSnake};
   args.seconds = 1.0;
   args.trajectory_path = path.string();
   std::ostringstream out, err;
@@ -68,9 +95,9 @@ TEST(SimulateCommandTest, BadInputGivesAClearError) {
   };
   std::vector<Case> cases;
   SimulateArgs a;
-  a.genome_path = "/nonexistent.json";
+  a.genome_paths = {"/nonexistent.json"};
   cases.push_back({a, "/nonexistent.json: no such file"});
-  a.genome_path = kSnake;
+  a.genome_paths = {kSnake};
   a.environment = "lava";
   cases.push_back({a, "--env: unknown environment 'lava'"});
   a.environment = "water";
@@ -82,6 +109,11 @@ TEST(SimulateCommandTest, BadInputGivesAClearError) {
   a.fitness = "distance";
   a.trajectory_path = "/nonexistent/dir/t.csv";
   cases.push_back({a, "--trajectory"});
+  a.genome_paths = {kSnake, kSnake};
+  cases.push_back({a, "--trajectory: needs exactly one genome, got 2"});
+  a.trajectory_path.clear();
+  a.genome_paths.clear();
+  cases.push_back({a, "no genome file given"});
   for (const Case& c : cases) {
     std::ostringstream out, err;
     EXPECT_EQ(RunSimulate(c.args, out, err), 1);

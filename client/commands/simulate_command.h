@@ -1,24 +1,25 @@
-// `ero simulate GENOME.json`: evaluate one saved creature and report its fitness.
+// `ero simulate GENOME.json...`: evaluate saved creatures and report their fitness.
 #pragma once
 
 #include <cstdint>
 #include <iosfwd>
 #include <string>
+#include <vector>
 
 namespace ero {
 
 struct SimulateArgs {
-  std::string genome_path;
+  std::vector<std::string> genome_paths;  // one: a detailed report; several: a table
   std::string environment = "water";  // water | sea-floor | low-viscosity
   double seconds = 60.0;
   std::string fitness = "distance";   // distance | speed
   std::uint64_t seed = 0;             // evaluation seed (solver ordering)
-  bool json = false;                  // print the result as JSON
-  std::string trajectory_path;        // when set, write every pose per step as CSV
+  bool json = false;                  // print each result as one line of JSON
+  std::string trajectory_path;        // one genome only: write every pose per step as CSV
 };
 
-// Runs the command; prints the result to `out` and problems to `err`. Returns the exit code:
-// 0 on success, 1 when the genome or an option is unusable.
+// Runs the command; prints results to `out` and problems to `err`. Returns the exit code:
+// 0 on success, 1 when a genome or an option is unusable (nothing is simulated then).
 int RunSimulate(const SimulateArgs& args, std::ostream& out, std::ostream& err);
 
 }  // namespace ero

@@ -73,6 +73,9 @@ double LowestPoint(const Phenotype& phenotype) {
 
 }  // namespace
 
+void Simulation::ThreadingDeleter::operator()(dxThreadingImplementation* t) const {
+  dThreadingFreeImplementation(t);
+}
 void Simulation::WorldDeleter::operator()(dxWorld* w) const { dWorldDestroy(w); }
 void Simulation::SpaceDeleter::operator()(dxSpace* s) const { dSpaceDestroy(s); }
 void Simulation::GroupDeleter::operator()(dxJointGroup* g) const { dJointGroupDestroy(g); }
@@ -85,7 +88,10 @@ Simulation::Simulation(const Genome& genome, const Phenotype& phenotype,
       controller_(genome, phenotype),
       watchdog_(options.watchdog, static_cast<int>(phenotype.parts.size())) {
   EnsureOdeThreadData();
+  threading_.reset(dThreadingAllocateSelfThreadedImplementation());
   world_.reset(dWorldCreate());
+  dWorldSetStepThreadingImplementation(
+      world_.get(), dThreadingImplementationGetFunctions(threading_.get()), threading_.get());
   space_.reset(dSimpleSpaceCreate(nullptr));
   contacts_.reset(dJointGroupCreate(0));
 

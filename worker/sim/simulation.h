@@ -31,6 +31,7 @@ struct dxJointGroup;
 struct dxBody;
 struct dxGeom;
 struct dxJoint;
+struct dxThreadingImplementation;
 
 namespace ero {
 
@@ -98,6 +99,9 @@ class Simulation {
   static void NearCallback(void* data, dxGeom* a, dxGeom* b);
   void Collide(dxGeom* a, dxGeom* b);
 
+  struct ThreadingDeleter {
+    void operator()(dxThreadingImplementation* t) const;
+  };
   struct WorldDeleter {
     void operator()(dxWorld* w) const;
   };
@@ -112,6 +116,9 @@ class Simulation {
   double dt_;
   std::uint32_t ode_seed_;
   Eigen::Vector3d offset_ = Eigen::Vector3d::Zero();  // phenotype to world (sea floor lift)
+  // ODE's default threading object is one global shared by every world, with unsynchronised
+  // job lists: each world gets its own, destroyed after the world (declared before it).
+  std::unique_ptr<dxThreadingImplementation, ThreadingDeleter> threading_;
   std::unique_ptr<dxWorld, WorldDeleter> world_;
   std::unique_ptr<dxSpace, SpaceDeleter> space_;
   std::unique_ptr<dxJointGroup, GroupDeleter> contacts_;
