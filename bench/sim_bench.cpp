@@ -8,11 +8,20 @@
 //   swimming our full step with an oscillator in every part, the creature moving (contacts and
 //            joint stops come and go, so ODE's own work changes too).
 //
-//   sim_bench [--seconds S]   (S: wall-clock seconds per measurement, default 1)
+// Each rate is the median of 7 rounds in which the three variants take turns, so that a busy
+// neighbour or a frequency change hits all three alike.
+//
+//   sim_bench [--seconds S]   (S: wall-clock seconds per variant and size, default 1.5)
+//   sim_bench --run BOXES bare|passive|swimming STEPS
+//       runs exactly STEPS steps of one variant and prints nothing: for instruction counts,
+//       which do not depend on the machine's load, e.g.
+//       valgrind --tool=callgrind build/bench/sim_bench --run 10 passive 20000
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
+#include <vector>
 
 #include "phenotype/phenotype.h"
 #include "sim/simulation.h"
@@ -53,32 +62,53 @@ ero::Genome Chain(int boxes, bool actuated) {
   return g;
 }
 
-// Steps per second of `step` over about `seconds` of wall-clock time.
+// Steps per second of `step` over about `seconds` of wall-clock time, in batches of 200.
 template <typename Step>
 double Rate(double seconds, Step step) {
-  // Warm up, then time whole batches.
-  for (int i = 0; i < 200; ++i) step();
   long steps = 0;
   const auto start = Clock::now();
   double elapsed = 0.0;
   while (elapsed < seconds) {
-    for (int i = 0; i < 500; ++i) step();
-    steps += 500;
+    for (int i = 0; i < 200; ++i) step();
+    steps += 200;
     elapsed = std::chrono::duration<double>(Clock::now() - start).count();
   }
   return static_cast<double>(steps) / elapsed;
 }
 
+double Median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  double seconds = 1.0;
-  for (int i = 1; i < argc; ++i) {
-    if (std::string(argv[i]) == "--seconds" && i + 1 < argc) seconds = std::atof(argv[++i]);
-  }
+  double seconds = 1.5;
   ero::EvaluationOptions options;
   // A long test so the watchdog never ends a measurement.
   options.seconds = 1e6;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg == "--seconds" && i + 1 < argc) {
+      seconds = std::atof(argv[++i]);
+    } else if (arg == "--run" && i + 3 < argc) {
+      const int boxes = std::atoi(argv[i + 1]);
+      const std::string variant = argv[i + 2];
+      const long steps = std::atol(argv[i + 3]);
+      const ero::Genome genome = Chain(boxes, variant == "swimming");
+      const ero::Phenotype phenotype = ero::BuildPhenotype(genome, 64);
+      ero::Simulation sim(genome, phenotype, options, 1);
+      for (long s = 0; s < steps; ++s) {
+        if (variant == "bare") {
+          sim.StepBare();
+        } else {
+          sim.Step();
+        }
+      }
+      return 0;
+    }
+  }
 
   std::printf("%6s %14s %14s %14s %10s %10s\n", "boxes", "bare steps/s", "passive/s",
               "swimming/s", "passive", "swimming");
@@ -89,11 +119,18 @@ int main(int argc, char** argv) {
     const ero::Phenotype phenotype = ero::BuildPhenotype(passive_genome, 64);
 
     ero::Simulation bare(passive_genome, phenotype, options, 1);
-    const double bare_rate = Rate(seconds, [&] { bare.StepBare(); });
     ero::Simulation passive(passive_genome, phenotype, options, 1);
-    const double passive_rate = Rate(seconds, [&] { passive.Step(); });
     ero::Simulation swimming(swimming_genome, phenotype, options, 1);
-    const double swimming_rate = Rate(seconds, [&] { swimming.Step(); });
+    constexpr int kRounds = 7;
+    std::vector<double> bare_rates, passive_rates, swimming_rates;
+    for (int round = 0; round < kRounds; ++round) {
+      bare_rates.push_back(Rate(seconds / kRounds, [&] { bare.StepBare(); }));
+      passive_rates.push_back(Rate(seconds / kRounds, [&] { passive.Step(); }));
+      swimming_rates.push_back(Rate(seconds / kRounds, [&] { swimming.Step(); }));
+    }
+    const double bare_rate = Median(bare_rates);
+    const double passive_rate = Median(passive_rates);
+    const double swimming_rate = Median(swimming_rates);
     if (swimming.stop()) {
       std::printf("  (swimming run stopped: %s)\n", swimming.stop()->detail.c_str());
     }
