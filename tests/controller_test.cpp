@@ -94,6 +94,26 @@ TEST(ControllerTest, ChildrenAndPartsAreAveraged) {
   EXPECT_DOUBLE_EQ(c.effector(2, 0), 0.2);
 }
 
+TEST(ControllerTest, MarkingsAreNamesNotIndices) {
+  // The largest possible marking works like any other (a file may carry any uint32).
+  Genome g = Flapper();
+  auto& net = g.nodes[1].network;
+  net.neurons[0].marking = 4294967295u;
+  net.connections[0].target = NeuronRef(4294967295u);
+  net.connections[1].source = NeuronRef(4294967295u);
+  g.brain.neurons = {Neuron{4000000000u, TransferFunction::kSigmoid, 0.0}};
+  g.brain.connections = {Wire(In(EndpointKind::kConstant), NeuronRef(4000000000u), 1.0),
+                         Wire(NeuronRef(4000000000u), Out(EndpointKind::kToParts), 1.0)};
+  Controller c(g, BuildPhenotype(g, 10));
+  Controller reference(Flapper(), BuildPhenotype(Flapper(), 10));
+  for (int i = 0; i < 10; ++i) {
+    c.Step(kDt);
+    reference.Step(kDt);
+    EXPECT_DOUBLE_EQ(c.effector(1, 0), reference.effector(1, 0));
+  }
+  EXPECT_DOUBLE_EQ(c.brain_output(0), Sigmoid(1.0, 0.0));
+}
+
 TEST(ControllerTest, ResetRestoresTheInitialState) {
   const Genome g = Flapper();
   Controller c(g, BuildPhenotype(g, 10));

@@ -47,6 +47,22 @@ TEST(EvaluationTest, WatchdogStopsScoreZero) {
   EXPECT_LT(r.steps, r.max_steps);
 }
 
+TEST(EvaluationTest, OptionsOutOfRangeAreNamed) {
+  EXPECT_TRUE(ValidateEvaluationOptions(EvaluationOptions{}).ok());
+  EvaluationOptions o;
+  o.seconds = 0.001;  // less than one step
+  EXPECT_THAT(ValidateEvaluationOptions(o).message(), HasSubstr("seconds: must be in"));
+  o = EvaluationOptions{};
+  o.physics.effector_window = 33;
+  EXPECT_THAT(ValidateEvaluationOptions(o).message(), HasSubstr("physics.effector_window"));
+  o = EvaluationOptions{};
+  o.physics.density = 0.0;
+  EXPECT_THAT(ValidateEvaluationOptions(o).message(), HasSubstr("physics.density"));
+  o = EvaluationOptions{};
+  o.watchdog.oscillation_window = 65;
+  EXPECT_THAT(ValidateEvaluationOptions(o).message(), HasSubstr("watchdog.oscillation_window"));
+}
+
 TEST(EvaluationTest, SameSeedSameResult) {
   EvaluationOptions options;
   options.seconds = 5.0;

@@ -30,18 +30,33 @@ TEST(ObbTest, RotatedBoxesUseTheirOwnAxes) {
   EXPECT_FALSE(Overlap(a, Cube({1.2, 1.2, 0}, 0.5, r), 1e-4));
 }
 
-TEST(ObbTest, EdgeAxesSeparateCrossedBoxes) {
-  // Bar a along x; bar b along (0, cos 45, sin 45) centred at height c. Their extents overlap
-  // along every face axis; only the edge axis x cross b = (0, -sin 45, cos 45) can separate
-  // them, where the gap 0.707 c must exceed 0.1 (sin + cos) + 0.1 = 0.2414.
-  const OrientedBox a{{0, 0, 0}, Eigen::Matrix3d::Identity(), {2, 0.1, 0.1}};
-  const Eigen::Matrix3d r =
-      (Eigen::AngleAxisd(M_PI / 4, Eigen::Vector3d::UnitX()) *
-       Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ())).toRotationMatrix();
-  OrientedBox b{{0, 0, 0.36}, r, {2, 0.1, 0.1}};
+// Overlap of the projections of two boxes on the unit axis l (positive: they overlap along l).
+double Projection(const OrientedBox& a, const OrientedBox& b, const Eigen::Vector3d& l) {
+  double r = 0.0;
+  for (int i = 0; i < 3; ++i) {
+    r += a.half_extents[i] * std::abs(a.axes.col(i).dot(l)) +
+         b.half_extents[i] * std::abs(b.axes.col(i).dot(l));
+  }
+  return r - std::abs((b.centre - a.centre).dot(l));
+}
+
+TEST(ObbTest, EdgeAxesSeparateBoxesThatEveryFaceAxisOverlaps) {
+  // Two unit-half cubes: a axis-aligned at the origin, b turned 45 degrees about x then z. At
+  // (0.5, 2.5, 2.25) they overlap along all six face axes, yet an edge-edge axis separates
+  // them by more than half a metre.
+  const Eigen::Matrix3d r = (Eigen::AngleAxisd(M_PI / 4, Eigen::Vector3d::UnitZ()) *
+                             Eigen::AngleAxisd(M_PI / 4, Eigen::Vector3d::UnitX()))
+                                .toRotationMatrix();
+  const OrientedBox a = Cube({0, 0, 0}, 1.0);
+  OrientedBox b = Cube({0.5, 2.5, 2.25}, 1.0, r);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_GT(Projection(a, b, a.axes.col(i)), 0.1);
+    EXPECT_GT(Projection(a, b, b.axes.col(i)), 0.1);
+  }
+  EXPECT_LT(PenetrationDepth(a, b), -0.5);
   EXPECT_FALSE(Overlap(a, b, 1e-4));
-  EXPECT_NEAR(PenetrationDepth(a, b), 0.2414 - 0.36 * std::sqrt(0.5), 1e-3);
-  b.centre.z() = 0.3;
+  // Closer, they do overlap.
+  b.centre = {0.5, 1.5, 1.25};
   EXPECT_TRUE(Overlap(a, b, 1e-4));
 }
 

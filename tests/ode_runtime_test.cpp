@@ -49,6 +49,10 @@ TEST(OdeRuntimeTest, OdeFailuresThrowInsteadOfAborting) {
   EnsureOdeInitialized();
   dVector3 zero = {0.0, 0.0, 0.0, 0.0};
   EXPECT_THROW(dNormalize3(zero), OdeError);
+  // ODE carries on working afterwards.
+  dVector3 v = {3.0, 0.0, 4.0, 0.0};
+  dNormalize3(v);
+  EXPECT_DOUBLE_EQ(v[0], 0.6);
 }
 
 }  // namespace

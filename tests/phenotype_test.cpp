@@ -170,6 +170,20 @@ TEST(PhenotypeTest, TerminalConnectionsLeaveOnlyTheLastCopy) {
   EXPECT_EQ(CountNode(BuildPhenotype(g, 100), 2), 3);
 }
 
+TEST(PhenotypeTest, TerminalConnectionsOfNodesOffCyclesAlwaysApply) {
+  // B is on no cycle: its one copy is its last, whatever its recursive limit says.
+  Genome g;
+  g.root = 1;
+  g.nodes = {Box(1, 0.4, 0.4, 0.4), Box(2, 0.4, 0.3, 0.3, JointType::kHinge, 3),
+             Box(3, 0.2, 0.2, 0.2)};
+  MorphConnection tail = Chain(2, 2, 3);
+  tail.terminal = true;
+  g.connections = {Chain(1, 1, 2), tail};
+  EXPECT_EQ(CountNode(BuildPhenotype(g, 100), 2), 1);
+  g.nodes[1].recursive_limit = 1;
+  EXPECT_EQ(CountNode(BuildPhenotype(g, 100), 2), 1);
+}
+
 TEST(PhenotypeTest, StopsAtThePartLimit) {
   Genome g = Figure211(5);
   g.connections[0].reflect = {true, true, true};  // 1 + 8 * 5 = 41 parts

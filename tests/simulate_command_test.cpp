@@ -103,6 +103,8 @@ TEST(SimulateCommandTest, BadInputGivesAClearError) {
   a.environment = "water";
   a.seconds = -1;
   cases.push_back({a, "--seconds"});
+  a.seconds = 0.001;  // not even one step
+  cases.push_back({a, "--seconds: must be in"});
   a.seconds = 1;
   a.fitness = "beauty";
   cases.push_back({a, "--fitness"});

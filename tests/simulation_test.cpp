@@ -53,6 +53,33 @@ TEST(SimulationTest, AFlappingTailMovesTheCreature) {
   EXPECT_GT((sim.CentreOfMass() - start).norm(), 0.3);
 }
 
+TEST(SimulationTest, EffectorTorqueIsClippedAveragedAndScaledByTheLighterMass) {
+  // Two DOFs: DOF 0 held at 0.5, DOF 1 driven with 2 (clipped to 1).
+  for (const double child_side : {0.3, 0.9}) {
+    Genome g = Figure211(1);
+    g.nodes[0].size = {0.6, 0.6, 0.6};
+    g.nodes[1].size = {child_side, child_side, child_side};
+    g.nodes[1].joint = JointType::kUniversal;
+    g.nodes[1].network.connections = {
+        Wire(In(EndpointKind::kConstant), Out(EndpointKind::kEffector, 0), 0.5),
+        Wire(In(EndpointKind::kConstant), Out(EndpointKind::kEffector, 1), 2.0)};
+    const Phenotype p = BuildPhenotype(g, 10);
+    EvaluationOptions options;
+    Simulation sim(g, p, options, 1);
+    const double lighter = std::min(sim.mass(0), sim.mass(1));
+    EXPECT_DOUBLE_EQ(lighter, std::pow(std::min(0.6, child_side), 3) * options.physics.density);
+    const double scale = options.physics.torque_per_mass * lighter;
+    // The average of ten values starting from zero ramps up: k/10 after step k.
+    for (int step = 1; step <= 12; ++step) {
+      ASSERT_TRUE(sim.Step());
+      const double ramp = std::min(step, 10) / 10.0;
+      EXPECT_NEAR(sim.joint_torque(1, 0), scale * 0.5 * ramp, 1e-12) << step;
+      EXPECT_NEAR(sim.joint_torque(1, 1), scale * 1.0 * ramp, 1e-12) << step;
+      EXPECT_EQ(sim.joint_torque(1, 2), 0.0);
+    }
+  }
+}
+
 TEST(SimulationTest, SameGenomeSameTrajectoryBitForBit) {
   const Genome g = Flapper();
   const std::vector<double> first = Trajectory(g, 600);
@@ -83,21 +110,19 @@ TEST(SimulationTest, TheWatchdogStopsAnExplodingCreature) {
   EXPECT_FALSE(sim.Step());  // stays stopped
 }
 
-// The relative rotation of part 1 to part 0, as a rotation vector in world coordinates.
-Eigen::Vector3d RelativeRotation(const Simulation& sim) {
-  const Eigen::Quaterniond q0 = sim.pose(0).orientation;
-  const Eigen::Quaterniond q1 = sim.pose(1).orientation;
-  const Eigen::AngleAxisd aa(q1 * q0.conjugate());
-  return aa.axis() * aa.angle();
-}
-
 struct JointCase {
   JointType type;
-  // Expected axis (0 = n, 1 = u, 2 = v of the child's anchor frame) of each DOF.
+  // Axis (0 = n, 1 = u, 2 = v of the child's anchor frame) of each DOF, in Table 2.1's order.
   std::vector<int> axes;
 };
 
-TEST(SimulationTest, JointTypesTurnAboutTheAxesOfTable21) {
+// Drives every DOF of every joint type at once with its own effector value, then checks that
+//  - the child's rotation relative to its parent is the product, in Table 2.1's order, of
+//    rotations about the child's initial anchor axes by the angles the sensors report: the
+//    first axis fixed in the parent, the last turning with the child;
+//  - a positive effector value turns its DOF towards positive angles;
+//  - a fixed joint and the DOFs a joint lacks do not turn.
+TEST(SimulationTest, JointTypesTurnAboutTheAxesOfTable21InOrder) {
   const JointCase cases[] = {
       {JointType::kFixed, {}},
       {JointType::kHinge, {1}},
@@ -107,34 +132,53 @@ TEST(SimulationTest, JointTypesTurnAboutTheAxesOfTable21) {
       {JointType::kUniversal, {1, 2}},
       {JointType::kSpherical, {0, 1, 2}},
   };
+  const double drive[kMaxDegreesOfFreedom] = {0.012, -0.008, 0.01};
+  // Sensor d is reported, halved so it stays inside [-1, 1], on these output ports.
+  const Endpoint reports[kMaxDegreesOfFreedom] = {
+      Out(EndpointKind::kToParent, 0), Out(EndpointKind::kToParent, 1), Out(EndpointKind::kToBrain, 0)};
   for (const JointCase& c : cases) {
-    for (int dof = 0; dof < kMaxDegreesOfFreedom; ++dof) {
-      // A heavy body and a light cube child whose effector `dof` is held at 0.02; its joint angle
-      // sensor for the same DOF is reported on TO_BRAIN[0].
-      Genome g = Figure211(1);
-      g.nodes[0].size = {1.0, 1.0, 1.0};
-      g.nodes[1].size = {0.3, 0.3, 0.3};
-      g.nodes[1].joint = c.type;
-      const auto d = static_cast<std::uint32_t>(dof);
-      g.nodes[1].network.connections = {
-          Wire(In(EndpointKind::kConstant), Out(EndpointKind::kEffector, d), 0.02),
-          Wire(In(EndpointKind::kJointAngle, d), Out(EndpointKind::kToBrain), 1.0)};
-      const Phenotype p = BuildPhenotype(g, 10);
-      Simulation sim(g, p, EvaluationOptions{}, 1);
-      for (int i = 0; i < 20; ++i) ASSERT_TRUE(sim.Step());
-      const Eigen::Vector3d rotation = RelativeRotation(sim);
-      const bool free = dof < static_cast<int>(c.axes.size());
-      const std::string label = std::string(JointTypeName(c.type)) + " dof " + std::to_string(dof);
-      if (!free) {
-        EXPECT_LT(rotation.norm(), 2e-3) << label;
-        continue;
-      }
-      // It turned about the expected axis of the child's anchor frame, and the sensor saw it.
-      const Eigen::Vector3d axis = p.parts[1].joint_axes.col(c.axes[dof]);
-      EXPECT_GT(rotation.norm(), 0.02) << label;
-      EXPECT_GT(std::abs(rotation.normalized().dot(axis)), 0.99) << label;
-      const double sensed = sim.controller().part_output(1, EndpointKind::kToBrain, 0);
-      EXPECT_NEAR(std::abs(sensed), rotation.norm(), 0.2 * rotation.norm()) << label;
+    const std::string label(JointTypeName(c.type));
+    Genome g = Figure211(1);
+    g.nodes[0].size = {1.0, 1.0, 1.0};
+    g.nodes[1].size = {0.3, 0.3, 0.3};
+    g.nodes[1].joint = c.type;
+    for (std::uint32_t d = 0; d < kMaxDegreesOfFreedom; ++d) {
+      g.nodes[1].network.connections.push_back(
+          Wire(In(EndpointKind::kConstant), Out(EndpointKind::kEffector, d), drive[d]));
+      g.nodes[1].network.connections.push_back(
+          Wire(In(EndpointKind::kJointAngle, d), reports[d], 0.5));
+    }
+    const Phenotype p = BuildPhenotype(g, 10);
+    Simulation sim(g, p, EvaluationOptions{}, 1);
+    const Eigen::Matrix3d parent0 = sim.pose(0).orientation.toRotationMatrix();
+    const Eigen::Matrix3d child0 = sim.pose(1).orientation.toRotationMatrix();
+    for (int i = 0; i < 25; ++i) ASSERT_TRUE(sim.Step()) << label;
+    // One more step so the outputs report the sensors of the final state.
+    const Eigen::Matrix3d parent = sim.pose(0).orientation.toRotationMatrix();
+    const Eigen::Matrix3d child = sim.pose(1).orientation.toRotationMatrix();
+    const Eigen::Matrix3d moved =
+        (parent.transpose() * child) * (parent0.transpose() * child0).transpose();
+    ASSERT_TRUE(sim.Step());
+    auto sensed = [&](int d) {
+      const Endpoint& r = reports[d];
+      return 2.0 * sim.controller().part_output(1, r.kind, static_cast<int>(r.index));
+    };
+
+    // The expected rotation in the parent's initial frame.
+    Eigen::Matrix3d expected = Eigen::Matrix3d::Identity();
+    for (std::size_t d = 0; d < c.axes.size(); ++d) {
+      const Eigen::Vector3d axis = parent0.transpose() * p.parts[1].joint_axes.col(c.axes[d]);
+      const double angle = sensed(static_cast<int>(d));
+      EXPECT_GT(angle * drive[d], 0.0) << label << " dof " << d << " angle " << angle;
+      EXPECT_GT(std::abs(angle), 0.08) << label << " dof " << d;
+      expected = expected * Eigen::AngleAxisd(angle, axis).toRotationMatrix();
+    }
+    for (std::size_t d = c.axes.size(); d < kMaxDegreesOfFreedom; ++d) {
+      EXPECT_EQ(sensed(static_cast<int>(d)), 0.0) << label << " dof " << d;
+    }
+    EXPECT_LT((moved - expected).norm(), 0.02) << label << "\n" << moved << "\n" << expected;
+    if (c.axes.empty()) {
+      EXPECT_LT((moved - Eigen::Matrix3d::Identity()).norm(), 2e-3) << label;
     }
   }
 }

@@ -53,6 +53,17 @@ TEST(ValidityTest, RejectsTinyParts) {
   EXPECT_THAT(r.reason, HasSubstr("below 0.001"));
 }
 
+TEST(ValidityTest, RejectsPartsScaledBeyondTheLargestBlock) {
+  // Scale 2 down a chain doubles every copy: 0.4, 0.8, then 1.6 m.
+  Genome g = Figure211(3);
+  g.connections[1].scale = 2.0;
+  const ValidityResult r = TestValidity(g);
+  EXPECT_FALSE(r.valid);
+  EXPECT_THAT(r.reason, HasSubstr("part 3 (node 1) has a side of 1.6 m, above 1"));
+  g.nodes[1].recursive_limit = 2;
+  EXPECT_TRUE(TestValidity(g).valid);
+}
+
 TEST(ValidityTest, RejectsTooManyParts) {
   Genome g = Figure211(5);
   g.connections[0].reflect = {true, true, true};

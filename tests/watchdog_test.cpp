@@ -84,6 +84,19 @@ TEST(WatchdogTest, RapidOscillationStopsSlowOscillationDoesNot) {
     k.velocity = {(step / 10) % 2 ? 1.0 : -1.0, 0, 0};
     ASSERT_FALSE(CheckOne(slow, k).has_value()) << step;
   }
+  // Spinning back and forth every step is oscillation too.
+  Watchdog spin(options, 1);
+  PartKinematics turning;
+  bool spin_stopped = false;
+  for (int step = 0; step < options.oscillation_window && !spin_stopped; ++step) {
+    turning.angular_velocity = {0, 0, step % 2 ? 5.0 : -5.0};
+    const auto stop = CheckOne(spin, turning);
+    spin_stopped = stop.has_value();
+    if (stop) {
+      EXPECT_THAT(stop->detail, HasSubstr("spin"));
+    }
+  }
+  EXPECT_TRUE(spin_stopped);
   // Jitter below the minimum speed is not oscillation.
   Watchdog still(options, 1);
   for (int step = 0; step < 600; ++step) {

@@ -52,10 +52,6 @@ int RunSimulate(const SimulateArgs& args, std::ostream& out, std::ostream& err) 
     return 1;
   }
   options.environment = *environment;
-  if (!(args.seconds > 0.0) || args.seconds > 3600.0) {
-    err << "error: --seconds: must be in (0, 3600], got " << args.seconds << "\n";
-    return 1;
-  }
   options.seconds = args.seconds;
   if (args.fitness == "distance") {
     options.fitness = FitnessMeasure::kDistance;
@@ -66,6 +62,11 @@ int RunSimulate(const SimulateArgs& args, std::ostream& out, std::ostream& err) 
     return 1;
   }
 
+  if (const Status s = ValidateEvaluationOptions(options); !s.ok()) {
+    // The only option a user sets here that can be out of range is the duration.
+    err << "error: --" << s.message() << "\n";
+    return 1;
+  }
   if (args.genome_paths.empty()) {
     err << "error: no genome file given\n";
     return 1;

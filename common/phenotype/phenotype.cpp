@@ -1,5 +1,7 @@
 #include "phenotype/phenotype.h"
 
+#include <cassert>
+
 #include <Eigen/Geometry>
 
 #include "phenotype/anchor.h"
@@ -45,12 +47,30 @@ class Builder {
   Builder(const Genome& genome, int max_parts, const std::vector<Eigen::Vector3d>* node_sizes)
       : genome_(genome), max_parts_(max_parts), node_sizes_(node_sizes),
         outgoing_(genome.nodes.size()), node_index_(genome.connections.size()),
-        counts_(genome.nodes.size(), 0) {
+        counts_(genome.nodes.size(), 0), on_cycle_(genome.nodes.size(), false) {
     // Outgoing connections of every node in genome order, so construction is deterministic.
     for (std::size_t c = 0; c < genome.connections.size(); ++c) {
       const int source = genome.FindNode(genome.connections[c].source);
       outgoing_[source].push_back(static_cast<int>(c));
       node_index_[c] = genome.FindNode(genome.connections[c].target);
+    }
+    // A node lies on a cycle when it can reach itself along connections.
+    const std::size_t n = genome.nodes.size();
+    for (std::size_t start = 0; start < n; ++start) {
+      std::vector<bool> seen(n, false);
+      std::vector<int> stack = {static_cast<int>(start)};
+      while (!stack.empty() && !on_cycle_[start]) {
+        const int node = stack.back();
+        stack.pop_back();
+        for (int c : outgoing_[node]) {
+          const int next = node_index_[c];
+          if (next == static_cast<int>(start)) on_cycle_[start] = true;
+          if (!seen[next]) {
+            seen[next] = true;
+            stack.push_back(next);
+          }
+        }
+      }
     }
   }
 
@@ -76,9 +96,13 @@ class Builder {
     for (int c : outgoing_[node]) {
       const MorphConnection& connection = genome_.connections[c];
       const int target = node_index_[c];
-      // Terminal connections only leave the last recursive copy of their source (Fig. 2.10);
-      // no connection passes through a node more often than its recursive limit.
-      if (connection.terminal && counts_[node] < genome_.nodes[node].recursive_limit) continue;
+      // Terminal connections only leave the last recursive copy of their source (Fig. 2.10): the
+      // copy at its recursive limit, or any copy of a node that no cycle leads back to. No
+      // connection passes through a node more often than its recursive limit.
+      if (connection.terminal && on_cycle_[node] &&
+          counts_[node] < genome_.nodes[node].recursive_limit) {
+        continue;
+      }
       if (counts_[target] >= genome_.nodes[target].recursive_limit) continue;
 
       // The original and every mirrored copy: 1, 2, 4 or 8 children.
@@ -144,6 +168,7 @@ class Builder {
   std::vector<std::vector<int>> outgoing_;  // per node: connection indices
   std::vector<int> node_index_;             // per connection: target node index
   std::vector<int> counts_;                 // per node: copies on the current path
+  std::vector<bool> on_cycle_;              // per node: whether a cycle leads back to it
   Phenotype phenotype_;
 };
 
@@ -151,6 +176,7 @@ class Builder {
 
 Phenotype BuildPhenotype(const Genome& genome, int max_parts,
                          const std::vector<Eigen::Vector3d>* node_sizes) {
+  assert(!node_sizes || node_sizes->size() == genome.nodes.size());
   return Builder(genome, max_parts, node_sizes).Build();
 }
 

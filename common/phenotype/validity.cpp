@@ -11,8 +11,13 @@ ValidityResult TestValidity(const Phenotype& phenotype, const ValidityOptions& o
   if (phenotype.truncated || static_cast<int>(phenotype.parts.size()) > options.max_parts) {
     return {false, fmt::format("more than {} parts", options.max_parts)};
   }
-  // (3) Part volumes.
+  // (3) Part sizes: scale factors must not build parts beyond the genotype's limits.
   for (std::size_t i = 0; i < phenotype.parts.size(); ++i) {
+    const double side = 2.0 * phenotype.parts[i].half_extents.maxCoeff();
+    if (side > options.max_part_side * (1.0 + 1e-12)) {
+      return {false, fmt::format("part {} (node {}) has a side of {:.4g} m, above {:.4g}", i,
+                                 phenotype.parts[i].node, side, options.max_part_side)};
+    }
     const double volume = phenotype.parts[i].volume();
     if (volume < options.min_part_volume) {
       return {false, fmt::format("part {} (node {}) has volume {:.6g}, below {:.6g}", i,

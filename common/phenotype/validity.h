@@ -11,6 +11,7 @@ namespace ero {
 struct ValidityOptions {
   int max_parts = 40;              // 2.2.5 (1): phenotype node count limit (open point)
   double min_part_volume = 0.001;  // 2.2.5 (3): smallest phenotype part volume, m^3 (open point)
+  double max_part_side = 1.0;      // 3.4.1: longest side of any part after scaling, m
   double overlap_tolerance = 1e-4; // 2.2.5 (2): penetration depth still counted as touching, m
 };
 
@@ -19,8 +20,8 @@ struct ValidityResult {
   std::string reason;  // why not, naming the parts; empty when valid
 };
 
-// Tests a built phenotype: part count, part volumes, and no initial overlap between parts other
-// than a parent and its child.
+// Tests a built phenotype: part count, part sizes and volumes, and no initial overlap between
+// parts other than a parent and its child.
 ValidityResult TestValidity(const Phenotype& phenotype, const ValidityOptions& options = {});
 
 // Builds the phenotype of `genome` and tests it.

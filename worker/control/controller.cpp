@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cassert>
+#include <map>
 
 #include "control/transfer_function.h"
 
@@ -44,112 +45,125 @@ std::vector<int> TopologicalOrder(const NeuralNetwork& network) {
   return order;
 }
 
-}  // namespace
-
-Controller::Controller(const Genome& genome, const Phenotype& phenotype) {
-  // Lay out the value slots: every part's network, then the brain.
-  int slot = 0;
-  parts_.resize(phenotype.parts.size());
-  for (std::size_t p = 0; p < phenotype.parts.size(); ++p) {
-    Instance& instance = parts_[p];
-    const NeuralNetwork& network = genome.nodes[phenotype.parts[p].node].network;
-    instance.inputs = slot;
-    instance.neurons = instance.inputs + kLocalInputs;
-    instance.outputs = instance.neurons + static_cast<int>(network.neurons.size());
-    slot = instance.outputs + kLocalOutputs;
-    instance.parent = phenotype.parts[p].parent;
-    if (instance.parent >= 0) parts_[instance.parent].children.push_back(static_cast<int>(p));
-  }
-  brain_.inputs = slot;
-  brain_.neurons = brain_.inputs + kBrainInputs;
-  brain_.outputs = brain_.neurons + static_cast<int>(genome.brain.neurons.size());
-  slot = brain_.outputs + kBrainOutputs;
-  values_.assign(slot, 0.0);
-
-  for (std::size_t p = 0; p < phenotype.parts.size(); ++p) {
-    Compile(genome.nodes[phenotype.parts[p].node].network, parts_[p], false);
-  }
-  Compile(genome.brain, brain_, true);
-  Reset();
-}
-
-int Controller::SlotOf(const Endpoint& e, const Instance& instance, bool brain,
-                       const std::vector<int>& neuron_slot) const {
+// The slot of a port relative to its network's first slot, or -1 for a neuron.
+int PortSlot(const Endpoint& e, int neuron_count, bool brain) {
   const int i = static_cast<int>(e.index);
+  const int inputs = brain ? Controller::kBrainInputs : Controller::kLocalInputs;
+  const int outputs = inputs + neuron_count;
   switch (e.kind) {
     case EndpointKind::kNeuron:
-      return neuron_slot[e.index];
+      return -1;
     case EndpointKind::kConstant:
-      return instance.inputs;
+      return 0;
     case EndpointKind::kJointAngle:
-      return instance.inputs + kAngleOffset + i;
+      return Controller::kAngleOffset + i;
     case EndpointKind::kFromParent:
-      return instance.inputs + kFromParentOffset + i;
+      return Controller::kFromParentOffset + i;
     case EndpointKind::kFromChildren:
-      return instance.inputs + kFromChildrenOffset + i;
+      return Controller::kFromChildrenOffset + i;
     case EndpointKind::kFromBrain:
-      return instance.inputs + kFromBrainOffset + i;
+      return Controller::kFromBrainOffset + i;
     case EndpointKind::kFromParts:
-      return instance.inputs + 1 + i;
+      return 1 + i;
     case EndpointKind::kEffector:
-      return instance.outputs + kEffectorOffset + i;
+      return outputs + Controller::kEffectorOffset + i;
     case EndpointKind::kToParent:
-      return instance.outputs + kToParentOffset + i;
+      return outputs + Controller::kToParentOffset + i;
     case EndpointKind::kToChildren:
-      return instance.outputs + kToChildrenOffset + i;
+      return outputs + Controller::kToChildrenOffset + i;
     case EndpointKind::kToBrain:
-      return instance.outputs + kToBrainOffset + i;
+      return outputs + Controller::kToBrainOffset + i;
     case EndpointKind::kToParts:
-      return instance.outputs + i;
+      return outputs + i;
   }
-  (void)brain;
   return -1;
 }
 
-void Controller::Compile(const NeuralNetwork& network, const Instance& instance, bool brain) {
-  // Neuron slots in topological order, addressed by marking through a small map.
-  const std::vector<int> order = TopologicalOrder(network);
-  std::uint32_t max_marking = 0;
-  for (const Neuron& n : network.neurons) max_marking = std::max(max_marking, n.marking);
-  std::vector<int> neuron_slot(network.neurons.empty() ? 0 : max_marking + 1, -1);
-  for (std::size_t k = 0; k < order.size(); ++k) {
-    neuron_slot[network.neurons[order[k]].marking] = instance.neurons + static_cast<int>(k);
-  }
+}  // namespace
 
-  // Adds the op writing `target` from the enabled connections that end at `endpoint`.
-  auto add_op = [&](const Endpoint& endpoint, OpKind kind, double bias) {
-    Op op{kind, SlotOf(endpoint, instance, brain, neuron_slot),
-          static_cast<int>(edges_.size()), 0, bias, -1};
-    for (const NeuralConnection& c : network.connections) {
-      if (c.enabled && c.target == endpoint) {
-        edges_.push_back(Edge{SlotOf(c.source, instance, brain, neuron_slot), c.weight});
-      }
-    }
-    op.edge_end = static_cast<int>(edges_.size());
-    if (kind == OpKind::kOscSaw || kind == OpKind::kOscWave) {
-      op.phase = static_cast<int>(phases_.size());
-      phases_.push_back(0.0);
-    }
-    if (kind == OpKind::kOutput && op.edge_begin == op.edge_end) return;  // stays zero
-    ops_.push_back(op);
+Controller::CompiledNetwork Controller::CompileNetwork(const NeuralNetwork& network, bool brain) {
+  CompiledNetwork out;
+  const int neuron_count = static_cast<int>(network.neurons.size());
+  out.inputs = brain ? kBrainInputs : kLocalInputs;
+  out.size = out.inputs + neuron_count + (brain ? kBrainOutputs : kLocalOutputs);
+
+  // Neurons take slots in topological order; markings are looked up, never used as indices.
+  const std::vector<int> order = TopologicalOrder(network);
+  std::map<std::uint32_t, int> slot_of_marking;
+  for (int k = 0; k < neuron_count; ++k) {
+    slot_of_marking[network.neurons[order[k]].marking] = out.inputs + k;
+  }
+  auto slot = [&](const Endpoint& e) {
+    return e.kind == EndpointKind::kNeuron ? slot_of_marking.at(e.index)
+                                           : PortSlot(e, neuron_count, brain);
   };
 
-  for (int index : order) {
-    const Neuron& neuron = network.neurons[index];
+  // The enabled connections ending at each slot, in genome order.
+  std::vector<std::vector<Edge>> incoming(out.size);
+  for (const NeuralConnection& c : network.connections) {
+    if (c.enabled) incoming[slot(c.target)].push_back(Edge{slot(c.source), c.weight});
+  }
+  auto add_op = [&](int target, OpKind kind, double bias) {
+    const auto& edges = incoming[target];
+    if (kind == OpKind::kOutput && edges.empty()) return;  // an unconnected output stays zero
+    Op op{kind, target, static_cast<int>(out.edges.size()), 0, bias, -1};
+    out.edges.insert(out.edges.end(), edges.begin(), edges.end());
+    op.edge_end = static_cast<int>(out.edges.size());
+    if (kind == OpKind::kOscSaw || kind == OpKind::kOscWave) op.phase = out.oscillators++;
+    out.ops.push_back(op);
+  };
+  for (int k = 0; k < neuron_count; ++k) {
+    const Neuron& neuron = network.neurons[order[k]];
     const OpKind kind = neuron.function == TransferFunction::kSigmoid  ? OpKind::kSigmoid
                         : neuron.function == TransferFunction::kOscSaw ? OpKind::kOscSaw
                                                                        : OpKind::kOscWave;
-    add_op(Endpoint{EndpointKind::kNeuron, neuron.marking}, kind, neuron.bias);
+    add_op(out.inputs + k, kind, neuron.bias);
   }
-  const EndpointKind output_kinds_local[] = {EndpointKind::kEffector, EndpointKind::kToParent,
-                                             EndpointKind::kToChildren, EndpointKind::kToBrain};
-  const EndpointKind output_kinds_brain[] = {EndpointKind::kToParts};
-  for (EndpointKind kind : brain ? std::span<const EndpointKind>(output_kinds_brain)
-                                 : std::span<const EndpointKind>(output_kinds_local)) {
-    for (int i = 0; i < PortCount(kind); ++i) {
-      add_op(Endpoint{kind, static_cast<std::uint32_t>(i)}, OpKind::kOutput, 0.0);
-    }
+  for (int target = out.inputs + neuron_count; target < out.size; ++target) {
+    add_op(target, OpKind::kOutput, 0.0);
   }
+  return out;
+}
+
+void Controller::Instantiate(const CompiledNetwork& network, int base) {
+  const int edge_base = static_cast<int>(edges_.size());
+  const int phase_base = static_cast<int>(phases_.size());
+  for (const Edge& e : network.edges) edges_.push_back(Edge{e.source + base, e.weight});
+  for (Op op : network.ops) {
+    op.target += base;
+    op.edge_begin += edge_base;
+    op.edge_end += edge_base;
+    if (op.phase >= 0) op.phase += phase_base;
+    ops_.push_back(op);
+  }
+  phases_.resize(phases_.size() + network.oscillators, 0.0);
+}
+
+Controller::Controller(const Genome& genome, const Phenotype& phenotype) {
+  // Every genome node's network is compiled once, then laid out for each of its copies.
+  std::vector<CompiledNetwork> compiled;
+  compiled.reserve(genome.nodes.size());
+  for (const MorphNode& node : genome.nodes) compiled.push_back(CompileNetwork(node.network, false));
+  const CompiledNetwork brain = CompileNetwork(genome.brain, true);
+
+  int slot = 0;
+  parts_.resize(phenotype.parts.size());
+  for (std::size_t p = 0; p < phenotype.parts.size(); ++p) {
+    const CompiledNetwork& network = compiled[phenotype.parts[p].node];
+    Instance& instance = parts_[p];
+    instance.inputs = slot;
+    instance.outputs = slot + network.size - kLocalOutputs;
+    slot += network.size;
+    instance.parent = phenotype.parts[p].parent;
+    if (instance.parent >= 0) parts_[instance.parent].children.push_back(static_cast<int>(p));
+    Instantiate(network, instance.inputs);
+  }
+  brain_.inputs = slot;
+  brain_.outputs = slot + brain.size - kBrainOutputs;
+  slot += brain.size;
+  Instantiate(brain, brain_.inputs);
+  values_.assign(slot, 0.0);
+  Reset();
 }
 
 void Controller::GatherLinks() {

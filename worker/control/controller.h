@@ -47,8 +47,7 @@ class Controller {
   // Back to the state at construction: outputs zero, oscillator phases zero.
   void Reset();
 
- private:
-  // Input slots of a local network: constant, 3 joint angles, then K channels each from the
+  // Slot layout. Input slots of a local network: constant, 3 joint angles, then K channels each from the
   // parent, the children and the brain. Outputs: 3 effectors, then K channels each to the
   // parent, the children and the brain. The brain has constant + K inputs and K outputs.
   static constexpr int kAngleOffset = 1;
@@ -64,10 +63,10 @@ class Controller {
   static constexpr int kBrainInputs = 1 + kLinkChannels;
   static constexpr int kBrainOutputs = kLinkChannels;
 
-  // Where one network instance keeps its values.
+ private:
+  // Where one network instance keeps its values: inputs, neurons, outputs, contiguously.
   struct Instance {
     int inputs = 0;    // first input slot
-    int neurons = 0;   // first neuron slot
     int outputs = 0;   // first output slot
     int parent = -1;   // parent part, or -1
     std::vector<int> children;
@@ -88,10 +87,17 @@ class Controller {
     double weight;
   };
 
-  // Appends the ops of `network` for an instance; `brain` selects the port layout.
-  void Compile(const NeuralNetwork& network, const Instance& instance, bool brain);
-  int SlotOf(const Endpoint& endpoint, const Instance& instance, bool brain,
-             const std::vector<int>& neuron_slot) const;
+  // A network's ops and edges with slots relative to its instance's first slot.
+  struct CompiledNetwork {
+    int inputs = 0;  // input slots; neurons follow, then outputs
+    int size = 0;    // all slots
+    int oscillators = 0;
+    std::vector<Op> ops;
+    std::vector<Edge> edges;
+  };
+  static CompiledNetwork CompileNetwork(const NeuralNetwork& network, bool brain);
+  // Appends the ops and edges of `network` for an instance whose first slot is `base`.
+  void Instantiate(const CompiledNetwork& network, int base);
   void GatherLinks();
 
   std::vector<Instance> parts_;

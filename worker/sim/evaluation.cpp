@@ -53,9 +53,12 @@ EvaluationResult Evaluate(const Genome& genome, const EvaluationOptions& options
     return result;
   }
   const double distance = (result.final_centre - result.start_centre).norm();
-  result.fitness = options.fitness == FitnessMeasure::kSpeed
-                       ? distance / (result.steps / static_cast<double>(options.physics.steps_per_second))
-                       : distance;
+  const double seconds = result.steps / static_cast<double>(options.physics.steps_per_second);
+  if (options.fitness == FitnessMeasure::kDistance) {
+    result.fitness = distance;
+  } else {
+    result.fitness = seconds > 0.0 ? distance / seconds : 0.0;
+  }
   return result;
 }
 

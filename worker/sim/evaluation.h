@@ -34,8 +34,9 @@ class StepObserver {
   virtual void OnStep(const Simulation& simulation) = 0;
 };
 
-// Evaluates `genome` (already validated by ValidateGenome) under `options`; `seed` identifies
-// the evaluation (it seeds the solver's constraint ordering).
+// Evaluates `genome` (already validated by ValidateGenome) under `options` (already validated
+// by ValidateEvaluationOptions); `seed` identifies the evaluation (it seeds the solver's
+// constraint ordering).
 EvaluationResult Evaluate(const Genome& genome, const EvaluationOptions& options,
                           std::uint64_t seed, StepObserver* observer = nullptr);
 

@@ -13,8 +13,9 @@
 namespace ero {
 
 // ODE reports internal errors and failed assertions (for instance a NaN in a body's state)
-// through handlers that abort the process by default. ERO's handlers throw OdeError instead, so
-// a broken simulation ends that run, not the worker; ODE's informational messages are dropped.
+// through handlers that abort the process by default (and ODE aborts or exits anyway if a
+// handler returns). ERO's handlers throw OdeError instead, so a broken simulation ends that run,
+// not the worker; ODE's informational messages are dropped.
 class OdeError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;

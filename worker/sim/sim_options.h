@@ -8,6 +8,7 @@
 #include <string_view>
 
 #include "phenotype/validity.h"
+#include "status/status.h"
 
 namespace ero {
 
@@ -24,7 +25,7 @@ struct PhysicsOptions {
   double torque_per_mass = 32.0; // effector torque at value 1 per kg of the lighter part, N m/kg
   double joint_limit = 1.4;     // stop on every rotational axis of every joint, +- radians
   double friction = 0.5;        // Coulomb friction coefficient of every contact
-  int effector_window = 10;     // 2.2.2: effector values averaged over this many steps
+  int effector_window = 10;     // 2.2.2: effector values averaged over this many steps (1..32)
 };
 
 struct WatchdogOptions {
@@ -33,9 +34,11 @@ struct WatchdogOptions {
   double max_angular_speed = 50.0;  // of any part, rad/s
   // Oscillation detector: a part whose velocity reverses more than `max_reversals` times within
   // `oscillation_window` steps, at speeds above `oscillation_min_speed`, oscillates too fast.
-  int oscillation_window = 60;
+  // Both linear and angular velocity are watched.
+  int oscillation_window = 60;  // steps, 1..64
   int max_reversals = 20;
-  double oscillation_min_speed = 0.05;  // m/s
+  double oscillation_min_speed = 0.05;    // m/s
+  double oscillation_min_spin = 0.5;      // rad/s
 };
 
 // The world a creature is evaluated in (2.2.4 water; 3.4 sea floor and low viscosity).
@@ -62,5 +65,9 @@ struct EvaluationOptions {
   WatchdogOptions watchdog;
   ValidityOptions validity;
 };
+
+// OK, or InvalidArgument naming the first field out of its range (e.g. a test shorter than one
+// step, a non-positive density, an effector window beyond 32).
+Status ValidateEvaluationOptions(const EvaluationOptions& options);
 
 }  // namespace ero

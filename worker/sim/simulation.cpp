@@ -116,7 +116,20 @@ Simulation::Simulation(const Genome& genome, const Phenotype& phenotype,
 }
 
 Simulation::~Simulation() {
-  // Bodies and joints go with the world, geoms with the space (members' deleters).
+  // Geoms go with the space, bodies and joints with the world, then the world's threading.
+  // After an ODE error the space may still be marked busy and ODE may object to its
+  // destruction; a destructor must not throw, so an objection is dropped (at worst leaking
+  // that piece, whose owner is already empty).
+  auto destroy = [](auto& owner) {
+    try {
+      owner.reset();
+    } catch (const OdeError&) {
+    }
+  };
+  destroy(contacts_);
+  destroy(space_);
+  destroy(world_);
+  destroy(threading_);
 }
 
 void Simulation::CreateBodies(const Phenotype& phenotype) {
@@ -238,6 +251,9 @@ void Simulation::CreateJoint(const PhenotypePart& spec, Part& part) {
       dJointSetAMotorParam(part.motor, dParamHiStop2, middle);
       dJointSetAMotorParam(part.motor, dParamLoStop3, -limit);
       dJointSetAMotorParam(part.motor, dParamHiStop3, limit);
+      const Eigen::Matrix3d parent_rotation = GetRotation(parent);
+      part.euler_axes = parent_rotation.transpose() * spec.joint_axes;
+      part.initial_relative = parent_rotation.transpose() * GetRotation(part.body);
       break;
     }
   }
@@ -251,19 +267,30 @@ void Simulation::ReadSensors() {
     switch (part.joint) {
       case JointType::kFixed:
         break;
+      // ODE measures the parent's rotation relative to the child; ERO reports the child's
+      // relative to the parent, right-handed about the axis (docs/physics.md).
       case JointType::kHinge:
       case JointType::kTwist:
-        angles[0] = dJointGetHingeAngle(part.main_joint);
+        angles[0] = -dJointGetHingeAngle(part.main_joint);
         break;
       case JointType::kHingeTwist:
       case JointType::kTwistHinge:
       case JointType::kUniversal:
-        angles[0] = dJointGetUniversalAngle1(part.main_joint);
-        angles[1] = dJointGetUniversalAngle2(part.main_joint);
+        angles[0] = -dJointGetUniversalAngle1(part.main_joint);
+        angles[1] = -dJointGetUniversalAngle2(part.main_joint);
         break;
-      case JointType::kSpherical:
-        for (int d = 0; d < 3; ++d) angles[d] = dJointGetAMotorAngle(part.motor, d);
+      case JointType::kSpherical: {
+        // ODE's Euler angles are those of the previous step (it computes them while solving),
+        // so decompose the current rotation since the start, D = Rn(a) Ru(b) Rv(c), directly.
+        const Eigen::Matrix3d relative =
+            GetRotation(parts_[part.parent].body).transpose() * GetRotation(part.body);
+        const Eigen::Matrix3d d = part.euler_axes.transpose() * relative *
+                                  part.initial_relative.transpose() * part.euler_axes;
+        angles[0] = std::atan2(-d(1, 2), d(2, 2));
+        angles[1] = std::asin(std::clamp(d(0, 2), -1.0, 1.0));
+        angles[2] = std::atan2(-d(0, 1), d(0, 0));
         break;
+      }
     }
   }
 }
@@ -272,25 +299,27 @@ void Simulation::ApplyTorques() {
   for (int i = 0; i < part_count(); ++i) {
     Part& part = parts_[i];
     if (part.parent < 0 || part.dof == 0) continue;
-    // 2.2.2: clip, scale by the lighter part's mass, average the last ten values.
-    double torque[kMaxDegreesOfFreedom] = {0.0, 0.0, 0.0};
+    // 2.2.2: clip, average the last ten values, scale by the lighter part's mass.
+    std::array<double, kMaxDegreesOfFreedom>& torque = part.torque;
     for (int d = 0; d < part.dof; ++d) {
       torque[d] = part.torque_scale * part.filters[d].Push(controller_.effector(i, d));
     }
+    // ODE's joint torques turn the parent positively and the child negatively: negated, a
+    // positive effector turns the child towards positive angles.
     switch (part.joint) {
       case JointType::kFixed:
         break;
       case JointType::kHinge:
       case JointType::kTwist:
-        dJointAddHingeTorque(part.main_joint, torque[0]);
+        dJointAddHingeTorque(part.main_joint, -torque[0]);
         break;
       case JointType::kHingeTwist:
       case JointType::kTwistHinge:
       case JointType::kUniversal:
-        dJointAddUniversalTorques(part.main_joint, torque[0], torque[1]);
+        dJointAddUniversalTorques(part.main_joint, -torque[0], -torque[1]);
         break;
       case JointType::kSpherical:
-        dJointAddAMotorTorques(part.motor, torque[0], torque[1], torque[2]);
+        dJointAddAMotorTorques(part.motor, -torque[0], -torque[1], -torque[2]);
         break;
     }
   }

@@ -69,6 +69,8 @@ class Simulation {
   // Largest distance between the two anchor points of any joint after the last step.
   double max_joint_gap() const;
   double mass(int part) const { return parts_[part].mass; }
+  // Torque applied on DOF `dof` of the joint to `part`'s parent in the last step, N m.
+  double joint_torque(int part, int dof) const { return parts_[part].torque[dof]; }
   const Controller& controller() const { return controller_; }
 
  private:
@@ -85,8 +87,13 @@ class Simulation {
     int dof = 0;
     double torque_scale = 0.0;  // torque_per_mass * mass of the lighter part
     std::array<EffectorFilter, kMaxDegreesOfFreedom> filters;
+    std::array<double, kMaxDegreesOfFreedom> torque{};  // applied in the last step
     Eigen::Vector3d anchor_on_parent = Eigen::Vector3d::Zero();  // parent-body coordinates
     Eigen::Vector3d anchor_on_child = Eigen::Vector3d::Zero();   // child-body coordinates
+    // Spherical joints: the anchor axes (n, u, v) in parent-body coordinates and the initial
+    // child-to-parent rotation, from which the sensors compute the current Euler angles.
+    Eigen::Matrix3d euler_axes = Eigen::Matrix3d::Identity();
+    Eigen::Matrix3d initial_relative = Eigen::Matrix3d::Identity();
   };
 
   void CreateBodies(const Phenotype& phenotype);

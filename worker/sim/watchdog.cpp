@@ -35,13 +35,30 @@ Watchdog::Watchdog(const WatchdogOptions& options, int parts)
                        ? ~std::uint64_t{0}
                        : (std::uint64_t{1} << std::max(1, options.oscillation_window)) - 1),
       previous_velocity_(parts, Eigen::Vector3d::Zero()),
-      reversals_(parts, 0) {}
+      previous_spin_(parts, Eigen::Vector3d::Zero()),
+      reversals_(parts, 0),
+      spin_reversals_(parts, 0) {}
+
+namespace {
+
+// Shifts one step into a part's reversal register: a reversal is a velocity pointing against the
+// previous step's, both above `min2` (squared). Returns the reversals in the window.
+int Reversals(const Eigen::Vector3d& now, Eigen::Vector3d& before, double min2,
+              std::uint64_t mask, std::uint64_t& bits) {
+  const bool reversed = now.squaredNorm() > min2 && before.squaredNorm() > min2 && now.dot(before) < 0.0;
+  bits = ((bits << 1) | (reversed ? 1u : 0u)) & mask;
+  before = now;
+  return std::popcount(bits);
+}
+
+}  // namespace
 
 std::optional<Stop> Watchdog::Check(std::span<const PartKinematics> parts,
                                     std::span<const JointGap> joints) {
   const double max_v2 = options_.max_linear_speed * options_.max_linear_speed;
   const double max_w2 = options_.max_angular_speed * options_.max_angular_speed;
   const double min_v2 = options_.oscillation_min_speed * options_.oscillation_min_speed;
+  const double min_w2 = options_.oscillation_min_spin * options_.oscillation_min_spin;
   for (std::size_t i = 0; i < parts.size(); ++i) {
     const PartKinematics& p = parts[i];
     if (!p.position.allFinite() || !p.velocity.allFinite() || !p.angular_velocity.allFinite()) {
@@ -59,17 +76,16 @@ std::optional<Stop> Watchdog::Check(std::span<const PartKinematics> parts,
                   fmt::format("part {} spins at {:.3g} rad/s, above {:.3g}", i, std::sqrt(w2),
                                   options_.max_angular_speed)};
     }
-    // Oscillation: count the steps of the window in which the velocity reversed.
-    const Eigen::Vector3d& before = previous_velocity_[i];
-    const bool reversed =
-        v2 > min_v2 && before.squaredNorm() > min_v2 && p.velocity.dot(before) < 0.0;
-    reversals_[i] = ((reversals_[i] << 1) | (reversed ? 1u : 0u)) & window_mask_;
-    previous_velocity_[i] = p.velocity;
-    const int count = std::popcount(reversals_[i]);
-    if (count > options_.max_reversals) {
+    // Oscillation: count the steps of the window in which the velocity or spin reversed.
+    const int moves = Reversals(p.velocity, previous_velocity_[i], min_v2, window_mask_,
+                                reversals_[i]);
+    const int turns = Reversals(p.angular_velocity, previous_spin_[i], min_w2, window_mask_,
+                                spin_reversals_[i]);
+    if (moves > options_.max_reversals || turns > options_.max_reversals) {
       return Stop{StopReason::kOscillation,
-                  fmt::format("part {} reversed direction {} times in {} steps", i, count,
-                                  options_.oscillation_window)};
+                  fmt::format("part {} reversed its {} {} times in {} steps", i,
+                              moves > options_.max_reversals ? "direction" : "spin",
+                              std::max(moves, turns), options_.oscillation_window)};
     }
   }
   for (const JointGap& j : joints) {

@@ -55,8 +55,11 @@ class Watchdog {
  private:
   WatchdogOptions options_;
   std::uint64_t window_mask_;
+  // Per part: the last velocities, and one bit per step of the window for each reversal.
   std::vector<Eigen::Vector3d> previous_velocity_;
-  std::vector<std::uint64_t> reversals_;  // per part: one bit per step of the window
+  std::vector<Eigen::Vector3d> previous_spin_;
+  std::vector<std::uint64_t> reversals_;
+  std::vector<std::uint64_t> spin_reversals_;
 };
 
 }  // namespace ero
