@@ -4,7 +4,7 @@ add_library(ero_commands
   commands/trajectory_writer.cpp)
 target_include_directories(ero_commands PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ero_commands
-  PUBLIC ero_sim ero_genome ero_status
+  PUBLIC ero_sim ero_genome ero_io ero_status
   PRIVATE ero_warnings fmt::fmt)
 
 add_executable(ero main.cpp)

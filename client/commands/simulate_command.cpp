@@ -4,26 +4,15 @@
 
 #include <ostream>
 
-#include <google/protobuf/util/json_util.h>
-
 #include "commands/trajectory_writer.h"
 #include "genome/genome_io.h"
+#include "io/proto_json.h"
 #include "sim/evaluation.h"
 #include "sim/evaluation_proto.h"
 
 namespace ero {
 
 namespace {
-
-// One line of JSON: the ero.v1.EvaluationResult message.
-std::string ResultJson(const EvaluationResult& result) {
-  google::protobuf::util::JsonPrintOptions print;
-  print.preserve_proto_field_names = true;
-  print.always_print_primitive_fields = true;
-  std::string text;
-  (void)google::protobuf::util::MessageToJsonString(ToProto(result), &text, print);
-  return text;
-}
 
 void PrintReport(const std::string& path, const EvaluationOptions& options,
                  const EvaluationResult& result, std::ostream& out) {
@@ -102,7 +91,7 @@ int RunSimulate(const SimulateArgs& args, std::ostream& out, std::ostream& err) 
   for (std::size_t i = 0; i < genomes.size(); ++i) {
     const EvaluationResult result = Evaluate(genomes[i], options, args.seed, trajectory.get());
     if (args.json) {
-      out << ResultJson(result) << "\n";
+      out << ToJson(ToProto(result), false, true) << "\n";
     } else if (table) {
       out << fmt::format("{:<40} {:>6} {:>12.6g} {:>5}/{:<5}  {}\n", args.genome_paths[i],
                          result.parts, result.fitness, result.steps, result.max_steps,

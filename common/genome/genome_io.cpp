@@ -1,36 +1,18 @@
 #include "genome/genome_io.h"
 
-#include <fmt/format.h>
-
-#include <google/protobuf/util/json_util.h>
-
 #include "genome/genome_proto.h"
 #include "io/file.h"
+#include "io/proto_json.h"
 
 namespace ero {
 
 StatusOr<Genome> ParseGenomeJson(std::string_view json, const GenomeLimits& limits) {
   v1::Genome proto;
-  google::protobuf::util::JsonParseOptions options;
-  options.ignore_unknown_fields = false;
-  const auto status = google::protobuf::util::JsonStringToMessage(
-      google::protobuf::StringPiece(json.data(), json.size()), &proto, options);
-  if (!status.ok()) {
-    return InvalidArgumentError(
-        fmt::format("genome JSON: {}", std::string(status.message())));
-  }
+  if (Status s = ParseJson(json, &proto); !s.ok()) return s.WithPrefix("genome JSON");
   return FromProto(proto, limits);
 }
 
-std::string GenomeToJson(const Genome& genome) {
-  google::protobuf::util::JsonPrintOptions options;
-  options.add_whitespace = true;
-  options.preserve_proto_field_names = true;
-  std::string out;
-  // Printing a well-formed message cannot fail.
-  (void)google::protobuf::util::MessageToJsonString(ToProto(genome), &out, options);
-  return out;
-}
+std::string GenomeToJson(const Genome& genome) { return ToJson(ToProto(genome), true); }
 
 StatusOr<Genome> LoadGenomeFile(const std::filesystem::path& path,
                                       const GenomeLimits& limits) {

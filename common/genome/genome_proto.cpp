@@ -13,16 +13,6 @@ Status Invalid(std::string_view path, std::string_view message) {
   return InvalidArgumentError(fmt::format("{}: {}", path, message));
 }
 
-v1::Vec3 ToProtoVec(const Eigen::Vector3d& v) {
-  v1::Vec3 out;
-  out.set_x(v.x());
-  out.set_y(v.y());
-  out.set_z(v.z());
-  return out;
-}
-
-Eigen::Vector3d FromProtoVec(const v1::Vec3& v) { return {v.x(), v.y(), v.z()}; }
-
 // Proto enums are numbered like the domain enums plus one (0 is UNSPECIFIED).
 template <typename Domain, typename Proto>
 Proto ToProtoEnum(Domain value) {
@@ -96,13 +86,23 @@ StatusOr<NeuralNetwork> FromProtoNetwork(const v1::NeuralNetwork& p, std::string
 
 }  // namespace
 
+v1::Vec3 ToProto(const Eigen::Vector3d& v) {
+  v1::Vec3 out;
+  out.set_x(v.x());
+  out.set_y(v.y());
+  out.set_z(v.z());
+  return out;
+}
+
+Eigen::Vector3d FromProto(const v1::Vec3& v) { return {v.x(), v.y(), v.z()}; }
+
 v1::Genome ToProto(const Genome& genome) {
   v1::Genome out;
   out.set_root(genome.root);
   for (const MorphNode& node : genome.nodes) {
     v1::MorphNode* p = out.add_nodes();
     p->set_marking(node.marking);
-    *p->mutable_size() = ToProtoVec(node.size);
+    *p->mutable_size() = ToProto(node.size);
     p->set_joint(ToProtoEnum<JointType, v1::MorphNode::JointType>(node.joint));
     p->set_recursive_limit(static_cast<std::uint32_t>(node.recursive_limit));
     *p->mutable_network() = ToProtoNetwork(node.network);
@@ -116,7 +116,7 @@ v1::Genome ToProto(const Genome& genome) {
     p->mutable_parent_anchor()->set_beta(c.parent_anchor.beta);
     p->mutable_child_anchor()->set_alpha(c.child_anchor.alpha);
     p->mutable_child_anchor()->set_beta(c.child_anchor.beta);
-    *p->mutable_rotation() = ToProtoVec(c.rotation);
+    *p->mutable_rotation() = ToProto(c.rotation);
     p->set_scale(c.scale);
     p->set_terminal(c.terminal);
     p->set_reflect_x(c.reflect[0]);
@@ -137,7 +137,7 @@ StatusOr<Genome> FromProto(const v1::Genome& proto, const GenomeLimits& limits) 
     MorphNode node;
     node.marking = p.marking();
     if (!p.has_size()) return Invalid(fmt::format("{}.size", path), "not set");
-    node.size = FromProtoVec(p.size());
+    node.size = FromProto(p.size());
     StatusOr<JointType> joint =
         FromProtoEnum<JointType>(p.joint(), kJointTypeCount, fmt::format("{}.joint", path));
     if (!joint.ok()) return joint.status();
@@ -160,7 +160,7 @@ StatusOr<Genome> FromProto(const v1::Genome& proto, const GenomeLimits& limits) 
     c.target = p.target();
     c.parent_anchor = {p.parent_anchor().alpha(), p.parent_anchor().beta()};
     c.child_anchor = {p.child_anchor().alpha(), p.child_anchor().beta()};
-    c.rotation = FromProtoVec(p.rotation());
+    c.rotation = FromProto(p.rotation());
     c.scale = p.has_scale() ? p.scale() : 1.0;
     c.terminal = p.terminal();
     c.reflect = {p.reflect_x(), p.reflect_y(), p.reflect_z()};

@@ -8,6 +8,10 @@
 
 namespace ero {
 
+// A vector in and out of its proto form.
+v1::Vec3 ToProto(const Eigen::Vector3d& v);
+Eigen::Vector3d FromProto(const v1::Vec3& v);
+
 // The proto form of `genome`. Never fails.
 v1::Genome ToProto(const Genome& genome);
 

@@ -1,0 +1,22 @@
+// JSON for protobuf messages, the way every ERO file and command prints and reads it: proto
+// field names, unknown fields rejected.
+#pragma once
+
+#include <string>
+#include <string_view>
+
+#include <google/protobuf/message.h>
+
+#include "status/status.h"
+
+namespace ero {
+
+// `message` as JSON: indented when `pretty`, else on one line; `all_fields` prints fields
+// that hold their default value too.
+std::string ToJson(const google::protobuf::Message& message, bool pretty, bool all_fields = false);
+
+// Parses JSON into `message`; InvalidArgument with the parser's description (which names the
+// field) for malformed text, an unknown field or a wrong type.
+Status ParseJson(std::string_view json, google::protobuf::Message* message);
+
+}  // namespace ero
