@@ -37,6 +37,7 @@ target_compile_options(ero_warnings INTERFACE
 add_subdirectory(proto)
 add_subdirectory(common)
 add_subdirectory(worker)
+add_subdirectory(server)
 add_subdirectory(client)
 
 if(ERO_BUILD_BENCH)

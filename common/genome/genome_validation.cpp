@@ -1,26 +1,26 @@
 #include "genome/genome_validation.h"
 
+#include <algorithm>
 #include <cmath>
 #include <map>
-#include <set>
 #include <string>
 #include <tuple>
+#include <vector>
 
 #include <fmt/format.h>
 
 namespace ero {
 namespace {
 
+// Paths are only formatted when a rule is broken: validation runs on every new genotype.
 Status Invalid(std::string_view path, std::string_view message) {
   return InvalidArgumentError(fmt::format("{}: {}", path, message));
 }
 
-// OK when lo <= value <= hi and value is finite.
-Status CheckRange(std::string_view path, double value, double lo, double hi) {
-  if (!std::isfinite(value) || value < lo || value > hi) {
-    return Invalid(path, fmt::format("must be in [{:g}, {:g}], got {:g}", lo, hi, value));
-  }
-  return Status::Ok();
+bool InRange(double value, double lo, double hi) { return value >= lo && value <= hi; }
+
+std::string RangeError(double lo, double hi, double value) {
+  return fmt::format("must be in [{:g}, {:g}], got {:g}", lo, hi, value);
 }
 
 std::string EndpointText(const Endpoint& e) {
@@ -28,37 +28,69 @@ std::string EndpointText(const Endpoint& e) {
   return fmt::format("{}[{}]", EndpointKindName(e.kind), e.index);
 }
 
-// Checks one end of a connection: a port valid for this network, or an existing neuron.
-Status CheckEndpoint(const NeuralNetwork& network, const Endpoint& e, bool is_source,
-                           bool brain, std::string_view path) {
-  if (e.kind == EndpointKind::kNeuron) {
-    if (network.FindNeuron(e.index) < 0) {
-      return Invalid(path, fmt::format("refers to neuron {}, which this network lacks", e.index));
+// Neuron index by marking, sorted for lookup.
+class NeuronIndex {
+ public:
+  explicit NeuronIndex(const NeuralNetwork& network) {
+    for (std::size_t i = 0; i < network.neurons.size(); ++i) {
+      entries_.emplace_back(network.neurons[i].marking, static_cast<int>(i));
     }
-    return Status::Ok();
+    std::sort(entries_.begin(), entries_.end());
+  }
+  // The first marking used twice, if any.
+  const std::pair<std::uint32_t, int>* Duplicate() const {
+    for (std::size_t i = 1; i < entries_.size(); ++i) {
+      if (entries_[i].first == entries_[i - 1].first) {
+        return entries_[i].second > entries_[i - 1].second ? &entries_[i] : &entries_[i - 1];
+      }
+    }
+    return nullptr;
+  }
+  // Index of the neuron with `marking`, or -1.
+  int Find(std::uint32_t marking) const {
+    const auto it = std::lower_bound(entries_.begin(), entries_.end(),
+                                     std::pair<std::uint32_t, int>{marking, -1});
+    return it != entries_.end() && it->first == marking ? it->second : -1;
+  }
+
+ private:
+  std::vector<std::pair<std::uint32_t, int>> entries_;
+};
+
+// The problem with one end of a connection, or an empty string: a port valid for this
+// network, or an existing neuron.
+std::string EndpointProblem(const NeuronIndex& neurons, const Endpoint& e, bool is_source,
+                            bool brain, bool* index_field) {
+  *index_field = false;
+  if (e.kind == EndpointKind::kNeuron) {
+    if (neurons.Find(e.index) < 0) {
+      return fmt::format("refers to neuron {}, which this network lacks", e.index);
+    }
+    return {};
   }
   const bool allowed = is_source ? IsInputPort(e.kind, brain) : IsOutputPort(e.kind, brain);
   if (!allowed) {
-    return Invalid(path, fmt::format("{} cannot be a connection {} in {}", EndpointKindName(e.kind), is_source ? "source" : "target", brain ? "the brain" : "a local network"));
+    return fmt::format("{} cannot be a connection {} in {}", EndpointKindName(e.kind),
+                       is_source ? "source" : "target", brain ? "the brain" : "a local network");
   }
   const int count = PortCount(e.kind);
   if (e.index >= static_cast<std::uint32_t>(count)) {
-    return Invalid(fmt::format("{}.index", path),
-                   fmt::format("must be below {} for {}, got {}", count,
-                                   EndpointKindName(e.kind), e.index));
+    *index_field = true;
+    return fmt::format("must be below {} for {}, got {}", count, EndpointKindName(e.kind), e.index);
   }
-  return Status::Ok();
+  return {};
 }
 
 // Feed-forward check (2.2.2): Kahn's algorithm over the neuron-to-neuron connections.
-Status CheckAcyclic(const NeuralNetwork& network, std::string_view path) {
+Status CheckAcyclic(const NeuralNetwork& network, const NeuronIndex& index,
+                    std::string_view path) {
   const std::size_t n = network.neurons.size();
   std::vector<int> indegree(n, 0);
   std::vector<std::vector<int>> out(n);
   for (const auto& c : network.connections) {
     if (c.source.kind != EndpointKind::kNeuron || c.target.kind != EndpointKind::kNeuron) continue;
-    const int s = network.FindNeuron(c.source.index);
-    const int t = network.FindNeuron(c.target.index);
+    const int s = index.Find(c.source.index);
+    const int t = index.Find(c.target.index);
     out[s].push_back(t);
     ++indegree[t];
   }
@@ -75,11 +107,12 @@ Status CheckAcyclic(const NeuralNetwork& network, std::string_view path) {
       if (--indegree[t] == 0) ready.push_back(t);
     }
   }
-  if (visited != n) {
-    for (std::size_t i = 0; i < n; ++i) {
-      if (indegree[i] > 0) {
-        return Invalid(path, fmt::format("neuron {} is on a cycle; only feed-forward networks are allowed", network.neurons[i].marking));
-      }
+  if (visited == n) return Status::Ok();
+  for (std::size_t i = 0; i < n; ++i) {
+    if (indegree[i] > 0) {
+      return Invalid(path, fmt::format("neuron {} is on a cycle; only feed-forward networks are "
+                                       "allowed",
+                                       network.neurons[i].marking));
     }
   }
   return Status::Ok();
@@ -88,84 +121,88 @@ Status CheckAcyclic(const NeuralNetwork& network, std::string_view path) {
 }  // namespace
 
 Status ValidateNetwork(const NeuralNetwork& network, bool brain, const GenomeLimits& limits,
-                             std::string_view path) {
+                       std::string_view path) {
   if (network.neurons.size() > static_cast<std::size_t>(limits.max_neurons)) {
-    return Invalid(fmt::format("{}.neurons", path),
-                   fmt::format("at most {} neurons, got {}", limits.max_neurons,
-                                   network.neurons.size()));
+    return Invalid(fmt::format("{}.neurons", path), fmt::format("at most {} neurons, got {}",
+                                                                limits.max_neurons,
+                                                                network.neurons.size()));
   }
   if (network.connections.size() > static_cast<std::size_t>(limits.max_neural_connections)) {
     return Invalid(fmt::format("{}.connections", path),
                    fmt::format("at most {} connections, got {}", limits.max_neural_connections,
-                                   network.connections.size()));
+                               network.connections.size()));
   }
 
   // Neurons: unique markings, biases in range.
-  std::set<std::uint32_t> markings;
+  const NeuronIndex index(network);
+  if (const auto* dup = index.Duplicate()) {
+    return Invalid(fmt::format("{}.neurons[{}].marking", path, dup->second),
+                   fmt::format("marking {} is used twice in this network", dup->first));
+  }
   for (std::size_t i = 0; i < network.neurons.size(); ++i) {
-    const Neuron& neuron = network.neurons[i];
-    const std::string neuron_path = fmt::format("{}.neurons[{}]", path, i);
-    if (!markings.insert(neuron.marking).second) {
-      return Invalid(fmt::format("{}.marking", neuron_path),
-                     fmt::format("marking {} is used twice in this network", neuron.marking));
-    }
-    if (Status s = CheckRange(fmt::format("{}.bias", neuron_path), neuron.bias,
-                                    -limits.max_bias, limits.max_bias);
-        !s.ok()) {
-      return s;
+    const double bias = network.neurons[i].bias;
+    if (!InRange(bias, -limits.max_bias, limits.max_bias)) {
+      return Invalid(fmt::format("{}.neurons[{}].bias", path, i),
+                     RangeError(-limits.max_bias, limits.max_bias, bias));
     }
   }
 
   // Connections: valid ends, one input per function, weights in range, no duplicates.
-  std::set<std::tuple<Endpoint, Endpoint, std::uint32_t>> seen;
-  std::map<std::uint32_t, int> enabled_in;
-  std::map<std::uint32_t, int> enabled_out;
+  using Key = std::tuple<Endpoint, Endpoint, std::uint32_t>;
+  std::vector<std::pair<Key, std::size_t>> keys;
+  keys.reserve(network.connections.size());
+  std::vector<int> enabled_in(network.neurons.size(), 0);
+  std::vector<int> enabled_out(network.neurons.size(), 0);
   for (std::size_t i = 0; i < network.connections.size(); ++i) {
     const NeuralConnection& c = network.connections[i];
-    const std::string conn_path = fmt::format("{}.connections[{}]", path, i);
-    if (Status s =
-            CheckEndpoint(network, c.source, true, brain, fmt::format("{}.source", conn_path));
-        !s.ok()) {
-      return s;
-    }
-    if (Status s =
-            CheckEndpoint(network, c.target, false, brain, fmt::format("{}.target", conn_path));
-        !s.ok()) {
-      return s;
-    }
+    auto at = [&](std::string_view field) {
+      return fmt::format("{}.connections[{}]{}", path, i, field);
+    };
+    bool index_field = false;
+    std::string problem = EndpointProblem(index, c.source, true, brain, &index_field);
+    if (!problem.empty()) return Invalid(at(index_field ? ".source.index" : ".source"), problem);
+    problem = EndpointProblem(index, c.target, false, brain, &index_field);
+    if (!problem.empty()) return Invalid(at(index_field ? ".target.index" : ".target"), problem);
     if (c.input != 0) {
-      return Invalid(fmt::format("{}.input", conn_path),
-                     fmt::format("must be 0 (every transfer function has one input), got {}",
-                                     c.input));
+      return Invalid(at(".input"), fmt::format("must be 0 (every transfer function has one "
+                                               "input), got {}",
+                                               c.input));
     }
     if (c.source == c.target) {
-      return Invalid(conn_path, fmt::format("connects {} to itself", EndpointText(c.source)));
+      return Invalid(at(""), fmt::format("connects {} to itself", EndpointText(c.source)));
     }
-    if (Status s = CheckRange(fmt::format("{}.weight", conn_path), c.weight,
-                                    -limits.max_weight, limits.max_weight);
-        !s.ok()) {
-      return s;
+    if (!InRange(c.weight, -limits.max_weight, limits.max_weight)) {
+      return Invalid(at(".weight"), RangeError(-limits.max_weight, limits.max_weight, c.weight));
     }
-    if (!seen.emplace(c.source, c.target, c.input).second) {
-      return Invalid(conn_path, fmt::format("a second connection from {} to {}", EndpointText(c.source), EndpointText(c.target)));
-    }
+    keys.emplace_back(Key{c.source, c.target, c.input}, i);
     if (c.enabled) {
-      if (c.source.kind == EndpointKind::kNeuron) ++enabled_out[c.source.index];
-      if (c.target.kind == EndpointKind::kNeuron) ++enabled_in[c.target.index];
+      if (c.source.kind == EndpointKind::kNeuron) ++enabled_out[index.Find(c.source.index)];
+      if (c.target.kind == EndpointKind::kNeuron) ++enabled_in[index.Find(c.target.index)];
+    }
+  }
+  std::sort(keys.begin(), keys.end());
+  for (std::size_t k = 1; k < keys.size(); ++k) {
+    if (keys[k].first == keys[k - 1].first) {
+      const std::size_t i = std::max(keys[k].second, keys[k - 1].second);
+      const NeuralConnection& c = network.connections[i];
+      return Invalid(fmt::format("{}.connections[{}]", path, i),
+                     fmt::format("a second connection from {} to {}", EndpointText(c.source),
+                                 EndpointText(c.target)));
     }
   }
 
-  if (Status s = CheckAcyclic(network, path); !s.ok()) return s;
+  ERO_RETURN_IF_ERROR(CheckAcyclic(network, index, path));
 
   // Every neuron keeps the signal flowing: one enabled connection in and one out (2.2.2).
   for (std::size_t i = 0; i < network.neurons.size(); ++i) {
     const std::uint32_t m = network.neurons[i].marking;
-    const std::string neuron_path = fmt::format("{}.neurons[{}]", path, i);
-    if (enabled_in[m] == 0) {
-      return Invalid(neuron_path, fmt::format("neuron {} has no enabled incoming connection", m));
+    if (enabled_in[i] == 0) {
+      return Invalid(fmt::format("{}.neurons[{}]", path, i),
+                     fmt::format("neuron {} has no enabled incoming connection", m));
     }
-    if (enabled_out[m] == 0) {
-      return Invalid(neuron_path, fmt::format("neuron {} has no enabled outgoing connection", m));
+    if (enabled_out[i] == 0) {
+      return Invalid(fmt::format("{}.neurons[{}]", path, i),
+                     fmt::format("neuron {} has no enabled outgoing connection", m));
     }
   }
   return Status::Ok();
@@ -175,93 +212,87 @@ Status ValidateGenome(const Genome& genome, const GenomeLimits& limits) {
   if (genome.nodes.empty()) return Invalid("nodes", "a genome needs at least one node");
   if (genome.nodes.size() > static_cast<std::size_t>(limits.max_nodes)) {
     return Invalid("nodes", fmt::format("at most {} nodes, got {}", limits.max_nodes,
-                                            genome.nodes.size()));
+                                        genome.nodes.size()));
   }
   if (genome.connections.size() > static_cast<std::size_t>(limits.max_connections)) {
     return Invalid("connections", fmt::format("at most {} connections, got {}",
-                                                  limits.max_connections,
-                                                  genome.connections.size()));
+                                              limits.max_connections, genome.connections.size()));
   }
 
   // Nodes.
-  std::set<std::uint32_t> node_markings;
+  std::vector<std::uint32_t> node_markings;
+  static constexpr const char* kAxes[] = {"x", "y", "z"};
   for (std::size_t i = 0; i < genome.nodes.size(); ++i) {
     const MorphNode& node = genome.nodes[i];
-    const std::string path = fmt::format("nodes[{}]", i);
-    if (!node_markings.insert(node.marking).second) {
-      return Invalid(fmt::format("{}.marking", path),
+    if (std::find(node_markings.begin(), node_markings.end(), node.marking) !=
+        node_markings.end()) {
+      return Invalid(fmt::format("nodes[{}].marking", i),
                      fmt::format("node marking {} is used twice", node.marking));
     }
-    static constexpr const char* kAxes[] = {"x", "y", "z"};
+    node_markings.push_back(node.marking);
     for (int a = 0; a < 3; ++a) {
       const double side = node.size[a];
-      if (!std::isfinite(side) || side <= 0.0 || side > limits.max_side) {
-        return Invalid(fmt::format("{}.size.{}", path, kAxes[a]),
+      if (!(side > 0.0 && side <= limits.max_side)) {
+        return Invalid(fmt::format("nodes[{}].size.{}", i, kAxes[a]),
                        fmt::format("must be in (0, {:g}], got {:g}", limits.max_side, side));
       }
     }
     const double volume = node.size.prod();
     if (volume < limits.min_volume) {
-      return Invalid(fmt::format("{}.size", path),
+      return Invalid(fmt::format("nodes[{}].size", i),
                      fmt::format("volume must be at least {:g}, got {:g}", limits.min_volume,
-                                     volume));
+                                 volume));
     }
     if (node.recursive_limit < 1 || node.recursive_limit > limits.max_recursive_limit) {
-      return Invalid(fmt::format("{}.recursive_limit", path),
+      return Invalid(fmt::format("nodes[{}].recursive_limit", i),
                      fmt::format("must be in [1, {}], got {}", limits.max_recursive_limit,
-                                     node.recursive_limit));
+                                 node.recursive_limit));
     }
-    if (Status s =
-            ValidateNetwork(node.network, false, limits, fmt::format("{}.network", path));
-        !s.ok()) {
-      return s;
-    }
+  }
+  for (std::size_t i = 0; i < genome.nodes.size(); ++i) {
+    ERO_RETURN_IF_ERROR(
+        ValidateNetwork(genome.nodes[i].network, false, limits, fmt::format("nodes[{}].network", i)));
   }
   if (genome.FindNode(genome.root) < 0) {
     return Invalid("root", fmt::format("no node has marking {}", genome.root));
   }
 
   // Connections.
-  std::set<std::uint32_t> connection_markings;
+  std::vector<std::uint32_t> connection_markings;
   for (std::size_t i = 0; i < genome.connections.size(); ++i) {
     const MorphConnection& c = genome.connections[i];
-    const std::string path = fmt::format("connections[{}]", i);
-    if (!connection_markings.insert(c.marking).second) {
-      return Invalid(fmt::format("{}.marking", path),
-                     fmt::format("connection marking {} is used twice", c.marking));
+    auto at = [&](std::string_view field) { return fmt::format("connections[{}]{}", i, field); };
+    if (std::find(connection_markings.begin(), connection_markings.end(), c.marking) !=
+        connection_markings.end()) {
+      return Invalid(at(".marking"), fmt::format("connection marking {} is used twice", c.marking));
     }
+    connection_markings.push_back(c.marking);
     if (genome.FindNode(c.source) < 0) {
-      return Invalid(fmt::format("{}.source", path), fmt::format("no node has marking {}", c.source));
+      return Invalid(at(".source"), fmt::format("no node has marking {}", c.source));
     }
     if (genome.FindNode(c.target) < 0) {
-      return Invalid(fmt::format("{}.target", path), fmt::format("no node has marking {}", c.target));
+      return Invalid(at(".target"), fmt::format("no node has marking {}", c.target));
     }
     const std::pair<const AnchorAngles*, const char*> anchors[] = {
-        {&c.parent_anchor, "parent_anchor"}, {&c.child_anchor, "child_anchor"}};
+        {&c.parent_anchor, ".parent_anchor"}, {&c.child_anchor, ".child_anchor"}};
     for (const auto& [anchor, name] : anchors) {
-      if (Status s = CheckRange(fmt::format("{}.{}.alpha", path, name), anchor->alpha, 0.0,
-                                      2.0 * std::numbers::pi);
-          !s.ok()) {
-        return s;
+      if (!InRange(anchor->alpha, 0.0, 2.0 * std::numbers::pi)) {
+        return Invalid(at(fmt::format("{}.alpha", name)),
+                       RangeError(0.0, 2.0 * std::numbers::pi, anchor->alpha));
       }
-      if (Status s = CheckRange(fmt::format("{}.{}.beta", path, name), anchor->beta,
-                                      -std::numbers::pi / 2.0, std::numbers::pi / 2.0);
-          !s.ok()) {
-        return s;
+      if (!InRange(anchor->beta, -std::numbers::pi / 2.0, std::numbers::pi / 2.0)) {
+        return Invalid(at(fmt::format("{}.beta", name)),
+                       RangeError(-std::numbers::pi / 2.0, std::numbers::pi / 2.0, anchor->beta));
       }
     }
-    static constexpr const char* kAxes[] = {"x", "y", "z"};
     for (int a = 0; a < 3; ++a) {
-      if (Status s = CheckRange(fmt::format("{}.rotation.{}", path, kAxes[a]), c.rotation[a],
-                                      -limits.max_rotation, limits.max_rotation);
-          !s.ok()) {
-        return s;
+      if (!InRange(c.rotation[a], -limits.max_rotation, limits.max_rotation)) {
+        return Invalid(at(fmt::format(".rotation.{}", kAxes[a])),
+                       RangeError(-limits.max_rotation, limits.max_rotation, c.rotation[a]));
       }
     }
-    if (Status s =
-            CheckRange(fmt::format("{}.scale", path), c.scale, limits.min_scale, limits.max_scale);
-        !s.ok()) {
-      return s;
+    if (!InRange(c.scale, limits.min_scale, limits.max_scale)) {
+      return Invalid(at(".scale"), RangeError(limits.min_scale, limits.max_scale, c.scale));
     }
   }
 

@@ -1,0 +1,103 @@
+// The evolutionary algorithm of a project, one generation at a time (thesis Algorithm 2.4.1):
+// HierarchicalNEAT, and in the same framework the standard genetic algorithm of Sims (2.4.1)
+// and random search (4.2). Pure: no I/O, no clocks, no threads; every random number comes from
+// streams derived from the project seed and the generation, so a seed gives one run.
+//
+// Not thread-safe; one Evolution per project, driven by one thread.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "genome/genome.h"
+#include "neat/markings.h"
+#include "neat/parameters.h"
+#include "neat/speciation.h"
+#include "phenotype/validity.h"
+#include "random/random.h"
+
+namespace ero {
+
+enum class Algorithm {
+  kHierarchicalNeat,  // 2.4: speciation, fitness sharing, marking-based recombination
+  kStandardGa,        // 2.4.1: one population, truncation selection, Sims's crossover/grafting
+  kRandomSearch,      // 4.2: HierarchicalNEAT with selection regardless of fitness
+};
+
+enum class InitialPopulation {
+  kRandom,   // Algorithm A.1.1 creatures, every one numbered from the same markings
+  kMinimal,  // 4.2.3: identical single boxes with no neurons
+};
+
+struct EvolutionConfig {
+  Algorithm algorithm = Algorithm::kHierarchicalNeat;
+  InitialPopulation initial = InitialPopulation::kRandom;
+  int population_size = 300;  // 4.2.3
+  NeatParameters neat;
+  ValidityOptions validity;   // 2.2.5: what every new genotype must pass
+};
+
+// How an individual came to be.
+enum class Origin { kInitial, kElite, kMutation, kRecombination, kCrossover, kGrafting };
+std::string_view OriginName(Origin origin);
+
+struct Individual {
+  std::uint64_t id = 0;          // unique within the project, from 1
+  std::uint64_t parents[2] = {0, 0};  // ids; 0 for none
+  Origin origin = Origin::kInitial;
+  bool valid = true;             // passed the validity test (else the last of its attempts)
+  int species = -1;              // species id
+  Genome genome;
+};
+
+// One species at the end of a generation: what the results folder records.
+struct SpeciesReport {
+  int id = 0;
+  int size = 0;
+  int age = 0;
+  int stagnation = 0;
+  double mean_score = 0.0;
+  double best_score = 0.0;
+  double fitness = 0.0;  // F_j used for allocation (Eqs. 2.6-2.8)
+  int offspring = 0;     // slots in the next generation, its champion included
+};
+
+class Evolution {
+ public:
+  // Creates and speciates generation 0.
+  Evolution(EvolutionConfig config, std::uint64_t seed);
+
+  int generation() const { return generation_; }
+  const std::vector<Individual>& population() const { return population_; }
+  const std::vector<Species>& species() const { return species_; }
+  double threshold() const { return threshold_; }
+  const MarkingCounters& markings() const { return markings_; }
+  const EvolutionConfig& config() const { return config_; }
+
+  // Replaces the current generation by the next one, selecting on `scores` (one per
+  // individual, >= 0: the fitness, or novelty in novelty search; random search ignores them).
+  // Returns the species as they stood, with their allocation.
+  std::vector<SpeciesReport> Advance(std::span<const double> scores);
+
+ private:
+  void SpeciateCurrent();
+  std::vector<SpeciesReport> AdvanceNeat(std::span<const double> scores, Random& rng);
+  std::vector<SpeciesReport> AdvanceGa(std::span<const double> scores, Random& rng);
+  // Makes a new genotype by `make` until it passes the validity test or the attempts run out.
+  template <typename Make>
+  Individual Offspring(Make make);
+
+  EvolutionConfig config_;
+  std::uint64_t seed_;
+  int generation_ = 0;
+  std::uint64_t next_id_ = 1;
+  int next_species_id_ = 1;
+  double threshold_;
+  MarkingCounters markings_;
+  std::vector<Individual> population_;
+  std::vector<Species> species_;
+};
+
+}  // namespace ero
