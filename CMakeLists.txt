@@ -29,7 +29,7 @@ find_package(Threads REQUIRED)
 add_library(ero_warnings INTERFACE)
 target_compile_options(ero_warnings INTERFACE
   -Wall -Wextra -Wshadow -Wconversion -Wno-sign-conversion -Wnon-virtual-dtor
-  -Wold-style-cast -Wcast-align -Woverloaded-virtual -Wpedantic -Wnull-dereference
+  -Wold-style-cast -Wcast-align -Woverloaded-virtual -Wpedantic
   -Wdouble-promotion -Wimplicit-fallthrough
   # GCC 12 reports std::string appends as overlapping copies (GCC bug 105329).
   $<$<AND:$<CXX_COMPILER_ID:GNU>,$<VERSION_LESS:$<CXX_COMPILER_VERSION>,13>>:-Wno-restrict>)

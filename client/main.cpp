@@ -3,21 +3,35 @@
 
 #include <CLI/CLI.hpp>
 
+#include "commands/run_command.h"
 #include "commands/simulate_command.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"ero: evolve the bodies and brains of virtual creatures"};
   app.require_subcommand(1);
 
+  ero::RunArgs run;
+  CLI::App* run_cmd = app.add_subcommand("run", "Run a whole project on this machine");
+  run_cmd->add_option("spec", run.spec_path, "Project spec (text format or JSON)")->required();
+  run_cmd->add_option("--threads", run.threads, "Simulation threads (default: one per core)");
+  run_cmd->add_option("--generations", run.generations, "Override the spec's generations");
+  run_cmd->add_option("--population", run.population, "Override the spec's population size");
+  run_cmd->add_option("--seed", run.seed, "Override the spec's seed");
+  run_cmd->add_option("--algorithm", run.algorithm, "Override the algorithm: neat, ga or random");
+  run_cmd->add_option("--out", run.out, "Results folder (default: results/<name>)");
+  run_cmd->add_flag("--overwrite", run.overwrite, "Replace a run already in the results folder");
+  run_cmd->add_flag("--quiet", run.quiet, "No progress lines");
+
   ero::SimulateArgs simulate;
-  CLI::App* sim = app.add_subcommand("simulate", "Evaluate one saved genome and print its fitness");
-  sim->add_option("genome", simulate.genome_paths, "Genome files (JSON)")->required();
-  sim->add_option("--env", simulate.environment, "Environment: water, sea-floor, low-viscosity")
-      ->capture_default_str();
-  sim->add_option("--seconds", simulate.seconds, "Simulated seconds")->capture_default_str();
-  sim->add_option("--fitness", simulate.fitness, "Fitness measure: distance or speed")
-      ->capture_default_str();
-  sim->add_option("--seed", simulate.seed, "Evaluation seed")->capture_default_str();
+  CLI::App* sim = app.add_subcommand("simulate", "Evaluate saved genomes and print their fitness");
+  sim->add_option("genome", simulate.genome_paths,
+                  "Genome files, or individuals a run recorded (JSON)")->required();
+  sim->add_option("--project", simulate.project,
+                  "A run's results folder or a spec: evaluate with its settings");
+  sim->add_option("--env", simulate.environment, "Environment: water, sea-floor, low-viscosity");
+  sim->add_option("--seconds", simulate.seconds, "Simulated seconds (default 60)");
+  sim->add_option("--fitness", simulate.fitness, "Fitness measure: distance or speed");
+  sim->add_option("--seed", simulate.seed, "Evaluation seed (default: the recorded one, else 0)");
   sim->add_flag("--json", simulate.json, "Print each result as one line of JSON");
   sim->add_option("--trajectory", simulate.trajectory_path,
                   "Write every part's pose at every step to this CSV file (one genome only)");
@@ -27,6 +41,7 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
+  if (run_cmd->parsed()) return ero::RunProject(run, std::cout, std::cerr);
   if (sim->parsed()) return ero::RunSimulate(simulate, std::cout, std::cerr);
   return 1;
 }

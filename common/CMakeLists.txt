@@ -1,6 +1,8 @@
 add_subdirectory(status)
+add_subdirectory(concurrency)
 add_subdirectory(io)
 add_subdirectory(math)
 add_subdirectory(random)
 add_subdirectory(genome)
 add_subdirectory(phenotype)
+add_subdirectory(evaluation)

@@ -1,7 +1,9 @@
 # The one schema for files and the wire: generated C++ for every message in ero/v1.
 add_library(ero_proto
   ero/v1/genome.proto
-  ero/v1/evaluation.proto)
+  ero/v1/evaluation.proto
+  ero/v1/spec.proto
+  ero/v1/results.proto)
 protobuf_generate(TARGET ero_proto LANGUAGE cpp
   IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR}
   PROTOC_OUT_DIR ${CMAKE_CURRENT_BINARY_DIR})

@@ -1,1 +1,2 @@
 add_subdirectory(neat)
+add_subdirectory(project)

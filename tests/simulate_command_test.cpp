@@ -112,7 +112,7 @@ TEST(SimulateCommandTest, BadInputGivesAClearError) {
   a.trajectory_path = "/nonexistent/dir/t.csv";
   cases.push_back({a, "--trajectory"});
   a.genome_paths = {kSnake, kSnake};
-  cases.push_back({a, "--trajectory: needs exactly one genome, got 2"});
+  cases.push_back({a, "--trajectory: needs exactly one genome and one environment, got 2"});
   a.trajectory_path.clear();
   a.genome_paths.clear();
   cases.push_back({a, "no genome file given"});

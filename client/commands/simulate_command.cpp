@@ -1,23 +1,98 @@
 #include "commands/simulate_command.h"
 
-#include <fmt/format.h>
-
+#include <algorithm>
+#include <filesystem>
 #include <ostream>
 
+#include <fmt/format.h>
+
 #include "commands/trajectory_writer.h"
+#include "ero/v1/results.pb.h"
+#include "evaluation/evaluation_result.h"
 #include "genome/genome_io.h"
+#include "genome/genome_proto.h"
+#include "io/file.h"
 #include "io/proto_json.h"
+#include "project/project.h"
+#include "project/project_spec.h"
 #include "sim/evaluation.h"
-#include "sim/evaluation_proto.h"
 
 namespace ero {
-
 namespace {
 
-void PrintReport(const std::string& path, const EvaluationOptions& options,
+// A genome file or an individual a run recorded.
+struct Creature {
+  std::string path;
+  Genome genome;
+  std::optional<v1::IndividualRecord> record;
+};
+
+StatusOr<Creature> LoadCreature(const std::string& path) {
+  StatusOr<std::string> text = ReadTextFile(path);
+  if (!text.ok()) return text.status();
+  Creature creature;
+  creature.path = path;
+  v1::IndividualRecord record;
+  if (ParseJson(*text, &record).ok() && record.has_genome()) {
+    StatusOr<Genome> genome = FromProto(record.genome());
+    if (!genome.ok()) return genome.status().WithPrefix(fmt::format("{}: genome", path));
+    creature.genome = *std::move(genome);
+    creature.record = std::move(record);
+    return creature;
+  }
+  StatusOr<Genome> genome = ParseGenomeJson(*text);
+  if (!genome.ok()) return genome.status().WithPrefix(path);
+  creature.genome = *std::move(genome);
+  return creature;
+}
+
+// The evaluation settings: the project's, or the defaults, with the flags' overrides.
+StatusOr<EvaluationPlan> MakePlan(const SimulateArgs& args) {
+  EvaluationPlan plan;
+  plan.environments = {Environment{}};
+  if (!args.project.empty()) {
+    std::filesystem::path spec_path = args.project;
+    if (std::filesystem::is_directory(spec_path)) spec_path /= "spec.txtpb";
+    StatusOr<v1::ProjectSpec> spec = LoadSpecFile(spec_path);
+    if (!spec.ok()) return spec.status().WithPrefix("--project");
+    StatusOr<ProjectOptions> options = ProjectFromSpec(*spec);
+    if (!options.ok()) return options.status().WithPrefix(fmt::format("--project: {}", spec_path.string()));
+    plan = options->evaluation;
+  }
+  if (args.environment) {
+    const auto environment = Environment::Named(*args.environment);
+    if (!environment) {
+      return InvalidArgumentError(fmt::format(
+          "--env: unknown environment '{}' (choose water, sea-floor or low-viscosity)",
+          *args.environment));
+    }
+    plan.environments = {*environment};
+  }
+  if (args.seconds) plan.base.seconds = *args.seconds;
+  if (args.fitness) {
+    if (*args.fitness == "distance") {
+      plan.base.fitness = FitnessMeasure::kDistance;
+    } else if (*args.fitness == "speed") {
+      plan.base.fitness = FitnessMeasure::kSpeed;
+    } else {
+      return InvalidArgumentError(fmt::format(
+          "--fitness: unknown measure '{}' (choose distance or speed)", *args.fitness));
+    }
+  }
+  for (std::size_t e = 0; e < plan.environments.size(); ++e) {
+    if (Status s = ValidateEvaluationOptions(plan.For(e)); !s.ok()) {
+      // Of the flags only --seconds can be out of range.
+      if (args.seconds) return InvalidArgumentError("--" + s.message());
+      return s.WithPrefix("the project's evaluation");
+    }
+  }
+  return plan;
+}
+
+void PrintReport(const Creature& creature, const EvaluationOptions& options,
                  const EvaluationResult& result, std::ostream& out) {
   const char* unit = options.fitness == FitnessMeasure::kSpeed ? "m/s" : "m";
-  out << fmt::format("genome       {}\n", path)
+  out << fmt::format("genome       {}\n", creature.path)
       << fmt::format("environment  {}, {:g} s\n", options.environment.name, options.seconds)
       << fmt::format("parts        {} (volume {:.4g} m^3)\n", result.parts, result.volume)
       << fmt::format("fitness      {:.6g} {}\n", result.fitness, unit)
@@ -33,49 +108,31 @@ void PrintReport(const std::string& path, const EvaluationOptions& options,
 }  // namespace
 
 int RunSimulate(const SimulateArgs& args, std::ostream& out, std::ostream& err) {
-  EvaluationOptions options;
-  const auto environment = Environment::Named(args.environment);
-  if (!environment) {
-    err << "error: --env: unknown environment '" << args.environment
-        << "' (choose water, sea-floor or low-viscosity)\n";
-    return 1;
-  }
-  options.environment = *environment;
-  options.seconds = args.seconds;
-  if (args.fitness == "distance") {
-    options.fitness = FitnessMeasure::kDistance;
-  } else if (args.fitness == "speed") {
-    options.fitness = FitnessMeasure::kSpeed;
-  } else {
-    err << "error: --fitness: unknown measure '" << args.fitness << "' (choose distance or speed)\n";
-    return 1;
-  }
-
-  if (const Status s = ValidateEvaluationOptions(options); !s.ok()) {
-    // The only option a user sets here that can be out of range is the duration.
-    err << "error: --" << s.message() << "\n";
+  const StatusOr<EvaluationPlan> plan = MakePlan(args);
+  if (!plan.ok()) {
+    err << "error: " << plan.status().message() << "\n";
     return 1;
   }
   if (args.genome_paths.empty()) {
     err << "error: no genome file given\n";
     return 1;
   }
-  if (!args.trajectory_path.empty() && args.genome_paths.size() != 1) {
-    err << "error: --trajectory: needs exactly one genome, got " << args.genome_paths.size()
-        << "\n";
+  if (!args.trajectory_path.empty() &&
+      (args.genome_paths.size() != 1 || plan->environments.size() != 1)) {
+    err << "error: --trajectory: needs exactly one genome and one environment, got "
+        << args.genome_paths.size() << " and " << plan->environments.size() << "\n";
     return 1;
   }
   // Load everything first, so a bad file stops the command before any simulation.
-  std::vector<Genome> genomes;
+  std::vector<Creature> creatures;
   for (const std::string& path : args.genome_paths) {
-    StatusOr<Genome> genome = LoadGenomeFile(path);
-    if (!genome.ok()) {
-      err << "error: " << genome.status().message() << "\n";
+    StatusOr<Creature> creature = LoadCreature(path);
+    if (!creature.ok()) {
+      err << "error: " << creature.status().message() << "\n";
       return 1;
     }
-    genomes.push_back(*std::move(genome));
+    creatures.push_back(*std::move(creature));
   }
-
   std::unique_ptr<TrajectoryWriter> trajectory;
   if (!args.trajectory_path.empty()) {
     trajectory = std::make_unique<TrajectoryWriter>(args.trajectory_path);
@@ -85,19 +142,51 @@ int RunSimulate(const SimulateArgs& args, std::ostream& out, std::ostream& err) 
     }
   }
 
-  const bool table = genomes.size() > 1 && !args.json;
-  if (table) out << fmt::format("{:<40} {:>6} {:>12} {:>11}  {}\n", "genome", "parts",
-                                "fitness", "steps", "stopped");
-  for (std::size_t i = 0; i < genomes.size(); ++i) {
-    const EvaluationResult result = Evaluate(genomes[i], options, args.seed, trajectory.get());
-    if (args.json) {
-      out << ToJson(ToProto(result), false, true) << "\n";
-    } else if (table) {
-      out << fmt::format("{:<40} {:>6} {:>12.6g} {:>5}/{:<5}  {}\n", args.genome_paths[i],
-                         result.parts, result.fitness, result.steps, result.max_steps,
-                         StopReasonName(result.stop_reason));
-    } else {
-      PrintReport(args.genome_paths[i], options, result, out);
+  const bool table = creatures.size() > 1 && !args.json;
+  if (table) {
+    out << fmt::format("{:<40} {:>6} {:>12} {:>11}  {}\n", "genome", "parts", "fitness", "steps",
+                       "stopped");
+  }
+  bool all_reproduced = true;
+  for (const Creature& creature : creatures) {
+    const std::uint64_t seed =
+        args.seed ? *args.seed : (creature.record ? creature.record->seed() : 0);
+    // Every environment in turn; the minimum fitness counts (3.4).
+    std::vector<EvaluationResult> results;
+    for (std::size_t e = 0; e < plan->environments.size(); ++e) {
+      results.push_back(
+          Evaluate(creature.genome, plan->For(e), TaskSeed(seed, e), trajectory.get()));
+    }
+    const auto worst = std::min_element(results.begin(), results.end(),
+                                        [](const auto& a, const auto& b) { return a.fitness < b.fitness; });
+    const double fitness = worst->fitness;
+    for (std::size_t e = 0; e < results.size(); ++e) {
+      if (args.json) {
+        out << ToJson(ToProto(results[e]), false, true) << "\n";
+      } else if (!table) {
+        PrintReport(creature, plan->For(e), results[e], out);
+      }
+    }
+    if (table) {
+      out << fmt::format("{:<40} {:>6} {:>12.6g} {:>5}/{:<5}  {}\n", creature.path, worst->parts,
+                         fitness, worst->steps, worst->max_steps,
+                         StopReasonName(worst->stop_reason));
+    } else if (!args.json && results.size() > 1) {
+      out << fmt::format("fitness      {:.6g} (the minimum over {} environments)\n", fitness,
+                         results.size());
+    }
+    if (creature.record) {
+      const double recorded = creature.record->fitness();
+      const bool same = recorded == fitness;
+      all_reproduced &= same;
+      if (!args.json) {
+        out << fmt::format("recorded     {:.9g} in generation {}: {}{}\n", recorded,
+                           creature.record->generation(),
+                           same ? "reproduced exactly" : fmt::format("now {:.9g}", fitness),
+                           same || !args.project.empty()
+                               ? ""
+                               : " (pass --project with the run's folder to use its settings)");
+      }
     }
   }
   if (trajectory) {
@@ -106,7 +195,7 @@ int RunSimulate(const SimulateArgs& args, std::ostream& out, std::ostream& err) 
       return 1;
     }
   }
-  return 0;
+  return all_reproduced ? 0 : 3;
 }
 
 }  // namespace ero

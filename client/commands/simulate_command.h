@@ -1,8 +1,15 @@
 // `ero simulate GENOME.json...`: evaluate saved creatures and report their fitness.
+//
+// A file may hold a genome (ero.v1.Genome) or an individual a run recorded
+// (ero.v1.IndividualRecord, e.g. results/NAME/best/gen_0042.json). With `project` naming the
+// run's results folder (or a spec file), the evaluation uses the project's settings and every
+// environment (the minimum fitness counts, 3.4), and a recorded individual is evaluated with its
+// recorded seed, which reproduces its recorded fitness exactly.
 #pragma once
 
 #include <cstdint>
 #include <iosfwd>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -10,16 +17,18 @@ namespace ero {
 
 struct SimulateArgs {
   std::vector<std::string> genome_paths;  // one: a detailed report; several: a table
-  std::string environment = "water";  // water | sea-floor | low-viscosity
-  double seconds = 60.0;
-  std::string fitness = "distance";   // distance | speed
-  std::uint64_t seed = 0;             // evaluation seed (solver ordering)
-  bool json = false;                  // print each result as one line of JSON
-  std::string trajectory_path;        // one genome only: write every pose per step as CSV
+  std::string project;                    // a results folder or a spec file
+  std::optional<std::string> environment; // water | sea-floor | low-viscosity (default water)
+  std::optional<double> seconds;          // default 60, or the project's
+  std::optional<std::string> fitness;     // distance | speed (default distance, or the project's)
+  std::optional<std::uint64_t> seed;      // default: the recorded seed, else 0
+  bool json = false;                      // print each result as one line of JSON
+  std::string trajectory_path;            // one genome, one environment: every pose as CSV
 };
 
 // Runs the command; prints results to `out` and problems to `err`. Returns the exit code:
-// 0 on success, 1 when a genome or an option is unusable (nothing is simulated then).
+// 0 on success, 1 when a genome or an option is unusable (nothing is simulated then), 3 when
+// a recorded individual's fitness was not reproduced.
 int RunSimulate(const SimulateArgs& args, std::ostream& out, std::ostream& err);
 
 }  // namespace ero

@@ -93,6 +93,7 @@ void Evolution::SpeciateCurrent() {
     for (Individual& individual : population_) individual.species = species_[0].id;
     return;
   }
+  split_threshold_ = threshold_;
   std::vector<const Genome*> genomes;
   for (const Individual& individual : population_) genomes.push_back(&individual.genome);
   const std::vector<int> assignment =

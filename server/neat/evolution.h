@@ -72,6 +72,9 @@ class Evolution {
   int generation() const { return generation_; }
   const std::vector<Individual>& population() const { return population_; }
   const std::vector<Species>& species() const { return species_; }
+  // The compatibility threshold the current population was split into species with, and the
+  // one the next population will be split with (after the dynamic adjustment, 2.4.2).
+  double split_threshold() const { return split_threshold_; }
   double threshold() const { return threshold_; }
   const MarkingCounters& markings() const { return markings_; }
   const EvolutionConfig& config() const { return config_; }
@@ -95,6 +98,7 @@ class Evolution {
   std::uint64_t next_id_ = 1;
   int next_species_id_ = 1;
   double threshold_;
+  double split_threshold_ = 0.0;
   MarkingCounters markings_;
   std::vector<Individual> population_;
   std::vector<Species> species_;

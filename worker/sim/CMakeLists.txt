@@ -1,13 +1,11 @@
 # One creature in an ODE world (2.2.4): bodies, joints, water drag, watchdog, evaluation.
 add_library(ero_sim
-  sim_options.cpp
   ode_runtime.cpp
   drag.cpp
   watchdog.cpp
   simulation.cpp
-  evaluation.cpp
-  evaluation_proto.cpp)
+  evaluation.cpp)
 target_include_directories(ero_sim PUBLIC ${PROJECT_SOURCE_DIR}/worker)
 target_link_libraries(ero_sim
-  PUBLIC ero_control ero_phenotype ero_genome ero_proto PkgConfig::ODE Eigen3::Eigen
+  PUBLIC ero_evaluation ero_control ero_phenotype ero_genome ero_proto PkgConfig::ODE Eigen3::Eigen
   PRIVATE ero_warnings ero_random fmt::fmt)

@@ -21,7 +21,7 @@
 #include "genome/genome.h"
 #include "phenotype/phenotype.h"
 #include "sim/drag.h"
-#include "sim/sim_options.h"
+#include "evaluation/evaluation_options.h"
 #include "sim/watchdog.h"
 
 // ODE's opaque handles.

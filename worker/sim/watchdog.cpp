@@ -9,26 +9,6 @@
 
 namespace ero {
 
-std::string_view StopReasonName(StopReason reason) {
-  switch (reason) {
-    case StopReason::kFinished:
-      return "finished";
-    case StopReason::kInvalid:
-      return "invalid";
-    case StopReason::kSeparation:
-      return "separation";
-    case StopReason::kLinearSpeed:
-      return "linear-speed";
-    case StopReason::kAngularSpeed:
-      return "angular-speed";
-    case StopReason::kOscillation:
-      return "oscillation";
-    case StopReason::kNotFinite:
-      return "not-finite";
-  }
-  return "?";
-}
-
 Watchdog::Watchdog(const WatchdogOptions& options, int parts)
     : options_(options),
       window_mask_(options.oscillation_window >= 64

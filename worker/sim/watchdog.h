@@ -12,20 +12,10 @@
 
 #include <Eigen/Core>
 
-#include "sim/sim_options.h"
+#include "evaluation/evaluation_options.h"
+#include "evaluation/evaluation_result.h"
 
 namespace ero {
-
-enum class StopReason : std::uint8_t {
-  kFinished,      // ran for the whole test
-  kInvalid,       // failed the validity test (2.2.5); never simulated
-  kSeparation,    // a joint's anchors drifted apart
-  kLinearSpeed,   // a part moved too fast
-  kAngularSpeed,  // a part spun too fast
-  kOscillation,   // a part oscillated unrealistically fast
-  kNotFinite,     // NaN or infinity in the state
-};
-std::string_view StopReasonName(StopReason reason);
 
 struct Stop {
   StopReason reason = StopReason::kFinished;

@@ -12,6 +12,9 @@
 
 namespace ero {
 
+// The longest effector average a simulation supports.
+inline constexpr int kMaxEffectorWindow = 32;
+
 struct PhysicsOptions {
   // 2.2.4.
   int steps_per_second = 60;  // simulation steps per simulated second

@@ -1,10 +1,8 @@
-#include "sim/sim_options.h"
+#include "evaluation/evaluation_options.h"
 
 #include <cmath>
 
 #include <fmt/format.h>
-
-#include "control/effector_filter.h"
 
 namespace ero {
 
@@ -54,7 +52,7 @@ Status ValidateEvaluationOptions(const EvaluationOptions& o) {
   ERO_RETURN_IF_ERROR(Range("physics.joint_limit", o.physics.joint_limit, 0.01, 3.14159));
   ERO_RETURN_IF_ERROR(Range("physics.friction", o.physics.friction, 0, 1e3));
   ERO_RETURN_IF_ERROR(Range("physics.effector_window", o.physics.effector_window, 1,
-                            EffectorFilter::kMaxWindow));
+                            kMaxEffectorWindow));
   ERO_RETURN_IF_ERROR(Range("watchdog.max_separation", o.watchdog.max_separation, 0, inf));
   ERO_RETURN_IF_ERROR(Range("watchdog.max_linear_speed", o.watchdog.max_linear_speed, 0, inf));
   ERO_RETURN_IF_ERROR(Range("watchdog.max_angular_speed", o.watchdog.max_angular_speed, 0, inf));

@@ -1,0 +1,44 @@
+// What one fitness evaluation produced (thesis 2.2.4) and why a run stopped: plain values shared
+// by the simulation that makes them, the project that combines them and the wire/JSON form
+// (ero.v1.EvaluationResult).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <string_view>
+
+#include <Eigen/Core>
+
+#include "ero/v1/evaluation.pb.h"
+
+namespace ero {
+
+enum class StopReason : std::uint8_t {
+  kFinished,      // ran for the whole test
+  kInvalid,       // failed the validity test (2.2.5); never simulated
+  kSeparation,    // a joint's anchors drifted apart
+  kLinearSpeed,   // a part moved too fast
+  kAngularSpeed,  // a part spun too fast
+  kOscillation,   // a part oscillated unrealistically fast
+  kNotFinite,     // NaN or infinity in the state
+};
+std::string_view StopReasonName(StopReason reason);
+
+struct EvaluationResult {
+  double fitness = 0.0;  // zero when invalid or stopped by the watchdog
+  StopReason stop_reason = StopReason::kFinished;
+  std::string stop_detail;
+  Eigen::Vector3d start_centre = Eigen::Vector3d::Zero();  // centre of mass at the start
+  Eigen::Vector3d final_centre = Eigen::Vector3d::Zero();  // ... at the end (the behaviour, 4.1)
+  int steps = 0;      // steps simulated
+  int max_steps = 0;  // steps of the full test
+  int parts = 0;      // phenotype parts
+  double volume = 0.0;  // total phenotype volume, m^3
+};
+
+// The wire/JSON form and back.
+v1::EvaluationResult ToProto(const EvaluationResult& result);
+v1::StopReason ToProto(StopReason reason);
+EvaluationResult FromProto(const v1::EvaluationResult& proto);
+
+}  // namespace ero

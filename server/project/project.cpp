@@ -1,0 +1,107 @@
+#include "project/project.h"
+
+#include <algorithm>
+#include <cassert>
+
+#include "random/seed.h"
+
+namespace ero {
+namespace {
+
+constexpr std::uint64_t kEvaluationStream = 0xe7a1;
+
+}  // namespace
+
+std::uint64_t TaskSeed(std::uint64_t individual_seed, std::size_t environment) {
+  return DeriveSeed(individual_seed, {environment});
+}
+
+Project::Project(ProjectOptions options)
+    : options_(std::move(options)), evolution_(options_.evolution, options_.seed) {
+  ResetResults();
+}
+
+void Project::ResetResults() {
+  const std::size_t environments = options_.evaluation.environments.size();
+  results_.assign(evolution_.population().size(),
+                  std::vector<std::optional<EvaluationResult>>(environments));
+  missing_ = static_cast<int>(evolution_.population().size() * environments);
+}
+
+std::uint64_t Project::SeedOf(const Individual& individual) const {
+  return DeriveSeed(options_.seed, {kEvaluationStream, individual.id});
+}
+
+std::vector<Task> Project::Tasks() const {
+  std::vector<Task> tasks;
+  const auto& population = evolution_.population();
+  for (std::size_t i = 0; i < population.size(); ++i) {
+    for (std::size_t e = 0; e < options_.evaluation.environments.size(); ++e) {
+      tasks.push_back(
+          Task{static_cast<int>(i), static_cast<int>(e), TaskSeed(SeedOf(population[i]), e)});
+    }
+  }
+  return tasks;
+}
+
+const Genome& Project::GenomeOf(const Task& task) const {
+  return evolution_.population()[task.individual].genome;
+}
+
+void Project::Record(const Task& task, EvaluationResult result) {
+  auto& slot = results_[task.individual][task.environment];
+  if (slot) return;
+  slot = std::move(result);
+  --missing_;
+}
+
+bool Project::GenerationComplete() const { return missing_ == 0; }
+
+GenerationRecord Project::FinishGeneration() {
+  assert(GenerationComplete());
+  GenerationRecord record;
+  record.generation = evolution_.generation();
+  record.population = evolution_.population();
+  record.threshold = evolution_.split_threshold();
+  const std::size_t n = record.population.size();
+  std::vector<double> fitness(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    IndividualResult r;
+    r.seed = SeedOf(record.population[i]);
+    for (auto& e : results_[i]) r.evaluations.push_back(std::move(*e));
+    // 3.4: an individual must do well in every environment: the minimum counts. The behaviour
+    // (4.1) is the displacement in the first environment.
+    const EvaluationResult& first = r.evaluations[0];
+    r.fitness = first.fitness;
+    for (const EvaluationResult& e : r.evaluations) r.fitness = std::min(r.fitness, e.fitness);
+    r.behaviour = first.final_centre - first.start_centre;
+    fitness[i] = r.fitness;
+    record.results.push_back(std::move(r));
+    record.evaluations += static_cast<int>(record.results.back().evaluations.size());
+  }
+  record.best = static_cast<int>(std::max_element(fitness.begin(), fitness.end()) - fitness.begin());
+  record.best_fitness = fitness[record.best];
+  for (double f : fitness) record.mean_fitness += f / static_cast<double>(n);
+
+  const bool last = evolution_.generation() + 1 >= options_.generations;
+  if (last) {
+    // The final population stays; report the species as they are, without an allocation.
+    for (const Species& s : evolution_.species()) {
+      SpeciesReport report{s.id, static_cast<int>(s.members.size()), s.age, s.stagnation, 0, 0, 0, 0};
+      double sum = 0.0;
+      for (int i : s.members) {
+        sum += fitness[i];
+        report.best_score = std::max(report.best_score, fitness[i]);
+      }
+      report.mean_score = sum / static_cast<double>(std::max<std::size_t>(1, s.members.size()));
+      record.species.push_back(report);
+    }
+    finished_ = true;
+  } else {
+    record.species = evolution_.Advance(fitness);
+  }
+  ResetResults();
+  return record;
+}
+
+}  // namespace ero

@@ -1,0 +1,89 @@
+// One project's run, generation by generation: it turns the current population into
+// evaluation tasks, takes their results in any order, and, once all are in, combines them
+// (minimum over environments, 3.4), records the generation and lets evolution make the next.
+// The scheduling shared by `ero run` (one process, local threads) and the server (remote
+// workers): neither where nor in which order tasks run changes the outcome.
+//
+// Pure: no clocks, threads or files. Not thread-safe; one thread drives a Project.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "neat/evolution.h"
+#include "project/project_spec.h"
+#include "evaluation/evaluation_result.h"
+
+namespace ero {
+
+// The seed of the evaluation of an individual (by its evaluation seed) in environment `index`.
+std::uint64_t TaskSeed(std::uint64_t individual_seed, std::size_t environment);
+
+// One evaluation: an individual of the current generation in one environment.
+struct Task {
+  int individual = 0;    // index into the current population
+  int environment = 0;   // index into the evaluation plan
+  std::uint64_t seed = 0;
+};
+
+// What one individual scored in the generation just evaluated.
+struct IndividualResult {
+  double fitness = 0.0;                  // minimum over the environments (3.4)
+  Eigen::Vector3d behaviour = Eigen::Vector3d::Zero();  // displacement of the centre of mass
+  std::uint64_t seed = 0;                // its evaluation seed
+  std::vector<EvaluationResult> evaluations;  // one per environment
+};
+
+// A finished generation, for the results folder and the progress line.
+struct GenerationRecord {
+  int generation = 0;
+  std::vector<Individual> population;    // as evaluated
+  std::vector<IndividualResult> results; // aligned with `population`
+  std::vector<SpeciesReport> species;    // with the allocation for the next generation
+  double threshold = 0.0;                // the compatibility threshold the population was split with
+  int best = 0;                          // index of the fittest individual
+  double best_fitness = 0.0;
+  double mean_fitness = 0.0;
+  int evaluations = 0;
+};
+
+class Project {
+ public:
+  explicit Project(ProjectOptions options);
+
+  const ProjectOptions& options() const { return options_; }
+  int generation() const { return evolution_.generation(); }
+  // True once the last generation has been finished.
+  bool finished() const { return finished_; }
+  const Evolution& evolution() const { return evolution_; }
+
+  // Every task of the current generation, in a fixed order.
+  std::vector<Task> Tasks() const;
+  // The genome a task evaluates.
+  const Genome& GenomeOf(const Task& task) const;
+  // The evaluation seed of an individual: from the project seed and its id, so that neither
+  // the order nor the place of evaluation matters.
+  std::uint64_t SeedOf(const Individual& individual) const;
+
+  // Takes the result of one of Tasks(); a second result for the same task is ignored.
+  void Record(const Task& task, EvaluationResult result);
+  bool GenerationComplete() const;
+
+  // Once GenerationComplete(): records the generation, then replaces it with the next unless
+  // it was the last.
+  GenerationRecord FinishGeneration();
+
+ private:
+  ProjectOptions options_;
+  Evolution evolution_;
+  // Per individual, per environment.
+  std::vector<std::vector<std::optional<EvaluationResult>>> results_;
+  int missing_ = 0;
+  bool finished_ = false;
+  void ResetResults();
+};
+
+}  // namespace ero

@@ -1,0 +1,494 @@
+#include "project/project_spec.h"
+
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+#include <fmt/format.h>
+#include <google/protobuf/io/tokenizer.h>
+#include <google/protobuf/text_format.h>
+
+#include "io/file.h"
+#include "io/proto_json.h"
+
+namespace ero {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// One message's fields, read from a spec (checked against their ranges) or written into one.
+// The same list of fields serves both directions, so they cannot drift apart.
+template <typename P>
+struct Io {
+  const P* in = nullptr;  // reading when set
+  P* out = nullptr;       // writing when set
+  std::string path;       // "evaluation.physics"
+  Status* status = nullptr;
+
+  template <typename T, typename V>
+  void Field(const char* name, bool (P::*has)() const, V (P::*get)() const,
+             void (P::*set)(V), T& value, double lo, double hi) const {
+    if (out) {
+      (out->*set)(static_cast<V>(value));
+      return;
+    }
+    if (!(in->*has)()) return;
+    const V v = (in->*get)();
+    if constexpr (std::is_same_v<V, bool>) {
+      value = v;
+    } else {
+      if (!(static_cast<double>(v) >= lo && static_cast<double>(v) <= hi)) {
+        Fail(fmt::format("{}.{}: must be in [{:g}, {:g}], got {:g}", path, name, lo, hi,
+                         static_cast<double>(v)));
+        return;
+      }
+      value = static_cast<T>(v);
+    }
+  }
+  void Fail(std::string message) const {
+    if (status->ok()) *status = InvalidArgumentError(std::move(message));
+  }
+};
+
+#define ERO_FIELD(field, target, lo, hi) \
+  io.Field(#field, &P::has_##field, &P::field, &P::set_##field, target, lo, hi)
+#define ERO_FLAG(field, target) \
+  io.Field(#field, &P::has_##field, &P::field, &P::set_##field, target, 0, 1)
+
+template <typename P>
+Io<P> Reading(const P& in, std::string path, Status* status) {
+  return Io<P>{&in, nullptr, std::move(path), status};
+}
+template <typename P>
+Io<P> Writing(P* out, std::string path, Status* status) {
+  return Io<P>{nullptr, out, std::move(path), status};
+}
+
+void Bind(const Io<v1::PhysicsSpec>& io, PhysicsOptions& p) {
+  using P = v1::PhysicsSpec;
+  ERO_FIELD(steps_per_second, p.steps_per_second, 1, 10000);
+  ERO_FIELD(cfm, p.cfm, 0, 1);
+  ERO_FIELD(erp, p.erp, 0, 1);
+  ERO_FIELD(solver_iterations, p.solver_iterations, 1, 1000);
+  ERO_FIELD(density, p.density, 1e-6, 1e6);
+  ERO_FIELD(drag, p.drag, 0, 1e6);
+  ERO_FIELD(torque_per_mass, p.torque_per_mass, 0, 1e6);
+  ERO_FIELD(joint_limit, p.joint_limit, 0.01, 3.14159);
+  ERO_FIELD(friction, p.friction, 0, 1000);
+  ERO_FIELD(effector_window, p.effector_window, 1, 32);
+}
+
+void Bind(const Io<v1::WatchdogSpec>& io, WatchdogOptions& w) {
+  using P = v1::WatchdogSpec;
+  ERO_FIELD(max_separation, w.max_separation, 0, kInf);
+  ERO_FIELD(max_linear_speed, w.max_linear_speed, 0, kInf);
+  ERO_FIELD(max_angular_speed, w.max_angular_speed, 0, kInf);
+  ERO_FIELD(oscillation_window, w.oscillation_window, 1, 64);
+  ERO_FIELD(max_reversals, w.max_reversals, 0, 64);
+  ERO_FIELD(oscillation_min_speed, w.oscillation_min_speed, 0, kInf);
+  ERO_FIELD(oscillation_min_spin, w.oscillation_min_spin, 0, kInf);
+}
+
+void Bind(const Io<v1::ValiditySpec>& io, ValidityOptions& v) {
+  using P = v1::ValiditySpec;
+  ERO_FIELD(max_parts, v.max_parts, 1, 1000);
+  ERO_FIELD(min_part_volume, v.min_part_volume, 0, kInf);
+  ERO_FIELD(max_part_side, v.max_part_side, 0, kInf);
+  ERO_FIELD(overlap_tolerance, v.overlap_tolerance, 0, kInf);
+}
+
+void Bind(const Io<v1::SpeciationSpec>& io, SpeciationParameters& s) {
+  using P = v1::SpeciationSpec;
+  ERO_FIELD(interspecies_probability, s.interspecies_probability, 0, 1);
+  ERO_FIELD(mutation_only_fraction, s.mutation_only_fraction, 0, 1);
+  ERO_FIELD(mutation_after_recombination, s.mutation_after_recombination, 0, 1);
+  ERO_FIELD(max_stagnation, s.max_stagnation, 0, 1e6);
+  ERO_FIELD(youth_age, s.youth_age, 0, 1e6);
+  ERO_FIELD(youth_bonus, s.youth_bonus, 0, 1e3);
+  ERO_FIELD(initial_threshold, s.initial_threshold, 0, 1);
+  ERO_FLAG(dynamic_threshold, s.dynamic_threshold);
+  ERO_FIELD(desired_species, s.desired_species, 1, 1e6);
+  ERO_FIELD(threshold_factor, s.threshold_factor, 1e-3, 1);
+  ERO_FIELD(elite_fraction, s.elite_fraction, 1e-6, 1);
+}
+
+void Bind(const Io<v1::StandardGaSpec>& io, StandardGaParameters& g) {
+  using P = v1::StandardGaSpec;
+  ERO_FIELD(elite_fraction, g.elite_fraction, 1e-6, 1);
+  ERO_FIELD(mutation_fraction, g.mutation_fraction, 0, 1);
+  ERO_FIELD(crossover_fraction, g.crossover_fraction, 0, 1);
+  ERO_FIELD(mutation_after_mating, g.mutation_after_mating, 0, 1);
+}
+
+void Bind(const Io<v1::CreatureGenerationSpec>& io, CreatureGenerationParameters& c) {
+  using P = v1::CreatureGenerationSpec;
+  ERO_FIELD(node_count, c.node_count, 1, 64);
+  ERO_FIELD(connection_count, c.connection_count, 0, 256);
+  ERO_FIELD(terminal_probability, c.terminal_probability, 0, 1);
+  ERO_FIELD(reflections_per_connection, c.reflections_per_connection, 0, 3);
+  ERO_FIELD(min_side, c.min_side, 1e-3, 1);
+  ERO_FIELD(max_side, c.max_side, 1e-3, 1);
+  ERO_FIELD(max_initial_recursive_limit, c.max_initial_recursive_limit, 1, 100);
+  ERO_FIELD(max_initial_tilt, c.max_initial_tilt, 0, std::numbers::pi);
+  ERO_FIELD(min_initial_scale, c.min_initial_scale, 0.01, 100);
+  ERO_FIELD(max_initial_scale, c.max_initial_scale, 0.01, 100);
+}
+
+void Bind(const Io<v1::MorphologyMutationSpec>& io, MorphologyMutationParameters& m) {
+  using P = v1::MorphologyMutationSpec;
+  ERO_FIELD(value_replacement_probability, m.value_replacement_probability, 0, 1);
+  ERO_FIELD(value_perturbation, m.value_perturbation, 0, 10);
+  ERO_FIELD(add_node_probability, m.add_node_probability, 0, 1);
+  ERO_FIELD(add_connection_probability, m.add_connection_probability, 0, 1);
+  ERO_FIELD(morphology_amount, m.morphology_amount, 0, 1e6);
+  ERO_FIELD(structure_amount, m.structure_amount, 0, 1e6);
+  ERO_FIELD(controller_amount, m.controller_amount, 0, 1e6);
+}
+
+void Bind(const Io<v1::DistanceSpec>& io, DistanceParameters& d) {
+  using P = v1::DistanceSpec;
+  ERO_FIELD(network_t, d.network_t, 0, 1);
+  ERO_FIELD(network_s, d.network_s, 0, 1);
+  ERO_FIELD(network_n_max, d.network_n_max, 0, 1e6);
+  ERO_FIELD(network_c_max, d.network_c_max, 0, 1e6);
+  ERO_FIELD(w_p, d.w_p, 0, 1e6);
+  ERO_FIELD(w_m, d.w_m, 0, 1e6);
+  ERO_FIELD(w_c, d.w_c, 0, 1e6);
+  ERO_FIELD(creature_t, d.creature_t, 0, 1);
+  ERO_FIELD(creature_n_max, d.creature_n_max, 0, 1e6);
+  ERO_FIELD(creature_c_max, d.creature_c_max, 0, 1e6);
+}
+
+void Bind(const Io<v1::GenomeLimitsSpec>& io, GenomeLimits& l) {
+  using P = v1::GenomeLimitsSpec;
+  ERO_FIELD(max_side, l.max_side, 1e-3, 100);
+  ERO_FIELD(min_volume, l.min_volume, 1e-9, 1e6);
+  ERO_FIELD(max_recursive_limit, l.max_recursive_limit, 1, 100);
+  ERO_FIELD(min_scale, l.min_scale, 0.01, 100);
+  ERO_FIELD(max_scale, l.max_scale, 0.01, 100);
+  ERO_FIELD(max_weight, l.max_weight, 1e-6, 1e6);
+  ERO_FIELD(max_bias, l.max_bias, 0, 1e6);
+  ERO_FIELD(max_nodes, l.max_nodes, 1, 4096);
+  ERO_FIELD(max_connections, l.max_connections, 0, 16384);
+  ERO_FIELD(max_neurons, l.max_neurons, 0, 4096);
+  ERO_FIELD(max_neural_connections, l.max_neural_connections, 0, 65536);
+}
+
+// The transfer-function lists, which have no presence bit: empty means the default.
+template <typename P>
+void BindFunctions(const Io<P>& io, std::vector<TransferFunction>& functions) {
+  if (io.out) {
+    for (TransferFunction f : functions) io.out->add_functions(static_cast<v1::Neuron::Function>(static_cast<int>(f) + 1));
+    return;
+  }
+  if (io.in->functions_size() == 0) return;
+  std::vector<TransferFunction> read;
+  for (int i = 0; i < io.in->functions_size(); ++i) {
+    const int value = io.in->functions(i);
+    if (value < 1 || value > kTransferFunctionCount) {
+      io.Fail(fmt::format("{}.functions[{}]: not a transfer function: {}", io.path, i, value));
+      return;
+    }
+    read.push_back(static_cast<TransferFunction>(value - 1));
+  }
+  functions = read;
+}
+
+void Bind(const Io<v1::NetworkGenerationSpec>& io, NetworkGenerationParameters& n) {
+  using P = v1::NetworkGenerationSpec;
+  ERO_FIELD(neuron_count, n.neuron_count, 0, 4096);
+  ERO_FIELD(saturation, n.saturation, 0, 100);
+  ERO_FLAG(garbage_collection, n.garbage_collection);
+  BindFunctions(io, n.functions);
+  ERO_FIELD(connection_trials, n.connection_trials, 1, 1000);
+}
+
+void Bind(const Io<v1::NetworkMutationSpec>& io, NetworkMutationParameters& n) {
+  using P = v1::NetworkMutationSpec;
+  ERO_FIELD(add_neuron_probability, n.add_neuron_probability, 0, 1);
+  ERO_FIELD(add_connection_probability, n.add_connection_probability, 0, 1);
+  ERO_FIELD(connection_trials, n.connection_trials, 1, 1000);
+  ERO_FIELD(function_change_probability, n.function_change_probability, 0, 1);
+  ERO_FIELD(disable_flip_probability, n.disable_flip_probability, 0, 1);
+  ERO_FIELD(weight_mutation_probability, n.weight_mutation_probability, 0, 1);
+  ERO_FIELD(weight_replacement_probability, n.weight_replacement_probability, 0, 1);
+  ERO_FIELD(weight_perturbation, n.weight_perturbation, 0, 100);
+  ERO_FIELD(bias_mutation_probability, n.bias_mutation_probability, 0, 1);
+  ERO_FIELD(bias_perturbation, n.bias_perturbation, 0, 100);
+  BindFunctions(io, n.functions);
+}
+
+#undef ERO_FIELD
+#undef ERO_FLAG
+
+// Removes // and /* */ comments outside JSON strings.
+std::string StripJsonComments(std::string_view text) {
+  std::string out;
+  out.reserve(text.size());
+  bool in_string = false;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (in_string) {
+      out += c;
+      if (c == '\\' && i + 1 < text.size()) {
+        out += text[++i];
+      } else if (c == '"') {
+        in_string = false;
+      }
+    } else if (c == '"') {
+      in_string = true;
+      out += c;
+    } else if (c == '/' && i + 1 < text.size() && text[i + 1] == '/') {
+      while (i < text.size() && text[i] != '\n') ++i;
+      out += '\n';
+    } else if (c == '/' && i + 1 < text.size() && text[i + 1] == '*') {
+      i += 2;
+      while (i + 1 < text.size() && !(text[i] == '*' && text[i + 1] == '/')) {
+        if (text[i] == '\n') out += '\n';  // keep line numbers
+        ++i;
+      }
+      ++i;
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+
+// Collects the text-format parser's first error with its position.
+class FirstError : public google::protobuf::io::ErrorCollector {
+ public:
+  void AddError(int line, google::protobuf::io::ColumnNumber column,
+                const std::string& message) override {
+    if (text.empty()) text = fmt::format("line {}, column {}: {}", line + 1, column + 1, message);
+  }
+  std::string text;
+};
+
+}  // namespace
+
+EvaluationOptions EvaluationPlan::For(std::size_t index) const {
+  EvaluationOptions options = base;
+  options.environment = environments[index];
+  return options;
+}
+
+StatusOr<ProjectOptions> ProjectFromSpec(const v1::ProjectSpec& spec) {
+  ProjectOptions o;
+  Status status;
+  if (!spec.name().empty()) o.name = spec.name();
+  if (o.name.size() > 200 || o.name.find_first_of("/\\\0", 0, 3) != std::string::npos) {
+    return InvalidArgumentError("name: at most 200 characters, without '/' or '\\'");
+  }
+  if (spec.has_seed()) o.seed = spec.seed();
+  if (spec.has_population_size()) {
+    if (spec.population_size() < 2 || spec.population_size() > 100000) {
+      return InvalidArgumentError(
+          fmt::format("population_size: must be in [2, 100000], got {}", spec.population_size()));
+    }
+    o.evolution.population_size = static_cast<int>(spec.population_size());
+  }
+  if (spec.has_generations()) {
+    if (spec.generations() < 1 || spec.generations() > 1000000) {
+      return InvalidArgumentError(
+          fmt::format("generations: must be in [1, 1000000], got {}", spec.generations()));
+    }
+    o.generations = static_cast<int>(spec.generations());
+  }
+  switch (spec.algorithm()) {
+    case v1::ProjectSpec::ALGORITHM_UNSPECIFIED:
+    case v1::ProjectSpec::HIERARCHICAL_NEAT:
+      o.evolution.algorithm = Algorithm::kHierarchicalNeat;
+      break;
+    case v1::ProjectSpec::STANDARD_GA:
+      o.evolution.algorithm = Algorithm::kStandardGa;
+      break;
+    case v1::ProjectSpec::RANDOM_SEARCH:
+      o.evolution.algorithm = Algorithm::kRandomSearch;
+      break;
+    default:
+      return InvalidArgumentError(fmt::format("algorithm: unknown value {}",
+                                              static_cast<int>(spec.algorithm())));
+  }
+  switch (spec.initial_population()) {
+    case v1::ProjectSpec::INITIAL_POPULATION_UNSPECIFIED:
+    case v1::ProjectSpec::RANDOM:
+      o.evolution.initial = InitialPopulation::kRandom;
+      break;
+    case v1::ProjectSpec::MINIMAL:
+      o.evolution.initial = InitialPopulation::kMinimal;
+      break;
+    default:
+      return InvalidArgumentError(fmt::format("initial_population: unknown value {}",
+                                              static_cast<int>(spec.initial_population())));
+  }
+  if (spec.has_validity_attempts()) {
+    if (spec.validity_attempts() < 1 || spec.validity_attempts() > 1000) {
+      return InvalidArgumentError(fmt::format("validity_attempts: must be in [1, 1000], got {}",
+                                              spec.validity_attempts()));
+    }
+    o.evolution.neat.validity_attempts = static_cast<int>(spec.validity_attempts());
+  }
+
+  // Evaluation.
+  const v1::EvaluationSpec& e = spec.evaluation();
+  EvaluationOptions& base = o.evaluation.base;
+  if (e.has_seconds()) base.seconds = e.seconds();
+  switch (e.fitness()) {
+    case v1::EvaluationSpec::FITNESS_UNSPECIFIED:
+    case v1::EvaluationSpec::DISTANCE:
+      base.fitness = FitnessMeasure::kDistance;
+      break;
+    case v1::EvaluationSpec::SPEED:
+      base.fitness = FitnessMeasure::kSpeed;
+      break;
+    default:
+      return InvalidArgumentError(
+          fmt::format("evaluation.fitness: unknown value {}", static_cast<int>(e.fitness())));
+  }
+  Bind(Reading(e.physics(), "evaluation.physics", &status), base.physics);
+  Bind(Reading(e.watchdog(), "evaluation.watchdog", &status), base.watchdog);
+  Bind(Reading(e.validity(), "evaluation.validity", &status), base.validity);
+  if (e.environments_size() > 16) {
+    return InvalidArgumentError("evaluation.environments: at most 16");
+  }
+  for (int i = 0; i < e.environments_size(); ++i) {
+    const v1::EnvironmentSpec& env = e.environments(i);
+    const std::string path = fmt::format("evaluation.environments[{}]", i);
+    std::optional<Environment> named = Environment::Named(env.name());
+    if (!named) {
+      return InvalidArgumentError(fmt::format(
+          "{}.name: unknown environment '{}' (water, sea-floor or low-viscosity)", path, env.name()));
+    }
+    if (env.has_gravity()) named->gravity = env.gravity();
+    if (env.has_drag_factor()) named->drag_factor = env.drag_factor();
+    if (env.has_floor()) named->floor = env.floor();
+    o.evaluation.environments.push_back(*named);
+  }
+  if (o.evaluation.environments.empty()) o.evaluation.environments.push_back(Environment{});
+  for (std::size_t i = 0; i < o.evaluation.environments.size() && status.ok(); ++i) {
+    if (Status s = ValidateEvaluationOptions(o.evaluation.For(i)); !s.ok()) {
+      const bool environment = s.message().rfind("environment.", 0) == 0;
+      status = InvalidArgumentError(
+          environment ? fmt::format("evaluation.environments[{}].{}", i, s.message().substr(12))
+                      : fmt::format("evaluation.{}", s.message()));
+    }
+  }
+  o.evolution.validity = base.validity;
+
+  // Evolution.
+  NeatParameters& neat = o.evolution.neat;
+  Bind(Reading(spec.speciation(), "speciation", &status), neat.speciation);
+  Bind(Reading(spec.standard_ga(), "standard_ga", &status), neat.standard_ga);
+  Bind(Reading(spec.creature_generation(), "creature_generation", &status), neat.creature);
+  Bind(Reading(spec.network_generation(), "network_generation", &status), neat.network);
+  Bind(Reading(spec.morphology_mutation(), "morphology_mutation", &status),
+       neat.morphology_mutation);
+  Bind(Reading(spec.network_mutation(), "network_mutation", &status), neat.network_mutation);
+  Bind(Reading(spec.distance(), "distance", &status), neat.distance);
+  Bind(Reading(spec.limits(), "limits", &status), neat.limits);
+  ERO_RETURN_IF_ERROR(status);
+
+  // Values that must agree with each other.
+  const CreatureGenerationParameters& c = neat.creature;
+  if (c.min_side > c.max_side) {
+    return InvalidArgumentError("creature_generation.min_side: must not exceed max_side");
+  }
+  if (c.max_side > neat.limits.max_side) {
+    return InvalidArgumentError("creature_generation.max_side: must not exceed limits.max_side");
+  }
+  if (c.min_initial_scale > c.max_initial_scale) {
+    return InvalidArgumentError(
+        "creature_generation.min_initial_scale: must not exceed max_initial_scale");
+  }
+  if (neat.limits.min_scale > 1.0 || neat.limits.max_scale < 1.0 ||
+      neat.limits.min_scale > neat.limits.max_scale) {
+    return InvalidArgumentError("limits.min_scale, limits.max_scale: must enclose 1");
+  }
+  if (neat.limits.min_volume > std::pow(neat.limits.max_side, 3)) {
+    return InvalidArgumentError("limits.min_volume: no box with sides up to max_side reaches it");
+  }
+  if (neat.standard_ga.mutation_fraction + neat.standard_ga.crossover_fraction > 1.0) {
+    return InvalidArgumentError(
+        "standard_ga.crossover_fraction: with mutation_fraction must not exceed 1");
+  }
+  return o;
+}
+
+v1::ProjectSpec SpecFromProject(const ProjectOptions& options) {
+  ProjectOptions o = options;  // Bind writes from mutable references
+  Status unused;
+  v1::ProjectSpec spec;
+  spec.set_name(o.name);
+  spec.set_seed(o.seed);
+  spec.set_population_size(static_cast<std::uint32_t>(o.evolution.population_size));
+  spec.set_generations(static_cast<std::uint32_t>(o.generations));
+  spec.set_algorithm(o.evolution.algorithm == Algorithm::kStandardGa     ? v1::ProjectSpec::STANDARD_GA
+                     : o.evolution.algorithm == Algorithm::kRandomSearch ? v1::ProjectSpec::RANDOM_SEARCH
+                                                                         : v1::ProjectSpec::HIERARCHICAL_NEAT);
+  spec.set_initial_population(o.evolution.initial == InitialPopulation::kMinimal
+                                  ? v1::ProjectSpec::MINIMAL
+                                  : v1::ProjectSpec::RANDOM);
+  spec.set_validity_attempts(static_cast<std::uint32_t>(o.evolution.neat.validity_attempts));
+
+  v1::EvaluationSpec* e = spec.mutable_evaluation();
+  EvaluationOptions& base = o.evaluation.base;
+  e->set_seconds(base.seconds);
+  e->set_fitness(base.fitness == FitnessMeasure::kSpeed ? v1::EvaluationSpec::SPEED
+                                                        : v1::EvaluationSpec::DISTANCE);
+  for (const Environment& env : o.evaluation.environments) {
+    v1::EnvironmentSpec* out = e->add_environments();
+    out->set_name(env.name);
+    out->set_gravity(env.gravity);
+    out->set_drag_factor(env.drag_factor);
+    out->set_floor(env.floor);
+  }
+  Bind(Writing(e->mutable_physics(), "", &unused), base.physics);
+  Bind(Writing(e->mutable_watchdog(), "", &unused), base.watchdog);
+  Bind(Writing(e->mutable_validity(), "", &unused), base.validity);
+
+  NeatParameters& neat = o.evolution.neat;
+  Bind(Writing(spec.mutable_speciation(), "", &unused), neat.speciation);
+  Bind(Writing(spec.mutable_standard_ga(), "", &unused), neat.standard_ga);
+  Bind(Writing(spec.mutable_creature_generation(), "", &unused), neat.creature);
+  Bind(Writing(spec.mutable_network_generation(), "", &unused), neat.network);
+  Bind(Writing(spec.mutable_morphology_mutation(), "", &unused), neat.morphology_mutation);
+  Bind(Writing(spec.mutable_network_mutation(), "", &unused), neat.network_mutation);
+  Bind(Writing(spec.mutable_distance(), "", &unused), neat.distance);
+  Bind(Writing(spec.mutable_limits(), "", &unused), neat.limits);
+  return spec;
+}
+
+StatusOr<v1::ProjectSpec> ParseSpec(std::string_view text) {
+  v1::ProjectSpec spec;
+  const std::size_t first = text.find_first_not_of(" \t\r\n");
+  if (first != std::string_view::npos && text[first] == '{') {
+    if (Status s = ParseJson(StripJsonComments(text), &spec); !s.ok()) {
+      return s.WithPrefix("spec JSON");
+    }
+    return spec;
+  }
+  google::protobuf::TextFormat::Parser parser;
+  FirstError errors;
+  parser.RecordErrorsTo(&errors);
+  if (!parser.ParseFromString(std::string(text), &spec)) {
+    return InvalidArgumentError(fmt::format("spec: {}", errors.text.empty() ? "malformed" : errors.text));
+  }
+  return spec;
+}
+
+StatusOr<v1::ProjectSpec> LoadSpecFile(const std::filesystem::path& path) {
+  StatusOr<std::string> text = ReadTextFile(path, 1u << 20);
+  if (!text.ok()) return text.status();
+  StatusOr<v1::ProjectSpec> spec = ParseSpec(*text);
+  if (!spec.ok()) return spec.status().WithPrefix(path.string());
+  return spec;
+}
+
+std::string SpecToText(const v1::ProjectSpec& spec) {
+  std::string out;
+  google::protobuf::TextFormat::PrintToString(spec, &out);
+  return out;
+}
+
+}  // namespace ero

@@ -1,0 +1,53 @@
+// A project's settings: the ero.v1.ProjectSpec message (proto/ero/v1/spec.proto) read from a
+// file or received by the server, checked, and turned into the structs the evolution core and
+// the simulation use; and back, every default filled in, for the results folder.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "ero/v1/spec.pb.h"
+#include "neat/evolution.h"
+#include "evaluation/evaluation_options.h"
+#include "status/status.h"
+
+namespace ero {
+
+// How each individual is evaluated: every environment in turn, the minimum fitness kept (3.4).
+struct EvaluationPlan {
+  EvaluationOptions base;                 // everything but the environment
+  std::vector<Environment> environments;  // at least one
+
+  // The options for environment `index`.
+  EvaluationOptions For(std::size_t index) const;
+};
+
+struct ProjectOptions {
+  std::string name = "project";
+  std::uint64_t seed = 1;
+  int generations = 150;  // 4.2.3
+  EvolutionConfig evolution;
+  EvaluationPlan evaluation;
+};
+
+// The options `spec` asks for, every absent field at its default; InvalidArgument naming the
+// field (as "evaluation.physics.drag") when a value is out of range or inconsistent.
+StatusOr<ProjectOptions> ProjectFromSpec(const v1::ProjectSpec& spec);
+
+// The complete spec of `options`: ProjectFromSpec(SpecFromProject(o)) gives `o` back.
+v1::ProjectSpec SpecFromProject(const ProjectOptions& options);
+
+// Parses a spec in protobuf text format (# comments) or, when the text starts with '{', JSON
+// (// and /* */ comments allowed). Unknown fields and malformed text are InvalidArgument
+// errors naming the line and the field.
+StatusOr<v1::ProjectSpec> ParseSpec(std::string_view text);
+
+// Reads and parses a spec file; errors are prefixed with the path.
+StatusOr<v1::ProjectSpec> LoadSpecFile(const std::filesystem::path& path);
+
+// The text format of a spec, for the results folder.
+std::string SpecToText(const v1::ProjectSpec& spec);
+
+}  // namespace ero

@@ -1,0 +1,130 @@
+#include "project/results_writer.h"
+
+#include <map>
+
+#include <fmt/format.h>
+
+#include "genome/genome_proto.h"
+#include "io/file.h"
+#include "io/proto_json.h"
+#include "project/project_spec.h"
+#include "evaluation/evaluation_result.h"
+
+namespace ero {
+namespace {
+
+constexpr const char* kFiles[] = {"spec.txtpb", "generations.csv", "individuals.csv",
+                                  "species.csv", "final_population.json"};
+
+}  // namespace
+
+v1::IndividualRecord ToRecord(const Individual& individual, const IndividualResult& result,
+                              int generation) {
+  v1::IndividualRecord out;
+  out.set_id(individual.id);
+  out.set_generation(static_cast<std::uint32_t>(generation));
+  for (std::uint64_t parent : individual.parents) {
+    if (parent != 0) out.add_parents(parent);
+  }
+  out.set_species(individual.species);
+  out.set_origin(std::string(OriginName(individual.origin)));
+  *out.mutable_genome() = ToProto(individual.genome);
+  out.set_fitness(result.fitness);
+  out.set_seed(result.seed);
+  for (const EvaluationResult& e : result.evaluations) *out.add_evaluations() = ToProto(e);
+  return out;
+}
+
+ResultsWriter::ResultsWriter(std::filesystem::path folder) : folder_(std::move(folder)) {}
+
+StatusOr<std::unique_ptr<ResultsWriter>> ResultsWriter::Create(
+    const std::filesystem::path& folder, const v1::ProjectSpec& spec_as_run, bool overwrite) {
+  std::error_code ec;
+  if (std::filesystem::exists(folder / "spec.txtpb", ec)) {
+    if (!overwrite) {
+      return FailedPreconditionError(fmt::format(
+          "{} already holds a run; choose another --out or pass --overwrite", folder.string()));
+    }
+    for (const char* file : kFiles) std::filesystem::remove(folder / file, ec);
+    std::filesystem::remove_all(folder / "best", ec);
+  }
+  std::filesystem::create_directories(folder / "best", ec);
+  if (ec) return FailedPreconditionError(fmt::format("{}: {}", folder.string(), ec.message()));
+
+  std::unique_ptr<ResultsWriter> writer(new ResultsWriter(folder));
+  ERO_RETURN_IF_ERROR(WriteTextFileAtomically(folder / "spec.txtpb", SpecToText(spec_as_run)));
+  writer->generations_.open(folder / "generations.csv");
+  writer->individuals_.open(folder / "individuals.csv");
+  writer->species_.open(folder / "species.csv");
+  if (!writer->generations_ || !writer->individuals_ || !writer->species_) {
+    return FailedPreconditionError(fmt::format("{}: cannot write", folder.string()));
+  }
+  writer->generations_ << "generation,best_fitness,mean_fitness,best_id,species,threshold,"
+                          "evaluations,invalid,watchdog_stops\n";
+  writer->individuals_ << "generation,id,parent1,parent2,origin,species,fitness,stop_reason,"
+                          "behaviour_x,behaviour_y,behaviour_z,parts,seed\n";
+  writer->species_ << "generation,species,size,age,stagnation,mean_fitness,best_fitness,"
+                      "species_fitness,offspring\n";
+  return writer;
+}
+
+Status ResultsWriter::Write(const GenerationRecord& record, bool last) {
+  const int g = record.generation;
+  int invalid = 0;
+  int stopped = 0;
+  // Objective fitness per species, from the individuals (selection may have used other scores).
+  std::map<int, std::pair<double, double>> by_species;  // sum, best
+  for (std::size_t i = 0; i < record.population.size(); ++i) {
+    const Individual& ind = record.population[i];
+    const IndividualResult& r = record.results[i];
+    // The environment that set the fitness tells the stop reason.
+    const EvaluationResult* worst = &r.evaluations.front();
+    for (const EvaluationResult& e : r.evaluations) {
+      if (e.fitness < worst->fitness) worst = &e;
+    }
+    invalid += worst->stop_reason == StopReason::kInvalid;
+    stopped += worst->stop_reason != StopReason::kInvalid &&
+               worst->stop_reason != StopReason::kFinished;
+    individuals_ << fmt::format("{},{},{},{},{},{},{:.9g},{},{:.6g},{:.6g},{:.6g},{},{}\n", g,
+                                ind.id, ind.parents[0], ind.parents[1], OriginName(ind.origin),
+                                ind.species, r.fitness, StopReasonName(worst->stop_reason),
+                                r.behaviour.x(), r.behaviour.y(), r.behaviour.z(), worst->parts,
+                                r.seed);
+    auto& [sum, best] = by_species[ind.species];
+    sum += r.fitness;
+    best = std::max(best, r.fitness);
+  }
+  generations_ << fmt::format("{},{:.9g},{:.9g},{},{},{:.6g},{},{},{}\n", g, record.best_fitness,
+                              record.mean_fitness, record.population[record.best].id,
+                              record.species.size(), record.threshold, record.evaluations,
+                              invalid, stopped);
+  for (const SpeciesReport& s : record.species) {
+    const auto& [sum, best] = by_species[s.id];
+    species_ << fmt::format("{},{},{},{},{},{:.9g},{:.9g},{:.9g},{}\n", g, s.id, s.size, s.age,
+                            s.stagnation, s.size > 0 ? sum / s.size : 0.0, best, s.fitness,
+                            s.offspring);
+  }
+  generations_.flush();
+  individuals_.flush();
+  species_.flush();
+  if (!generations_ || !individuals_ || !species_) {
+    return DataLossError(fmt::format("{}: writing the CSV files failed", folder_.string()));
+  }
+
+  const v1::IndividualRecord best =
+      ToRecord(record.population[record.best], record.results[record.best], g);
+  ERO_RETURN_IF_ERROR(WriteTextFileAtomically(folder_ / "best" / fmt::format("gen_{:04}.json", g),
+                                              ToJson(best, true)));
+  if (last) {
+    v1::PopulationRecord population;
+    population.set_generation(static_cast<std::uint32_t>(g));
+    for (std::size_t i = 0; i < record.population.size(); ++i) {
+      *population.add_individuals() = ToRecord(record.population[i], record.results[i], g);
+    }
+    ERO_RETURN_IF_ERROR(
+        WriteTextFileAtomically(folder_ / "final_population.json", ToJson(population, true)));
+  }
+  return Status::Ok();
+}
+
+}  // namespace ero

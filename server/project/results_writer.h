@@ -1,0 +1,48 @@
+// The results folder of a run (docs/results-folder.md):
+//   spec.txtpb            the spec as run, every default filled in
+//   generations.csv       one row per generation: best, mean, species, threshold, ...
+//   individuals.csv       one row per individual and generation
+//   species.csv           one row per species and generation
+//   best/gen_NNNN.json    the fittest individual of each generation (ero.v1.IndividualRecord)
+//   final_population.json the last generation, evaluated (ero.v1.PopulationRecord)
+// Everything in it follows from the spec and seed: no timings, no host names.
+#pragma once
+
+#include <filesystem>
+#include <fstream>
+#include <memory>
+
+#include "ero/v1/results.pb.h"
+#include "ero/v1/spec.pb.h"
+#include "project/project.h"
+#include "status/status.h"
+
+namespace ero {
+
+class ResultsWriter {
+ public:
+  // Creates `folder` and writes the spec. A folder that already holds a run is refused unless
+  // `overwrite`, in which case its run files are removed first.
+  static StatusOr<std::unique_ptr<ResultsWriter>> Create(const std::filesystem::path& folder,
+                                                        const v1::ProjectSpec& spec_as_run,
+                                                        bool overwrite);
+
+  // Appends a finished generation; the last one also becomes final_population.json.
+  Status Write(const GenerationRecord& record, bool last);
+
+  const std::filesystem::path& folder() const { return folder_; }
+
+ private:
+  explicit ResultsWriter(std::filesystem::path folder);
+
+  std::filesystem::path folder_;
+  std::ofstream generations_;
+  std::ofstream individuals_;
+  std::ofstream species_;
+};
+
+// The record of one individual as evaluated (for best/ and the final population).
+v1::IndividualRecord ToRecord(const Individual& individual, const IndividualResult& result,
+                              int generation);
+
+}  // namespace ero
