@@ -4,3 +4,6 @@ target_link_libraries(calibrate PRIVATE ero_sim ero_genome ero_warnings)
 
 add_executable(sim_bench sim_bench.cpp)
 target_link_libraries(sim_bench PRIVATE ero_sim ero_phenotype ero_warnings)
+
+add_executable(generation_bench generation_bench.cpp)
+target_link_libraries(generation_bench PRIVATE ero_neat ero_io ero_proto ero_warnings)

@@ -1,11 +1,13 @@
 # The `ero` command line client. Commands live in a library so tests can run them.
 add_library(ero_commands
+  commands/experiment_command.cpp
+  commands/local_run.cpp
   commands/run_command.cpp
   commands/simulate_command.cpp
   commands/trajectory_writer.cpp)
 target_include_directories(ero_commands PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ero_commands
-  PUBLIC ero_project ero_sim ero_genome ero_io ero_status ero_concurrency
+  PUBLIC ero_project ero_sim ero_genome ero_io ero_status ero_concurrency ero_stats
   PRIVATE ero_warnings fmt::fmt)
 
 add_executable(ero main.cpp)

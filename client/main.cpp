@@ -3,6 +3,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "commands/experiment_command.h"
 #include "commands/run_command.h"
 #include "commands/simulate_command.h"
 
@@ -36,6 +37,25 @@ int main(int argc, char** argv) {
   sim->add_option("--trajectory", simulate.trajectory_path,
                   "Write every part's pose at every step to this CSV file (one genome only)");
 
+  ero::ExperimentArgs experiment;
+  CLI::App* exp = app.add_subcommand(
+      "experiment", "Run specs over several seeds and summarise them with t-tests");
+  exp->add_option("spec", experiment.spec_paths, "Project specs")->required();
+  exp->add_option("--seeds", experiment.seeds, "Seeds per configuration (1..N)")
+      ->capture_default_str();
+  exp->add_option("--algorithms", experiment.algorithms,
+                  "Run every spec under each of these: neat, ga, random")
+      ->delimiter(',');
+  exp->add_option("--population", experiment.population, "Override the population size");
+  exp->add_option("--generations", experiment.generations, "Override the generations");
+  exp->add_option("--seconds", experiment.seconds, "Override the evaluation's seconds");
+  exp->add_option("--target", experiment.target,
+                  "Report the generation each run first reaches this fitness");
+  exp->add_option("--threads", experiment.threads, "Simulation threads (default: one per core)");
+  exp->add_option("--out", experiment.out, "Folder for the runs and the summary")
+      ->capture_default_str();
+  exp->add_flag("--overwrite", experiment.overwrite, "Replace runs already in the folder");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -43,5 +63,6 @@ int main(int argc, char** argv) {
   }
   if (run_cmd->parsed()) return ero::RunProject(run, std::cout, std::cerr);
   if (sim->parsed()) return ero::RunSimulate(simulate, std::cout, std::cerr);
+  if (exp->parsed()) return ero::RunExperiment(experiment, std::cout, std::cerr);
   return 1;
 }

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "genome/genome_validation.h"
+#include "neat/compatibility.h"
 #include "neat/network_operators.h"
 #include "test_genomes.h"
 

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "genome/genome_validation.h"
+#include "neat/compatibility.h"
 #include "test_genomes.h"
 
 namespace ero {

@@ -1,15 +1,11 @@
 #include "commands/run_command.h"
 
-#include <chrono>
 #include <ostream>
 
 #include <fmt/format.h>
 
-#include "concurrency/thread_pool.h"
-#include "project/project.h"
+#include "commands/local_run.h"
 #include "project/project_spec.h"
-#include "project/results_writer.h"
-#include "sim/evaluation.h"
 
 namespace ero {
 namespace {
@@ -60,47 +56,26 @@ int RunProject(const RunArgs& args, std::ostream& out, std::ostream& err) {
     return 1;
   }
   const std::string folder = args.out.empty() ? "results/" + options->name : args.out;
-  StatusOr<std::unique_ptr<ResultsWriter>> writer =
-      ResultsWriter::Create(folder, SpecFromProject(*options), args.overwrite);
-  if (!writer.ok()) {
-    err << "error: " << writer.status().message() << "\n";
-    return 1;
-  }
-
   const int threads = args.threads > 0 ? args.threads : ThreadPool::HardwareThreads();
   ThreadPool pool(threads);
-  Project project(*std::move(options));
   if (!args.quiet) {
     out << fmt::format("{}: population {}, {} generations, {} thread{}, results in {}\n",
-                       project.options().name, project.options().evolution.population_size,
-                       project.options().generations, threads, threads == 1 ? "" : "s", folder);
+                       options->name, options->evolution.population_size, options->generations,
+                       threads, threads == 1 ? "" : "s", folder);
   }
-  while (!project.finished()) {
-    // Evaluate the generation: every task independent, each result in its own slot.
-    const std::vector<Task> tasks = project.Tasks();
-    std::vector<EvaluationResult> results(tasks.size());
-    const auto start = std::chrono::steady_clock::now();
-    pool.ParallelFor(tasks.size(), [&](std::size_t i) {
-      const Task& t = tasks[i];
-      results[i] = Evaluate(project.GenomeOf(t), project.options().evaluation.For(t.environment),
-                            t.seed);
-    });
-    const double seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    for (std::size_t i = 0; i < tasks.size(); ++i) project.Record(tasks[i], std::move(results[i]));
-
-    const GenerationRecord record = project.FinishGeneration();
-    if (const Status s = (*writer)->Write(record, project.finished()); !s.ok()) {
-      err << "error: " << s.message() << "\n";
-      return 1;
-    }
-    if (!args.quiet) {
-      out << fmt::format(
-          "gen {:4}  best {:9.3f}  mean {:8.3f}  species {:3}  threshold {:.3f}  evals/s {:7.1f}\n",
-          record.generation, record.best_fitness, record.mean_fitness, record.species.size(),
-          record.threshold, seconds > 0 ? record.evaluations / seconds : 0.0);
-      out.flush();
-    }
+  const StatusOr<RunSummary> summary = RunLocally(
+      *std::move(options), folder, args.overwrite, pool,
+      [&](const GenerationRecord& record, double seconds) {
+        if (args.quiet) return;
+        out << fmt::format(
+            "gen {:4}  best {:9.3f}  mean {:8.3f}  species {:3}  threshold {:.3f}  evals/s {:7.1f}\n",
+            record.generation, record.best_fitness, record.mean_fitness, record.species.size(),
+            record.threshold, seconds > 0 ? record.evaluations / seconds : 0.0);
+        out.flush();
+      });
+  if (!summary.ok()) {
+    err << "error: " << summary.status().message() << "\n";
+    return 1;
   }
   if (!args.quiet) out << "results in " << folder << "\n";
   return 0;

@@ -2,6 +2,7 @@
 add_library(ero_neat
   network_operators.cpp
   creature_operators.cpp
+  compatibility.cpp
   speciation.cpp
   evolution.cpp)
 target_include_directories(ero_neat PUBLIC ${PROJECT_SOURCE_DIR}/server)

@@ -26,12 +26,6 @@ double Wrap(double v, double lo, double hi) {
   return lo + w;
 }
 
-// The smallest angle between two directions, in [0, pi].
-double AngleDifference(double a, double b) {
-  const double d = std::abs(Wrap(a - b, -kPi, kPi));
-  return std::min(d, 2.0 * kPi - d);
-}
-
 // Grows a box until its volume is allowed: the sides below the limit grow by a common factor;
 // when one reaches the limit the others make up the rest (at most three rounds).
 void FixVolume(Eigen::Vector3d& size, const GenomeLimits& limits) {
@@ -279,75 +273,6 @@ Genome RecombineCreatures(const Genome& fitter, const Genome& other, Random& rng
   }
   child.brain = RecombineNetworks(fitter.brain, other.brain, rng);
   return child;
-}
-
-double CreatureDistance(const Genome& a, const Genome& b, const DistanceParameters& params,
-                        const GenomeLimits& limits) {
-  const double max_weight = limits.max_weight;
-  const double r_max = std::max(1, limits.max_recursive_limit - 1);
-  // 2.4.4: delta_n of two matching nodes.
-  auto node_distance = [&](const MorphNode& x, const MorphNode& y) {
-    const double vx = x.size.prod(), vy = y.size.prod();
-    const double shape = std::abs(vx - vy) / std::max(vx, vy);
-    const double joint = x.joint == y.joint ? 0.0 : 1.0;
-    const double structure = std::abs(x.recursive_limit - y.recursive_limit) / r_max;
-    const double controller = NetworkDistance(x.network, y.network, params, max_weight);
-    return (params.w_p * structure + params.w_m * shape + params.w_m * joint +
-            params.w_c * controller) /
-           (params.w_p + 2.0 * params.w_m + params.w_c);
-  };
-  // 2.4.4: delta_c of two matching connections: eight morphological terms (both anchors, three
-  // rotation angles, scale) and five structural ones (terminal flag, the recursive limit of the
-  // child node, three reflection flags), each in [0, 1].
-  const double scale_range = std::max(1e-12, limits.max_scale - limits.min_scale);
-  auto connection_distance = [&](const MorphConnection& x, const MorphConnection& y) {
-    double morph = AngleDifference(x.parent_anchor.alpha, y.parent_anchor.alpha) / kPi +
-                   std::abs(x.parent_anchor.beta - y.parent_anchor.beta) / kPi +
-                   AngleDifference(x.child_anchor.alpha, y.child_anchor.alpha) / kPi +
-                   std::abs(x.child_anchor.beta - y.child_anchor.beta) / kPi +
-                   std::abs(x.scale - y.scale) / scale_range;
-    for (int i = 0; i < 3; ++i) morph += AngleDifference(x.rotation[i], y.rotation[i]) / kPi;
-    const int tx = a.FindNode(x.target), ty = b.FindNode(y.target);
-    double structure = (x.terminal != y.terminal ? 1.0 : 0.0) +
-                       std::abs(a.nodes[tx].recursive_limit - b.nodes[ty].recursive_limit) / r_max;
-    for (int i = 0; i < 3; ++i) structure += x.reflect[i] != y.reflect[i] ? 1.0 : 0.0;
-    return (params.w_m * morph + params.w_p * structure) / (8.0 * params.w_m + 5.0 * params.w_p);
-  };
-
-  // D_n: non-matching nodes count 1, matching pairs delta_n; the brains are one more matching
-  // pair, compared by their networks alone.
-  double node_sum = NetworkDistance(a.brain, b.brain, params, max_weight);
-  int node_total = 1;
-  for (const MorphNode& x : a.nodes) {
-    const int match = b.FindNode(x.marking);
-    node_sum += match < 0 ? 1.0 : node_distance(x, b.nodes[match]);
-    ++node_total;
-  }
-  for (const MorphNode& y : b.nodes) {
-    if (a.FindNode(y.marking) < 0) {
-      node_sum += 1.0;
-      ++node_total;
-    }
-  }
-  // D_c likewise for connections.
-  double connection_sum = 0.0;
-  int connection_total = 0;
-  for (const MorphConnection& x : a.connections) {
-    const int match = b.FindConnection(x.marking);
-    connection_sum += match < 0 ? 1.0 : connection_distance(x, b.connections[match]);
-    ++connection_total;
-  }
-  for (const MorphConnection& y : b.connections) {
-    if (a.FindConnection(y.marking) < 0) {
-      connection_sum += 1.0;
-      ++connection_total;
-    }
-  }
-  const double t = params.creature_t;
-  const double denominator = t * std::max(node_total, params.creature_n_max) +
-                             (1.0 - t) * std::max(connection_total, params.creature_c_max);
-  if (denominator <= 0.0) return 0.0;
-  return std::clamp((t * node_sum + (1.0 - t) * connection_sum) / denominator, 0.0, 1.0);
 }
 
 Genome SimsCrossover(const Genome& a, const Genome& b, const GenomeLimits& limits,

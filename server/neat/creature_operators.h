@@ -1,6 +1,6 @@
 // Genetic operators on whole creatures (thesis 2.4.4, Appendix A.1): random and minimal
-// creatures, morphology mutation, HierarchicalNEAT recombination, the creature compatibility
-// distance, and Sims's crossover and grafting for the standard GA baseline (2.4.1). Every
+// creatures, morphology mutation, HierarchicalNEAT recombination (the compatibility distance is
+// in compatibility.h), and Sims's crossover and grafting for the standard GA baseline (2.4.1). Every
 // operator returns a genome that passes ValidateGenome and takes its random stream explicitly.
 #pragma once
 
@@ -37,10 +37,6 @@ void MutateCreature(Genome& genome, const NeatParameters& params, MarkingCounter
 // each internal property from either parent, and whose matching networks (and brains) are
 // recombined neuron by neuron (RecombineNetworks).
 Genome RecombineCreatures(const Genome& fitter, const Genome& other, Random& rng);
-
-// 2.4.4: the compatibility distance of two creatures, in [0, 1]; 0 for identical creatures.
-double CreatureDistance(const Genome& a, const Genome& b, const DistanceParameters& params,
-                        const GenomeLimits& limits);
 
 // Sims's crossover (2.4.1): the nodes of both parents in a row, the child taking the first
 // parent's up to a random point and the second's after it; connections come with their

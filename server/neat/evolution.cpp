@@ -69,6 +69,31 @@ Evolution::Evolution(EvolutionConfig config, std::uint64_t seed)
   SpeciateCurrent();
 }
 
+Evolution::Evolution(EvolutionConfig config, std::uint64_t seed, std::vector<Genome> genomes)
+    : config_(std::move(config)), seed_(seed), threshold_(config_.neat.speciation.initial_threshold) {
+  for (Genome& genome : genomes) {
+    // The counters continue after every marking in use.
+    for (const MorphNode& n : genome.nodes) {
+      markings_.node = std::max(markings_.node, n.marking);
+      for (const Neuron& neuron : n.network.neurons) {
+        markings_.neuron = std::max(markings_.neuron, neuron.marking);
+      }
+    }
+    for (const MorphConnection& c : genome.connections) {
+      markings_.connection = std::max(markings_.connection, c.marking);
+    }
+    for (const Neuron& neuron : genome.brain.neurons) {
+      markings_.neuron = std::max(markings_.neuron, neuron.marking);
+    }
+    Individual individual;
+    individual.id = next_id_++;
+    individual.valid = TestValidity(genome, config_.validity).valid;
+    individual.genome = std::move(genome);
+    population_.push_back(std::move(individual));
+  }
+  SpeciateCurrent();
+}
+
 template <typename Make>
 Individual Evolution::Offspring(Make make) {
   // 2.2.5: every new genotype is tested; an invalid one is replaced, up to the attempt limit,

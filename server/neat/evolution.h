@@ -68,6 +68,9 @@ class Evolution {
  public:
   // Creates and speciates generation 0.
   Evolution(EvolutionConfig config, std::uint64_t seed);
+  // Starts from the given genomes instead (any number; the population size stays the
+  // config's from the next generation on); the marking counters continue after theirs.
+  Evolution(EvolutionConfig config, std::uint64_t seed, std::vector<Genome> genomes);
 
   int generation() const { return generation_; }
   const std::vector<Individual>& population() const { return population_; }

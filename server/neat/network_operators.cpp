@@ -217,28 +217,22 @@ void MutateNetwork(NeuralNetwork& network, const NetworkMutationParameters& para
   }
   // A.2.2 (8-13): for every neuron and output input, flip a random incoming connection's
   // disabled flag unless that would leave a neuron without an enabled connection in or out.
-  std::map<Endpoint, std::vector<int>> incoming;
-  std::map<Endpoint, int> enabled_in, enabled_out;
-  for (std::size_t i = 0; i < network.connections.size(); ++i) {
-    const NeuralConnection& c = network.connections[i];
-    incoming[c.target].push_back(static_cast<int>(i));
-    if (c.enabled) {
-      ++enabled_in[c.target];
-      ++enabled_out[c.source];
-    }
-  }
+  std::vector<int> incoming;
   for (const Endpoint& target : Targets(network, brain)) {
-    const auto found = incoming.find(target);
-    if (found == incoming.end() || !rng.Chance(params.disable_flip_probability)) continue;
-    NeuralConnection& c = network.connections[found->second[rng.Index(found->second.size())]];
+    if (!rng.Chance(params.disable_flip_probability)) continue;
+    incoming.clear();
+    for (std::size_t i = 0; i < network.connections.size(); ++i) {
+      if (network.connections[i].target == target) incoming.push_back(static_cast<int>(i));
+    }
+    if (incoming.empty()) continue;
+    NeuralConnection& c = network.connections[incoming[rng.Index(incoming.size())]];
     if (c.enabled) {
-      const bool last_in = c.target.kind == EndpointKind::kNeuron && enabled_in[c.target] == 1;
-      const bool last_out = c.source.kind == EndpointKind::kNeuron && enabled_out[c.source] == 1;
+      const bool last_in =
+          c.target.kind == EndpointKind::kNeuron && EnabledInto(network, c.target) == 1;
+      const bool last_out =
+          c.source.kind == EndpointKind::kNeuron && EnabledOutOf(network, c.source) == 1;
       if (last_in || last_out) continue;
     }
-    const int change = c.enabled ? -1 : 1;
-    enabled_in[c.target] += change;
-    enabled_out[c.source] += change;
     c.enabled = !c.enabled;
   }
   // A.2.2 (14): split an enabled connection with a new neuron; the old one is disabled.
@@ -303,69 +297,6 @@ NeuralNetwork RecombineNetworks(const NeuralNetwork& fitter, const NeuralNetwork
     }
   }
   return child;
-}
-
-double NetworkDistance(const NeuralNetwork& a, const NeuralNetwork& b,
-                       const DistanceParameters& params, double max_weight) {
-  // Both sides sorted by identity, then walked together: matches and non-matches.
-  auto sorted_neurons = [](const NeuralNetwork& n) {
-    std::vector<std::pair<std::uint32_t, TransferFunction>> out;
-    for (const Neuron& neuron : n.neurons) out.emplace_back(neuron.marking, neuron.function);
-    std::sort(out.begin(), out.end());
-    return out;
-  };
-  auto sorted_connections = [](const NeuralNetwork& n) {
-    std::vector<std::pair<ConnectionKey, const NeuralConnection*>> out;
-    for (const NeuralConnection& c : n.connections) out.emplace_back(KeyOf(c), &c);
-    std::sort(out.begin(), out.end(),
-              [](const auto& x, const auto& y) { return x.first < y.first; });
-    return out;
-  };
-
-  // Neurons: non-matching count 1 each, matching pairs 1 when their functions differ.
-  const auto na = sorted_neurons(a), nb = sorted_neurons(b);
-  double node_distance = 0.0;
-  int node_total = 0;
-  for (std::size_t i = 0, j = 0; i < na.size() || j < nb.size(); ++node_total) {
-    if (j == nb.size() || (i < na.size() && na[i].first < nb[j].first)) {
-      node_distance += 1.0;
-      ++i;
-    } else if (i == na.size() || nb[j].first < na[i].first) {
-      node_distance += 1.0;
-      ++j;
-    } else {
-      node_distance += na[i].second != nb[j].second ? 1.0 : 0.0;
-      ++i;
-      ++j;
-    }
-  }
-  // Connections: non-matching count 1 each; matching pairs by weight and disabled flag.
-  const double s = params.network_s;
-  const auto ca = sorted_connections(a), cb = sorted_connections(b);
-  double connection_distance = 0.0;
-  int connection_total = 0;
-  for (std::size_t i = 0, j = 0; i < ca.size() || j < cb.size(); ++connection_total) {
-    if (j == cb.size() || (i < ca.size() && ca[i].first < cb[j].first)) {
-      connection_distance += 1.0;
-      ++i;
-    } else if (i == ca.size() || cb[j].first < ca[i].first) {
-      connection_distance += 1.0;
-      ++j;
-    } else {
-      const NeuralConnection& x = *ca[i].second;
-      const NeuralConnection& y = *cb[j].second;
-      connection_distance += (x.enabled == y.enabled ? 0.0 : 1.0 - s) +
-                             s * std::abs(x.weight - y.weight) / (2.0 * max_weight);
-      ++i;
-      ++j;
-    }
-  }
-  // Small networks are measured against N_max and C_max.
-  const double t = params.network_t;
-  const double denominator = t * std::max(node_total, params.network_n_max) +
-                             (1.0 - t) * std::max(connection_total, params.network_c_max);
-  if (denominator <= 0.0) return 0.0;
-  return std::clamp((t * node_distance + (1.0 - t) * connection_distance) / denominator, 0.0, 1.0);
 }
 
 }  // namespace ero

@@ -1,5 +1,5 @@
 // Genetic operators on one neural network (thesis 2.2.2, 2.4.3, Appendix A.2): random
-// generation, mutation, recombination and compatibility distance. Every operator keeps the
+// generation, mutation and recombination (the compatibility distance is in compatibility.h). Every operator keeps the
 // network invariants of 2.2.2 (feed-forward, one enabled connection in and out of every neuron,
 // weights within range, no duplicate connections) and takes its random stream explicitly.
 #pragma once
@@ -43,9 +43,5 @@ void MutateNetwork(NeuralNetwork& network, const NetworkMutationParameters& para
 // connection in or out gets back one that is enabled in `fitter`.
 NeuralNetwork RecombineNetworks(const NeuralNetwork& fitter, const NeuralNetwork& other,
                                 Random& rng);
-
-// 2.4.3: the compatibility distance of two networks, in [0, 1]; 0 for identical networks.
-double NetworkDistance(const NeuralNetwork& a, const NeuralNetwork& b,
-                       const DistanceParameters& params, double max_weight);
 
 }  // namespace ero

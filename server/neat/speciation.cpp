@@ -4,7 +4,7 @@
 #include <cmath>
 #include <numeric>
 
-#include "neat/creature_operators.h"
+#include "neat/compatibility.h"
 
 namespace ero {
 
@@ -12,10 +12,14 @@ std::vector<int> AssignSpecies(std::span<const Genome* const> genomes, std::vect
                                double threshold, const DistanceParameters& distance,
                                const GenomeLimits& limits, int& next_species_id) {
   for (Species& s : species) s.members.clear();
+  // Every genome and representative is reduced to its signature once.
+  std::vector<CreatureSignature> representatives;
+  for (const Species& s : species) representatives.emplace_back(s.representative);
   std::vector<int> assignment(genomes.size(), -1);
   for (std::size_t i = 0; i < genomes.size(); ++i) {
+    const CreatureSignature signature(*genomes[i]);
     for (std::size_t j = 0; j < species.size(); ++j) {
-      if (CreatureDistance(*genomes[i], species[j].representative, distance, limits) < threshold) {
+      if (CreatureDistance(signature, representatives[j], distance, limits) < threshold) {
         assignment[i] = static_cast<int>(j);
         break;
       }
@@ -25,6 +29,7 @@ std::vector<int> AssignSpecies(std::span<const Genome* const> genomes, std::vect
       founded.id = next_species_id++;
       founded.representative = *genomes[i];
       species.push_back(std::move(founded));
+      representatives.push_back(signature);
       assignment[i] = static_cast<int>(species.size()) - 1;
     }
     species[assignment[i]].members.push_back(static_cast<int>(i));

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cassert>
+#include <cmath>
 
 #include "random/seed.h"
 
@@ -28,8 +29,8 @@ void Project::ResetResults() {
   missing_ = static_cast<int>(evolution_.population().size() * environments);
 }
 
-std::uint64_t Project::SeedOf(const Individual& individual) const {
-  return DeriveSeed(options_.seed, {kEvaluationStream, individual.id});
+std::uint64_t Project::SeedOf(const Individual&) const {
+  return DeriveSeed(options_.seed, {kEvaluationStream});
 }
 
 std::vector<Task> Project::Tasks() const {
@@ -75,10 +76,13 @@ GenerationRecord Project::FinishGeneration() {
     r.fitness = first.fitness;
     for (const EvaluationResult& e : r.evaluations) r.fitness = std::min(r.fitness, e.fitness);
     r.behaviour = first.final_centre - first.start_centre;
+    visited_.insert({std::lround(std::floor(r.behaviour.x())), std::lround(std::floor(r.behaviour.y())),
+                     std::lround(std::floor(r.behaviour.z()))});
     fitness[i] = r.fitness;
     record.results.push_back(std::move(r));
     record.evaluations += static_cast<int>(record.results.back().evaluations.size());
   }
+  record.coverage = static_cast<int>(visited_.size());
   record.best = static_cast<int>(std::max_element(fitness.begin(), fitness.end()) - fitness.begin());
   record.best_fitness = fitness[record.best];
   for (double f : fitness) record.mean_fitness += f / static_cast<double>(n);

@@ -7,8 +7,10 @@
 // Pure: no clocks, threads or files. Not thread-safe; one thread drives a Project.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <optional>
+#include <set>
 #include <vector>
 
 #include <Eigen/Core>
@@ -48,6 +50,8 @@ struct GenerationRecord {
   double best_fitness = 0.0;
   double mean_fitness = 0.0;
   int evaluations = 0;
+  // 4.3.1: 1 m cubes holding the behaviour of at least one individual so far, this run.
+  int coverage = 0;
 };
 
 class Project {
@@ -64,8 +68,9 @@ class Project {
   std::vector<Task> Tasks() const;
   // The genome a task evaluates.
   const Genome& GenomeOf(const Task& task) const;
-  // The evaluation seed of an individual: from the project seed and its id, so that neither
-  // the order nor the place of evaluation matters.
+  // The evaluation seed of an individual. It follows from the project seed alone, so a genome's
+  // fitness is a function of the genome: an elite copied into the next generation scores what
+  // it scored before, and neither the order nor the place of evaluation matters.
   std::uint64_t SeedOf(const Individual& individual) const;
 
   // Takes the result of one of Tasks(); a second result for the same task is ignored.
@@ -83,6 +88,7 @@ class Project {
   std::vector<std::vector<std::optional<EvaluationResult>>> results_;
   int missing_ = 0;
   bool finished_ = false;
+  std::set<std::array<long, 3>> visited_;  // cells of the behaviour space seen (4.3.1)
   void ResetResults();
 };
 

@@ -60,7 +60,7 @@ StatusOr<std::unique_ptr<ResultsWriter>> ResultsWriter::Create(
     return FailedPreconditionError(fmt::format("{}: cannot write", folder.string()));
   }
   writer->generations_ << "generation,best_fitness,mean_fitness,best_id,species,threshold,"
-                          "evaluations,invalid,watchdog_stops\n";
+                          "evaluations,invalid,watchdog_stops,coverage\n";
   writer->individuals_ << "generation,id,parent1,parent2,origin,species,fitness,stop_reason,"
                           "behaviour_x,behaviour_y,behaviour_z,parts,seed\n";
   writer->species_ << "generation,species,size,age,stagnation,mean_fitness,best_fitness,"
@@ -94,10 +94,11 @@ Status ResultsWriter::Write(const GenerationRecord& record, bool last) {
     sum += r.fitness;
     best = std::max(best, r.fitness);
   }
-  generations_ << fmt::format("{},{:.9g},{:.9g},{},{},{:.6g},{},{},{}\n", g, record.best_fitness,
-                              record.mean_fitness, record.population[record.best].id,
-                              record.species.size(), record.threshold, record.evaluations,
-                              invalid, stopped);
+  generations_ << fmt::format("{},{:.9g},{:.9g},{},{},{:.6g},{},{},{},{}\n", g,
+                              record.best_fitness, record.mean_fitness,
+                              record.population[record.best].id, record.species.size(),
+                              record.threshold, record.evaluations, invalid, stopped,
+                              record.coverage);
   for (const SpeciesReport& s : record.species) {
     const auto& [sum, best] = by_species[s.id];
     species_ << fmt::format("{},{},{},{},{},{:.9g},{:.9g},{:.9g},{}\n", g, s.id, s.size, s.age,

@@ -1,0 +1,31 @@
+// `ero experiment SPEC...`: several configurations (specs, optionally each under several
+// algorithms), each over several seeds, optionally scaled down, in this process; then a summary
+// table (mean and standard deviation of the first and final best fitness, behaviour coverage,
+// generations to a target fitness) and Welch's t-test p-values between configurations, as CSV
+// and Markdown.
+#pragma once
+
+#include <iosfwd>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace ero {
+
+struct ExperimentArgs {
+  std::vector<std::string> spec_paths;
+  int seeds = 5;                          // seeds 1..seeds
+  std::vector<std::string> algorithms;    // neat, ga, random; empty: each spec's own
+  std::optional<int> population;          // scale-down overrides
+  std::optional<int> generations;
+  std::optional<double> seconds;
+  std::optional<double> target;           // report the generation each run first reaches it
+  int threads = 0;                        // 0: one per hardware thread
+  std::string out = "results/experiment";
+  bool overwrite = false;
+};
+
+// 0 on success, 1 when a spec or option is unusable or a run fails.
+int RunExperiment(const ExperimentArgs& args, std::ostream& out, std::ostream& err);
+
+}  // namespace ero

@@ -1,0 +1,32 @@
+// A project run to its end in this process: the embedded server (Project) with local workers
+// (a ThreadPool evaluating tasks) writing a results folder. `ero run` and `ero experiment` use it.
+#pragma once
+
+#include <filesystem>
+#include <functional>
+#include <vector>
+
+#include "concurrency/thread_pool.h"
+#include "project/project.h"
+#include "project/project_spec.h"
+#include "status/status.h"
+
+namespace ero {
+
+// What a run leaves besides its folder, for summaries.
+struct RunSummary {
+  std::vector<double> best_fitness;  // per generation
+  std::vector<double> mean_fitness;  // per generation
+  std::vector<int> coverage;         // per generation, cumulative (4.3.1)
+  long evaluations = 0;
+};
+
+// Called after every generation with its record and the seconds its evaluation took.
+using Progress = std::function<void(const GenerationRecord&, double seconds)>;
+
+// Runs `options` on `pool`, writing the results folder `folder` (see ResultsWriter::Create for
+// `overwrite`).
+StatusOr<RunSummary> RunLocally(ProjectOptions options, const std::filesystem::path& folder,
+                                bool overwrite, ThreadPool& pool, const Progress& progress);
+
+}  // namespace ero

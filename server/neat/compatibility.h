@@ -1,0 +1,63 @@
+// The compatibility distance of networks (thesis 2.4.3) and creatures (2.4.4), in [0, 1].
+//
+// Speciation compares every genome with many representatives, so a genome is first reduced to
+// a signature (its elements sorted by historical marking or connection identity); two
+// signatures are compared by walking them side by side, without allocating.
+#pragma once
+
+#include <cstdint>
+#include <utility>
+#include <vector>
+
+#include "genome/genome.h"
+#include "genome/genome_limits.h"
+#include "neat/parameters.h"
+
+namespace ero {
+
+// A network's neurons and connections sorted by identity.
+struct NetworkSignature {
+  struct Connection {
+    std::pair<std::uint64_t, std::uint64_t> key;  // (source, target and input), packed
+    double weight;
+    bool enabled;
+  };
+  std::vector<std::pair<std::uint32_t, TransferFunction>> neurons;  // by marking
+  std::vector<Connection> connections;                               // by key
+
+  explicit NetworkSignature(const NeuralNetwork& network);
+};
+
+// A creature's nodes and connections sorted by marking, with what the distance needs.
+struct CreatureSignature {
+  struct Node {
+    std::uint32_t marking;
+    double volume;
+    JointType joint;
+    int recursive_limit;
+    NetworkSignature network;
+  };
+  struct Connection {
+    MorphConnection connection;
+    int target_recursive_limit;  // of the node it leads to
+  };
+  std::vector<Node> nodes;
+  std::vector<Connection> connections;
+  NetworkSignature brain;
+
+  explicit CreatureSignature(const Genome& genome);
+};
+
+// 2.4.3: (t D_n + (1 - t) D_c) / (t max(N, N_max) + (1 - t) max(C, C_max)).
+double NetworkDistance(const NetworkSignature& a, const NetworkSignature& b,
+                       const DistanceParameters& params, double max_weight);
+double NetworkDistance(const NeuralNetwork& a, const NeuralNetwork& b,
+                       const DistanceParameters& params, double max_weight);
+
+// 2.4.4: the same formula over nodes (delta_n) and connections (delta_c); docs/evolution.md.
+double CreatureDistance(const CreatureSignature& a, const CreatureSignature& b,
+                        const DistanceParameters& params, const GenomeLimits& limits);
+double CreatureDistance(const Genome& a, const Genome& b, const DistanceParameters& params,
+                        const GenomeLimits& limits);
+
+}  // namespace ero

@@ -1,0 +1,117 @@
+#include "project/project_spec.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+namespace ero {
+namespace {
+
+using ::testing::HasSubstr;
+
+ProjectOptions FromText(const std::string& text) {
+  StatusOr<v1::ProjectSpec> spec = ParseSpec(text);
+  EXPECT_TRUE(spec.ok()) << spec.status().message();
+  StatusOr<ProjectOptions> options = ProjectFromSpec(*spec);
+  EXPECT_TRUE(options.ok()) << options.status().message();
+  return *options;
+}
+
+std::string Error(const std::string& text) {
+  StatusOr<v1::ProjectSpec> spec = ParseSpec(text);
+  if (!spec.ok()) return spec.status().message();
+  StatusOr<ProjectOptions> options = ProjectFromSpec(*spec);
+  EXPECT_FALSE(options.ok()) << text;
+  return options.ok() ? "" : options.status().message();
+}
+
+TEST(ProjectSpecTest, AnEmptySpecMeansTheThesisDefaults) {
+  const ProjectOptions o = FromText("");
+  EXPECT_EQ(o.evolution.population_size, 300);
+  EXPECT_EQ(o.generations, 150);
+  EXPECT_EQ(o.evolution.algorithm, Algorithm::kHierarchicalNeat);
+  EXPECT_EQ(o.evaluation.base.seconds, 60.0);
+  ASSERT_EQ(o.evaluation.environments.size(), 1u);
+  EXPECT_EQ(o.evaluation.environments[0].name, "water");
+  const SpeciationParameters& s = o.evolution.neat.speciation;  // Table 2.3
+  EXPECT_EQ(s.interspecies_probability, 0.1);
+  EXPECT_EQ(s.mutation_only_fraction, 0.25);
+  EXPECT_EQ(s.mutation_after_recombination, 0.8);
+  EXPECT_EQ(s.max_stagnation, 15);
+  EXPECT_EQ(s.youth_age, 10);
+  EXPECT_EQ(s.youth_bonus, 1.5);
+  EXPECT_EQ(s.initial_threshold, 0.5);
+  EXPECT_TRUE(s.dynamic_threshold);
+  EXPECT_EQ(s.desired_species, 10);
+  EXPECT_EQ(o.evolution.neat.morphology_mutation.structure_amount, 5.0);  // Table A.2
+  EXPECT_EQ(o.evolution.neat.network_mutation.weight_mutation_probability, 0.3);  // Table A.4
+  EXPECT_EQ(o.evolution.neat.network.saturation, 0.6);  // Table A.3
+  EXPECT_EQ(o.evolution.neat.creature.terminal_probability, 0.2);  // Table A.1
+}
+
+TEST(ProjectSpecTest, TextFormatAndJsonWithComments) {
+  const ProjectOptions text = FromText(R"(
+    # a comment
+    name: "demo"
+    population_size: 40   # another
+    algorithm: STANDARD_GA
+    evaluation { seconds: 20 environments { name: "sea-floor" } environments { name: "water" } }
+    speciation { youth_bonus: 2 }
+    network_mutation { functions: [SIGMOID, OSC_WAVE] }
+  )");
+  EXPECT_EQ(text.name, "demo");
+  EXPECT_EQ(text.evolution.population_size, 40);
+  EXPECT_EQ(text.evolution.algorithm, Algorithm::kStandardGa);
+  EXPECT_EQ(text.evaluation.base.seconds, 20.0);
+  ASSERT_EQ(text.evaluation.environments.size(), 2u);
+  EXPECT_EQ(text.evaluation.environments[0].gravity, 2.0);  // the sea floor's (3.4)
+  EXPECT_TRUE(text.evaluation.environments[0].floor);
+  EXPECT_EQ(text.evolution.neat.speciation.youth_bonus, 2.0);
+  EXPECT_EQ(text.evolution.neat.network_mutation.functions.size(), 2u);
+
+  const ProjectOptions json = FromText(R"({
+    // a comment
+    "population_size": 40, /* and another */
+    "evaluation": {"environments": [{"name": "low-viscosity"}]}
+  })");
+  EXPECT_EQ(json.evolution.population_size, 40);
+  EXPECT_EQ(json.evaluation.environments[0].drag_factor, 0.5);
+}
+
+TEST(ProjectSpecTest, ErrorsNameTheField) {
+  EXPECT_THAT(Error("populaton_size: 3"), HasSubstr("populaton_size"));
+  EXPECT_THAT(Error("population_size: 1"), HasSubstr("population_size: must be in [2, 100000]"));
+  EXPECT_THAT(Error("speciation { youth_bonus: -1 }"), HasSubstr("speciation.youth_bonus"));
+  EXPECT_THAT(Error("evaluation { physics { drag: -2 } }"),
+              HasSubstr("evaluation.physics.drag: must be in"));
+  EXPECT_THAT(Error("evaluation { seconds: 0.001 }"), HasSubstr("evaluation.seconds"));
+  EXPECT_THAT(Error("evaluation { environments { name: \"lava\" } }"),
+              HasSubstr("evaluation.environments[0].name: unknown environment 'lava'"));
+  EXPECT_THAT(Error("evaluation { environments { name: \"water\" drag_factor: -1 } }"),
+              HasSubstr("evaluation.environments[0].drag_factor"));
+  EXPECT_THAT(Error("creature_generation { min_side: 0.9 max_side: 0.5 }"),
+              HasSubstr("creature_generation.min_side"));
+  EXPECT_THAT(Error("evaluation { watchdog { oscillation_window: 100 } }"),
+              HasSubstr("evaluation.watchdog.oscillation_window"));
+  EXPECT_THAT(Error("speciation { bogus: 1 }"), HasSubstr("bogus"));
+  EXPECT_THAT(Error("{\"speciation\": {\"bogus\": 1}}"), HasSubstr("bogus"));
+  EXPECT_THAT(Error("population_size: \"many\""), HasSubstr("line 1"));
+  EXPECT_THAT(Error("name: \"a/b\""), HasSubstr("name"));
+}
+
+TEST(ProjectSpecTest, TheSpecAsRunRoundTrips) {
+  ProjectOptions o = FromText("name: \"x\" seed: 7 evaluation { environments { name: \"sea-floor\" } }");
+  o.evolution.neat.distance.w_c = 3.0;
+  const v1::ProjectSpec complete = SpecFromProject(o);
+  const StatusOr<ProjectOptions> back = ProjectFromSpec(complete);
+  ASSERT_TRUE(back.ok()) << back.status().message();
+  EXPECT_EQ(SpecToText(SpecFromProject(*back)), SpecToText(complete));
+  EXPECT_EQ(back->seed, 7u);
+  EXPECT_EQ(back->evolution.neat.distance.w_c, 3.0);
+  // And the text itself parses back to the same message.
+  const StatusOr<v1::ProjectSpec> reparsed = ParseSpec(SpecToText(complete));
+  ASSERT_TRUE(reparsed.ok());
+  EXPECT_EQ(SpecToText(*reparsed), SpecToText(complete));
+}
+
+}  // namespace
+}  // namespace ero

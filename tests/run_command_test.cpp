@@ -1,0 +1,135 @@
+#include "commands/run_command.h"
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "commands/simulate_command.h"
+#include "io/file.h"
+
+namespace ero {
+namespace {
+
+using ::testing::HasSubstr;
+namespace fs = std::filesystem;
+
+fs::path Scratch(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("ero_run_test_" + name);
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+fs::path WriteSpec(const fs::path& dir, const std::string& text) {
+  const fs::path path = dir / "spec.txtpb";
+  std::ofstream(path) << text;
+  return path;
+}
+
+const char* kTinySpec = R"(
+  name: "tiny"
+  population_size: 16
+  generations: 3
+  evaluation { seconds: 4 }
+)";
+
+// Every file under `dir`, relative path -> contents.
+std::map<std::string, std::string> Folder(const fs::path& dir) {
+  std::map<std::string, std::string> files;
+  for (const auto& entry : fs::recursive_directory_iterator(dir)) {
+    if (entry.is_regular_file()) {
+      files[fs::relative(entry.path(), dir).string()] = *ReadTextFile(entry.path());
+    }
+  }
+  return files;
+}
+
+TEST(RunCommandTest, OneThreadOrThreeGiveTheSameResultsFolder) {
+  const fs::path dir = Scratch("threads");
+  const fs::path spec = WriteSpec(dir, kTinySpec);
+  std::ostringstream out, err;
+  RunArgs args;
+  args.spec_path = spec.string();
+  args.quiet = true;
+  args.threads = 1;
+  args.out = (dir / "one").string();
+  ASSERT_EQ(RunProject(args, out, err), 0) << err.str();
+  args.threads = 3;
+  args.out = (dir / "three").string();
+  ASSERT_EQ(RunProject(args, out, err), 0) << err.str();
+  const auto one = Folder(dir / "one");
+  const auto three = Folder(dir / "three");
+  EXPECT_EQ(one, three);
+  // The folder holds what it should.
+  for (const char* file : {"spec.txtpb", "generations.csv", "individuals.csv", "species.csv",
+                           "final_population.json", "best/gen_0000.json", "best/gen_0002.json"}) {
+    EXPECT_TRUE(one.count(file)) << file;
+  }
+  // A header and one row per generation; a header and one row per individual and generation.
+  EXPECT_EQ(std::count(one.at("generations.csv").begin(), one.at("generations.csv").end(), '\n'), 4);
+  EXPECT_EQ(std::count(one.at("individuals.csv").begin(), one.at("individuals.csv").end(), '\n'),
+            1 + 16 * 3);
+}
+
+TEST(RunCommandTest, SimulateReproducesTheRecordedFitness) {
+  const fs::path dir = Scratch("reproduce");
+  const fs::path spec = WriteSpec(dir, kTinySpec);
+  std::ostringstream out, err;
+  RunArgs args;
+  args.spec_path = spec.string();
+  args.quiet = true;
+  args.out = (dir / "run").string();
+  ASSERT_EQ(RunProject(args, out, err), 0) << err.str();
+  for (const char* best : {"best/gen_0000.json", "best/gen_0002.json"}) {
+    SimulateArgs sim;
+    sim.genome_paths = {(dir / "run" / best).string()};
+    sim.project = (dir / "run").string();
+    std::ostringstream sout;
+    EXPECT_EQ(RunSimulate(sim, sout, err), 0) << sout.str() << err.str();
+    EXPECT_THAT(sout.str(), HasSubstr("reproduced exactly"));
+  }
+}
+
+TEST(RunCommandTest, OverridesAndErrors) {
+  const fs::path dir = Scratch("errors");
+  const fs::path spec = WriteSpec(dir, kTinySpec);
+  RunArgs args;
+  args.spec_path = spec.string();
+  args.quiet = true;
+  args.out = (dir / "run").string();
+  args.generations = 1;
+  args.seed = 9;
+  args.algorithm = "ga";
+  std::ostringstream out, err;
+  ASSERT_EQ(RunProject(args, out, err), 0) << err.str();
+  const std::string as_run = *ReadTextFile(dir / "run" / "spec.txtpb");
+  EXPECT_THAT(as_run, HasSubstr("generations: 1"));
+  EXPECT_THAT(as_run, HasSubstr("seed: 9"));
+  EXPECT_THAT(as_run, HasSubstr("algorithm: STANDARD_GA"));
+  // The folder now holds a run: refused unless --overwrite.
+  std::ostringstream err2;
+  EXPECT_EQ(RunProject(args, out, err2), 1);
+  EXPECT_THAT(err2.str(), HasSubstr("already holds a run"));
+  args.overwrite = true;
+  EXPECT_EQ(RunProject(args, out, err2), 0);
+  // Bad input.
+  args.algorithm = "magic";
+  std::ostringstream err3;
+  EXPECT_EQ(RunProject(args, out, err3), 1);
+  EXPECT_THAT(err3.str(), HasSubstr("--algorithm: unknown algorithm 'magic'"));
+  args.algorithm.clear();
+  args.spec_path = WriteSpec(dir, "population_size: 1").string();
+  std::ostringstream err4;
+  EXPECT_EQ(RunProject(args, out, err4), 1);
+  EXPECT_THAT(err4.str(), HasSubstr("population_size"));
+  args.spec_path = (dir / "missing.txtpb").string();
+  std::ostringstream err5;
+  EXPECT_EQ(RunProject(args, out, err5), 1);
+  EXPECT_THAT(err5.str(), HasSubstr("missing.txtpb: no such file"));
+}
+
+}  // namespace
+}  // namespace ero
