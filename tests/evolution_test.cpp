@@ -1,6 +1,8 @@
 #include "neat/evolution.h"
 
+#include <algorithm>
 #include <map>
+#include <numeric>
 #include <set>
 
 #include <gtest/gtest.h>
@@ -13,9 +15,25 @@ namespace {
 EvolutionConfig SmallConfig(Algorithm algorithm, int population = 40) {
   EvolutionConfig config;
   config.algorithm = algorithm;
+  config.initial = InitialPopulation::kRandom;
   config.population_size = population;
   config.neat.speciation.desired_species = 4;
   return config;
+}
+
+// A score selection can raise and drift cannot: the root box's x side, in (0, 1].
+std::vector<double> RootWidth(const Evolution& e) {
+  std::vector<double> scores;
+  for (const Individual& i : e.population()) {
+    scores.push_back(i.genome.nodes[i.genome.FindNode(i.genome.root)].size.x());
+  }
+  return scores;
+}
+
+double MeanOf(const std::vector<double>& v) {
+  double sum = 0.0;
+  for (double x : v) sum += x;
+  return sum / static_cast<double>(v.size());
 }
 
 // A score that rewards something the operators change: the total box volume, capped.
@@ -84,22 +102,85 @@ TEST(EvolutionTest, TheSameSeedGivesTheSameRun) {
 
 TEST(EvolutionTest, SelectionRaisesTheScoreAndRandomSearchDoesNot) {
   auto run = [](Algorithm algorithm) {
-    Evolution e(SmallConfig(algorithm, 60), 3);
-    for (int g = 0; g < 15; ++g) e.Advance(VolumeScores(e));
-    const std::vector<double> scores = VolumeScores(e);
-    double mean = 0.0;
-    for (double s : scores) mean += s;
-    return mean / static_cast<double>(scores.size());
+    EvolutionConfig config = SmallConfig(algorithm, 80);
+    config.initial = InitialPopulation::kMinimal;  // every root box 0.5 wide
+    Evolution e(config, 3);
+    for (int g = 0; g < 20; ++g) e.Advance(RootWidth(e));
+    return MeanOf(RootWidth(e));
   };
-  const Evolution start(SmallConfig(Algorithm::kHierarchicalNeat, 60), 3);
-  double initial = 0.0;
-  for (double s : VolumeScores(start)) initial += s / 60.0;
   const double neat = run(Algorithm::kHierarchicalNeat);
   const double ga = run(Algorithm::kStandardGa);
   const double random = run(Algorithm::kRandomSearch);
-  EXPECT_GT(neat, 1.5 * initial);
-  EXPECT_GT(ga, 1.5 * initial);
-  EXPECT_LT(random, neat);
+  // From 0.5: selection climbs towards 1; random search only drifts (a little upwards: a box
+  // shrunk below the smallest volume grows back on every side).
+  EXPECT_GT(neat, 0.75);
+  EXPECT_GT(ga, 0.75);
+  EXPECT_LT(random, 0.7);
+  EXPECT_LT(random, neat - 0.1);
+}
+
+TEST(EvolutionTest, StagnantSpeciesAreDiscarded) {
+  // Nothing ever improves: every species goes after 15 generations, but for the
+  // superchampion's.
+  EvolutionConfig config = SmallConfig(Algorithm::kHierarchicalNeat, 60);
+  config.neat.speciation.initial_threshold = 0.2;
+  Evolution e(config, 12);
+  for (int g = 0; g < 40; ++g) {
+    e.Advance(std::vector<double>(e.population().size(), 1.0));
+    int old = 0;
+    for (const Species& s : e.species()) old += s.stagnation >= 15;
+    EXPECT_LE(old, 1) << g;
+  }
+}
+
+TEST(EvolutionTest, MutationOnlyAndInterspeciesShares) {
+  // 25 % of the new children are mutated copies, the rest recombinations, of which about one in
+  // ten has a parent from another species (Table 2.3).
+  EvolutionConfig config = SmallConfig(Algorithm::kHierarchicalNeat, 600);
+  config.neat.speciation.initial_threshold = 0.15;
+  Evolution e(config, 13);
+  ASSERT_GT(e.species().size(), 3u);
+  std::map<std::uint64_t, int> species_of;
+  for (const Individual& i : e.population()) species_of[i.id] = i.species;
+  e.Advance(VolumeScores(e));
+  int mutation = 0, recombination = 0, across = 0;
+  for (const Individual& i : e.population()) {
+    if (i.origin == Origin::kMutation) ++mutation;
+    if (i.origin == Origin::kRecombination) {
+      ++recombination;
+      across += species_of[i.parents[0]] != species_of[i.parents[1]];
+    }
+  }
+  const double children = mutation + recombination;
+  EXPECT_NEAR(mutation / children, 0.25, 0.05);
+  EXPECT_NEAR(across / static_cast<double>(recombination), 0.1, 0.05);
+}
+
+TEST(EvolutionTest, TheStandardGaKeepsItsBestFifth) {
+  Evolution e(SmallConfig(Algorithm::kStandardGa, 40), 14);
+  const std::vector<double> scores = VolumeScores(e);
+  std::vector<std::uint64_t> best;
+  std::vector<int> order(40);
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return scores[a] > scores[b]; });
+  for (int k = 0; k < 8; ++k) best.push_back(e.population()[order[k]].id);
+  e.Advance(scores);
+  for (int k = 0; k < 8; ++k) {
+    EXPECT_EQ(e.population()[k].origin, Origin::kElite);
+    EXPECT_EQ(e.population()[k].parents[0], best[k]);
+  }
+  EXPECT_NE(e.population()[8].origin, Origin::kElite);
+}
+
+TEST(EvolutionTest, StartingFromGivenGenomes) {
+  const Evolution donor(SmallConfig(Algorithm::kHierarchicalNeat, 10), 15);
+  std::vector<Genome> genomes;
+  for (const Individual& i : donor.population()) genomes.push_back(i.genome);
+  Evolution e(SmallConfig(Algorithm::kHierarchicalNeat, 30), 16, genomes);
+  ASSERT_EQ(e.population().size(), 10u);
+  EXPECT_EQ(e.markings(), donor.markings());
+  e.Advance(VolumeScores(e));
+  EXPECT_EQ(e.population().size(), 30u);
 }
 
 TEST(EvolutionTest, TheDynamicThresholdBringsTheSpeciesCountTowardsItsTarget) {

@@ -73,6 +73,7 @@ TEST(NetworkOperatorsTest, RandomNetworksFollowTheSaturation) {
   // Saturation 2 gives every one of the local network's outputs two connections.
   NetworkGenerationParameters p;
   p.saturation = 2.0;
+  p.connection_trials = 50;  // so a duplicate draw never costs a connection
   MarkingCounters markings;
   Random rng(1);
   const NeuralNetwork n = RandomNetwork(p, GenomeLimits{}, false, markings, rng);

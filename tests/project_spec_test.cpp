@@ -29,6 +29,7 @@ TEST(ProjectSpecTest, AnEmptySpecMeansTheThesisDefaults) {
   EXPECT_EQ(o.evolution.population_size, 300);
   EXPECT_EQ(o.generations, 150);
   EXPECT_EQ(o.evolution.algorithm, Algorithm::kHierarchicalNeat);
+  EXPECT_EQ(o.evolution.initial, InitialPopulation::kMinimal);  // 2.4.2, 4.2.3
   EXPECT_EQ(o.evaluation.base.seconds, 60.0);
   ASSERT_EQ(o.evaluation.environments.size(), 1u);
   EXPECT_EQ(o.evaluation.environments[0].name, "water");
@@ -68,6 +69,8 @@ TEST(ProjectSpecTest, TextFormatAndJsonWithComments) {
   EXPECT_EQ(text.evolution.neat.speciation.youth_bonus, 2.0);
   EXPECT_EQ(text.evolution.neat.network_mutation.functions.size(), 2u);
 
+  const ProjectOptions commented = FromText("// JSON may begin with a comment\n{\"generations\": 3}");
+  EXPECT_EQ(commented.generations, 3);
   const ProjectOptions json = FromText(R"({
     // a comment
     "population_size": 40, /* and another */
@@ -96,6 +99,12 @@ TEST(ProjectSpecTest, ErrorsNameTheField) {
   EXPECT_THAT(Error("{\"speciation\": {\"bogus\": 1}}"), HasSubstr("bogus"));
   EXPECT_THAT(Error("population_size: \"many\""), HasSubstr("line 1"));
   EXPECT_THAT(Error("name: \"a/b\""), HasSubstr("name"));
+  EXPECT_THAT(Error("name: \"..\""), HasSubstr("name"));
+  EXPECT_THAT(Error("speciation { initial_threshold: 0 }"),
+              HasSubstr("speciation.initial_threshold"));
+  EXPECT_THAT(Error("distance { w_p: 0 w_m: 0 w_c: 0 }"), HasSubstr("distance.w_p"));
+  EXPECT_THAT(Error("distance { network_n_max: 0 }"), HasSubstr("distance.network_n_max"));
+  EXPECT_THAT(Error("limits { max_neurons: 100000 }"), HasSubstr("limits.max_neurons"));
 }
 
 TEST(ProjectSpecTest, TheSpecAsRunRoundTrips) {

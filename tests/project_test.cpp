@@ -1,6 +1,7 @@
 #include "project/project.h"
 
 #include <algorithm>
+#include <cmath>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -66,14 +67,39 @@ TEST(ProjectTest, TheOrderResultsArriveInChangesNothing) {
 }
 
 TEST(ProjectTest, EvaluationSeedsFollowFromTheProjectSeed) {
-  Project a(Small());
-  ProjectOptions other = Small();
+  Project a(Small(2));
+  Project same(Small(2));
+  ProjectOptions other = Small(2);
   other.seed = 2;
   Project b(other);
-  const Task ta = a.Tasks()[0];
-  EXPECT_EQ(ta.seed, a.Tasks()[0].seed);
-  EXPECT_NE(ta.seed, b.Tasks()[0].seed);
-  EXPECT_EQ(ta.seed, TaskSeed(a.SeedOf(a.evolution().population()[0]), 0));
+  const std::vector<Task> ta = a.Tasks();
+  EXPECT_EQ(ta[0].seed, same.Tasks()[0].seed);
+  EXPECT_NE(ta[0].seed, b.Tasks()[0].seed);
+  EXPECT_NE(ta[0].seed, ta[1].seed);  // environments differ
+  EXPECT_EQ(ta[0].seed, ta[2].seed);  // individuals do not: fitness is a function of the genome
+  EXPECT_EQ(ta[1].seed, TaskSeed(a.SeedOf(a.evolution().population()[0]), 1));
+}
+
+TEST(ProjectTest, StrayResultsAreIgnored) {
+  Project p(Small());
+  Task t = p.Tasks()[0];
+  Task stale = t;
+  stale.generation = 5;
+  EXPECT_FALSE(p.Record(stale, Fake(t)));
+  Task outside = t;
+  outside.individual = 99;
+  EXPECT_FALSE(p.Record(outside, Fake(t)));
+  outside.individual = -1;
+  EXPECT_FALSE(p.Record(outside, Fake(t)));
+  EvaluationResult nan = Fake(t);
+  nan.fitness = std::nan("");
+  EXPECT_FALSE(p.Record(t, nan));
+  EvaluationResult negative = Fake(t);
+  negative.fitness = -1.0;
+  EXPECT_FALSE(p.Record(t, negative));
+  EXPECT_TRUE(p.Record(t, Fake(t)));
+  EXPECT_FALSE(p.Record(t, Fake(t)));
+  EXPECT_FALSE(p.GenerationComplete());
 }
 
 }  // namespace

@@ -93,6 +93,34 @@ TEST(RunCommandTest, SimulateReproducesTheRecordedFitness) {
   }
 }
 
+TEST(RunCommandTest, SimulateUsesTheProjectsGenomeLimits) {
+  // Genomes may exceed the default limits when the spec widens them.
+  const fs::path dir = Scratch("limits");
+  const fs::path spec = WriteSpec(dir, R"(
+    population_size: 16
+    generations: 2
+    initial_population: RANDOM
+    evaluation { seconds: 2 validity { max_part_side: 3.0 } }
+    limits { max_side: 2.0 }
+    creature_generation { min_side: 1.2 max_side: 2.0 }
+  )");
+  std::ostringstream out, err;
+  RunArgs args;
+  args.spec_path = spec.string();
+  args.quiet = true;
+  args.out = (dir / "run").string();
+  ASSERT_EQ(RunProject(args, out, err), 0) << err.str();
+  SimulateArgs sim;
+  sim.genome_paths = {(dir / "run" / "best" / "gen_0001.json").string()};
+  std::ostringstream without;
+  EXPECT_EQ(RunSimulate(sim, without, err), 1);  // default limits: sides above 1 m
+  EXPECT_THAT(err.str(), HasSubstr("size"));
+  sim.project = (dir / "run").string();
+  std::ostringstream with;
+  EXPECT_EQ(RunSimulate(sim, with, err), 0) << with.str();
+  EXPECT_THAT(with.str(), HasSubstr("reproduced exactly"));
+}
+
 TEST(RunCommandTest, OverridesAndErrors) {
   const fs::path dir = Scratch("errors");
   const fs::path spec = WriteSpec(dir, kTinySpec);

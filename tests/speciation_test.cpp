@@ -1,5 +1,6 @@
 #include "neat/speciation.h"
 
+#include <cmath>
 #include <numeric>
 
 #include <gtest/gtest.h>
@@ -32,6 +33,16 @@ TEST(SpeciationTest, OffspringAreProportionalToSpeciesFitnessAndSumToTheTotal) {
     const int total = rng.Index(500);
     const std::vector<int> slots = AllocateOffspring(f, s, total);
     EXPECT_EQ(std::accumulate(slots.begin(), slots.end(), 0), total);
+    // Largest remainder: each count is its exact share rounded down or up.
+    const double sum = std::accumulate(f.begin(), f.end(), 0.0);
+    for (int j = 0; j < n; ++j) {
+      EXPECT_GE(slots[j], 0);
+      if (sum > 0.0) {
+        const double exact = total * f[j] / sum;
+        EXPECT_GE(slots[j], std::floor(exact));
+        EXPECT_LE(slots[j], std::ceil(exact));
+      }
+    }
   }
 }
 
@@ -47,6 +58,12 @@ TEST(SpeciationTest, SpeciesFitnessIsTheMeanWithYouthBonusAndStagnation) {
   species[2].stagnation = 16;
   const std::vector<double> scores = {2.0, 4.0, 6.0, 8.0};
   EXPECT_EQ(SpeciesFitness(species, scores, p, -1), (std::vector<double>{3.0, 9.0, 0.0}));
+  // Exactly max_stagnation generations without improvement already discards.
+  species[2].stagnation = 15;
+  EXPECT_TRUE(Stagnant(species[2], 2, p, -1));
+  species[2].stagnation = 14;
+  EXPECT_FALSE(Stagnant(species[2], 2, p, -1));
+  species[2].stagnation = 16;
   // The superchampion's species is never discarded.
   EXPECT_EQ(SpeciesFitness(species, scores, p, 2)[2], 8.0);
 }

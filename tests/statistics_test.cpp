@@ -27,17 +27,22 @@ TEST(StatisticsTest, StudentPMatchesClosedForms) {
 }
 
 TEST(StatisticsTest, WelchTTestByHand) {
-  // means 2 and 5, variances 1 and 2.5, n = 4 each: t = -3 / sqrt(0.25 + 0.625).
-  const std::vector<double> a = {1, 2, 2, 3};
-  const std::vector<double> b = {3, 5, 5, 7};
-  // Sample variances: a: 2/3, b: 8/3.
-  const double va = (2.0 / 3.0) / 4.0, vb = (8.0 / 3.0) / 4.0;
+  // a = {1, 3}, b = {4, 6}: means 2 and 5, sample variances 2 and 2, n = 2 each, so
+  // se^2 = 2/2 + 2/2 = 2, t = -3 / sqrt(2), and df = 2^2 / (1^2/1 + 1^2/1) = 2, where the
+  // two-sided p is 1 - |t| / sqrt(2 + t^2) = 1 - sqrt(4.5) / sqrt(6.5).
+  const std::vector<double> a = {1, 3};
+  const std::vector<double> b = {4, 6};
   const WelchResult r = WelchTTest(a, b);
-  EXPECT_NEAR(r.t, -3.0 / std::sqrt(va + vb), 1e-12);
-  EXPECT_NEAR(r.df, (va + vb) * (va + vb) / (va * va / 3.0 + vb * vb / 3.0), 1e-12);
-  EXPECT_NEAR(r.p, StudentTwoSidedP(r.t, r.df), 1e-15);
-  EXPECT_GT(r.p, 0.0);
-  EXPECT_LT(r.p, 0.05);
+  EXPECT_NEAR(r.t, -3.0 / std::sqrt(2.0), 1e-12);
+  EXPECT_NEAR(r.df, 2.0, 1e-12);
+  EXPECT_NEAR(r.p, 1.0 - std::sqrt(4.5) / std::sqrt(6.5), 1e-10);
+  // Unequal variances lower the degrees of freedom below n_a + n_b - 2.
+  const std::vector<double> c = {1, 2, 2, 3};
+  const std::vector<double> d = {3, 5, 5, 7};
+  const WelchResult u = WelchTTest(c, d);
+  EXPECT_LT(u.df, 6.0);
+  EXPECT_GT(u.df, 3.0);
+  EXPECT_LT(u.p, 0.05);
   EXPECT_NEAR(WelchTTest(a, a).p, 1.0, 1e-12);
   EXPECT_EQ(WelchTTest(std::vector<double>{1, 1}, std::vector<double>{2, 2}).p, 0.0);
 }

@@ -95,6 +95,10 @@ int RunExperiment(const ExperimentArgs& args, std::ostream& out, std::ostream& e
       spec.set_seed(static_cast<std::uint64_t>(seed));
       spec.set_name(c.label);
       StatusOr<ProjectOptions> options = ProjectFromSpec(spec);
+      if (!options.ok()) {
+        err << "error: " << c.label << ": " << options.status().message() << "\n";
+        return 1;
+      }
       const auto start = std::chrono::steady_clock::now();
       StatusOr<RunSummary> run = RunLocally(*std::move(options),
                                             root / c.label / fmt::format("seed_{}", seed),

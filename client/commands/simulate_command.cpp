@@ -27,27 +27,28 @@ struct Creature {
   std::optional<v1::IndividualRecord> record;
 };
 
-StatusOr<Creature> LoadCreature(const std::string& path) {
+StatusOr<Creature> LoadCreature(const std::string& path, const GenomeLimits& limits) {
   StatusOr<std::string> text = ReadTextFile(path);
   if (!text.ok()) return text.status();
   Creature creature;
   creature.path = path;
   v1::IndividualRecord record;
   if (ParseJson(*text, &record).ok() && record.has_genome()) {
-    StatusOr<Genome> genome = FromProto(record.genome());
+    StatusOr<Genome> genome = FromProto(record.genome(), limits);
     if (!genome.ok()) return genome.status().WithPrefix(fmt::format("{}: genome", path));
     creature.genome = *std::move(genome);
     creature.record = std::move(record);
     return creature;
   }
-  StatusOr<Genome> genome = ParseGenomeJson(*text);
+  StatusOr<Genome> genome = ParseGenomeJson(*text, limits);
   if (!genome.ok()) return genome.status().WithPrefix(path);
   creature.genome = *std::move(genome);
   return creature;
 }
 
-// The evaluation settings: the project's, or the defaults, with the flags' overrides.
-StatusOr<EvaluationPlan> MakePlan(const SimulateArgs& args) {
+// The evaluation settings: the project's, or the defaults, with the flags' overrides; and the
+// genome limits the project's genomes were made under.
+StatusOr<EvaluationPlan> MakePlan(const SimulateArgs& args, GenomeLimits* limits) {
   EvaluationPlan plan;
   plan.environments = {Environment{}};
   if (!args.project.empty()) {
@@ -58,6 +59,7 @@ StatusOr<EvaluationPlan> MakePlan(const SimulateArgs& args) {
     StatusOr<ProjectOptions> options = ProjectFromSpec(*spec);
     if (!options.ok()) return options.status().WithPrefix(fmt::format("--project: {}", spec_path.string()));
     plan = options->evaluation;
+    *limits = options->evolution.neat.limits;
   }
   if (args.environment) {
     const auto environment = Environment::Named(*args.environment);
@@ -108,7 +110,8 @@ void PrintReport(const Creature& creature, const EvaluationOptions& options,
 }  // namespace
 
 int RunSimulate(const SimulateArgs& args, std::ostream& out, std::ostream& err) {
-  const StatusOr<EvaluationPlan> plan = MakePlan(args);
+  GenomeLimits limits;
+  const StatusOr<EvaluationPlan> plan = MakePlan(args, &limits);
   if (!plan.ok()) {
     err << "error: " << plan.status().message() << "\n";
     return 1;
@@ -126,7 +129,7 @@ int RunSimulate(const SimulateArgs& args, std::ostream& out, std::ostream& err) 
   // Load everything first, so a bad file stops the command before any simulation.
   std::vector<Creature> creatures;
   for (const std::string& path : args.genome_paths) {
-    StatusOr<Creature> creature = LoadCreature(path);
+    StatusOr<Creature> creature = LoadCreature(path, limits);
     if (!creature.ok()) {
       err << "error: " << creature.status().message() << "\n";
       return 1;

@@ -41,8 +41,8 @@ Status Range(std::string_view name, double value, double lo, double hi) {
 
 Status ValidateEvaluationOptions(const EvaluationOptions& o) {
   const double inf = INFINITY;
-  ERO_RETURN_IF_ERROR(Range("physics.steps_per_second", o.physics.steps_per_second, 1, 10000));
-  ERO_RETURN_IF_ERROR(Range("seconds", o.seconds, 1.0 / o.physics.steps_per_second, 1e6));
+  ERO_RETURN_IF_ERROR(Range("physics.steps_per_second", o.physics.steps_per_second, 1, 1000));
+  ERO_RETURN_IF_ERROR(Range("seconds", o.seconds, 1.0 / o.physics.steps_per_second, 3600));
   ERO_RETURN_IF_ERROR(Range("physics.cfm", o.physics.cfm, 0, 1));
   ERO_RETURN_IF_ERROR(Range("physics.erp", o.physics.erp, 0, 1));
   ERO_RETURN_IF_ERROR(Range("physics.solver_iterations", o.physics.solver_iterations, 1, 1000));

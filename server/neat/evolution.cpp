@@ -1,9 +1,11 @@
 #include "neat/evolution.h"
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <numeric>
 
+#include "genome/genome_validation.h"
 #include "neat/creature_operators.h"
 #include "random/random.h"
 #include "random/seed.h"
@@ -97,11 +99,19 @@ Evolution::Evolution(EvolutionConfig config, std::uint64_t seed, std::vector<Gen
 template <typename Make>
 Individual Evolution::Offspring(Make make) {
   // 2.2.5: every new genotype is tested; an invalid one is replaced, up to the attempt limit,
-  // after which the last is kept (and will score zero).
+  // after which the last is kept (and will score zero). A genome breaking the genome rules
+  // would be an operator's bug: it never enters the population.
   Individual individual;
   const int attempts = std::max(1, config_.neat.validity_attempts);
   for (int attempt = 0; attempt < attempts; ++attempt) {
     individual = make();
+    if (!ValidateGenome(individual.genome, config_.neat.limits).ok()) {
+      assert(false && "genetic operators keep genomes valid");
+      MarkingCounters scratch = markings_;
+      individual.genome = MinimalCreature(scratch);
+      individual.valid = false;
+      continue;
+    }
     individual.valid = TestValidity(individual.genome, config_.validity).valid;
     if (individual.valid) break;
   }
@@ -135,8 +145,12 @@ void Evolution::SpeciateCurrent() {
 
 std::vector<SpeciesReport> Evolution::Advance(std::span<const double> scores) {
   Random rng(DeriveSeed(seed_, {static_cast<std::uint64_t>(generation_), kReproductionStream}));
-  // Random search selects on random numbers instead of scores (4.2).
-  std::vector<double> selection(scores.begin(), scores.end());
+  // Scores are fitnesses or novelties: a non-finite or negative one counts as zero. Random
+  // search selects on random numbers instead (4.2).
+  std::vector<double> selection(population_.size(), 0.0);
+  for (std::size_t i = 0; i < selection.size() && i < scores.size(); ++i) {
+    selection[i] = std::isfinite(scores[i]) ? std::max(0.0, scores[i]) : 0.0;
+  }
   if (config_.algorithm == Algorithm::kRandomSearch) {
     for (double& s : selection) s = rng.Uniform();
   }
@@ -150,7 +164,7 @@ std::vector<SpeciesReport> Evolution::Advance(std::span<const double> scores) {
 
 std::vector<SpeciesReport> Evolution::AdvanceNeat(std::span<const double> scores, Random& rng) {
   const SpeciationParameters& sp = config_.neat.speciation;
-  const int n = static_cast<int>(population_.size());
+  const int n = config_.population_size;
   // The superchampion (Algorithm 2.4.1, line 4), and the species it belongs to.
   const int superchampion = static_cast<int>(
       std::max_element(scores.begin(), scores.end()) - scores.begin());
@@ -172,10 +186,17 @@ std::vector<SpeciesReport> Evolution::AdvanceNeat(std::span<const double> scores
     }
   }
   // Eqs. 2.5-2.8 and 2.7: offspring per species; the superchampion takes one slot of its own.
+  // Discarded (stagnant) species get none, even when every score is zero.
   const std::vector<double> fitness = SpeciesFitness(species_, scores, sp, protected_species);
   std::vector<int> sizes;
-  for (const Species& s : species_) sizes.push_back(static_cast<int>(s.members.size()));
-  const std::vector<int> slots = AllocateOffspring(fitness, sizes, n - 1);
+  std::vector<int> shares;
+  std::vector<bool> discarded;
+  for (std::size_t j = 0; j < species_.size(); ++j) {
+    sizes.push_back(static_cast<int>(species_[j].members.size()));
+    discarded.push_back(Stagnant(species_[j], static_cast<int>(j), sp, protected_species));
+    shares.push_back(discarded.back() ? 0 : sizes.back());
+  }
+  const std::vector<int> slots = AllocateOffspring(fitness, shares, n - 1);
 
   std::vector<SpeciesReport> reports;
   for (std::size_t j = 0; j < species_.size(); ++j) {
@@ -205,30 +226,37 @@ std::vector<SpeciesReport> Evolution::AdvanceNeat(std::span<const double> scores
     next.push_back(copy_of(ranked[j].front()));
     const std::span<const int> elite = Elite(ranked[j], sp.elite_fraction);
     for (int k = 1; k < slots[j]; ++k) {
-      next.push_back(Offspring([&] {
-        Individual child;
-        const int first = elite[rng.Index(elite.size())];
-        if (rng.Chance(sp.mutation_only_fraction)) {
-          // 25 %: mutation only.
+      // The operator and the parents are chosen once; a child that fails the validity test is
+      // made again by the same operator from the same parents, so the shares of Table 2.3 hold.
+      const int first = elite[rng.Index(elite.size())];
+      if (rng.Chance(sp.mutation_only_fraction)) {
+        // 25 %: mutation only.
+        next.push_back(Offspring([&] {
+          Individual child;
           child.genome = population_[first].genome;
           child.parents[0] = population_[first].id;
           child.origin = Origin::kMutation;
           MutateCreature(child.genome, config_.neat, markings_, rng);
           return child;
-        }
-        // 75 %: recombination, with a partner from another species at 0.1 (2.4.2).
-        int second = elite[rng.Index(elite.size())];
-        if (species_.size() > 1 && rng.Chance(sp.interspecies_probability)) {
-          int other = rng.Index(species_.size() - 1);
-          if (other >= static_cast<int>(j)) ++other;
-          const std::span<const int> their = Elite(ranked[other], sp.elite_fraction);
-          second = their[rng.Index(their.size())];
-        }
-        // The fitter parent is copied; a tie goes to the first drawn.
-        const bool swap = scores[second] > scores[first];
-        const int fitter = swap ? second : first;
-        const int weaker = swap ? first : second;
-        child.genome = RecombineCreatures(population_[fitter].genome, population_[weaker].genome, rng);
+        }));
+        continue;
+      }
+      // 75 %: recombination, with a partner from another species at 0.1 (2.4.2).
+      int second = elite[rng.Index(elite.size())];
+      if (species_.size() > 1 && rng.Chance(sp.interspecies_probability)) {
+        int other = rng.Index(species_.size() - 1);
+        if (other >= static_cast<int>(j)) ++other;
+        const std::span<const int> their = Elite(ranked[other], sp.elite_fraction);
+        second = their[rng.Index(their.size())];
+      }
+      // The fitter parent is copied; a tie goes to the first drawn.
+      const bool swap = scores[second] > scores[first];
+      const int fitter = swap ? second : first;
+      const int weaker = swap ? first : second;
+      next.push_back(Offspring([&] {
+        Individual child;
+        child.genome =
+            RecombineCreatures(population_[fitter].genome, population_[weaker].genome, rng);
         child.parents[0] = population_[fitter].id;
         child.parents[1] = population_[weaker].id;
         child.origin = Origin::kRecombination;
@@ -239,23 +267,41 @@ std::vector<SpeciesReport> Evolution::AdvanceNeat(std::span<const double> scores
       }));
     }
   }
-  // Representatives for the next assignment come from this generation (2.4.2); every species
-  // ages by a generation.
-  for (Species& s : species_) {
+  // Discarded species are gone; the others take representatives from this generation (2.4.2)
+  // and age by a generation.
+  std::vector<Species> surviving;
+  for (std::size_t j = 0; j < species_.size(); ++j) {
+    if (discarded[j]) continue;
+    Species& s = species_[j];
     s.representative = population_[s.members[rng.Index(s.members.size())]].genome;
     ++s.age;
+    surviving.push_back(std::move(s));
   }
+  species_ = std::move(surviving);
   population_ = std::move(next);
   return reports;
 }
 
 std::vector<SpeciesReport> Evolution::AdvanceGa(std::span<const double> scores, Random& rng) {
+  // After Sims (1994): the best fifth survive unchanged; the rest of the next generation are
+  // their offspring, each parent drawn with probability proportional to its fitness.
   const StandardGaParameters& ga = config_.neat.standard_ga;
-  const int n = static_cast<int>(population_.size());
-  std::vector<int> all(n);
+  const int n = config_.population_size;
+  std::vector<int> all(population_.size());
   std::iota(all.begin(), all.end(), 0);
   const std::vector<int> ranked = ByScore(all, scores);
-  const std::span<const int> elite = Elite(ranked, ga.elite_fraction);
+  const std::span<const int> survivors = Elite(ranked, ga.elite_fraction);
+  double total = 0.0;
+  for (int i : survivors) total += scores[i];
+  auto draw_parent = [&] {
+    if (!(total > 0.0)) return survivors[rng.Index(survivors.size())];
+    double u = rng.Uniform(0.0, total);
+    for (int i : survivors) {
+      u -= scores[i];
+      if (u < 0.0) return i;
+    }
+    return survivors.back();
+  };
 
   Species& s = species_[0];
   const double best = scores[ranked.front()];
@@ -265,33 +311,39 @@ std::vector<SpeciesReport> Evolution::AdvanceGa(std::span<const double> scores, 
   } else {
     ++s.stagnation;
   }
-  const double mean = std::accumulate(scores.begin(), scores.end(), 0.0) / std::max(1, n);
+  const double mean = std::accumulate(scores.begin(), scores.end(), 0.0) /
+                      std::max<double>(1.0, static_cast<double>(scores.size()));
   std::vector<SpeciesReport> reports = {
-      SpeciesReport{s.id, n, s.age, s.stagnation, mean, best, mean, n}};
+      SpeciesReport{s.id, static_cast<int>(population_.size()), s.age, s.stagnation, mean, best,
+                    mean, n}};
   ++s.age;
 
   std::vector<Individual> next;
   next.reserve(n);
-  Individual champion;
-  champion.genome = population_[ranked.front()].genome;
-  champion.parents[0] = population_[ranked.front()].id;
-  champion.origin = Origin::kElite;
-  champion.valid = population_[ranked.front()].valid;
-  champion.id = next_id_++;
-  next.push_back(std::move(champion));
+  for (int i : survivors) {
+    if (static_cast<int>(next.size()) >= n) break;
+    Individual survivor;
+    survivor.genome = population_[i].genome;
+    survivor.parents[0] = population_[i].id;
+    survivor.origin = Origin::kElite;
+    survivor.valid = population_[i].valid;
+    survivor.id = next_id_++;
+    next.push_back(std::move(survivor));
+  }
   while (static_cast<int>(next.size()) < n) {
+    // Operator and parents are chosen once; an invalid child is made again the same way.
+    const int first = draw_parent();
+    const double kind = rng.Uniform();
+    const int second = kind < ga.mutation_fraction ? first : draw_parent();
     next.push_back(Offspring([&] {
       Individual child;
-      const int first = elite[rng.Index(elite.size())];
       child.parents[0] = population_[first].id;
-      const double kind = rng.Uniform();
       if (kind < ga.mutation_fraction) {
         child.genome = population_[first].genome;
         child.origin = Origin::kMutation;
         MutateCreature(child.genome, config_.neat, markings_, rng);
         return child;
       }
-      const int second = elite[rng.Index(elite.size())];
       child.parents[1] = population_[second].id;
       const Genome& a = population_[first].genome;
       const Genome& b = population_[second].genome;

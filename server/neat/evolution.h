@@ -22,18 +22,18 @@ namespace ero {
 
 enum class Algorithm {
   kHierarchicalNeat,  // 2.4: speciation, fitness sharing, marking-based recombination
-  kStandardGa,        // 2.4.1: one population, truncation selection, Sims's crossover/grafting
+  kStandardGa,        // 2.4.1: one population, Sims's survivors, crossover and grafting
   kRandomSearch,      // 4.2: HierarchicalNEAT with selection regardless of fitness
 };
 
 enum class InitialPopulation {
+  kMinimal,  // 2.4.2, 4.2.3: identical single boxes with no neurons (incremental growth)
   kRandom,   // Algorithm A.1.1 creatures, every one numbered from the same markings
-  kMinimal,  // 4.2.3: identical single boxes with no neurons
 };
 
 struct EvolutionConfig {
   Algorithm algorithm = Algorithm::kHierarchicalNeat;
-  InitialPopulation initial = InitialPopulation::kRandom;
+  InitialPopulation initial = InitialPopulation::kMinimal;  // 2.4.2, 4.2.3
   int population_size = 300;  // 4.2.3
   NeatParameters neat;
   ValidityOptions validity;   // 2.2.5: what every new genotype must pass

@@ -171,8 +171,9 @@ NeuralNetwork RandomNetwork(const NetworkGenerationParameters& params, const Gen
   // A.2.1 (1): neurons with functions from the given set.
   const int neurons = std::min(params.neuron_count, limits.max_neurons);
   for (int i = 0; i < neurons; ++i) {
+    const double bias_range = std::min(1.0, limits.max_bias);
     network.neurons.push_back(Neuron{markings.NextNeuron(), RandomFunction(params.functions, rng),
-                                     rng.Uniform(-1.0, 1.0)});
+                                     rng.Uniform(-bias_range, bias_range)});
   }
   // A.2.1 (2-10): every neuron and output gets, on average, `saturation` new connections.
   const std::vector<Endpoint> sources = Sources(network, brain);

@@ -44,6 +44,11 @@ double AdjustThreshold(double threshold, int species_count, const SpeciationPara
   return std::min(threshold, 1.0);
 }
 
+bool Stagnant(const Species& species, int index, const SpeciationParameters& params,
+              int protected_species) {
+  return species.stagnation >= params.max_stagnation && index != protected_species;
+}
+
 std::vector<double> SpeciesFitness(const std::vector<Species>& species,
                                    std::span<const double> scores,
                                    const SpeciationParameters& params, int protected_species) {
@@ -58,9 +63,7 @@ std::vector<double> SpeciesFitness(const std::vector<Species>& species,
     // Eq. 2.8: young species are helped.
     if (s.age < params.youth_age) fitness[j] *= params.youth_bonus;
     // 2.4.2: a species whose best has not improved for too long is discarded.
-    if (s.stagnation > params.max_stagnation && static_cast<int>(j) != protected_species) {
-      fitness[j] = 0.0;
-    }
+    if (Stagnant(s, static_cast<int>(j), params, protected_species)) fitness[j] = 0.0;
   }
   return fitness;
 }

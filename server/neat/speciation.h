@@ -31,15 +31,20 @@ std::vector<int> AssignSpecies(std::span<const Genome* const> genomes, std::vect
 // species than desired, multiplied (lowered) when fewer; never above 1.
 double AdjustThreshold(double threshold, int species_count, const SpeciationParameters& params);
 
+// 2.4.2: whether species `index` is discarded: its best score has not risen for
+// `max_stagnation` generations, and it is not `protected_species` (the superchampion's).
+bool Stagnant(const Species& species, int index, const SpeciationParameters& params,
+              int protected_species);
+
 // Eqs. 2.5-2.8: the fitness F_j of each species: the mean score of its members, times c_youth
-// while it is young, and zero once it has stagnated for longer than allowed (unless
-// `protected_species` is it, the superchampion's).
+// while it is young, and zero when it is discarded (Stagnant).
 std::vector<double> SpeciesFitness(const std::vector<Species>& species,
                                    std::span<const double> scores,
                                    const SpeciationParameters& params, int protected_species);
 
 // Eq. 2.7: `total` slots divided proportionally to `fitness`, rounded by largest remainder so
-// they sum to `total` (ties to the earlier species); all zero shares the slots by `sizes`.
+// they sum to `total` (ties to the earlier species); all zero shares the slots by `sizes`
+// (a discarded species passes size 0). Fitness must be finite and >= 0.
 std::vector<int> AllocateOffspring(std::span<const double> fitness, std::span<const int> sizes,
                                    int total);
 

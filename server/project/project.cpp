@@ -38,8 +38,8 @@ std::vector<Task> Project::Tasks() const {
   const auto& population = evolution_.population();
   for (std::size_t i = 0; i < population.size(); ++i) {
     for (std::size_t e = 0; e < options_.evaluation.environments.size(); ++e) {
-      tasks.push_back(
-          Task{static_cast<int>(i), static_cast<int>(e), TaskSeed(SeedOf(population[i]), e)});
+      tasks.push_back(Task{evolution_.generation(), static_cast<int>(i), static_cast<int>(e),
+                           TaskSeed(SeedOf(population[i]), e)});
     }
   }
   return tasks;
@@ -49,11 +49,18 @@ const Genome& Project::GenomeOf(const Task& task) const {
   return evolution_.population()[task.individual].genome;
 }
 
-void Project::Record(const Task& task, EvaluationResult result) {
+bool Project::Record(const Task& task, EvaluationResult result) {
+  if (finished_ || task.generation != evolution_.generation() || task.individual < 0 ||
+      task.individual >= static_cast<int>(results_.size()) || task.environment < 0 ||
+      task.environment >= static_cast<int>(results_[task.individual].size()) ||
+      !std::isfinite(result.fitness) || result.fitness < 0.0) {
+    return false;
+  }
   auto& slot = results_[task.individual][task.environment];
-  if (slot) return;
+  if (slot) return false;
   slot = std::move(result);
   --missing_;
+  return true;
 }
 
 bool Project::GenerationComplete() const { return missing_ == 0; }

@@ -26,6 +26,7 @@ std::uint64_t TaskSeed(std::uint64_t individual_seed, std::size_t environment);
 
 // One evaluation: an individual of the current generation in one environment.
 struct Task {
+  int generation = 0;
   int individual = 0;    // index into the current population
   int environment = 0;   // index into the evaluation plan
   std::uint64_t seed = 0;
@@ -73,8 +74,10 @@ class Project {
   // it scored before, and neither the order nor the place of evaluation matters.
   std::uint64_t SeedOf(const Individual& individual) const;
 
-  // Takes the result of one of Tasks(); a second result for the same task is ignored.
-  void Record(const Task& task, EvaluationResult result);
+  // Takes the result of one of Tasks(). A result for another generation, for a task that does
+  // not exist, a second result for the same task, or a fitness that is not a finite number
+  // >= 0 is ignored; returns whether the result was taken.
+  bool Record(const Task& task, EvaluationResult result);
   bool GenerationComplete() const;
 
   // Once GenerationComplete(): records the generation, then replaces it with the next unless

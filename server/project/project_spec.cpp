@@ -1,5 +1,6 @@
 #include "project/project_spec.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -66,7 +67,7 @@ Io<P> Writing(P* out, std::string path, Status* status) {
 
 void Bind(const Io<v1::PhysicsSpec>& io, PhysicsOptions& p) {
   using P = v1::PhysicsSpec;
-  ERO_FIELD(steps_per_second, p.steps_per_second, 1, 10000);
+  ERO_FIELD(steps_per_second, p.steps_per_second, 1, 1000);
   ERO_FIELD(cfm, p.cfm, 0, 1);
   ERO_FIELD(erp, p.erp, 0, 1);
   ERO_FIELD(solver_iterations, p.solver_iterations, 1, 1000);
@@ -105,7 +106,7 @@ void Bind(const Io<v1::SpeciationSpec>& io, SpeciationParameters& s) {
   ERO_FIELD(max_stagnation, s.max_stagnation, 0, 1e6);
   ERO_FIELD(youth_age, s.youth_age, 0, 1e6);
   ERO_FIELD(youth_bonus, s.youth_bonus, 0, 1e3);
-  ERO_FIELD(initial_threshold, s.initial_threshold, 0, 1);
+  ERO_FIELD(initial_threshold, s.initial_threshold, 1e-6, 1);
   ERO_FLAG(dynamic_threshold, s.dynamic_threshold);
   ERO_FIELD(desired_species, s.desired_species, 1, 1e6);
   ERO_FIELD(threshold_factor, s.threshold_factor, 1e-3, 1);
@@ -126,8 +127,8 @@ void Bind(const Io<v1::CreatureGenerationSpec>& io, CreatureGenerationParameters
   ERO_FIELD(connection_count, c.connection_count, 0, 256);
   ERO_FIELD(terminal_probability, c.terminal_probability, 0, 1);
   ERO_FIELD(reflections_per_connection, c.reflections_per_connection, 0, 3);
-  ERO_FIELD(min_side, c.min_side, 1e-3, 1);
-  ERO_FIELD(max_side, c.max_side, 1e-3, 1);
+  ERO_FIELD(min_side, c.min_side, 1e-3, 100);
+  ERO_FIELD(max_side, c.max_side, 1e-3, 100);
   ERO_FIELD(max_initial_recursive_limit, c.max_initial_recursive_limit, 1, 100);
   ERO_FIELD(max_initial_tilt, c.max_initial_tilt, 0, std::numbers::pi);
   ERO_FIELD(min_initial_scale, c.min_initial_scale, 0.01, 100);
@@ -149,14 +150,14 @@ void Bind(const Io<v1::DistanceSpec>& io, DistanceParameters& d) {
   using P = v1::DistanceSpec;
   ERO_FIELD(network_t, d.network_t, 0, 1);
   ERO_FIELD(network_s, d.network_s, 0, 1);
-  ERO_FIELD(network_n_max, d.network_n_max, 0, 1e6);
-  ERO_FIELD(network_c_max, d.network_c_max, 0, 1e6);
+  ERO_FIELD(network_n_max, d.network_n_max, 1, 1e6);
+  ERO_FIELD(network_c_max, d.network_c_max, 1, 1e6);
   ERO_FIELD(w_p, d.w_p, 0, 1e6);
   ERO_FIELD(w_m, d.w_m, 0, 1e6);
   ERO_FIELD(w_c, d.w_c, 0, 1e6);
   ERO_FIELD(creature_t, d.creature_t, 0, 1);
-  ERO_FIELD(creature_n_max, d.creature_n_max, 0, 1e6);
-  ERO_FIELD(creature_c_max, d.creature_c_max, 0, 1e6);
+  ERO_FIELD(creature_n_max, d.creature_n_max, 1, 1e6);
+  ERO_FIELD(creature_c_max, d.creature_c_max, 1, 1e6);
 }
 
 void Bind(const Io<v1::GenomeLimitsSpec>& io, GenomeLimits& l) {
@@ -168,10 +169,11 @@ void Bind(const Io<v1::GenomeLimitsSpec>& io, GenomeLimits& l) {
   ERO_FIELD(max_scale, l.max_scale, 0.01, 100);
   ERO_FIELD(max_weight, l.max_weight, 1e-6, 1e6);
   ERO_FIELD(max_bias, l.max_bias, 0, 1e6);
-  ERO_FIELD(max_nodes, l.max_nodes, 1, 4096);
-  ERO_FIELD(max_connections, l.max_connections, 0, 16384);
-  ERO_FIELD(max_neurons, l.max_neurons, 0, 4096);
-  ERO_FIELD(max_neural_connections, l.max_neural_connections, 0, 65536);
+  // Upper bounds keep a hostile spec from making genomes too large to handle in time.
+  ERO_FIELD(max_nodes, l.max_nodes, 1, 256);
+  ERO_FIELD(max_connections, l.max_connections, 0, 1024);
+  ERO_FIELD(max_neurons, l.max_neurons, 0, 512);
+  ERO_FIELD(max_neural_connections, l.max_neural_connections, 0, 4096);
 }
 
 // The transfer-function lists, which have no presence bit: empty means the default.
@@ -196,8 +198,8 @@ void BindFunctions(const Io<P>& io, std::vector<TransferFunction>& functions) {
 
 void Bind(const Io<v1::NetworkGenerationSpec>& io, NetworkGenerationParameters& n) {
   using P = v1::NetworkGenerationSpec;
-  ERO_FIELD(neuron_count, n.neuron_count, 0, 4096);
-  ERO_FIELD(saturation, n.saturation, 0, 100);
+  ERO_FIELD(neuron_count, n.neuron_count, 0, 512);
+  ERO_FIELD(saturation, n.saturation, 0, 10);
   ERO_FLAG(garbage_collection, n.garbage_collection);
   BindFunctions(io, n.functions);
   ERO_FIELD(connection_trials, n.connection_trials, 1, 1000);
@@ -277,8 +279,15 @@ StatusOr<ProjectOptions> ProjectFromSpec(const v1::ProjectSpec& spec) {
   ProjectOptions o;
   Status status;
   if (!spec.name().empty()) o.name = spec.name();
-  if (o.name.size() > 200 || o.name.find_first_of("/\\\0", 0, 3) != std::string::npos) {
-    return InvalidArgumentError("name: at most 200 characters, without '/' or '\\'");
+  // The name becomes a folder name.
+  const bool bad_char = std::any_of(o.name.begin(), o.name.end(), [](char c) {
+    return c == '/' || c == '\\' || static_cast<unsigned char>(c) < 0x20;
+  });
+  if (o.name.size() > 200 || bad_char || o.name == "." || o.name == "..") {
+    return InvalidArgumentError(fmt::format(
+        "name: at most 200 characters, no '/', '\\' or control characters, not '.' or '..'; "
+        "got '{}'",
+        o.name.substr(0, 200)));
   }
   if (spec.has_seed()) o.seed = spec.seed();
   if (spec.has_population_size()) {
@@ -312,11 +321,11 @@ StatusOr<ProjectOptions> ProjectFromSpec(const v1::ProjectSpec& spec) {
   }
   switch (spec.initial_population()) {
     case v1::ProjectSpec::INITIAL_POPULATION_UNSPECIFIED:
-    case v1::ProjectSpec::RANDOM:
-      o.evolution.initial = InitialPopulation::kRandom;
-      break;
     case v1::ProjectSpec::MINIMAL:
       o.evolution.initial = InitialPopulation::kMinimal;
+      break;
+    case v1::ProjectSpec::RANDOM:
+      o.evolution.initial = InitialPopulation::kRandom;
       break;
     default:
       return InvalidArgumentError(fmt::format("initial_population: unknown value {}",
@@ -408,6 +417,12 @@ StatusOr<ProjectOptions> ProjectFromSpec(const v1::ProjectSpec& spec) {
   if (neat.limits.min_volume > std::pow(neat.limits.max_side, 3)) {
     return InvalidArgumentError("limits.min_volume: no box with sides up to max_side reaches it");
   }
+  const DistanceParameters& d = neat.distance;
+  if (!(d.w_p + 2.0 * d.w_m + d.w_c > 0.0) || !(8.0 * d.w_m + 5.0 * d.w_p > 0.0)) {
+    return InvalidArgumentError(
+        "distance.w_p, distance.w_m, distance.w_c: the node terms (w_p + 2 w_m + w_c) and the "
+        "connection terms (8 w_m + 5 w_p) each need a positive weight");
+  }
   if (neat.standard_ga.mutation_fraction + neat.standard_ga.crossover_fraction > 1.0) {
     return InvalidArgumentError(
         "standard_ga.crossover_fraction: with mutation_fraction must not exceed 1");
@@ -461,8 +476,12 @@ v1::ProjectSpec SpecFromProject(const ProjectOptions& options) {
 
 StatusOr<v1::ProjectSpec> ParseSpec(std::string_view text) {
   v1::ProjectSpec spec;
+  // JSON starts with '{', possibly after // or /* comments (text format comments use #).
   const std::size_t first = text.find_first_not_of(" \t\r\n");
-  if (first != std::string_view::npos && text[first] == '{') {
+  const bool json = first != std::string_view::npos &&
+                    (text[first] == '{' || text.substr(first, 2) == "//" ||
+                     text.substr(first, 2) == "/*");
+  if (json) {
     if (Status s = ParseJson(StripJsonComments(text), &spec); !s.ok()) {
       return s.WithPrefix("spec JSON");
     }
