@@ -29,9 +29,10 @@ int main(int argc, char** argv) {
                   "Genome files, or individuals a run recorded (JSON)")->required();
   sim->add_option("--project", simulate.project,
                   "A run's results folder or a spec: evaluate with its settings");
-  sim->add_option("--env", simulate.environment, "Environment: water, sea-floor, low-viscosity");
+  sim->add_option("--env", simulate.environment,
+                  "Environment: water, sea-floor, low-viscosity, barrier");
   sim->add_option("--seconds", simulate.seconds, "Simulated seconds (default 60)");
-  sim->add_option("--fitness", simulate.fitness, "Fitness measure: distance or speed");
+  sim->add_option("--fitness", simulate.fitness, "Fitness measure: distance, speed or target");
   sim->add_option("--seed", simulate.seed, "Evaluation seed (default: the recorded one, else 0)");
   sim->add_flag("--json", simulate.json, "Print each result as one line of JSON");
   sim->add_option("--trajectory", simulate.trajectory_path,

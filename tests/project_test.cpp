@@ -74,10 +74,14 @@ TEST(ProjectTest, EvaluationSeedsFollowFromTheProjectSeed) {
   Project b(other);
   const std::vector<Task> ta = a.Tasks();
   EXPECT_EQ(ta[0].seed, same.Tasks()[0].seed);
-  EXPECT_NE(ta[0].seed, b.Tasks()[0].seed);
-  EXPECT_NE(ta[0].seed, ta[1].seed);  // environments differ
-  EXPECT_EQ(ta[0].seed, ta[2].seed);  // individuals do not: fitness is a function of the genome
-  EXPECT_EQ(ta[1].seed, TaskSeed(a.SeedOf(a.evolution().population()[0]), 1));
+  EXPECT_NE(ta[0].seed.physics, b.Tasks()[0].seed.physics);
+  EXPECT_NE(ta[0].seed.physics, ta[1].seed.physics);  // environments differ
+  // Physics does not depend on the individual (fitness is a function of the genome); learning
+  // does.
+  EXPECT_EQ(ta[0].seed.physics, ta[2].seed.physics);
+  EXPECT_NE(ta[0].seed.learning, ta[2].seed.learning);
+  EXPECT_EQ(ta[1].seed.physics, TaskSeed(a.SeedOf(a.evolution().population()[0]).physics, 1));
+  EXPECT_EQ(ta[1].seed.learning, TaskSeed(a.SeedOf(a.evolution().population()[0]).learning, 1));
 }
 
 TEST(ProjectTest, StrayResultsAreIgnored) {

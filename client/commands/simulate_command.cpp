@@ -65,7 +65,7 @@ StatusOr<EvaluationPlan> MakePlan(const SimulateArgs& args, GenomeLimits* limits
     const auto environment = Environment::Named(*args.environment);
     if (!environment) {
       return InvalidArgumentError(fmt::format(
-          "--env: unknown environment '{}' (choose water, sea-floor or low-viscosity)",
+          "--env: unknown environment '{}' (choose water, sea-floor, low-viscosity or barrier)",
           *args.environment));
     }
     plan.environments = {*environment};
@@ -76,9 +76,11 @@ StatusOr<EvaluationPlan> MakePlan(const SimulateArgs& args, GenomeLimits* limits
       plan.base.fitness = FitnessMeasure::kDistance;
     } else if (*args.fitness == "speed") {
       plan.base.fitness = FitnessMeasure::kSpeed;
+    } else if (*args.fitness == "target") {
+      plan.base.fitness = FitnessMeasure::kTarget;
     } else {
       return InvalidArgumentError(fmt::format(
-          "--fitness: unknown measure '{}' (choose distance or speed)", *args.fitness));
+          "--fitness: unknown measure '{}' (choose distance, speed or target)", *args.fitness));
     }
   }
   for (std::size_t e = 0; e < plan.environments.size(); ++e) {
@@ -94,6 +96,10 @@ StatusOr<EvaluationPlan> MakePlan(const SimulateArgs& args, GenomeLimits* limits
 void PrintReport(const Creature& creature, const EvaluationOptions& options,
                  const EvaluationResult& result, std::ostream& out) {
   const char* unit = options.fitness == FitnessMeasure::kSpeed ? "m/s" : "m";
+  if (!result.learned_sizes.empty()) {
+    out << fmt::format("learning     {} steps of {:g} s, then the test with the best sizes\n",
+                       options.learning.steps, options.learning.step_seconds);
+  }
   out << fmt::format("genome       {}\n", creature.path)
       << fmt::format("environment  {}, {:g} s\n", options.environment.name, options.seconds)
       << fmt::format("parts        {} (volume {:.4g} m^3)\n", result.parts, result.volume)
@@ -152,13 +158,16 @@ int RunSimulate(const SimulateArgs& args, std::ostream& out, std::ostream& err) 
   }
   bool all_reproduced = true;
   for (const Creature& creature : creatures) {
-    const std::uint64_t seed =
-        args.seed ? *args.seed : (creature.record ? creature.record->seed() : 0);
+    const EvaluationSeed seed =
+        args.seed ? EvaluationSeed(*args.seed, *args.seed)
+        : creature.record ? EvaluationSeed(creature.record->seed(), creature.record->learning_seed())
+                          : EvaluationSeed(0, 0);
     // Every environment in turn; the minimum fitness counts (3.4).
     std::vector<EvaluationResult> results;
     for (std::size_t e = 0; e < plan->environments.size(); ++e) {
-      results.push_back(
-          Evaluate(creature.genome, plan->For(e), TaskSeed(seed, e), trajectory.get()));
+      results.push_back(Evaluate(creature.genome, plan->For(e),
+                                 EvaluationSeed(TaskSeed(seed.physics, e), TaskSeed(seed.learning, e)),
+                                 trajectory.get()));
     }
     const auto worst = std::min_element(results.begin(), results.end(),
                                         [](const auto& a, const auto& b) { return a.fitness < b.fitness; });

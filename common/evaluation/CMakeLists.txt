@@ -2,5 +2,5 @@
 add_library(ero_evaluation evaluation_options.cpp evaluation_result.cpp)
 target_include_directories(ero_evaluation PUBLIC ${PROJECT_SOURCE_DIR}/common)
 target_link_libraries(ero_evaluation
-  PUBLIC ero_phenotype ero_status ero_proto Eigen3::Eigen
+  PUBLIC ero_phenotype ero_math ero_status ero_proto Eigen3::Eigen
   PRIVATE ero_genome ero_warnings fmt::fmt)

@@ -21,7 +21,42 @@ std::optional<Environment> Environment::Named(std::string_view name) {
     env.drag_factor = 0.5;
     return env;
   }
+  if (name == "barrier") {
+    // 4.2.2: water in a closed container, a barrier over the start.
+    env.barrier = BarrierContainer{};
+    return env;
+  }
   return std::nullopt;
+}
+
+std::vector<OrientedBox> EnvironmentBoxes(const Environment& environment) {
+  std::vector<OrientedBox> boxes;
+  if (!environment.barrier) return boxes;
+  const BarrierContainer& b = *environment.barrier;
+  auto add = [&](const Eigen::Vector3d& centre, const Eigen::Vector3d& half) {
+    boxes.push_back(OrientedBox{centre, Eigen::Matrix3d::Identity(), half});
+  };
+  // The container: six 1 m walls around its inside.
+  const Eigen::Vector3d inside = b.container / 2.0;
+  const double bottom = -b.floor_gap;
+  const double middle = bottom + inside.z();
+  const double t = 0.5;
+  add({0, 0, bottom - t}, {inside.x() + 2 * t, inside.y() + 2 * t, t});
+  add({0, 0, bottom + b.container.z() + t}, {inside.x() + 2 * t, inside.y() + 2 * t, t});
+  add({inside.x() + t, 0, middle}, {t, inside.y() + 2 * t, inside.z()});
+  add({-inside.x() - t, 0, middle}, {t, inside.y() + 2 * t, inside.z()});
+  add({0, inside.y() + t, middle}, {inside.x(), t, inside.z()});
+  add({0, -inside.y() - t, middle}, {inside.x(), t, inside.z()});
+  // The cup: a top and four sides from its open bottom at z = 0 up.
+  const Eigen::Vector3d cup = b.barrier / 2.0;
+  const double w = b.wall / 2.0;
+  const double side_half = (b.barrier.z() - b.wall) / 2.0;
+  add({0, 0, b.barrier.z() - w}, {cup.x(), cup.y(), w});
+  add({cup.x() - w, 0, side_half}, {w, cup.y(), side_half});
+  add({-cup.x() + w, 0, side_half}, {w, cup.y(), side_half});
+  add({0, cup.y() - w, side_half}, {cup.x() - 2 * w, w, side_half});
+  add({0, -cup.y() + w, side_half}, {cup.x() - 2 * w, w, side_half});
+  return boxes;
 }
 
 }  // namespace ero
@@ -68,6 +103,30 @@ Status ValidateEvaluationOptions(const EvaluationOptions& o) {
   ERO_RETURN_IF_ERROR(Range("validity.min_part_volume", o.validity.min_part_volume, 0, inf));
   ERO_RETURN_IF_ERROR(Range("validity.max_part_side", o.validity.max_part_side, 0, inf));
   ERO_RETURN_IF_ERROR(Range("validity.overlap_tolerance", o.validity.overlap_tolerance, 0, inf));
+  ERO_RETURN_IF_ERROR(Range("learning.steps", o.learning.steps, 0, 1000));
+  ERO_RETURN_IF_ERROR(Range("learning.step_seconds", o.learning.step_seconds,
+                            1.0 / o.physics.steps_per_second, 3600));
+  ERO_RETURN_IF_ERROR(Range("learning.adjustment", o.learning.adjustment, 0, 1));
+  ERO_RETURN_IF_ERROR(Range("learning.max_side", o.learning.max_side, 1e-3, 100));
+  ERO_RETURN_IF_ERROR(Range("learning.min_volume", o.learning.min_volume, 0, 1e6));
+  if (o.fitness == FitnessMeasure::kTarget && !o.environment.barrier) {
+    return InvalidArgumentError(fmt::format(
+        "fitness: TARGET needs an environment with a target (barrier), got '{}'",
+        o.environment.name));
+  }
+  if (const auto& b = o.environment.barrier) {
+    ERO_RETURN_IF_ERROR(Range("environment.barrier.container.x", b->container.x(), 1, 1000));
+    ERO_RETURN_IF_ERROR(Range("environment.barrier.container.y", b->container.y(), 1, 1000));
+    ERO_RETURN_IF_ERROR(Range("environment.barrier.container.z", b->container.z(), 1, 1000));
+    ERO_RETURN_IF_ERROR(Range("environment.barrier.barrier.x", b->barrier.x(), 0, b->container.x()));
+    ERO_RETURN_IF_ERROR(Range("environment.barrier.barrier.y", b->barrier.y(), 0, b->container.y()));
+    ERO_RETURN_IF_ERROR(Range("environment.barrier.barrier.z", b->barrier.z(), 0,
+                              b->container.z() - b->floor_gap));
+    ERO_RETURN_IF_ERROR(Range("environment.barrier.floor_gap", b->floor_gap, 0, b->container.z()));
+    ERO_RETURN_IF_ERROR(Range("environment.barrier.target_distance", b->target_distance, 0,
+                              b->container.z() - b->floor_gap));
+    ERO_RETURN_IF_ERROR(Range("environment.barrier.wall", b->wall, 0.01, b->barrier.minCoeff() / 2));
+  }
   return Status::Ok();
 }
 

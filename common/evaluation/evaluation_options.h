@@ -3,10 +3,15 @@
 // are the open points of DESIGN.md, chosen and justified in docs/physics.md.
 #pragma once
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
+#include <Eigen/Core>
+
+#include "math/obb.h"
 #include "phenotype/validity.h"
 #include "status/status.h"
 
@@ -44,29 +49,69 @@ struct WatchdogOptions {
   double oscillation_min_spin = 0.5;      // rad/s
 };
 
-// The world a creature is evaluated in (2.2.4 water; 3.4 sea floor and low viscosity).
+// 4.2.2, Fig. 4.1: a closed box of water with a hollow box over the start, its bottom face
+// missing, and the target straight above the start at the top of the container. Coordinates
+// are the start's: the creature's centre of mass starts at the origin, z is vertical (an open
+// point, docs/physics.md), the cup's open bottom is at z = 0.
+struct BarrierContainer {
+  Eigen::Vector3d container{20.0, 20.0, 25.0};  // inner sizes, m
+  Eigen::Vector3d barrier{10.0, 10.0, 5.0};     // outer sizes of the cup, m
+  double floor_gap = 2.5;        // from the container's floor up to the cup's open bottom, m
+  double target_distance = 20.0; // from the start straight up to the target, m
+  double wall = 0.2;             // thickness of the cup's walls, m
+
+  Eigen::Vector3d target() const { return {0.0, 0.0, target_distance}; }
+};
+
+// The world a creature is evaluated in (2.2.4 water; 3.4 sea floor and low viscosity; 4.2.2
+// the barrier container).
 struct Environment {
   std::string name = "water";
   double gravity = 0.0;      // m/s^2, along -z
   double drag_factor = 1.0;  // multiplies PhysicsOptions::drag
   bool floor = false;        // a plane at z = 0; the creature starts with its lowest point on it
+  std::optional<BarrierContainer> barrier;
 
-  // The named environments: "water", "sea-floor", "low-viscosity".
+  // The named environments: "water", "sea-floor", "low-viscosity", "barrier".
   static std::optional<Environment> Named(std::string_view name);
 };
+
+// The fixed boxes of an environment: the container's six walls and the cup's five.
+std::vector<OrientedBox> EnvironmentBoxes(const Environment& environment);
 
 enum class FitnessMeasure {
   kDistance,  // 4.2.1: distance between the centre of mass at start and end, m
   kSpeed,     // 3.3: that distance divided by the simulated time, m/s
+  kTarget,    // Eq. 4.2: max(0, d(start, target) - d(end, target)), m (needs a target)
+};
+
+// Algorithm 3.2.1: hill climbing over the block sizes before the final test.
+struct LearningOptions {
+  bool enabled = false;
+  int steps = 8;              // N (3.3)
+  double step_seconds = 2.0;  // t_learn (3.3); the final test lasts EvaluationOptions::seconds
+  double adjustment = 0.05;   // each side moves by U(-a, a) per step (3.4.1)
+  double max_side = 1.0;      // 3.4.1: no side beyond this ...
+  double min_volume = 0.008;  // ... and no block below this volume
 };
 
 struct EvaluationOptions {
   double seconds = 60.0;  // simulated time of the test (4.2.1)
   FitnessMeasure fitness = FitnessMeasure::kDistance;
+  LearningOptions learning;
   Environment environment;
   PhysicsOptions physics;
   WatchdogOptions watchdog;
   ValidityOptions validity;
+};
+
+// The random streams of one evaluation.
+struct EvaluationSeed {
+  EvaluationSeed(std::uint64_t physics_seed = 0, std::uint64_t learning_seed = 0)  // NOLINT
+      : physics(physics_seed), learning(learning_seed) {}
+  std::uint64_t physics;   // the solver's constraint ordering
+  std::uint64_t learning;  // lifetime learning's adjustments (3.2)
+  friend bool operator==(const EvaluationSeed&, const EvaluationSeed&) = default;
 };
 
 // OK, or InvalidArgument naming the first field out of its range (e.g. a test shorter than one

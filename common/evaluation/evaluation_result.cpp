@@ -40,6 +40,8 @@ v1::EvaluationResult ToProto(const EvaluationResult& result) {
   out.set_max_steps(result.max_steps);
   out.set_parts(result.parts);
   out.set_volume(result.volume);
+  for (const Eigen::Vector3d& size : result.learned_sizes) *out.add_learned_sizes() = ToProto(size);
+  out.set_simulated_steps(result.simulated_steps);
   return out;
 }
 
@@ -57,6 +59,8 @@ EvaluationResult FromProto(const v1::EvaluationResult& proto) {
   out.max_steps = proto.max_steps();
   out.parts = proto.parts();
   out.volume = proto.volume();
+  for (const v1::Vec3& size : proto.learned_sizes()) out.learned_sizes.push_back(FromProto(size));
+  out.simulated_steps = proto.simulated_steps();
   return out;
 }
 

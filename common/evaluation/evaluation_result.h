@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -34,6 +35,10 @@ struct EvaluationResult {
   int max_steps = 0;  // steps of the full test
   int parts = 0;      // phenotype parts
   double volume = 0.0;  // total phenotype volume, m^3
+  // Lifetime learning (3.2): the block size of every genome node the final test used (empty
+  // without learning), and every step simulated, learning included.
+  std::vector<Eigen::Vector3d> learned_sizes;
+  long simulated_steps = 0;
 };
 
 // The wire/JSON form and back.

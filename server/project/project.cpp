@@ -10,6 +10,7 @@ namespace ero {
 namespace {
 
 constexpr std::uint64_t kEvaluationStream = 0xe7a1;
+constexpr std::uint64_t kLearningStream = 0x1ea4;
 
 }  // namespace
 
@@ -19,6 +20,8 @@ std::uint64_t TaskSeed(std::uint64_t individual_seed, std::size_t environment) {
 
 Project::Project(ProjectOptions options)
     : options_(std::move(options)), evolution_(options_.evolution, options_.seed) {
+  // The archive starts with the start itself: staying put is the first behaviour known.
+  if (options_.search.novelty) archive_.push_back(Eigen::Vector3d::Zero());
   ResetResults();
 }
 
@@ -29,8 +32,22 @@ void Project::ResetResults() {
   missing_ = static_cast<int>(evolution_.population().size() * environments);
 }
 
-std::uint64_t Project::SeedOf(const Individual&) const {
-  return DeriveSeed(options_.seed, {kEvaluationStream});
+double Novelty(const Eigen::Vector3d& behaviour, const std::vector<Eigen::Vector3d>& archive,
+               int k) {
+  if (archive.empty() || k <= 0) return 0.0;
+  thread_local std::vector<double> distances;
+  distances.clear();
+  for (const Eigen::Vector3d& other : archive) distances.push_back((behaviour - other).norm());
+  const std::size_t nearest = std::min<std::size_t>(static_cast<std::size_t>(k), distances.size());
+  std::nth_element(distances.begin(), distances.begin() + (nearest - 1), distances.end());
+  double sum = 0.0;
+  for (std::size_t i = 0; i < nearest; ++i) sum += distances[i];
+  return sum / static_cast<double>(nearest);
+}
+
+EvaluationSeed Project::SeedOf(const Individual& individual) const {
+  return EvaluationSeed(DeriveSeed(options_.seed, {kEvaluationStream}),
+                        DeriveSeed(options_.seed, {kLearningStream, individual.id}));
 }
 
 std::vector<Task> Project::Tasks() const {
@@ -38,8 +55,9 @@ std::vector<Task> Project::Tasks() const {
   const auto& population = evolution_.population();
   for (std::size_t i = 0; i < population.size(); ++i) {
     for (std::size_t e = 0; e < options_.evaluation.environments.size(); ++e) {
+      const EvaluationSeed seed = SeedOf(population[i]);
       tasks.push_back(Task{evolution_.generation(), static_cast<int>(i), static_cast<int>(e),
-                           TaskSeed(SeedOf(population[i]), e)});
+                           EvaluationSeed(TaskSeed(seed.physics, e), TaskSeed(seed.learning, e))});
     }
   }
   return tasks;
@@ -90,6 +108,28 @@ GenerationRecord Project::FinishGeneration() {
     record.evaluations += static_cast<int>(record.results.back().evaluations.size());
   }
   record.coverage = static_cast<int>(visited_.size());
+  // 4.1: novelty, individual by individual against the archive, which takes the novel ones
+  // (Algorithm 4.1.1); selection uses it until the switch to fitness (4.3.2).
+  const SearchOptions& search = options_.search;
+  record.novelty = search.novelty &&
+                   (search.switch_generation < 0 || record.generation < search.switch_generation);
+  std::vector<double> scores = fitness;
+  if (search.novelty) {
+    for (std::size_t i = 0; i < n; ++i) {
+      IndividualResult& r = record.results[i];
+      r.novelty = Novelty(r.behaviour, archive_, search.k);
+      if (r.novelty > search.threshold) {
+        archive_.push_back(r.behaviour);
+        if (search.archive_limit > 0 &&
+            archive_.size() > static_cast<std::size_t>(search.archive_limit)) {
+          archive_.erase(archive_.begin());
+        }
+      }
+      if (record.novelty) scores[i] = r.novelty;
+    }
+  }
+  for (std::size_t i = 0; i < n; ++i) record.results[i].score = scores[i];
+  record.archive_size = static_cast<int>(archive_.size());
   record.best = static_cast<int>(std::max_element(fitness.begin(), fitness.end()) - fitness.begin());
   record.best_fitness = fitness[record.best];
   for (double f : fitness) record.mean_fitness += f / static_cast<double>(n);
@@ -109,7 +149,7 @@ GenerationRecord Project::FinishGeneration() {
     }
     finished_ = true;
   } else {
-    record.species = evolution_.Advance(fitness);
+    record.species = evolution_.Advance(scores);
   }
   ResetResults();
   return record;

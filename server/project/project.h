@@ -17,11 +17,12 @@
 
 #include "neat/evolution.h"
 #include "project/project_spec.h"
+#include "evaluation/evaluation_options.h"
 #include "evaluation/evaluation_result.h"
 
 namespace ero {
 
-// The seed of the evaluation of an individual (by its evaluation seed) in environment `index`.
+// The seed of an evaluation in environment `index`, from the individual's seed.
 std::uint64_t TaskSeed(std::uint64_t individual_seed, std::size_t environment);
 
 // One evaluation: an individual of the current generation in one environment.
@@ -29,14 +30,21 @@ struct Task {
   int generation = 0;
   int individual = 0;    // index into the current population
   int environment = 0;   // index into the evaluation plan
-  std::uint64_t seed = 0;
+  EvaluationSeed seed;
 };
+
+// Eq. 4.1: the mean distance from `behaviour` to its k nearest neighbours in `archive` (all of
+// them when there are fewer).
+double Novelty(const Eigen::Vector3d& behaviour, const std::vector<Eigen::Vector3d>& archive,
+               int k);
 
 // What one individual scored in the generation just evaluated.
 struct IndividualResult {
   double fitness = 0.0;                  // minimum over the environments (3.4)
+  double novelty = 0.0;                  // Eq. 4.1, in novelty search
+  double score = 0.0;                    // what selection used: fitness or novelty
   Eigen::Vector3d behaviour = Eigen::Vector3d::Zero();  // displacement of the centre of mass
-  std::uint64_t seed = 0;                // its evaluation seed
+  EvaluationSeed seed;                   // its evaluation seeds (per environment: TaskSeed)
   std::vector<EvaluationResult> evaluations;  // one per environment
 };
 
@@ -53,6 +61,8 @@ struct GenerationRecord {
   int evaluations = 0;
   // 4.3.1: 1 m cubes holding the behaviour of at least one individual so far, this run.
   int coverage = 0;
+  bool novelty = false;    // whether selection used novelty this generation
+  int archive_size = 0;    // the novelty archive after this generation
 };
 
 class Project {
@@ -69,10 +79,13 @@ class Project {
   std::vector<Task> Tasks() const;
   // The genome a task evaluates.
   const Genome& GenomeOf(const Task& task) const;
-  // The evaluation seed of an individual. It follows from the project seed alone, so a genome's
-  // fitness is a function of the genome: an elite copied into the next generation scores what
-  // it scored before, and neither the order nor the place of evaluation matters.
-  std::uint64_t SeedOf(const Individual& individual) const;
+  // The evaluation seeds of an individual. The physics seed follows from the project seed
+  // alone, so without learning a genome's fitness is a function of the genome: an elite copied
+  // into the next generation scores what it scored before. Learning's stream is the
+  // individual's own (3.2: the thesis never resets it between evaluations). Neither depends on
+  // the order or the place of evaluation.
+  EvaluationSeed SeedOf(const Individual& individual) const;
+  const std::vector<Eigen::Vector3d>& archive() const { return archive_; }
 
   // Takes the result of one of Tasks(). A result for another generation, for a task that does
   // not exist, a second result for the same task, or a fitness that is not a finite number
@@ -92,6 +105,7 @@ class Project {
   int missing_ = 0;
   bool finished_ = false;
   std::set<std::array<long, 3>> visited_;  // cells of the behaviour space seen (4.3.1)
+  std::vector<Eigen::Vector3d> archive_;   // novelty search's past behaviours (4.1)
   void ResetResults();
 };
 

@@ -9,6 +9,7 @@
 #include <google/protobuf/io/tokenizer.h>
 #include <google/protobuf/text_format.h>
 
+#include "genome/genome_proto.h"
 #include "io/file.h"
 #include "io/proto_json.h"
 
@@ -96,6 +97,31 @@ void Bind(const Io<v1::ValiditySpec>& io, ValidityOptions& v) {
   ERO_FIELD(min_part_volume, v.min_part_volume, 0, kInf);
   ERO_FIELD(max_part_side, v.max_part_side, 0, kInf);
   ERO_FIELD(overlap_tolerance, v.overlap_tolerance, 0, kInf);
+}
+
+void Bind(const Io<v1::LearningSpec>& io, LearningOptions& l) {
+  using P = v1::LearningSpec;
+  ERO_FLAG(enabled, l.enabled);
+  ERO_FIELD(steps, l.steps, 0, 1000);
+  ERO_FIELD(step_seconds, l.step_seconds, 1e-3, 3600);
+  ERO_FIELD(adjustment, l.adjustment, 0, 1);
+  ERO_FIELD(max_side, l.max_side, 1e-3, 100);
+  ERO_FIELD(min_volume, l.min_volume, 0, 1e6);
+}
+
+void Bind(const Io<v1::BarrierSpec>& io, BarrierContainer& b) {
+  using P = v1::BarrierSpec;
+  ERO_FIELD(floor_gap, b.floor_gap, 0, 1000);
+  ERO_FIELD(target_distance, b.target_distance, 0, 1000);
+  ERO_FIELD(wall, b.wall, 0.01, 100);
+  // The two sizes are messages.
+  if (io.out) {
+    *io.out->mutable_container() = ToProto(b.container);
+    *io.out->mutable_barrier() = ToProto(b.barrier);
+    return;
+  }
+  if (io.in->has_container()) b.container = FromProto(io.in->container());
+  if (io.in->has_barrier()) b.barrier = FromProto(io.in->barrier());
 }
 
 void Bind(const Io<v1::SpeciationSpec>& io, SpeciationParameters& s) {
@@ -351,6 +377,9 @@ StatusOr<ProjectOptions> ProjectFromSpec(const v1::ProjectSpec& spec) {
     case v1::EvaluationSpec::SPEED:
       base.fitness = FitnessMeasure::kSpeed;
       break;
+    case v1::EvaluationSpec::TARGET:
+      base.fitness = FitnessMeasure::kTarget;
+      break;
     default:
       return InvalidArgumentError(
           fmt::format("evaluation.fitness: unknown value {}", static_cast<int>(e.fitness())));
@@ -358,6 +387,7 @@ StatusOr<ProjectOptions> ProjectFromSpec(const v1::ProjectSpec& spec) {
   Bind(Reading(e.physics(), "evaluation.physics", &status), base.physics);
   Bind(Reading(e.watchdog(), "evaluation.watchdog", &status), base.watchdog);
   Bind(Reading(e.validity(), "evaluation.validity", &status), base.validity);
+  Bind(Reading(e.learning(), "evaluation.learning", &status), base.learning);
   if (e.environments_size() > 16) {
     return InvalidArgumentError("evaluation.environments: at most 16");
   }
@@ -367,11 +397,19 @@ StatusOr<ProjectOptions> ProjectFromSpec(const v1::ProjectSpec& spec) {
     std::optional<Environment> named = Environment::Named(env.name());
     if (!named) {
       return InvalidArgumentError(fmt::format(
-          "{}.name: unknown environment '{}' (water, sea-floor or low-viscosity)", path, env.name()));
+          "{}.name: unknown environment '{}' (water, sea-floor, low-viscosity or barrier)", path,
+          env.name()));
     }
     if (env.has_gravity()) named->gravity = env.gravity();
     if (env.has_drag_factor()) named->drag_factor = env.drag_factor();
     if (env.has_floor()) named->floor = env.floor();
+    if (env.has_barrier()) {
+      if (!named->barrier) {
+        return InvalidArgumentError(
+            fmt::format("{}.barrier: only the barrier environment has one", path));
+      }
+      Bind(Reading(env.barrier(), fmt::format("{}.barrier", path), &status), *named->barrier);
+    }
     o.evaluation.environments.push_back(*named);
   }
   if (o.evaluation.environments.empty()) o.evaluation.environments.push_back(Environment{});
@@ -384,6 +422,51 @@ StatusOr<ProjectOptions> ProjectFromSpec(const v1::ProjectSpec& spec) {
     }
   }
   o.evolution.validity = base.validity;
+
+  // Search: fitness or novelty (4.1, 4.3.2).
+  const v1::SearchSpec& search = spec.search();
+  switch (search.objective()) {
+    case v1::SearchSpec::OBJECTIVE_UNSPECIFIED:
+    case v1::SearchSpec::FITNESS:
+      o.search.novelty = false;
+      break;
+    case v1::SearchSpec::NOVELTY:
+      o.search.novelty = true;
+      break;
+    default:
+      return InvalidArgumentError(
+          fmt::format("search.objective: unknown value {}", static_cast<int>(search.objective())));
+  }
+  if (search.has_novelty_k()) {
+    if (search.novelty_k() < 1 || search.novelty_k() > 1000) {
+      return InvalidArgumentError(
+          fmt::format("search.novelty_k: must be in [1, 1000], got {}", search.novelty_k()));
+    }
+    o.search.k = search.novelty_k();
+  }
+  if (search.has_novelty_threshold()) {
+    if (!(search.novelty_threshold() >= 0.0 && search.novelty_threshold() <= 1e6)) {
+      return InvalidArgumentError(fmt::format("search.novelty_threshold: must be in [0, 1e6], got {}",
+                                              search.novelty_threshold()));
+    }
+    o.search.threshold = search.novelty_threshold();
+  }
+  if (search.has_archive_limit()) {
+    if (search.archive_limit() < 0 || search.archive_limit() > 10000000) {
+      return InvalidArgumentError(fmt::format(
+          "search.archive_limit: must be in [0, 10000000], got {}", search.archive_limit()));
+    }
+    o.search.archive_limit = search.archive_limit();
+  }
+  if (search.has_switch_to_fitness_at()) {
+    if (search.switch_to_fitness_at() < 0) {
+      return InvalidArgumentError("search.switch_to_fitness_at: must be at least 0");
+    }
+    if (!o.search.novelty) {
+      return InvalidArgumentError("search.switch_to_fitness_at: needs objective NOVELTY");
+    }
+    o.search.switch_generation = search.switch_to_fitness_at();
+  }
 
   // Evolution.
   NeatParameters& neat = o.evolution.neat;
@@ -449,18 +532,28 @@ v1::ProjectSpec SpecFromProject(const ProjectOptions& options) {
   v1::EvaluationSpec* e = spec.mutable_evaluation();
   EvaluationOptions& base = o.evaluation.base;
   e->set_seconds(base.seconds);
-  e->set_fitness(base.fitness == FitnessMeasure::kSpeed ? v1::EvaluationSpec::SPEED
-                                                        : v1::EvaluationSpec::DISTANCE);
-  for (const Environment& env : o.evaluation.environments) {
+  e->set_fitness(base.fitness == FitnessMeasure::kSpeed    ? v1::EvaluationSpec::SPEED
+                 : base.fitness == FitnessMeasure::kTarget ? v1::EvaluationSpec::TARGET
+                                                           : v1::EvaluationSpec::DISTANCE);
+  for (Environment& env : o.evaluation.environments) {
     v1::EnvironmentSpec* out = e->add_environments();
     out->set_name(env.name);
     out->set_gravity(env.gravity);
     out->set_drag_factor(env.drag_factor);
     out->set_floor(env.floor);
+    if (env.barrier) Bind(Writing(out->mutable_barrier(), "", &unused), *env.barrier);
   }
+  Bind(Writing(e->mutable_learning(), "", &unused), base.learning);
   Bind(Writing(e->mutable_physics(), "", &unused), base.physics);
   Bind(Writing(e->mutable_watchdog(), "", &unused), base.watchdog);
   Bind(Writing(e->mutable_validity(), "", &unused), base.validity);
+
+  v1::SearchSpec* search = spec.mutable_search();
+  search->set_objective(o.search.novelty ? v1::SearchSpec::NOVELTY : v1::SearchSpec::FITNESS);
+  search->set_novelty_k(o.search.k);
+  search->set_novelty_threshold(o.search.threshold);
+  search->set_archive_limit(o.search.archive_limit);
+  if (o.search.switch_generation >= 0) search->set_switch_to_fitness_at(o.search.switch_generation);
 
   NeatParameters& neat = o.evolution.neat;
   Bind(Writing(spec.mutable_speciation(), "", &unused), neat.speciation);

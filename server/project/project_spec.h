@@ -24,12 +24,24 @@ struct EvaluationPlan {
   EvaluationOptions For(std::size_t index) const;
 };
 
+// 4.1: what selection sees. Novelty search replaces each score by the behaviour's novelty: the
+// mean distance of its final position to the k nearest in an archive of past behaviours
+// (Eq. 4.1); a behaviour more novel than the threshold joins the archive (Algorithm 4.1.1).
+struct SearchOptions {
+  bool novelty = false;
+  int k = 15;                 // 4.2.3
+  double threshold = 0.1;     // 4.2.3
+  int archive_limit = 0;      // 4.2.3: 0 is unlimited; else the oldest entries go first
+  int switch_generation = -1; // 4.3.2: from this generation on, fitness again; -1 never
+};
+
 struct ProjectOptions {
   std::string name = "project";
   std::uint64_t seed = 1;
   int generations = 150;  // 4.2.3
   EvolutionConfig evolution;
   EvaluationPlan evaluation;
+  SearchOptions search;
 };
 
 // The options `spec` asks for, every absent field at its default; InvalidArgument naming the

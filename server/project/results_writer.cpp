@@ -30,7 +30,9 @@ v1::IndividualRecord ToRecord(const Individual& individual, const IndividualResu
   out.set_origin(std::string(OriginName(individual.origin)));
   *out.mutable_genome() = ToProto(individual.genome);
   out.set_fitness(result.fitness);
-  out.set_seed(result.seed);
+  out.set_seed(result.seed.physics);
+  out.set_learning_seed(result.seed.learning);
+  out.set_novelty(result.novelty);
   for (const EvaluationResult& e : result.evaluations) *out.add_evaluations() = ToProto(e);
   return out;
 }
@@ -60,9 +62,9 @@ StatusOr<std::unique_ptr<ResultsWriter>> ResultsWriter::Create(
     return FailedPreconditionError(fmt::format("{}: cannot write", folder.string()));
   }
   writer->generations_ << "generation,best_fitness,mean_fitness,best_id,species,threshold,"
-                          "evaluations,invalid,watchdog_stops,coverage\n";
-  writer->individuals_ << "generation,id,parent1,parent2,origin,species,fitness,stop_reason,"
-                          "behaviour_x,behaviour_y,behaviour_z,parts,seed\n";
+                          "evaluations,invalid,watchdog_stops,coverage,selection,archive\n";
+  writer->individuals_ << "generation,id,parent1,parent2,origin,species,fitness,novelty,"
+                          "stop_reason,behaviour_x,behaviour_y,behaviour_z,parts,volume,seed\n";
   writer->species_ << "generation,species,size,age,stagnation,mean_fitness,best_fitness,"
                       "species_fitness,offspring\n";
   return writer;
@@ -85,20 +87,22 @@ Status ResultsWriter::Write(const GenerationRecord& record, bool last) {
     invalid += worst->stop_reason == StopReason::kInvalid;
     stopped += worst->stop_reason != StopReason::kInvalid &&
                worst->stop_reason != StopReason::kFinished;
-    individuals_ << fmt::format("{},{},{},{},{},{},{:.9g},{},{:.6g},{:.6g},{:.6g},{},{}\n", g,
-                                ind.id, ind.parents[0], ind.parents[1], OriginName(ind.origin),
-                                ind.species, r.fitness, StopReasonName(worst->stop_reason),
-                                r.behaviour.x(), r.behaviour.y(), r.behaviour.z(), worst->parts,
-                                r.seed);
+    individuals_ << fmt::format("{},{},{},{},{},{},{:.9g},{:.6g},{},{:.6g},{:.6g},{:.6g},{},{:.6g},{}\n",
+                                g, ind.id, ind.parents[0], ind.parents[1], OriginName(ind.origin),
+                                ind.species, r.fitness, r.novelty,
+                                StopReasonName(worst->stop_reason), r.behaviour.x(),
+                                r.behaviour.y(), r.behaviour.z(), worst->parts, worst->volume,
+                                r.seed.physics);
     auto& [sum, best] = by_species[ind.species];
     sum += r.fitness;
     best = std::max(best, r.fitness);
   }
-  generations_ << fmt::format("{},{:.9g},{:.9g},{},{},{:.6g},{},{},{},{}\n", g,
+  generations_ << fmt::format("{},{:.9g},{:.9g},{},{},{:.6g},{},{},{},{},{},{}\n", g,
                               record.best_fitness, record.mean_fitness,
                               record.population[record.best].id, record.species.size(),
                               record.threshold, record.evaluations, invalid, stopped,
-                              record.coverage);
+                              record.coverage, record.novelty ? "novelty" : "fitness",
+                              record.archive_size);
   for (const SpeciesReport& s : record.species) {
     const auto& [sum, best] = by_species[s.id];
     species_ << fmt::format("{},{},{},{},{},{:.9g},{:.9g},{:.9g},{}\n", g, s.id, s.size, s.age,

@@ -1,35 +1,77 @@
 #include "sim/evaluation.h"
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 
+#include <fmt/format.h>
+
+#include "math/obb.h"
 #include "phenotype/phenotype.h"
 #include "phenotype/validity.h"
 #include "random/seed.h"
 #include "sim/ode_runtime.h"
 
 namespace ero {
+namespace {
 
-EvaluationResult Evaluate(const Genome& genome, const EvaluationOptions& options,
-                          std::uint64_t seed, StepObserver* observer) {
+// The fitness of a finished test (4.2.1, 3.3, Eq. 4.2).
+double Fitness(const EvaluationResult& r, const EvaluationOptions& options) {
+  const double distance = (r.final_centre - r.start_centre).norm();
+  switch (options.fitness) {
+    case FitnessMeasure::kDistance:
+      return distance;
+    case FitnessMeasure::kSpeed: {
+      const double seconds = r.steps / static_cast<double>(options.physics.steps_per_second);
+      return seconds > 0.0 ? distance / seconds : 0.0;
+    }
+    case FitnessMeasure::kTarget: {
+      const Eigen::Vector3d target = options.environment.barrier->target() + r.start_centre;
+      return std::max(0.0, (target - r.start_centre).norm() - (target - r.final_centre).norm());
+    }
+  }
+  return 0.0;
+}
+
+// One test of `seconds` with the given block sizes (the genome's when null).
+EvaluationResult Test(const Genome& genome, const std::vector<Eigen::Vector3d>* sizes,
+                      const EvaluationOptions& options, double seconds, std::uint64_t seed,
+                      StepObserver* observer) {
   EvaluationResult result;
-  result.max_steps =
-      static_cast<int>(std::llround(options.seconds * options.physics.steps_per_second));
+  result.max_steps = static_cast<int>(std::llround(seconds * options.physics.steps_per_second));
 
   // 2.2.5: invalid creatures are never simulated.
-  const Phenotype phenotype = BuildPhenotype(genome, options.validity.max_parts);
+  const Phenotype phenotype = BuildPhenotype(genome, options.validity.max_parts, sizes);
   result.parts = static_cast<int>(phenotype.parts.size());
   for (const PhenotypePart& p : phenotype.parts) result.volume += p.volume();
-  const ValidityResult validity = TestValidity(phenotype, options.validity);
+  ValidityResult validity = TestValidity(phenotype, options.validity);
+  // Nor are creatures that start inside the environment's walls.
+  const std::vector<OrientedBox> walls = EnvironmentBoxes(options.environment);
+  if (validity.valid && !walls.empty()) {
+    const Eigen::Vector3d offset = StartOffset(phenotype, options.environment);
+    for (std::size_t i = 0; i < phenotype.parts.size() && validity.valid; ++i) {
+      const PhenotypePart& p = phenotype.parts[i];
+      const OrientedBox box{p.position + offset, p.rotation(), p.half_extents};
+      for (const OrientedBox& wall : walls) {
+        if (Overlap(box, wall, options.validity.overlap_tolerance)) {
+          validity = {false, fmt::format("part {} starts inside the {} environment's walls", i,
+                                         options.environment.name)};
+          break;
+        }
+      }
+    }
+  }
   if (!validity.valid) {
     result.stop_reason = StopReason::kInvalid;
     result.stop_detail = validity.reason;
     return result;
   }
 
+  EvaluationOptions test = options;
+  test.seconds = seconds;
   std::unique_ptr<Simulation> owned;
   try {
-    owned = std::make_unique<Simulation>(genome, phenotype, options,
+    owned = std::make_unique<Simulation>(genome, phenotype, test,
                                          static_cast<std::uint32_t>(SplitMix64(seed)));
   } catch (const OdeError& e) {
     result.stop_reason = StopReason::kInvalid;
@@ -43,6 +85,7 @@ EvaluationResult Evaluate(const Genome& genome, const EvaluationOptions& options
     if (observer) observer->OnStep(simulation);
   }
   result.steps = simulation.steps();
+  result.simulated_steps = result.steps;
   result.final_centre = simulation.CentreOfMass();
 
   if (const auto& stop = simulation.stop()) {
@@ -52,13 +95,51 @@ EvaluationResult Evaluate(const Genome& genome, const EvaluationOptions& options
     result.stop_detail = stop->detail;
     return result;
   }
-  const double distance = (result.final_centre - result.start_centre).norm();
-  const double seconds = result.steps / static_cast<double>(options.physics.steps_per_second);
-  if (options.fitness == FitnessMeasure::kDistance) {
-    result.fitness = distance;
-  } else {
-    result.fitness = seconds > 0.0 ? distance / seconds : 0.0;
+  result.fitness = Fitness(result, options);
+  return result;
+}
+
+}  // namespace
+
+std::vector<Eigen::Vector3d> AdjustSizes(const std::vector<Eigen::Vector3d>& sizes,
+                                         const LearningOptions& learning, Random& rng) {
+  std::vector<Eigen::Vector3d> out = sizes;
+  for (Eigen::Vector3d& size : out) {
+    Eigen::Vector3d moved = size;
+    for (int axis = 0; axis < 3; ++axis) {
+      moved[axis] = std::clamp(moved[axis] + rng.Uniform(-learning.adjustment, learning.adjustment),
+                               1e-3, learning.max_side);
+    }
+    if (moved.prod() >= learning.min_volume) size = moved;
   }
+  return out;
+}
+
+EvaluationResult Evaluate(const Genome& genome, const EvaluationOptions& options,
+                          EvaluationSeed seed, StepObserver* observer) {
+  if (!options.learning.enabled || options.learning.steps == 0) {
+    return Test(genome, nullptr, options, options.seconds, seed.physics, observer);
+  }
+  // Algorithm 3.2.1: hill climbing over the block sizes with short tests, from the genome's.
+  std::vector<Eigen::Vector3d> best;
+  for (const MorphNode& node : genome.nodes) best.push_back(node.size);
+  double best_fitness = 0.0;
+  long simulated = 0;
+  Random rng(seed.learning);
+  for (int step = 0; step < options.learning.steps; ++step) {
+    std::vector<Eigen::Vector3d> current = AdjustSizes(best, options.learning, rng);
+    const EvaluationResult trial =
+        Test(genome, &current, options, options.learning.step_seconds, seed.physics, nullptr);
+    simulated += trial.steps;
+    if (trial.fitness > best_fitness) {
+      best_fitness = trial.fitness;
+      best = std::move(current);
+    }
+  }
+  // The final test with the best sizes found gives the fitness.
+  EvaluationResult result = Test(genome, &best, options, options.seconds, seed.physics, observer);
+  result.simulated_steps = simulated + result.steps;
+  result.learned_sizes = std::move(best);
   return result;
 }
 

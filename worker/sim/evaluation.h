@@ -8,7 +8,10 @@
 
 #include <Eigen/Core>
 
+#include <vector>
+
 #include "genome/genome.h"
+#include "random/random.h"
 #include "evaluation/evaluation_options.h"
 #include "evaluation/evaluation_result.h"
 #include "sim/simulation.h"
@@ -24,9 +27,15 @@ class StepObserver {
 };
 
 // Evaluates `genome` (already validated by ValidateGenome) under `options` (already validated
-// by ValidateEvaluationOptions); `seed` identifies the evaluation (it seeds the solver's
-// constraint ordering).
+// by ValidateEvaluationOptions). With learning, Algorithm 3.2.1: `steps` short tests of randomly
+// adjusted block sizes, hill climbing from the genome's, then the full test with the best sizes;
+// the genome itself is not changed (Darwinian). The observer sees the full test only.
 EvaluationResult Evaluate(const Genome& genome, const EvaluationOptions& options,
-                          std::uint64_t seed, StepObserver* observer = nullptr);
+                          EvaluationSeed seed, StepObserver* observer = nullptr);
+
+// Algorithm 3.2.1's RANDOMLYADJUST: every side of every block moved by U(-a, a), kept at most
+// `max_side`; a block whose volume would fall below `min_volume` keeps its size.
+std::vector<Eigen::Vector3d> AdjustSizes(const std::vector<Eigen::Vector3d>& sizes,
+                                         const LearningOptions& learning, Random& rng);
 
 }  // namespace ero

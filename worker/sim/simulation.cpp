@@ -76,6 +76,13 @@ double LowestPoint(const Phenotype& phenotype) {
 void Simulation::ThreadingDeleter::operator()(dxThreadingImplementation* t) const {
   dThreadingFreeImplementation(t);
 }
+Eigen::Vector3d StartOffset(const Phenotype& phenotype, const Environment& environment) {
+  Eigen::Vector3d offset = Eigen::Vector3d::Zero();
+  if (environment.floor) offset.z() = -LowestPoint(phenotype);
+  if (environment.barrier) offset = -phenotype.CentreOfVolume();
+  return offset;
+}
+
 void Simulation::WorldDeleter::operator()(dxWorld* w) const { dWorldDestroy(w); }
 void Simulation::SpaceDeleter::operator()(dxSpace* s) const { dSpaceDestroy(s); }
 void Simulation::GroupDeleter::operator()(dxJointGroup* g) const { dJointGroupDestroy(g); }
@@ -101,12 +108,18 @@ Simulation::Simulation(const Genome& genome, const Phenotype& phenotype,
   dWorldSetQuickStepNumIterations(world_.get(), options.physics.solver_iterations);
   dWorldSetAutoDisableFlag(world_.get(), 0);
 
-  // Sea floor: a plane at z = 0 with the creature's lowest point on it (3.4).
+  // Sea floor: a plane at z = 0 (3.4); the barrier container's walls (4.2.2).
   if (options.environment.floor) {
     dGeomID plane = dCreatePlane(space_.get(), 0.0, 0.0, 1.0, 0.0);
     dGeomSetData(plane, reinterpret_cast<void*>(kStaticGeom));
-    offset_.z() = -LowestPoint(phenotype);
   }
+  for (const OrientedBox& wall : EnvironmentBoxes(options.environment)) {
+    const Eigen::Vector3d sides = 2.0 * wall.half_extents;
+    dGeomID box = dCreateBox(space_.get(), sides.x(), sides.y(), sides.z());
+    dGeomSetPosition(box, wall.centre.x(), wall.centre.y(), wall.centre.z());
+    dGeomSetData(box, reinterpret_cast<void*>(kStaticGeom));
+  }
+  offset_ = StartOffset(phenotype, options.environment);
 
   CreateBodies(phenotype);
   kinematics_.resize(parts_.size());

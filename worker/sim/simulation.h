@@ -40,6 +40,11 @@ struct PartPose {
   Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();
 };
 
+// Where a phenotype is placed in its environment: with a sea floor, lifted so its lowest point
+// touches it (3.4); in the barrier container, moved so its centre of mass is at the start (the
+// origin, 4.2.2); otherwise as built, the root at the origin.
+Eigen::Vector3d StartOffset(const Phenotype& phenotype, const Environment& environment);
+
 class Simulation {
  public:
   // Builds the world for `phenotype` (built from the valid `genome`). `ode_seed` seeds the
