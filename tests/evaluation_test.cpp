@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include "genome/genome_io.h"
+#include "phenotype/phenotype.h"
+#include "random/random.h"
 #include "test_genomes.h"
 
 namespace ero {
@@ -70,6 +72,130 @@ TEST(EvaluationTest, SameSeedSameResult) {
   const EvaluationResult b = Evaluate(Flapper(), options, 7);
   EXPECT_EQ(a.fitness, b.fitness);
   EXPECT_EQ(a.final_centre, b.final_centre);
+}
+
+EvaluationOptions WithLearning(double seconds = 4.0) {
+  EvaluationOptions options;
+  options.seconds = seconds;
+  options.learning.enabled = true;
+  options.learning.steps = 4;
+  options.learning.step_seconds = 1.0;
+  return options;
+}
+
+TEST(EvaluationTest, LearningNeverChangesTheGenomeAndStaysInBounds) {
+  const auto snake = LoadGenomeFile(std::string(ERO_SOURCE_DIR) + "/examples/creatures/snake.json");
+  ASSERT_TRUE(snake.ok());
+  const Genome before = *snake;
+  const EvaluationResult r = Evaluate(*snake, WithLearning(), EvaluationSeed(1, 2));
+  EXPECT_EQ(*snake, before);  // Darwinian: only the phenotype learns (3.4)
+  ASSERT_EQ(r.learned_sizes.size(), snake->nodes.size());
+  bool changed = false;
+  for (std::size_t i = 0; i < r.learned_sizes.size(); ++i) {
+    EXPECT_LE(r.learned_sizes[i].maxCoeff(), 1.0);
+    EXPECT_GE(r.learned_sizes[i].prod(), 0.008 - 1e-12);
+    // Four steps of at most 0.05 per side.
+    EXPECT_LE((r.learned_sizes[i] - snake->nodes[i].size).cwiseAbs().maxCoeff(), 4 * 0.05 + 1e-12);
+    changed |= r.learned_sizes[i] != snake->nodes[i].size;
+  }
+  // 4 steps of 1 s and the 4 s test, all simulated (3.3: learning adds its steps to the cost).
+  EXPECT_EQ(r.simulated_steps, 4 * 60 + 240);
+  EXPECT_EQ(r.steps, 240);
+  // The hill climber keeps the genome's sizes unless a step did better.
+  if (changed) {
+    EvaluationOptions plain = WithLearning();
+    plain.learning.enabled = false;
+    EXPECT_NE(r.fitness, Evaluate(*snake, plain, 1).fitness);
+  }
+}
+
+TEST(EvaluationTest, LearnedSizesKeepCopiesAlike) {
+  // The snake's five segments are copies of one node: learning gives them one size, so the
+  // phenotype built with the learned sizes has five equal segments.
+  const auto snake = LoadGenomeFile(std::string(ERO_SOURCE_DIR) + "/examples/creatures/snake.json");
+  ASSERT_TRUE(snake.ok());
+  const EvaluationResult r = Evaluate(*snake, WithLearning(), EvaluationSeed(1, 5));
+  const Phenotype p = BuildPhenotype(*snake, 40, &r.learned_sizes);
+  for (const PhenotypePart& part : p.parts) {
+    if (part.node == 1) {
+      EXPECT_EQ(part.half_extents * 2.0 / part.scale, r.learned_sizes[1]);
+    }
+  }
+}
+
+TEST(EvaluationTest, TheSameSeedLearnsTheSameSizes) {
+  const auto snake = LoadGenomeFile(std::string(ERO_SOURCE_DIR) + "/examples/creatures/snake.json");
+  ASSERT_TRUE(snake.ok());
+  const EvaluationResult a = Evaluate(*snake, WithLearning(), EvaluationSeed(1, 7));
+  const EvaluationResult b = Evaluate(*snake, WithLearning(), EvaluationSeed(1, 7));
+  const EvaluationResult c = Evaluate(*snake, WithLearning(), EvaluationSeed(1, 8));
+  EXPECT_EQ(a.learned_sizes, b.learned_sizes);
+  EXPECT_EQ(a.fitness, b.fitness);
+  EXPECT_NE(a.learned_sizes, c.learned_sizes);
+}
+
+TEST(EvaluationTest, AdjustedSizesRespectTheLimits) {
+  LearningOptions learning;
+  Random rng(3);
+  std::vector<Eigen::Vector3d> sizes = {{1.0, 1.0, 1.0}, {0.2, 0.2, 0.2}, {0.9, 0.1, 0.1}};
+  for (int step = 0; step < 2000; ++step) {
+    const std::vector<Eigen::Vector3d> next = AdjustSizes(sizes, learning, rng);
+    for (std::size_t i = 0; i < next.size(); ++i) {
+      ASSERT_LE(next[i].maxCoeff(), learning.max_side);
+      ASSERT_GE(next[i].prod(), learning.min_volume - 1e-15);
+      ASSERT_LE((next[i] - sizes[i]).cwiseAbs().maxCoeff(), learning.adjustment + 1e-15);
+    }
+    sizes = next;
+  }
+}
+
+TEST(EvaluationTest, TargetFitnessOfEquation42) {
+  EvaluationOptions options;
+  options.environment = *Environment::Named("barrier");
+  options.fitness = FitnessMeasure::kTarget;
+  EvaluationResult r;  // starts at the origin; the target is 20 m above it
+  const std::pair<Eigen::Vector3d, double> cases[] = {
+      {{0, 0, 0}, 0.0},  {{0, 0, 10}, 10.0}, {{0, 0, 20}, 20.0},
+      {{0, 0, -5}, 0.0}, {{3, 0, 16}, 15.0}, {{6, 0, 12}, 10.0}};
+  for (const auto& [final, expected] : cases) {
+    r.final_centre = final;
+    EXPECT_NEAR(FitnessOf(r, options), expected, 1e-12) << final.transpose();
+  }
+}
+
+TEST(EvaluationTest, TheBarrierContainerHoldsTheCreature) {
+  // 4.2.2: the creature's centre of mass starts at the origin, inside the cup's open bottom. A
+  // passive box pushed upwards (gravity reversed) rises until the cup's roof stops it at 5 m;
+  // in open water it keeps rising.
+  Genome box;
+  box.root = 1;
+  box.nodes = {Box(1, 0.5, 0.5, 0.5)};
+  EvaluationOptions options;
+  options.seconds = 6.0;
+  options.environment = *Environment::Named("barrier");
+  options.environment.gravity = -4.0;
+  EXPECT_EQ(EnvironmentBoxes(options.environment).size(), 11u);
+  const EvaluationResult trapped = Evaluate(box, options, 1);
+  EXPECT_EQ(trapped.stop_reason, StopReason::kFinished) << trapped.stop_detail;
+  EXPECT_NEAR(trapped.start_centre.norm(), 0.0, 1e-12);
+  EXPECT_GT(trapped.final_centre.z(), 4.0);
+  EXPECT_LT(trapped.final_centre.z(), 5.0 - 0.2 - 0.25 + 0.02);
+  options.environment.barrier.reset();
+  EXPECT_GT(Evaluate(box, options, 1).final_centre.z(), 5.0);
+}
+
+TEST(EvaluationTest, CreaturesStartingInsideTheWallsAreInvalid) {
+  // Two chains of five 1 m boxes either side of a 0.6 m one reach 5.3 m from the centre, past
+  // the cup's walls (their inner faces are 4.8 m out).
+  Genome chain = Figure211(5);
+  chain.nodes[1].size = {1.0, 0.3, 0.3};
+  chain.connections[0].reflect = {true, false, false};
+  EvaluationOptions options;
+  options.seconds = 1.0;
+  options.environment = *Environment::Named("barrier");
+  const EvaluationResult r = Evaluate(chain, options, 1);
+  EXPECT_EQ(r.stop_reason, StopReason::kInvalid);
+  EXPECT_THAT(r.stop_detail, HasSubstr("walls"));
 }
 
 // The example creatures of examples/creatures: the box stays, the others swim.

@@ -107,8 +107,42 @@ TEST(ProjectSpecTest, ErrorsNameTheField) {
   EXPECT_THAT(Error("limits { max_neurons: 100000 }"), HasSubstr("limits.max_neurons"));
 }
 
+TEST(ProjectSpecTest, LearningNoveltyAndTheBarrier) {
+  const ProjectOptions o = FromText(R"(
+    evaluation {
+      seconds: 48
+      fitness: TARGET
+      learning { enabled: true }
+      environments { name: "barrier" barrier { wall: 0.5 container { x: 30 y: 30 z: 40 } } }
+    }
+    search { objective: NOVELTY switch_to_fitness_at: 60 }
+  )");
+  EXPECT_TRUE(o.evaluation.base.learning.enabled);
+  EXPECT_EQ(o.evaluation.base.learning.steps, 8);          // 3.3
+  EXPECT_EQ(o.evaluation.base.learning.step_seconds, 2.0);  // 3.3
+  EXPECT_EQ(o.evaluation.base.learning.adjustment, 0.05);   // 3.4.1
+  EXPECT_EQ(o.evaluation.base.fitness, FitnessMeasure::kTarget);
+  ASSERT_TRUE(o.evaluation.environments[0].barrier);
+  EXPECT_EQ(o.evaluation.environments[0].barrier->wall, 0.5);
+  EXPECT_EQ(o.evaluation.environments[0].barrier->container.z(), 40.0);
+  EXPECT_EQ(o.evaluation.environments[0].barrier->barrier.x(), 10.0);  // Fig. 4.1
+  EXPECT_TRUE(o.search.novelty);
+  EXPECT_EQ(o.search.k, 15);             // 4.2.3
+  EXPECT_EQ(o.search.threshold, 0.1);    // 4.2.3
+  EXPECT_EQ(o.search.archive_limit, 0);  // 4.2.3: unlimited
+  EXPECT_EQ(o.search.switch_generation, 60);
+  EXPECT_THAT(Error("evaluation { fitness: TARGET }"), HasSubstr("needs an environment with a target"));
+  EXPECT_THAT(Error("search { switch_to_fitness_at: 3 }"), HasSubstr("needs objective NOVELTY"));
+  EXPECT_THAT(Error("evaluation { environments { name: \"water\" barrier { wall: 1 } } }"),
+              HasSubstr("only the barrier environment has one"));
+  EXPECT_THAT(Error("evaluation { learning { steps: -1 } }"), HasSubstr("evaluation.learning.steps"));
+}
+
 TEST(ProjectSpecTest, TheSpecAsRunRoundTrips) {
-  ProjectOptions o = FromText("name: \"x\" seed: 7 evaluation { environments { name: \"sea-floor\" } }");
+  ProjectOptions o = FromText(
+      "name: \"x\" seed: 7 evaluation { environments { name: \"sea-floor\" } environments "
+      "{ name: \"barrier\" } learning { enabled: true } } search { objective: NOVELTY "
+      "switch_to_fitness_at: 5 }");
   o.evolution.neat.distance.w_c = 3.0;
   const v1::ProjectSpec complete = SpecFromProject(o);
   const StatusOr<ProjectOptions> back = ProjectFromSpec(complete);

@@ -84,6 +84,77 @@ TEST(ProjectTest, EvaluationSeedsFollowFromTheProjectSeed) {
   EXPECT_EQ(ta[1].seed.learning, TaskSeed(a.SeedOf(a.evolution().population()[0]).learning, 1));
 }
 
+TEST(ProjectTest, NoveltyIsTheMeanDistanceToTheNearestInTheArchive) {
+  const std::vector<Eigen::Vector3d> archive = {{0, 0, 0}, {1, 0, 0}, {0, 2, 0}, {0, 0, 5}};
+  EXPECT_DOUBLE_EQ(Novelty({0, 0, 0}, archive, 2), 0.5);         // 0 and 1
+  EXPECT_DOUBLE_EQ(Novelty({0, 0, 0}, archive, 3), 1.0);         // 0, 1, 2
+  EXPECT_DOUBLE_EQ(Novelty({0, 0, 0}, archive, 15), 8.0 / 4.0);  // fewer than k: all of them
+  EXPECT_DOUBLE_EQ(Novelty({3, 4, 0}, {{0, 0, 0}}, 15), 5.0);
+  EXPECT_EQ(Novelty({1, 1, 1}, {}, 15), 0.0);
+}
+
+// Fake results whose behaviours are the given displacements.
+void RecordBehaviours(Project& p, const std::vector<Eigen::Vector3d>& behaviours) {
+  for (const Task& t : p.Tasks()) {
+    EvaluationResult r;
+    r.fitness = 1.0;
+    r.final_centre = behaviours[t.individual % behaviours.size()];
+    p.Record(t, r);
+  }
+}
+
+TEST(ProjectTest, NovelBehavioursJoinTheArchive) {
+  ProjectOptions o = Small();
+  o.evolution.population_size = 4;
+  o.search.novelty = true;
+  o.search.k = 1;
+  o.search.threshold = 0.1;
+  Project p(o);
+  ASSERT_EQ(p.archive().size(), 1u);  // the start
+  // Individuals in order, each against the archive as it stands (Algorithm 4.1.1): the first
+  // is 5 m from the start and joins; the second repeats it (novelty 0); the third is 5 cm from
+  // the start (below the threshold); the fourth is 1 m away and joins.
+  RecordBehaviours(p, {{3, 4, 0}, {3, 4, 0}, {0.05, 0, 0}, {0, 0, 1}});
+  const GenerationRecord r = p.FinishGeneration();
+  EXPECT_TRUE(r.novelty);
+  EXPECT_DOUBLE_EQ(r.results[0].novelty, 5.0);
+  EXPECT_DOUBLE_EQ(r.results[1].novelty, 0.0);
+  EXPECT_DOUBLE_EQ(r.results[2].novelty, 0.05);
+  EXPECT_DOUBLE_EQ(r.results[3].novelty, 1.0);
+  ASSERT_EQ(p.archive().size(), 3u);
+  EXPECT_EQ(p.archive()[1], Eigen::Vector3d(3, 4, 0));
+  EXPECT_EQ(p.archive()[2], Eigen::Vector3d(0, 0, 1));
+  EXPECT_EQ(r.archive_size, 3);
+  EXPECT_EQ(r.results[0].score, 5.0);  // selection used novelty
+  EXPECT_EQ(r.results[0].fitness, 1.0);  // and the fitness is still recorded
+}
+
+TEST(ProjectTest, CoverageCountsOneMetreCellsCumulatively) {
+  ProjectOptions o = Small();
+  o.evolution.population_size = 4;
+  Project p(o);
+  // (0.5, 0.5, 0.5) and (0.7, 0.2, 0.9) share a cell; (1.5, 0, 0) and (-0.1, 0, 0) do not.
+  RecordBehaviours(p, {{0.5, 0.5, 0.5}, {0.7, 0.2, 0.9}, {1.5, 0, 0}, {-0.1, 0, 0}});
+  EXPECT_EQ(p.FinishGeneration().coverage, 3);
+  RecordBehaviours(p, {{0.1, 0.1, 0.1}, {2.5, 0, 0}, {1.5, 0, 0}, {-0.1, 0, 0}});
+  EXPECT_EQ(p.FinishGeneration().coverage, 4);
+}
+
+TEST(ProjectTest, NoveltySearchSwitchesToFitness) {
+  ProjectOptions o = Small();
+  o.evolution.population_size = 4;
+  o.generations = 4;
+  o.search.novelty = true;
+  o.search.switch_generation = 2;
+  Project p(o);
+  for (int g = 0; g < 4; ++g) {
+    RecordBehaviours(p, {{1.0 * g, 0, 0}, {0, 2.0 * g, 0}});
+    const GenerationRecord r = p.FinishGeneration();
+    EXPECT_EQ(r.novelty, g < 2) << g;
+    EXPECT_EQ(r.results[0].score, g < 2 ? r.results[0].novelty : r.results[0].fitness);
+  }
+}
+
 TEST(ProjectTest, StrayResultsAreIgnored) {
   Project p(Small());
   Task t = p.Tasks()[0];

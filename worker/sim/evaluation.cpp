@@ -15,8 +15,9 @@
 namespace ero {
 namespace {
 
-// The fitness of a finished test (4.2.1, 3.3, Eq. 4.2).
-double Fitness(const EvaluationResult& r, const EvaluationOptions& options) {
+}  // namespace
+
+double FitnessOf(const EvaluationResult& r, const EvaluationOptions& options) {
   const double distance = (r.final_centre - r.start_centre).norm();
   switch (options.fitness) {
     case FitnessMeasure::kDistance:
@@ -26,12 +27,16 @@ double Fitness(const EvaluationResult& r, const EvaluationOptions& options) {
       return seconds > 0.0 ? distance / seconds : 0.0;
     }
     case FitnessMeasure::kTarget: {
-      const Eigen::Vector3d target = options.environment.barrier->target() + r.start_centre;
+      // The target is placed relative to the start (the origin of the barrier container).
+      const Eigen::Vector3d target =
+          options.environment.barrier ? options.environment.barrier->target() : r.start_centre;
       return std::max(0.0, (target - r.start_centre).norm() - (target - r.final_centre).norm());
     }
   }
   return 0.0;
 }
+
+namespace {
 
 // One test of `seconds` with the given block sizes (the genome's when null).
 EvaluationResult Test(const Genome& genome, const std::vector<Eigen::Vector3d>* sizes,
@@ -95,7 +100,7 @@ EvaluationResult Test(const Genome& genome, const std::vector<Eigen::Vector3d>* 
     result.stop_detail = stop->detail;
     return result;
   }
-  result.fitness = Fitness(result, options);
+  result.fitness = FitnessOf(result, options);
   return result;
 }
 

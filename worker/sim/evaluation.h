@@ -33,6 +33,9 @@ class StepObserver {
 EvaluationResult Evaluate(const Genome& genome, const EvaluationOptions& options,
                           EvaluationSeed seed, StepObserver* observer = nullptr);
 
+// The fitness of a finished test under `options` (4.2.1 distance, 3.3 speed, Eq. 4.2 target).
+double FitnessOf(const EvaluationResult& result, const EvaluationOptions& options);
+
 // Algorithm 3.2.1's RANDOMLYADJUST: every side of every block moved by U(-a, a), kept at most
 // `max_side`; a block whose volume would fall below `min_volume` keeps its size.
 std::vector<Eigen::Vector3d> AdjustSizes(const std::vector<Eigen::Vector3d>& sizes,
