@@ -7,3 +7,6 @@ target_link_libraries(sim_bench PRIVATE ero_sim ero_phenotype ero_warnings)
 
 add_executable(generation_bench generation_bench.cpp)
 target_link_libraries(generation_bench PRIVATE ero_neat ero_io ero_proto ero_warnings)
+
+add_executable(learning_bench learning_bench.cpp)
+target_link_libraries(learning_bench PRIVATE ero_sim ero_concurrency ero_io ero_proto ero_warnings)

@@ -52,6 +52,10 @@ int main(int argc, char** argv) {
   exp->add_option("--seconds", experiment.seconds, "Override the evaluation's seconds");
   exp->add_option("--target", experiment.target,
                   "Report the generation each run first reaches this fitness");
+  exp->add_option("--cross-environments", experiment.cross_environments,
+                  "Also test every generation's best in each of these environments and compare "
+                  "the minimum (3.4's baselines)")
+      ->delimiter(',');
   exp->add_option("--threads", experiment.threads, "Simulation threads (default: one per core)");
   exp->add_option("--out", experiment.out, "Folder for the runs and the summary")
       ->capture_default_str();

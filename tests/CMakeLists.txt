@@ -26,6 +26,7 @@ add_executable(ero_tests
   project_spec_test.cpp
   project_test.cpp
   run_command_test.cpp
+  experiment_command_test.cpp
   statistics_test.cpp)
 target_include_directories(ero_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ero_tests PRIVATE

@@ -1,5 +1,7 @@
 #include "project/project_spec.h"
 
+#include <filesystem>
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -154,6 +156,58 @@ TEST(ProjectSpecTest, TheSpecAsRunRoundTrips) {
   const StatusOr<v1::ProjectSpec> reparsed = ParseSpec(SpecToText(complete));
   ASSERT_TRUE(reparsed.ok());
   EXPECT_EQ(SpecToText(*reparsed), SpecToText(complete));
+}
+
+// Every experiment of the thesis as a file (examples/thesis), each what its name says.
+TEST(ProjectSpecTest, TheThesisExperimentsLoad) {
+  int count = 0;
+  for (const auto& entry :
+       std::filesystem::directory_iterator(std::string(ERO_SOURCE_DIR) + "/examples/thesis")) {
+    if (entry.path().extension() != ".txtpb") continue;
+    ++count;
+    const std::string name = entry.path().stem().string();
+    SCOPED_TRACE(name);
+    const StatusOr<v1::ProjectSpec> spec = LoadSpecFile(entry.path());
+    ASSERT_TRUE(spec.ok()) << spec.status().message();
+    const StatusOr<ProjectOptions> o = ProjectFromSpec(*spec);
+    ASSERT_TRUE(o.ok()) << o.status().message();
+    EXPECT_EQ(o->name, name);
+    EXPECT_EQ(o->evolution.population_size, 300);
+    const auto has = [&](const char* part) { return name.find(part) != std::string::npos; };
+    std::vector<std::string> environments;
+    for (const Environment& e : o->evaluation.environments) environments.push_back(e.name);
+    if (has("ch3_")) {
+      EXPECT_EQ(o->generations, 200);
+      EXPECT_EQ(o->evaluation.base.seconds, 48.0);
+      EXPECT_EQ(o->evaluation.base.fitness, FitnessMeasure::kSpeed);
+      EXPECT_EQ(o->evaluation.base.learning.enabled, !has("no_learning"));
+      std::vector<std::string> expected;
+      if (has("water")) expected.push_back("water");
+      if (has("seafloor")) expected.push_back("sea-floor");
+      if (has("lowvisc")) expected.push_back("low-viscosity");
+      EXPECT_EQ(environments, expected);
+    } else {
+      EXPECT_EQ(o->generations, 150);
+      EXPECT_EQ(o->evaluation.base.seconds, 60.0);
+      EXPECT_EQ(o->evolution.initial, InitialPopulation::kMinimal);
+      EXPECT_FALSE(o->evaluation.base.learning.enabled);
+      EXPECT_EQ(environments, std::vector<std::string>{has("barrier") ? "barrier" : "water"});
+      EXPECT_EQ(o->evaluation.base.fitness,
+                has("barrier") ? FitnessMeasure::kTarget : FitnessMeasure::kDistance);
+      EXPECT_EQ(o->evolution.algorithm,
+                has("random") ? Algorithm::kRandomSearch : Algorithm::kHierarchicalNeat);
+      EXPECT_EQ(o->search.novelty, has("novelty") || has("switch"));
+      for (int g : {20, 40, 60, 80}) {
+        if (has(("switch_" + std::to_string(g)).c_str())) {
+          EXPECT_EQ(o->search.switch_generation, g);
+        }
+      }
+      if (!has("switch")) {
+        EXPECT_EQ(o->search.switch_generation, -1);
+      }
+    }
+  }
+  EXPECT_EQ(count, 18);  // 8 of chapter 3, 10 of chapter 4
 }
 
 }  // namespace

@@ -1,14 +1,18 @@
 #include "commands/experiment_command.h"
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
+#include <optional>
 #include <ostream>
 
 #include <fmt/format.h>
 
 #include "commands/local_run.h"
 #include "io/file.h"
+#include "project/project.h"
 #include "project/project_spec.h"
+#include "sim/evaluation.h"
 #include "stats/statistics.h"
 
 namespace ero {
@@ -18,7 +22,69 @@ struct Configuration {
   std::string label;
   v1::ProjectSpec spec;
   std::vector<RunSummary> runs;
+  std::vector<std::vector<double>> cross;  // per run, per generation: minimum over environments
 };
+
+// The environments of --cross-environments, each the configuration's own where it has one of
+// that name (keeping its overrides), else the named preset.
+StatusOr<std::vector<Environment>> CrossEnvironments(const std::vector<std::string>& names,
+                                                     const EvaluationPlan& plan) {
+  std::vector<Environment> environments;
+  for (const std::string& name : names) {
+    const auto own = std::find_if(plan.environments.begin(), plan.environments.end(),
+                                  [&](const Environment& e) { return e.name == name; });
+    if (own != plan.environments.end()) {
+      environments.push_back(*own);
+      continue;
+    }
+    std::optional<Environment> preset = Environment::Named(name);
+    if (!preset) {
+      return InvalidArgumentError(fmt::format(
+          "--cross-environments: unknown environment '{}' (choose water, sea-floor, "
+          "low-viscosity or barrier)",
+          name));
+    }
+    environments.push_back(*preset);
+  }
+  return environments;
+}
+
+// Every generation's best of `run` in every environment (with the run's learning and seeds,
+// environment e drawing TaskSeed(seed, e) as the project does): writes
+// `folder/cross_environments.csv` and returns the minimum per generation.
+StatusOr<std::vector<double>> CrossEvaluate(const RunSummary& run, const ProjectOptions& options,
+                                            const std::vector<Environment>& environments,
+                                            const std::filesystem::path& folder,
+                                            ThreadPool& pool) {
+  const std::size_t generations = run.best_genomes.size();
+  const std::size_t n = environments.size();
+  std::vector<double> fitness(generations * n);
+  pool.ParallelFor(fitness.size(), [&](std::size_t i) {
+    const std::size_t g = i / n;
+    const std::size_t e = i % n;
+    EvaluationOptions evaluation = options.evaluation.base;
+    evaluation.environment = environments[e];
+    const EvaluationSeed& seed = run.best_seeds[g];
+    fitness[i] = Evaluate(run.best_genomes[g], evaluation,
+                          EvaluationSeed(TaskSeed(seed.physics, e), TaskSeed(seed.learning, e)))
+                     .fitness;
+  });
+  std::string csv = "generation";
+  for (const Environment& e : environments) csv += ",fitness_" + e.name;
+  csv += ",minimum\n";
+  std::vector<double> minimum(generations);
+  for (std::size_t g = 0; g < generations; ++g) {
+    csv += fmt::format("{}", g);
+    minimum[g] = fitness[g * n];
+    for (std::size_t e = 0; e < n; ++e) {
+      csv += fmt::format(",{:.17g}", fitness[g * n + e]);
+      minimum[g] = std::min(minimum[g], fitness[g * n + e]);
+    }
+    csv += fmt::format(",{:.17g}\n", minimum[g]);
+  }
+  ERO_RETURN_IF_ERROR(WriteTextFileAtomically(folder / "cross_environments.csv", csv));
+  return minimum;
+}
 
 StatusOr<v1::ProjectSpec::Algorithm> AlgorithmNamed(const std::string& name) {
   if (name == "neat") return v1::ProjectSpec::HIERARCHICAL_NEAT;
@@ -40,13 +106,13 @@ StatusOr<std::vector<Configuration>> Configurations(const ExperimentArgs& args) 
     const std::string stem = std::filesystem::path(path).stem().string();
     const std::string name = spec->name().empty() ? stem : spec->name();
     if (args.algorithms.empty()) {
-      configs.push_back({name, *spec, {}});
+      configs.push_back({name, *spec, {}, {}});
       continue;
     }
     for (const std::string& algorithm : args.algorithms) {
       StatusOr<v1::ProjectSpec::Algorithm> a = AlgorithmNamed(algorithm);
       if (!a.ok()) return a.status();
-      Configuration c{fmt::format("{}-{}", name, algorithm), *spec, {}};
+      Configuration c{fmt::format("{}-{}", name, algorithm), *spec, {}, {}};
       c.spec.set_algorithm(*a);
       configs.push_back(std::move(c));
     }
@@ -58,8 +124,14 @@ StatusOr<std::vector<Configuration>> Configurations(const ExperimentArgs& args) 
   return configs;
 }
 
+// What the t-tests compare: the best of the last generation, or its minimum over the cross
+// environments.
 std::vector<double> FinalBest(const Configuration& c) {
   std::vector<double> v;
+  if (!c.cross.empty()) {
+    for (const std::vector<double>& r : c.cross) v.push_back(r.back());
+    return v;
+  }
   for (const RunSummary& r : c.runs) v.push_back(r.best_fitness.back());
   return v;
 }
@@ -99,20 +171,43 @@ int RunExperiment(const ExperimentArgs& args, std::ostream& out, std::ostream& e
         err << "error: " << c.label << ": " << options.status().message() << "\n";
         return 1;
       }
+      std::vector<Environment> cross;
+      if (!args.cross_environments.empty()) {
+        StatusOr<std::vector<Environment>> named =
+            CrossEnvironments(args.cross_environments, options->evaluation);
+        if (!named.ok()) {
+          err << "error: " << named.status().message() << "\n";
+          return 1;
+        }
+        cross = *std::move(named);
+      }
+      const ProjectOptions run_options = *options;
+      const std::filesystem::path folder = root / c.label / fmt::format("seed_{}", seed);
       const auto start = std::chrono::steady_clock::now();
-      StatusOr<RunSummary> run = RunLocally(*std::move(options),
-                                            root / c.label / fmt::format("seed_{}", seed),
-                                            args.overwrite, pool, nullptr);
+      StatusOr<RunSummary> run =
+          RunLocally(*std::move(options), folder, args.overwrite, pool, nullptr);
       if (!run.ok()) {
         err << "error: " << c.label << " seed " << seed << ": " << run.status().message() << "\n";
         return 1;
       }
+      std::string cross_note;
+      if (!args.cross_environments.empty()) {
+        StatusOr<std::vector<double>> minimum =
+            CrossEvaluate(*run, run_options, cross, folder, pool);
+        if (!minimum.ok()) {
+          err << "error: " << c.label << " seed " << seed << ": " << minimum.status().message()
+              << "\n";
+          return 1;
+        }
+        cross_note = fmt::format(", minimum over the cross environments {:.3f}", minimum->back());
+        c.cross.push_back(*std::move(minimum));
+      }
       const double seconds =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      out << fmt::format("{} seed {}: best {:.3f} (generation 0: {:.3f}), coverage {}, {} "
+      out << fmt::format("{} seed {}: best {:.3f} (generation 0: {:.3f}){}, coverage {}, {} "
                          "evaluations, {:.0f} s\n",
                          c.label, seed, run->best_fitness.back(), run->best_fitness.front(),
-                         run->coverage.back(), run->evaluations, seconds);
+                         cross_note, run->coverage.back(), run->evaluations, seconds);
       out.flush();
       c.runs.push_back(*std::move(run));
     }
@@ -122,12 +217,18 @@ int RunExperiment(const ExperimentArgs& args, std::ostream& out, std::ostream& e
   std::string csv =
       "configuration,runs,evaluations_per_run,first_best_mean,first_best_sd,final_best_mean,"
       "final_best_sd,final_mean_fitness_mean,coverage_mean,coverage_sd,reached_target,"
-      "generations_to_target_mean\n";
+      "generations_to_target_mean,cross_minimum_mean,cross_minimum_sd\n";
+  const bool crossed = !args.cross_environments.empty();
+  std::string cross_names;
+  for (const std::string& e : args.cross_environments) {
+    cross_names += (cross_names.empty() ? "" : ", ") + e;
+  }
   std::string md = fmt::format(
       "| configuration | runs | evaluations per run | best, generation 0 | best, last generation | "
-      "mean, last generation | coverage (1 m³ cells) |{}\n|---|---|---|---|---|---|---|{}\n",
+      "mean, last generation | coverage (1 m³ cells) |{}{}\n|---|---|---|---|---|---|---|{}{}\n",
       args.target ? fmt::format(" reached {:g} (generation) |", *args.target) : "",
-      args.target ? "---|" : "");
+      crossed ? fmt::format(" last generation's best, minimum over {} |", cross_names) : "",
+      args.target ? "---|" : "", crossed ? "---|" : "");
   for (const Configuration& c : *configs) {
     std::vector<double> first, final_best, final_mean, coverage, to_target;
     for (const RunSummary& r : c.runs) {
@@ -145,23 +246,31 @@ int RunExperiment(const ExperimentArgs& args, std::ostream& out, std::ostream& e
       }
     }
     const long evaluations = c.runs.front().evaluations;
-    csv += fmt::format("{},{},{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{},{}\n",
+    const std::vector<double> cross = crossed ? FinalBest(c) : std::vector<double>{};
+    csv += fmt::format("{},{},{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{},{},{},{}\n",
                        c.label, c.runs.size(), evaluations, Mean(first), StandardDeviation(first),
                        Mean(final_best), StandardDeviation(final_best), Mean(final_mean),
                        Mean(coverage), StandardDeviation(coverage), to_target.size(),
-                       to_target.empty() ? "" : fmt::format("{:.6g}", Mean(to_target)));
-    md += fmt::format("| {} | {} | {} | {} | {} | {:.3f} | {:.1f} ± {:.1f} |{}\n", c.label,
+                       to_target.empty() ? "" : fmt::format("{:.6g}", Mean(to_target)),
+                       crossed ? fmt::format("{:.6g}", Mean(cross)) : "",
+                       crossed ? fmt::format("{:.6g}", StandardDeviation(cross)) : "");
+    md += fmt::format("| {} | {} | {} | {} | {} | {:.3f} | {:.1f} ± {:.1f} |{}{}\n", c.label,
                       c.runs.size(), evaluations, MeanSd(first), MeanSd(final_best),
                       Mean(final_mean), Mean(coverage), StandardDeviation(coverage),
                       args.target ? fmt::format(" {}/{} ({}) |", to_target.size(), c.runs.size(),
                                                 to_target.empty()
                                                     ? "–"
                                                     : fmt::format("{:.1f}", Mean(to_target)))
-                                  : "");
+                                  : "",
+                      crossed ? fmt::format(" {} |", MeanSd(cross)) : "");
   }
   // Welch's t-test on the final best fitness, every pair.
   if (configs->size() > 1) {
-    md += "\nWelch's t-test on the best fitness of the last generation (two-sided p):\n\n|  |";
+    md += crossed ? fmt::format("\nWelch's t-test on the last generation's best, minimum over "
+                                "{} (two-sided p):\n\n|  |",
+                                cross_names)
+                  : "\nWelch's t-test on the best fitness of the last generation (two-sided "
+                    "p):\n\n|  |";
     for (const Configuration& c : *configs) md += fmt::format(" {} |", c.label);
     md += "\n|---|";
     for (std::size_t i = 0; i < configs->size(); ++i) md += "---|";

@@ -2,7 +2,8 @@
 // algorithms), each over several seeds, optionally scaled down, in this process; then a summary
 // table (mean and standard deviation of the first and final best fitness, behaviour coverage,
 // generations to a target fitness) and Welch's t-test p-values between configurations, as CSV
-// and Markdown.
+// and Markdown. With cross environments, each run's best of every generation is also tested in
+// each of them (cross_environments.csv in the run's folder) and the minimum is compared.
 #pragma once
 
 #include <iosfwd>
@@ -20,6 +21,9 @@ struct ExperimentArgs {
   std::optional<int> generations;
   std::optional<double> seconds;
   std::optional<double> target;           // report the generation each run first reaches it
+  // 3.4's one-environment baselines: every generation's best is evaluated in each of these
+  // environments and the minimum is what the summary and the t-tests compare.
+  std::vector<std::string> cross_environments;
   int threads = 0;                        // 0: one per hardware thread
   std::string out = "results/experiment";
   bool overwrite = false;

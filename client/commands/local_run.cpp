@@ -33,6 +33,9 @@ StatusOr<RunSummary> RunLocally(ProjectOptions options, const std::filesystem::p
     summary.best_fitness.push_back(record.best_fitness);
     summary.mean_fitness.push_back(record.mean_fitness);
     summary.coverage.push_back(record.coverage);
+    const Individual& best = record.population[static_cast<std::size_t>(record.best)];
+    summary.best_genomes.push_back(best.genome);
+    summary.best_seeds.push_back(project.SeedOf(best));
     summary.evaluations += record.evaluations;
     if (progress) progress(record, seconds);
   }

@@ -18,6 +18,9 @@ struct RunSummary {
   std::vector<double> best_fitness;  // per generation
   std::vector<double> mean_fitness;  // per generation
   std::vector<int> coverage;         // per generation, cumulative (4.3.1)
+  // The fittest individual of every generation and its evaluation seeds (before TaskSeed).
+  std::vector<Genome> best_genomes;
+  std::vector<EvaluationSeed> best_seeds;
   long evaluations = 0;
 };
 

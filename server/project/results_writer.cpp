@@ -64,7 +64,16 @@ StatusOr<std::unique_ptr<ResultsWriter>> ResultsWriter::Create(
   writer->generations_ << "generation,best_fitness,mean_fitness,best_id,species,threshold,"
                           "evaluations,invalid,watchdog_stops,coverage,selection,archive\n";
   writer->individuals_ << "generation,id,parent1,parent2,origin,species,fitness,novelty,"
-                          "stop_reason,behaviour_x,behaviour_y,behaviour_z,parts,volume,seed\n";
+                          "stop_reason,behaviour_x,behaviour_y,behaviour_z,parts,volume,seed";
+  // With several environments (3.4), each one's fitness and phenotype volume (learning may
+  // give each environment its own sizes).
+  if (spec_as_run.evaluation().environments_size() > 1) {
+    writer->environments_ = spec_as_run.evaluation().environments_size();
+    for (const v1::EnvironmentSpec& e : spec_as_run.evaluation().environments()) {
+      writer->individuals_ << ",fitness_" << e.name() << ",volume_" << e.name();
+    }
+  }
+  writer->individuals_ << "\n";
   writer->species_ << "generation,species,size,age,stagnation,mean_fitness,best_fitness,"
                       "species_fitness,offspring\n";
   return writer;
@@ -87,12 +96,18 @@ Status ResultsWriter::Write(const GenerationRecord& record, bool last) {
     invalid += worst->stop_reason == StopReason::kInvalid;
     stopped += worst->stop_reason != StopReason::kInvalid &&
                worst->stop_reason != StopReason::kFinished;
-    individuals_ << fmt::format("{},{},{},{},{},{},{:.9g},{:.6g},{},{:.6g},{:.6g},{:.6g},{},{:.6g},{}\n",
+    individuals_ << fmt::format("{},{},{},{},{},{},{:.9g},{:.6g},{},{:.6g},{:.6g},{:.6g},{},{:.6g},{}",
                                 g, ind.id, ind.parents[0], ind.parents[1], OriginName(ind.origin),
                                 ind.species, r.fitness, r.novelty,
                                 StopReasonName(worst->stop_reason), r.behaviour.x(),
                                 r.behaviour.y(), r.behaviour.z(), worst->parts, worst->volume,
                                 r.seed.physics);
+    if (environments_ > 1) {
+      for (const EvaluationResult& e : r.evaluations) {
+        individuals_ << fmt::format(",{:.9g},{:.6g}", e.fitness, e.volume);
+      }
+    }
+    individuals_ << "\n";
     auto& [sum, best] = by_species[ind.species];
     sum += r.fitness;
     best = std::max(best, r.fitness);

@@ -39,6 +39,7 @@ class ResultsWriter {
   std::ofstream generations_;
   std::ofstream individuals_;
   std::ofstream species_;
+  int environments_ = 1;  // per-environment columns in individuals.csv when more than one
 };
 
 // The record of one individual as evaluated (for best/ and the final population).

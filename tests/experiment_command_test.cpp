@@ -1,0 +1,168 @@
+#include "commands/experiment_command.h"
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "io/file.h"
+
+namespace ero {
+namespace {
+
+using ::testing::HasSubstr;
+namespace fs = std::filesystem;
+
+fs::path Scratch(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("ero_experiment_test_" + name);
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+fs::path WriteSpec(const fs::path& path, const std::string& text) {
+  std::ofstream(path) << text;
+  return path;
+}
+
+// The rows of a CSV file, each split at commas, the header first.
+std::vector<std::vector<std::string>> Csv(const fs::path& path) {
+  std::vector<std::vector<std::string>> rows;
+  std::istringstream in(*ReadTextFile(path));
+  for (std::string line; std::getline(in, line);) {
+    std::vector<std::string> row;
+    std::istringstream fields(line);
+    for (std::string field; std::getline(fields, field, ',');) row.push_back(field);
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+std::size_t Column(const std::vector<std::string>& header, const std::string& name) {
+  const auto it = std::find(header.begin(), header.end(), name);
+  EXPECT_NE(it, header.end()) << name;
+  return static_cast<std::size_t>(it - header.begin());
+}
+
+TEST(ExperimentCommandTest, CrossEnvironmentsTestEveryGenerationsBest) {
+  const fs::path dir = Scratch("cross");
+  ExperimentArgs args;
+  args.spec_paths = {
+      WriteSpec(dir / "water.txtpb",
+                R"(name: "water" population_size: 12 generations: 3
+                   initial_population: RANDOM evaluation { seconds: 3 })")
+          .string(),
+      WriteSpec(dir / "both.txtpb",
+                R"(name: "both" population_size: 12 generations: 3 initial_population: RANDOM
+                   evaluation { seconds: 3 environments { name: "water" }
+                                environments { name: "sea-floor" } })")
+          .string()};
+  args.seeds = 2;
+  args.threads = 2;
+  args.cross_environments = {"water", "sea-floor"};
+  args.out = (dir / "out").string();
+  std::ostringstream out, err;
+  ASSERT_EQ(RunExperiment(args, out, err), 0) << err.str();
+
+  for (const char* config : {"water", "both"}) {
+    for (const char* seed : {"seed_1", "seed_2"}) {
+      const fs::path run = dir / "out" / config / seed;
+      const auto cross = Csv(run / "cross_environments.csv");
+      const auto generations = Csv(run / "generations.csv");
+      ASSERT_EQ(cross.size(), 4u) << run;  // header + 3 generations
+      EXPECT_THAT(cross[0], ::testing::ElementsAre("generation", "fitness_water",
+                                                   "fitness_sea-floor", "minimum"));
+      const std::size_t best = Column(generations[0], "best_fitness");
+      for (std::size_t g = 1; g < cross.size(); ++g) {
+        const double water = std::stod(cross[g][1]);
+        const double floor = std::stod(cross[g][2]);
+        const double minimum = std::stod(cross[g][3]);
+        EXPECT_DOUBLE_EQ(minimum, std::min(water, floor));
+        const double recorded = std::stod(generations[g][best]);
+        if (std::string(config) == "both") {
+          // The same environments with the same seeds: the recorded fitness again.
+          EXPECT_NEAR(minimum, recorded, 1e-6 * (1.0 + recorded)) << run << " generation " << g;
+        } else {
+          // Evolved in water alone: its water fitness is the recorded one.
+          EXPECT_NEAR(water, recorded, 1e-6 * (1.0 + recorded)) << run << " generation " << g;
+        }
+      }
+    }
+  }
+  // With two environments, individuals.csv has each one's fitness and volume; the fitness is
+  // their minimum (3.4).
+  const auto individuals = Csv(dir / "out" / "both" / "seed_1" / "individuals.csv");
+  const std::size_t fitness = Column(individuals[0], "fitness");
+  const std::size_t water = Column(individuals[0], "fitness_water");
+  const std::size_t floor = Column(individuals[0], "fitness_sea-floor");
+  Column(individuals[0], "volume_sea-floor");
+  ASSERT_EQ(individuals.size(), 1u + 12u * 3u);
+  int different = 0;
+  for (std::size_t i = 1; i < individuals.size(); ++i) {
+    const double w = std::stod(individuals[i][water]);
+    const double f = std::stod(individuals[i][floor]);
+    EXPECT_NEAR(std::stod(individuals[i][fitness]), std::min(w, f), 1e-6);
+    different += std::abs(w - f) > 1e-6;
+  }
+  EXPECT_GT(different, 0);
+  EXPECT_EQ(Csv(dir / "out" / "water" / "seed_1" / "individuals.csv")[0].size(), 15u);
+
+  const auto summary = Csv(dir / "out" / "summary.csv");
+  ASSERT_EQ(summary.size(), 3u);
+  const std::size_t mean = Column(summary[0], "cross_minimum_mean");
+  EXPECT_FALSE(summary[1][mean].empty());
+  EXPECT_THAT(*ReadTextFile(dir / "out" / "summary.md"),
+              HasSubstr("minimum over water, sea-floor"));
+}
+
+TEST(ExperimentCommandTest, UnknownCrossEnvironmentIsNamed) {
+  const fs::path dir = Scratch("unknown");
+  ExperimentArgs args;
+  args.spec_paths = {WriteSpec(dir / "s.txtpb", R"(population_size: 8 generations: 1
+                                                  evaluation { seconds: 1 })")
+                         .string()};
+  args.seeds = 1;
+  args.cross_environments = {"lava"};
+  args.out = (dir / "out").string();
+  std::ostringstream out, err;
+  EXPECT_EQ(RunExperiment(args, out, err), 1);
+  EXPECT_THAT(err.str(), HasSubstr("--cross-environments: unknown environment 'lava'"));
+}
+
+TEST(ExperimentCommandTest, SummaryHasEveryConfigurationAndPValues) {
+  const fs::path dir = Scratch("summary");
+  ExperimentArgs args;
+  args.spec_paths = {WriteSpec(dir / "s.txtpb", R"(name: "s" population_size: 10 generations: 2
+                                                  initial_population: RANDOM
+                                                  evaluation { seconds: 2 })")
+                         .string()};
+  args.algorithms = {"neat", "random"};
+  args.seeds = 3;
+  args.threads = 2;
+  args.out = (dir / "out").string();
+  std::ostringstream out, err;
+  ASSERT_EQ(RunExperiment(args, out, err), 0) << err.str();
+  const auto summary = Csv(dir / "out" / "summary.csv");
+  ASSERT_EQ(summary.size(), 3u);
+  EXPECT_EQ(summary[1][0], "s-neat");
+  EXPECT_EQ(summary[2][0], "s-random");
+  EXPECT_EQ(summary[1][Column(summary[0], "runs")], "3");
+  // The mean of the final best equals the mean over the runs' own generations.csv.
+  double sum = 0.0;
+  for (int seed = 1; seed <= 3; ++seed) {
+    const auto g = Csv(dir / "out" / "s-neat" / ("seed_" + std::to_string(seed)) /
+                       "generations.csv");
+    sum += std::stod(g.back()[Column(g[0], "best_fitness")]);
+  }
+  EXPECT_NEAR(std::stod(summary[1][Column(summary[0], "final_best_mean")]), sum / 3.0,
+              1e-4 * (1.0 + sum));
+  EXPECT_THAT(*ReadTextFile(dir / "out" / "summary.md"), HasSubstr("Welch's t-test"));
+  args.algorithms = {"annealing"};
+  EXPECT_EQ(RunExperiment(args, out, err), 1);
+  EXPECT_THAT(err.str(), HasSubstr("unknown algorithm 'annealing'"));
+}
+
+}  // namespace
+}  // namespace ero
