@@ -18,6 +18,7 @@ add_executable(ero_tests
   watchdog_test.cpp
   simulation_test.cpp
   evaluation_test.cpp
+  evaluation_spec_test.cpp
   simulate_command_test.cpp
   network_operators_test.cpp
   creature_operators_test.cpp

@@ -12,117 +12,15 @@
 #include "genome/genome_proto.h"
 #include "io/file.h"
 #include "io/proto_json.h"
+#include "io/spec_binding.h"
 
 namespace ero {
 namespace {
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
 
-// One message's fields, read from a spec (checked against their ranges) or written into one.
-// The same list of fields serves both directions, so they cannot drift apart.
-template <typename P>
-struct Io {
-  const P* in = nullptr;  // reading when set
-  P* out = nullptr;       // writing when set
-  std::string path;       // "evaluation.physics"
-  Status* status = nullptr;
-
-  template <typename T, typename V>
-  void Field(const char* name, bool (P::*has)() const, V (P::*get)() const,
-             void (P::*set)(V), T& value, double lo, double hi) const {
-    if (out) {
-      (out->*set)(static_cast<V>(value));
-      return;
-    }
-    if (!(in->*has)()) return;
-    const V v = (in->*get)();
-    if constexpr (std::is_same_v<V, bool>) {
-      value = v;
-    } else {
-      if (!(static_cast<double>(v) >= lo && static_cast<double>(v) <= hi)) {
-        Fail(fmt::format("{}.{}: must be in [{:g}, {:g}], got {:g}", path, name, lo, hi,
-                         static_cast<double>(v)));
-        return;
-      }
-      value = static_cast<T>(v);
-    }
-  }
-  void Fail(std::string message) const {
-    if (status->ok()) *status = InvalidArgumentError(std::move(message));
-  }
-};
-
-#define ERO_FIELD(field, target, lo, hi) \
-  io.Field(#field, &P::has_##field, &P::field, &P::set_##field, target, lo, hi)
-#define ERO_FLAG(field, target) \
-  io.Field(#field, &P::has_##field, &P::field, &P::set_##field, target, 0, 1)
-
-template <typename P>
-Io<P> Reading(const P& in, std::string path, Status* status) {
-  return Io<P>{&in, nullptr, std::move(path), status};
-}
-template <typename P>
-Io<P> Writing(P* out, std::string path, Status* status) {
-  return Io<P>{nullptr, out, std::move(path), status};
-}
-
-void Bind(const Io<v1::PhysicsSpec>& io, PhysicsOptions& p) {
-  using P = v1::PhysicsSpec;
-  ERO_FIELD(steps_per_second, p.steps_per_second, 1, 1000);
-  ERO_FIELD(cfm, p.cfm, 0, 1);
-  ERO_FIELD(erp, p.erp, 0, 1);
-  ERO_FIELD(solver_iterations, p.solver_iterations, 1, 1000);
-  ERO_FIELD(density, p.density, 1e-6, 1e6);
-  ERO_FIELD(drag, p.drag, 0, 1e6);
-  ERO_FIELD(torque_per_mass, p.torque_per_mass, 0, 1e6);
-  ERO_FIELD(joint_limit, p.joint_limit, 0.01, 3.14159);
-  ERO_FIELD(friction, p.friction, 0, 1000);
-  ERO_FIELD(effector_window, p.effector_window, 1, 32);
-}
-
-void Bind(const Io<v1::WatchdogSpec>& io, WatchdogOptions& w) {
-  using P = v1::WatchdogSpec;
-  ERO_FIELD(max_separation, w.max_separation, 0, kInf);
-  ERO_FIELD(max_linear_speed, w.max_linear_speed, 0, kInf);
-  ERO_FIELD(max_angular_speed, w.max_angular_speed, 0, kInf);
-  ERO_FIELD(oscillation_window, w.oscillation_window, 1, 64);
-  ERO_FIELD(max_reversals, w.max_reversals, 0, 64);
-  ERO_FIELD(oscillation_min_speed, w.oscillation_min_speed, 0, kInf);
-  ERO_FIELD(oscillation_min_spin, w.oscillation_min_spin, 0, kInf);
-}
-
-void Bind(const Io<v1::ValiditySpec>& io, ValidityOptions& v) {
-  using P = v1::ValiditySpec;
-  ERO_FIELD(max_parts, v.max_parts, 1, 1000);
-  ERO_FIELD(min_part_volume, v.min_part_volume, 0, kInf);
-  ERO_FIELD(max_part_side, v.max_part_side, 0, kInf);
-  ERO_FIELD(overlap_tolerance, v.overlap_tolerance, 0, kInf);
-}
-
-void Bind(const Io<v1::LearningSpec>& io, LearningOptions& l) {
-  using P = v1::LearningSpec;
-  ERO_FLAG(enabled, l.enabled);
-  ERO_FIELD(steps, l.steps, 0, 1000);
-  ERO_FIELD(step_seconds, l.step_seconds, 1e-3, 3600);
-  ERO_FIELD(adjustment, l.adjustment, 0, 1);
-  ERO_FIELD(max_side, l.max_side, 1e-3, 100);
-  ERO_FIELD(min_volume, l.min_volume, 0, 1e6);
-}
-
-void Bind(const Io<v1::BarrierSpec>& io, BarrierContainer& b) {
-  using P = v1::BarrierSpec;
-  ERO_FIELD(floor_gap, b.floor_gap, 0, 1000);
-  ERO_FIELD(target_distance, b.target_distance, 0, 1000);
-  ERO_FIELD(wall, b.wall, 0.01, 100);
-  // The two sizes are messages.
-  if (io.out) {
-    *io.out->mutable_container() = ToProto(b.container);
-    *io.out->mutable_barrier() = ToProto(b.barrier);
-    return;
-  }
-  if (io.in->has_container()) b.container = FromProto(io.in->container());
-  if (io.in->has_barrier()) b.barrier = FromProto(io.in->barrier());
-}
+using spec::Io;
+using spec::Reading;
+using spec::Writing;
 
 void Bind(const Io<v1::SpeciationSpec>& io, SpeciationParameters& s) {
   using P = v1::SpeciationSpec;
@@ -295,12 +193,6 @@ class FirstError : public google::protobuf::io::ErrorCollector {
 
 }  // namespace
 
-EvaluationOptions EvaluationPlan::For(std::size_t index) const {
-  EvaluationOptions options = base;
-  options.environment = environments[index];
-  return options;
-}
-
 StatusOr<ProjectOptions> ProjectFromSpec(const v1::ProjectSpec& spec) {
   ProjectOptions o;
   Status status;
@@ -366,62 +258,10 @@ StatusOr<ProjectOptions> ProjectFromSpec(const v1::ProjectSpec& spec) {
   }
 
   // Evaluation.
-  const v1::EvaluationSpec& e = spec.evaluation();
-  EvaluationOptions& base = o.evaluation.base;
-  if (e.has_seconds()) base.seconds = e.seconds();
-  switch (e.fitness()) {
-    case v1::EvaluationSpec::FITNESS_UNSPECIFIED:
-    case v1::EvaluationSpec::DISTANCE:
-      base.fitness = FitnessMeasure::kDistance;
-      break;
-    case v1::EvaluationSpec::SPEED:
-      base.fitness = FitnessMeasure::kSpeed;
-      break;
-    case v1::EvaluationSpec::TARGET:
-      base.fitness = FitnessMeasure::kTarget;
-      break;
-    default:
-      return InvalidArgumentError(
-          fmt::format("evaluation.fitness: unknown value {}", static_cast<int>(e.fitness())));
-  }
-  Bind(Reading(e.physics(), "evaluation.physics", &status), base.physics);
-  Bind(Reading(e.watchdog(), "evaluation.watchdog", &status), base.watchdog);
-  Bind(Reading(e.validity(), "evaluation.validity", &status), base.validity);
-  Bind(Reading(e.learning(), "evaluation.learning", &status), base.learning);
-  if (e.environments_size() > 16) {
-    return InvalidArgumentError("evaluation.environments: at most 16");
-  }
-  for (int i = 0; i < e.environments_size(); ++i) {
-    const v1::EnvironmentSpec& env = e.environments(i);
-    const std::string path = fmt::format("evaluation.environments[{}]", i);
-    std::optional<Environment> named = Environment::Named(env.name());
-    if (!named) {
-      return InvalidArgumentError(fmt::format(
-          "{}.name: unknown environment '{}' (water, sea-floor, low-viscosity or barrier)", path,
-          env.name()));
-    }
-    if (env.has_gravity()) named->gravity = env.gravity();
-    if (env.has_drag_factor()) named->drag_factor = env.drag_factor();
-    if (env.has_floor()) named->floor = env.floor();
-    if (env.has_barrier()) {
-      if (!named->barrier) {
-        return InvalidArgumentError(
-            fmt::format("{}.barrier: only the barrier environment has one", path));
-      }
-      Bind(Reading(env.barrier(), fmt::format("{}.barrier", path), &status), *named->barrier);
-    }
-    o.evaluation.environments.push_back(*named);
-  }
-  if (o.evaluation.environments.empty()) o.evaluation.environments.push_back(Environment{});
-  for (std::size_t i = 0; i < o.evaluation.environments.size() && status.ok(); ++i) {
-    if (Status s = ValidateEvaluationOptions(o.evaluation.For(i)); !s.ok()) {
-      const bool environment = s.message().rfind("environment.", 0) == 0;
-      status = InvalidArgumentError(
-          environment ? fmt::format("evaluation.environments[{}].{}", i, s.message().substr(12))
-                      : fmt::format("evaluation.{}", s.message()));
-    }
-  }
-  o.evolution.validity = base.validity;
+  StatusOr<EvaluationPlan> evaluation = EvaluationFromSpec(spec.evaluation());
+  if (!evaluation.ok()) return evaluation.status();
+  o.evaluation = *std::move(evaluation);
+  o.evolution.validity = o.evaluation.base.validity;
 
   // Search: fitness or novelty (4.1, 4.3.2).
   const v1::SearchSpec& search = spec.search();
@@ -529,24 +369,7 @@ v1::ProjectSpec SpecFromProject(const ProjectOptions& options) {
                                   : v1::ProjectSpec::RANDOM);
   spec.set_validity_attempts(static_cast<std::uint32_t>(o.evolution.neat.validity_attempts));
 
-  v1::EvaluationSpec* e = spec.mutable_evaluation();
-  EvaluationOptions& base = o.evaluation.base;
-  e->set_seconds(base.seconds);
-  e->set_fitness(base.fitness == FitnessMeasure::kSpeed    ? v1::EvaluationSpec::SPEED
-                 : base.fitness == FitnessMeasure::kTarget ? v1::EvaluationSpec::TARGET
-                                                           : v1::EvaluationSpec::DISTANCE);
-  for (Environment& env : o.evaluation.environments) {
-    v1::EnvironmentSpec* out = e->add_environments();
-    out->set_name(env.name);
-    out->set_gravity(env.gravity);
-    out->set_drag_factor(env.drag_factor);
-    out->set_floor(env.floor);
-    if (env.barrier) Bind(Writing(out->mutable_barrier(), "", &unused), *env.barrier);
-  }
-  Bind(Writing(e->mutable_learning(), "", &unused), base.learning);
-  Bind(Writing(e->mutable_physics(), "", &unused), base.physics);
-  Bind(Writing(e->mutable_watchdog(), "", &unused), base.watchdog);
-  Bind(Writing(e->mutable_validity(), "", &unused), base.validity);
+  *spec.mutable_evaluation() = SpecFromEvaluation(o.evaluation);
 
   v1::SearchSpec* search = spec.mutable_search();
   search->set_objective(o.search.novelty ? v1::SearchSpec::NOVELTY : v1::SearchSpec::FITNESS);

@@ -10,19 +10,10 @@
 
 #include "ero/v1/spec.pb.h"
 #include "neat/evolution.h"
-#include "evaluation/evaluation_options.h"
+#include "evaluation/evaluation_spec.h"
 #include "status/status.h"
 
 namespace ero {
-
-// How each individual is evaluated: every environment in turn, the minimum fitness kept (3.4).
-struct EvaluationPlan {
-  EvaluationOptions base;                 // everything but the environment
-  std::vector<Environment> environments;  // at least one
-
-  // The options for environment `index`.
-  EvaluationOptions For(std::size_t index) const;
-};
 
 // 4.1: what selection sees. Novelty search replaces each score by the behaviour's novelty: the
 // mean distance of its final position to the k nearest in an archive of past behaviours
