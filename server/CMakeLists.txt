@@ -1,2 +1,3 @@
 add_subdirectory(neat)
 add_subdirectory(project)
+add_subdirectory(scheduler)

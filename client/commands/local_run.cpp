@@ -1,44 +1,82 @@
 #include "commands/local_run.h"
 
-#include <chrono>
+#include <future>
+#include <utility>
 
 #include "project/results_writer.h"
+#include "scheduler/scheduler.h"
 #include "sim/evaluation.h"
 
 namespace ero {
+namespace {
+
+// The results folder, the summary and the progress lines; stops the workers at the end.
+class LocalSink : public ProjectSink {
+ public:
+  LocalSink(std::unique_ptr<ResultsWriter> writer, RunSummary& summary, const Progress& progress,
+            Scheduler& scheduler)
+      : writer_(std::move(writer)), summary_(summary), progress_(progress),
+        scheduler_(scheduler) {}
+
+  Status OnGeneration(const GenerationRecord& record, bool last, double seconds) override {
+    const Status written = writer_->Write(record, last);
+    summary_.best_fitness.push_back(record.best_fitness);
+    summary_.mean_fitness.push_back(record.mean_fitness);
+    summary_.coverage.push_back(record.coverage);
+    summary_.best_genomes.push_back(record.population[static_cast<std::size_t>(record.best)].genome);
+    summary_.best_seeds.push_back(record.results[static_cast<std::size_t>(record.best)].seed);
+    summary_.evaluations += record.evaluations;
+    if (progress_) progress_(record, seconds);
+    if (last || !written.ok()) scheduler_.Shutdown();
+    return written;
+  }
+
+ private:
+  std::unique_ptr<ResultsWriter> writer_;
+  RunSummary& summary_;
+  const Progress& progress_;
+  Scheduler& scheduler_;
+};
+
+// Lease() made synchronous.
+StatusOr<std::vector<LeasedTask>> LeaseAndWait(Scheduler& scheduler, std::uint64_t worker) {
+  std::promise<StatusOr<std::vector<LeasedTask>>> promise;
+  std::future<StatusOr<std::vector<LeasedTask>>> future = promise.get_future();
+  // No Tick() runs here, so the wait lasts until tasks are queued or the run ends.
+  scheduler.Lease(worker, 1, 1.0, [&promise](StatusOr<std::vector<LeasedTask>> tasks) {
+    promise.set_value(std::move(tasks));
+  });
+  return future.get();
+}
+
+}  // namespace
 
 StatusOr<RunSummary> RunLocally(ProjectOptions options, const std::filesystem::path& folder,
                                 bool overwrite, ThreadPool& pool, const Progress& progress) {
   StatusOr<std::unique_ptr<ResultsWriter>> writer =
       ResultsWriter::Create(folder, SpecFromProject(options), overwrite);
   if (!writer.ok()) return writer.status();
-  Project project(std::move(options));
   RunSummary summary;
-  while (!project.finished()) {
-    // Evaluate the generation: every task independent, each result in its own slot.
-    const std::vector<Task> tasks = project.Tasks();
-    std::vector<EvaluationResult> results(tasks.size());
-    const auto start = std::chrono::steady_clock::now();
-    pool.ParallelFor(tasks.size(), [&](std::size_t i) {
-      const Task& t = tasks[i];
-      results[i] = Evaluate(project.GenomeOf(t), project.options().evaluation.For(t.environment),
-                            t.seed);
-    });
-    const double seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    for (std::size_t i = 0; i < tasks.size(); ++i) project.Record(tasks[i], std::move(results[i]));
-
-    const GenerationRecord record = project.FinishGeneration();
-    ERO_RETURN_IF_ERROR((*writer)->Write(record, project.finished()));
-    summary.best_fitness.push_back(record.best_fitness);
-    summary.mean_fitness.push_back(record.mean_fitness);
-    summary.coverage.push_back(record.coverage);
-    const Individual& best = record.population[static_cast<std::size_t>(record.best)];
-    summary.best_genomes.push_back(best.genome);
-    summary.best_seeds.push_back(project.SeedOf(best));
-    summary.evaluations += record.evaluations;
-    if (progress) progress(record, seconds);
-  }
+  // The server's scheduler with this process's threads as its one worker.
+  Scheduler scheduler(Scheduler::Options{});
+  const std::uint64_t worker = scheduler.RegisterWorker("local", pool.size());
+  const std::uint64_t project = scheduler.AddProject(
+      std::move(options),
+      std::make_unique<LocalSink>(*std::move(writer), summary, progress, scheduler));
+  pool.ParallelFor(static_cast<std::size_t>(pool.size()), [&](std::size_t) {
+    for (;;) {
+      StatusOr<std::vector<LeasedTask>> tasks = LeaseAndWait(scheduler, worker);
+      if (!tasks.ok()) return;  // the run is over
+      std::vector<TaskOutcome> outcomes;
+      for (const LeasedTask& t : *tasks) {
+        outcomes.push_back({t.task_id, Evaluate(t.genome, t.options, t.task.seed), 0.0});
+      }
+      scheduler.Submit(worker, std::move(outcomes));
+    }
+  });
+  const StatusOr<v1::ProjectStatus> status = scheduler.Get(project);
+  if (!status.ok()) return status.status();
+  if (status->state == v1::FAILED) return InternalError(status->error());
   return summary;
 }
 

@@ -70,6 +70,15 @@ inline Status DataLossError(std::string message) {
 inline Status InternalError(std::string message) {
   return {StatusCode::kInternal, std::move(message)};
 }
+inline Status UnavailableError(std::string message) {
+  return {StatusCode::kUnavailable, std::move(message)};
+}
+inline Status PermissionDeniedError(std::string message) {
+  return {StatusCode::kPermissionDenied, std::move(message)};
+}
+inline Status UnauthenticatedError(std::string message) {
+  return {StatusCode::kUnauthenticated, std::move(message)};
+}
 
 // A value or the Status saying why there is none.
 template <typename T>

@@ -45,6 +45,14 @@ double Novelty(const Eigen::Vector3d& behaviour, const std::vector<Eigen::Vector
   return sum / static_cast<double>(nearest);
 }
 
+const EvaluationResult& WorstEvaluation(const IndividualResult& result) {
+  const EvaluationResult* worst = &result.evaluations.front();
+  for (const EvaluationResult& e : result.evaluations) {
+    if (e.fitness < worst->fitness) worst = &e;
+  }
+  return *worst;
+}
+
 EvaluationSeed Project::SeedOf(const Individual& individual) const {
   return EvaluationSeed(DeriveSeed(options_.seed, {kEvaluationStream}),
                         DeriveSeed(options_.seed, {kLearningStream, individual.id}));
@@ -130,6 +138,11 @@ GenerationRecord Project::FinishGeneration() {
   }
   for (std::size_t i = 0; i < n; ++i) record.results[i].score = scores[i];
   record.archive_size = static_cast<int>(archive_.size());
+  for (const IndividualResult& r : record.results) {
+    const StopReason reason = WorstEvaluation(r).stop_reason;
+    record.invalid += reason == StopReason::kInvalid;
+    record.watchdog_stops += reason != StopReason::kInvalid && reason != StopReason::kFinished;
+  }
   record.best = static_cast<int>(std::max_element(fitness.begin(), fitness.end()) - fitness.begin());
   record.best_fitness = fitness[record.best];
   for (double f : fitness) record.mean_fitness += f / static_cast<double>(n);

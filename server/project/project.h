@@ -48,6 +48,10 @@ struct IndividualResult {
   std::vector<EvaluationResult> evaluations;  // one per environment
 };
 
+// The evaluation that set an individual's fitness (the first of the lowest): its stop reason
+// is the individual's.
+const EvaluationResult& WorstEvaluation(const IndividualResult& result);
+
 // A finished generation, for the results folder and the progress line.
 struct GenerationRecord {
   int generation = 0;
@@ -59,6 +63,8 @@ struct GenerationRecord {
   double best_fitness = 0.0;
   double mean_fitness = 0.0;
   int evaluations = 0;
+  int invalid = 0;         // individuals whose worst evaluation failed the validity test
+  int watchdog_stops = 0;  // ... was stopped by the watchdog
   // 4.3.1: 1 m cubes holding the behaviour of at least one individual so far, this run.
   int coverage = 0;
   bool novelty = false;    // whether selection used novelty this generation

@@ -81,21 +81,13 @@ StatusOr<std::unique_ptr<ResultsWriter>> ResultsWriter::Create(
 
 Status ResultsWriter::Write(const GenerationRecord& record, bool last) {
   const int g = record.generation;
-  int invalid = 0;
-  int stopped = 0;
   // Objective fitness per species, from the individuals (selection may have used other scores).
   std::map<int, std::pair<double, double>> by_species;  // sum, best
   for (std::size_t i = 0; i < record.population.size(); ++i) {
     const Individual& ind = record.population[i];
     const IndividualResult& r = record.results[i];
     // The environment that set the fitness tells the stop reason.
-    const EvaluationResult* worst = &r.evaluations.front();
-    for (const EvaluationResult& e : r.evaluations) {
-      if (e.fitness < worst->fitness) worst = &e;
-    }
-    invalid += worst->stop_reason == StopReason::kInvalid;
-    stopped += worst->stop_reason != StopReason::kInvalid &&
-               worst->stop_reason != StopReason::kFinished;
+    const EvaluationResult* worst = &WorstEvaluation(r);
     individuals_ << fmt::format("{},{},{},{},{},{},{:.9g},{:.6g},{},{:.6g},{:.6g},{:.6g},{},{:.6g},{}",
                                 g, ind.id, ind.parents[0], ind.parents[1], OriginName(ind.origin),
                                 ind.species, r.fitness, r.novelty,
@@ -115,7 +107,8 @@ Status ResultsWriter::Write(const GenerationRecord& record, bool last) {
   generations_ << fmt::format("{},{:.9g},{:.9g},{},{},{:.6g},{},{},{},{},{},{}\n", g,
                               record.best_fitness, record.mean_fitness,
                               record.population[record.best].id, record.species.size(),
-                              record.threshold, record.evaluations, invalid, stopped,
+                              record.threshold, record.evaluations, record.invalid,
+                              record.watchdog_stops,
                               record.coverage, record.novelty ? "novelty" : "fitness",
                               record.archive_size);
   for (const SpeciesReport& s : record.species) {

@@ -1,0 +1,638 @@
+#include "scheduler/scheduler.h"
+
+#include <algorithm>
+#include <cassert>
+#include <chrono>
+#include <limits>
+#include <set>
+#include <utility>
+
+#include <fmt/format.h>
+
+namespace ero {
+
+struct Scheduler::Slot {
+  enum class State { kQueued, kLeased, kDone };
+  std::uint64_t id = 0;
+  Task task;
+  State state = State::kQueued;
+  std::uint64_t worker = 0;  // while leased
+  double deadline = 0.0;     // while leased
+};
+
+struct Scheduler::Entry {
+  std::uint64_t id = 0;
+  std::unique_ptr<Project> project;
+  std::unique_ptr<ProjectSink> sink;
+  std::vector<EvaluationOptions> environment_options;  // per environment
+  v1::ProjectState state = v1::RUNNING;
+  std::string error;
+  bool finishing = false;  // a generation is being finished outside the lock
+  bool removed = false;
+  // The current generation's tasks.
+  std::vector<Slot> slots;
+  std::deque<int> queue;   // queued slots, in order
+  int in_flight = 0;
+  double generation_start = -1.0;  // first lease of the current generation
+  // Statistics (2.3.1).
+  double submitted = 0.0;       // on the scheduler's clock
+  double submitted_unix = 0.0;
+  long tasks_generated = 0;
+  long tasks_finished = 0;
+  double simulating = 0.0;
+  std::vector<v1::GenerationStats> history;
+  std::vector<v1::ActivitySample> activity;
+};
+
+struct Scheduler::Waiter {
+  std::uint64_t worker = 0;
+  int max_tasks = 1;
+  double deadline = 0.0;
+  LeaseCallback done;
+};
+
+struct Scheduler::WorkerState {
+  std::string name;
+  int threads = 1;
+  double registered = 0.0;
+  double last_seen = 0.0;
+  long done = 0;
+  std::set<std::uint64_t> tasks;  // leased now
+};
+
+struct Scheduler::Pending {
+  std::vector<std::pair<LeaseCallback, StatusOr<std::vector<LeasedTask>>>> leases;
+  std::vector<std::pair<WatchCallback, v1::WatchEvent>> events;
+};
+
+namespace {
+
+std::string StateName(v1::ProjectState state) {
+  switch (state) {
+    case v1::RUNNING:
+      return "running";
+    case v1::PAUSED:
+      return "paused";
+    case v1::FINISHED:
+      return "finished";
+    case v1::FAILED:
+      return "failed";
+    case v1::REMOVED:
+      return "removed";
+    default:
+      return "unknown";
+  }
+}
+
+Status NoProject(std::uint64_t project) {
+  return NotFoundError(fmt::format("no project {}", project));
+}
+
+Status NoWorker(std::uint64_t worker) {
+  return NotFoundError(fmt::format("unknown worker {}: register again", worker));
+}
+
+v1::GenerationStats StatsOf(const GenerationRecord& record, double seconds) {
+  v1::GenerationStats s;
+  s.set_generation(static_cast<std::uint32_t>(record.generation));
+  s.set_best_fitness(record.best_fitness);
+  s.set_mean_fitness(record.mean_fitness);
+  s.set_species(static_cast<std::uint32_t>(record.species.size()));
+  s.set_threshold(record.threshold);
+  s.set_evaluations(static_cast<std::uint32_t>(record.evaluations));
+  s.set_invalid(static_cast<std::uint32_t>(record.invalid));
+  s.set_watchdog_stops(static_cast<std::uint32_t>(record.watchdog_stops));
+  s.set_coverage(static_cast<std::uint32_t>(record.coverage));
+  s.set_novelty(record.novelty);
+  s.set_archive(static_cast<std::uint32_t>(record.archive_size));
+  s.set_seconds(seconds);
+  s.set_evaluations_per_second(seconds > 0.0 ? record.evaluations / seconds : 0.0);
+  return s;
+}
+
+}  // namespace
+
+Scheduler::Scheduler(Options options) : options_(std::move(options)) {
+  if (!options_.clock) {
+    options_.clock = [] {
+      return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
+          .count();
+    };
+  }
+}
+
+Scheduler::~Scheduler() { Shutdown(); }
+
+double Scheduler::Now() const { return options_.clock(); }
+
+Scheduler::Entry* Scheduler::Find(std::uint64_t project) const {
+  const auto it = projects_.find(project);
+  return it == projects_.end() ? nullptr : it->second.get();
+}
+
+void Scheduler::Run(Pending& pending) {
+  for (auto& [done, result] : pending.leases) done(std::move(result));
+  for (auto& [callback, event] : pending.events) callback(event);
+}
+
+// Projects -------------------------------------------------------------------------------------
+
+std::uint64_t Scheduler::AddProject(ProjectOptions options, std::unique_ptr<ProjectSink> sink,
+                                    double unix_now) {
+  // The initial population is made outside the lock.
+  auto entry = std::make_shared<Entry>();
+  for (std::size_t e = 0; e < options.evaluation.environments.size(); ++e) {
+    entry->environment_options.push_back(options.evaluation.For(e));
+  }
+  entry->project = std::make_unique<Project>(std::move(options));
+  entry->sink = std::move(sink);
+  entry->submitted_unix = unix_now;
+  Pending pending;
+  std::uint64_t id = 0;
+  {
+    std::lock_guard lock(mutex_);
+    id = next_project_++;
+    entry->id = id;
+    entry->submitted = Now();
+    projects_[id] = entry;
+    QueueGeneration(*entry);
+    ServeWaitersLocked(pending);
+  }
+  Run(pending);
+  return id;
+}
+
+void Scheduler::QueueGeneration(Entry& e) {
+  e.slots.clear();
+  e.queue.clear();
+  e.in_flight = 0;
+  e.generation_start = -1.0;
+  for (const Task& task : e.project->Tasks()) {
+    Slot slot;
+    slot.id = next_task_++;
+    slot.task = task;
+    tasks_[slot.id] = {e.id, static_cast<int>(e.slots.size())};
+    e.queue.push_back(static_cast<int>(e.slots.size()));
+    e.slots.push_back(slot);
+  }
+  e.tasks_generated += static_cast<long>(e.slots.size());
+}
+
+v1::ProjectStatus Scheduler::StatusLocked(const Entry& e) const {
+  v1::ProjectStatus s;
+  const ProjectOptions& o = e.project->options();
+  s.set_id(e.id);
+  s.set_name(o.name);
+  s.set_state(e.state);
+  s.set_error(e.error);
+  s.set_generation(static_cast<std::uint32_t>(
+      e.state == v1::FINISHED ? o.generations : e.project->generation()));
+  s.set_generations(static_cast<std::uint32_t>(o.generations));
+  s.set_population_size(static_cast<std::uint32_t>(o.evolution.population_size));
+  if (!e.history.empty()) *s.mutable_last() = e.history.back();
+  s.set_tasks_generated(static_cast<std::uint64_t>(e.tasks_generated));
+  s.set_tasks_finished(static_cast<std::uint64_t>(e.tasks_finished));
+  s.set_tasks_in_flight(static_cast<std::uint32_t>(e.in_flight));
+  s.set_tasks_queued(static_cast<std::uint32_t>(e.queue.size()));
+  std::set<std::uint64_t> workers;
+  for (const Slot& slot : e.slots) {
+    if (slot.state == Slot::State::kLeased) workers.insert(slot.worker);
+  }
+  s.set_workers(static_cast<std::uint32_t>(workers.size()));
+  s.set_runtime_seconds(Now() - e.submitted);
+  s.set_submitted_unix(e.submitted_unix);
+  return s;
+}
+
+StatusOr<v1::ProjectStatus> Scheduler::Get(std::uint64_t project) const {
+  std::lock_guard lock(mutex_);
+  const Entry* e = Find(project);
+  if (!e) return NoProject(project);
+  return StatusLocked(*e);
+}
+
+std::vector<v1::ProjectStatus> Scheduler::List() const {
+  std::lock_guard lock(mutex_);
+  std::vector<v1::ProjectStatus> list;
+  for (const auto& [id, e] : projects_) list.push_back(StatusLocked(*e));
+  return list;
+}
+
+StatusOr<v1::ProjectStatistics> Scheduler::Statistics(std::uint64_t project) const {
+  std::lock_guard lock(mutex_);
+  const Entry* e = Find(project);
+  if (!e) return NoProject(project);
+  v1::ProjectStatistics s;
+  *s.mutable_status() = StatusLocked(*e);
+  for (const v1::GenerationStats& g : e->history) *s.add_generations() = g;
+  for (const v1::ActivitySample& a : e->activity) *s.add_activity() = a;
+  s.set_simulating_seconds(e->simulating);
+  return s;
+}
+
+StatusOr<v1::ProjectStatus> Scheduler::Pause(std::uint64_t project) {
+  Pending pending;
+  v1::ProjectStatus status;
+  {
+    std::lock_guard lock(mutex_);
+    Entry* e = Find(project);
+    if (!e) return NoProject(project);
+    if (e->state == v1::FINISHED || e->state == v1::FAILED) {
+      return FailedPreconditionError(fmt::format(
+          "project {} is {}: only a running project can be paused", project, StateName(e->state)));
+    }
+    if (e->state == v1::RUNNING) {
+      e->state = v1::PAUSED;
+      NotifyLocked(*e, pending, {});
+    }
+    status = StatusLocked(*e);
+  }
+  Run(pending);
+  return status;
+}
+
+StatusOr<v1::ProjectStatus> Scheduler::Resume(std::uint64_t project) {
+  Pending pending;
+  v1::ProjectStatus status;
+  {
+    std::lock_guard lock(mutex_);
+    Entry* e = Find(project);
+    if (!e) return NoProject(project);
+    if (e->state == v1::FINISHED || e->state == v1::FAILED) {
+      return FailedPreconditionError(fmt::format(
+          "project {} is {}: only a paused project can be resumed", project, StateName(e->state)));
+    }
+    if (e->state == v1::PAUSED) {
+      e->state = v1::RUNNING;
+      NotifyLocked(*e, pending, {});
+      ServeWaitersLocked(pending);
+    }
+    status = StatusLocked(*e);
+  }
+  Run(pending);
+  return status;
+}
+
+StatusOr<v1::ProjectStatus> Scheduler::Remove(std::uint64_t project) {
+  Pending pending;
+  v1::ProjectStatus status;
+  {
+    std::lock_guard lock(mutex_);
+    Entry* e = Find(project);
+    if (!e) return NoProject(project);
+    for (const Slot& slot : e->slots) {
+      tasks_.erase(slot.id);
+      if (slot.state == Slot::State::kLeased) {
+        const auto w = workers_.find(slot.worker);
+        if (w != workers_.end()) w->second.tasks.erase(slot.id);
+      }
+    }
+    status = StatusLocked(*e);
+    status.set_state(v1::REMOVED);
+    status.set_tasks_in_flight(0);
+    status.set_tasks_queued(0);
+    e->removed = true;
+    for (auto it = watchers_.begin(); it != watchers_.end();) {
+      if (it->second.first == project) {
+        v1::WatchEvent event;
+        *event.mutable_status() = status;
+        pending.events.emplace_back(std::move(it->second.second), std::move(event));
+        it = watchers_.erase(it);
+      } else {
+        ++it;
+      }
+    }
+    projects_.erase(project);  // a generation being finished holds its own reference
+  }
+  Run(pending);
+  return status;
+}
+
+StatusOr<std::uint64_t> Scheduler::Watch(std::uint64_t project, WatchCallback callback) {
+  Pending pending;
+  std::uint64_t id = 0;
+  {
+    std::lock_guard lock(mutex_);
+    Entry* e = Find(project);
+    if (!e) return NoProject(project);
+    id = next_watch_++;
+    v1::WatchEvent event;
+    *event.mutable_status() = StatusLocked(*e);
+    watchers_[id] = {project, callback};
+    pending.events.emplace_back(std::move(callback), std::move(event));
+  }
+  Run(pending);
+  return id;
+}
+
+void Scheduler::Unwatch(std::uint64_t watch_id) {
+  std::lock_guard lock(mutex_);
+  watchers_.erase(watch_id);
+}
+
+void Scheduler::NotifyLocked(Entry& e, Pending& pending,
+                             std::vector<v1::GenerationStats> generations) {
+  v1::WatchEvent event;
+  *event.mutable_status() = StatusLocked(e);
+  for (v1::GenerationStats& g : generations) *event.add_generations() = std::move(g);
+  for (const auto& [id, watcher] : watchers_) {
+    if (watcher.first == e.id) pending.events.emplace_back(watcher.second, event);
+  }
+}
+
+// Workers --------------------------------------------------------------------------------------
+
+std::uint64_t Scheduler::RegisterWorker(const std::string& name, int threads) {
+  std::lock_guard lock(mutex_);
+  const std::uint64_t id = next_worker_++;
+  WorkerState& w = workers_[id];
+  w.name = name;
+  w.threads = std::max(1, threads);
+  w.registered = w.last_seen = Now();
+  return id;
+}
+
+std::vector<LeasedTask> Scheduler::TakeLocked(std::uint64_t worker, int max_tasks) {
+  std::vector<LeasedTask> leased;
+  const double now = Now();
+  WorkerState& w = workers_.at(worker);
+  while (static_cast<int>(leased.size()) < max_tasks) {
+    // The running project with the fewest tasks in flight (the lowest id among equals).
+    Entry* pick = nullptr;
+    for (const auto& [id, e] : projects_) {
+      if (e->state != v1::RUNNING || e->finishing || e->queue.empty()) continue;
+      if (!pick || e->in_flight < pick->in_flight) pick = e.get();
+    }
+    if (!pick) break;
+    const int index = pick->queue.front();
+    pick->queue.pop_front();
+    Slot& slot = pick->slots[static_cast<std::size_t>(index)];
+    slot.state = Slot::State::kLeased;
+    slot.worker = worker;
+    slot.deadline = now + options_.lease_seconds;
+    ++pick->in_flight;
+    if (pick->generation_start < 0.0) pick->generation_start = now;
+    w.tasks.insert(slot.id);
+    ++counters_.leased;
+    LeasedTask t;
+    t.task_id = slot.id;
+    t.project_id = pick->id;
+    t.task = slot.task;
+    t.genome = pick->project->GenomeOf(slot.task);
+    t.options = pick->environment_options[static_cast<std::size_t>(slot.task.environment)];
+    leased.push_back(std::move(t));
+  }
+  return leased;
+}
+
+void Scheduler::ServeWaitersLocked(Pending& pending) {
+  while (!waiters_.empty()) {
+    Waiter& w = waiters_.front();
+    if (!workers_.count(w.worker)) {
+      pending.leases.emplace_back(std::move(w.done), NoWorker(w.worker));
+      waiters_.pop_front();
+      continue;
+    }
+    std::vector<LeasedTask> tasks = TakeLocked(w.worker, w.max_tasks);
+    if (tasks.empty()) return;  // nothing queued anywhere
+    pending.leases.emplace_back(std::move(w.done), std::move(tasks));
+    waiters_.pop_front();
+  }
+}
+
+void Scheduler::Lease(std::uint64_t worker, int max_tasks, double wait_seconds,
+                      LeaseCallback done) {
+  Pending pending;
+  {
+    std::lock_guard lock(mutex_);
+    const auto w = workers_.find(worker);
+    if (shutdown_) {
+      pending.leases.emplace_back(std::move(done), UnavailableError("the server is shutting down"));
+    } else if (w == workers_.end()) {
+      pending.leases.emplace_back(std::move(done), NoWorker(worker));
+    } else {
+      w->second.last_seen = Now();
+      const int max = std::clamp(max_tasks, 1, options_.max_tasks_per_lease);
+      std::vector<LeasedTask> tasks = TakeLocked(worker, max);
+      if (!tasks.empty() || !(wait_seconds > 0.0)) {
+        pending.leases.emplace_back(std::move(done), std::move(tasks));
+      } else {
+        waiters_.push_back(Waiter{worker, max,
+                                  Now() + std::min(wait_seconds, options_.max_wait_seconds),
+                                  std::move(done)});
+      }
+    }
+  }
+  Run(pending);
+}
+
+StatusOr<std::vector<std::uint64_t>> Scheduler::Heartbeat(
+    std::uint64_t worker, const std::vector<std::uint64_t>& tasks) {
+  std::lock_guard lock(mutex_);
+  const auto w = workers_.find(worker);
+  if (w == workers_.end()) return NoWorker(worker);
+  const double now = Now();
+  w->second.last_seen = now;
+  std::vector<std::uint64_t> cancelled;
+  for (const std::uint64_t id : tasks) {
+    const auto t = tasks_.find(id);
+    if (t == tasks_.end()) {
+      cancelled.push_back(id);  // removed project, or a generation already finished
+      continue;
+    }
+    Entry& e = *projects_.at(t->second.first);
+    Slot& slot = e.slots[static_cast<std::size_t>(t->second.second)];
+    if (slot.state == Slot::State::kDone) {
+      cancelled.push_back(id);  // another worker's result came first
+    } else if (slot.state == Slot::State::kLeased && slot.worker == worker) {
+      slot.deadline = now + options_.lease_seconds;
+    }
+    // Leased to another worker after this one's lease ran out, or queued again: let it run;
+    // the first result wins.
+  }
+  return cancelled;
+}
+
+SubmitSummary Scheduler::Submit(std::uint64_t worker, std::vector<TaskOutcome> results) {
+  SubmitSummary summary;
+  std::vector<std::shared_ptr<Entry>> complete;
+  {
+    std::lock_guard lock(mutex_);
+    const auto w = workers_.find(worker);
+    if (w != workers_.end()) w->second.last_seen = Now();
+    for (TaskOutcome& outcome : results) {
+      const auto t = tasks_.find(outcome.task_id);
+      if (t == tasks_.end()) {
+        ++summary.ignored;
+        continue;
+      }
+      const std::shared_ptr<Entry>& e = projects_.at(t->second.first);
+      Slot& slot = e->slots[static_cast<std::size_t>(t->second.second)];
+      if (slot.state == Slot::State::kDone) {
+        ++summary.ignored;
+        continue;
+      }
+      // Off the queue, or out of its holder's hands.
+      if (slot.state == Slot::State::kLeased) {
+        --e->in_flight;
+        const auto holder = workers_.find(slot.worker);
+        if (holder != workers_.end()) holder->second.tasks.erase(slot.id);
+      } else {
+        e->queue.erase(std::find(e->queue.begin(), e->queue.end(), t->second.second));
+      }
+      if (!e->project->Record(slot.task, std::move(outcome.result))) {
+        // Not a usable result (a fitness that is not a finite number >= 0): evaluate again.
+        ++summary.ignored;
+        slot.state = Slot::State::kQueued;
+        e->queue.push_back(t->second.second);
+        continue;
+      }
+      slot.state = Slot::State::kDone;
+      ++summary.accepted;
+      ++e->tasks_finished;
+      e->simulating += std::max(0.0, outcome.wall_seconds);
+      if (w != workers_.end()) ++w->second.done;
+      if (e->project->GenerationComplete() && !e->finishing) {
+        e->finishing = true;
+        complete.push_back(e);
+      }
+    }
+    counters_.ignored += summary.ignored;
+  }
+  FinishGenerations(std::move(complete));
+  return summary;
+}
+
+void Scheduler::FinishGenerations(std::vector<std::shared_ptr<Entry>> entries) {
+  for (const std::shared_ptr<Entry>& e : entries) {
+    double start = 0.0;
+    {
+      std::lock_guard lock(mutex_);
+      start = e->generation_start;
+    }
+    // Speciation, reproduction and the results folder, outside the lock: nothing else touches
+    // this project's Project while `finishing` is set.
+    GenerationRecord record = e->project->FinishGeneration();
+    const bool last = e->project->finished();
+    const double seconds = start >= 0.0 ? Now() - start : 0.0;
+    const ero::Status written = e->sink ? e->sink->OnGeneration(record, last, seconds)
+                                        : ero::Status::Ok();
+    Pending pending;
+    {
+      std::lock_guard lock(mutex_);
+      e->finishing = false;
+      if (e->removed) continue;
+      for (const Slot& slot : e->slots) tasks_.erase(slot.id);
+      v1::GenerationStats stats = StatsOf(record, seconds);
+      e->history.push_back(stats);
+      if (!written.ok()) {
+        e->state = v1::FAILED;
+        e->error = std::string(written.message());
+        e->slots.clear();
+        e->queue.clear();
+      } else if (last) {
+        e->state = v1::FINISHED;
+        e->slots.clear();
+        e->queue.clear();
+      } else {
+        QueueGeneration(*e);
+      }
+      NotifyLocked(*e, pending, {stats});
+      ServeWaitersLocked(pending);
+    }
+    Run(pending);
+  }
+}
+
+std::vector<v1::WorkerInfo> Scheduler::Workers() const {
+  std::lock_guard lock(mutex_);
+  const double now = Now();
+  std::vector<v1::WorkerInfo> list;
+  for (const auto& [id, w] : workers_) {
+    v1::WorkerInfo info;
+    info.set_id(id);
+    info.set_name(w.name);
+    info.set_threads(static_cast<std::uint32_t>(w.threads));
+    info.set_tasks_in_flight(static_cast<std::uint32_t>(w.tasks.size()));
+    info.set_tasks_done(static_cast<std::uint64_t>(w.done));
+    info.set_connected_seconds(now - w.registered);
+    info.set_idle_seconds(now - w.last_seen);
+    list.push_back(std::move(info));
+  }
+  return list;
+}
+
+// Time -----------------------------------------------------------------------------------------
+
+void Scheduler::Tick() {
+  Pending pending;
+  {
+    std::lock_guard lock(mutex_);
+    const double now = Now();
+    // Expired leases: queued again, first in line.
+    for (auto& [id, e] : projects_) {
+      for (int i = static_cast<int>(e->slots.size()) - 1; i >= 0; --i) {
+        Slot& slot = e->slots[static_cast<std::size_t>(i)];
+        if (slot.state != Slot::State::kLeased || slot.deadline > now) continue;
+        const auto holder = workers_.find(slot.worker);
+        if (holder != workers_.end()) holder->second.tasks.erase(slot.id);
+        slot.state = Slot::State::kQueued;
+        e->queue.push_front(i);
+        --e->in_flight;
+        ++counters_.expired;
+      }
+    }
+    // Silent workers are forgotten (their leases run out on their own).
+    for (auto it = workers_.begin(); it != workers_.end();) {
+      it = now - it->second.last_seen > options_.worker_timeout ? workers_.erase(it) : ++it;
+    }
+    ServeWaitersLocked(pending);
+    // Long polls past their wait answer with nothing.
+    for (auto it = waiters_.begin(); it != waiters_.end();) {
+      if (it->deadline <= now) {
+        pending.leases.emplace_back(std::move(it->done), std::vector<LeasedTask>{});
+        it = waiters_.erase(it);
+      } else {
+        ++it;
+      }
+    }
+    // Activity, once a second (Fig. 2.15); halved when it grows past 100 000 samples.
+    if (last_sample_ < 0.0 || now - last_sample_ >= 1.0) {
+      last_sample_ = now;
+      for (auto& [id, e] : projects_) {
+        if (e->state != v1::RUNNING && e->state != v1::PAUSED) continue;
+        v1::ActivitySample sample;
+        sample.set_seconds(now - e->submitted);
+        sample.set_in_flight(static_cast<std::uint32_t>(e->in_flight));
+        sample.set_queued(static_cast<std::uint32_t>(e->queue.size()));
+        e->activity.push_back(sample);
+        if (e->activity.size() > 100000) {
+          std::vector<v1::ActivitySample> half;
+          for (std::size_t i = 0; i < e->activity.size(); i += 2) half.push_back(e->activity[i]);
+          e->activity = std::move(half);
+        }
+      }
+    }
+  }
+  Run(pending);
+}
+
+void Scheduler::Shutdown() {
+  Pending pending;
+  {
+    std::lock_guard lock(mutex_);
+    shutdown_ = true;
+    for (Waiter& w : waiters_) {
+      pending.leases.emplace_back(std::move(w.done), UnavailableError("the server is shutting down"));
+    }
+    waiters_.clear();
+  }
+  Run(pending);
+}
+
+Scheduler::Counters Scheduler::counters() const {
+  std::lock_guard lock(mutex_);
+  return counters_;
+}
+
+}  // namespace ero

@@ -1,0 +1,173 @@
+// The scheduler of the coordinating server (thesis 2.3), and of `ero run`: it owns any number
+// of projects, turns each generation into tasks, leases them to workers, takes their results,
+// finishes generations and starts the next. The gRPC services (server/rpc) only translate
+// between the wire and this class; `ero run` drives the same class with in-process workers.
+//
+// Leases: a leased task belongs to its worker until its deadline (lease_seconds after the
+// lease, extended by heartbeats); past it, the task is queued again for anyone. The first
+// result for a task wins; later ones — duplicates, results for cancelled tasks or finished
+// generations — are ignored and counted. Evaluation is deterministic, so which worker's result
+// wins never changes the run.
+//
+// Fairness: each leased task goes to the running project with the fewest tasks in flight, so
+// projects share the workers evenly whatever their sizes.
+//
+// Long polls: Lease() with a wait keeps the request until tasks appear, the wait runs out (at
+// the next Tick()), or Shutdown().
+//
+// Thread-safe: every public function may be called from any thread. Callbacks (lease
+// completions, watchers) are called without the scheduler's lock held, on the calling thread
+// of whichever call made them due. Finishing a generation (speciation, reproduction, the sink's
+// writes) also runs outside the lock.
+#pragma once
+
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "ero/v1/service.pb.h"
+#include "evaluation/evaluation_options.h"
+#include "evaluation/evaluation_result.h"
+#include "genome/genome.h"
+#include "project/project.h"
+#include "status/status.h"
+
+namespace ero {
+
+// Where a project's finished generations go (its results folder). Called outside the
+// scheduler's lock, one generation at a time per project, in order.
+class ProjectSink {
+ public:
+  virtual ~ProjectSink() = default;
+  // `seconds`: wall time from the generation's first lease to its last result. An error fails
+  // the project.
+  virtual Status OnGeneration(const GenerationRecord& record, bool last, double seconds) = 0;
+};
+
+// One task as a worker receives it.
+struct LeasedTask {
+  std::uint64_t task_id = 0;
+  std::uint64_t project_id = 0;
+  Task task;                   // generation, individual, environment, seeds
+  Genome genome;
+  EvaluationOptions options;   // with the task's environment
+};
+
+struct TaskOutcome {
+  std::uint64_t task_id = 0;
+  EvaluationResult result;
+  double wall_seconds = 0.0;   // the worker's time on it
+};
+
+struct SubmitSummary {
+  int accepted = 0;
+  int ignored = 0;
+};
+
+class Scheduler {
+ public:
+  struct Options {
+    double lease_seconds = 60.0;      // a lease's life without heartbeats
+    double heartbeat_seconds = 10.0;  // what workers are told to keep to
+    double worker_timeout = 180.0;    // a worker silent this long is forgotten
+    double max_wait_seconds = 30.0;   // longest long poll
+    int max_tasks_per_lease = 256;
+    // Seconds on a monotonic clock; tests pass their own.
+    std::function<double()> clock;
+  };
+  using LeaseCallback = std::function<void(StatusOr<std::vector<LeasedTask>>)>;
+  using WatchCallback = std::function<void(const v1::WatchEvent&)>;
+
+  explicit Scheduler(Options options);
+  ~Scheduler();
+  Scheduler(const Scheduler&) = delete;
+  Scheduler& operator=(const Scheduler&) = delete;
+
+  // Projects ---------------------------------------------------------------------------------
+
+  // Starts a project; returns its id (1, 2, ...). `unix_now` is recorded as its submission
+  // time.
+  std::uint64_t AddProject(ProjectOptions options, std::unique_ptr<ProjectSink> sink,
+                           double unix_now = 0.0);
+  StatusOr<v1::ProjectStatus> Get(std::uint64_t project) const;
+  std::vector<v1::ProjectStatus> List() const;
+  StatusOr<v1::ProjectStatistics> Statistics(std::uint64_t project) const;
+  // FailedPrecondition for a finished or failed project.
+  StatusOr<v1::ProjectStatus> Pause(std::uint64_t project);
+  StatusOr<v1::ProjectStatus> Resume(std::uint64_t project);
+  // Cancels its tasks and forgets it; its watchers get a last event.
+  StatusOr<v1::ProjectStatus> Remove(std::uint64_t project);
+  // Calls `callback` with the current status at once, then at every finished generation and
+  // change of state; returns an id for Unwatch. NotFound for an unknown project.
+  StatusOr<std::uint64_t> Watch(std::uint64_t project, WatchCallback callback);
+  void Unwatch(std::uint64_t watch_id);
+
+  // Workers ----------------------------------------------------------------------------------
+
+  std::uint64_t RegisterWorker(const std::string& name, int threads);
+  // Up to `max_tasks` tasks; with none queued, waits up to `wait_seconds` (long poll) and then
+  // answers with none. NotFound for an unknown (or forgotten) worker, Unavailable after
+  // Shutdown().
+  void Lease(std::uint64_t worker, int max_tasks, double wait_seconds, LeaseCallback done);
+  // Extends the leases of `tasks` that `worker` holds; returns those it should drop.
+  StatusOr<std::vector<std::uint64_t>> Heartbeat(std::uint64_t worker,
+                                                 const std::vector<std::uint64_t>& tasks);
+  // Takes results; those of tasks no longer pending are ignored. Results are accepted from
+  // any worker, registered or not (the task id is what counts).
+  SubmitSummary Submit(std::uint64_t worker, std::vector<TaskOutcome> results);
+  std::vector<v1::WorkerInfo> Workers() const;
+
+  // Time passes: expired leases go back to the queue, long polls past their wait answer
+  // empty, silent workers are forgotten, activity is sampled (once a second). Call it often
+  // (the server: every 100 ms).
+  void Tick();
+  // Answers every waiting long poll with Unavailable and refuses new ones.
+  void Shutdown();
+
+  // Counters over all projects, for tests and logs.
+  struct Counters {
+    long leased = 0;          // tasks handed out, retries included
+    long expired = 0;         // leases that ran out
+    long ignored = 0;         // results not applied
+  };
+  Counters counters() const;
+
+ private:
+  struct Slot;
+  struct Entry;
+  struct Waiter;
+  struct WorkerState;
+  struct Pending;  // callbacks to run once the lock is released
+
+  double Now() const;
+  Entry* Find(std::uint64_t project) const;
+  v1::ProjectStatus StatusLocked(const Entry& e) const;
+  void QueueGeneration(Entry& e);
+  std::vector<LeasedTask> TakeLocked(std::uint64_t worker, int max_tasks);
+  void ServeWaitersLocked(Pending& pending);
+  void NotifyLocked(Entry& e, Pending& pending, std::vector<v1::GenerationStats> generations);
+  void FinishGenerations(std::vector<std::shared_ptr<Entry>> entries);
+  void Run(Pending& pending);
+
+  Options options_;
+  mutable std::mutex mutex_;
+  std::map<std::uint64_t, std::shared_ptr<Entry>> projects_;
+  std::map<std::uint64_t, std::pair<std::uint64_t, int>> tasks_;  // task id -> project, slot
+  std::map<std::uint64_t, WorkerState> workers_;
+  std::deque<Waiter> waiters_;
+  std::map<std::uint64_t, std::pair<std::uint64_t, WatchCallback>> watchers_;  // id -> project
+  std::uint64_t next_project_ = 1;
+  std::uint64_t next_task_ = 1;
+  std::uint64_t next_worker_ = 1;
+  std::uint64_t next_watch_ = 1;
+  double last_sample_ = -1.0;
+  bool shutdown_ = false;
+  Counters counters_;
+};
+
+}  // namespace ero
