@@ -76,7 +76,7 @@ StatusOr<RunSummary> RunLocally(ProjectOptions options, const std::filesystem::p
   });
   const StatusOr<v1::ProjectStatus> status = scheduler.Get(project);
   if (!status.ok()) return status.status();
-  if (status->state == v1::FAILED) return InternalError(status->error());
+  if (status->state() == v1::PROJECT_FAILED) return InternalError(status->error());
   return summary;
 }
 

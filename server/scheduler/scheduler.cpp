@@ -25,7 +25,7 @@ struct Scheduler::Entry {
   std::unique_ptr<Project> project;
   std::unique_ptr<ProjectSink> sink;
   std::vector<EvaluationOptions> environment_options;  // per environment
-  v1::ProjectState state = v1::RUNNING;
+  v1::ProjectState state = v1::PROJECT_RUNNING;
   std::string error;
   bool finishing = false;  // a generation is being finished outside the lock
   bool removed = false;
@@ -69,15 +69,15 @@ namespace {
 
 std::string StateName(v1::ProjectState state) {
   switch (state) {
-    case v1::RUNNING:
+    case v1::PROJECT_RUNNING:
       return "running";
-    case v1::PAUSED:
+    case v1::PROJECT_PAUSED:
       return "paused";
-    case v1::FINISHED:
+    case v1::PROJECT_FINISHED:
       return "finished";
-    case v1::FAILED:
+    case v1::PROJECT_FAILED:
       return "failed";
-    case v1::REMOVED:
+    case v1::PROJECT_REMOVED:
       return "removed";
     default:
       return "unknown";
@@ -186,7 +186,7 @@ v1::ProjectStatus Scheduler::StatusLocked(const Entry& e) const {
   s.set_state(e.state);
   s.set_error(e.error);
   s.set_generation(static_cast<std::uint32_t>(
-      e.state == v1::FINISHED ? o.generations : e.project->generation()));
+      e.state == v1::PROJECT_FINISHED ? o.generations : e.project->generation()));
   s.set_generations(static_cast<std::uint32_t>(o.generations));
   s.set_population_size(static_cast<std::uint32_t>(o.evolution.population_size));
   if (!e.history.empty()) *s.mutable_last() = e.history.back();
@@ -237,12 +237,12 @@ StatusOr<v1::ProjectStatus> Scheduler::Pause(std::uint64_t project) {
     std::lock_guard lock(mutex_);
     Entry* e = Find(project);
     if (!e) return NoProject(project);
-    if (e->state == v1::FINISHED || e->state == v1::FAILED) {
+    if (e->state == v1::PROJECT_FINISHED || e->state == v1::PROJECT_FAILED) {
       return FailedPreconditionError(fmt::format(
           "project {} is {}: only a running project can be paused", project, StateName(e->state)));
     }
-    if (e->state == v1::RUNNING) {
-      e->state = v1::PAUSED;
+    if (e->state == v1::PROJECT_RUNNING) {
+      e->state = v1::PROJECT_PAUSED;
       NotifyLocked(*e, pending, {});
     }
     status = StatusLocked(*e);
@@ -258,12 +258,12 @@ StatusOr<v1::ProjectStatus> Scheduler::Resume(std::uint64_t project) {
     std::lock_guard lock(mutex_);
     Entry* e = Find(project);
     if (!e) return NoProject(project);
-    if (e->state == v1::FINISHED || e->state == v1::FAILED) {
+    if (e->state == v1::PROJECT_FINISHED || e->state == v1::PROJECT_FAILED) {
       return FailedPreconditionError(fmt::format(
           "project {} is {}: only a paused project can be resumed", project, StateName(e->state)));
     }
-    if (e->state == v1::PAUSED) {
-      e->state = v1::RUNNING;
+    if (e->state == v1::PROJECT_PAUSED) {
+      e->state = v1::PROJECT_RUNNING;
       NotifyLocked(*e, pending, {});
       ServeWaitersLocked(pending);
     }
@@ -288,7 +288,7 @@ StatusOr<v1::ProjectStatus> Scheduler::Remove(std::uint64_t project) {
       }
     }
     status = StatusLocked(*e);
-    status.set_state(v1::REMOVED);
+    status.set_state(v1::PROJECT_REMOVED);
     status.set_tasks_in_flight(0);
     status.set_tasks_queued(0);
     e->removed = true;
@@ -360,7 +360,7 @@ std::vector<LeasedTask> Scheduler::TakeLocked(std::uint64_t worker, int max_task
     // The running project with the fewest tasks in flight (the lowest id among equals).
     Entry* pick = nullptr;
     for (const auto& [id, e] : projects_) {
-      if (e->state != v1::RUNNING || e->finishing || e->queue.empty()) continue;
+      if (e->state != v1::PROJECT_RUNNING || e->finishing || e->queue.empty()) continue;
       if (!pick || e->in_flight < pick->in_flight) pick = e.get();
     }
     if (!pick) break;
@@ -526,12 +526,12 @@ void Scheduler::FinishGenerations(std::vector<std::shared_ptr<Entry>> entries) {
       v1::GenerationStats stats = StatsOf(record, seconds);
       e->history.push_back(stats);
       if (!written.ok()) {
-        e->state = v1::FAILED;
+        e->state = v1::PROJECT_FAILED;
         e->error = std::string(written.message());
         e->slots.clear();
         e->queue.clear();
       } else if (last) {
-        e->state = v1::FINISHED;
+        e->state = v1::PROJECT_FINISHED;
         e->slots.clear();
         e->queue.clear();
       } else {
@@ -600,7 +600,7 @@ void Scheduler::Tick() {
     if (last_sample_ < 0.0 || now - last_sample_ >= 1.0) {
       last_sample_ = now;
       for (auto& [id, e] : projects_) {
-        if (e->state != v1::RUNNING && e->state != v1::PAUSED) continue;
+        if (e->state != v1::PROJECT_RUNNING && e->state != v1::PROJECT_PAUSED) continue;
         v1::ActivitySample sample;
         sample.set_seconds(now - e->submitted);
         sample.set_in_flight(static_cast<std::uint32_t>(e->in_flight));

@@ -1,0 +1,308 @@
+#include "scheduler/scheduler.h"
+
+#include <optional>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "project/project_spec.h"
+#include "sim/evaluation.h"
+
+namespace ero {
+namespace {
+
+using ::testing::HasSubstr;
+
+// A clock the test moves by hand.
+struct FakeClock {
+  double now = 1000.0;
+};
+
+Scheduler::Options Opts(FakeClock& clock) {
+  Scheduler::Options o;
+  o.lease_seconds = 10.0;
+  o.worker_timeout = 100.0;
+  o.clock = [&clock] { return clock.now; };
+  return o;
+}
+
+ProjectOptions Small(int population = 6, int generations = 2) {
+  ProjectOptions o;
+  o.evolution.population_size = population;
+  o.generations = generations;
+  o.evaluation.base.seconds = 1.0;
+  o.evaluation.environments = {Environment{}};
+  return o;
+}
+
+// Counts the generations it was given.
+class CountingSink : public ProjectSink {
+ public:
+  explicit CountingSink(int* generations) : generations_(generations) {}
+  Status OnGeneration(const GenerationRecord&, bool, double) override {
+    ++*generations_;
+    return Status::Ok();
+  }
+
+ private:
+  int* generations_;
+};
+
+class FailingSink : public ProjectSink {
+ public:
+  Status OnGeneration(const GenerationRecord&, bool, double) override {
+    return FailedPreconditionError("disk full");
+  }
+};
+
+// A synchronous lease without waiting.
+std::vector<LeasedTask> Take(Scheduler& s, std::uint64_t worker, int max) {
+  std::vector<LeasedTask> out;
+  s.Lease(worker, max, 0.0, [&](StatusOr<std::vector<LeasedTask>> r) {
+    ASSERT_TRUE(r.ok()) << r.status().message();
+    out = *std::move(r);
+  });
+  return out;
+}
+
+std::vector<TaskOutcome> Evaluated(const std::vector<LeasedTask>& tasks) {
+  std::vector<TaskOutcome> out;
+  for (const LeasedTask& t : tasks) {
+    out.push_back({t.task_id, Evaluate(t.genome, t.options, t.task.seed), 0.01});
+  }
+  return out;
+}
+
+TEST(SchedulerTest, RunsAProjectToTheEnd) {
+  FakeClock clock;
+  Scheduler s(Opts(clock));
+  int generations = 0;
+  const std::uint64_t id = s.AddProject(Small(6, 3), std::make_unique<CountingSink>(&generations));
+  EXPECT_EQ(id, 1u);
+  const std::uint64_t w = s.RegisterWorker("w", 2);
+  for (int g = 0; g < 3; ++g) {
+    ASSERT_EQ(s.Get(id)->state(), v1::PROJECT_RUNNING);
+    EXPECT_EQ(s.Get(id)->tasks_queued(), 6u);
+    const std::vector<LeasedTask> tasks = Take(s, w, 100);
+    ASSERT_EQ(tasks.size(), 6u);
+    EXPECT_EQ(s.Get(id)->tasks_in_flight(), 6u);
+    EXPECT_EQ(s.Get(id)->workers(), 1u);
+    for (const LeasedTask& t : tasks) EXPECT_EQ(t.task.generation, g);
+    const SubmitSummary summary = s.Submit(w, Evaluated(tasks));
+    EXPECT_EQ(summary.accepted, 6);
+    EXPECT_EQ(summary.ignored, 0);
+  }
+  const v1::ProjectStatus status = *s.Get(id);
+  EXPECT_EQ(status.state(), v1::PROJECT_FINISHED);
+  EXPECT_EQ(status.generation(), 3u);
+  EXPECT_EQ(status.tasks_generated(), 18u);
+  EXPECT_EQ(status.tasks_finished(), 18u);
+  EXPECT_EQ(generations, 3);
+  EXPECT_TRUE(Take(s, w, 10).empty());
+  const v1::ProjectStatistics stats = *s.Statistics(id);
+  ASSERT_EQ(stats.generations_size(), 3);
+  EXPECT_EQ(stats.generations(2).generation(), 2u);
+  EXPECT_NEAR(stats.simulating_seconds(), 18 * 0.01, 1e-9);
+  EXPECT_EQ(s.Workers().at(0).tasks_done(), 18u);
+}
+
+TEST(SchedulerTest, DuplicateAndUnknownResultsAreIgnored) {
+  FakeClock clock;
+  Scheduler s(Opts(clock));
+  int generations = 0;
+  const std::uint64_t id = s.AddProject(Small(4, 2), std::make_unique<CountingSink>(&generations));
+  const std::uint64_t w = s.RegisterWorker("w", 1);
+  const std::vector<LeasedTask> tasks = Take(s, w, 1);
+  ASSERT_EQ(tasks.size(), 1u);
+  std::vector<TaskOutcome> twice = Evaluated(tasks);
+  twice.push_back(twice.front());
+  twice.push_back({999999, EvaluationResult{}, 0.0});
+  const SubmitSummary summary = s.Submit(w, twice);
+  EXPECT_EQ(summary.accepted, 1);
+  EXPECT_EQ(summary.ignored, 2);
+  EXPECT_EQ(s.Get(id)->tasks_finished(), 1u);
+  // A result whose fitness is not a number puts the task back in the queue.
+  std::vector<LeasedTask> next = Take(s, w, 1);
+  std::vector<TaskOutcome> bad = Evaluated(next);
+  bad[0].result.fitness = std::nan("");
+  EXPECT_EQ(s.Submit(w, bad).ignored, 1);
+  EXPECT_EQ(s.Get(id)->tasks_queued(), 3u);
+  EXPECT_EQ(s.counters().ignored, 3);
+}
+
+TEST(SchedulerTest, ExpiredLeasesGoToAnotherWorkerAndTheFirstResultWins) {
+  FakeClock clock;
+  Scheduler s(Opts(clock));
+  int generations = 0;
+  const std::uint64_t id = s.AddProject(Small(4, 1), std::make_unique<CountingSink>(&generations));
+  const std::uint64_t a = s.RegisterWorker("a", 1);
+  const std::uint64_t b = s.RegisterWorker("b", 1);
+  const std::vector<LeasedTask> held = Take(s, a, 4);
+  ASSERT_EQ(held.size(), 4u);
+  EXPECT_TRUE(Take(s, b, 4).empty());
+  // A heartbeat keeps the leases alive past their first deadline.
+  clock.now += 8.0;
+  std::vector<std::uint64_t> ids;
+  for (const LeasedTask& t : held) ids.push_back(t.task_id);
+  EXPECT_TRUE(s.Heartbeat(a, ids)->empty());
+  clock.now += 8.0;
+  s.Tick();
+  EXPECT_TRUE(Take(s, b, 4).empty());
+  // Silence: after the deadline the tasks are queued again and b takes them.
+  clock.now += 11.0;
+  s.Tick();
+  EXPECT_EQ(s.counters().expired, 4);
+  const std::vector<LeasedTask> retried = Take(s, b, 4);
+  ASSERT_EQ(retried.size(), 4u);
+  EXPECT_EQ(retried[0].task_id, held[0].task_id);
+  // b finishes two; a's late results for those are ignored, for the other two accepted.
+  std::vector<TaskOutcome> from_b = Evaluated({retried[0], retried[1]});
+  EXPECT_EQ(s.Submit(b, from_b).accepted, 2);
+  EXPECT_EQ(*s.Heartbeat(a, ids), (std::vector<std::uint64_t>{ids[0], ids[1]}));
+  const SubmitSummary late = s.Submit(a, Evaluated(held));
+  EXPECT_EQ(late.accepted, 2);
+  EXPECT_EQ(late.ignored, 2);
+  EXPECT_EQ(s.Get(id)->state(), v1::PROJECT_FINISHED);
+  // b's results for tasks a finished are ignored.
+  EXPECT_EQ(s.Submit(b, Evaluated({retried[2], retried[3]})).ignored, 2);
+}
+
+TEST(SchedulerTest, LongPollsAreServedWhenTasksAppearAndAnswerEmptyWhenTheWaitEnds) {
+  FakeClock clock;
+  Scheduler s(Opts(clock));
+  const std::uint64_t w = s.RegisterWorker("w", 1);
+  std::optional<StatusOr<std::vector<LeasedTask>>> answer;
+  s.Lease(w, 2, 5.0, [&](StatusOr<std::vector<LeasedTask>> r) { answer = std::move(r); });
+  EXPECT_FALSE(answer.has_value());  // waiting
+  int generations = 0;
+  s.AddProject(Small(4, 1), std::make_unique<CountingSink>(&generations));
+  ASSERT_TRUE(answer.has_value());
+  ASSERT_TRUE(answer->ok());
+  EXPECT_EQ((*answer)->size(), 2u);
+  // With the queue empty, a second waiter's time runs out.
+  Take(s, w, 2);
+  answer.reset();
+  s.Lease(w, 2, 5.0, [&](StatusOr<std::vector<LeasedTask>> r) { answer = std::move(r); });
+  clock.now += 3.0;
+  s.Tick();
+  EXPECT_FALSE(answer.has_value());
+  clock.now += 3.0;
+  s.Tick();
+  ASSERT_TRUE(answer.has_value());
+  EXPECT_TRUE((*answer)->empty());
+  // Shutdown answers waiters with Unavailable.
+  answer.reset();
+  s.Lease(w, 2, 5.0, [&](StatusOr<std::vector<LeasedTask>> r) { answer = std::move(r); });
+  s.Shutdown();
+  ASSERT_TRUE(answer.has_value());
+  EXPECT_EQ(answer->status().code(), StatusCode::kUnavailable);
+}
+
+TEST(SchedulerTest, RunningProjectsShareTheWorkers) {
+  FakeClock clock;
+  Scheduler s(Opts(clock));
+  int g1 = 0, g2 = 0;
+  const std::uint64_t big = s.AddProject(Small(20, 1), std::make_unique<CountingSink>(&g1));
+  const std::uint64_t small = s.AddProject(Small(8, 1), std::make_unique<CountingSink>(&g2));
+  const std::uint64_t w = s.RegisterWorker("w", 8);
+  const std::vector<LeasedTask> tasks = Take(s, w, 8);
+  int from_big = 0;
+  for (const LeasedTask& t : tasks) from_big += t.project_id == big;
+  EXPECT_EQ(from_big, 4);
+  EXPECT_EQ(s.Get(small)->tasks_in_flight(), 4u);
+  // A paused project leases nothing new, but takes results in flight.
+  ASSERT_EQ(s.Pause(small)->state(), v1::PROJECT_PAUSED);
+  const std::vector<LeasedTask> more = Take(s, w, 8);
+  for (const LeasedTask& t : more) EXPECT_EQ(t.project_id, big);
+  std::vector<LeasedTask> small_tasks;
+  for (const LeasedTask& t : tasks) {
+    if (t.project_id == small) small_tasks.push_back(t);
+  }
+  EXPECT_EQ(s.Submit(w, Evaluated(small_tasks)).accepted, 4);
+  EXPECT_EQ(s.Get(small)->tasks_finished(), 4u);
+  EXPECT_EQ(s.Get(small)->tasks_queued(), 4u);
+  ASSERT_EQ(s.Resume(small)->state(), v1::PROJECT_RUNNING);
+  const std::vector<LeasedTask> after = Take(s, w, 4);
+  for (const LeasedTask& t : after) EXPECT_EQ(t.project_id, small);
+}
+
+TEST(SchedulerTest, RemoveCancelsTasksAndForgetsTheProject) {
+  FakeClock clock;
+  Scheduler s(Opts(clock));
+  int generations = 0;
+  const std::uint64_t id = s.AddProject(Small(4, 2), std::make_unique<CountingSink>(&generations));
+  const std::uint64_t w = s.RegisterWorker("w", 1);
+  std::vector<v1::WatchEvent> events;
+  ASSERT_TRUE(s.Watch(id, [&](const v1::WatchEvent& e) { events.push_back(e); }).ok());
+  ASSERT_EQ(events.size(), 1u);
+  const std::vector<LeasedTask> tasks = Take(s, w, 2);
+  ASSERT_EQ(s.Remove(id)->state(), v1::PROJECT_REMOVED);
+  ASSERT_EQ(events.size(), 2u);
+  EXPECT_EQ(events.back().status().state(), v1::PROJECT_REMOVED);
+  EXPECT_EQ(*s.Heartbeat(w, {tasks[0].task_id, tasks[1].task_id}),
+            (std::vector<std::uint64_t>{tasks[0].task_id, tasks[1].task_id}));
+  EXPECT_EQ(s.Submit(w, Evaluated(tasks)).ignored, 2);
+  EXPECT_THAT(std::string(s.Get(id).status().message()), HasSubstr("no project 1"));
+  EXPECT_EQ(s.Remove(id).status().code(), StatusCode::kNotFound);
+  EXPECT_TRUE(s.List().empty());
+}
+
+TEST(SchedulerTest, ErrorsNameWhatIsWrong) {
+  FakeClock clock;
+  Scheduler s(Opts(clock));
+  EXPECT_THAT(std::string(s.Pause(7).status().message()), HasSubstr("no project 7"));
+  EXPECT_EQ(s.Watch(7, [](const v1::WatchEvent&) {}).status().code(), StatusCode::kNotFound);
+  std::optional<Status> lease;
+  s.Lease(42, 1, 0.0, [&](StatusOr<std::vector<LeasedTask>> r) { lease = r.status(); });
+  ASSERT_TRUE(lease.has_value());
+  EXPECT_EQ(lease->code(), StatusCode::kNotFound);
+  EXPECT_THAT(std::string(lease->message()), HasSubstr("unknown worker 42"));
+  EXPECT_EQ(s.Heartbeat(42, {}).status().code(), StatusCode::kNotFound);
+  // Pausing or resuming a finished project.
+  int generations = 0;
+  const std::uint64_t id = s.AddProject(Small(2, 1), std::make_unique<CountingSink>(&generations));
+  const std::uint64_t w = s.RegisterWorker("w", 1);
+  s.Submit(w, Evaluated(Take(s, w, 2)));
+  ASSERT_EQ(s.Get(id)->state(), v1::PROJECT_FINISHED);
+  EXPECT_THAT(std::string(s.Pause(id).status().message()),
+              HasSubstr("project 1 is finished: only a running project can be paused"));
+  EXPECT_EQ(s.Resume(id).status().code(), StatusCode::kFailedPrecondition);
+  // A silent worker is forgotten.
+  clock.now += 101.0;
+  s.Tick();
+  EXPECT_TRUE(s.Workers().empty());
+}
+
+TEST(SchedulerTest, ASinkErrorFailsTheProject) {
+  FakeClock clock;
+  Scheduler s(Opts(clock));
+  const std::uint64_t id = s.AddProject(Small(2, 3), std::make_unique<FailingSink>());
+  const std::uint64_t w = s.RegisterWorker("w", 1);
+  s.Submit(w, Evaluated(Take(s, w, 2)));
+  const v1::ProjectStatus status = *s.Get(id);
+  EXPECT_EQ(status.state(), v1::PROJECT_FAILED);
+  EXPECT_EQ(status.error(), "disk full");
+  EXPECT_TRUE(Take(s, w, 2).empty());
+}
+
+TEST(SchedulerTest, WatchersSeeEveryGeneration) {
+  FakeClock clock;
+  Scheduler s(Opts(clock));
+  int generations = 0;
+  const std::uint64_t id = s.AddProject(Small(3, 2), std::make_unique<CountingSink>(&generations));
+  std::vector<v1::WatchEvent> events;
+  const std::uint64_t watch = *s.Watch(id, [&](const v1::WatchEvent& e) { events.push_back(e); });
+  const std::uint64_t w = s.RegisterWorker("w", 1);
+  s.Submit(w, Evaluated(Take(s, w, 3)));
+  ASSERT_EQ(events.size(), 2u);
+  ASSERT_EQ(events[1].generations_size(), 1);
+  EXPECT_EQ(events[1].generations(0).generation(), 0u);
+  EXPECT_EQ(events[1].generations(0).evaluations(), 3u);
+  s.Unwatch(watch);
+  s.Submit(w, Evaluated(Take(s, w, 3)));
+  EXPECT_EQ(events.size(), 2u);
+  EXPECT_EQ(s.Get(id)->state(), v1::PROJECT_FINISHED);
+}
+
+}  // namespace
+}  // namespace ero
