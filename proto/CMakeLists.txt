@@ -15,5 +15,6 @@ protobuf_generate(TARGET ero_proto LANGUAGE grpc
   PLUGIN "protoc-gen-grpc=$<TARGET_FILE:gRPC::grpc_cpp_plugin>"
   IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR}
   PROTOC_OUT_DIR ${CMAKE_CURRENT_BINARY_DIR})
-target_include_directories(ero_proto PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
+# SYSTEM: warnings in generated code are not ours to fix.
+target_include_directories(ero_proto SYSTEM PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
 target_link_libraries(ero_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)

@@ -1,3 +1,8 @@
 add_subdirectory(neat)
 add_subdirectory(project)
 add_subdirectory(scheduler)
+add_subdirectory(rpc)
+
+# ero-server: flags and signals; everything else is ServerApp.
+add_executable(ero-server main.cpp)
+target_link_libraries(ero-server PRIVATE ero_server_rpc CLI11::CLI11 spdlog::spdlog ero_warnings)

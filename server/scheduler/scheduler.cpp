@@ -112,7 +112,8 @@ v1::GenerationStats StatsOf(const GenerationRecord& record, double seconds) {
 
 }  // namespace
 
-Scheduler::Scheduler(Options options) : options_(std::move(options)) {
+Scheduler::Scheduler(Options options)
+    : options_(std::move(options)), next_project_(std::max<std::uint64_t>(1, options_.first_project_id)) {
   if (!options_.clock) {
     options_.clock = [] {
       return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
@@ -137,8 +138,13 @@ void Scheduler::Run(Pending& pending) {
 
 // Projects -------------------------------------------------------------------------------------
 
+std::uint64_t Scheduler::ReserveProjectId() {
+  std::lock_guard lock(mutex_);
+  return next_project_++;
+}
+
 std::uint64_t Scheduler::AddProject(ProjectOptions options, std::unique_ptr<ProjectSink> sink,
-                                    double unix_now) {
+                                    double unix_now, std::uint64_t id) {
   // The initial population is made outside the lock.
   auto entry = std::make_shared<Entry>();
   for (std::size_t e = 0; e < options.evaluation.environments.size(); ++e) {
@@ -148,10 +154,9 @@ std::uint64_t Scheduler::AddProject(ProjectOptions options, std::unique_ptr<Proj
   entry->sink = std::move(sink);
   entry->submitted_unix = unix_now;
   Pending pending;
-  std::uint64_t id = 0;
   {
     std::lock_guard lock(mutex_);
-    id = next_project_++;
+    if (id == 0) id = next_project_++;
     entry->id = id;
     entry->submitted = Now();
     projects_[id] = entry;

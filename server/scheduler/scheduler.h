@@ -77,6 +77,7 @@ class Scheduler {
     double worker_timeout = 180.0;    // a worker silent this long is forgotten
     double max_wait_seconds = 30.0;   // longest long poll
     int max_tasks_per_lease = 256;
+    std::uint64_t first_project_id = 1;  // the server continues after its data dir's last
     // Seconds on a monotonic clock; tests pass their own.
     std::function<double()> clock;
   };
@@ -90,10 +91,12 @@ class Scheduler {
 
   // Projects ---------------------------------------------------------------------------------
 
-  // Starts a project; returns its id (1, 2, ...). `unix_now` is recorded as its submission
-  // time.
+  // An id for a project about to be added (so that its sink can be made first).
+  std::uint64_t ReserveProjectId();
+  // Starts a project; returns its id: `id` when given (from ReserveProjectId), else the next
+  // (1, 2, ...). `unix_now` is recorded as its submission time.
   std::uint64_t AddProject(ProjectOptions options, std::unique_ptr<ProjectSink> sink,
-                           double unix_now = 0.0);
+                           double unix_now = 0.0, std::uint64_t id = 0);
   StatusOr<v1::ProjectStatus> Get(std::uint64_t project) const;
   std::vector<v1::ProjectStatus> List() const;
   StatusOr<v1::ProjectStatistics> Statistics(std::uint64_t project) const;

@@ -1,0 +1,101 @@
+#include "rpc/task_codec.h"
+
+#include <fmt/format.h>
+#include <google/protobuf/descriptor.h>
+#include <google/protobuf/reflection.h>
+#include <google/protobuf/unknown_field_set.h>
+
+#include "evaluation/evaluation_spec.h"
+#include "genome/genome_proto.h"
+
+namespace ero {
+
+v1::Task EncodeTask(std::uint64_t task_id, std::uint64_t project_id, int generation,
+                    int individual, int environment, const Genome& genome,
+                    const EvaluationOptions& options, EvaluationSeed seed) {
+  v1::Task t;
+  t.set_task_id(task_id);
+  t.set_project_id(project_id);
+  t.set_generation(static_cast<std::uint32_t>(generation));
+  t.set_individual(static_cast<std::uint32_t>(individual));
+  t.set_environment(static_cast<std::uint32_t>(environment));
+  *t.mutable_genome() = ToProto(genome);
+  EvaluationPlan plan;
+  plan.base = options;
+  plan.environments = {options.environment};
+  *t.mutable_evaluation() = SpecFromEvaluation(plan);
+  t.set_physics_seed(seed.physics);
+  t.set_learning_seed(seed.learning);
+  return t;
+}
+
+GenomeLimits WireLimits() {
+  // The widest a project spec may set (server/project/project_spec.cpp): the server checked
+  // the genome against its project's own limits when it made it; here only its size matters.
+  GenomeLimits l;
+  l.max_side = 100;
+  l.min_volume = 1e-9;
+  l.max_recursive_limit = 100;
+  l.min_scale = 0.01;
+  l.max_scale = 100;
+  l.max_weight = 1e6;
+  l.max_bias = 1e6;
+  l.max_nodes = 256;
+  l.max_connections = 1024;
+  l.max_neurons = 512;
+  l.max_neural_connections = 4096;
+  return l;
+}
+
+StatusOr<DecodedTask> DecodeTask(const v1::Task& task) {
+  if (task.evaluation().environments_size() != 1) {
+    return InvalidArgumentError(fmt::format(
+        "task {}: evaluation.environments: exactly one expected, got {}", task.task_id(),
+        task.evaluation().environments_size()));
+  }
+  StatusOr<EvaluationPlan> plan = EvaluationFromSpec(task.evaluation(), "task.evaluation");
+  if (!plan.ok()) return plan.status().WithPrefix(fmt::format("task {}", task.task_id()));
+  StatusOr<Genome> genome = FromProto(task.genome(), WireLimits());
+  if (!genome.ok()) return genome.status().WithPrefix(fmt::format("task {}: genome", task.task_id()));
+  DecodedTask out;
+  out.task_id = task.task_id();
+  out.genome = *std::move(genome);
+  out.options = plan->For(0);
+  out.seed = EvaluationSeed(task.physics_seed(), task.learning_seed());
+  return out;
+}
+
+namespace {
+
+std::string UnknownIn(const google::protobuf::Message& message, const std::string& path) {
+  const google::protobuf::Reflection* reflection = message.GetReflection();
+  const google::protobuf::UnknownFieldSet& unknown = reflection->GetUnknownFields(message);
+  if (!unknown.empty()) {
+    return fmt::format("{}{}field {}", path, path.empty() ? "" : ": ", unknown.field(0).number());
+  }
+  std::vector<const google::protobuf::FieldDescriptor*> fields;
+  reflection->ListFields(message, &fields);
+  for (const google::protobuf::FieldDescriptor* field : fields) {
+    if (field->cpp_type() != google::protobuf::FieldDescriptor::CPPTYPE_MESSAGE) continue;
+    const std::string name = path.empty() ? field->name() : path + "." + field->name();
+    if (field->is_repeated()) {
+      for (int i = 0; i < reflection->FieldSize(message, field); ++i) {
+        std::string found = UnknownIn(reflection->GetRepeatedMessage(message, field, i),
+                                      fmt::format("{}[{}]", name, i));
+        if (!found.empty()) return found;
+      }
+    } else {
+      std::string found = UnknownIn(reflection->GetMessage(message, field), name);
+      if (!found.empty()) return found;
+    }
+  }
+  return "";
+}
+
+}  // namespace
+
+std::string UnknownFieldPath(const google::protobuf::Message& message) {
+  return UnknownIn(message, "");
+}
+
+}  // namespace ero

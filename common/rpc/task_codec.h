@@ -1,0 +1,44 @@
+// A task on the wire (ero.v1.Task): what the server's scheduler leased, encoded for a worker,
+// and decoded and checked there. Also the protocol version both sides must share, and the
+// check that a received message carries no field this build does not know.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include <google/protobuf/message.h>
+
+#include "ero/v1/service.pb.h"
+#include "evaluation/evaluation_options.h"
+#include "genome/genome.h"
+#include "genome/genome_limits.h"
+#include "status/status.h"
+
+namespace ero {
+
+// Bumped whenever a message changes incompatibly; a worker of another version is refused.
+inline constexpr std::uint32_t kProtocolVersion = 1;
+
+struct DecodedTask {
+  std::uint64_t task_id = 0;
+  Genome genome;
+  EvaluationOptions options;
+  EvaluationSeed seed;
+};
+
+v1::Task EncodeTask(std::uint64_t task_id, std::uint64_t project_id, int generation,
+                    int individual, int environment, const Genome& genome,
+                    const EvaluationOptions& options, EvaluationSeed seed);
+
+// The genome limits a worker checks tasks against: the widest a project may set.
+GenomeLimits WireLimits();
+
+// InvalidArgument naming the field for a malformed genome, settings out of range, or other
+// than one environment.
+StatusOr<DecodedTask> DecodeTask(const v1::Task& task);
+
+// The path of the first field of `message` (or of a message inside it) that this build does
+// not know — a newer peer's — or empty when there is none.
+std::string UnknownFieldPath(const google::protobuf::Message& message);
+
+}  // namespace ero

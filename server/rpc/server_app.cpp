@@ -1,0 +1,96 @@
+#include "rpc/server_app.h"
+
+#include <chrono>
+
+#include <fmt/format.h>
+#include <grpcpp/health_check_service_interface.h>
+#include <spdlog/spdlog.h>
+
+namespace ero {
+
+StatusOr<std::unique_ptr<ServerApp>> ServerApp::Start(ServerOptions options) {
+  std::unique_ptr<ServerApp> app(new ServerApp());
+  StatusOr<std::unique_ptr<ResultsStore>> store = ResultsStore::Open(options.data_dir);
+  if (!store.ok()) return store.status();
+  app->store_ = *std::move(store);
+  options.scheduler.first_project_id = app->store_->LastProjectId() + 1;
+  app->scheduler_ = std::make_unique<Scheduler>(options.scheduler);
+  app->project_service_ = std::make_unique<ProjectServiceImpl>(
+      *app->scheduler_, *app->store_, [] {
+        return std::chrono::duration<double>(
+                   std::chrono::system_clock::now().time_since_epoch())
+            .count();
+      });
+  app->worker_service_ = std::make_unique<WorkerServiceImpl>(*app->scheduler_, options.scheduler);
+
+  grpc::EnableDefaultHealthCheckService(true);
+  grpc::ServerBuilder builder;
+  builder.AddListeningPort(options.listen, grpc::InsecureServerCredentials(), &app->port_);
+  builder.RegisterService(app->project_service_.get());
+  builder.RegisterService(app->worker_service_.get());
+  builder.SetMaxReceiveMessageSize(options.max_message_bytes);
+  builder.SetMaxSendMessageSize(options.max_message_bytes);
+  // Keepalive: find dead peers of long polls and streams; let workers ping while idle.
+  builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIME_MS, 20000);
+  builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, 10000);
+  builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_PERMIT_WITHOUT_CALLS, 1);
+  builder.AddChannelArgument(GRPC_ARG_HTTP2_MIN_RECV_PING_INTERVAL_WITHOUT_DATA_MS, 5000);
+  builder.AddChannelArgument(GRPC_ARG_HTTP2_MAX_PINGS_WITHOUT_DATA, 0);
+  app->server_ = builder.BuildAndStart();
+  if (!app->server_ || app->port_ == 0) {
+    return FailedPreconditionError(fmt::format("--listen {}: cannot listen there", options.listen));
+  }
+  if (grpc::HealthCheckServiceInterface* health = app->server_->GetHealthCheckService()) {
+    health->SetServingStatus(true);
+  }
+  app->options_ = std::move(options);
+  app->ticker_ = std::thread([raw = app.get()] { raw->TickLoop(); });
+  return app;
+}
+
+ServerApp::~ServerApp() { Shutdown(); }
+
+std::string ServerApp::address() const {
+  const std::string& listen = options_.listen;
+  const std::size_t colon = listen.rfind(':');
+  return fmt::format("{}:{}", colon == std::string::npos ? listen : listen.substr(0, colon), port_);
+}
+
+void ServerApp::TickLoop() {
+  std::unique_lock lock(mutex_);
+  while (!stopping_) {
+    stop_.wait_for(lock, std::chrono::duration<double>(options_.tick_seconds));
+    if (stopping_) break;
+    lock.unlock();
+    scheduler_->Tick();
+    lock.lock();
+  }
+}
+
+void ServerApp::Shutdown(double grace_seconds) {
+  {
+    std::lock_guard lock(mutex_);
+    if (stopped_) return;
+    stopped_ = stopping_ = true;
+  }
+  stop_.notify_all();
+  if (ticker_.joinable()) ticker_.join();
+  if (scheduler_) scheduler_->Shutdown();
+  if (server_) {
+    if (grpc::HealthCheckServiceInterface* health = server_->GetHealthCheckService()) {
+      health->SetServingStatus(false);
+    }
+    server_->Shutdown(std::chrono::system_clock::now() +
+                      std::chrono::milliseconds(static_cast<long>(grace_seconds * 1000)));
+  }
+  stop_.notify_all();
+}
+
+void ServerApp::Wait() {
+  std::unique_lock lock(mutex_);
+  stop_.wait(lock, [this] { return stopped_; });
+  lock.unlock();
+  if (server_) server_->Wait();
+}
+
+}  // namespace ero

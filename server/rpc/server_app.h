@@ -1,0 +1,66 @@
+// ero-server in one object: the scheduler, the results store, both gRPC services, the health
+// service, keepalive and message limits configured in one place, and the thread that makes
+// time pass for the scheduler. `ero-server`'s main and the tests start it the same way.
+#pragma once
+
+#include <condition_variable>
+#include <filesystem>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+
+#include <grpcpp/grpcpp.h>
+
+#include "rpc/project_service.h"
+#include "rpc/results_store.h"
+#include "rpc/worker_service.h"
+#include "scheduler/scheduler.h"
+#include "status/status.h"
+
+namespace ero {
+
+struct ServerOptions {
+  std::string listen = "127.0.0.1:50051";  // loopback unless asked otherwise; port 0 picks one
+  std::filesystem::path data_dir = "ero-data";
+  Scheduler::Options scheduler;
+  double tick_seconds = 0.1;               // how often leases and long polls are checked
+  int max_message_bytes = 64 << 20;
+};
+
+class ServerApp {
+ public:
+  // Binds and starts serving. FailedPrecondition when the address cannot be bound or the data
+  // dir cannot be used.
+  static StatusOr<std::unique_ptr<ServerApp>> Start(ServerOptions options);
+  ~ServerApp();
+
+  // The port it listens on (the chosen one for port 0).
+  int port() const { return port_; }
+  std::string address() const;
+  Scheduler& scheduler() { return *scheduler_; }
+
+  // Answers waiting long polls, ends streams, stops within `grace_seconds`.
+  void Shutdown(double grace_seconds = 5.0);
+  // Blocks until Shutdown() (from another thread or a signal handler's helper thread).
+  void Wait();
+
+ private:
+  ServerApp() = default;
+  void TickLoop();
+
+  ServerOptions options_;
+  std::unique_ptr<ResultsStore> store_;
+  std::unique_ptr<Scheduler> scheduler_;
+  std::unique_ptr<ProjectServiceImpl> project_service_;
+  std::unique_ptr<WorkerServiceImpl> worker_service_;
+  std::unique_ptr<grpc::Server> server_;
+  int port_ = 0;
+  std::thread ticker_;
+  std::mutex mutex_;
+  std::condition_variable stop_;
+  bool stopping_ = false;
+  bool stopped_ = false;
+};
+
+}  // namespace ero

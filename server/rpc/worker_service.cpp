@@ -1,0 +1,123 @@
+#include "rpc/worker_service.h"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include "rpc/grpc_status.h"
+#include "rpc/task_codec.h"
+
+namespace ero {
+namespace {
+
+constexpr int kMaxResultsPerCall = 1024;
+constexpr int kMaxHeartbeatTasks = 4096;
+
+grpc::ServerUnaryReactor* Reply(grpc::CallbackServerContext* context, const Status& status) {
+  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+  reactor->Finish(ToGrpc(status));
+  return reactor;
+}
+
+}  // namespace
+
+WorkerServiceImpl::WorkerServiceImpl(Scheduler& scheduler, Scheduler::Options options)
+    : scheduler_(scheduler), options_(std::move(options)) {}
+
+grpc::ServerUnaryReactor* WorkerServiceImpl::Register(grpc::CallbackServerContext* context,
+                                                      const v1::RegisterRequest* request,
+                                                      v1::RegisterResponse* response) {
+  if (request->protocol_version() != kProtocolVersion) {
+    return Reply(context, FailedPreconditionError(fmt::format(
+                              "protocol version {} is not this server's ({}): run an ero-worker "
+                              "of the same release as ero-server",
+                              request->protocol_version(), kProtocolVersion)));
+  }
+  if (request->threads() < 1 || request->threads() > 4096) {
+    return Reply(context, InvalidArgumentError(fmt::format(
+                              "threads: must be in [1, 4096], got {}", request->threads())));
+  }
+  if (request->name().size() > 256) {
+    return Reply(context, InvalidArgumentError("name: at most 256 characters"));
+  }
+  const std::string name = request->name().empty() ? context->peer() : request->name();
+  const std::uint64_t id = scheduler_.RegisterWorker(name, static_cast<int>(request->threads()));
+  spdlog::info("worker {} '{}' registered from {} with {} threads", id, name, context->peer(),
+               request->threads());
+  response->set_worker_id(id);
+  response->set_lease_seconds(options_.lease_seconds);
+  response->set_heartbeat_seconds(options_.heartbeat_seconds);
+  return Reply(context, Status::Ok());
+}
+
+grpc::ServerUnaryReactor* WorkerServiceImpl::LeaseTasks(grpc::CallbackServerContext* context,
+                                                        const v1::LeaseRequest* request,
+                                                        v1::LeaseResponse* response) {
+  if (request->max_tasks() < 1 ||
+      request->max_tasks() > static_cast<std::uint32_t>(options_.max_tasks_per_lease)) {
+    return Reply(context, InvalidArgumentError(fmt::format("max_tasks: must be in [1, {}], got {}",
+                                                           options_.max_tasks_per_lease,
+                                                           request->max_tasks())));
+  }
+  if (!(request->wait_seconds() >= 0.0 && request->wait_seconds() <= options_.max_wait_seconds)) {
+    return Reply(context, InvalidArgumentError(fmt::format("wait_seconds: must be in [0, {:g}], got {:g}",
+                                                           options_.max_wait_seconds,
+                                                           request->wait_seconds())));
+  }
+  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+  // The call stays open until the scheduler answers (at once, or when tasks appear, or when
+  // the wait runs out); gRPC keeps `response` alive until Finish.
+  scheduler_.Lease(request->worker_id(), static_cast<int>(request->max_tasks()),
+                   request->wait_seconds(),
+                   [reactor, response](StatusOr<std::vector<LeasedTask>> tasks) {
+                     if (tasks.ok()) {
+                       for (const LeasedTask& t : *tasks) {
+                         *response->add_tasks() =
+                             EncodeTask(t.task_id, t.project_id, t.task.generation,
+                                        t.task.individual, t.task.environment, t.genome,
+                                        t.options, t.task.seed);
+                       }
+                     }
+                     reactor->Finish(ToGrpc(tasks.status()));
+                   });
+  return reactor;
+}
+
+grpc::ServerUnaryReactor* WorkerServiceImpl::Heartbeat(grpc::CallbackServerContext* context,
+                                                       const v1::HeartbeatRequest* request,
+                                                       v1::HeartbeatResponse* response) {
+  if (request->task_ids_size() > kMaxHeartbeatTasks) {
+    return Reply(context, InvalidArgumentError(fmt::format("task_ids: at most {}, got {}",
+                                                           kMaxHeartbeatTasks,
+                                                           request->task_ids_size())));
+  }
+  StatusOr<std::vector<std::uint64_t>> cancelled = scheduler_.Heartbeat(
+      request->worker_id(), {request->task_ids().begin(), request->task_ids().end()});
+  if (cancelled.ok()) {
+    for (std::uint64_t id : *cancelled) response->add_cancelled_task_ids(id);
+  }
+  return Reply(context, cancelled.status());
+}
+
+grpc::ServerUnaryReactor* WorkerServiceImpl::SubmitResults(grpc::CallbackServerContext* context,
+                                                           const v1::SubmitResultsRequest* request,
+                                                           v1::SubmitResultsResponse* response) {
+  if (request->results_size() > kMaxResultsPerCall) {
+    return Reply(context, InvalidArgumentError(fmt::format("results: at most {}, got {}",
+                                                           kMaxResultsPerCall,
+                                                           request->results_size())));
+  }
+  std::vector<TaskOutcome> outcomes;
+  for (const v1::TaskResult& r : request->results()) {
+    if (r.result().learned_sizes_size() > 4096) {
+      return Reply(context, InvalidArgumentError(fmt::format(
+                                "results: task {}: learned_sizes: at most 4096", r.task_id())));
+    }
+    outcomes.push_back({r.task_id(), FromProto(r.result()), r.wall_seconds()});
+  }
+  const SubmitSummary summary = scheduler_.Submit(request->worker_id(), std::move(outcomes));
+  response->set_accepted(static_cast<std::uint32_t>(summary.accepted));
+  response->set_ignored(static_cast<std::uint32_t>(summary.ignored));
+  return Reply(context, Status::Ok());
+}
+
+}  // namespace ero
