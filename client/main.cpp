@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 
 #include "commands/experiment_command.h"
+#include "commands/remote_commands.h"
 #include "commands/run_command.h"
 #include "commands/simulate_command.h"
 
@@ -15,10 +16,10 @@ int main(int argc, char** argv) {
   CLI::App* run_cmd = app.add_subcommand("run", "Run a whole project on this machine");
   run_cmd->add_option("spec", run.spec_path, "Project spec (text format or JSON)")->required();
   run_cmd->add_option("--threads", run.threads, "Simulation threads (default: one per core)");
-  run_cmd->add_option("--generations", run.generations, "Override the spec's generations");
-  run_cmd->add_option("--population", run.population, "Override the spec's population size");
-  run_cmd->add_option("--seed", run.seed, "Override the spec's seed");
-  run_cmd->add_option("--algorithm", run.algorithm, "Override the algorithm: neat, ga or random");
+  run_cmd->add_option("--generations", run.overrides.generations, "Override the spec's generations");
+  run_cmd->add_option("--population", run.overrides.population, "Override the spec's population size");
+  run_cmd->add_option("--seed", run.overrides.seed, "Override the spec's seed");
+  run_cmd->add_option("--algorithm", run.overrides.algorithm, "Override the algorithm: neat, ga or random");
   run_cmd->add_option("--out", run.out, "Results folder (default: results/<name>)");
   run_cmd->add_flag("--overwrite", run.overwrite, "Replace a run already in the results folder");
   run_cmd->add_flag("--quiet", run.quiet, "No progress lines");
@@ -61,6 +62,48 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   exp->add_flag("--overwrite", experiment.overwrite, "Replace runs already in the folder");
 
+  // The server's commands. --server may come before or after the subcommand.
+  ero::RemoteArgs remote;
+  app.fallthrough();
+  app.add_option("--server", remote.server, "ero-server address (host:port)")
+      ->envname("ERO_SERVER")
+      ->capture_default_str();
+  std::string spec_path;
+  ero::SpecOverrides submit_overrides;
+  CLI::App* submit = app.add_subcommand("submit", "Submit a project to the server; prints its id");
+  submit->add_option("spec", spec_path, "Project spec (text format or JSON)")->required();
+  submit->add_option("--generations", submit_overrides.generations, "Override the spec's generations");
+  submit->add_option("--population", submit_overrides.population, "Override the spec's population size");
+  submit->add_option("--seed", submit_overrides.seed, "Override the spec's seed");
+  submit->add_option("--algorithm", submit_overrides.algorithm,
+                     "Override the algorithm: neat, ga or random");
+  CLI::App* list = app.add_subcommand("list", "List the server's projects");
+  list->add_flag("--json", remote.json, "Print JSON");
+  std::uint64_t project = 0;
+  CLI::App* status = app.add_subcommand("status", "Show one project's state");
+  status->add_option("id", project, "Project id")->required();
+  status->add_flag("--json", remote.json, "Print JSON");
+  CLI::App* watch = app.add_subcommand("watch", "Follow a project live until it ends (Ctrl-C stops)");
+  watch->add_option("id", project, "Project id")->required();
+  std::vector<std::pair<std::string, CLI::App*>> actions;
+  for (const char* action : {"pause", "resume", "remove"}) {
+    CLI::App* a = app.add_subcommand(action, std::string(action) + " a project");
+    a->add_option("id", project, "Project id")->required();
+    actions.emplace_back(action, a);
+  }
+  std::string download_dir;
+  bool download_overwrite = false;
+  CLI::App* download = app.add_subcommand("download", "Download a project's results folder");
+  download->add_option("id", project, "Project id")->required();
+  download->add_option("-o,--out", download_dir, "Folder to write")->required();
+  download->add_flag("--overwrite", download_overwrite, "Replace files already in the folder");
+  CLI::App* workers = app.add_subcommand("workers", "List the workers connected to the server");
+  workers->add_flag("--json", remote.json, "Print JSON");
+  CLI::App* stats = app.add_subcommand(
+      "stats", "A project's tasks in flight over time (the efficiency graph), as CSV");
+  stats->add_option("id", project, "Project id")->required();
+  stats->add_flag("--json", remote.json, "Print JSON: generations and activity");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -69,5 +112,19 @@ int main(int argc, char** argv) {
   if (run_cmd->parsed()) return ero::RunProject(run, std::cout, std::cerr);
   if (sim->parsed()) return ero::RunSimulate(simulate, std::cout, std::cerr);
   if (exp->parsed()) return ero::RunExperiment(experiment, std::cout, std::cerr);
+  if (submit->parsed()) {
+    return ero::RunSubmit(remote, spec_path, submit_overrides, std::cout, std::cerr);
+  }
+  if (list->parsed()) return ero::RunList(remote, std::cout, std::cerr);
+  if (status->parsed()) return ero::RunStatus(remote, project, std::cout, std::cerr);
+  if (watch->parsed()) return ero::RunWatch(remote, project, std::cout, std::cerr);
+  for (const auto& [action, command] : actions) {
+    if (command->parsed()) return ero::RunProjectAction(remote, action, project, std::cout, std::cerr);
+  }
+  if (download->parsed()) {
+    return ero::RunDownload(remote, project, download_dir, download_overwrite, std::cout, std::cerr);
+  }
+  if (workers->parsed()) return ero::RunWorkers(remote, std::cout, std::cerr);
+  if (stats->parsed()) return ero::RunStats(remote, project, std::cout, std::cerr);
   return 1;
 }

@@ -128,9 +128,9 @@ TEST(RunCommandTest, OverridesAndErrors) {
   args.spec_path = spec.string();
   args.quiet = true;
   args.out = (dir / "run").string();
-  args.generations = 1;
-  args.seed = 9;
-  args.algorithm = "ga";
+  args.overrides.generations = 1;
+  args.overrides.seed = 9;
+  args.overrides.algorithm = "ga";
   std::ostringstream out, err;
   ASSERT_EQ(RunProject(args, out, err), 0) << err.str();
   const std::string as_run = *ReadTextFile(dir / "run" / "spec.txtpb");
@@ -144,11 +144,11 @@ TEST(RunCommandTest, OverridesAndErrors) {
   args.overwrite = true;
   EXPECT_EQ(RunProject(args, out, err2), 0);
   // Bad input.
-  args.algorithm = "magic";
+  args.overrides.algorithm = "magic";
   std::ostringstream err3;
   EXPECT_EQ(RunProject(args, out, err3), 1);
   EXPECT_THAT(err3.str(), HasSubstr("--algorithm: unknown algorithm 'magic'"));
-  args.algorithm.clear();
+  args.overrides.algorithm.clear();
   args.spec_path = WriteSpec(dir, "population_size: 1").string();
   std::ostringstream err4;
   EXPECT_EQ(RunProject(args, out, err4), 1);

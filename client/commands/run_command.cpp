@@ -5,47 +5,17 @@
 #include <fmt/format.h>
 
 #include "commands/local_run.h"
+#include "commands/spec_overrides.h"
 #include "project/project_spec.h"
 
 namespace ero {
-namespace {
-
-// The spec with the command line's overrides applied.
-StatusOr<v1::ProjectSpec> SpecWithOverrides(const RunArgs& args) {
-  StatusOr<v1::ProjectSpec> spec = LoadSpecFile(args.spec_path);
-  if (!spec.ok()) return spec;
-  if (args.generations) {
-    if (*args.generations < 1) return InvalidArgumentError("--generations: must be at least 1");
-    spec->set_generations(static_cast<std::uint32_t>(*args.generations));
-  }
-  if (args.population) {
-    if (*args.population < 2) return InvalidArgumentError("--population: must be at least 2");
-    spec->set_population_size(static_cast<std::uint32_t>(*args.population));
-  }
-  if (args.seed) spec->set_seed(*args.seed);
-  if (!args.algorithm.empty()) {
-    if (args.algorithm == "neat") {
-      spec->set_algorithm(v1::ProjectSpec::HIERARCHICAL_NEAT);
-    } else if (args.algorithm == "ga") {
-      spec->set_algorithm(v1::ProjectSpec::STANDARD_GA);
-    } else if (args.algorithm == "random") {
-      spec->set_algorithm(v1::ProjectSpec::RANDOM_SEARCH);
-    } else {
-      return InvalidArgumentError(fmt::format(
-          "--algorithm: unknown algorithm '{}' (choose neat, ga or random)", args.algorithm));
-    }
-  }
-  return spec;
-}
-
-}  // namespace
 
 int RunProject(const RunArgs& args, std::ostream& out, std::ostream& err) {
   if (args.threads < 0) {
     err << "error: --threads: must be at least 1\n";
     return 1;
   }
-  const StatusOr<v1::ProjectSpec> spec = SpecWithOverrides(args);
+  const StatusOr<v1::ProjectSpec> spec = LoadSpecWithOverrides(args.spec_path, args.overrides);
   if (!spec.ok()) {
     err << "error: " << spec.status().message() << "\n";
     return 1;

@@ -7,15 +7,14 @@
 #include <optional>
 #include <string>
 
+#include "commands/spec_overrides.h"
+
 namespace ero {
 
 struct RunArgs {
   std::string spec_path;
   int threads = 0;                           // 0: one per hardware thread
-  std::optional<int> generations;            // overrides the spec
-  std::optional<std::uint64_t> seed;         // overrides the spec
-  std::optional<int> population;             // overrides the spec
-  std::string algorithm;                     // overrides the spec: neat, ga or random
+  SpecOverrides overrides;                   // --generations, --population, --seed, --algorithm
   std::string out;                           // default: results/<name>
   bool overwrite = false;                    // replace a run already in `out`
   bool quiet = false;                        // no progress lines

@@ -37,6 +37,7 @@ struct Scheduler::Entry {
   // Statistics (2.3.1).
   double submitted = 0.0;       // on the scheduler's clock
   double submitted_unix = 0.0;
+  double ended = -1.0;          // when it finished or failed
   long tasks_generated = 0;
   long tasks_finished = 0;
   double simulating = 0.0;
@@ -204,7 +205,7 @@ v1::ProjectStatus Scheduler::StatusLocked(const Entry& e) const {
     if (slot.state == Slot::State::kLeased) workers.insert(slot.worker);
   }
   s.set_workers(static_cast<std::uint32_t>(workers.size()));
-  s.set_runtime_seconds(Now() - e.submitted);
+  s.set_runtime_seconds((e.ended >= 0.0 ? e.ended : Now()) - e.submitted);
   s.set_submitted_unix(e.submitted_unix);
   return s;
 }
@@ -530,6 +531,7 @@ void Scheduler::FinishGenerations(std::vector<std::shared_ptr<Entry>> entries) {
       for (const Slot& slot : e->slots) tasks_.erase(slot.id);
       v1::GenerationStats stats = StatsOf(record, seconds);
       e->history.push_back(stats);
+      if (!written.ok() || last) e->ended = Now();
       if (!written.ok()) {
         e->state = v1::PROJECT_FAILED;
         e->error = std::string(written.message());

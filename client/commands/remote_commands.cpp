@@ -1,0 +1,325 @@
+#include "commands/remote_commands.h"
+
+#include <chrono>
+#include <filesystem>
+#include <ostream>
+
+#include <fmt/format.h>
+#include <grpcpp/grpcpp.h>
+
+#include "ero/v1/service.grpc.pb.h"
+#include "io/file.h"
+#include "io/proto_json.h"
+#include "project/project_spec.h"
+
+namespace ero {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::unique_ptr<v1::ProjectService::Stub> Connect(const RemoteArgs& remote) {
+  grpc::ChannelArguments args;
+  args.SetMaxReceiveMessageSize(64 << 20);
+  args.SetMaxSendMessageSize(64 << 20);
+  return v1::ProjectService::NewStub(
+      grpc::CreateCustomChannel(remote.server, grpc::InsecureChannelCredentials(), args));
+}
+
+void Deadline(grpc::ClientContext& context, double seconds) {
+  context.set_deadline(std::chrono::system_clock::now() +
+                       std::chrono::milliseconds(static_cast<long>(seconds * 1000)));
+}
+
+// The message and exit code of a failed call.
+int Fail(const RemoteArgs& remote, const grpc::Status& status, std::ostream& err) {
+  switch (status.error_code()) {
+    case grpc::StatusCode::UNAVAILABLE:
+    case grpc::StatusCode::DEADLINE_EXCEEDED:
+      err << fmt::format("error: cannot reach server at {}: {}\n", remote.server,
+                         status.error_message());
+      return 3;
+    case grpc::StatusCode::NOT_FOUND:
+      err << "error: " << status.error_message() << "\n";
+      return 4;
+    case grpc::StatusCode::INVALID_ARGUMENT:
+    case grpc::StatusCode::FAILED_PRECONDITION:
+    case grpc::StatusCode::PERMISSION_DENIED:
+    case grpc::StatusCode::UNAUTHENTICATED:
+      err << "error: " << status.error_message() << "\n";
+      return 5;
+    default:
+      err << fmt::format("error: server at {}: {}\n", remote.server, status.error_message());
+      return 6;
+  }
+}
+
+std::string StateName(v1::ProjectState state) {
+  switch (state) {
+    case v1::PROJECT_RUNNING:
+      return "running";
+    case v1::PROJECT_PAUSED:
+      return "paused";
+    case v1::PROJECT_FINISHED:
+      return "finished";
+    case v1::PROJECT_FAILED:
+      return "failed";
+    case v1::PROJECT_REMOVED:
+      return "removed";
+    default:
+      return "unknown";
+  }
+}
+
+std::string Duration(double seconds) {
+  const long s = static_cast<long>(seconds);
+  return s >= 3600 ? fmt::format("{}h{:02}m{:02}s", s / 3600, s / 60 % 60, s % 60)
+                   : fmt::format("{}m{:02}s", s / 60, s % 60);
+}
+
+std::string StatusText(const v1::ProjectStatus& s) {
+  std::string text = fmt::format(
+      "project     {} '{}'\n"
+      "state       {}{}\n"
+      "generation  {} of {}\n",
+      s.id(), s.name(), StateName(s.state()), s.error().empty() ? "" : ": " + s.error(),
+      s.generation(), s.generations());
+  if (s.has_last()) {
+    text += fmt::format("best        {:.3f} (generation {})\nmean        {:.3f}\nspecies     {}\n",
+                        s.last().best_fitness(), s.last().generation(), s.last().mean_fitness(),
+                        s.last().species());
+  }
+  text += fmt::format(
+      "tasks       {} done, {} in flight, {} queued ({} made)\n"
+      "workers     {}\n"
+      "runtime     {}\n",
+      s.tasks_finished(), s.tasks_in_flight(), s.tasks_queued(), s.tasks_generated(), s.workers(),
+      Duration(s.runtime_seconds()));
+  return text;
+}
+
+std::string Bar(double fraction, int width) {
+  const int full = static_cast<int>(fraction * width + 0.5);
+  return std::string(static_cast<std::size_t>(std::clamp(full, 0, width)), '#') +
+         std::string(static_cast<std::size_t>(width - std::clamp(full, 0, width)), '.');
+}
+
+}  // namespace
+
+int RunSubmit(const RemoteArgs& remote, const std::string& spec_path,
+              const SpecOverrides& overrides, std::ostream& out, std::ostream& err) {
+  StatusOr<v1::ProjectSpec> spec = LoadSpecWithOverrides(spec_path, overrides);
+  if (!spec.ok()) {
+    err << "error: " << spec.status().message() << "\n";
+    return 1;
+  }
+  // Checked here too, so that a mistake is named before anything is sent.
+  if (StatusOr<ProjectOptions> options = ProjectFromSpec(*spec); !options.ok()) {
+    err << "error: " << spec_path << ": " << options.status().message() << "\n";
+    return 1;
+  }
+  v1::SubmitProjectRequest request;
+  *request.mutable_spec() = *std::move(spec);
+  v1::SubmitProjectResponse response;
+  grpc::ClientContext context;
+  Deadline(context, remote.timeout);
+  const grpc::Status status = Connect(remote)->SubmitProject(&context, request, &response);
+  if (!status.ok()) return Fail(remote, status, err);
+  out << response.project_id() << "\n";
+  return 0;
+}
+
+int RunList(const RemoteArgs& remote, std::ostream& out, std::ostream& err) {
+  v1::ListProjectsResponse response;
+  grpc::ClientContext context;
+  Deadline(context, remote.timeout);
+  const grpc::Status status =
+      Connect(remote)->ListProjects(&context, v1::ListProjectsRequest(), &response);
+  if (!status.ok()) return Fail(remote, status, err);
+  if (remote.json) {
+    out << ToJson(response, /*pretty=*/true);
+    return 0;
+  }
+  out << fmt::format("{:>4}  {:<24} {:<9} {:>11} {:>10} {:>10}\n", "id", "name", "state",
+                     "generation", "best", "runtime");
+  for (const v1::ProjectStatus& s : response.projects()) {
+    out << fmt::format("{:>4}  {:<24} {:<9} {:>5}/{:<5} {:>10} {:>10}\n", s.id(),
+                       s.name().substr(0, 24), StateName(s.state()), s.generation(),
+                       s.generations(),
+                       s.has_last() ? fmt::format("{:.3f}", s.last().best_fitness()) : "-",
+                       Duration(s.runtime_seconds()));
+  }
+  return 0;
+}
+
+int RunStatus(const RemoteArgs& remote, std::uint64_t project, std::ostream& out,
+              std::ostream& err) {
+  v1::ProjectRequest request;
+  request.set_project_id(project);
+  v1::ProjectStatus response;
+  grpc::ClientContext context;
+  Deadline(context, remote.timeout);
+  const grpc::Status status = Connect(remote)->GetProject(&context, request, &response);
+  if (!status.ok()) return Fail(remote, status, err);
+  // The workers of the whole server, for the summary line.
+  v1::ListWorkersResponse workers;
+  grpc::ClientContext workers_context;
+  Deadline(workers_context, remote.timeout);
+  Connect(remote)->ListWorkers(&workers_context, v1::ListWorkersRequest(), &workers).ok();
+  if (remote.json) {
+    out << ToJson(response, /*pretty=*/true);
+    return 0;
+  }
+  out << StatusText(response);
+  out << fmt::format("server      {} workers connected\n", workers.workers_size());
+  return 0;
+}
+
+int RunWatch(const RemoteArgs& remote, std::uint64_t project, std::ostream& out,
+             std::ostream& err) {
+  v1::ProjectRequest request;
+  request.set_project_id(project);
+  grpc::ClientContext context;
+  std::unique_ptr<grpc::ClientReader<v1::WatchEvent>> reader =
+      Connect(remote)->WatchProject(&context, request);
+  v1::WatchEvent event;
+  v1::ProjectState state = v1::PROJECT_STATE_UNSPECIFIED;
+  bool first = true;
+  while (reader->Read(&event)) {
+    const v1::ProjectStatus& s = event.status();
+    if (first) {
+      out << fmt::format("project {} '{}': population {}, {} generations\n", s.id(), s.name(),
+                         s.population_size(), s.generations());
+      first = false;
+    }
+    for (const v1::GenerationStats& g : event.generations()) {
+      const double done = static_cast<double>(g.generation() + 1) / std::max(1u, s.generations());
+      out << fmt::format(
+          "[{}] gen {:4}  best {:9.3f}  mean {:8.3f}  species {:3}  evals/s {:7.1f}\n",
+          Bar(done, 20), g.generation(), g.best_fitness(), g.mean_fitness(), g.species(),
+          g.evaluations_per_second());
+    }
+    if (s.state() != state) {
+      state = s.state();
+      if (state != v1::PROJECT_RUNNING || event.generations_size() == 0) {
+        out << fmt::format("{}: {} ({} tasks done, {} in flight, {} workers)\n",
+                           StateName(state), s.error().empty() ? Duration(s.runtime_seconds())
+                                                               : s.error(),
+                           s.tasks_finished(), s.tasks_in_flight(), s.workers());
+      }
+    }
+    out.flush();
+  }
+  const grpc::Status status = reader->Finish();
+  if (!status.ok()) return Fail(remote, status, err);
+  return state == v1::PROJECT_FINISHED ? 0 : 6;
+}
+
+int RunProjectAction(const RemoteArgs& remote, const std::string& action, std::uint64_t project,
+                     std::ostream& out, std::ostream& err) {
+  v1::ProjectRequest request;
+  request.set_project_id(project);
+  v1::ProjectStatus response;
+  grpc::ClientContext context;
+  Deadline(context, remote.timeout);
+  auto stub = Connect(remote);
+  grpc::Status status;
+  if (action == "pause") {
+    status = stub->PauseProject(&context, request, &response);
+  } else if (action == "resume") {
+    status = stub->ResumeProject(&context, request, &response);
+  } else if (action == "remove") {
+    status = stub->RemoveProject(&context, request, &response);
+  } else {
+    err << "error: unknown action '" << action << "'\n";
+    return 1;
+  }
+  if (!status.ok()) return Fail(remote, status, err);
+  out << fmt::format("project {}: {}\n", project, StateName(response.state()));
+  return 0;
+}
+
+int RunDownload(const RemoteArgs& remote, std::uint64_t project, const std::string& folder,
+                bool overwrite, std::ostream& out, std::ostream& err) {
+  std::error_code ec;
+  if (fs::exists(folder, ec) && !fs::is_empty(folder, ec) && !overwrite) {
+    err << fmt::format("error: {} is not empty (--overwrite replaces its files)\n", folder);
+    return 1;
+  }
+  v1::ProjectRequest request;
+  request.set_project_id(project);
+  grpc::ClientContext context;
+  Deadline(context, std::max(remote.timeout, 600.0));
+  std::unique_ptr<grpc::ClientReader<v1::FileChunk>> reader =
+      Connect(remote)->DownloadResults(&context, request);
+  // Files are gathered whole, then written, so a broken download leaves no half file behind.
+  std::map<std::string, std::string> files;
+  v1::FileChunk chunk;
+  long bytes = 0;
+  while (reader->Read(&chunk)) {
+    const fs::path path(chunk.path());
+    if (chunk.path().empty() || path.is_absolute() ||
+        std::any_of(path.begin(), path.end(), [](const fs::path& p) { return p == ".."; })) {
+      err << fmt::format("error: the server sent a file outside the folder: '{}'\n", chunk.path());
+      context.TryCancel();
+      reader->Finish();
+      return 6;
+    }
+    files[chunk.path()] += chunk.data();
+    bytes += static_cast<long>(chunk.data().size());
+  }
+  const grpc::Status status = reader->Finish();
+  if (!status.ok()) return Fail(remote, status, err);
+  for (const auto& [path, data] : files) {
+    const fs::path target = fs::path(folder) / path;
+    fs::create_directories(target.parent_path(), ec);
+    if (Status s = WriteTextFileAtomically(target, data); !s.ok()) {
+      err << "error: " << s.message() << "\n";
+      return 1;
+    }
+  }
+  out << fmt::format("{} files, {:.1f} MB in {}\n", files.size(), static_cast<double>(bytes) / 1e6, folder);
+  return 0;
+}
+
+int RunWorkers(const RemoteArgs& remote, std::ostream& out, std::ostream& err) {
+  v1::ListWorkersResponse response;
+  grpc::ClientContext context;
+  Deadline(context, remote.timeout);
+  const grpc::Status status =
+      Connect(remote)->ListWorkers(&context, v1::ListWorkersRequest(), &response);
+  if (!status.ok()) return Fail(remote, status, err);
+  if (remote.json) {
+    out << ToJson(response, /*pretty=*/true);
+    return 0;
+  }
+  out << fmt::format("{:>4}  {:<28} {:>7} {:>9} {:>10} {:>10} {:>8}\n", "id", "name", "threads",
+                     "in flight", "done", "connected", "idle");
+  for (const v1::WorkerInfo& w : response.workers()) {
+    out << fmt::format("{:>4}  {:<28} {:>7} {:>9} {:>10} {:>10} {:>7.1f}s\n", w.id(),
+                       w.name().substr(0, 28), w.threads(), w.tasks_in_flight(), w.tasks_done(),
+                       Duration(w.connected_seconds()), w.idle_seconds());
+  }
+  return 0;
+}
+
+int RunStats(const RemoteArgs& remote, std::uint64_t project, std::ostream& out,
+             std::ostream& err) {
+  v1::ProjectRequest request;
+  request.set_project_id(project);
+  v1::ProjectStatistics response;
+  grpc::ClientContext context;
+  Deadline(context, remote.timeout);
+  const grpc::Status status = Connect(remote)->GetStatistics(&context, request, &response);
+  if (!status.ok()) return Fail(remote, status, err);
+  if (remote.json) {
+    out << ToJson(response, /*pretty=*/true);
+    return 0;
+  }
+  out << "seconds,in_flight,queued\n";
+  for (const v1::ActivitySample& a : response.activity()) {
+    out << fmt::format("{:.1f},{},{}\n", a.seconds(), a.in_flight(), a.queued());
+  }
+  return 0;
+}
+
+}  // namespace ero

@@ -1,0 +1,37 @@
+#include "commands/spec_overrides.h"
+
+#include <fmt/format.h>
+
+#include "project/project_spec.h"
+
+namespace ero {
+
+StatusOr<v1::ProjectSpec> LoadSpecWithOverrides(const std::string& path,
+                                                const SpecOverrides& overrides) {
+  StatusOr<v1::ProjectSpec> spec = LoadSpecFile(path);
+  if (!spec.ok()) return spec;
+  if (overrides.generations) {
+    if (*overrides.generations < 1) return InvalidArgumentError("--generations: must be at least 1");
+    spec->set_generations(static_cast<std::uint32_t>(*overrides.generations));
+  }
+  if (overrides.population) {
+    if (*overrides.population < 2) return InvalidArgumentError("--population: must be at least 2");
+    spec->set_population_size(static_cast<std::uint32_t>(*overrides.population));
+  }
+  if (overrides.seed) spec->set_seed(*overrides.seed);
+  if (!overrides.algorithm.empty()) {
+    if (overrides.algorithm == "neat") {
+      spec->set_algorithm(v1::ProjectSpec::HIERARCHICAL_NEAT);
+    } else if (overrides.algorithm == "ga") {
+      spec->set_algorithm(v1::ProjectSpec::STANDARD_GA);
+    } else if (overrides.algorithm == "random") {
+      spec->set_algorithm(v1::ProjectSpec::RANDOM_SEARCH);
+    } else {
+      return InvalidArgumentError(fmt::format(
+          "--algorithm: unknown algorithm '{}' (choose neat, ga or random)", overrides.algorithm));
+    }
+  }
+  return spec;
+}
+
+}  // namespace ero

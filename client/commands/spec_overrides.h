@@ -1,0 +1,25 @@
+// A spec file with the command line's overrides (`--generations`, `--population`, `--seed`,
+// `--algorithm`), as `ero run` and `ero submit` take them.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include "ero/v1/spec.pb.h"
+#include "status/status.h"
+
+namespace ero {
+
+struct SpecOverrides {
+  std::optional<int> generations;
+  std::optional<int> population;
+  std::optional<std::uint64_t> seed;
+  std::string algorithm;  // neat, ga or random; empty: the spec's
+};
+
+// Reads the spec and applies the overrides; errors name the file or the flag.
+StatusOr<v1::ProjectSpec> LoadSpecWithOverrides(const std::string& path,
+                                                const SpecOverrides& overrides);
+
+}  // namespace ero

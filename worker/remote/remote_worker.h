@@ -1,0 +1,24 @@
+// ero-worker's work: register with a server, then on every thread lease a task, evaluate it,
+// send the result; heartbeats keep the leases and say which tasks to drop. Stateless between
+// tasks. When the server is away it retries with back-off (0.5 s doubling to 30 s) and
+// registers again when the server no longer knows it (after a restart).
+#pragma once
+
+#include <atomic>
+#include <string>
+
+namespace ero {
+
+struct RemoteWorkerOptions {
+  std::string server = "127.0.0.1:50051";
+  int threads = 1;             // simulation threads
+  std::string name;            // shown by `ero workers`; default: host name and process id
+  double wait_seconds = 5.0;   // long poll per lease
+  double max_backoff = 30.0;   // longest wait between attempts to reach the server
+};
+
+// Runs until `stop` becomes true (then finishes and sends the tasks in hand). Returns 0, or 1
+// when the server refuses this worker for good (another protocol version).
+int RunRemoteWorker(const RemoteWorkerOptions& options, const std::atomic<bool>& stop);
+
+}  // namespace ero
