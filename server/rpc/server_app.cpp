@@ -57,12 +57,17 @@ std::string ServerApp::address() const {
 }
 
 void ServerApp::TickLoop() {
+  long expired = 0;
   std::unique_lock lock(mutex_);
   while (!stopping_) {
     stop_.wait_for(lock, std::chrono::duration<double>(options_.tick_seconds));
     if (stopping_) break;
     lock.unlock();
     scheduler_->Tick();
+    if (const long now = scheduler_->counters().expired; now > expired) {
+      spdlog::warn("{} leases expired: their tasks are queued again", now - expired);
+      expired = now;
+    }
     lock.lock();
   }
 }
