@@ -42,3 +42,10 @@ target_compile_definitions(ero_tests PRIVATE ERO_SOURCE_DIR="${PROJECT_SOURCE_DI
 # The system tests start the real binaries.
 add_dependencies(ero_tests ero ero-server ero-worker)
 gtest_discover_tests(ero_tests DISCOVERY_TIMEOUT 60)
+
+# Server and workers in separate network namespaces (root only; skipped elsewhere).
+add_test(NAME NetnsTest.ServerAndTwoWorkersOnSeparateHosts
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_test.sh $<TARGET_FILE:ero> $<TARGET_FILE:ero-server>
+          $<TARGET_FILE:ero-worker>)
+set_tests_properties(NetnsTest.ServerAndTwoWorkersOnSeparateHosts PROPERTIES
+  SKIP_RETURN_CODE 77 TIMEOUT 180)
