@@ -12,11 +12,13 @@ tag=ero$$
 srv=$tag-srv w1=$tag-w1 w2=$tag-w2
 dir=$(mktemp -d)
 cleanup() {
+  rc=$?
   for ns in $srv $w1 $w2; do
     ip netns pids $ns 2>/dev/null | xargs -r kill -9 2>/dev/null
     ip netns del $ns 2>/dev/null
   done
   rm -rf "$dir"
+  exit $rc
 }
 trap cleanup EXIT
 if ! ip netns add $srv 2>"$dir/err"; then
@@ -36,7 +38,7 @@ ip -n $w1 link set ${tag}b up && ip -n $w2 link set ${tag}d up
 
 cat > "$dir/spec.txtpb" <<'SPEC'
 name: "netns" population_size: 16 generations: 3 initial_population: RANDOM
-evaluation { seconds: 4 }
+evaluation { seconds: 10 }
 SPEC
 port=50917
 ip netns exec $srv "$SERVER" --listen 0.0.0.0:$port --data-dir "$dir/data" >"$dir/server.log" 2>&1 &
@@ -47,12 +49,17 @@ if ip netns exec $w1 ping -c1 -W1 10.77.2.2 >/dev/null 2>&1; then
   echo "FAIL: the worker namespaces are not apart"; exit 1
 fi
 client() { ip netns exec $srv "$ERO" --server 127.0.0.1:$port "$@"; }
-for i in $(seq 50); do client list >/dev/null 2>&1 && break; sleep 0.1; done
+# Both workers registered before the project goes in, so that both get work.
+for i in $(seq 100); do
+  registered=$(client workers 2>/dev/null)
+  echo "$registered" | grep -q " w1 " && echo "$registered" | grep -q " w2 " && break
+  sleep 0.1
+done
 id=$(client submit "$dir/spec.txtpb") || { echo "FAIL: submit"; cat "$dir/server.log"; exit 1; }
 timeout 120 sh -c "ip netns exec $srv '$ERO' --server 127.0.0.1:$port watch $id" >"$dir/watch.log" 2>&1 \
   || { echo "FAIL: watch"; cat "$dir/watch.log" "$dir/server.log" "$dir/w1.log" "$dir/w2.log"; exit 1; }
 client download "$id" -o "$dir/got" >/dev/null || { echo "FAIL: download"; exit 1; }
-workers=$(client workers)
+workers=$(client workers 2>&1)
 echo "$workers" | grep -q " w1 " && echo "$workers" | grep -q " w2 " \
   || { echo "FAIL: both workers should be registered:"; echo "$workers"; exit 1; }
 # Both did some of the work.
