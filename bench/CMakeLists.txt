@@ -10,3 +10,6 @@ target_link_libraries(generation_bench PRIVATE ero_neat ero_io ero_proto ero_war
 
 add_executable(learning_bench learning_bench.cpp)
 target_link_libraries(learning_bench PRIVATE ero_sim ero_concurrency ero_io ero_proto ero_warnings)
+
+add_executable(dispatch_bench dispatch_bench.cpp)
+target_link_libraries(dispatch_bench PRIVATE ero_server_rpc ero_rpc ero_project ero_proto gRPC::grpc++ spdlog::spdlog ero_warnings)
