@@ -7,6 +7,7 @@
 #include "commands/remote_commands.h"
 #include "commands/run_command.h"
 #include "commands/simulate_command.h"
+#include "rpc/auth.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"ero: evolve the bodies and brains of virtual creatures"};
@@ -68,6 +69,14 @@ int main(int argc, char** argv) {
   app.add_option("--server", remote.server, "ero-server address (host:port)")
       ->envname("ERO_SERVER")
       ->capture_default_str();
+  std::string token_file;
+  ero::TlsFiles tls;
+  bool use_tls = false;
+  app.add_option("--token-file", token_file, "File with the server's client token (or ERO_TOKEN)");
+  app.add_flag("--tls", use_tls, "Connect with TLS, trusting the system's CAs");
+  app.add_option("--tls-ca", tls.ca, "Connect with TLS, trusting this CA (PEM)");
+  app.add_option("--tls-cert", tls.cert, "Client certificate for mutual TLS (PEM)");
+  app.add_option("--tls-key", tls.key, "Client key for mutual TLS (PEM)");
   std::string spec_path;
   ero::SpecOverrides submit_overrides;
   CLI::App* submit = app.add_subcommand("submit", "Submit a project to the server; prints its id");
@@ -110,6 +119,18 @@ int main(int argc, char** argv) {
     return app.exit(e);
   }
   if (run_cmd->parsed()) return ero::RunProject(run, std::cout, std::cerr);
+  if (!(run_cmd->parsed() || sim->parsed() || exp->parsed())) {
+    const auto token = ero::ReadToken(token_file, "ERO_TOKEN");
+    use_tls = use_tls || !tls.ca.empty() || !tls.cert.empty() || !tls.key.empty();
+    const auto credentials = ero::ChannelCredentials(tls, !use_tls);
+    if (!token.ok() || !credentials.ok()) {
+      std::cerr << "error: " << (token.ok() ? credentials.status() : token.status()).message()
+                << "\n";
+      return 1;
+    }
+    remote.token = *token;
+    remote.credentials = *credentials;
+  }
   if (sim->parsed()) return ero::RunSimulate(simulate, std::cout, std::cerr);
   if (exp->parsed()) return ero::RunExperiment(experiment, std::cout, std::cerr);
   if (submit->parsed()) {

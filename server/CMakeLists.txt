@@ -1,6 +1,7 @@
 add_subdirectory(neat)
 add_subdirectory(project)
 add_subdirectory(scheduler)
+add_subdirectory(state)
 add_subdirectory(rpc)
 
 # ero-server: flags and signals; everything else is ServerApp.

@@ -1,4 +1,5 @@
-// ero-server [--listen ADDR] [--data-dir DIR]: the coordinating server (thesis 2.3).
+// ero-server [--listen ADDR] [--data-dir DIR] ...: the coordinating server (thesis 2.3).
+// docs/distributed.md, docs/reliability.md.
 #include <csignal>
 #include <cstdio>
 #include <iostream>
@@ -24,12 +25,57 @@ int main(int argc, char** argv) {
                  "How often workers report")
       ->check(CLI::Range(0.1, 3600.0))
       ->capture_default_str();
+  app.add_option("--max-attempts", options.scheduler.max_attempts,
+                 "Attempts before a task whose evaluations keep failing is recorded as failed "
+                 "(0: never give up)")
+      ->check(CLI::Range(0, 1000))
+      ->capture_default_str();
+  app.add_option("--task-timeout", options.scheduler.task_timeout,
+                 "Seconds after which a leased task is taken back even with heartbeats (0: never)")
+      ->check(CLI::Range(0.0, 1e7))
+      ->capture_default_str();
+  std::string client_token_file, worker_token_file;
+  app.add_option("--client-token-file", client_token_file,
+                 "File with the token clients must send (or ERO_CLIENT_TOKEN)");
+  app.add_option("--worker-token-file", worker_token_file,
+                 "File with the token workers must send (or ERO_WORKER_TOKEN)");
+  app.add_option("--tls-cert", options.tls.cert, "TLS certificate chain (PEM)");
+  app.add_option("--tls-key", options.tls.key, "TLS private key (PEM)");
+  app.add_option("--tls-ca", options.tls.ca, "CA of client certificates; makes them required");
+  bool plaintext = false;
+  app.add_flag("--plaintext", plaintext,
+               "Serve without TLS on an address other than loopback (a trusted network only)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
   options.data_dir = data_dir;
+  const auto client_token = ero::ReadToken(client_token_file, "ERO_CLIENT_TOKEN");
+  const auto worker_token = ero::ReadToken(worker_token_file, "ERO_WORKER_TOKEN");
+  for (const auto* token : {&client_token, &worker_token}) {
+    if (!token->ok()) {
+      std::cerr << "error: " << token->status().message() << "\n";
+      return 1;
+    }
+  }
+  options.tokens = ero::Tokens{*client_token, *worker_token};
+  if (!options.tokens.client.empty() && options.tokens.client == options.tokens.worker) {
+    std::cerr << "error: the client and worker tokens must differ\n";
+    return 1;
+  }
+  const bool tls = !options.tls.cert.empty() || !options.tls.key.empty();
+  if (tls && plaintext) {
+    std::cerr << "error: --plaintext and --tls-cert/--tls-key exclude each other\n";
+    return 1;
+  }
+  if (!tls && !plaintext && !ero::IsLoopback(options.listen)) {
+    std::cerr << "error: --listen " << options.listen
+              << " is reachable from other machines: give --tls-cert and --tls-key, or "
+                 "--plaintext on a trusted network\n";
+    return 1;
+  }
+  options.plaintext = !tls;
   if (options.scheduler.heartbeat_seconds >= options.scheduler.lease_seconds) {
     std::cerr << "error: --heartbeat-seconds must be shorter than --lease-seconds\n";
     return 1;
@@ -47,7 +93,11 @@ int main(int argc, char** argv) {
     std::cerr << "error: " << server.status().message() << "\n";
     return 1;
   }
-  spdlog::info("ero-server listening on {}, data in {}", (*server)->address(), data_dir);
+  spdlog::info("ero-server listening on {} ({}{}), data in {}", (*server)->address(),
+               tls ? "TLS" : "plaintext",
+               options.tokens.client.empty() && options.tokens.worker.empty() ? ", no tokens"
+                                                                              : ", tokens required",
+               data_dir);
   std::thread stopper([&] {
     int signal = 0;
     sigwait(&signals, &signal);

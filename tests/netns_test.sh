@@ -41,7 +41,7 @@ name: "netns" population_size: 16 generations: 3 initial_population: RANDOM
 evaluation { seconds: 10 }
 SPEC
 port=50917
-ip netns exec $srv "$SERVER" --listen 0.0.0.0:$port --data-dir "$dir/data" >"$dir/server.log" 2>&1 &
+ip netns exec $srv "$SERVER" --listen 0.0.0.0:$port --plaintext --data-dir "$dir/data" >"$dir/server.log" 2>&1 &
 ip netns exec $w1 "$WORKER" --server 10.77.1.1:$port --threads 1 --name w1 >"$dir/w1.log" 2>&1 &
 ip netns exec $w2 "$WORKER" --server 10.77.2.1:$port --threads 1 --name w2 >"$dir/w2.log" 2>&1 &
 # The workers cannot see each other, nor the server's loopback.

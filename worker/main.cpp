@@ -9,6 +9,7 @@
 
 #include "concurrency/thread_pool.h"
 #include "remote/remote_worker.h"
+#include "rpc/auth.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"ero-worker: evaluates creatures for an ero-server"};
@@ -20,16 +21,34 @@ int main(int argc, char** argv) {
   app.add_option("--threads", options.threads, "Simulation threads (default: one per core)")
       ->check(CLI::Range(1, 4096));
   app.add_option("--name", options.name, "Name shown by `ero workers`");
+  std::string token_file;
+  ero::TlsFiles tls;
+  bool use_tls = false;
+  app.add_option("--token-file", token_file, "File with the server's worker token (or ERO_WORKER_TOKEN)");
+  app.add_flag("--tls", use_tls, "Connect with TLS, trusting the system's CAs");
+  app.add_option("--tls-ca", tls.ca, "Connect with TLS, trusting this CA (PEM)");
+  app.add_option("--tls-cert", tls.cert, "Worker certificate for mutual TLS (PEM)");
+  app.add_option("--tls-key", tls.key, "Worker key for mutual TLS (PEM)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
+  // Before gRPC starts any thread, so that every thread inherits the mask.
   sigset_t signals;
   sigemptyset(&signals);
   sigaddset(&signals, SIGINT);
   sigaddset(&signals, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  const auto token = ero::ReadToken(token_file, "ERO_WORKER_TOKEN");
+  use_tls = use_tls || !tls.ca.empty() || !tls.cert.empty() || !tls.key.empty();
+  const auto credentials = ero::ChannelCredentials(tls, !use_tls);
+  if (!token.ok() || !credentials.ok()) {
+    std::cerr << "error: " << (token.ok() ? credentials.status() : token.status()).message() << "\n";
+    return 1;
+  }
+  options.token = *token;
+  options.credentials = *credentials;
   std::atomic<bool> stop{false};
   std::thread stopper([&] {
     int signal = 0;

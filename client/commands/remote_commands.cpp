@@ -9,6 +9,7 @@
 
 #include "ero/v1/service.grpc.pb.h"
 #include "io/file.h"
+#include "rpc/auth.h"
 #include "io/proto_json.h"
 #include "project/project_spec.h"
 
@@ -21,8 +22,9 @@ std::unique_ptr<v1::ProjectService::Stub> Connect(const RemoteArgs& remote) {
   grpc::ChannelArguments args;
   args.SetMaxReceiveMessageSize(64 << 20);
   args.SetMaxSendMessageSize(64 << 20);
-  return v1::ProjectService::NewStub(
-      grpc::CreateCustomChannel(remote.server, grpc::InsecureChannelCredentials(), args));
+  return v1::ProjectService::NewStub(grpc::CreateCustomChannel(
+      remote.server, remote.credentials ? remote.credentials : grpc::InsecureChannelCredentials(),
+      args));
 }
 
 void Deadline(grpc::ClientContext& context, double seconds) {
@@ -121,6 +123,7 @@ int RunSubmit(const RemoteArgs& remote, const std::string& spec_path,
   *request.mutable_spec() = *std::move(spec);
   v1::SubmitProjectResponse response;
   grpc::ClientContext context;
+  AddToken(context, remote.token);
   Deadline(context, remote.timeout);
   const grpc::Status status = Connect(remote)->SubmitProject(&context, request, &response);
   if (!status.ok()) return Fail(remote, status, err);
@@ -131,6 +134,7 @@ int RunSubmit(const RemoteArgs& remote, const std::string& spec_path,
 int RunList(const RemoteArgs& remote, std::ostream& out, std::ostream& err) {
   v1::ListProjectsResponse response;
   grpc::ClientContext context;
+  AddToken(context, remote.token);
   Deadline(context, remote.timeout);
   const grpc::Status status =
       Connect(remote)->ListProjects(&context, v1::ListProjectsRequest(), &response);
@@ -157,12 +161,14 @@ int RunStatus(const RemoteArgs& remote, std::uint64_t project, std::ostream& out
   request.set_project_id(project);
   v1::ProjectStatus response;
   grpc::ClientContext context;
+  AddToken(context, remote.token);
   Deadline(context, remote.timeout);
   const grpc::Status status = Connect(remote)->GetProject(&context, request, &response);
   if (!status.ok()) return Fail(remote, status, err);
   // The workers of the whole server, for the summary line.
   v1::ListWorkersResponse workers;
   grpc::ClientContext workers_context;
+  AddToken(workers_context, remote.token);
   Deadline(workers_context, remote.timeout);
   Connect(remote)->ListWorkers(&workers_context, v1::ListWorkersRequest(), &workers).ok();
   if (remote.json) {
@@ -179,6 +185,7 @@ int RunWatch(const RemoteArgs& remote, std::uint64_t project, std::ostream& out,
   v1::ProjectRequest request;
   request.set_project_id(project);
   grpc::ClientContext context;
+  AddToken(context, remote.token);
   std::unique_ptr<grpc::ClientReader<v1::WatchEvent>> reader =
       Connect(remote)->WatchProject(&context, request);
   v1::WatchEvent event;
@@ -220,6 +227,7 @@ int RunProjectAction(const RemoteArgs& remote, const std::string& action, std::u
   request.set_project_id(project);
   v1::ProjectStatus response;
   grpc::ClientContext context;
+  AddToken(context, remote.token);
   Deadline(context, remote.timeout);
   auto stub = Connect(remote);
   grpc::Status status;
@@ -248,6 +256,7 @@ int RunDownload(const RemoteArgs& remote, std::uint64_t project, const std::stri
   v1::ProjectRequest request;
   request.set_project_id(project);
   grpc::ClientContext context;
+  AddToken(context, remote.token);
   Deadline(context, std::max(remote.timeout, 600.0));
   std::unique_ptr<grpc::ClientReader<v1::FileChunk>> reader =
       Connect(remote)->DownloadResults(&context, request);
@@ -284,6 +293,7 @@ int RunDownload(const RemoteArgs& remote, std::uint64_t project, const std::stri
 int RunWorkers(const RemoteArgs& remote, std::ostream& out, std::ostream& err) {
   v1::ListWorkersResponse response;
   grpc::ClientContext context;
+  AddToken(context, remote.token);
   Deadline(context, remote.timeout);
   const grpc::Status status =
       Connect(remote)->ListWorkers(&context, v1::ListWorkersRequest(), &response);
@@ -308,6 +318,7 @@ int RunStats(const RemoteArgs& remote, std::uint64_t project, std::ostream& out,
   request.set_project_id(project);
   v1::ProjectStatistics response;
   grpc::ClientContext context;
+  AddToken(context, remote.token);
   Deadline(context, remote.timeout);
   const grpc::Status status = Connect(remote)->GetStatistics(&context, request, &response);
   if (!status.ok()) return Fail(remote, status, err);

@@ -10,7 +10,10 @@
 
 #include <cstdint>
 #include <iosfwd>
+#include <memory>
 #include <string>
+
+#include <grpcpp/security/credentials.h>
 
 #include "commands/spec_overrides.h"
 
@@ -20,6 +23,8 @@ struct RemoteArgs {
   std::string server = "127.0.0.1:50051";
   bool json = false;          // list, status, workers: one JSON document instead of a table
   double timeout = 30.0;      // seconds per call (not for watch)
+  std::string token;          // the client token, when the server wants one
+  std::shared_ptr<grpc::ChannelCredentials> credentials;  // TLS; null: plaintext
 };
 
 int RunSubmit(const RemoteArgs& remote, const std::string& spec_path,

@@ -20,6 +20,8 @@ std::string_view StopReasonName(StopReason reason) {
       return "oscillation";
     case StopReason::kNotFinite:
       return "not-finite";
+    case StopReason::kFailed:
+      return "failed";
   }
   return "?";
 }
@@ -49,7 +51,7 @@ EvaluationResult FromProto(const v1::EvaluationResult& proto) {
   EvaluationResult out;
   out.fitness = proto.fitness();
   const int reason = static_cast<int>(proto.stop_reason()) - 1;
-  out.stop_reason = reason >= 0 && reason <= static_cast<int>(StopReason::kNotFinite)
+  out.stop_reason = reason >= 0 && reason <= static_cast<int>(StopReason::kFailed)
                         ? static_cast<StopReason>(reason)
                         : StopReason::kFinished;
   out.stop_detail = proto.stop_detail();

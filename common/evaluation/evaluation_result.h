@@ -22,6 +22,7 @@ enum class StopReason : std::uint8_t {
   kAngularSpeed,  // a part spun too fast
   kOscillation,   // a part oscillated unrealistically fast
   kNotFinite,     // NaN or infinity in the state
+  kFailed,        // never evaluated: every attempt crashed or timed out (a poison task)
 };
 std::string_view StopReasonName(StopReason reason);
 

@@ -96,6 +96,23 @@ Evolution::Evolution(EvolutionConfig config, std::uint64_t seed, std::vector<Gen
   SpeciateCurrent();
 }
 
+Evolution::Evolution(EvolutionConfig config, std::uint64_t seed, EvolutionState state)
+    : config_(std::move(config)),
+      seed_(seed),
+      generation_(state.generation),
+      next_id_(state.next_id),
+      next_species_id_(state.next_species_id),
+      threshold_(state.threshold),
+      split_threshold_(state.split_threshold),
+      markings_(state.markings),
+      population_(std::move(state.population)),
+      species_(std::move(state.species)) {}
+
+EvolutionState Evolution::State() const {
+  return EvolutionState{generation_, next_id_,  next_species_id_, threshold_,
+                        split_threshold_, markings_, population_, species_};
+}
+
 template <typename Make>
 Individual Evolution::Offspring(Make make) {
   // 2.2.5: every new genotype is tested; an invalid one is replaced, up to the attempt limit,

@@ -64,6 +64,20 @@ struct SpeciesReport {
   int offspring = 0;     // slots in the next generation, its champion included
 };
 
+// Everything an Evolution holds between two generations besides its config and seed: what a
+// checkpoint keeps (docs/reliability.md). Random streams need no place here: each generation
+// derives its own from the seed and the generation number.
+struct EvolutionState {
+  int generation = 0;
+  std::uint64_t next_id = 1;
+  int next_species_id = 1;
+  double threshold = 0.0;
+  double split_threshold = 0.0;
+  MarkingCounters markings;
+  std::vector<Individual> population;
+  std::vector<Species> species;
+};
+
 class Evolution {
  public:
   // Creates and speciates generation 0.
@@ -71,6 +85,11 @@ class Evolution {
   // Starts from the given genomes instead (any number; the population size stays the
   // config's from the next generation on); the marking counters continue after theirs.
   Evolution(EvolutionConfig config, std::uint64_t seed, std::vector<Genome> genomes);
+  // Continues from the State() of an Evolution with the same config and seed: what follows is
+  // what would have followed in the original.
+  Evolution(EvolutionConfig config, std::uint64_t seed, EvolutionState state);
+
+  EvolutionState State() const;
 
   int generation() const { return generation_; }
   const std::vector<Individual>& population() const { return population_; }

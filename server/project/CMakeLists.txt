@@ -2,6 +2,7 @@
 add_library(ero_project
   project_spec.cpp
   project.cpp
+  project_checkpoint.cpp
   results_writer.cpp)
 target_include_directories(ero_project PUBLIC ${PROJECT_SOURCE_DIR}/server)
 target_link_libraries(ero_project

@@ -25,6 +25,20 @@ Project::Project(ProjectOptions options)
   ResetResults();
 }
 
+Project::Project(ProjectOptions options, ProjectState state)
+    : options_(std::move(options)),
+      evolution_(options_.evolution, options_.seed, std::move(state.evolution)),
+      finished_(state.finished),
+      visited_(state.visited.begin(), state.visited.end()),
+      archive_(std::move(state.archive)) {
+  ResetResults();
+}
+
+ProjectState Project::State() const {
+  return ProjectState{evolution_.State(), finished_, archive_,
+                      std::vector<std::array<long, 3>>(visited_.begin(), visited_.end())};
+}
+
 void Project::ResetResults() {
   const std::size_t environments = options_.evaluation.environments.size();
   results_.assign(evolution_.population().size(),

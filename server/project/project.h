@@ -71,9 +71,21 @@ struct GenerationRecord {
   int archive_size = 0;    // the novelty archive after this generation
 };
 
+// Everything a Project holds between two generations besides its options (checkpoints).
+struct ProjectState {
+  EvolutionState evolution;
+  bool finished = false;
+  std::vector<Eigen::Vector3d> archive;
+  std::vector<std::array<long, 3>> visited;  // in order
+};
+
 class Project {
  public:
   explicit Project(ProjectOptions options);
+  // Continues from the State() of a Project with the same options, taken between generations.
+  Project(ProjectOptions options, ProjectState state);
+
+  ProjectState State() const;
 
   const ProjectOptions& options() const { return options_; }
   int generation() const { return evolution_.generation(); }

@@ -1,5 +1,6 @@
 #include "project/results_writer.h"
 
+#include <cstdio>
 #include <map>
 
 #include <fmt/format.h>
@@ -77,6 +78,53 @@ StatusOr<std::unique_ptr<ResultsWriter>> ResultsWriter::Create(
   writer->species_ << "generation,species,size,age,stagnation,mean_fitness,best_fitness,"
                       "species_fitness,offspring\n";
   return writer;
+}
+
+StatusOr<std::unique_ptr<ResultsWriter>> ResultsWriter::Resume(
+    const std::filesystem::path& folder, const v1::ProjectSpec& spec_as_run, Sizes sizes,
+    int next_generation) {
+  namespace fs = std::filesystem;
+  std::unique_ptr<ResultsWriter> writer(new ResultsWriter(folder));
+  writer->environments_ = std::max(1, spec_as_run.evaluation().environments_size());
+  const std::pair<const char*, std::uint64_t> files[] = {{"generations.csv", sizes.generations},
+                                                         {"individuals.csv", sizes.individuals},
+                                                         {"species.csv", sizes.species}};
+  for (const auto& [name, size] : files) {
+    std::error_code ec;
+    const fs::path path = folder / name;
+    const std::uintmax_t actual = fs::file_size(path, ec);
+    if (ec || actual < size) {
+      return DataLossError(fmt::format("{}: {} bytes, the checkpoint recorded {}", path.string(),
+                                       ec ? 0 : actual, size));
+    }
+    fs::resize_file(path, size, ec);
+    if (ec) return DataLossError(fmt::format("{}: {}", path.string(), ec.message()));
+  }
+  std::error_code ec;
+  fs::remove(folder / "final_population.json", ec);
+  for (const fs::directory_entry& entry : fs::directory_iterator(folder / "best", ec)) {
+    const std::string name = entry.path().filename().string();
+    int g = -1;
+    if (std::sscanf(name.c_str(), "gen_%d.json", &g) == 1 && g >= next_generation) {
+      fs::remove(entry.path(), ec);
+    }
+  }
+  writer->generations_.open(folder / "generations.csv", std::ios::app);
+  writer->individuals_.open(folder / "individuals.csv", std::ios::app);
+  writer->species_.open(folder / "species.csv", std::ios::app);
+  if (!writer->generations_ || !writer->individuals_ || !writer->species_) {
+    return FailedPreconditionError(fmt::format("{}: cannot write", folder.string()));
+  }
+  return writer;
+}
+
+StatusOr<ResultsWriter::Sizes> ResultsWriter::CurrentSizes() const {
+  std::error_code e1, e2, e3;
+  Sizes sizes{std::filesystem::file_size(folder_ / "generations.csv", e1),
+              std::filesystem::file_size(folder_ / "individuals.csv", e2),
+              std::filesystem::file_size(folder_ / "species.csv", e3)};
+  if (e1 || e2 || e3) return DataLossError(fmt::format("{}: the CSV files are gone", folder_.string()));
+  return sizes;
 }
 
 Status ResultsWriter::Write(const GenerationRecord& record, bool last) {

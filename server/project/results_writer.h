@@ -8,6 +8,7 @@
 // Everything in it follows from the spec and seed: no timings, no host names.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -27,8 +28,24 @@ class ResultsWriter {
                                                         const v1::ProjectSpec& spec_as_run,
                                                         bool overwrite);
 
+  // The sizes of the CSV files, as a checkpoint records them.
+  struct Sizes {
+    std::uint64_t generations = 0;
+    std::uint64_t individuals = 0;
+    std::uint64_t species = 0;
+  };
+  // Reopens a folder written before, cut back to `sizes` (a checkpoint's, taken after
+  // generation `next_generation` - 1 was written): later rows, best/ files from
+  // `next_generation` on and the final population are removed, so the generations redone are
+  // written exactly once. DataLoss when a file is shorter than its recorded size.
+  static StatusOr<std::unique_ptr<ResultsWriter>> Resume(const std::filesystem::path& folder,
+                                                        const v1::ProjectSpec& spec_as_run,
+                                                        Sizes sizes, int next_generation);
+
   // Appends a finished generation; the last one also becomes final_population.json.
   Status Write(const GenerationRecord& record, bool last);
+  // The CSV files' sizes now (everything written is flushed).
+  StatusOr<Sizes> CurrentSizes() const;
 
   const std::filesystem::path& folder() const { return folder_; }
 

@@ -10,6 +10,7 @@
 #include <spdlog/spdlog.h>
 
 #include "project/project_spec.h"
+#include "rpc/auth.h"
 #include "rpc/grpc_status.h"
 #include "rpc/task_codec.h"
 
@@ -30,6 +31,14 @@ grpc::ServerUnaryReactor* ReplyWith(grpc::CallbackServerContext* context, Status
   if (result.ok()) *response = *std::move(result);
   return Reply(context, result.status());
 }
+
+// A stream refused before it starts.
+template <typename T>
+class Refused final : public grpc::ServerWriteReactor<T> {
+ public:
+  explicit Refused(const Status& status) { this->Finish(ToGrpc(status)); }
+  void OnDone() override { delete this; }
+};
 
 // Streams prepared chunks, one write at a time.
 class ChunkWriter final : public grpc::ServerWriteReactor<v1::FileChunk> {
@@ -187,12 +196,22 @@ class WatchWriter final : public grpc::ServerWriteReactor<v1::WatchEvent> {
 }  // namespace
 
 ProjectServiceImpl::ProjectServiceImpl(Scheduler& scheduler, ResultsStore& store,
-                                       std::function<double()> unix_clock)
-    : scheduler_(scheduler), store_(store), unix_clock_(std::move(unix_clock)) {}
+                                       std::function<double()> unix_clock, Tokens tokens)
+    : scheduler_(scheduler),
+      store_(store),
+      unix_clock_(std::move(unix_clock)),
+      tokens_(std::move(tokens)) {}
+
+Status ProjectServiceImpl::Allowed(grpc::CallbackServerContext* context) const {
+  Status status = CheckToken(context->client_metadata(), tokens_, Role::kClient);
+  if (!status.ok()) spdlog::warn("refused a client call from {}: {}", context->peer(), status.message());
+  return status;
+}
 
 grpc::ServerUnaryReactor* ProjectServiceImpl::SubmitProject(
     grpc::CallbackServerContext* context, const v1::SubmitProjectRequest* request,
     v1::SubmitProjectResponse* response) {
+  if (Status denied = Allowed(context); !denied.ok()) return Reply(context, denied);
   if (const std::string unknown = UnknownFieldPath(request->spec()); !unknown.empty()) {
     return Reply(context, InvalidArgumentError(fmt::format(
                               "spec: unknown {} (a newer client? this server speaks protocol {})",
@@ -201,14 +220,16 @@ grpc::ServerUnaryReactor* ProjectServiceImpl::SubmitProject(
   StatusOr<ProjectOptions> options = ProjectFromSpec(request->spec());
   if (!options.ok()) return Reply(context, options.status().WithPrefix("spec"));
   const std::uint64_t id = scheduler_.ReserveProjectId();
-  StatusOr<std::unique_ptr<ProjectSink>> sink = store_.Create(id, SpecFromProject(*options));
+  const double submitted = unix_clock_();
+  StatusOr<std::unique_ptr<ProjectSink>> sink =
+      store_.Create(id, SpecFromProject(*options), submitted);
   if (!sink.ok()) {
     spdlog::error("project {}: {}", id, sink.status().message());
     return Reply(context, InternalError(fmt::format("cannot store project {}: {}", id,
                                                     sink.status().message())));
   }
   const std::string name = options->name;
-  scheduler_.AddProject(*std::move(options), *std::move(sink), unix_clock_(), id);
+  scheduler_.AddProject(*std::move(options), *std::move(sink), submitted, id);
   spdlog::info("project {} '{}' submitted from {}", id, name, context->peer());
   response->set_project_id(id);
   return Reply(context, Status::Ok());
@@ -217,6 +238,7 @@ grpc::ServerUnaryReactor* ProjectServiceImpl::SubmitProject(
 grpc::ServerUnaryReactor* ProjectServiceImpl::ListProjects(grpc::CallbackServerContext* context,
                                                            const v1::ListProjectsRequest*,
                                                            v1::ListProjectsResponse* response) {
+  if (Status denied = Allowed(context); !denied.ok()) return Reply(context, denied);
   for (v1::ProjectStatus& s : scheduler_.List()) *response->add_projects() = std::move(s);
   return Reply(context, Status::Ok());
 }
@@ -224,12 +246,14 @@ grpc::ServerUnaryReactor* ProjectServiceImpl::ListProjects(grpc::CallbackServerC
 grpc::ServerUnaryReactor* ProjectServiceImpl::GetProject(grpc::CallbackServerContext* context,
                                                          const v1::ProjectRequest* request,
                                                          v1::ProjectStatus* response) {
+  if (Status denied = Allowed(context); !denied.ok()) return Reply(context, denied);
   return ReplyWith(context, scheduler_.Get(request->project_id()), response);
 }
 
 grpc::ServerUnaryReactor* ProjectServiceImpl::PauseProject(grpc::CallbackServerContext* context,
                                                            const v1::ProjectRequest* request,
                                                            v1::ProjectStatus* response) {
+  if (Status denied = Allowed(context); !denied.ok()) return Reply(context, denied);
   StatusOr<v1::ProjectStatus> s = scheduler_.Pause(request->project_id());
   if (s.ok()) spdlog::info("project {} paused", request->project_id());
   return ReplyWith(context, std::move(s), response);
@@ -238,6 +262,7 @@ grpc::ServerUnaryReactor* ProjectServiceImpl::PauseProject(grpc::CallbackServerC
 grpc::ServerUnaryReactor* ProjectServiceImpl::ResumeProject(grpc::CallbackServerContext* context,
                                                             const v1::ProjectRequest* request,
                                                             v1::ProjectStatus* response) {
+  if (Status denied = Allowed(context); !denied.ok()) return Reply(context, denied);
   StatusOr<v1::ProjectStatus> s = scheduler_.Resume(request->project_id());
   if (s.ok()) spdlog::info("project {} resumed", request->project_id());
   return ReplyWith(context, std::move(s), response);
@@ -246,6 +271,7 @@ grpc::ServerUnaryReactor* ProjectServiceImpl::ResumeProject(grpc::CallbackServer
 grpc::ServerUnaryReactor* ProjectServiceImpl::RemoveProject(grpc::CallbackServerContext* context,
                                                             const v1::ProjectRequest* request,
                                                             v1::ProjectStatus* response) {
+  if (Status denied = Allowed(context); !denied.ok()) return Reply(context, denied);
   StatusOr<v1::ProjectStatus> s = scheduler_.Remove(request->project_id());
   if (s.ok()) {
     if (Status deleted = store_.Delete(request->project_id()); !deleted.ok()) {
@@ -257,7 +283,8 @@ grpc::ServerUnaryReactor* ProjectServiceImpl::RemoveProject(grpc::CallbackServer
 }
 
 grpc::ServerWriteReactor<v1::FileChunk>* ProjectServiceImpl::DownloadResults(
-    grpc::CallbackServerContext*, const v1::ProjectRequest* request) {
+    grpc::CallbackServerContext* context, const v1::ProjectRequest* request) {
+  if (Status denied = Allowed(context); !denied.ok()) return new ChunkWriter(denied);
   const std::uint64_t id = request->project_id();
   StatusOr<std::vector<v1::FileChunk>> chunks = [&]() -> StatusOr<std::vector<v1::FileChunk>> {
     if (StatusOr<v1::ProjectStatus> s = scheduler_.Get(id); !s.ok()) return s.status();
@@ -282,7 +309,8 @@ grpc::ServerWriteReactor<v1::FileChunk>* ProjectServiceImpl::DownloadResults(
 }
 
 grpc::ServerWriteReactor<v1::WatchEvent>* ProjectServiceImpl::WatchProject(
-    grpc::CallbackServerContext*, const v1::ProjectRequest* request) {
+    grpc::CallbackServerContext* context, const v1::ProjectRequest* request) {
+  if (Status denied = Allowed(context); !denied.ok()) return new Refused<v1::WatchEvent>(denied);
   auto* writer = new WatchWriter(scheduler_);
   writer->Start(request->project_id());
   return writer;
@@ -291,12 +319,14 @@ grpc::ServerWriteReactor<v1::WatchEvent>* ProjectServiceImpl::WatchProject(
 grpc::ServerUnaryReactor* ProjectServiceImpl::GetStatistics(grpc::CallbackServerContext* context,
                                                             const v1::ProjectRequest* request,
                                                             v1::ProjectStatistics* response) {
+  if (Status denied = Allowed(context); !denied.ok()) return Reply(context, denied);
   return ReplyWith(context, scheduler_.Statistics(request->project_id()), response);
 }
 
 grpc::ServerUnaryReactor* ProjectServiceImpl::ListWorkers(grpc::CallbackServerContext* context,
                                                           const v1::ListWorkersRequest*,
                                                           v1::ListWorkersResponse* response) {
+  if (Status denied = Allowed(context); !denied.ok()) return Reply(context, denied);
   for (v1::WorkerInfo& w : scheduler_.Workers()) *response->add_workers() = std::move(w);
   return Reply(context, Status::Ok());
 }

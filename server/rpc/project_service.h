@@ -5,6 +5,7 @@
 #include <functional>
 
 #include "ero/v1/service.grpc.pb.h"
+#include "rpc/auth.h"
 #include "rpc/results_store.h"
 #include "scheduler/scheduler.h"
 
@@ -13,8 +14,9 @@ namespace ero {
 class ProjectServiceImpl final : public v1::ProjectService::CallbackService {
  public:
   // `unix_clock`: seconds since 1970, for submission times.
+  // `tokens.client`: the token every call must carry (none when empty).
   ProjectServiceImpl(Scheduler& scheduler, ResultsStore& store,
-                     std::function<double()> unix_clock);
+                     std::function<double()> unix_clock, Tokens tokens = {});
 
   grpc::ServerUnaryReactor* SubmitProject(grpc::CallbackServerContext* context,
                                           const v1::SubmitProjectRequest* request,
@@ -46,9 +48,12 @@ class ProjectServiceImpl final : public v1::ProjectService::CallbackService {
                                         v1::ListWorkersResponse* response) override;
 
  private:
+  Status Allowed(grpc::CallbackServerContext* context) const;
+
   Scheduler& scheduler_;
   ResultsStore& store_;
   std::function<double()> unix_clock_;
+  Tokens tokens_;
 };
 
 }  // namespace ero

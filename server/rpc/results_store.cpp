@@ -6,25 +6,82 @@
 #include <fmt/format.h>
 
 #include "io/file.h"
+#include "project/project_checkpoint.h"
+#include "project/project_spec.h"
 #include "project/results_writer.h"
+#include "state/state_db.h"
 
 namespace ero {
 
 namespace fs = std::filesystem;
 
-// One project's folder and the lock that keeps a download and a generation's writes apart.
+namespace {
+
+// A file name of digits: a project id.
+std::optional<std::uint64_t> IdOf(const std::string& name) {
+  if (name.empty() || name.size() >= 19 || !std::all_of(name.begin(), name.end(), ::isdigit)) {
+    return std::nullopt;
+  }
+  return std::stoull(name);
+}
+
+void RemoveDatabase(const fs::path& path) {
+  std::error_code ec;
+  for (const char* suffix : {"", "-wal", "-shm"}) fs::remove(path.string() + suffix, ec);
+}
+
+}  // namespace
+
+// One project's folder and the lock that keeps a download and a generation's writes apart;
+// and its state database, whose lock keeps checkpoints and state changes apart.
 struct ResultsStore::Folder {
   fs::path path;
   std::mutex mutex;
+  std::unique_ptr<StateDb> db;
+  std::mutex db_mutex;
 };
 
 class ResultsStore::Sink : public ProjectSink {
  public:
   Sink(std::shared_ptr<Folder> folder, std::unique_ptr<ResultsWriter> writer)
       : folder_(std::move(folder)), writer_(std::move(writer)) {}
+
   Status OnGeneration(const GenerationRecord& record, bool last, double) override {
     std::lock_guard lock(folder_->mutex);
+    if (!writer_) return FailedPreconditionError("the project's results folder is closed");
     return writer_->Write(record, last);
+  }
+
+  Status OnCheckpoint(const Project& project, const ProjectProgress& progress) override {
+    v1::ProjectCheckpoint checkpoint;
+    checkpoint.set_format(1);
+    *checkpoint.mutable_project() = ToProto(project.State());
+    checkpoint.set_tasks_generated(static_cast<std::uint64_t>(progress.tasks_generated));
+    checkpoint.set_tasks_finished(static_cast<std::uint64_t>(progress.tasks_finished));
+    checkpoint.set_simulating_seconds(progress.simulating);
+    checkpoint.set_runtime_seconds(progress.runtime);
+    for (const v1::GenerationStats& g : progress.history) *checkpoint.add_history() = g;
+    for (const v1::ActivitySample& a : progress.activity) *checkpoint.add_activity() = a;
+    {
+      std::lock_guard lock(folder_->mutex);
+      if (!writer_) return FailedPreconditionError("the project's results folder is closed");
+      const StatusOr<ResultsWriter::Sizes> sizes = writer_->CurrentSizes();
+      if (!sizes.ok()) return sizes.status();
+      checkpoint.set_generations_bytes(sizes->generations);
+      checkpoint.set_individuals_bytes(sizes->individuals);
+      checkpoint.set_species_bytes(sizes->species);
+    }
+    // The generation just finished: the one before the project's current one, or its last.
+    const int generation = project.finished() ? project.options().generations - 1
+                                              : project.generation() - 1;
+    std::lock_guard lock(folder_->db_mutex);
+    if (!folder_->db) return Status::Ok();  // removed meanwhile
+    return folder_->db->SaveCheckpoint(generation, checkpoint);
+  }
+
+  void OnStateChange(v1::ProjectState state, const std::string& error) override {
+    std::lock_guard lock(folder_->db_mutex);
+    if (folder_->db) (void)folder_->db->SetState(state, error);
   }
 
  private:
@@ -35,20 +92,25 @@ class ResultsStore::Sink : public ProjectSink {
 StatusOr<std::unique_ptr<ResultsStore>> ResultsStore::Open(const fs::path& data_dir) {
   std::error_code ec;
   const fs::path root = data_dir / "projects";
-  fs::create_directories(root, ec);
-  if (ec) {
-    return FailedPreconditionError(
-        fmt::format("--data-dir {}: cannot create {}: {}", data_dir.string(), root.string(),
-                    ec.message()));
-  }
-  std::unique_ptr<ResultsStore> store(new ResultsStore(root));
-  for (const fs::directory_entry& entry : fs::directory_iterator(root, ec)) {
-    const std::string name = entry.path().filename().string();
-    if (!name.empty() && std::all_of(name.begin(), name.end(), ::isdigit) && name.size() < 19) {
-      store->last_id_ = std::max<std::uint64_t>(store->last_id_, std::stoull(name));
+  const fs::path state_root = data_dir / "state";
+  for (const fs::path& dir : {root, state_root}) {
+    fs::create_directories(dir, ec);
+    if (ec) {
+      return FailedPreconditionError(fmt::format("--data-dir {}: cannot create {}: {}",
+                                                 data_dir.string(), dir.string(), ec.message()));
     }
   }
-  if (ec) return FailedPreconditionError(fmt::format("{}: {}", root.string(), ec.message()));
+  std::unique_ptr<ResultsStore> store(new ResultsStore(root, state_root));
+  for (const fs::path& dir : {root, state_root}) {
+    for (const fs::directory_entry& entry : fs::directory_iterator(dir, ec)) {
+      const fs::path& path = entry.path();
+      const auto id = IdOf(dir == root ? path.filename().string() : path.stem().string());
+      if (id && (dir == root || path.extension() == ".db")) {
+        store->last_id_ = std::max(store->last_id_, *id);
+      }
+    }
+    if (ec) return FailedPreconditionError(fmt::format("{}: {}", dir.string(), ec.message()));
+  }
   return store;
 }
 
@@ -56,10 +118,19 @@ fs::path ResultsStore::FolderOf(std::uint64_t project) const {
   return root_ / std::to_string(project);
 }
 
+fs::path ResultsStore::DatabaseOf(std::uint64_t project) const {
+  return state_root_ / (std::to_string(project) + ".db");
+}
+
 StatusOr<std::unique_ptr<ProjectSink>> ResultsStore::Create(std::uint64_t project,
-                                                            const v1::ProjectSpec& spec_as_run) {
+                                                            const v1::ProjectSpec& spec_as_run,
+                                                            double submitted_unix) {
   auto folder = std::make_shared<Folder>();
   folder->path = FolderOf(project);
+  StatusOr<std::unique_ptr<StateDb>> db =
+      StateDb::Create(DatabaseOf(project), spec_as_run, submitted_unix);
+  if (!db.ok()) return db.status();
+  folder->db = *std::move(db);
   StatusOr<std::unique_ptr<ResultsWriter>> writer =
       ResultsWriter::Create(folder->path, spec_as_run, /*overwrite=*/true);
   if (!writer.ok()) return writer.status();
@@ -68,6 +139,110 @@ StatusOr<std::unique_ptr<ProjectSink>> ResultsStore::Create(std::uint64_t projec
     folders_[project] = folder;
   }
   return std::unique_ptr<ProjectSink>(new Sink(folder, *std::move(writer)));
+}
+
+ResultsStore::Recovery ResultsStore::Recover() {
+  Recovery recovery;
+  std::vector<std::uint64_t> ids;
+  std::error_code ec;
+  for (const fs::directory_entry& entry : fs::directory_iterator(state_root_, ec)) {
+    if (entry.path().extension() != ".db") continue;
+    if (const auto id = IdOf(entry.path().stem().string())) ids.push_back(*id);
+  }
+  std::sort(ids.begin(), ids.end());
+  for (const std::uint64_t id : ids) {
+    const auto broken = [&](const std::string& name, const std::string& error, double submitted) {
+      recovery.broken.push_back(Recovery::Broken{id, name, error, submitted});
+      auto folder = std::make_shared<Folder>();
+      folder->path = FolderOf(id);
+      std::lock_guard lock(mutex_);
+      folders_[id] = folder;  // its files stay downloadable and removable
+    };
+    StatusOr<std::unique_ptr<StateDb>> db = StateDb::Open(DatabaseOf(id));
+    if (!db.ok()) {
+      broken("?", fmt::format("state database damaged: {}", db.status().message()), 0.0);
+      continue;
+    }
+    const v1::ProjectSpec spec = (*db)->spec();
+    const double submitted = (*db)->submitted_unix();
+    if ((*db)->state() == v1::PROJECT_REMOVED) {
+      // Removed before the last stop, deleting not finished: finish it.
+      fs::remove_all(FolderOf(id), ec);
+      db->reset();
+      RemoveDatabase(DatabaseOf(id));
+      recovery.warnings.push_back(fmt::format("project {}: removed; its leftovers deleted", id));
+      continue;
+    }
+    StatusOr<ProjectOptions> options = ProjectFromSpec(spec);
+    if (!options.ok()) {
+      broken(spec.name(), fmt::format("the stored spec is no longer valid: {}",
+                                      options.status().message()), submitted);
+      continue;
+    }
+    StatusOr<StateDb::Loaded> loaded = (*db)->LatestCheckpoint();
+    if (!loaded.ok()) {
+      broken(spec.name(), std::string(loaded.status().message()), submitted);
+      continue;
+    }
+    for (const std::string& d : loaded->damage) {
+      recovery.warnings.push_back(fmt::format("project {}: {} (skipped)", id, d));
+    }
+    RestoredProject restored;
+    restored.id = id;
+    restored.project_state = (*db)->state();
+    restored.error = (*db)->error();
+    restored.submitted_unix = submitted;
+    std::unique_ptr<ResultsWriter> writer;
+    if (loaded->checkpoint) {
+      const v1::ProjectCheckpoint& c = *loaded->checkpoint;
+      StatusOr<ProjectState> state = FromProto(c.project(), options->evolution.neat.limits);
+      if (!state.ok()) {
+        broken(spec.name(), fmt::format("checkpoint of generation {}: {}", loaded->generation,
+                                        state.status().message()), submitted);
+        continue;
+      }
+      restored.state = *std::move(state);
+      restored.progress.tasks_generated = static_cast<long>(c.tasks_generated());
+      restored.progress.tasks_finished = static_cast<long>(c.tasks_finished());
+      restored.progress.simulating = c.simulating_seconds();
+      restored.progress.runtime = c.runtime_seconds();
+      restored.progress.history.assign(c.history().begin(), c.history().end());
+      restored.progress.activity.assign(c.activity().begin(), c.activity().end());
+      const bool done = restored.state->finished || restored.project_state == v1::PROJECT_FAILED ||
+                        restored.project_state == v1::PROJECT_FINISHED;
+      if (!done) {
+        StatusOr<std::unique_ptr<ResultsWriter>> resumed = ResultsWriter::Resume(
+            FolderOf(id), spec,
+            ResultsWriter::Sizes{c.generations_bytes(), c.individuals_bytes(), c.species_bytes()},
+            loaded->generation + 1);
+        if (!resumed.ok()) {
+          broken(spec.name(), std::string(resumed.status().message()), submitted);
+          continue;
+        }
+        writer = *std::move(resumed);
+      }
+    } else if (restored.project_state != v1::PROJECT_FAILED) {
+      // No generation had finished: it starts again from its seed.
+      StatusOr<std::unique_ptr<ResultsWriter>> fresh =
+          ResultsWriter::Create(FolderOf(id), spec, /*overwrite=*/true);
+      if (!fresh.ok()) {
+        broken(spec.name(), std::string(fresh.status().message()), submitted);
+        continue;
+      }
+      writer = *std::move(fresh);
+    }
+    auto folder = std::make_shared<Folder>();
+    folder->path = FolderOf(id);
+    folder->db = *std::move(db);
+    {
+      std::lock_guard lock(mutex_);
+      folders_[id] = folder;
+    }
+    restored.options = *std::move(options);
+    restored.sink = std::unique_ptr<ProjectSink>(new Sink(folder, std::move(writer)));
+    recovery.projects.push_back(std::move(restored));
+  }
+  return recovery;
 }
 
 StatusOr<std::vector<std::pair<std::string, std::string>>> ResultsStore::Snapshot(
@@ -102,10 +277,18 @@ Status ResultsStore::Delete(std::uint64_t project) {
     folder = it->second;
     folders_.erase(it);
   }
+  {
+    // Removed first, durably: a stop in the middle of deleting finishes the job at the next
+    // start instead of bringing the project back.
+    std::lock_guard lock(folder->db_mutex);
+    if (folder->db) ERO_RETURN_IF_ERROR(folder->db->SetState(v1::PROJECT_REMOVED));
+    folder->db.reset();
+  }
   std::lock_guard lock(folder->mutex);
   std::error_code ec;
   fs::remove_all(folder->path, ec);
   if (ec) return InternalError(fmt::format("{}: {}", folder->path.string(), ec.message()));
+  RemoveDatabase(DatabaseOf(project));
   return Status::Ok();
 }
 

@@ -14,18 +14,40 @@ StatusOr<std::unique_ptr<ServerApp>> ServerApp::Start(ServerOptions options) {
   if (!store.ok()) return store.status();
   app->store_ = *std::move(store);
   options.scheduler.first_project_id = app->store_->LastProjectId() + 1;
+  StatusOr<std::shared_ptr<grpc::ServerCredentials>> credentials =
+      ServerCredentials(options.tls, options.plaintext);
+  if (!credentials.ok()) return credentials.status();
   app->scheduler_ = std::make_unique<Scheduler>(options.scheduler);
+  // Every project on disk goes on from its last checkpoint.
+  ResultsStore::Recovery recovery = app->store_->Recover();
+  for (const std::string& warning : recovery.warnings) spdlog::warn("{}", warning);
+  for (const ResultsStore::Recovery::Broken& b : recovery.broken) {
+    spdlog::error("project {}: {}; it is listed as failed, its files are kept", b.id, b.error);
+    app->scheduler_->AddBroken(b.id, b.name, b.error, b.submitted_unix);
+  }
+  for (RestoredProject& p : recovery.projects) {
+    const std::uint64_t id = p.id;
+    const int generation = p.state ? p.state->evolution.generation : 0;
+    const v1::ProjectState state = p.project_state;
+    app->scheduler_->Restore(std::move(p));
+    if (state == v1::PROJECT_RUNNING || state == v1::PROJECT_PAUSED) {
+      spdlog::info("project {}: resumed at generation {}{}", id, generation,
+                   state == v1::PROJECT_PAUSED ? " (paused)" : "");
+    }
+  }
   app->project_service_ = std::make_unique<ProjectServiceImpl>(
       *app->scheduler_, *app->store_, [] {
         return std::chrono::duration<double>(
                    std::chrono::system_clock::now().time_since_epoch())
             .count();
-      });
-  app->worker_service_ = std::make_unique<WorkerServiceImpl>(*app->scheduler_, options.scheduler);
+      },
+      options.tokens);
+  app->worker_service_ =
+      std::make_unique<WorkerServiceImpl>(*app->scheduler_, options.scheduler, options.tokens);
 
   grpc::EnableDefaultHealthCheckService(true);
   grpc::ServerBuilder builder;
-  builder.AddListeningPort(options.listen, grpc::InsecureServerCredentials(), &app->port_);
+  builder.AddListeningPort(options.listen, *credentials, &app->port_);
   builder.RegisterService(app->project_service_.get());
   builder.RegisterService(app->worker_service_.get());
   builder.SetMaxReceiveMessageSize(options.max_message_bytes);

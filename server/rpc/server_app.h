@@ -12,6 +12,7 @@
 
 #include <grpcpp/grpcpp.h>
 
+#include "rpc/auth.h"
 #include "rpc/project_service.h"
 #include "rpc/results_store.h"
 #include "rpc/worker_service.h"
@@ -25,6 +26,9 @@ struct ServerOptions {
   std::filesystem::path data_dir = "ero-data";
   Scheduler::Options scheduler;
   double tick_seconds = 0.1;               // how often leases and long polls are checked
+  Tokens tokens;                           // empty: that service is open
+  TlsFiles tls;                            // cert and key: TLS (ca: client certificates required)
+  bool plaintext = true;                   // no TLS; ero-server asks for it off loopback
   int max_message_bytes = 64 << 20;
 };
 

@@ -20,12 +20,20 @@ grpc::ServerUnaryReactor* Reply(grpc::CallbackServerContext* context, const Stat
 
 }  // namespace
 
-WorkerServiceImpl::WorkerServiceImpl(Scheduler& scheduler, Scheduler::Options options)
-    : scheduler_(scheduler), options_(std::move(options)) {}
+WorkerServiceImpl::WorkerServiceImpl(Scheduler& scheduler, Scheduler::Options options,
+                                     Tokens tokens)
+    : scheduler_(scheduler), options_(std::move(options)), tokens_(std::move(tokens)) {}
+
+Status WorkerServiceImpl::Allowed(grpc::CallbackServerContext* context) const {
+  Status status = CheckToken(context->client_metadata(), tokens_, Role::kWorker);
+  if (!status.ok()) spdlog::warn("refused a worker call from {}: {}", context->peer(), status.message());
+  return status;
+}
 
 grpc::ServerUnaryReactor* WorkerServiceImpl::Register(grpc::CallbackServerContext* context,
                                                       const v1::RegisterRequest* request,
                                                       v1::RegisterResponse* response) {
+  if (Status denied = Allowed(context); !denied.ok()) return Reply(context, denied);
   if (request->protocol_version() != kProtocolVersion) {
     return Reply(context, FailedPreconditionError(fmt::format(
                               "protocol version {} is not this server's ({}): run an ero-worker "
@@ -52,6 +60,7 @@ grpc::ServerUnaryReactor* WorkerServiceImpl::Register(grpc::CallbackServerContex
 grpc::ServerUnaryReactor* WorkerServiceImpl::LeaseTasks(grpc::CallbackServerContext* context,
                                                         const v1::LeaseRequest* request,
                                                         v1::LeaseResponse* response) {
+  if (Status denied = Allowed(context); !denied.ok()) return Reply(context, denied);
   if (request->max_tasks() < 1 ||
       request->max_tasks() > static_cast<std::uint32_t>(options_.max_tasks_per_lease)) {
     return Reply(context, InvalidArgumentError(fmt::format("max_tasks: must be in [1, {}], got {}",
@@ -85,6 +94,7 @@ grpc::ServerUnaryReactor* WorkerServiceImpl::LeaseTasks(grpc::CallbackServerCont
 grpc::ServerUnaryReactor* WorkerServiceImpl::Heartbeat(grpc::CallbackServerContext* context,
                                                        const v1::HeartbeatRequest* request,
                                                        v1::HeartbeatResponse* response) {
+  if (Status denied = Allowed(context); !denied.ok()) return Reply(context, denied);
   if (request->task_ids_size() > kMaxHeartbeatTasks) {
     return Reply(context, InvalidArgumentError(fmt::format("task_ids: at most {}, got {}",
                                                            kMaxHeartbeatTasks,
@@ -101,6 +111,7 @@ grpc::ServerUnaryReactor* WorkerServiceImpl::Heartbeat(grpc::CallbackServerConte
 grpc::ServerUnaryReactor* WorkerServiceImpl::SubmitResults(grpc::CallbackServerContext* context,
                                                            const v1::SubmitResultsRequest* request,
                                                            v1::SubmitResultsResponse* response) {
+  if (Status denied = Allowed(context); !denied.ok()) return Reply(context, denied);
   if (request->results_size() > kMaxResultsPerCall) {
     return Reply(context, InvalidArgumentError(fmt::format("results: at most {}, got {}",
                                                            kMaxResultsPerCall,

@@ -3,13 +3,15 @@
 #pragma once
 
 #include "ero/v1/service.grpc.pb.h"
+#include "rpc/auth.h"
 #include "scheduler/scheduler.h"
 
 namespace ero {
 
 class WorkerServiceImpl final : public v1::WorkerService::CallbackService {
  public:
-  explicit WorkerServiceImpl(Scheduler& scheduler, Scheduler::Options options);
+  // `tokens.worker`: the token every call must carry (none when empty).
+  WorkerServiceImpl(Scheduler& scheduler, Scheduler::Options options, Tokens tokens = {});
 
   grpc::ServerUnaryReactor* Register(grpc::CallbackServerContext* context,
                                      const v1::RegisterRequest* request,
@@ -25,8 +27,11 @@ class WorkerServiceImpl final : public v1::WorkerService::CallbackService {
                                           v1::SubmitResultsResponse* response) override;
 
  private:
+  Status Allowed(grpc::CallbackServerContext* context) const;
+
   Scheduler& scheduler_;
   Scheduler::Options options_;
+  Tokens tokens_;
 };
 
 }  // namespace ero

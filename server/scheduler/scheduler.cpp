@@ -18,6 +18,8 @@ struct Scheduler::Slot {
   State state = State::kQueued;
   std::uint64_t worker = 0;  // while leased
   double deadline = 0.0;     // while leased
+  double leased_at = 0.0;    // while leased
+  int attempts = 0;          // lost so far
 };
 
 struct Scheduler::Entry {
@@ -27,6 +29,7 @@ struct Scheduler::Entry {
   std::vector<EvaluationOptions> environment_options;  // per environment
   v1::ProjectState state = v1::PROJECT_RUNNING;
   std::string error;
+  std::string error_name;  // a broken project's name
   bool finishing = false;  // a generation is being finished outside the lock
   bool removed = false;
   // The current generation's tasks.
@@ -64,6 +67,7 @@ struct Scheduler::WorkerState {
 struct Scheduler::Pending {
   std::vector<std::pair<LeaseCallback, StatusOr<std::vector<LeasedTask>>>> leases;
   std::vector<std::pair<WatchCallback, v1::WatchEvent>> events;
+  std::vector<std::function<void()>> calls;  // sinks' state changes
 };
 
 namespace {
@@ -135,6 +139,7 @@ Scheduler::Entry* Scheduler::Find(std::uint64_t project) const {
 void Scheduler::Run(Pending& pending) {
   for (auto& [done, result] : pending.leases) done(std::move(result));
   for (auto& [callback, event] : pending.events) callback(event);
+  for (auto& call : pending.calls) call();
 }
 
 // Projects -------------------------------------------------------------------------------------
@@ -168,6 +173,63 @@ std::uint64_t Scheduler::AddProject(ProjectOptions options, std::unique_ptr<Proj
   return id;
 }
 
+void Scheduler::Restore(RestoredProject restored) {
+  auto entry = std::make_shared<Entry>();
+  for (std::size_t e = 0; e < restored.options.evaluation.environments.size(); ++e) {
+    entry->environment_options.push_back(restored.options.evaluation.For(e));
+  }
+  entry->project = restored.state
+                       ? std::make_unique<Project>(std::move(restored.options), *std::move(restored.state))
+                       : std::make_unique<Project>(std::move(restored.options));
+  entry->sink = std::move(restored.sink);
+  entry->submitted_unix = restored.submitted_unix;
+  entry->state = restored.project_state;
+  entry->error = restored.error;
+  entry->tasks_generated = restored.progress.tasks_generated;
+  entry->tasks_finished = restored.progress.tasks_finished;
+  entry->simulating = restored.progress.simulating;
+  entry->history = std::move(restored.progress.history);
+  entry->activity = std::move(restored.progress.activity);
+  Pending pending;
+  {
+    std::lock_guard lock(mutex_);
+    entry->id = restored.id;
+    entry->submitted = Now() - restored.progress.runtime;
+    next_project_ = std::max(next_project_, restored.id + 1);
+    const bool done = entry->project->finished() || entry->state == v1::PROJECT_FINISHED ||
+                      entry->state == v1::PROJECT_FAILED;
+    if (done) {
+      entry->ended = Now();
+      if (entry->state != v1::PROJECT_FAILED) entry->state = v1::PROJECT_FINISHED;
+    }
+    projects_[entry->id] = entry;
+    if (!done) QueueGeneration(*entry);
+    ServeWaitersLocked(pending);
+  }
+  Run(pending);
+}
+
+void Scheduler::AddBroken(std::uint64_t id, const std::string& name, const std::string& error,
+                          double submitted_unix) {
+  auto entry = std::make_shared<Entry>();
+  entry->id = id;
+  entry->state = v1::PROJECT_FAILED;
+  entry->error = error;
+  entry->error_name = name;
+  entry->submitted_unix = submitted_unix;
+  std::lock_guard lock(mutex_);
+  entry->submitted = entry->ended = Now();
+  next_project_ = std::max(next_project_, id + 1);
+  projects_[id] = entry;
+}
+
+void Scheduler::StateChangedLocked(const std::shared_ptr<Entry>& e, Pending& pending) {
+  if (!e->sink) return;
+  pending.calls.push_back([e, state = e->state, error = e->error] {
+    if (!e->removed) e->sink->OnStateChange(state, error);
+  });
+}
+
 void Scheduler::QueueGeneration(Entry& e) {
   e.slots.clear();
   e.queue.clear();
@@ -186,8 +248,15 @@ void Scheduler::QueueGeneration(Entry& e) {
 
 v1::ProjectStatus Scheduler::StatusLocked(const Entry& e) const {
   v1::ProjectStatus s;
-  const ProjectOptions& o = e.project->options();
   s.set_id(e.id);
+  if (!e.project) {  // broken: its state could not be read
+    s.set_name(e.error_name);
+    s.set_state(e.state);
+    s.set_error(e.error);
+    s.set_submitted_unix(e.submitted_unix);
+    return s;
+  }
+  const ProjectOptions& o = e.project->options();
   s.set_name(o.name);
   s.set_state(e.state);
   s.set_error(e.error);
@@ -250,6 +319,7 @@ StatusOr<v1::ProjectStatus> Scheduler::Pause(std::uint64_t project) {
     if (e->state == v1::PROJECT_RUNNING) {
       e->state = v1::PROJECT_PAUSED;
       NotifyLocked(*e, pending, {});
+      StateChangedLocked(projects_.at(project), pending);
     }
     status = StatusLocked(*e);
   }
@@ -271,6 +341,7 @@ StatusOr<v1::ProjectStatus> Scheduler::Resume(std::uint64_t project) {
     if (e->state == v1::PROJECT_PAUSED) {
       e->state = v1::PROJECT_RUNNING;
       NotifyLocked(*e, pending, {});
+      StateChangedLocked(projects_.at(project), pending);
       ServeWaitersLocked(pending);
     }
     status = StatusLocked(*e);
@@ -376,6 +447,7 @@ std::vector<LeasedTask> Scheduler::TakeLocked(std::uint64_t worker, int max_task
     slot.state = Slot::State::kLeased;
     slot.worker = worker;
     slot.deadline = now + options_.lease_seconds;
+    slot.leased_at = now;
     ++pick->in_flight;
     if (pick->generation_start < 0.0) pick->generation_start = now;
     w.tasks.insert(slot.id);
@@ -487,10 +559,15 @@ SubmitSummary Scheduler::Submit(std::uint64_t worker, std::vector<TaskOutcome> r
         e->queue.erase(std::find(e->queue.begin(), e->queue.end(), t->second.second));
       }
       if (!e->project->Record(slot.task, std::move(outcome.result))) {
-        // Not a usable result (a fitness that is not a finite number >= 0): evaluate again.
+        // Not a usable result (a fitness that is not a finite number >= 0): evaluate again,
+        // up to the attempts allowed.
         ++summary.ignored;
         slot.state = Slot::State::kQueued;
         e->queue.push_back(t->second.second);
+        if (LoseAttemptLocked(*e, t->second.second, "its results were unusable") && !e->finishing) {
+          e->finishing = true;
+          complete.push_back(e);
+        }
         continue;
       }
       slot.state = Slot::State::kDone;
@@ -509,6 +586,23 @@ SubmitSummary Scheduler::Submit(std::uint64_t worker, std::vector<TaskOutcome> r
   return summary;
 }
 
+bool Scheduler::LoseAttemptLocked(Entry& e, int index, const std::string& why) {
+  Slot& slot = e.slots[static_cast<std::size_t>(index)];
+  ++slot.attempts;
+  if (options_.max_attempts <= 0 || slot.attempts < options_.max_attempts) return false;
+  // A poison task: recorded as failed, with zero fitness, and the project goes on.
+  e.queue.erase(std::remove(e.queue.begin(), e.queue.end(), index), e.queue.end());
+  EvaluationResult failed;
+  failed.fitness = 0.0;
+  failed.stop_reason = StopReason::kFailed;
+  failed.stop_detail = fmt::format("given up after {} attempts: {}", slot.attempts, why);
+  e.project->Record(slot.task, std::move(failed));
+  slot.state = Slot::State::kDone;
+  ++e.tasks_finished;
+  ++counters_.failed;
+  return e.project->GenerationComplete();
+}
+
 void Scheduler::FinishGenerations(std::vector<std::shared_ptr<Entry>> entries) {
   for (const std::shared_ptr<Entry>& e : entries) {
     double start = 0.0;
@@ -521,15 +615,29 @@ void Scheduler::FinishGenerations(std::vector<std::shared_ptr<Entry>> entries) {
     GenerationRecord record = e->project->FinishGeneration();
     const bool last = e->project->finished();
     const double seconds = start >= 0.0 ? Now() - start : 0.0;
-    const ero::Status written = e->sink ? e->sink->OnGeneration(record, last, seconds)
-                                        : ero::Status::Ok();
+    ero::Status written = e->sink ? e->sink->OnGeneration(record, last, seconds)
+                                  : ero::Status::Ok();
+    const v1::GenerationStats stats = StatsOf(record, seconds);
+    if (written.ok() && e->sink) {
+      ProjectProgress progress;
+      {
+        std::lock_guard lock(mutex_);
+        progress.tasks_generated = e->tasks_generated;
+        progress.tasks_finished = e->tasks_finished;
+        progress.simulating = e->simulating;
+        progress.runtime = Now() - e->submitted;
+        progress.history = e->history;
+        progress.history.push_back(stats);
+        progress.activity = e->activity;
+      }
+      written = e->sink->OnCheckpoint(*e->project, progress);
+    }
     Pending pending;
     {
       std::lock_guard lock(mutex_);
       e->finishing = false;
       if (e->removed) continue;
       for (const Slot& slot : e->slots) tasks_.erase(slot.id);
-      v1::GenerationStats stats = StatsOf(record, seconds);
       e->history.push_back(stats);
       if (!written.ok() || last) e->ended = Now();
       if (!written.ok()) {
@@ -543,6 +651,9 @@ void Scheduler::FinishGenerations(std::vector<std::shared_ptr<Entry>> entries) {
         e->queue.clear();
       } else {
         QueueGeneration(*e);
+      }
+      if (e->state != v1::PROJECT_RUNNING && e->state != v1::PROJECT_PAUSED) {
+        StateChangedLocked(e, pending);
       }
       NotifyLocked(*e, pending, {stats});
       ServeWaitersLocked(pending);
@@ -573,20 +684,32 @@ std::vector<v1::WorkerInfo> Scheduler::Workers() const {
 
 void Scheduler::Tick() {
   Pending pending;
+  std::vector<std::shared_ptr<Entry>> complete;
   {
     std::lock_guard lock(mutex_);
     const double now = Now();
-    // Expired leases: queued again, first in line.
+    // Expired leases, and leases held past the task timeout: queued again, first in line, or
+    // given up after max_attempts.
     for (auto& [id, e] : projects_) {
       for (int i = static_cast<int>(e->slots.size()) - 1; i >= 0; --i) {
         Slot& slot = e->slots[static_cast<std::size_t>(i)];
-        if (slot.state != Slot::State::kLeased || slot.deadline > now) continue;
+        if (slot.state != Slot::State::kLeased) continue;
+        const bool timed_out =
+            options_.task_timeout > 0.0 && now - slot.leased_at > options_.task_timeout;
+        if (slot.deadline > now && !timed_out) continue;
         const auto holder = workers_.find(slot.worker);
         if (holder != workers_.end()) holder->second.tasks.erase(slot.id);
         slot.state = Slot::State::kQueued;
         e->queue.push_front(i);
         --e->in_flight;
         ++counters_.expired;
+        const std::string why =
+            timed_out ? fmt::format("evaluation took over {:g} s", options_.task_timeout)
+                      : "its lease ran out (the worker crashed, hung or was cut off)";
+        if (LoseAttemptLocked(*e, i, why) && !e->finishing) {
+          e->finishing = true;
+          complete.push_back(e);
+        }
       }
     }
     // Silent workers are forgotten (their leases run out on their own).
@@ -622,6 +745,7 @@ void Scheduler::Tick() {
     }
   }
   Run(pending);
+  FinishGenerations(std::move(complete));
 }
 
 void Scheduler::Shutdown() {

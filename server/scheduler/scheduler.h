@@ -27,6 +27,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -39,14 +40,42 @@
 
 namespace ero {
 
-// Where a project's finished generations go (its results folder). Called outside the
-// scheduler's lock, one generation at a time per project, in order.
+// A project's progress as the scheduler counts it (2.3.1): what a checkpoint keeps besides the
+// project itself.
+struct ProjectProgress {
+  long tasks_generated = 0;  // before the current generation's tasks
+  long tasks_finished = 0;
+  double simulating = 0.0;   // worker seconds spent on its tasks
+  double runtime = 0.0;      // seconds since submission, pauses and restarts included
+  std::vector<v1::GenerationStats> history;
+  std::vector<v1::ActivitySample> activity;
+};
+
+// Where a project's finished generations go (its results folder, its checkpoints). Called
+// outside the scheduler's lock, one call at a time per project, in order.
 class ProjectSink {
  public:
   virtual ~ProjectSink() = default;
   // `seconds`: wall time from the generation's first lease to its last result. An error fails
   // the project.
   virtual Status OnGeneration(const GenerationRecord& record, bool last, double seconds) = 0;
+  // After OnGeneration: the project as it goes on (the next generation made, or finished) and
+  // its progress. A server checkpoints here. An error fails the project.
+  virtual Status OnCheckpoint(const Project&, const ProjectProgress&) { return Status::Ok(); }
+  // The project was paused, resumed, finished or failed (`error` says why).
+  virtual void OnStateChange(v1::ProjectState, const std::string& /*error*/) {}
+};
+
+// A project read back from a server's disk.
+struct RestoredProject {
+  std::uint64_t id = 0;
+  ProjectOptions options;
+  std::optional<ProjectState> state;  // none: no generation had finished; start afresh
+  ProjectProgress progress;
+  v1::ProjectState project_state = v1::PROJECT_RUNNING;
+  std::string error;
+  double submitted_unix = 0.0;
+  std::unique_ptr<ProjectSink> sink;
 };
 
 // One task as a worker receives it.
@@ -77,6 +106,12 @@ class Scheduler {
     double worker_timeout = 180.0;    // a worker silent this long is forgotten
     double max_wait_seconds = 30.0;   // longest long poll
     int max_tasks_per_lease = 256;
+    // A task lost this many times (its lease ran out, or its result was unusable) is recorded
+    // as failed with zero fitness and the project goes on (a poison task); 0: never give up.
+    int max_attempts = 3;
+    // A lease older than this is taken back even while heartbeats keep it (a hung
+    // evaluation); 0: never.
+    double task_timeout = 600.0;
     std::uint64_t first_project_id = 1;  // the server continues after its data dir's last
     // Seconds on a monotonic clock; tests pass their own.
     std::function<double()> clock;
@@ -97,6 +132,12 @@ class Scheduler {
   // (1, 2, ...). `unix_now` is recorded as its submission time.
   std::uint64_t AddProject(ProjectOptions options, std::unique_ptr<ProjectSink> sink,
                            double unix_now = 0.0, std::uint64_t id = 0);
+  // Takes back a project from disk: running ones queue their current generation, paused ones
+  // wait for Resume, finished and failed ones are listed with their results.
+  void Restore(RestoredProject restored);
+  // A project whose state could not be read: listed as failed with `error`, nothing runs.
+  void AddBroken(std::uint64_t id, const std::string& name, const std::string& error,
+                 double submitted_unix);
   StatusOr<v1::ProjectStatus> Get(std::uint64_t project) const;
   std::vector<v1::ProjectStatus> List() const;
   StatusOr<v1::ProjectStatistics> Statistics(std::uint64_t project) const;
@@ -137,6 +178,7 @@ class Scheduler {
     long leased = 0;          // tasks handed out, retries included
     long expired = 0;         // leases that ran out
     long ignored = 0;         // results not applied
+    long failed = 0;          // tasks given up after max_attempts
   };
   Counters counters() const;
 
@@ -155,6 +197,11 @@ class Scheduler {
   void ServeWaitersLocked(Pending& pending);
   void NotifyLocked(Entry& e, Pending& pending, std::vector<v1::GenerationStats> generations);
   void FinishGenerations(std::vector<std::shared_ptr<Entry>> entries);
+  // A lost attempt at a slot's task: queued again, or failed after max_attempts. Returns
+  // whether that completed the generation.
+  bool LoseAttemptLocked(Entry& e, int index, const std::string& why);
+  // Tells the project's sink of its new state, once the lock is released.
+  void StateChangedLocked(const std::shared_ptr<Entry>& e, Pending& pending);
   void Run(Pending& pending);
 
   Options options_;

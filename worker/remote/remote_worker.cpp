@@ -18,6 +18,7 @@
 #include "ero/v1/service.grpc.pb.h"
 #include "evaluation/evaluation_result.h"
 #include "rpc/grpc_status.h"
+#include "rpc/auth.h"
 #include "rpc/task_codec.h"
 #include "sim/evaluation.h"
 
@@ -43,7 +44,9 @@ class RemoteWorker {
     args.SetInt(GRPC_ARG_KEEPALIVE_PERMIT_WITHOUT_CALLS, 1);
     args.SetInt(GRPC_ARG_INITIAL_RECONNECT_BACKOFF_MS, 500);
     args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, static_cast<int>(options.max_backoff * 1000));
-    channel_ = grpc::CreateCustomChannel(options.server, grpc::InsecureChannelCredentials(), args);
+    channel_ = grpc::CreateCustomChannel(
+        options.server,
+        options.credentials ? options.credentials : grpc::InsecureChannelCredentials(), args);
     stub_ = v1::WorkerService::NewStub(channel_);
     name_ = options.name;
     if (name_.empty()) {
@@ -109,10 +112,13 @@ class RemoteWorker {
     request.set_threads(static_cast<std::uint32_t>(options_.threads));
     v1::RegisterResponse response;
     grpc::ClientContext context;
+    AddToken(context, options_.token);
     context.set_deadline(In(10.0));
     const grpc::Status status = stub_->Register(&context, request, &response);
     if (status.error_code() == grpc::StatusCode::FAILED_PRECONDITION ||
-        status.error_code() == grpc::StatusCode::INVALID_ARGUMENT) {
+        status.error_code() == grpc::StatusCode::INVALID_ARGUMENT ||
+        status.error_code() == grpc::StatusCode::UNAUTHENTICATED ||
+        status.error_code() == grpc::StatusCode::PERMISSION_DENIED) {
       spdlog::error("server at {} refused this worker: {}", options_.server,
                     status.error_message());
       refused_ = true;
@@ -151,6 +157,7 @@ class RemoteWorker {
       request.set_wait_seconds(options_.wait_seconds);
       v1::LeaseResponse response;
       grpc::ClientContext context;
+      AddToken(context, options_.token);
       context.set_deadline(In(options_.wait_seconds + 10.0));
       const grpc::Status status = stub_->LeaseTasks(&context, request, &response);
       if (status.error_code() == grpc::StatusCode::NOT_FOUND) {
@@ -203,6 +210,7 @@ class RemoteWorker {
     for (int attempt = 0; attempt < 4; ++attempt) {
       v1::SubmitResultsResponse response;
       grpc::ClientContext context;
+      AddToken(context, options_.token);
       context.set_deadline(In(30.0));
       const grpc::Status status = stub_->SubmitResults(&context, request, &response);
       if (status.ok()) return;
@@ -237,6 +245,7 @@ class RemoteWorker {
       request.set_worker_id(id);
       v1::HeartbeatResponse response;
       grpc::ClientContext context;
+      AddToken(context, options_.token);
       context.set_deadline(In(std::max(1.0, period)));
       const grpc::Status status = stub_->Heartbeat(&context, request, &response);
       if (status.error_code() == grpc::StatusCode::NOT_FOUND) {

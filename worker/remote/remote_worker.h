@@ -5,7 +5,10 @@
 #pragma once
 
 #include <atomic>
+#include <memory>
 #include <string>
+
+#include <grpcpp/security/credentials.h>
 
 namespace ero {
 
@@ -15,10 +18,13 @@ struct RemoteWorkerOptions {
   std::string name;            // shown by `ero workers`; default: host name and process id
   double wait_seconds = 5.0;   // long poll per lease
   double max_backoff = 30.0;   // longest wait between attempts to reach the server
+  std::string token;           // the worker token, when the server wants one
+  std::shared_ptr<grpc::ChannelCredentials> credentials;  // TLS; null: plaintext
 };
 
 // Runs until `stop` becomes true (then finishes and sends the tasks in hand). Returns 0, or 1
-// when the server refuses this worker for good (another protocol version).
+// when the server refuses this worker for good (another protocol version, a missing or wrong
+// token).
 int RunRemoteWorker(const RemoteWorkerOptions& options, const std::atomic<bool>& stop);
 
 }  // namespace ero

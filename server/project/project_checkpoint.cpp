@@ -1,0 +1,131 @@
+#include "project/project_checkpoint.h"
+
+#include <fmt/format.h>
+
+#include "genome/genome_proto.h"
+
+namespace ero {
+namespace {
+
+constexpr int kLastOrigin = static_cast<int>(Origin::kGrafting);
+
+StatusOr<Genome> GenomeFrom(const v1::Genome& proto, const GenomeLimits& limits,
+                            const std::string& where) {
+  // The standard GA's one species has no representative: an empty genome.
+  if (proto.nodes_size() == 0 && proto.connections_size() == 0) return Genome{};
+  StatusOr<Genome> genome = FromProto(proto, limits);
+  if (!genome.ok()) {
+    return DataLossError(fmt::format("{}: {}", where, genome.status().message()));
+  }
+  return genome;
+}
+
+}  // namespace
+
+v1::SavedProject ToProto(const ProjectState& state) {
+  v1::SavedProject out;
+  const EvolutionState& e = state.evolution;
+  v1::EvolutionState& evolution = *out.mutable_evolution();
+  evolution.set_generation(e.generation);
+  evolution.set_next_id(e.next_id);
+  evolution.set_next_species_id(e.next_species_id);
+  evolution.set_threshold(e.threshold);
+  evolution.set_split_threshold(e.split_threshold);
+  evolution.set_marking_node(e.markings.node);
+  evolution.set_marking_connection(e.markings.connection);
+  evolution.set_marking_neuron(e.markings.neuron);
+  for (const Individual& i : e.population) {
+    v1::IndividualState& p = *evolution.add_population();
+    p.set_id(i.id);
+    p.set_parent_a(i.parents[0]);
+    p.set_parent_b(i.parents[1]);
+    p.set_origin(static_cast<std::uint32_t>(i.origin));
+    p.set_valid(i.valid);
+    p.set_species(i.species);
+    *p.mutable_genome() = ToProto(i.genome);
+  }
+  for (const Species& s : e.species) {
+    v1::SpeciesState& p = *evolution.add_species();
+    p.set_id(s.id);
+    p.set_age(s.age);
+    p.set_best_score(s.best_score);
+    p.set_stagnation(s.stagnation);
+    if (!s.representative.nodes.empty()) *p.mutable_representative() = ToProto(s.representative);
+    for (int m : s.members) p.add_members(m);
+  }
+  out.set_finished(state.finished);
+  for (const Eigen::Vector3d& a : state.archive) *out.add_archive() = ToProto(a);
+  for (const auto& c : state.visited) {
+    v1::Cell& cell = *out.add_visited();
+    cell.set_x(c[0]);
+    cell.set_y(c[1]);
+    cell.set_z(c[2]);
+  }
+  return out;
+}
+
+StatusOr<ProjectState> FromProto(const v1::SavedProject& proto, const GenomeLimits& limits) {
+  ProjectState state;
+  const v1::EvolutionState& evolution = proto.evolution();
+  EvolutionState& e = state.evolution;
+  if (evolution.generation() < 0 || evolution.next_id() < 1 || evolution.population_size() == 0) {
+    return DataLossError(fmt::format("evolution: generation {}, next id {}, {} individuals",
+                                     evolution.generation(), evolution.next_id(),
+                                     evolution.population_size()));
+  }
+  e.generation = evolution.generation();
+  e.next_id = evolution.next_id();
+  e.next_species_id = evolution.next_species_id();
+  e.threshold = evolution.threshold();
+  e.split_threshold = evolution.split_threshold();
+  e.markings = MarkingCounters{evolution.marking_node(), evolution.marking_connection(),
+                               evolution.marking_neuron()};
+  for (int i = 0; i < evolution.population_size(); ++i) {
+    const v1::IndividualState& p = evolution.population(i);
+    if (p.origin() > static_cast<std::uint32_t>(kLastOrigin)) {
+      return DataLossError(fmt::format("population[{}].origin: {} is no origin", i, p.origin()));
+    }
+    Individual individual;
+    individual.id = p.id();
+    individual.parents[0] = p.parent_a();
+    individual.parents[1] = p.parent_b();
+    individual.origin = static_cast<Origin>(p.origin());
+    individual.valid = p.valid();
+    individual.species = p.species();
+    StatusOr<Genome> genome = GenomeFrom(p.genome(), limits, fmt::format("population[{}].genome", i));
+    if (!genome.ok()) return genome.status();
+    individual.genome = *std::move(genome);
+    if (individual.genome.nodes.empty()) {
+      return DataLossError(fmt::format("population[{}].genome: no nodes", i));
+    }
+    e.population.push_back(std::move(individual));
+  }
+  for (int i = 0; i < evolution.species_size(); ++i) {
+    const v1::SpeciesState& p = evolution.species(i);
+    Species s;
+    s.id = p.id();
+    s.age = p.age();
+    s.best_score = p.best_score();
+    s.stagnation = p.stagnation();
+    StatusOr<Genome> representative =
+        GenomeFrom(p.representative(), limits, fmt::format("species[{}].representative", i));
+    if (!representative.ok()) return representative.status();
+    s.representative = *std::move(representative);
+    for (int m : p.members()) {
+      if (m < 0 || m >= evolution.population_size()) {
+        return DataLossError(fmt::format("species[{}].members: {} is out of range", i, m));
+      }
+      s.members.push_back(m);
+    }
+    e.species.push_back(std::move(s));
+  }
+  state.finished = proto.finished();
+  for (const v1::Vec3& a : proto.archive()) state.archive.push_back(FromProto(a));
+  for (const v1::Cell& c : proto.visited()) {
+    state.visited.push_back({static_cast<long>(c.x()), static_cast<long>(c.y()),
+                             static_cast<long>(c.z())});
+  }
+  return state;
+}
+
+}  // namespace ero
