@@ -34,6 +34,9 @@ int main(int argc, char** argv) {
                  "Seconds after which a leased task is taken back even with heartbeats (0: never)")
       ->check(CLI::Range(0.0, 1e7))
       ->capture_default_str();
+  bool no_backups = false;
+  app.add_flag("--no-backups", no_backups,
+               "Never give idle workers copies of straggling tasks at generation ends");
   std::string client_token_file, worker_token_file;
   app.add_option("--client-token-file", client_token_file,
                  "File with the token clients must send (or ERO_CLIENT_TOKEN)");
@@ -51,6 +54,7 @@ int main(int argc, char** argv) {
     return app.exit(e);
   }
   options.data_dir = data_dir;
+  options.scheduler.backups = !no_backups;
   const auto client_token = ero::ReadToken(client_token_file, "ERO_CLIENT_TOKEN");
   const auto worker_token = ero::ReadToken(worker_token_file, "ERO_WORKER_TOKEN");
   for (const auto* token : {&client_token, &worker_token}) {

@@ -2,6 +2,7 @@
 
 #include <optional>
 
+#include <fmt/format.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -132,7 +133,9 @@ TEST(SchedulerTest, DuplicateAndUnknownResultsAreIgnored) {
 
 TEST(SchedulerTest, ExpiredLeasesGoToAnotherWorkerAndTheFirstResultWins) {
   FakeClock clock;
-  Scheduler s(Opts(clock));
+  Scheduler::Options options = Opts(clock);
+  options.backups = false;  // this test is about expiry alone
+  Scheduler s(options);
   int generations = 0;
   const std::uint64_t id = s.AddProject(Small(4, 1), std::make_unique<CountingSink>(&generations));
   const std::uint64_t a = s.RegisterWorker("a", 1);
@@ -302,6 +305,175 @@ TEST(SchedulerTest, WatchersSeeEveryGeneration) {
   s.Submit(w, Evaluated(Take(s, w, 3)));
   EXPECT_EQ(events.size(), 2u);
   EXPECT_EQ(s.Get(id)->state(), v1::PROJECT_FINISHED);
+}
+
+}  // namespace
+}  // namespace ero
+
+namespace ero {
+namespace {
+
+TEST(SchedulerTest, IdleWorkersRunCopiesOfStragglersAndTheFirstResultWins) {
+  FakeClock clock;
+  Scheduler s(Opts(clock));
+  int generations = 0;
+  const std::uint64_t id = s.AddProject(Small(4, 1), std::make_unique<CountingSink>(&generations));
+  const std::uint64_t a = s.RegisterWorker("a", 1);
+  const std::uint64_t b = s.RegisterWorker("b", 1);
+  const std::vector<LeasedTask> held = Take(s, a, 4);
+  ASSERT_EQ(held.size(), 4u);
+  // Three results come in at once; the fourth straggles.
+  EXPECT_EQ(s.Submit(a, Evaluated({held[0], held[1], held[2]})).accepted, 3);
+  EXPECT_TRUE(Take(s, b, 1).empty());  // not yet overdue
+  EXPECT_TRUE(Take(s, a, 1).empty());  // never a copy for the worker that holds it
+  clock.now += 2.0;
+  const std::vector<LeasedTask> copy = Take(s, b, 1);
+  ASSERT_EQ(copy.size(), 1u);
+  EXPECT_EQ(copy[0].task_id, held[3].task_id);
+  EXPECT_TRUE(Take(s, b, 1).empty());  // one copy per task
+  EXPECT_EQ(s.counters().backups, 1);
+  EXPECT_EQ(s.Submit(b, Evaluated(copy)).accepted, 1);
+  EXPECT_EQ(s.Get(id)->state(), v1::PROJECT_FINISHED);
+  // The original's result, late, is not applied twice.
+  EXPECT_EQ(s.Submit(a, Evaluated({held[3]})).ignored, 1);
+  EXPECT_EQ(s.Get(id)->tasks_finished(), 4u);
+  EXPECT_EQ(s.counters().expired, 0);
+}
+
+TEST(SchedulerTest, ATaskLostMaxAttemptsTimesIsRecordedAsFailedAndTheProjectGoesOn) {
+  FakeClock clock;
+  Scheduler::Options options = Opts(clock);
+  options.backups = false;
+  options.max_attempts = 3;
+  Scheduler s(options);
+  int generations = 0;
+  const std::uint64_t id = s.AddProject(Small(2, 1), std::make_unique<CountingSink>(&generations));
+  const std::uint64_t w = s.RegisterWorker("w", 1);
+  const std::vector<LeasedTask> first = Take(s, w, 2);
+  ASSERT_EQ(first.size(), 2u);
+  EXPECT_EQ(s.Submit(w, Evaluated({first[0]})).accepted, 1);
+  // The second task kills its worker three times: its lease runs out each time.
+  for (int attempt = 1; attempt <= 3; ++attempt) {
+    if (attempt > 1) {
+      ASSERT_EQ(Take(s, w, 1).size(), 1u) << "attempt " << attempt;
+    }
+    clock.now += 11.0;
+    s.Tick();
+  }
+  EXPECT_EQ(s.counters().failed, 1);
+  EXPECT_EQ(s.counters().expired, 3);
+  EXPECT_EQ(s.Get(id)->state(), v1::PROJECT_FINISHED);
+  EXPECT_EQ(generations, 1);
+}
+
+TEST(SchedulerTest, LeasesHeldPastTheTaskTimeoutAreTakenBackDespiteHeartbeats) {
+  FakeClock clock;
+  Scheduler::Options options = Opts(clock);
+  options.backups = false;
+  options.task_timeout = 30.0;
+  Scheduler s(options);
+  int generations = 0;
+  s.AddProject(Small(1, 1), std::make_unique<CountingSink>(&generations));
+  const std::uint64_t w = s.RegisterWorker("w", 1);
+  const std::vector<LeasedTask> hung = Take(s, w, 1);
+  ASSERT_EQ(hung.size(), 1u);
+  for (int i = 0; i < 3; ++i) {
+    clock.now += 8.0;
+    ASSERT_TRUE(s.Heartbeat(w, {hung[0].task_id}).ok());
+    s.Tick();
+  }
+  EXPECT_EQ(s.counters().expired, 0);  // 24 s: heartbeats keep it
+  clock.now += 8.0;
+  ASSERT_TRUE(s.Heartbeat(w, {hung[0].task_id}).ok());
+  s.Tick();
+  EXPECT_EQ(s.counters().expired, 1);  // 32 s: taken back
+  EXPECT_EQ(Take(s, w, 1).size(), 1u);
+}
+
+// Keeps each generation's record and the last checkpoint's state.
+class RecordingSink : public ProjectSink {
+ public:
+  struct Log {
+    std::vector<std::pair<int, std::string>> generations;  // generation, its best genome's
+    std::optional<ProjectState> state;
+    ProjectProgress progress;
+  };
+  explicit RecordingSink(Log* log) : log_(log) {}
+  Status OnGeneration(const GenerationRecord& record, bool, double) override {
+    log_->generations.emplace_back(
+        record.generation, fmt::format("{:.17g} {}", record.best_fitness,
+                                       record.population[record.best].id));
+    return Status::Ok();
+  }
+  Status OnCheckpoint(const Project& project, const ProjectProgress& progress) override {
+    log_->state = project.State();
+    log_->progress = progress;
+    return Status::Ok();
+  }
+
+ private:
+  Log* log_;
+};
+
+void RunToEnd(Scheduler& s, std::uint64_t worker, std::uint64_t project, int generations) {
+  for (int g = 0; g < generations && s.Get(project)->state() == v1::PROJECT_RUNNING; ++g) {
+    s.Submit(worker, Evaluated(Take(s, worker, 1000)));
+  }
+}
+
+TEST(SchedulerTest, ARestoredProjectGoesOnAsTheOriginalWould) {
+  ProjectOptions options = Small(8, 6);
+  options.evolution.initial = InitialPopulation::kRandom;
+  options.search.novelty = true;
+  FakeClock clock;
+  RecordingSink::Log whole;
+  Scheduler original(Opts(clock));
+  const std::uint64_t w = original.RegisterWorker("w", 1);
+  const std::uint64_t id = original.AddProject(options, std::make_unique<RecordingSink>(&whole));
+  RunToEnd(original, w, id, 6);
+  ASSERT_EQ(whole.generations.size(), 6u);
+
+  // The same project stopped after three generations, and taken back from its checkpoint.
+  RecordingSink::Log first;
+  Scheduler before(Opts(clock));
+  const std::uint64_t w1 = before.RegisterWorker("w", 1);
+  const std::uint64_t id1 = before.AddProject(options, std::make_unique<RecordingSink>(&first));
+  RunToEnd(before, w1, id1, 3);
+  ASSERT_TRUE(first.state.has_value());
+  EXPECT_EQ(first.state->evolution.generation, 3);
+  RecordingSink::Log rest;
+  Scheduler after(Opts(clock));
+  RestoredProject restored;
+  restored.id = 7;
+  restored.options = options;
+  restored.state = first.state;
+  restored.progress = first.progress;
+  restored.sink = std::make_unique<RecordingSink>(&rest);
+  after.Restore(std::move(restored));
+  EXPECT_EQ(after.Get(7)->generation(), 3u);
+  EXPECT_EQ(after.Get(7)->tasks_finished(), 24u);
+  const std::uint64_t w2 = after.RegisterWorker("w", 1);
+  RunToEnd(after, w2, 7, 3);
+  EXPECT_EQ(after.Get(7)->state(), v1::PROJECT_FINISHED);
+  std::vector<std::pair<int, std::string>> joined = first.generations;
+  joined.insert(joined.end(), rest.generations.begin(), rest.generations.end());
+  EXPECT_EQ(joined, whole.generations);
+  EXPECT_EQ(after.Statistics(7)->generations_size(), 6);
+  // New projects are numbered after the restored one.
+  int generations = 0;
+  EXPECT_EQ(after.AddProject(Small(), std::make_unique<CountingSink>(&generations)), 8u);
+}
+
+TEST(SchedulerTest, ABrokenProjectIsListedAsFailedWithItsError) {
+  FakeClock clock;
+  Scheduler s(Opts(clock));
+  s.AddBroken(4, "lost", "state database damaged: file is not a database", 0.0);
+  const v1::ProjectStatus status = *s.Get(4);
+  EXPECT_EQ(status.state(), v1::PROJECT_FAILED);
+  EXPECT_THAT(status.error(), HasSubstr("damaged"));
+  EXPECT_FALSE(s.Pause(4).ok());
+  EXPECT_TRUE(s.Remove(4).ok());
+  EXPECT_FALSE(s.Get(4).ok());
 }
 
 }  // namespace

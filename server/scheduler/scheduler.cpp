@@ -20,6 +20,7 @@ struct Scheduler::Slot {
   double deadline = 0.0;     // while leased
   double leased_at = 0.0;    // while leased
   int attempts = 0;          // lost so far
+  std::uint64_t backup = 0;  // the worker running a copy of a straggler, if any
 };
 
 struct Scheduler::Entry {
@@ -37,6 +38,8 @@ struct Scheduler::Entry {
   std::deque<int> queue;   // queued slots, in order
   int in_flight = 0;
   double generation_start = -1.0;  // first lease of the current generation
+  double wall_sum = 0.0;           // the current generation's finished tasks' wall times
+  int wall_count = 0;
   // Statistics (2.3.1).
   double submitted = 0.0;       // on the scheduler's clock
   double submitted_unix = 0.0;
@@ -235,6 +238,8 @@ void Scheduler::QueueGeneration(Entry& e) {
   e.queue.clear();
   e.in_flight = 0;
   e.generation_start = -1.0;
+  e.wall_sum = 0.0;
+  e.wall_count = 0;
   for (const Task& task : e.project->Tasks()) {
     Slot slot;
     slot.id = next_task_++;
@@ -460,6 +465,37 @@ std::vector<LeasedTask> Scheduler::TakeLocked(std::uint64_t worker, int max_task
     t.options = pick->environment_options[static_cast<std::size_t>(slot.task.environment)];
     leased.push_back(std::move(t));
   }
+  if (leased.empty() && options_.backups) {
+    // Nothing queued anywhere: a copy of the straggler that has run longest past its due.
+    Entry* owner = nullptr;
+    Slot* straggler = nullptr;
+    for (const auto& [id, e] : projects_) {
+      if (e->state != v1::PROJECT_RUNNING || e->finishing || !e->queue.empty()) continue;
+      const double mean = e->wall_count > 0 ? e->wall_sum / e->wall_count : 0.0;
+      const double due = std::max(options_.backup_min_seconds, options_.backup_factor * mean);
+      for (Slot& slot : e->slots) {
+        if (slot.state != Slot::State::kLeased || slot.backup != 0 || slot.worker == worker ||
+            now - slot.leased_at <= due) {
+          continue;
+        }
+        if (!straggler || slot.leased_at < straggler->leased_at) {
+          straggler = &slot;
+          owner = e.get();
+        }
+      }
+    }
+    if (straggler) {
+      straggler->backup = worker;
+      ++counters_.backups;
+      LeasedTask t;
+      t.task_id = straggler->id;
+      t.project_id = owner->id;
+      t.task = straggler->task;
+      t.genome = owner->project->GenomeOf(straggler->task);
+      t.options = owner->environment_options[static_cast<std::size_t>(straggler->task.environment)];
+      leased.push_back(std::move(t));
+    }
+  }
   return leased;
 }
 
@@ -574,6 +610,8 @@ SubmitSummary Scheduler::Submit(std::uint64_t worker, std::vector<TaskOutcome> r
       ++summary.accepted;
       ++e->tasks_finished;
       e->simulating += std::max(0.0, outcome.wall_seconds);
+      e->wall_sum += std::max(0.0, outcome.wall_seconds);
+      ++e->wall_count;
       if (w != workers_.end()) ++w->second.done;
       if (e->project->GenerationComplete() && !e->finishing) {
         e->finishing = true;
@@ -700,6 +738,7 @@ void Scheduler::Tick() {
         const auto holder = workers_.find(slot.worker);
         if (holder != workers_.end()) holder->second.tasks.erase(slot.id);
         slot.state = Slot::State::kQueued;
+        slot.backup = 0;
         e->queue.push_front(i);
         --e->in_flight;
         ++counters_.expired;

@@ -112,6 +112,12 @@ class Scheduler {
     // A lease older than this is taken back even while heartbeats keep it (a hung
     // evaluation); 0: never.
     double task_timeout = 600.0;
+    // Stragglers: when a project's generation waits only on tasks in flight, an idle worker is
+    // given a copy of the task leased longest, once it has run backup_factor times the
+    // generation's mean task time (and at least backup_min_seconds); the first result wins.
+    bool backups = true;
+    double backup_factor = 3.0;
+    double backup_min_seconds = 1.0;
     std::uint64_t first_project_id = 1;  // the server continues after its data dir's last
     // Seconds on a monotonic clock; tests pass their own.
     std::function<double()> clock;
@@ -179,6 +185,7 @@ class Scheduler {
     long expired = 0;         // leases that ran out
     long ignored = 0;         // results not applied
     long failed = 0;          // tasks given up after max_attempts
+    long backups = 0;         // copies of straggling tasks handed out
   };
   Counters counters() const;
 

@@ -3,6 +3,8 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdio>
+#include <cstdlib>
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
@@ -30,6 +32,22 @@ using Clock = std::chrono::steady_clock;
 std::chrono::system_clock::time_point In(double seconds) {
   return std::chrono::system_clock::now() +
          std::chrono::milliseconds(static_cast<long>(seconds * 1000.0));
+}
+
+// Fault injection for the reliability tests (docs/reliability.md): with
+// ERO_FAULT_CRASH_TASK=GENERATION:INDIVIDUAL set, the worker process aborts when it is given that
+// task, as a worker would that a poison genome crashes.
+void CrashIfPoison(const v1::Task& task) {
+  static const char* poison = std::getenv("ERO_FAULT_CRASH_TASK");
+  if (!poison) return;
+  unsigned generation = 0, individual = 0;
+  if (std::sscanf(poison, "%u:%u", &generation, &individual) == 2 &&
+      task.generation() == generation && task.individual() == individual) {
+    spdlog::critical("ERO_FAULT_CRASH_TASK: crashing on task {} (generation {}, individual {})",
+                     task.task_id(), generation, individual);
+    spdlog::default_logger()->flush();
+    std::abort();
+  }
 }
 
 class RemoteWorker {
@@ -181,6 +199,7 @@ class RemoteWorker {
       std::lock_guard lock(mutex_);
       in_flight_.insert(task.task_id());
     }
+    CrashIfPoison(task);
     const auto start = Clock::now();
     EvaluationResult result;
     StatusOr<DecodedTask> decoded = DecodeTask(task);
@@ -199,7 +218,10 @@ class RemoteWorker {
       in_flight_.erase(task.task_id());
       cancelled = cancelled_.erase(task.task_id()) > 0;
     }
-    if (cancelled) return;
+    if (cancelled) {
+      spdlog::info("task {} was taken back by the server; its result is dropped", task.task_id());
+      return;
+    }
     v1::SubmitResultsRequest request;
     request.set_worker_id(id);
     v1::TaskResult* r = request.add_results();
@@ -213,7 +235,13 @@ class RemoteWorker {
       AddToken(context, options_.token);
       context.set_deadline(In(30.0));
       const grpc::Status status = stub_->SubmitResults(&context, request, &response);
-      if (status.ok()) return;
+      if (status.ok()) {
+        if (response.ignored() > 0) {
+          spdlog::info("result of task {} ignored by the server (late, duplicated or cancelled)",
+                       task.task_id());
+        }
+        return;
+      }
       if (status.error_code() != grpc::StatusCode::UNAVAILABLE &&
           status.error_code() != grpc::StatusCode::DEADLINE_EXCEEDED) {
         spdlog::error("result of task {} refused: {}", task.task_id(), status.error_message());
