@@ -30,12 +30,14 @@ add_executable(ero_tests
   experiment_command_test.cpp
   statistics_test.cpp
   scheduler_test.cpp
+  state_db_test.cpp
   rpc_test.cpp
-  system_test.cpp)
+  system_test.cpp
+  fault_test.cpp)
 target_include_directories(ero_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ero_tests PRIVATE
-  ero_commands ero_server_rpc ero_rpc ero_scheduler ero_stats ero_project ero_neat ero_sim ero_control ero_phenotype ero_genome ero_io ero_status ero_math ero_random
-  GTest::gtest GTest::gtest_main GTest::gmock fmt::fmt Threads::Threads ero_warnings)
+  ero_commands ero_server_rpc ero_state ero_rpc ero_scheduler ero_stats ero_project ero_neat ero_sim ero_control ero_phenotype ero_genome ero_io ero_status ero_math ero_random
+  GTest::gtest GTest::gtest_main GTest::gmock fmt::fmt Threads::Threads PkgConfig::SQLITE3 ero_warnings)
 target_compile_definitions(ero_tests PRIVATE ERO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   ERO_BIN="$<TARGET_FILE:ero>" ERO_SERVER_BIN="$<TARGET_FILE:ero-server>"
   ERO_WORKER_BIN="$<TARGET_FILE:ero-worker>")

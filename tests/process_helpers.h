@@ -65,6 +65,14 @@ class Process {
     return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
   }
   bool ok() const { return pid_ > 0; }
+  // Whether it has ended (reaped then; Wait() is not needed).
+  bool Exited() {
+    if (waited_) return true;
+    int status = 0;
+    if (waitpid(pid_, &status, WNOHANG) != pid_) return false;
+    waited_ = true;
+    return true;
+  }
 
  private:
   pid_t pid_ = -1;

@@ -464,6 +464,23 @@ TEST(SchedulerTest, ARestoredProjectGoesOnAsTheOriginalWould) {
   EXPECT_EQ(after.AddProject(Small(), std::make_unique<CountingSink>(&generations)), 8u);
 }
 
+TEST(SchedulerTest, OneWorkerThreadAlternatesBetweenProjects) {
+  FakeClock clock;
+  Scheduler s(Opts(clock));
+  int generations = 0;
+  const std::uint64_t p1 = s.AddProject(Small(6, 1), std::make_unique<CountingSink>(&generations));
+  const std::uint64_t p2 = s.AddProject(Small(6, 1), std::make_unique<CountingSink>(&generations));
+  const std::uint64_t w = s.RegisterWorker("w", 1);
+  std::vector<std::uint64_t> served;
+  for (int i = 0; i < 6; ++i) {
+    const std::vector<LeasedTask> one = Take(s, w, 1);
+    ASSERT_EQ(one.size(), 1u);
+    served.push_back(one[0].project_id);
+    s.Submit(w, Evaluated(one));  // nothing in flight at the next lease
+  }
+  EXPECT_EQ(served, (std::vector<std::uint64_t>{p1, p2, p1, p2, p1, p2}));
+}
+
 TEST(SchedulerTest, ABrokenProjectIsListedAsFailedWithItsError) {
   FakeClock clock;
   Scheduler s(Opts(clock));

@@ -38,6 +38,7 @@ struct Scheduler::Entry {
   std::deque<int> queue;   // queued slots, in order
   int in_flight = 0;
   double generation_start = -1.0;  // first lease of the current generation
+  std::uint64_t last_served = 0;   // lease_sequence_ when it last had a task leased
   double wall_sum = 0.0;           // the current generation's finished tasks' wall times
   int wall_count = 0;
   // Statistics (2.3.1).
@@ -439,13 +440,18 @@ std::vector<LeasedTask> Scheduler::TakeLocked(std::uint64_t worker, int max_task
   const double now = Now();
   WorkerState& w = workers_.at(worker);
   while (static_cast<int>(leased.size()) < max_tasks) {
-    // The running project with the fewest tasks in flight (the lowest id among equals).
+    // The running project with the fewest tasks in flight; among equals, the one served
+    // least recently (so that one worker thread alternates between projects).
     Entry* pick = nullptr;
     for (const auto& [id, e] : projects_) {
       if (e->state != v1::PROJECT_RUNNING || e->finishing || e->queue.empty()) continue;
-      if (!pick || e->in_flight < pick->in_flight) pick = e.get();
+      if (!pick || e->in_flight < pick->in_flight ||
+          (e->in_flight == pick->in_flight && e->last_served < pick->last_served)) {
+        pick = e.get();
+      }
     }
     if (!pick) break;
+    pick->last_served = ++lease_sequence_;
     const int index = pick->queue.front();
     pick->queue.pop_front();
     Slot& slot = pick->slots[static_cast<std::size_t>(index)];

@@ -9,8 +9,9 @@
 // generations — are ignored and counted. Evaluation is deterministic, so which worker's result
 // wins never changes the run.
 //
-// Fairness: each leased task goes to the running project with the fewest tasks in flight, so
-// projects share the workers evenly whatever their sizes.
+// Fairness: each leased task goes to the running project with the fewest tasks in flight (and
+// among equals to the one served least recently), so projects share the workers evenly
+// whatever their sizes.
 //
 // Long polls: Lease() with a wait keeps the request until tasks appear, the wait runs out (at
 // the next Tick()), or Shutdown().
@@ -222,6 +223,7 @@ class Scheduler {
   std::uint64_t next_task_ = 1;
   std::uint64_t next_worker_ = 1;
   std::uint64_t next_watch_ = 1;
+  std::uint64_t lease_sequence_ = 0;
   double last_sample_ = -1.0;
   bool shutdown_ = false;
   Counters counters_;

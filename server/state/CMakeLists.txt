@@ -1,6 +1,6 @@
 # The server's state on disk: one SQLite database per project (docs/reliability.md).
 find_package(PkgConfig REQUIRED)
-pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET sqlite3)
+pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET GLOBAL sqlite3)
 add_library(ero_state state_db.cpp)
 target_include_directories(ero_state PUBLIC ${PROJECT_SOURCE_DIR}/server)
 target_link_libraries(ero_state
