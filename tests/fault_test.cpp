@@ -132,6 +132,34 @@ TEST(FaultTest, AServerKilledTwiceMidRunFinishesWithTheUndisturbedResults) {
   EXPECT_THAT(Read(dir / "worker.log"), HasSubstr("registering again"));
 }
 
+// Graceful stop: SIGTERM mid-generation keeps the results the generation had; the next start
+// takes them back and the run still ends as an undisturbed one.
+TEST(FaultTest, AServerStoppedWithSigtermKeepsTheGenerationInProgress) {
+  const fs::path dir = Scratch("sigterm");
+  const fs::path spec = WriteSpec(dir, "spec", R"(name: "sigterm" population_size: 60
+      generations: 6 initial_population: RANDOM evaluation { seconds: 20 })");
+  const fs::path data = dir / "data";
+  auto first = std::make_unique<Server>(dir, "server1", std::vector<std::string>{},
+                                        "127.0.0.1:0", data);
+  ASSERT_FALSE(first->address().empty()) << first->log();
+  const std::string s = first->address();
+  const std::string id = Submit(dir, s, spec);
+  auto worker = Worker(dir, "worker", s);
+  ASSERT_TRUE(WaitForGeneration(dir, s, id, 2));
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  first->process().Signal(SIGTERM);
+  EXPECT_EQ(first->process().Wait(), 0);
+  Server second(dir, "server2", {}, s, data);
+  ASSERT_EQ(second.address(), s) << second.log();
+  std::smatch m;
+  const std::string log = second.log();
+  ASSERT_TRUE(std::regex_search(log, m, std::regex(R"(resumed at generation [0-9]+, ([0-9]+) of its results kept)")))
+      << log;
+  EXPECT_GT(std::stoi(m[1]), 0) << log;
+  EXPECT_EQ(Ero(dir, {"watch", id, "--server", s}).code, 0);
+  EXPECT_EQ(Folder(Download(dir, s, id, "got")), Folder(LocalRun(dir, spec)));
+}
+
 void Sql(const fs::path& path, const std::string& sql) {
   sqlite3* db = nullptr;
   ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);

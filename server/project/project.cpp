@@ -105,6 +105,16 @@ bool Project::Record(const Task& task, EvaluationResult result) {
 
 bool Project::GenerationComplete() const { return missing_ == 0; }
 
+std::vector<Project::Recorded> Project::RecordedResults() const {
+  std::vector<Recorded> out;
+  for (std::size_t i = 0; i < results_.size(); ++i) {
+    for (std::size_t e = 0; e < results_[i].size(); ++e) {
+      if (results_[i][e]) out.push_back({static_cast<int>(i), static_cast<int>(e), *results_[i][e]});
+    }
+  }
+  return out;
+}
+
 GenerationRecord Project::FinishGeneration() {
   assert(GenerationComplete());
   GenerationRecord record;

@@ -109,6 +109,13 @@ class Project {
   // not exist, a second result for the same task, or a fitness that is not a finite number
   // >= 0 is ignored; returns whether the result was taken.
   bool Record(const Task& task, EvaluationResult result);
+  // The results recorded so far in the current generation: (individual, environment, result).
+  struct Recorded {
+    int individual = 0;
+    int environment = 0;
+    EvaluationResult result;
+  };
+  std::vector<Recorded> RecordedResults() const;
   bool GenerationComplete() const;
 
   // Once GenerationComplete(): records the generation, then replaces it with the next unless

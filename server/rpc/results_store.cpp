@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include "io/file.h"
+#include "evaluation/evaluation_result.h"
 #include "project/project_checkpoint.h"
 #include "project/project_spec.h"
 #include "project/results_writer.h"
@@ -77,6 +78,19 @@ class ResultsStore::Sink : public ProjectSink {
     std::lock_guard lock(folder_->db_mutex);
     if (!folder_->db) return Status::Ok();  // removed meanwhile
     return folder_->db->SaveCheckpoint(generation, checkpoint);
+  }
+
+  void OnStop(int generation, const std::vector<Project::Recorded>& results) override {
+    v1::PartialGeneration partial;
+    partial.set_generation(static_cast<std::uint32_t>(generation));
+    for (const Project::Recorded& r : results) {
+      v1::PartialGeneration::Result& out = *partial.add_results();
+      out.set_individual(static_cast<std::uint32_t>(r.individual));
+      out.set_environment(static_cast<std::uint32_t>(r.environment));
+      *out.mutable_result() = ToProto(r.result);
+    }
+    std::lock_guard lock(folder_->db_mutex);
+    if (folder_->db) (void)folder_->db->SavePartial(partial);
   }
 
   void OnStateChange(v1::ProjectState state, const std::string& error) override {
@@ -230,6 +244,17 @@ ResultsStore::Recovery ResultsStore::Recover() {
         continue;
       }
       writer = *std::move(fresh);
+    }
+    std::string partial_damage;
+    if (const auto partial = (*db)->LoadPartial(&partial_damage)) {
+      restored.partial_generation = static_cast<int>(partial->generation());
+      for (const v1::PartialGeneration::Result& r : partial->results()) {
+        restored.partial.push_back({static_cast<int>(r.individual()),
+                                    static_cast<int>(r.environment()), FromProto(r.result())});
+      }
+    }
+    if (!partial_damage.empty()) {
+      recovery.warnings.push_back(fmt::format("project {}: {}", id, partial_damage));
     }
     auto folder = std::make_shared<Folder>();
     folder->path = FolderOf(id);

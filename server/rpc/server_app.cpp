@@ -29,10 +29,11 @@ StatusOr<std::unique_ptr<ServerApp>> ServerApp::Start(ServerOptions options) {
     const std::uint64_t id = p.id;
     const int generation = p.state ? p.state->evolution.generation : 0;
     const v1::ProjectState state = p.project_state;
+    const std::size_t kept = p.partial_generation == generation ? p.partial.size() : 0;
     app->scheduler_->Restore(std::move(p));
     if (state == v1::PROJECT_RUNNING || state == v1::PROJECT_PAUSED) {
-      spdlog::info("project {}: resumed at generation {}{}", id, generation,
-                   state == v1::PROJECT_PAUSED ? " (paused)" : "");
+      spdlog::info("project {}: resumed at generation {}{}, {} of its results kept", id,
+                   generation, state == v1::PROJECT_PAUSED ? " (paused)" : "", kept);
     }
   }
   app->project_service_ = std::make_unique<ProjectServiceImpl>(
@@ -110,6 +111,8 @@ void ServerApp::Shutdown(double grace_seconds) {
     server_->Shutdown(std::chrono::system_clock::now() +
                       std::chrono::milliseconds(static_cast<long>(grace_seconds * 1000)));
   }
+  // No result can come in any more: what the generations in progress have goes to disk.
+  if (scheduler_) scheduler_->SaveProgress();
   stop_.notify_all();
 }
 

@@ -195,6 +195,7 @@ void Scheduler::Restore(RestoredProject restored) {
   entry->history = std::move(restored.progress.history);
   entry->activity = std::move(restored.progress.activity);
   Pending pending;
+  std::vector<std::shared_ptr<Entry>> complete;
   {
     std::lock_guard lock(mutex_);
     entry->id = restored.id;
@@ -207,10 +208,55 @@ void Scheduler::Restore(RestoredProject restored) {
       if (entry->state != v1::PROJECT_FAILED) entry->state = v1::PROJECT_FINISHED;
     }
     projects_[entry->id] = entry;
-    if (!done) QueueGeneration(*entry);
+    if (!done) {
+      QueueGeneration(*entry);
+      // The results saved at the last stop count as if they had just come in.
+      if (restored.partial_generation == entry->project->generation()) {
+        for (Project::Recorded& r : restored.partial) {
+          const std::size_t index =
+              static_cast<std::size_t>(r.individual) * entry->environment_options.size() +
+              static_cast<std::size_t>(r.environment);
+          if (index >= entry->slots.size()) continue;
+          Slot& slot = entry->slots[index];
+          if (slot.state != Slot::State::kQueued ||
+              !entry->project->Record(slot.task, std::move(r.result))) {
+            continue;
+          }
+          slot.state = Slot::State::kDone;
+          const int i = static_cast<int>(index);
+          entry->queue.erase(std::remove(entry->queue.begin(), entry->queue.end(), i),
+                             entry->queue.end());
+          ++entry->tasks_finished;
+        }
+      }
+      if (entry->project->GenerationComplete()) {
+        entry->finishing = true;
+        complete.push_back(entry);
+      }
+    }
     ServeWaitersLocked(pending);
   }
   Run(pending);
+  FinishGenerations(std::move(complete));
+}
+
+void Scheduler::SaveProgress() {
+  std::vector<std::pair<std::shared_ptr<Entry>, int>> entries;
+  std::vector<std::vector<Project::Recorded>> results;
+  {
+    std::lock_guard lock(mutex_);
+    for (const auto& [id, e] : projects_) {
+      if (!e->project || !e->sink || e->finishing || e->project->finished() ||
+          (e->state != v1::PROJECT_RUNNING && e->state != v1::PROJECT_PAUSED)) {
+        continue;
+      }
+      entries.emplace_back(e, e->project->generation());
+      results.push_back(e->project->RecordedResults());
+    }
+  }
+  for (std::size_t i = 0; i < entries.size(); ++i) {
+    entries[i].first->sink->OnStop(entries[i].second, results[i]);
+  }
 }
 
 void Scheduler::AddBroken(std::uint64_t id, const std::string& name, const std::string& error,

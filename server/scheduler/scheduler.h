@@ -65,6 +65,9 @@ class ProjectSink {
   virtual Status OnCheckpoint(const Project&, const ProjectProgress&) { return Status::Ok(); }
   // The project was paused, resumed, finished or failed (`error` says why).
   virtual void OnStateChange(v1::ProjectState, const std::string& /*error*/) {}
+  // The server is stopping: the current generation's results so far, to take back at the
+  // next start.
+  virtual void OnStop(int /*generation*/, const std::vector<Project::Recorded>& /*results*/) {}
 };
 
 // A project read back from a server's disk.
@@ -77,6 +80,9 @@ struct RestoredProject {
   std::string error;
   double submitted_unix = 0.0;
   std::unique_ptr<ProjectSink> sink;
+  // Results of the current generation saved at the last stop (OnStop); others are dropped.
+  int partial_generation = -1;
+  std::vector<Project::Recorded> partial;
 };
 
 // One task as a worker receives it.
@@ -179,6 +185,9 @@ class Scheduler {
   void Tick();
   // Answers every waiting long poll with Unavailable and refuses new ones.
   void Shutdown();
+  // Gives every unfinished project's sink the current generation's results (OnStop). Call
+  // after Shutdown(), once no result can arrive any more.
+  void SaveProgress();
 
   // Counters over all projects, for tests and logs.
   struct Counters {

@@ -114,7 +114,9 @@ StatusOr<std::unique_ptr<StateDb>> StateDb::Create(const std::filesystem::path& 
       "PRAGMA journal_mode=WAL; PRAGMA synchronous=FULL;"
       "CREATE TABLE meta(key TEXT PRIMARY KEY, value BLOB NOT NULL);"
       "CREATE TABLE checkpoints(generation INTEGER PRIMARY KEY, data BLOB NOT NULL,"
-      "                         digest INTEGER NOT NULL);");
+      "                         digest INTEGER NOT NULL);"
+      "CREATE TABLE partial(id INTEGER PRIMARY KEY CHECK (id = 1), data BLOB NOT NULL,"
+      "                     digest INTEGER NOT NULL);");
   if (made.ok()) made = state->Exec("BEGIN");
   if (made.ok()) made = state->Put(kFormatKey, kFormat);
   if (made.ok()) made = state->Put(kSpecKey, spec_as_run.SerializeAsString());
@@ -201,6 +203,7 @@ Status StateDb::SaveCheckpoint(int generation, const v1::ProjectCheckpoint& chec
       }
     }
   }
+  if (saved.ok()) saved = Exec("DELETE FROM partial");
   if (saved.ok()) {
     saved = Exec(fmt::format(
         "DELETE FROM checkpoints WHERE generation NOT IN "
@@ -211,6 +214,32 @@ Status StateDb::SaveCheckpoint(int generation, const v1::ProjectCheckpoint& chec
     return saved;
   }
   return Exec("COMMIT");
+}
+
+Status StateDb::SavePartial(const v1::PartialGeneration& partial) {
+  const std::string bytes = partial.SerializeAsString();
+  Statement put(db_, "INSERT OR REPLACE INTO partial(id, data, digest) VALUES(1, ?, ?)");
+  if (!put.ok()) return DataLossError(fmt::format("{}: {}", path_.string(), sqlite3_errmsg(db_)));
+  sqlite3_bind_blob(put.get(), 1, bytes.data(), static_cast<int>(bytes.size()), SQLITE_TRANSIENT);
+  sqlite3_bind_int64(put.get(), 2, static_cast<sqlite3_int64>(Digest(bytes)));
+  if (sqlite3_step(put.get()) != SQLITE_DONE) {
+    return DataLossError(fmt::format("{}: writing the partial generation: {}", path_.string(),
+                                     sqlite3_errmsg(db_)));
+  }
+  return Status::Ok();
+}
+
+std::optional<v1::PartialGeneration> StateDb::LoadPartial(std::string* damage) const {
+  Statement get(db_, "SELECT data, digest FROM partial WHERE id = 1");
+  if (!get.ok() || sqlite3_step(get.get()) != SQLITE_ROW) return std::nullopt;
+  const std::string bytes = Blob(get.get(), 0);
+  const auto digest = static_cast<std::uint64_t>(sqlite3_column_int64(get.get(), 1));
+  v1::PartialGeneration partial;
+  if (Digest(bytes) != digest || !partial.ParseFromString(bytes)) {
+    if (damage) *damage = "the results saved at the last stop are damaged; they are evaluated again";
+    return std::nullopt;
+  }
+  return partial;
 }
 
 StatusOr<StateDb::Loaded> StateDb::LatestCheckpoint() const {

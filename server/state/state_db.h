@@ -50,6 +50,12 @@ class StateDb {
   // kKept.
   Status SaveCheckpoint(int generation, const v1::ProjectCheckpoint& checkpoint);
 
+  // The current generation's results at a stop; replaced by the next SavePartial and dropped
+  // by the next SaveCheckpoint.
+  Status SavePartial(const v1::PartialGeneration& partial);
+  // None when there is none, or when it does not read back whole (then `damage` says so).
+  std::optional<v1::PartialGeneration> LoadPartial(std::string* damage) const;
+
   struct Loaded {
     std::optional<v1::ProjectCheckpoint> checkpoint;  // none: no generation finished yet
     int generation = -1;                              // the generation it was taken after
