@@ -34,6 +34,16 @@ target_compile_options(ero_warnings INTERFACE
   # GCC 12 reports std::string appends as overlapping copies (GCC bug 105329).
   $<$<AND:$<CXX_COMPILER_ID:GNU>,$<VERSION_LESS:$<CXX_COMPILER_VERSION>,13>>:-Wno-restrict>)
 
+# scripts/fuzz.sh: libFuzzer targets (clang), with every library instrumented for coverage.
+option(ERO_FUZZ "Build the fuzz targets with libFuzzer (clang only)" OFF)
+if(ERO_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "ERO_FUZZ needs clang (CXX=clang++)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 add_subdirectory(proto)
 add_subdirectory(common)
 add_subdirectory(worker)

@@ -7,7 +7,7 @@ packages=(
   build-essential cmake pkg-config git
   libode-dev libeigen3-dev
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
-  libspdlog-dev libfmt-dev libcli11-dev libsqlite3-dev
+  libspdlog-dev libfmt-dev libcli11-dev libsqlite3-dev openssl
   libgtest-dev libgmock-dev
 )
 

@@ -51,3 +51,5 @@ add_test(NAME NetnsTest.ServerAndTwoWorkersOnSeparateHosts
           $<TARGET_FILE:ero-worker>)
 set_tests_properties(NetnsTest.ServerAndTwoWorkersOnSeparateHosts PROPERTIES
   SKIP_RETURN_CODE 77 TIMEOUT 180)
+
+add_subdirectory(fuzz)

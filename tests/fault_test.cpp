@@ -305,6 +305,45 @@ TEST(FaultTest, CallsWithoutTheRightTokenAreRefusedAndTokensNeverLogged) {
   EXPECT_THAT(log, Not(HasSubstr("worker-secret-9b2e")));
 }
 
+// TLS: a server with a certificate from a test CA; clients and workers that trust the CA get
+// in, plaintext ones do not; an address off loopback needs TLS or an explicit --plaintext.
+TEST(FaultTest, TlsServersAcceptOnlyClientsThatTrustThem) {
+  const fs::path dir = Scratch("tls");
+  const std::string d = dir.string();
+  const std::string make =
+      "cd " + d + " && openssl req -x509 -newkey rsa:2048 -nodes -keyout ca.key -out ca.pem "
+      "-days 2 -subj /CN=ero-test-ca && openssl req -newkey rsa:2048 -nodes -keyout server.key "
+      "-out server.csr -subj /CN=localhost && printf 'subjectAltName=IP:127.0.0.1,DNS:localhost' "
+      "> ext.cnf && openssl x509 -req -in server.csr -CA ca.pem -CAkey ca.key -CAcreateserial "
+      "-out server.pem -days 2 -extfile ext.cnf";
+  ASSERT_EQ(std::system((make + " > openssl.log 2>&1").c_str()), 0)
+      << "openssl (scripts/setup.sh installs it) could not make the test certificates: "
+      << Read(dir / "openssl.log");
+  const fs::path spec = WriteSpec(dir, "spec", R"(name: "tls" population_size: 6
+      generations: 2 evaluation { seconds: 2 })");
+  Server server(dir, "server",
+                {"--tls-cert", (dir / "server.pem").string(), "--tls-key", (dir / "server.key").string()});
+  ASSERT_FALSE(server.address().empty()) << server.log();
+  EXPECT_THAT(server.log(), HasSubstr("(TLS"));
+  const std::string& s = server.address();
+  const std::vector<std::string> tls{"--tls-ca", (dir / "ca.pem").string()};
+  std::vector<std::string> submit{"submit", spec.string(), "--server", s};
+  submit.insert(submit.end(), tls.begin(), tls.end());
+  const Output submitted = Ero(dir, submit);
+  ASSERT_EQ(submitted.code, 0) << submitted.text;
+  const Output plain = Ero(dir, {"list", "--server", s});
+  EXPECT_EQ(plain.code, 3) << plain.text;  // a plaintext client cannot talk to it
+  auto worker = Worker(dir, "worker", s, tls);
+  std::vector<std::string> watch{"watch", "1", "--server", s};
+  watch.insert(watch.end(), tls.begin(), tls.end());
+  EXPECT_EQ(Ero(dir, watch).code, 0);
+  // Off loopback without TLS: refused unless asked for.
+  Process open({ERO_SERVER_BIN, "--listen", "0.0.0.0:0", "--data-dir", (dir / "open").string()},
+               dir / "open.log");
+  EXPECT_EQ(open.Wait(), 1);
+  EXPECT_THAT(Read(dir / "open.log"), HasSubstr("--plaintext on a trusted network"));
+}
+
 // Sets a random field of `message` (recursively) to a random, often extreme, value.
 void Mutate(google::protobuf::Message& message, std::mt19937_64& rng) {
   using google::protobuf::FieldDescriptor;

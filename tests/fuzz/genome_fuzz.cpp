@@ -1,0 +1,21 @@
+// Fuzz target: genome files (JSON), through parsing, the genome rules, phenotype construction
+// and the validity test — everything before a simulation.
+#include <cstddef>
+#include <cstdint>
+#include <string_view>
+
+#include "genome/genome_io.h"
+#include "genome/genome_proto.h"
+#include "phenotype/phenotype.h"
+#include "phenotype/validity.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  const std::string_view json(reinterpret_cast<const char*>(data), size);
+  ero::StatusOr<ero::Genome> genome = ero::ParseGenomeJson(json);
+  if (!genome.ok()) return 0;
+  // An accepted genome survives its proto form, and builds.
+  if (!ero::FromProto(ero::ToProto(*genome)).ok()) __builtin_trap();
+  const ero::Phenotype phenotype = ero::BuildPhenotype(*genome, 40);
+  (void)ero::TestValidity(phenotype);
+  return 0;
+}
