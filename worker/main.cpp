@@ -1,5 +1,10 @@
 // ero-worker --server ADDR [--threads N]: evaluates tasks for an ero-server; keeps no state.
+// SIGTERM or SIGINT: no more leases; the tasks in hand are finished and sent, for at most 30 s.
 #include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdlib>
+#include <mutex>
 #include <csignal>
 #include <iostream>
 #include <thread>
@@ -50,14 +55,29 @@ int main(int argc, char** argv) {
   options.token = *token;
   options.credentials = *credentials;
   std::atomic<bool> stop{false};
+  std::mutex mutex;
+  std::condition_variable finished_cv;
+  bool finished = false;
   std::thread stopper([&] {
     int signal = 0;
     sigwait(&signals, &signal);
-    if (!stop.exchange(true)) {
-      spdlog::info("signal {}: finishing the tasks in hand", signal);
+    if (stop.exchange(true)) return;  // the worker ended on its own
+    spdlog::info("signal {}: finishing the tasks in hand", signal);
+    // At most 30 s: a task still running then is left to its lease, which runs out on the
+    // server and gives it to another worker.
+    std::unique_lock lock(mutex);
+    if (!finished_cv.wait_for(lock, std::chrono::seconds(30), [&] { return finished; })) {
+      spdlog::warn("tasks still running after 30 s: leaving them to the server");
+      spdlog::default_logger()->flush();
+      std::_Exit(0);
     }
   });
   const int rc = ero::RunRemoteWorker(options, stop);
+  {
+    std::lock_guard lock(mutex);
+    finished = true;
+  }
+  finished_cv.notify_all();
   if (!stop.exchange(true)) pthread_kill(stopper.native_handle(), SIGTERM);
   stopper.join();
   return rc;

@@ -1,6 +1,7 @@
 #include "evaluation/evaluation_options.h"
 
 #include <cmath>
+#include <limits>
 
 #include <fmt/format.h>
 
@@ -75,7 +76,7 @@ Status Range(std::string_view name, double value, double lo, double hi) {
 }  // namespace
 
 Status ValidateEvaluationOptions(const EvaluationOptions& o) {
-  const double inf = INFINITY;
+  const double inf = std::numeric_limits<double>::infinity();
   ERO_RETURN_IF_ERROR(Range("physics.steps_per_second", o.physics.steps_per_second, 1, 1000));
   ERO_RETURN_IF_ERROR(Range("seconds", o.seconds, 1.0 / o.physics.steps_per_second, 3600));
   ERO_RETURN_IF_ERROR(Range("physics.cfm", o.physics.cfm, 0, 1));
