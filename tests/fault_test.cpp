@@ -146,7 +146,17 @@ TEST(FaultTest, AServerStoppedWithSigtermKeepsTheGenerationInProgress) {
   const std::string id = Submit(dir, s, spec);
   auto worker = Worker(dir, "worker", s);
   ASSERT_TRUE(WaitForGeneration(dir, s, id, 2));
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  // Stopped when the generation in progress has some results and many tasks to go.
+  bool midway = false;
+  for (int i = 0; i < 3000 && !midway; ++i) {
+    const std::string text = Ero(dir, {"status", id, "--server", s}).text;
+    std::smatch m;
+    if (std::regex_search(text, m, std::regex(R"(([0-9]+) in flight, ([0-9]+) queued)"))) {
+      const int open = std::stoi(m[1]) + std::stoi(m[2]);
+      midway = std::stoi(m[2]) >= 15 && open <= 55;  // of 60
+    }
+  }
+  ASSERT_TRUE(midway);
   first->process().Signal(SIGTERM);
   EXPECT_EQ(first->process().Wait(), 0);
   Server second(dir, "server2", {}, s, data);
