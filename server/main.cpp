@@ -69,6 +69,10 @@ int main(int argc, char** argv) {
     return 1;
   }
   const bool tls = !options.tls.cert.empty() || !options.tls.key.empty();
+  if (!tls && !options.tls.ca.empty()) {
+    std::cerr << "error: --tls-ca (client certificates) needs --tls-cert and --tls-key\n";
+    return 1;
+  }
   if (tls && plaintext) {
     std::cerr << "error: --plaintext and --tls-cert/--tls-key exclude each other\n";
     return 1;

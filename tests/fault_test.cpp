@@ -230,6 +230,39 @@ TEST(FaultTest, DamagedStateIsReportedAndTheGoodCheckpointsAreUsed) {
   EXPECT_FALSE(fs::exists(data / "projects" / "2"));
 }
 
+// 4b. A results file shorter than the newest checkpoint recorded (a machine that crashed before
+// its disk caught up): the server goes on from an older checkpoint that fits.
+TEST(FaultTest, AResultsFileShorterThanTheNewestCheckpointFallsBackToAnOlderOne) {
+  const fs::path dir = Scratch("short_file");
+  const fs::path spec = WriteSpec(dir, "spec", R"(name: "short" population_size: 30
+      generations: 30 initial_population: RANDOM evaluation { seconds: 10 })");
+  const fs::path data = dir / "data";
+  std::string s;
+  {
+    Server server(dir, "server1", {}, "127.0.0.1:0", data);
+    ASSERT_FALSE(server.address().empty()) << server.log();
+    s = server.address();
+    const std::string id = Submit(dir, s, spec);
+    auto worker = Worker(dir, "worker1", s);
+    ASSERT_TRUE(WaitForGeneration(dir, s, id, 4));
+    EXPECT_EQ(Ero(dir, {"pause", id, "--server", s}).code, 0);
+    worker->Signal(SIGTERM);
+    EXPECT_EQ(worker->Wait(), 0);
+    server.process().Signal(SIGTERM);
+    EXPECT_EQ(server.process().Wait(), 0);
+  }
+  const fs::path csv = data / "projects" / "1" / "generations.csv";
+  fs::resize_file(csv, fs::file_size(csv) - 1);
+  Server server(dir, "server2", {}, s, data);
+  ASSERT_EQ(server.address(), s) << server.log();
+  EXPECT_THAT(server.log(), HasSubstr("the checkpoint recorded"));
+  EXPECT_THAT(server.log(), HasSubstr("(skipped)"));
+  auto worker = Worker(dir, "worker2", s);
+  EXPECT_EQ(Ero(dir, {"resume", "1", "--server", s}).code, 0);
+  EXPECT_EQ(Ero(dir, {"watch", "1", "--server", s}).code, 0);
+  EXPECT_EQ(Folder(Download(dir, s, "1", "got")), Folder(LocalRun(dir, spec)));
+}
+
 // 5. A poison task that crashes every worker that evaluates it: failed after three attempts,
 // with its reason, and the run completes.
 TEST(FaultTest, APoisonTaskThatCrashesItsWorkersIsFailedAfterThreeAttempts) {

@@ -340,6 +340,50 @@ TEST(SchedulerTest, IdleWorkersRunCopiesOfStragglersAndTheFirstResultWins) {
   EXPECT_EQ(s.counters().expired, 0);
 }
 
+TEST(SchedulerTest, NoCopiesOfTasksWhoseHolderWentSilentOrThatFailedBefore) {
+  FakeClock clock;
+  Scheduler::Options options = Opts(clock);
+  options.heartbeat_seconds = 1.0;  // alive: heard within 3 s
+  Scheduler s(options);
+  int generations = 0;
+  s.AddProject(Small(2, 1), std::make_unique<CountingSink>(&generations));
+  const std::uint64_t a = s.RegisterWorker("a", 1);
+  const std::uint64_t b = s.RegisterWorker("b", 1);
+  const std::vector<LeasedTask> held = Take(s, a, 2);
+  ASSERT_EQ(held.size(), 2u);
+  clock.now += 5.0;  // a is silent: perhaps it crashed on these
+  EXPECT_TRUE(Take(s, b, 1).empty());
+  ASSERT_TRUE(s.Heartbeat(a, {held[0].task_id}).ok());  // a lives, and still works on task 0
+  const std::vector<LeasedTask> copy = Take(s, b, 1);
+  ASSERT_EQ(copy.size(), 1u);
+  EXPECT_EQ(copy[0].task_id, held[0].task_id);
+  // Task 1's lease runs out (a lost attempt), task 0's is kept: leased again, task 1 is never
+  // copied.
+  clock.now += 4.0;
+  ASSERT_TRUE(s.Heartbeat(a, {held[0].task_id}).ok());
+  clock.now += 1.0;
+  s.Tick();
+  EXPECT_EQ(s.counters().expired, 1);
+  const std::uint64_t c = s.RegisterWorker("c", 1);
+  ASSERT_EQ(Take(s, c, 1).size(), 1u);
+  clock.now += 2.0;
+  EXPECT_TRUE(Take(s, a, 1).empty());
+}
+
+TEST(SchedulerTest, TaskIdsDifferFromOneStartToTheNext) {
+  FakeClock clock;
+  Scheduler one(Opts(clock)), two(Opts(clock));
+  int generations = 0;
+  one.AddProject(Small(2, 1), std::make_unique<CountingSink>(&generations));
+  two.AddProject(Small(2, 1), std::make_unique<CountingSink>(&generations));
+  const auto a = Take(one, one.RegisterWorker("w", 1), 1);
+  const auto b = Take(two, two.RegisterWorker("w", 1), 1);
+  ASSERT_EQ(a.size(), 1u);
+  ASSERT_EQ(b.size(), 1u);
+  EXPECT_NE(a[0].task_id, b[0].task_id);  // a result meant for one is unknown to the other
+  EXPECT_EQ(two.Submit(1, Evaluated(a)).ignored, 1);
+}
+
 TEST(SchedulerTest, ATaskLostMaxAttemptsTimesIsRecordedAsFailedAndTheProjectGoesOn) {
   FakeClock clock;
   Scheduler::Options options = Opts(clock);

@@ -1,5 +1,8 @@
 #include "io/file.h"
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <fstream>
 #include <sstream>
 
@@ -34,6 +37,12 @@ Status WriteTextFileAtomically(const std::filesystem::path& path, std::string_vi
     out.write(text.data(), static_cast<std::streamsize>(text.size()));
     out.flush();
     if (!out) return DataLossError(fmt::format("{}: write failed", tmp.string()));
+  }
+  // The bytes on disk before the name points at them: a crash leaves the old file or the new.
+  if (const int fd = ::open(tmp.c_str(), O_RDONLY); fd >= 0) {
+    const int rc = ::fsync(fd);
+    ::close(fd);
+    if (rc != 0) return DataLossError(fmt::format("{}: fsync failed", tmp.string()));
   }
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);

@@ -130,7 +130,9 @@ bool IsLoopback(const std::string& address) {
   if (host.size() >= 2 && host.front() == '[' && host.back() == ']') {
     host = host.substr(1, host.size() - 2);
   }
-  return host == "localhost" || host == "::1" || host.rfind("127.", 0) == 0;
+  // 127.0.0.0/8, written as a dotted IPv4 address.
+  const bool dotted = !host.empty() && host.find_first_not_of("0123456789.") == std::string::npos;
+  return host == "localhost" || host == "::1" || (dotted && host.rfind("127.", 0) == 0);
 }
 
 }  // namespace ero

@@ -46,6 +46,8 @@ class ResultsWriter {
   Status Write(const GenerationRecord& record, bool last);
   // The CSV files' sizes now (everything written is flushed).
   StatusOr<Sizes> CurrentSizes() const;
+  // Everything written so far on disk (fsync of the files and folders), for a checkpoint.
+  Status Sync() const;
 
   const std::filesystem::path& folder() const { return folder_; }
 

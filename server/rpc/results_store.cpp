@@ -66,6 +66,8 @@ class ResultsStore::Sink : public ProjectSink {
     {
       std::lock_guard lock(folder_->mutex);
       if (!writer_) return FailedPreconditionError("the project's results folder is closed");
+      // On disk before the checkpoint that records them.
+      ERO_RETURN_IF_ERROR(writer_->Sync());
       const StatusOr<ResultsWriter::Sizes> sizes = writer_->CurrentSizes();
       if (!sizes.ok()) return sizes.status();
       checkpoint.set_generations_bytes(sizes->generations);
@@ -147,7 +149,12 @@ StatusOr<std::unique_ptr<ProjectSink>> ResultsStore::Create(std::uint64_t projec
   folder->db = *std::move(db);
   StatusOr<std::unique_ptr<ResultsWriter>> writer =
       ResultsWriter::Create(folder->path, spec_as_run, /*overwrite=*/true);
-  if (!writer.ok()) return writer.status();
+  if (!writer.ok()) {
+    // Refused: nothing of it may come back at the next start.
+    folder->db.reset();
+    RemoveDatabase(DatabaseOf(project));
+    return writer.status();
+  }
   {
     std::lock_guard lock(mutex_);
     folders_[project] = folder;
@@ -193,12 +200,12 @@ ResultsStore::Recovery ResultsStore::Recover() {
                                       options.status().message()), submitted);
       continue;
     }
-    StatusOr<StateDb::Loaded> loaded = (*db)->LatestCheckpoint();
-    if (!loaded.ok()) {
-      broken(spec.name(), std::string(loaded.status().message()), submitted);
+    StatusOr<StateDb::Usable> usable = (*db)->UsableCheckpoints();
+    if (!usable.ok()) {
+      broken(spec.name(), std::string(usable.status().message()), submitted);
       continue;
     }
-    for (const std::string& d : loaded->damage) {
+    for (const std::string& d : usable->damage) {
       recovery.warnings.push_back(fmt::format("project {}: {} (skipped)", id, d));
     }
     RestoredProject restored;
@@ -207,13 +214,31 @@ ResultsStore::Recovery ResultsStore::Recover() {
     restored.error = (*db)->error();
     restored.submitted_unix = submitted;
     std::unique_ptr<ResultsWriter> writer;
-    if (loaded->checkpoint) {
-      const v1::ProjectCheckpoint& c = *loaded->checkpoint;
+    // The newest checkpoint that the project and its results folder can go on from; an older
+    // one when the newest does not fit (a results file shorter than it recorded, after a
+    // crash of the machine).
+    std::vector<std::string> unusable;
+    bool resumed_from_checkpoint = false;
+    for (auto& [generation, c] : usable->checkpoints) {
       StatusOr<ProjectState> state = FromProto(c.project(), options->evolution.neat.limits);
       if (!state.ok()) {
-        broken(spec.name(), fmt::format("checkpoint of generation {}: {}", loaded->generation,
-                                        state.status().message()), submitted);
+        unusable.push_back(fmt::format("checkpoint of generation {}: {}", generation,
+                                       state.status().message()));
         continue;
+      }
+      const bool done = state->finished || restored.project_state == v1::PROJECT_FAILED ||
+                        restored.project_state == v1::PROJECT_FINISHED;
+      if (!done) {
+        StatusOr<std::unique_ptr<ResultsWriter>> resumed = ResultsWriter::Resume(
+            FolderOf(id), spec,
+            ResultsWriter::Sizes{c.generations_bytes(), c.individuals_bytes(), c.species_bytes()},
+            generation + 1);
+        if (!resumed.ok()) {
+          unusable.push_back(fmt::format("checkpoint of generation {}: {}", generation,
+                                         resumed.status().message()));
+          continue;
+        }
+        writer = *std::move(resumed);
       }
       restored.state = *std::move(state);
       restored.progress.tasks_generated = static_cast<long>(c.tasks_generated());
@@ -222,20 +247,19 @@ ResultsStore::Recovery ResultsStore::Recover() {
       restored.progress.runtime = c.runtime_seconds();
       restored.progress.history.assign(c.history().begin(), c.history().end());
       restored.progress.activity.assign(c.activity().begin(), c.activity().end());
-      const bool done = restored.state->finished || restored.project_state == v1::PROJECT_FAILED ||
-                        restored.project_state == v1::PROJECT_FINISHED;
-      if (!done) {
-        StatusOr<std::unique_ptr<ResultsWriter>> resumed = ResultsWriter::Resume(
-            FolderOf(id), spec,
-            ResultsWriter::Sizes{c.generations_bytes(), c.individuals_bytes(), c.species_bytes()},
-            loaded->generation + 1);
-        if (!resumed.ok()) {
-          broken(spec.name(), std::string(resumed.status().message()), submitted);
-          continue;
-        }
-        writer = *std::move(resumed);
-      }
-    } else if (restored.project_state != v1::PROJECT_FAILED) {
+      resumed_from_checkpoint = true;
+      break;
+    }
+    if (!resumed_from_checkpoint && !unusable.empty()) {
+      std::string all;
+      for (const std::string& u : unusable) all += (all.empty() ? "" : "; ") + u;
+      broken(spec.name(), "no checkpoint fits: " + all, submitted);
+      continue;
+    }
+    for (const std::string& u : unusable) {
+      recovery.warnings.push_back(fmt::format("project {}: {} (skipped)", id, u));
+    }
+    if (!resumed_from_checkpoint && restored.project_state != v1::PROJECT_FAILED) {
       // No generation had finished: it starts again from its seed.
       StatusOr<std::unique_ptr<ResultsWriter>> fresh =
           ResultsWriter::Create(FolderOf(id), spec, /*overwrite=*/true);
@@ -302,19 +326,21 @@ Status ResultsStore::Delete(std::uint64_t project) {
     folder = it->second;
     folders_.erase(it);
   }
+  Status marked = Status::Ok();
   {
     // Removed first, durably: a stop in the middle of deleting finishes the job at the next
     // start instead of bringing the project back.
     std::lock_guard lock(folder->db_mutex);
-    if (folder->db) ERO_RETURN_IF_ERROR(folder->db->SetState(v1::PROJECT_REMOVED));
+    if (folder->db) marked = folder->db->SetState(v1::PROJECT_REMOVED);
     folder->db.reset();
   }
+  // Deleted even when it could not be marked: the database gone is removal too.
   std::lock_guard lock(folder->mutex);
   std::error_code ec;
   fs::remove_all(folder->path, ec);
-  if (ec) return InternalError(fmt::format("{}: {}", folder->path.string(), ec.message()));
   RemoveDatabase(DatabaseOf(project));
-  return Status::Ok();
+  if (ec) return InternalError(fmt::format("{}: {}", folder->path.string(), ec.message()));
+  return marked;
 }
 
 }  // namespace ero

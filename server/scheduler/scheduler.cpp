@@ -1,9 +1,11 @@
 #include "scheduler/scheduler.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cassert>
 #include <chrono>
 #include <limits>
+#include <random>
 #include <set>
 #include <utility>
 
@@ -21,6 +23,7 @@ struct Scheduler::Slot {
   double leased_at = 0.0;    // while leased
   int attempts = 0;          // lost so far
   std::uint64_t backup = 0;  // the worker running a copy of a straggler, if any
+  double heard = 0.0;        // while leased: the holder's last sign of life
 };
 
 struct Scheduler::Entry {
@@ -32,7 +35,10 @@ struct Scheduler::Entry {
   std::string error;
   std::string error_name;  // a broken project's name
   bool finishing = false;  // a generation is being finished outside the lock
-  bool removed = false;
+  std::atomic<bool> removed{false};
+  int generation = 0;        // the project's, kept here so that status never reads the
+                             // Project while a generation is being finished outside the lock
+  std::mutex sink_state;     // orders the sink's state changes (taken before mutex_, never after)
   // The current generation's tasks.
   std::vector<Slot> slots;
   std::deque<int> queue;   // queued slots, in order
@@ -123,6 +129,13 @@ v1::GenerationStats StatsOf(const GenerationRecord& record, double seconds) {
 
 Scheduler::Scheduler(Options options)
     : options_(std::move(options)), next_project_(std::max<std::uint64_t>(1, options_.first_project_id)) {
+  // Task and worker ids differ from one start to the next, so that a result or a heartbeat
+  // meant for a server before its restart can never be taken for one of today's tasks.
+  std::random_device entropy;
+  const std::uint64_t base =
+      ((static_cast<std::uint64_t>(entropy()) << 8 ^ entropy()) % (1ull << 36)) << 20;
+  next_task_ = base + 1;
+  next_worker_ = base + 1;
   if (!options_.clock) {
     options_.clock = [] {
       return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
@@ -189,6 +202,7 @@ void Scheduler::Restore(RestoredProject restored) {
   entry->submitted_unix = restored.submitted_unix;
   entry->state = restored.project_state;
   entry->error = restored.error;
+  entry->generation = entry->project->generation();
   entry->tasks_generated = restored.progress.tasks_generated;
   entry->tasks_finished = restored.progress.tasks_finished;
   entry->simulating = restored.progress.simulating;
@@ -275,8 +289,19 @@ void Scheduler::AddBroken(std::uint64_t id, const std::string& name, const std::
 
 void Scheduler::StateChangedLocked(const std::shared_ptr<Entry>& e, Pending& pending) {
   if (!e->sink) return;
-  pending.calls.push_back([e, state = e->state, error = e->error] {
-    if (!e->removed) e->sink->OnStateChange(state, error);
+  // The sink is told the state as it is when its turn comes, one change at a time, so that
+  // two changes made at once on two threads never reach it out of order.
+  pending.calls.push_back([this, e] {
+    std::lock_guard order(e->sink_state);
+    v1::ProjectState state;
+    std::string error;
+    {
+      std::lock_guard lock(mutex_);
+      if (e->removed) return;
+      state = e->state;
+      error = e->error;
+    }
+    e->sink->OnStateChange(state, error);
   });
 }
 
@@ -287,6 +312,7 @@ void Scheduler::QueueGeneration(Entry& e) {
   e.generation_start = -1.0;
   e.wall_sum = 0.0;
   e.wall_count = 0;
+  e.generation = e.project->generation();
   for (const Task& task : e.project->Tasks()) {
     Slot slot;
     slot.id = next_task_++;
@@ -313,7 +339,7 @@ v1::ProjectStatus Scheduler::StatusLocked(const Entry& e) const {
   s.set_state(e.state);
   s.set_error(e.error);
   s.set_generation(static_cast<std::uint32_t>(
-      e.state == v1::PROJECT_FINISHED ? o.generations : e.project->generation()));
+      e.state == v1::PROJECT_FINISHED ? o.generations : e.generation));
   s.set_generations(static_cast<std::uint32_t>(o.generations));
   s.set_population_size(static_cast<std::uint32_t>(o.evolution.population_size));
   if (!e.history.empty()) *s.mutable_last() = e.history.back();
@@ -505,6 +531,8 @@ std::vector<LeasedTask> Scheduler::TakeLocked(std::uint64_t worker, int max_task
     slot.worker = worker;
     slot.deadline = now + options_.lease_seconds;
     slot.leased_at = now;
+    slot.heard = now;
+    slot.backup = 0;
     ++pick->in_flight;
     if (pick->generation_start < 0.0) pick->generation_start = now;
     w.tasks.insert(slot.id);
@@ -526,8 +554,11 @@ std::vector<LeasedTask> Scheduler::TakeLocked(std::uint64_t worker, int max_task
       const double mean = e->wall_count > 0 ? e->wall_sum / e->wall_count : 0.0;
       const double due = std::max(options_.backup_min_seconds, options_.backup_factor * mean);
       for (Slot& slot : e->slots) {
+        // Only a task whose holder is alive (it heartbeats) and that never failed: a copy of
+        // a task that crashes its worker would crash another.
+        const bool alive = now - slot.heard <= 2.0 * options_.heartbeat_seconds + 1.0;
         if (slot.state != Slot::State::kLeased || slot.backup != 0 || slot.worker == worker ||
-            now - slot.leased_at <= due) {
+            slot.attempts > 0 || !alive || now - slot.leased_at <= due) {
           continue;
         }
         if (!straggler || slot.leased_at < straggler->leased_at) {
@@ -612,6 +643,7 @@ StatusOr<std::vector<std::uint64_t>> Scheduler::Heartbeat(
       cancelled.push_back(id);  // another worker's result came first
     } else if (slot.state == Slot::State::kLeased && slot.worker == worker) {
       slot.deadline = now + options_.lease_seconds;
+      slot.heard = now;
     }
     // Leased to another worker after this one's lease ran out, or queued again: let it run;
     // the first result wins.
@@ -651,6 +683,7 @@ SubmitSummary Scheduler::Submit(std::uint64_t worker, std::vector<TaskOutcome> r
         // up to the attempts allowed.
         ++summary.ignored;
         slot.state = Slot::State::kQueued;
+        slot.backup = 0;
         e->queue.push_back(t->second.second);
         if (LoseAttemptLocked(*e, t->second.second, "its results were unusable") && !e->finishing) {
           e->finishing = true;

@@ -123,7 +123,7 @@ StatusOr<std::unique_ptr<StateDb>> StateDb::Create(const std::filesystem::path& 
   if (made.ok()) made = state->Put(kStateKey, std::to_string(v1::PROJECT_RUNNING));
   if (made.ok()) made = state->Put(kErrorKey, "");
   if (made.ok()) made = state->Put(kSubmittedKey, fmt::format("{:.17g}", submitted_unix));
-  if (made.ok()) made = state->Exec("COMMIT");
+  if (made.ok()) made = state->Commit();
   if (!made.ok()) return FailedPreconditionError(std::string(made.message()));
   state->spec_ = spec_as_run;
   state->submitted_unix_ = submitted_unix;
@@ -179,7 +179,7 @@ Status StateDb::SetState(v1::ProjectState state, const std::string& error) {
     (void)Exec("ROLLBACK");
     return put;
   }
-  ERO_RETURN_IF_ERROR(Exec("COMMIT"));
+  ERO_RETURN_IF_ERROR(Commit());
   state_ = state;
   error_ = error;
   return Status::Ok();
@@ -213,7 +213,14 @@ Status StateDb::SaveCheckpoint(int generation, const v1::ProjectCheckpoint& chec
     (void)Exec("ROLLBACK");
     return saved;
   }
-  return Exec("COMMIT");
+  return Commit();
+}
+
+Status StateDb::Commit() {
+  Status committed = Exec("COMMIT");
+  // A COMMIT that failed may leave the transaction open; the next BEGIN would fail forever.
+  if (!committed.ok() && sqlite3_get_autocommit(db_) == 0) (void)Exec("ROLLBACK");
+  return committed;
 }
 
 Status StateDb::SavePartial(const v1::PartialGeneration& partial) {
@@ -242,13 +249,13 @@ std::optional<v1::PartialGeneration> StateDb::LoadPartial(std::string* damage) c
   return partial;
 }
 
-StatusOr<StateDb::Loaded> StateDb::LatestCheckpoint() const {
+StatusOr<StateDb::Usable> StateDb::UsableCheckpoints() const {
   Statement list(db_, "SELECT generation, data, digest FROM checkpoints ORDER BY generation DESC");
   if (!list.ok()) {
     return DataLossError(fmt::format("{}: the checkpoints cannot be read: {}", path_.string(),
                                      sqlite3_errmsg(db_)));
   }
-  Loaded loaded;
+  Usable usable;
   int rc = SQLITE_ROW;
   while ((rc = sqlite3_step(list.get())) == SQLITE_ROW) {
     const int generation = sqlite3_column_int(list.get(), 0);
@@ -256,25 +263,35 @@ StatusOr<StateDb::Loaded> StateDb::LatestCheckpoint() const {
     const auto digest = static_cast<std::uint64_t>(sqlite3_column_int64(list.get(), 2));
     v1::ProjectCheckpoint checkpoint;
     if (Digest(bytes) != digest) {
-      loaded.damage.push_back(fmt::format(
+      usable.damage.push_back(fmt::format(
           "checkpoint of generation {}: its bytes do not match their digest", generation));
     } else if (!checkpoint.ParseFromString(bytes) || checkpoint.format() != 1) {
-      loaded.damage.push_back(fmt::format("checkpoint of generation {}: unreadable", generation));
+      usable.damage.push_back(fmt::format("checkpoint of generation {}: unreadable", generation));
     } else {
-      loaded.checkpoint = std::move(checkpoint);
-      loaded.generation = generation;
-      return loaded;
+      usable.checkpoints.emplace_back(generation, std::move(checkpoint));
     }
   }
   if (rc != SQLITE_DONE) {
-    loaded.damage.push_back(fmt::format("reading the checkpoints stopped: {}", sqlite3_errmsg(db_)));
+    usable.damage.push_back(fmt::format("reading the checkpoints stopped: {}", sqlite3_errmsg(db_)));
   }
-  if (!loaded.damage.empty()) {
+  if (usable.checkpoints.empty() && !usable.damage.empty()) {
     std::string all;
-    for (const std::string& d : loaded.damage) all += (all.empty() ? "" : "; ") + d;
+    for (const std::string& d : usable.damage) all += (all.empty() ? "" : "; ") + d;
     return DataLossError(fmt::format("{}: no usable checkpoint: {}", path_.string(), all));
   }
-  return loaded;  // none yet
+  return usable;
+}
+
+StatusOr<StateDb::Loaded> StateDb::LatestCheckpoint() const {
+  StatusOr<Usable> usable = UsableCheckpoints();
+  if (!usable.ok()) return usable.status();
+  Loaded loaded;
+  loaded.damage = usable->damage;
+  if (!usable->checkpoints.empty()) {
+    loaded.generation = usable->checkpoints.front().first;
+    loaded.checkpoint = std::move(usable->checkpoints.front().second);
+  }
+  return loaded;
 }
 
 }  // namespace ero

@@ -12,6 +12,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "ero/v1/checkpoint.pb.h"
@@ -65,9 +66,18 @@ class StateDb {
   // are skipped and named in `damage`; a database that cannot be read at all is DataLoss.
   StatusOr<Loaded> LatestCheckpoint() const;
 
+  struct Usable {
+    std::vector<std::pair<int, v1::ProjectCheckpoint>> checkpoints;  // newest first
+    std::vector<std::string> damage;
+  };
+  // Every checkpoint that reads back whole, newest first (to fall back on when the newest
+  // does not fit the results folder); DataLoss when there are some and none is usable.
+  StatusOr<Usable> UsableCheckpoints() const;
+
  private:
   StateDb(std::filesystem::path path, sqlite3* db) : path_(std::move(path)), db_(db) {}
   Status Exec(const std::string& sql) const;
+  Status Commit();
   Status Put(const std::string& key, const std::string& value);
   StatusOr<std::optional<std::string>> Get(const std::string& key) const;
   Status Load();
