@@ -31,6 +31,7 @@ add_executable(ero_tests
   statistics_test.cpp
   scheduler_test.cpp
   state_db_test.cpp
+  auth_test.cpp
   rpc_test.cpp
   system_test.cpp
   fault_test.cpp)
