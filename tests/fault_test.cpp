@@ -170,6 +170,41 @@ TEST(FaultTest, AServerStoppedWithSigtermKeepsTheGenerationInProgress) {
   EXPECT_EQ(Folder(Download(dir, s, id, "got")), Folder(LocalRun(dir, spec)));
 }
 
+// A worker stopped while its evaluation runs longer than its grace gives the task back: queued
+// again at once (no lease runs out), evaluated by another worker, and the run completes.
+TEST(FaultTest, AStoppingWorkerGivesBackTheTasksItCannotFinish) {
+  const fs::path dir = Scratch("give_back");
+  // Single boxes (never invalid, never stopped) for an hour at 1 000 steps a second: seconds
+  // of work per task.
+  const fs::path spec = WriteSpec(dir, "spec", R"(name: "long" population_size: 2 generations: 1
+      initial_population: MINIMAL
+      evaluation { seconds: 3600 physics { steps_per_second: 1000 } })");
+  Server server(dir, "server", {"--lease-seconds", "600", "--no-backups"});
+  ASSERT_FALSE(server.address().empty()) << server.log();
+  const std::string& s = server.address();
+  const std::string id = Submit(dir, s, spec);
+  auto stopping = Worker(dir, "stopping", s, {"--stop-grace", "0.2"});
+  bool holding = false;
+  for (int i = 0; i < 200 && !holding; ++i) {
+    holding = Ero(dir, {"status", id, "--server", s}).text.find(" 1 in flight") != std::string::npos;
+    if (!holding) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_TRUE(holding);
+  stopping->Signal(SIGTERM);
+  EXPECT_EQ(stopping->Wait(), 0);
+  const std::string log = Read(dir / "stopping.log");
+  if (log.find("giving them back") != std::string::npos) {
+    EXPECT_THAT(log, HasSubstr("gave 1 tasks back"));
+    EXPECT_THAT(server.log(), HasSubstr("gave back 1 tasks"));
+  } else {
+    // The evaluation ended within the grace after all: sent, not given back.
+    ADD_FAILURE() << "the task finished within 0.2 s; make the evaluations longer\n" << log;
+  }
+  auto other = Worker(dir, "other", s);
+  EXPECT_EQ(Ero(dir, {"watch", id, "--server", s}).code, 0);
+  EXPECT_THAT(server.log(), Not(HasSubstr("leases expired")));
+}
+
 void Sql(const fs::path& path, const std::string& sql) {
   sqlite3* db = nullptr;
   ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);

@@ -370,6 +370,28 @@ TEST(SchedulerTest, NoCopiesOfTasksWhoseHolderWentSilentOrThatFailedBefore) {
   EXPECT_TRUE(Take(s, a, 1).empty());
 }
 
+TEST(SchedulerTest, ReleasedTasksAreQueuedAgainWithoutLosingAnAttempt) {
+  FakeClock clock;
+  Scheduler::Options options = Opts(clock);
+  options.max_attempts = 1;  // a single lost attempt would fail the task
+  Scheduler s(options);
+  int generations = 0;
+  const std::uint64_t id = s.AddProject(Small(2, 1), std::make_unique<CountingSink>(&generations));
+  const std::uint64_t a = s.RegisterWorker("a", 1);
+  const std::uint64_t b = s.RegisterWorker("b", 1);
+  for (int i = 0; i < 3; ++i) {
+    const std::vector<LeasedTask> held = Take(s, a, 2);
+    ASSERT_EQ(held.size(), 2u);
+    EXPECT_EQ(s.Release(b, {held[0].task_id}), 0);  // only the holder can give it back
+    EXPECT_EQ(s.Release(a, {held[0].task_id, held[1].task_id, 12345}), 2);
+    EXPECT_EQ(s.Get(id)->tasks_queued(), 2u);
+    EXPECT_EQ(s.Get(id)->tasks_in_flight(), 0u);
+  }
+  EXPECT_EQ(s.counters().failed, 0);
+  s.Submit(b, Evaluated(Take(s, b, 2)));
+  EXPECT_EQ(s.Get(id)->state(), v1::PROJECT_FINISHED);
+}
+
 TEST(SchedulerTest, TaskIdsDifferFromOneStartToTheNext) {
   FakeClock clock;
   Scheduler one(Opts(clock)), two(Opts(clock));

@@ -1,10 +1,7 @@
 // ero-worker --server ADDR [--threads N]: evaluates tasks for an ero-server; keeps no state.
-// SIGTERM or SIGINT: no more leases; the tasks in hand are finished and sent, for at most 30 s.
+// SIGTERM or SIGINT: no more leases; the tasks in hand are finished and sent; those still
+// running after 30 s are given back to the server.
 #include <atomic>
-#include <chrono>
-#include <condition_variable>
-#include <cstdlib>
-#include <mutex>
 #include <csignal>
 #include <iostream>
 #include <thread>
@@ -26,6 +23,10 @@ int main(int argc, char** argv) {
   app.add_option("--threads", options.threads, "Simulation threads (default: one per core)")
       ->check(CLI::Range(1, 4096));
   app.add_option("--name", options.name, "Name shown by `ero workers`");
+  app.add_option("--stop-grace", options.stop_grace_seconds,
+                 "Seconds after SIGTERM before tasks still running are given back")
+      ->check(CLI::Range(0.0, 3600.0))
+      ->capture_default_str();
   std::string token_file;
   ero::TlsFiles tls;
   bool use_tls = false;
@@ -55,29 +56,15 @@ int main(int argc, char** argv) {
   options.token = *token;
   options.credentials = *credentials;
   std::atomic<bool> stop{false};
-  std::mutex mutex;
-  std::condition_variable finished_cv;
-  bool finished = false;
   std::thread stopper([&] {
     int signal = 0;
     sigwait(&signals, &signal);
-    if (stop.exchange(true)) return;  // the worker ended on its own
-    spdlog::info("signal {}: finishing the tasks in hand", signal);
-    // At most 30 s: a task still running then is left to its lease, which runs out on the
-    // server and gives it to another worker.
-    std::unique_lock lock(mutex);
-    if (!finished_cv.wait_for(lock, std::chrono::seconds(30), [&] { return finished; })) {
-      spdlog::warn("tasks still running after 30 s: leaving them to the server");
-      spdlog::default_logger()->flush();
-      std::_Exit(0);
+    if (!stop.exchange(true)) {
+      spdlog::info("signal {}: finishing the tasks in hand (at most {:g} s)", signal,
+                   options.stop_grace_seconds);
     }
   });
   const int rc = ero::RunRemoteWorker(options, stop);
-  {
-    std::lock_guard lock(mutex);
-    finished = true;
-  }
-  finished_cv.notify_all();
   if (!stop.exchange(true)) pthread_kill(stopper.native_handle(), SIGTERM);
   stopper.join();
   return rc;

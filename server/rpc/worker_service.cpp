@@ -131,4 +131,20 @@ grpc::ServerUnaryReactor* WorkerServiceImpl::SubmitResults(grpc::CallbackServerC
   return Reply(context, Status::Ok());
 }
 
+grpc::ServerUnaryReactor* WorkerServiceImpl::ReleaseTasks(grpc::CallbackServerContext* context,
+                                                          const v1::ReleaseTasksRequest* request,
+                                                          v1::ReleaseTasksResponse* response) {
+  if (Status denied = Allowed(context); !denied.ok()) return Reply(context, denied);
+  if (request->task_ids_size() > kMaxHeartbeatTasks) {
+    return Reply(context, InvalidArgumentError(fmt::format("task_ids: at most {}, got {}",
+                                                           kMaxHeartbeatTasks,
+                                                           request->task_ids_size())));
+  }
+  const int released = scheduler_.Release(
+      request->worker_id(), {request->task_ids().begin(), request->task_ids().end()});
+  response->set_released(static_cast<std::uint32_t>(released));
+  if (released > 0) spdlog::info("worker {} gave back {} tasks", request->worker_id(), released);
+  return Reply(context, Status::Ok());
+}
+
 }  // namespace ero

@@ -25,6 +25,9 @@ class WorkerServiceImpl final : public v1::WorkerService::CallbackService {
   grpc::ServerUnaryReactor* SubmitResults(grpc::CallbackServerContext* context,
                                           const v1::SubmitResultsRequest* request,
                                           v1::SubmitResultsResponse* response) override;
+  grpc::ServerUnaryReactor* ReleaseTasks(grpc::CallbackServerContext* context,
+                                         const v1::ReleaseTasksRequest* request,
+                                         v1::ReleaseTasksResponse* response) override;
 
  private:
   Status Allowed(grpc::CallbackServerContext* context) const;

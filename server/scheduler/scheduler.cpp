@@ -132,8 +132,7 @@ Scheduler::Scheduler(Options options)
   // Task and worker ids differ from one start to the next, so that a result or a heartbeat
   // meant for a server before its restart can never be taken for one of today's tasks.
   std::random_device entropy;
-  const std::uint64_t base =
-      ((static_cast<std::uint64_t>(entropy()) << 8 ^ entropy()) % (1ull << 36)) << 20;
+  const std::uint64_t base = (entropy() % 900000 + 100000) * 1000000ull;
   next_task_ = base + 1;
   next_worker_ = base + 1;
   if (!options_.clock) {
@@ -724,6 +723,31 @@ bool Scheduler::LoseAttemptLocked(Entry& e, int index, const std::string& why) {
   ++e.tasks_finished;
   ++counters_.failed;
   return e.project->GenerationComplete();
+}
+
+int Scheduler::Release(std::uint64_t worker, const std::vector<std::uint64_t>& tasks) {
+  Pending pending;
+  int released = 0;
+  {
+    std::lock_guard lock(mutex_);
+    for (const std::uint64_t id : tasks) {
+      const auto t = tasks_.find(id);
+      if (t == tasks_.end()) continue;
+      Entry& e = *projects_.at(t->second.first);
+      Slot& slot = e.slots[static_cast<std::size_t>(t->second.second)];
+      if (slot.state != Slot::State::kLeased || slot.worker != worker) continue;
+      const auto holder = workers_.find(worker);
+      if (holder != workers_.end()) holder->second.tasks.erase(slot.id);
+      slot.state = Slot::State::kQueued;
+      slot.backup = 0;
+      e.queue.push_front(t->second.second);
+      --e.in_flight;
+      ++released;
+    }
+    if (released > 0) ServeWaitersLocked(pending);
+  }
+  Run(pending);
+  return released;
 }
 
 void Scheduler::FinishGenerations(std::vector<std::shared_ptr<Entry>> entries) {

@@ -177,6 +177,9 @@ class Scheduler {
   // Takes results; those of tasks no longer pending are ignored. Results are accepted from
   // any worker, registered or not (the task id is what counts).
   SubmitSummary Submit(std::uint64_t worker, std::vector<TaskOutcome> results);
+  // Takes back tasks `worker` holds and will not evaluate (it is stopping): queued again, first
+  // in line, without counting as a lost attempt. Returns how many it held.
+  int Release(std::uint64_t worker, const std::vector<std::uint64_t>& tasks);
   std::vector<v1::WorkerInfo> Workers() const;
 
   // Time passes: expired leases go back to the queue, long polls past their wait answer

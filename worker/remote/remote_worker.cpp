@@ -9,6 +9,7 @@
 #include <cmath>
 #include <condition_variable>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <thread>
 #include <vector>
@@ -190,6 +191,13 @@ class RemoteWorker {
       }
       failures = 0;
       Reached();
+      if (Stopping() && response.tasks_size() > 0) {
+        // Leased while the stop came: given back untouched.
+        std::vector<std::uint64_t> ids;
+        for (const v1::Task& task : response.tasks()) ids.push_back(task.task_id());
+        Release(id, ids);
+        continue;
+      }
       for (const v1::Task& task : response.tasks()) Evaluate(id, task);
     }
   }
@@ -253,15 +261,57 @@ class RemoteWorker {
     }
   }
 
+  // Gives tasks back to the server without evaluating them (it queues them again at once).
+  void Release(std::uint64_t id, const std::vector<std::uint64_t>& tasks) {
+    if (!id || tasks.empty()) return;
+    v1::ReleaseTasksRequest request;
+    request.set_worker_id(id);
+    for (std::uint64_t t : tasks) request.add_task_ids(t);
+    v1::ReleaseTasksResponse response;
+    grpc::ClientContext context;
+    AddToken(context, options_.token);
+    context.set_deadline(In(5.0));
+    const grpc::Status status = stub_->ReleaseTasks(&context, request, &response);
+    if (status.ok()) {
+      spdlog::info("gave {} tasks back to the server", response.released());
+    } else {
+      spdlog::warn("could not give tasks back ({}); their leases will run out",
+                   status.error_message());
+    }
+  }
+
   void HeartbeatLoop() {
+    std::optional<Clock::time_point> stopped;
+    Clock::time_point last_beat = Clock::now();
     for (;;) {
       double period = 0.0;
       {
         std::unique_lock lock(mutex_);
         period = heartbeat_seconds_;
-        wake_.wait_for(lock, std::chrono::duration<double>(period), [this] { return done_; });
+        // Often enough to see a stop and keep its grace period; beats keep their own pace.
+        const double wait = std::min(period, 0.25);
+        wake_.wait_for(lock, std::chrono::duration<double>(wait), [this] { return done_; });
         if (done_) return;
       }
+      if (Stopping() && !stopped) stopped = Clock::now();
+      if (stopped && std::chrono::duration<double>(Clock::now() - *stopped).count() >
+                         options_.stop_grace_seconds) {
+        std::vector<std::uint64_t> running;
+        std::uint64_t id = 0;
+        {
+          std::lock_guard lock(mutex_);
+          running.assign(in_flight_.begin(), in_flight_.end());
+          id = worker_id_;
+        }
+        spdlog::warn("{} tasks still running {:g} s after the stop: giving them back", running.size(),
+                     options_.stop_grace_seconds);
+        Release(id, running);
+        spdlog::default_logger()->flush();
+        std::_Exit(0);
+      }
+      // Heartbeats keep their own pace while the loop wakes more often.
+      if (std::chrono::duration<double>(Clock::now() - last_beat).count() < period * 0.99) continue;
+      last_beat = Clock::now();
       std::uint64_t id = 0;
       v1::HeartbeatRequest request;
       {

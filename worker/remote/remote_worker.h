@@ -18,11 +18,13 @@ struct RemoteWorkerOptions {
   std::string name;            // shown by `ero workers`; default: host name and process id
   double wait_seconds = 5.0;   // long poll per lease
   double max_backoff = 30.0;   // longest wait between attempts to reach the server
+  double stop_grace_seconds = 30.0;  // after `stop`, tasks still running then are given back
   std::string token;           // the worker token, when the server wants one
   std::shared_ptr<grpc::ChannelCredentials> credentials;  // TLS; null: plaintext
 };
 
-// Runs until `stop` becomes true (then finishes and sends the tasks in hand). Returns 0, or 1
+// Runs until `stop` becomes true (then finishes and sends the tasks in hand; those still running
+// after stop_grace_seconds are given back to the server and the process exits 0). Returns 0, or 1
 // when the server refuses this worker for good (another protocol version, a missing or wrong
 // token).
 int RunRemoteWorker(const RemoteWorkerOptions& options, const std::atomic<bool>& stop);
