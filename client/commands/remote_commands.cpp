@@ -10,6 +10,7 @@
 #include "ero/v1/service.grpc.pb.h"
 #include "io/file.h"
 #include "rpc/auth.h"
+#include "scheduler/scheduler.h"
 #include "io/proto_json.h"
 #include "project/project_spec.h"
 
@@ -27,9 +28,18 @@ std::unique_ptr<v1::ProjectService::Stub> Connect(const RemoteArgs& remote) {
       args));
 }
 
-void Deadline(grpc::ClientContext& context, double seconds) {
-  context.set_deadline(std::chrono::system_clock::now() +
-                       std::chrono::milliseconds(static_cast<long>(seconds * 1000)));
+// A call's token and its deadline, `seconds` from now (none when 0: a stream that lasts as long
+// as the project).
+void Prepare(grpc::ClientContext& context, const RemoteArgs& remote, double seconds) {
+  AddToken(context, remote.token);
+  if (seconds > 0.0) {
+    context.set_deadline(std::chrono::system_clock::now() +
+                         std::chrono::milliseconds(static_cast<long>(seconds * 1000)));
+  }
+}
+
+void Prepare(grpc::ClientContext& context, const RemoteArgs& remote) {
+  Prepare(context, remote, remote.timeout);
 }
 
 // The message and exit code of a failed call.
@@ -55,23 +65,6 @@ int Fail(const RemoteArgs& remote, const grpc::Status& status, std::ostream& err
   }
 }
 
-std::string StateName(v1::ProjectState state) {
-  switch (state) {
-    case v1::PROJECT_RUNNING:
-      return "running";
-    case v1::PROJECT_PAUSED:
-      return "paused";
-    case v1::PROJECT_FINISHED:
-      return "finished";
-    case v1::PROJECT_FAILED:
-      return "failed";
-    case v1::PROJECT_REMOVED:
-      return "removed";
-    default:
-      return "unknown";
-  }
-}
-
 std::string Duration(double seconds) {
   const long s = static_cast<long>(seconds);
   return s >= 3600 ? fmt::format("{}h{:02}m{:02}s", s / 3600, s / 60 % 60, s % 60)
@@ -83,7 +76,7 @@ std::string StatusText(const v1::ProjectStatus& s) {
       "project     {} '{}'\n"
       "state       {}{}\n"
       "generation  {} of {}\n",
-      s.id(), s.name(), StateName(s.state()), s.error().empty() ? "" : ": " + s.error(),
+      s.id(), s.name(), ProjectStateName(s.state()), s.error().empty() ? "" : ": " + s.error(),
       s.generation(), s.generations());
   if (s.has_last()) {
     text += fmt::format("best        {:.3f} (generation {})\nmean        {:.3f}\nspecies     {}\n",
@@ -123,8 +116,7 @@ int RunSubmit(const RemoteArgs& remote, const std::string& spec_path,
   *request.mutable_spec() = *std::move(spec);
   v1::SubmitProjectResponse response;
   grpc::ClientContext context;
-  AddToken(context, remote.token);
-  Deadline(context, remote.timeout);
+  Prepare(context, remote);
   const grpc::Status status = Connect(remote)->SubmitProject(&context, request, &response);
   if (!status.ok()) return Fail(remote, status, err);
   out << response.project_id() << "\n";
@@ -134,8 +126,7 @@ int RunSubmit(const RemoteArgs& remote, const std::string& spec_path,
 int RunList(const RemoteArgs& remote, std::ostream& out, std::ostream& err) {
   v1::ListProjectsResponse response;
   grpc::ClientContext context;
-  AddToken(context, remote.token);
-  Deadline(context, remote.timeout);
+  Prepare(context, remote);
   const grpc::Status status =
       Connect(remote)->ListProjects(&context, v1::ListProjectsRequest(), &response);
   if (!status.ok()) return Fail(remote, status, err);
@@ -147,7 +138,7 @@ int RunList(const RemoteArgs& remote, std::ostream& out, std::ostream& err) {
                      "generation", "best", "runtime");
   for (const v1::ProjectStatus& s : response.projects()) {
     out << fmt::format("{:>4}  {:<24} {:<9} {:>5}/{:<5} {:>10} {:>10}\n", s.id(),
-                       s.name().substr(0, 24), StateName(s.state()), s.generation(),
+                       s.name().substr(0, 24), ProjectStateName(s.state()), s.generation(),
                        s.generations(),
                        s.has_last() ? fmt::format("{:.3f}", s.last().best_fitness()) : "-",
                        Duration(s.runtime_seconds()));
@@ -161,15 +152,13 @@ int RunStatus(const RemoteArgs& remote, std::uint64_t project, std::ostream& out
   request.set_project_id(project);
   v1::ProjectStatus response;
   grpc::ClientContext context;
-  AddToken(context, remote.token);
-  Deadline(context, remote.timeout);
+  Prepare(context, remote);
   const grpc::Status status = Connect(remote)->GetProject(&context, request, &response);
   if (!status.ok()) return Fail(remote, status, err);
   // The workers of the whole server, for the summary line.
   v1::ListWorkersResponse workers;
   grpc::ClientContext workers_context;
-  AddToken(workers_context, remote.token);
-  Deadline(workers_context, remote.timeout);
+  Prepare(workers_context, remote);
   Connect(remote)->ListWorkers(&workers_context, v1::ListWorkersRequest(), &workers).ok();
   if (remote.json) {
     out << ToJson(response, /*pretty=*/true);
@@ -185,7 +174,7 @@ int RunWatch(const RemoteArgs& remote, std::uint64_t project, std::ostream& out,
   v1::ProjectRequest request;
   request.set_project_id(project);
   grpc::ClientContext context;
-  AddToken(context, remote.token);
+  Prepare(context, remote, 0.0);
   std::unique_ptr<grpc::ClientReader<v1::WatchEvent>> reader =
       Connect(remote)->WatchProject(&context, request);
   v1::WatchEvent event;
@@ -209,7 +198,7 @@ int RunWatch(const RemoteArgs& remote, std::uint64_t project, std::ostream& out,
       state = s.state();
       if (state != v1::PROJECT_RUNNING || event.generations_size() == 0) {
         out << fmt::format("{}: {} ({} tasks done, {} in flight, {} workers)\n",
-                           StateName(state), s.error().empty() ? Duration(s.runtime_seconds())
+                           ProjectStateName(state), s.error().empty() ? Duration(s.runtime_seconds())
                                                                : s.error(),
                            s.tasks_finished(), s.tasks_in_flight(), s.workers());
       }
@@ -227,8 +216,7 @@ int RunProjectAction(const RemoteArgs& remote, const std::string& action, std::u
   request.set_project_id(project);
   v1::ProjectStatus response;
   grpc::ClientContext context;
-  AddToken(context, remote.token);
-  Deadline(context, remote.timeout);
+  Prepare(context, remote);
   auto stub = Connect(remote);
   grpc::Status status;
   if (action == "pause") {
@@ -242,7 +230,7 @@ int RunProjectAction(const RemoteArgs& remote, const std::string& action, std::u
     return 1;
   }
   if (!status.ok()) return Fail(remote, status, err);
-  out << fmt::format("project {}: {}\n", project, StateName(response.state()));
+  out << fmt::format("project {}: {}\n", project, ProjectStateName(response.state()));
   return 0;
 }
 
@@ -256,8 +244,7 @@ int RunDownload(const RemoteArgs& remote, std::uint64_t project, const std::stri
   v1::ProjectRequest request;
   request.set_project_id(project);
   grpc::ClientContext context;
-  AddToken(context, remote.token);
-  Deadline(context, std::max(remote.timeout, 600.0));
+  Prepare(context, remote, std::max(remote.timeout, 600.0));
   std::unique_ptr<grpc::ClientReader<v1::FileChunk>> reader =
       Connect(remote)->DownloadResults(&context, request);
   // Files are gathered whole, then written, so a broken download leaves no half file behind.
@@ -293,8 +280,7 @@ int RunDownload(const RemoteArgs& remote, std::uint64_t project, const std::stri
 int RunWorkers(const RemoteArgs& remote, std::ostream& out, std::ostream& err) {
   v1::ListWorkersResponse response;
   grpc::ClientContext context;
-  AddToken(context, remote.token);
-  Deadline(context, remote.timeout);
+  Prepare(context, remote);
   const grpc::Status status =
       Connect(remote)->ListWorkers(&context, v1::ListWorkersRequest(), &response);
   if (!status.ok()) return Fail(remote, status, err);
@@ -318,8 +304,7 @@ int RunStats(const RemoteArgs& remote, std::uint64_t project, std::ostream& out,
   request.set_project_id(project);
   v1::ProjectStatistics response;
   grpc::ClientContext context;
-  AddToken(context, remote.token);
-  Deadline(context, remote.timeout);
+  Prepare(context, remote);
   const grpc::Status status = Connect(remote)->GetStatistics(&context, request, &response);
   if (!status.ok()) return Fail(remote, status, err);
   if (remote.json) {

@@ -82,22 +82,6 @@ struct Scheduler::Pending {
 
 namespace {
 
-std::string StateName(v1::ProjectState state) {
-  switch (state) {
-    case v1::PROJECT_RUNNING:
-      return "running";
-    case v1::PROJECT_PAUSED:
-      return "paused";
-    case v1::PROJECT_FINISHED:
-      return "finished";
-    case v1::PROJECT_FAILED:
-      return "failed";
-    case v1::PROJECT_REMOVED:
-      return "removed";
-    default:
-      return "unknown";
-  }
-}
 
 Status NoProject(std::uint64_t project) {
   return NotFoundError(fmt::format("no project {}", project));
@@ -126,6 +110,23 @@ v1::GenerationStats StatsOf(const GenerationRecord& record, double seconds) {
 }
 
 }  // namespace
+
+std::string_view ProjectStateName(v1::ProjectState state) {
+  switch (state) {
+    case v1::PROJECT_RUNNING:
+      return "running";
+    case v1::PROJECT_PAUSED:
+      return "paused";
+    case v1::PROJECT_FINISHED:
+      return "finished";
+    case v1::PROJECT_FAILED:
+      return "failed";
+    case v1::PROJECT_REMOVED:
+      return "removed";
+    default:
+      return "unknown";
+  }
+}
 
 Scheduler::Scheduler(Options options)
     : options_(std::move(options)), next_project_(std::max<std::uint64_t>(1, options_.first_project_id)) {
@@ -383,28 +384,16 @@ StatusOr<v1::ProjectStatistics> Scheduler::Statistics(std::uint64_t project) con
 }
 
 StatusOr<v1::ProjectStatus> Scheduler::Pause(std::uint64_t project) {
-  Pending pending;
-  v1::ProjectStatus status;
-  {
-    std::lock_guard lock(mutex_);
-    Entry* e = Find(project);
-    if (!e) return NoProject(project);
-    if (e->state == v1::PROJECT_FINISHED || e->state == v1::PROJECT_FAILED) {
-      return FailedPreconditionError(fmt::format(
-          "project {} is {}: only a running project can be paused", project, StateName(e->state)));
-    }
-    if (e->state == v1::PROJECT_RUNNING) {
-      e->state = v1::PROJECT_PAUSED;
-      NotifyLocked(*e, pending, {});
-      StateChangedLocked(projects_.at(project), pending);
-    }
-    status = StatusLocked(*e);
-  }
-  Run(pending);
-  return status;
+  return SetPaused(project, true);
 }
 
 StatusOr<v1::ProjectStatus> Scheduler::Resume(std::uint64_t project) {
+  return SetPaused(project, false);
+}
+
+StatusOr<v1::ProjectStatus> Scheduler::SetPaused(std::uint64_t project, bool paused) {
+  const v1::ProjectState from = paused ? v1::PROJECT_RUNNING : v1::PROJECT_PAUSED;
+  const v1::ProjectState to = paused ? v1::PROJECT_PAUSED : v1::PROJECT_RUNNING;
   Pending pending;
   v1::ProjectStatus status;
   {
@@ -412,14 +401,16 @@ StatusOr<v1::ProjectStatus> Scheduler::Resume(std::uint64_t project) {
     Entry* e = Find(project);
     if (!e) return NoProject(project);
     if (e->state == v1::PROJECT_FINISHED || e->state == v1::PROJECT_FAILED) {
-      return FailedPreconditionError(fmt::format(
-          "project {} is {}: only a paused project can be resumed", project, StateName(e->state)));
+      return FailedPreconditionError(
+          fmt::format("project {} is {}: only a {} project can be {}", project,
+                      ProjectStateName(e->state), ProjectStateName(from),
+                      paused ? "paused" : "resumed"));
     }
-    if (e->state == v1::PROJECT_PAUSED) {
-      e->state = v1::PROJECT_RUNNING;
+    if (e->state == from) {  // (already `to`: nothing changes)
+      e->state = to;
       NotifyLocked(*e, pending, {});
       StateChangedLocked(projects_.at(project), pending);
-      ServeWaitersLocked(pending);
+      if (!paused) ServeWaitersLocked(pending);
     }
     status = StatusLocked(*e);
   }

@@ -30,6 +30,7 @@
 #include <mutex>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "ero/v1/service.pb.h"
@@ -40,6 +41,9 @@
 #include "status/status.h"
 
 namespace ero {
+
+// "running", "paused", "finished", "failed", "removed": for messages and tables.
+std::string_view ProjectStateName(v1::ProjectState state);
 
 // A project's progress as the scheduler counts it (2.3.1): what a checkpoint keeps besides the
 // project itself.
@@ -217,6 +221,7 @@ class Scheduler {
   void ServeWaitersLocked(Pending& pending);
   void NotifyLocked(Entry& e, Pending& pending, std::vector<v1::GenerationStats> generations);
   void FinishGenerations(std::vector<std::shared_ptr<Entry>> entries);
+  StatusOr<v1::ProjectStatus> SetPaused(std::uint64_t project, bool paused);
   // A lost attempt at a slot's task: queued again, or failed after max_attempts. Returns
   // whether that completed the generation.
   bool LoseAttemptLocked(Entry& e, int index, const std::string& why);

@@ -131,8 +131,7 @@ class RemoteWorker {
     request.set_threads(static_cast<std::uint32_t>(options_.threads));
     v1::RegisterResponse response;
     grpc::ClientContext context;
-    AddToken(context, options_.token);
-    context.set_deadline(In(10.0));
+    Prepare(context, 10.0);
     const grpc::Status status = stub_->Register(&context, request, &response);
     if (status.error_code() == grpc::StatusCode::FAILED_PRECONDITION ||
         status.error_code() == grpc::StatusCode::INVALID_ARGUMENT ||
@@ -157,6 +156,12 @@ class RemoteWorker {
     return worker_id_;
   }
 
+  // A call's token and its deadline, `seconds` from now.
+  void Prepare(grpc::ClientContext& context, double seconds) const {
+    AddToken(context, options_.token);
+    context.set_deadline(In(seconds));
+  }
+
   void Forget(std::uint64_t id) {
     std::lock_guard lock(mutex_);
     if (worker_id_ == id) worker_id_ = 0;
@@ -176,8 +181,7 @@ class RemoteWorker {
       request.set_wait_seconds(options_.wait_seconds);
       v1::LeaseResponse response;
       grpc::ClientContext context;
-      AddToken(context, options_.token);
-      context.set_deadline(In(options_.wait_seconds + 10.0));
+      Prepare(context, options_.wait_seconds + 10.0);
       const grpc::Status status = stub_->LeaseTasks(&context, request, &response);
       if (status.error_code() == grpc::StatusCode::NOT_FOUND) {
         spdlog::info("server at {} no longer knows worker {}: registering again", options_.server, id);
@@ -240,8 +244,7 @@ class RemoteWorker {
     for (int attempt = 0; attempt < 4; ++attempt) {
       v1::SubmitResultsResponse response;
       grpc::ClientContext context;
-      AddToken(context, options_.token);
-      context.set_deadline(In(30.0));
+      Prepare(context, 30.0);
       const grpc::Status status = stub_->SubmitResults(&context, request, &response);
       if (status.ok()) {
         if (response.ignored() > 0) {
@@ -269,8 +272,7 @@ class RemoteWorker {
     for (std::uint64_t t : tasks) request.add_task_ids(t);
     v1::ReleaseTasksResponse response;
     grpc::ClientContext context;
-    AddToken(context, options_.token);
-    context.set_deadline(In(5.0));
+    Prepare(context, 5.0);
     const grpc::Status status = stub_->ReleaseTasks(&context, request, &response);
     if (status.ok()) {
       spdlog::info("gave {} tasks back to the server", response.released());
@@ -323,8 +325,7 @@ class RemoteWorker {
       request.set_worker_id(id);
       v1::HeartbeatResponse response;
       grpc::ClientContext context;
-      AddToken(context, options_.token);
-      context.set_deadline(In(std::max(1.0, period)));
+      Prepare(context, std::max(1.0, period));
       const grpc::Status status = stub_->Heartbeat(&context, request, &response);
       if (status.error_code() == grpc::StatusCode::NOT_FOUND) {
         Forget(id);
