@@ -119,17 +119,14 @@ int main(int argc, char** argv) {
     return app.exit(e);
   }
   if (run_cmd->parsed()) return ero::RunProject(run, std::cout, std::cerr);
-  if (!(run_cmd->parsed() || sim->parsed() || exp->parsed())) {
-    const auto token = ero::ReadToken(token_file, "ERO_TOKEN");
-    use_tls = use_tls || !tls.ca.empty() || !tls.cert.empty() || !tls.key.empty();
-    const auto credentials = ero::ChannelCredentials(tls, !use_tls);
-    if (!token.ok() || !credentials.ok()) {
-      std::cerr << "error: " << (token.ok() ? credentials.status() : token.status()).message()
-                << "\n";
+  if (!sim->parsed() && !exp->parsed()) {  // a server command
+    const auto connection = ero::ConnectionFrom(token_file, "ERO_TOKEN", tls, use_tls);
+    if (!connection.ok()) {
+      std::cerr << "error: " << connection.status().message() << "\n";
       return 1;
     }
-    remote.token = *token;
-    remote.credentials = *credentials;
+    remote.token = connection->token;
+    remote.credentials = connection->credentials;
   }
   if (sim->parsed()) return ero::RunSimulate(simulate, std::cout, std::cerr);
   if (exp->parsed()) return ero::RunExperiment(experiment, std::cout, std::cerr);

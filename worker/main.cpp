@@ -46,15 +46,13 @@ int main(int argc, char** argv) {
   sigaddset(&signals, SIGINT);
   sigaddset(&signals, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
-  const auto token = ero::ReadToken(token_file, "ERO_WORKER_TOKEN");
-  use_tls = use_tls || !tls.ca.empty() || !tls.cert.empty() || !tls.key.empty();
-  const auto credentials = ero::ChannelCredentials(tls, !use_tls);
-  if (!token.ok() || !credentials.ok()) {
-    std::cerr << "error: " << (token.ok() ? credentials.status() : token.status()).message() << "\n";
+  const auto connection = ero::ConnectionFrom(token_file, "ERO_WORKER_TOKEN", tls, use_tls);
+  if (!connection.ok()) {
+    std::cerr << "error: " << connection.status().message() << "\n";
     return 1;
   }
-  options.token = *token;
-  options.credentials = *credentials;
+  options.token = connection->token;
+  options.credentials = connection->credentials;
   std::atomic<bool> stop{false};
   std::thread stopper([&] {
     int signal = 0;

@@ -65,9 +65,7 @@ StatusOr<std::vector<double>> CrossEvaluate(const RunSummary& run, const Project
     EvaluationOptions evaluation = options.evaluation.base;
     evaluation.environment = environments[e];
     const EvaluationSeed& seed = run.best_seeds[g];
-    fitness[i] = Evaluate(run.best_genomes[g], evaluation,
-                          EvaluationSeed(TaskSeed(seed.physics, e), TaskSeed(seed.learning, e)))
-                     .fitness;
+    fitness[i] = Evaluate(run.best_genomes[g], evaluation, TaskSeed(seed, e)).fitness;
   });
   std::string csv = "generation";
   for (const Environment& e : environments) csv += ",fitness_" + e.name;

@@ -10,6 +10,7 @@
 #include "ero/v1/service.grpc.pb.h"
 #include "io/file.h"
 #include "rpc/auth.h"
+#include "rpc/task_codec.h"
 #include "scheduler/scheduler.h"
 #include "io/proto_json.h"
 #include "project/project_spec.h"
@@ -21,8 +22,8 @@ namespace fs = std::filesystem;
 
 std::unique_ptr<v1::ProjectService::Stub> Connect(const RemoteArgs& remote) {
   grpc::ChannelArguments args;
-  args.SetMaxReceiveMessageSize(64 << 20);
-  args.SetMaxSendMessageSize(64 << 20);
+  args.SetMaxReceiveMessageSize(kMaxMessageBytes);
+  args.SetMaxSendMessageSize(kMaxMessageBytes);
   return v1::ProjectService::NewStub(grpc::CreateCustomChannel(
       remote.server, remote.credentials ? remote.credentials : grpc::InsecureChannelCredentials(),
       args));
@@ -153,13 +154,14 @@ int RunStatus(const RemoteArgs& remote, std::uint64_t project, std::ostream& out
   v1::ProjectStatus response;
   grpc::ClientContext context;
   Prepare(context, remote);
-  const grpc::Status status = Connect(remote)->GetProject(&context, request, &response);
+  const auto stub = Connect(remote);
+  const grpc::Status status = stub->GetProject(&context, request, &response);
   if (!status.ok()) return Fail(remote, status, err);
   // The workers of the whole server, for the summary line.
   v1::ListWorkersResponse workers;
   grpc::ClientContext workers_context;
   Prepare(workers_context, remote);
-  Connect(remote)->ListWorkers(&workers_context, v1::ListWorkersRequest(), &workers).ok();
+  stub->ListWorkers(&workers_context, v1::ListWorkersRequest(), &workers).ok();
   if (remote.json) {
     out << ToJson(response, /*pretty=*/true);
     return 0;

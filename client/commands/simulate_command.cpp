@@ -165,12 +165,9 @@ int RunSimulate(const SimulateArgs& args, std::ostream& out, std::ostream& err) 
     // Every environment in turn; the minimum fitness counts (3.4).
     std::vector<EvaluationResult> results;
     for (std::size_t e = 0; e < plan->environments.size(); ++e) {
-      results.push_back(Evaluate(creature.genome, plan->For(e),
-                                 EvaluationSeed(TaskSeed(seed.physics, e), TaskSeed(seed.learning, e)),
-                                 trajectory.get()));
+      results.push_back(Evaluate(creature.genome, plan->For(e), TaskSeed(seed, e), trajectory.get()));
     }
-    const auto worst = std::min_element(results.begin(), results.end(),
-                                        [](const auto& a, const auto& b) { return a.fitness < b.fitness; });
+    const EvaluationResult* worst = &WorstEvaluation(results);
     const double fitness = worst->fitness;
     for (std::size_t e = 0; e < results.size(); ++e) {
       if (args.json) {

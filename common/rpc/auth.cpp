@@ -124,6 +124,16 @@ StatusOr<std::shared_ptr<grpc::ChannelCredentials>> ChannelCredentials(const Tls
   return grpc::SslCredentials(options);
 }
 
+StatusOr<Connection> ConnectionFrom(const std::string& token_file, const char* env,
+                                    const TlsFiles& tls, bool use_tls) {
+  StatusOr<std::string> token = ReadToken(token_file, env);
+  if (!token.ok()) return token.status();
+  use_tls = use_tls || !tls.ca.empty() || !tls.cert.empty() || !tls.key.empty();
+  StatusOr<std::shared_ptr<grpc::ChannelCredentials>> credentials = ChannelCredentials(tls, !use_tls);
+  if (!credentials.ok()) return credentials.status();
+  return Connection{*std::move(token), *std::move(credentials)};
+}
+
 bool IsLoopback(const std::string& address) {
   const std::size_t colon = address.rfind(':');
   std::string host = colon == std::string::npos ? address : address.substr(0, colon);

@@ -55,6 +55,17 @@ StatusOr<std::shared_ptr<grpc::ServerCredentials>> ServerCredentials(const TlsFi
 StatusOr<std::shared_ptr<grpc::ChannelCredentials>> ChannelCredentials(const TlsFiles& files,
                                                                        bool plaintext);
 
+// What a client or worker sends with every call: its token and its channel's credentials.
+struct Connection {
+  std::string token;
+  std::shared_ptr<grpc::ChannelCredentials> credentials;
+};
+// The token from `token_file` (else the environment variable `env`) and the credentials: TLS
+// when `use_tls` or any TLS file is given, plaintext otherwise. InvalidArgument naming the
+// file that cannot be read.
+StatusOr<Connection> ConnectionFrom(const std::string& token_file, const char* env,
+                                    const TlsFiles& tls, bool use_tls);
+
 // Whether `address` (host:port) is on this machine only.
 bool IsLoopback(const std::string& address);
 

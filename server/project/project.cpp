@@ -18,6 +18,11 @@ std::uint64_t TaskSeed(std::uint64_t individual_seed, std::size_t environment) {
   return DeriveSeed(individual_seed, {environment});
 }
 
+EvaluationSeed TaskSeed(const EvaluationSeed& individual, std::size_t environment) {
+  return EvaluationSeed(TaskSeed(individual.physics, environment),
+                        TaskSeed(individual.learning, environment));
+}
+
 Project::Project(ProjectOptions options)
     : options_(std::move(options)), evolution_(options_.evolution, options_.seed) {
   // The archive starts with the start itself: staying put is the first behaviour known.
@@ -59,12 +64,16 @@ double Novelty(const Eigen::Vector3d& behaviour, const std::vector<Eigen::Vector
   return sum / static_cast<double>(nearest);
 }
 
-const EvaluationResult& WorstEvaluation(const IndividualResult& result) {
-  const EvaluationResult* worst = &result.evaluations.front();
-  for (const EvaluationResult& e : result.evaluations) {
+const EvaluationResult& WorstEvaluation(const std::vector<EvaluationResult>& evaluations) {
+  const EvaluationResult* worst = &evaluations.front();
+  for (const EvaluationResult& e : evaluations) {
     if (e.fitness < worst->fitness) worst = &e;
   }
   return *worst;
+}
+
+const EvaluationResult& WorstEvaluation(const IndividualResult& result) {
+  return WorstEvaluation(result.evaluations);
 }
 
 EvaluationSeed Project::SeedOf(const Individual& individual) const {
@@ -79,7 +88,7 @@ std::vector<Task> Project::Tasks() const {
     for (std::size_t e = 0; e < options_.evaluation.environments.size(); ++e) {
       const EvaluationSeed seed = SeedOf(population[i]);
       tasks.push_back(Task{evolution_.generation(), static_cast<int>(i), static_cast<int>(e),
-                           EvaluationSeed(TaskSeed(seed.physics, e), TaskSeed(seed.learning, e))});
+                           TaskSeed(seed, e)});
     }
   }
   return tasks;

@@ -24,6 +24,9 @@ namespace ero {
 
 // The seed of an evaluation in environment `index`, from the individual's seed.
 std::uint64_t TaskSeed(std::uint64_t individual_seed, std::size_t environment);
+// Both of an individual's seeds for environment `index`: what every evaluation of it there
+// uses (the project, `ero simulate`, `ero experiment`), so that fitness reproduces exactly.
+EvaluationSeed TaskSeed(const EvaluationSeed& individual, std::size_t environment);
 
 // One evaluation: an individual of the current generation in one environment.
 struct Task {
@@ -50,6 +53,7 @@ struct IndividualResult {
 
 // The evaluation that set an individual's fitness (the first of the lowest): its stop reason
 // is the individual's.
+const EvaluationResult& WorstEvaluation(const std::vector<EvaluationResult>& evaluations);
 const EvaluationResult& WorstEvaluation(const IndividualResult& result);
 
 // A finished generation, for the results folder and the progress line.

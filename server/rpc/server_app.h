@@ -15,6 +15,7 @@
 #include "rpc/auth.h"
 #include "rpc/project_service.h"
 #include "rpc/results_store.h"
+#include "rpc/task_codec.h"
 #include "rpc/worker_service.h"
 #include "scheduler/scheduler.h"
 #include "status/status.h"
@@ -29,7 +30,7 @@ struct ServerOptions {
   Tokens tokens;                           // empty: that service is open
   TlsFiles tls;                            // cert and key: TLS (ca: client certificates required)
   bool plaintext = true;                   // no TLS; ero-server asks for it off loopback
-  int max_message_bytes = 64 << 20;
+  int max_message_bytes = kMaxMessageBytes;
 };
 
 class ServerApp {

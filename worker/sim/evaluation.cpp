@@ -13,9 +13,6 @@
 #include "sim/ode_runtime.h"
 
 namespace ero {
-namespace {
-
-}  // namespace
 
 double FitnessOf(const EvaluationResult& r, const EvaluationOptions& options) {
   const double distance = (r.final_centre - r.start_centre).norm();
@@ -72,11 +69,10 @@ EvaluationResult Test(const Genome& genome, const std::vector<Eigen::Vector3d>* 
     return result;
   }
 
-  EvaluationOptions test = options;
-  test.seconds = seconds;
+  // The test's length is result.max_steps; the simulation never reads options.seconds.
   std::unique_ptr<Simulation> owned;
   try {
-    owned = std::make_unique<Simulation>(genome, phenotype, test,
+    owned = std::make_unique<Simulation>(genome, phenotype, options,
                                          static_cast<std::uint32_t>(SplitMix64(seed)));
   } catch (const OdeError& e) {
     result.stop_reason = StopReason::kInvalid;
