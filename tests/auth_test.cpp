@@ -49,7 +49,7 @@ TEST(AuthTest, TokensComeFromFilesOrTheEnvironment) {
   EXPECT_THAT(ReadToken((dir / "empty").string(), "X").status().message(), HasSubstr("empty"));
   EXPECT_THAT(ReadToken((dir / "two").string(), "X").status().message(), HasSubstr("without spaces"));
   EXPECT_THAT(ReadToken((dir / "missing").string(), "X").status().message(),
-              HasSubstr("cannot be read"));
+              HasSubstr((dir / "missing").string()));
   setenv("ERO_AUTH_TEST_TOKEN", " from-env ", 1);
   EXPECT_EQ(*ReadToken("", "ERO_AUTH_TEST_TOKEN"), "from-env");
   EXPECT_EQ(*ReadToken("", "ERO_AUTH_TEST_UNSET"), "");

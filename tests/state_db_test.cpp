@@ -51,7 +51,7 @@ TEST(StateDbTest, KeepsTheSpecTheStateAndTheNewestCheckpoints) {
   {
     auto db = StateDb::Create(path, Spec(), 1234.5);
     ASSERT_TRUE(db.ok()) << db.status().message();
-    EXPECT_FALSE((*db)->LatestCheckpoint()->checkpoint.has_value());
+    EXPECT_TRUE((*db)->UsableCheckpoints()->checkpoints.empty());
     for (int g = 0; g < 5; ++g) ASSERT_TRUE((*db)->SaveCheckpoint(g, Checkpoint(g * 10)).ok());
     ASSERT_TRUE((*db)->SetState(v1::PROJECT_PAUSED).ok());
   }
@@ -60,21 +60,14 @@ TEST(StateDbTest, KeepsTheSpecTheStateAndTheNewestCheckpoints) {
   EXPECT_EQ((*db)->spec().name(), "stored");
   EXPECT_EQ((*db)->submitted_unix(), 1234.5);
   EXPECT_EQ((*db)->state(), v1::PROJECT_PAUSED);
-  const auto loaded = (*db)->LatestCheckpoint();
-  ASSERT_TRUE(loaded.ok());
-  EXPECT_EQ(loaded->generation, 4);
-  EXPECT_EQ(loaded->checkpoint->tasks_finished(), 40u);
-  EXPECT_TRUE(loaded->damage.empty());
-  // Only the newest kKept stay.
-  Sql(path, "CREATE TABLE seen AS SELECT COUNT(*) AS n FROM checkpoints");
-  sqlite3* raw = nullptr;
-  sqlite3_open(path.c_str(), &raw);
-  sqlite3_stmt* stmt = nullptr;
-  sqlite3_prepare_v2(raw, "SELECT n FROM seen", -1, &stmt, nullptr);
-  ASSERT_EQ(sqlite3_step(stmt), SQLITE_ROW);
-  EXPECT_EQ(sqlite3_column_int(stmt, 0), StateDb::kKept);
-  sqlite3_finalize(stmt);
-  sqlite3_close(raw);
+  const auto usable = (*db)->UsableCheckpoints();
+  ASSERT_TRUE(usable.ok());
+  EXPECT_TRUE(usable->damage.empty());
+  // Only the newest kKept stay, newest first.
+  ASSERT_EQ(usable->checkpoints.size(), static_cast<std::size_t>(StateDb::kKept));
+  EXPECT_EQ(usable->checkpoints[0].first, 4);
+  EXPECT_EQ(usable->checkpoints[0].second.tasks_finished(), 40u);
+  EXPECT_EQ(usable->checkpoints.back().first, 5 - StateDb::kKept);
 }
 
 TEST(StateDbTest, AnAlteredCheckpointIsSkippedForTheOneBefore) {
@@ -89,14 +82,15 @@ TEST(StateDbTest, AnAlteredCheckpointIsSkippedForTheOneBefore) {
   Sql(path, "UPDATE checkpoints SET data = CAST(X'00' AS BLOB) || substr(data, 2) WHERE generation = 1");
   auto db = StateDb::Open(path);
   ASSERT_TRUE(db.ok());
-  const auto loaded = (*db)->LatestCheckpoint();
-  ASSERT_TRUE(loaded.ok()) << loaded.status().message();
-  EXPECT_EQ(loaded->generation, 0);
-  ASSERT_EQ(loaded->damage.size(), 1u);
-  EXPECT_THAT(loaded->damage[0], HasSubstr("generation 1"));
+  const auto usable = (*db)->UsableCheckpoints();
+  ASSERT_TRUE(usable.ok()) << usable.status().message();
+  ASSERT_EQ(usable->checkpoints.size(), 1u);
+  EXPECT_EQ(usable->checkpoints[0].first, 0);
+  ASSERT_EQ(usable->damage.size(), 1u);
+  EXPECT_THAT(usable->damage[0], HasSubstr("generation 1"));
   // With every checkpoint damaged, nothing is silently reset: an error.
   Sql(path, "UPDATE checkpoints SET digest = digest + 1");
-  const auto none = (*StateDb::Open(path))->LatestCheckpoint();
+  const auto none = (*StateDb::Open(path))->UsableCheckpoints();
   ASSERT_FALSE(none.ok());
   EXPECT_EQ(none.status().code(), StatusCode::kDataLoss);
   EXPECT_THAT(none.status().message(), HasSubstr("no usable checkpoint"));
@@ -113,7 +107,7 @@ TEST(StateDbTest, TruncatedOrForeignFilesAreDataLossNamingTheFile) {
   const auto truncated = StateDb::Open(path);
   if (truncated.ok()) {
     // SQLite may open what is left; then the checkpoints or the spec cannot be read.
-    EXPECT_FALSE((*truncated)->LatestCheckpoint().ok() && (*truncated)->spec().name() == "stored");
+    EXPECT_FALSE((*truncated)->UsableCheckpoints().ok() && (*truncated)->spec().name() == "stored");
   } else {
     EXPECT_EQ(truncated.status().code(), StatusCode::kDataLoss);
     EXPECT_THAT(truncated.status().message(), HasSubstr(path.string()));

@@ -29,6 +29,15 @@ StatusOr<std::string> ReadTextFile(const std::filesystem::path& path,
   return text.str();
 }
 
+Status SyncPath(const std::filesystem::path& path, bool directory) {
+  const int fd = ::open(path.c_str(), O_RDONLY | (directory ? O_DIRECTORY : 0));
+  if (fd < 0) return DataLossError(fmt::format("{}: cannot be opened to sync", path.string()));
+  const int rc = ::fsync(fd);
+  ::close(fd);
+  if (rc != 0) return DataLossError(fmt::format("{}: fsync failed", path.string()));
+  return Status::Ok();
+}
+
 Status WriteTextFileAtomically(const std::filesystem::path& path, std::string_view text) {
   const std::filesystem::path tmp = path.string() + ".tmp";
   {
@@ -39,11 +48,7 @@ Status WriteTextFileAtomically(const std::filesystem::path& path, std::string_vi
     if (!out) return DataLossError(fmt::format("{}: write failed", tmp.string()));
   }
   // The bytes on disk before the name points at them: a crash leaves the old file or the new.
-  if (const int fd = ::open(tmp.c_str(), O_RDONLY); fd >= 0) {
-    const int rc = ::fsync(fd);
-    ::close(fd);
-    if (rc != 0) return DataLossError(fmt::format("{}: fsync failed", tmp.string()));
-  }
+  ERO_RETURN_IF_ERROR(SyncPath(tmp));
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
   if (ec) return FailedPreconditionError(fmt::format("{}: {}", path.string(), ec.message()));

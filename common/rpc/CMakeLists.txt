@@ -4,4 +4,4 @@ add_library(ero_rpc task_codec.cpp auth.cpp)
 target_include_directories(ero_rpc PUBLIC ${PROJECT_SOURCE_DIR}/common)
 target_link_libraries(ero_rpc
   PUBLIC ero_proto ero_evaluation ero_genome ero_status gRPC::grpc++
-  PRIVATE ero_warnings fmt::fmt)
+  PRIVATE ero_io ero_warnings fmt::fmt)

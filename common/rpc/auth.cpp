@@ -1,10 +1,10 @@
 #include "rpc/auth.h"
 
 #include <cstdlib>
-#include <fstream>
-#include <sstream>
 
 #include <fmt/format.h>
+
+#include "io/file.h"
 
 namespace ero {
 namespace {
@@ -21,11 +21,9 @@ bool SameSecret(std::string_view a, std::string_view b) {
 }
 
 StatusOr<std::string> ReadFile(const std::string& path, const char* what) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream text;
-  text << in.rdbuf();
-  if (!in) return InvalidArgumentError(fmt::format("{} {}: cannot be read", what, path));
-  return text.str();
+  StatusOr<std::string> text = ReadTextFile(path, 1 << 20);
+  if (!text.ok()) return text.status().WithPrefix(what);
+  return text;
 }
 
 std::string Trim(std::string s) {

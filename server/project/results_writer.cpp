@@ -1,8 +1,5 @@
 #include "project/results_writer.h"
 
-#include <fcntl.h>
-#include <unistd.h>
-
 #include <cstdio>
 #include <map>
 
@@ -120,19 +117,6 @@ StatusOr<std::unique_ptr<ResultsWriter>> ResultsWriter::Resume(
   }
   return writer;
 }
-
-namespace {
-
-Status SyncPath(const std::filesystem::path& path, bool directory) {
-  const int fd = ::open(path.c_str(), O_RDONLY | (directory ? O_DIRECTORY : 0));
-  if (fd < 0) return DataLossError(fmt::format("{}: cannot be opened to sync", path.string()));
-  const int rc = ::fsync(fd);
-  ::close(fd);
-  if (rc != 0) return DataLossError(fmt::format("{}: fsync failed", path.string()));
-  return Status::Ok();
-}
-
-}  // namespace
 
 Status ResultsWriter::Sync() const {
   for (const char* name : {"generations.csv", "individuals.csv", "species.csv"}) {

@@ -26,10 +26,6 @@ std::optional<std::uint64_t> IdOf(const std::string& name) {
   return std::stoull(name);
 }
 
-void RemoveDatabase(const fs::path& path) {
-  std::error_code ec;
-  for (const char* suffix : {"", "-wal", "-shm"}) fs::remove(path.string() + suffix, ec);
-}
 
 }  // namespace
 
@@ -152,7 +148,7 @@ StatusOr<std::unique_ptr<ProjectSink>> ResultsStore::Create(std::uint64_t projec
   if (!writer.ok()) {
     // Refused: nothing of it may come back at the next start.
     folder->db.reset();
-    RemoveDatabase(DatabaseOf(project));
+    StateDb::Remove(DatabaseOf(project));
     return writer.status();
   }
   {
@@ -190,7 +186,7 @@ ResultsStore::Recovery ResultsStore::Recover() {
       // Removed before the last stop, deleting not finished: finish it.
       fs::remove_all(FolderOf(id), ec);
       db->reset();
-      RemoveDatabase(DatabaseOf(id));
+      StateDb::Remove(DatabaseOf(id));
       recovery.warnings.push_back(fmt::format("project {}: removed; its leftovers deleted", id));
       continue;
     }
@@ -338,7 +334,7 @@ Status ResultsStore::Delete(std::uint64_t project) {
   std::lock_guard lock(folder->mutex);
   std::error_code ec;
   fs::remove_all(folder->path, ec);
-  RemoveDatabase(DatabaseOf(project));
+  StateDb::Remove(DatabaseOf(project));
   if (ec) return InternalError(fmt::format("{}: {}", folder->path.string(), ec.message()));
   return marked;
 }

@@ -50,6 +50,11 @@ std::uint64_t Digest(const std::string& bytes) {
 
 StateDb::~StateDb() { sqlite3_close(db_); }
 
+void StateDb::Remove(const std::filesystem::path& path) {
+  std::error_code ec;
+  for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(path.string() + suffix, ec);
+}
+
 Status StateDb::Exec(const std::string& sql) const {
   char* message = nullptr;
   if (sqlite3_exec(db_, sql.c_str(), nullptr, nullptr, &message) != SQLITE_OK) {
@@ -104,9 +109,7 @@ StatusOr<std::unique_ptr<StateDb>> StateDb::Create(const std::filesystem::path& 
                                                    double submitted_unix) {
   std::error_code ec;
   std::filesystem::create_directories(path.parent_path(), ec);
-  for (const char* suffix : {"", "-wal", "-shm"}) {
-    std::filesystem::remove(path.string() + suffix, ec);
-  }
+  Remove(path);
   StatusOr<sqlite3*> db = OpenFile(path, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE);
   if (!db.ok()) return FailedPreconditionError(std::string(db.status().message()));
   std::unique_ptr<StateDb> state(new StateDb(path, *db));
@@ -280,18 +283,6 @@ StatusOr<StateDb::Usable> StateDb::UsableCheckpoints() const {
     return DataLossError(fmt::format("{}: no usable checkpoint: {}", path_.string(), all));
   }
   return usable;
-}
-
-StatusOr<StateDb::Loaded> StateDb::LatestCheckpoint() const {
-  StatusOr<Usable> usable = UsableCheckpoints();
-  if (!usable.ok()) return usable.status();
-  Loaded loaded;
-  loaded.damage = usable->damage;
-  if (!usable->checkpoints.empty()) {
-    loaded.generation = usable->checkpoints.front().first;
-    loaded.checkpoint = std::move(usable->checkpoints.front().second);
-  }
-  return loaded;
 }
 
 }  // namespace ero

@@ -36,6 +36,8 @@ class StateDb {
   // An existing one. DataLoss, naming the file and the problem, when it is not a readable
   // state database (truncated, overwritten, not SQLite).
   static StatusOr<std::unique_ptr<StateDb>> Open(const std::filesystem::path& path);
+  // Deletes a database with its WAL files.
+  static void Remove(const std::filesystem::path& path);
   ~StateDb();
   StateDb(const StateDb&) = delete;
   StateDb& operator=(const StateDb&) = delete;
@@ -57,21 +59,13 @@ class StateDb {
   // None when there is none, or when it does not read back whole (then `damage` says so).
   std::optional<v1::PartialGeneration> LoadPartial(std::string* damage) const;
 
-  struct Loaded {
-    std::optional<v1::ProjectCheckpoint> checkpoint;  // none: no generation finished yet
-    int generation = -1;                              // the generation it was taken after
-    std::vector<std::string> damage;  // the newer checkpoints that could not be used, and why
-  };
-  // The newest checkpoint whose bytes match their digest and parse. Checkpoints that do not
-  // are skipped and named in `damage`; a database that cannot be read at all is DataLoss.
-  StatusOr<Loaded> LatestCheckpoint() const;
-
   struct Usable {
     std::vector<std::pair<int, v1::ProjectCheckpoint>> checkpoints;  // newest first
     std::vector<std::string> damage;
   };
-  // Every checkpoint that reads back whole, newest first (to fall back on when the newest
-  // does not fit the results folder); DataLoss when there are some and none is usable.
+  // Every checkpoint whose bytes match their digest and parse, newest first (to fall back on
+  // when the newest does not fit the results folder); those that do not are named in `damage`.
+  // DataLoss when there are some and none is usable, or the table cannot be read.
   StatusOr<Usable> UsableCheckpoints() const;
 
  private:
