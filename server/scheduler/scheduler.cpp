@@ -19,11 +19,11 @@ struct Scheduler::Slot {
   Task task;
   State state = State::kQueued;
   std::uint64_t worker = 0;  // while leased
-  double deadline = 0.0;     // while leased
   double leased_at = 0.0;    // while leased
   int attempts = 0;          // lost so far
   std::uint64_t backup = 0;  // the worker running a copy of a straggler, if any
-  double heard = 0.0;        // while leased: the holder's last sign of life
+  double heard = 0.0;        // while leased: the lease or the holder's last heartbeat; the
+                             // lease runs out lease_seconds after it
 };
 
 struct Scheduler::Entry {
@@ -236,17 +236,12 @@ void Scheduler::Restore(RestoredProject restored) {
               !entry->project->Record(slot.task, std::move(r.result))) {
             continue;
           }
+          TakeOffLocked(*entry, static_cast<int>(index));
           slot.state = Slot::State::kDone;
-          const int i = static_cast<int>(index);
-          entry->queue.erase(std::remove(entry->queue.begin(), entry->queue.end(), i),
-                             entry->queue.end());
           ++entry->tasks_finished;
         }
       }
-      if (entry->project->GenerationComplete()) {
-        entry->finishing = true;
-        complete.push_back(entry);
-      }
+      if (entry->project->GenerationComplete()) CompleteLocked(entry, complete);
     }
     ServeWaitersLocked(pending);
   }
@@ -519,7 +514,6 @@ std::vector<LeasedTask> Scheduler::TakeLocked(std::uint64_t worker, int max_task
     Slot& slot = pick->slots[static_cast<std::size_t>(index)];
     slot.state = Slot::State::kLeased;
     slot.worker = worker;
-    slot.deadline = now + options_.lease_seconds;
     slot.leased_at = now;
     slot.heard = now;
     slot.backup = 0;
@@ -527,13 +521,7 @@ std::vector<LeasedTask> Scheduler::TakeLocked(std::uint64_t worker, int max_task
     if (pick->generation_start < 0.0) pick->generation_start = now;
     w.tasks.insert(slot.id);
     ++counters_.leased;
-    LeasedTask t;
-    t.task_id = slot.id;
-    t.project_id = pick->id;
-    t.task = slot.task;
-    t.genome = pick->project->GenomeOf(slot.task);
-    t.options = pick->environment_options[static_cast<std::size_t>(slot.task.environment)];
-    leased.push_back(std::move(t));
+    leased.push_back(LeasedTaskLocked(*pick, slot));
   }
   if (leased.empty() && options_.backups) {
     // Nothing queued anywhere: a copy of the straggler that has run longest past its due.
@@ -560,13 +548,7 @@ std::vector<LeasedTask> Scheduler::TakeLocked(std::uint64_t worker, int max_task
     if (straggler) {
       straggler->backup = worker;
       ++counters_.backups;
-      LeasedTask t;
-      t.task_id = straggler->id;
-      t.project_id = owner->id;
-      t.task = straggler->task;
-      t.genome = owner->project->GenomeOf(straggler->task);
-      t.options = owner->environment_options[static_cast<std::size_t>(straggler->task.environment)];
-      leased.push_back(std::move(t));
+      leased.push_back(LeasedTaskLocked(*owner, *straggler));
     }
   }
   return leased;
@@ -632,7 +614,6 @@ StatusOr<std::vector<std::uint64_t>> Scheduler::Heartbeat(
     if (slot.state == Slot::State::kDone) {
       cancelled.push_back(id);  // another worker's result came first
     } else if (slot.state == Slot::State::kLeased && slot.worker == worker) {
-      slot.deadline = now + options_.lease_seconds;
       slot.heard = now;
     }
     // Leased to another worker after this one's lease ran out, or queued again: let it run;
@@ -660,27 +641,16 @@ SubmitSummary Scheduler::Submit(std::uint64_t worker, std::vector<TaskOutcome> r
         ++summary.ignored;
         continue;
       }
-      // Off the queue, or out of its holder's hands.
-      if (slot.state == Slot::State::kLeased) {
-        --e->in_flight;
-        const auto holder = workers_.find(slot.worker);
-        if (holder != workers_.end()) holder->second.tasks.erase(slot.id);
-      } else {
-        e->queue.erase(std::find(e->queue.begin(), e->queue.end(), t->second.second));
-      }
+      const int index = t->second.second;
       if (!e->project->Record(slot.task, std::move(outcome.result))) {
         // Not a usable result (a fitness that is not a finite number >= 0): evaluate again,
         // up to the attempts allowed.
         ++summary.ignored;
-        slot.state = Slot::State::kQueued;
-        slot.backup = 0;
-        e->queue.push_back(t->second.second);
-        if (LoseAttemptLocked(*e, t->second.second, "its results were unusable") && !e->finishing) {
-          e->finishing = true;
-          complete.push_back(e);
-        }
+        RequeueLocked(*e, index, /*front=*/false);
+        if (LoseAttemptLocked(*e, index, "its results were unusable")) CompleteLocked(e, complete);
         continue;
       }
+      TakeOffLocked(*e, index);
       slot.state = Slot::State::kDone;
       ++summary.accepted;
       ++e->tasks_finished;
@@ -688,10 +658,7 @@ SubmitSummary Scheduler::Submit(std::uint64_t worker, std::vector<TaskOutcome> r
       e->wall_sum += std::max(0.0, outcome.wall_seconds);
       ++e->wall_count;
       if (w != workers_.end()) ++w->second.done;
-      if (e->project->GenerationComplete() && !e->finishing) {
-        e->finishing = true;
-        complete.push_back(e);
-      }
+      if (e->project->GenerationComplete()) CompleteLocked(e, complete);
     }
     counters_.ignored += summary.ignored;
   }
@@ -699,12 +666,52 @@ SubmitSummary Scheduler::Submit(std::uint64_t worker, std::vector<TaskOutcome> r
   return summary;
 }
 
+void Scheduler::TakeOffLocked(Entry& e, int index) {
+  Slot& slot = e.slots[static_cast<std::size_t>(index)];
+  if (slot.state == Slot::State::kLeased) {
+    --e.in_flight;
+    const auto holder = workers_.find(slot.worker);
+    if (holder != workers_.end()) holder->second.tasks.erase(slot.id);
+  } else if (slot.state == Slot::State::kQueued) {
+    e.queue.erase(std::remove(e.queue.begin(), e.queue.end(), index), e.queue.end());
+  }
+}
+
+void Scheduler::RequeueLocked(Entry& e, int index, bool front) {
+  TakeOffLocked(e, index);
+  Slot& slot = e.slots[static_cast<std::size_t>(index)];
+  slot.state = Slot::State::kQueued;
+  slot.backup = 0;
+  if (front) {
+    e.queue.push_front(index);
+  } else {
+    e.queue.push_back(index);
+  }
+}
+
+void Scheduler::CompleteLocked(const std::shared_ptr<Entry>& e,
+                               std::vector<std::shared_ptr<Entry>>& complete) {
+  if (e->finishing) return;
+  e->finishing = true;
+  complete.push_back(e);
+}
+
+LeasedTask Scheduler::LeasedTaskLocked(const Entry& e, const Slot& slot) const {
+  LeasedTask t;
+  t.task_id = slot.id;
+  t.project_id = e.id;
+  t.task = slot.task;
+  t.genome = e.project->GenomeOf(slot.task);
+  t.options = e.environment_options[static_cast<std::size_t>(slot.task.environment)];
+  return t;
+}
+
 bool Scheduler::LoseAttemptLocked(Entry& e, int index, const std::string& why) {
   Slot& slot = e.slots[static_cast<std::size_t>(index)];
   ++slot.attempts;
   if (options_.max_attempts <= 0 || slot.attempts < options_.max_attempts) return false;
   // A poison task: recorded as failed, with zero fitness, and the project goes on.
-  e.queue.erase(std::remove(e.queue.begin(), e.queue.end(), index), e.queue.end());
+  TakeOffLocked(e, index);
   EvaluationResult failed;
   failed.fitness = 0.0;
   failed.stop_reason = StopReason::kFailed;
@@ -727,12 +734,7 @@ int Scheduler::Release(std::uint64_t worker, const std::vector<std::uint64_t>& t
       Entry& e = *projects_.at(t->second.first);
       Slot& slot = e.slots[static_cast<std::size_t>(t->second.second)];
       if (slot.state != Slot::State::kLeased || slot.worker != worker) continue;
-      const auto holder = workers_.find(worker);
-      if (holder != workers_.end()) holder->second.tasks.erase(slot.id);
-      slot.state = Slot::State::kQueued;
-      slot.backup = 0;
-      e.queue.push_front(t->second.second);
-      --e.in_flight;
+      RequeueLocked(e, t->second.second, /*front=*/true);
       ++released;
     }
     if (released > 0) ServeWaitersLocked(pending);
@@ -834,21 +836,13 @@ void Scheduler::Tick() {
         if (slot.state != Slot::State::kLeased) continue;
         const bool timed_out =
             options_.task_timeout > 0.0 && now - slot.leased_at > options_.task_timeout;
-        if (slot.deadline > now && !timed_out) continue;
-        const auto holder = workers_.find(slot.worker);
-        if (holder != workers_.end()) holder->second.tasks.erase(slot.id);
-        slot.state = Slot::State::kQueued;
-        slot.backup = 0;
-        e->queue.push_front(i);
-        --e->in_flight;
+        if (slot.heard + options_.lease_seconds > now && !timed_out) continue;
+        RequeueLocked(*e, i, /*front=*/true);
         ++counters_.expired;
         const std::string why =
             timed_out ? fmt::format("evaluation took over {:g} s", options_.task_timeout)
                       : "its lease ran out (the worker crashed, hung or was cut off)";
-        if (LoseAttemptLocked(*e, i, why) && !e->finishing) {
-          e->finishing = true;
-          complete.push_back(e);
-        }
+        if (LoseAttemptLocked(*e, i, why)) CompleteLocked(e, complete);
       }
     }
     // Silent workers are forgotten (their leases run out on their own).

@@ -225,6 +225,13 @@ class Scheduler {
   // A lost attempt at a slot's task: queued again, or failed after max_attempts. Returns
   // whether that completed the generation.
   bool LoseAttemptLocked(Entry& e, int index, const std::string& why);
+  // Slot `index` off the queue, or out of its holder's hands (in flight no more).
+  void TakeOffLocked(Entry& e, int index);
+  // ... and queued again, at the front or the back.
+  void RequeueLocked(Entry& e, int index, bool front);
+  // Marks `e`'s generation as being finished; FinishGenerations(complete) does it.
+  void CompleteLocked(const std::shared_ptr<Entry>& e, std::vector<std::shared_ptr<Entry>>& complete);
+  LeasedTask LeasedTaskLocked(const Entry& e, const Slot& slot) const;
   // Tells the project's sink of its new state, once the lock is released.
   void StateChangedLocked(const std::shared_ptr<Entry>& e, Pending& pending);
   void Run(Pending& pending);
