@@ -86,9 +86,13 @@ EvaluationOptions WithLearning(double seconds = 4.0) {
 TEST(EvaluationTest, LearningNeverChangesTheGenomeAndStaysInBounds) {
   const auto snake = LoadGenomeFile(std::string(ERO_SOURCE_DIR) + "/examples/creatures/snake.json");
   ASSERT_TRUE(snake.ok());
-  const Genome before = *snake;
+  // Darwinian (3.4): Evaluate takes the genome as const; what learning finds lives only in the
+  // result, and the same genome evaluated afterwards without learning scores as before.
+  EvaluationOptions plain = WithLearning();
+  plain.learning.enabled = false;
+  const double untouched = Evaluate(*snake, plain, 1).fitness;
   const EvaluationResult r = Evaluate(*snake, WithLearning(), EvaluationSeed(1, 2));
-  EXPECT_EQ(*snake, before);  // Darwinian: only the phenotype learns (3.4)
+  EXPECT_EQ(Evaluate(*snake, plain, 1).fitness, untouched);
   ASSERT_EQ(r.learned_sizes.size(), snake->nodes.size());
   bool changed = false;
   for (std::size_t i = 0; i < r.learned_sizes.size(); ++i) {
@@ -101,26 +105,27 @@ TEST(EvaluationTest, LearningNeverChangesTheGenomeAndStaysInBounds) {
   // 4 steps of 1 s and the 4 s test, all simulated (3.3: learning adds its steps to the cost).
   EXPECT_EQ(r.simulated_steps, 4 * 60 + 240);
   EXPECT_EQ(r.steps, 240);
-  // The hill climber keeps the genome's sizes unless a step did better.
-  if (changed) {
-    EvaluationOptions plain = WithLearning();
-    plain.learning.enabled = false;
-    EXPECT_NE(r.fitness, Evaluate(*snake, plain, 1).fitness);
-  }
+  // With this seed the hill climber accepts a step, and the learned body scores differently.
+  ASSERT_TRUE(changed);
+  EXPECT_NE(r.fitness, untouched);
 }
 
-TEST(EvaluationTest, LearnedSizesKeepCopiesAlike) {
-  // The snake's five segments are copies of one node: learning gives them one size, so the
-  // phenotype built with the learned sizes has five equal segments.
+TEST(EvaluationTest, LearnedSizesReachEveryCopyOfANode) {
+  // The snake's five segments are copies of one node: the phenotype built with the learned
+  // sizes gives all five that node's learned size.
   const auto snake = LoadGenomeFile(std::string(ERO_SOURCE_DIR) + "/examples/creatures/snake.json");
   ASSERT_TRUE(snake.ok());
   const EvaluationResult r = Evaluate(*snake, WithLearning(), EvaluationSeed(1, 5));
+  ASSERT_NE(r.learned_sizes[1], snake->nodes[1].size);  // learning changed the segment
   const Phenotype p = BuildPhenotype(*snake, 40, &r.learned_sizes);
+  int segments = 0;
   for (const PhenotypePart& part : p.parts) {
     if (part.node == 1) {
-      EXPECT_EQ(part.half_extents * 2.0 / part.scale, r.learned_sizes[1]);
+      ++segments;
+      EXPECT_TRUE((part.half_extents * 2.0 / part.scale).isApprox(r.learned_sizes[1]));
     }
   }
+  EXPECT_EQ(segments, 5);
 }
 
 TEST(EvaluationTest, TheSameSeedLearnsTheSameSizes) {

@@ -216,6 +216,7 @@ TEST(SchedulerTest, RunningProjectsShareTheWorkers) {
   // A paused project leases nothing new, but takes results in flight.
   ASSERT_EQ(s.Pause(small)->state(), v1::PROJECT_PAUSED);
   const std::vector<LeasedTask> more = Take(s, w, 8);
+  ASSERT_EQ(more.size(), 8u);
   for (const LeasedTask& t : more) EXPECT_EQ(t.project_id, big);
   std::vector<LeasedTask> small_tasks;
   for (const LeasedTask& t : tasks) {
@@ -226,6 +227,7 @@ TEST(SchedulerTest, RunningProjectsShareTheWorkers) {
   EXPECT_EQ(s.Get(small)->tasks_queued(), 4u);
   ASSERT_EQ(s.Resume(small)->state(), v1::PROJECT_RUNNING);
   const std::vector<LeasedTask> after = Take(s, w, 4);
+  ASSERT_EQ(after.size(), 4u);
   for (const LeasedTask& t : after) EXPECT_EQ(t.project_id, small);
 }
 

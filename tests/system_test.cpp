@@ -59,8 +59,10 @@ TEST(SystemTest, OneSpecGivesOneFolderThroughEroRunAndServersWithOneAndThreeWork
   auto b = Worker(dir, "b", three.address());
   auto c = Worker(dir, "c", three.address());
   const fs::path by_three = RunOnServer(dir, three.address(), spec, "by_three");
-  const Output workers = Ero(dir, {"workers", "--server", three.address()});
-  EXPECT_THAT(workers.text, HasSubstr("a"));
+  const Output workers = Ero(dir, {"workers", "--json", "--server", three.address()});
+  for (const char* name : {"\"name\": \"a\"", "\"name\": \"b\"", "\"name\": \"c\""}) {
+    EXPECT_THAT(workers.text, HasSubstr(name));
+  }
 
   const auto expected = Folder(dir / "local");
   EXPECT_EQ(expected.size(), 9u);  // spec, 3 CSV, 4 best, final population
