@@ -36,6 +36,7 @@
 #include "io/file.h"
 #include "io/proto_json.h"
 #include "neat/evolution.h"
+#include "population_file.h"
 #include "project/project_spec.h"
 #include "random/random.h"
 #include "sim/evaluation.h"
@@ -81,9 +82,8 @@ int main(int argc, char** argv) {
     if (flag == "--workers") worker_list = argv[i + 1];
     if (flag == "--latency-ms") latency = std::atof(argv[i + 1]) / 1000.0;
   }
-  const auto text = ero::ReadTextFile(from);
-  ero::v1::PopulationRecord record;
-  if (from.empty() || !text.ok() || !ero::ParseJson(*text, &record).ok()) {
+  const std::vector<ero::Genome> genomes = ero::bench::LoadPopulationGenomes(from);
+  if (genomes.empty()) {
     std::fprintf(stderr, "usage: efficiency_bench --from FINAL_POPULATION.json [--spec SPEC] "
                          "[--latency-ms L] [--workers 2,20,260]\n");
     return 1;
@@ -104,15 +104,6 @@ int main(int argc, char** argv) {
       return 1;
     }
     workers.push_back(w);
-  }
-  std::vector<ero::Genome> genomes;
-  for (const auto& individual : record.individuals()) {
-    auto genome = ero::FromProto(individual.genome());
-    if (genome.ok()) genomes.push_back(*std::move(genome));
-  }
-  if (genomes.empty()) {
-    std::fprintf(stderr, "%s: no genome could be read\n", from.c_str());
-    return 1;
   }
 
   // One task per genome and environment, each timed alone on this thread.

@@ -24,6 +24,7 @@
 #include "io/file.h"
 #include "io/proto_json.h"
 #include "neat/evolution.h"
+#include "population_file.h"
 #include "random/random.h"
 
 namespace {
@@ -59,16 +60,10 @@ int main(int argc, char** argv) {
   if (from.empty()) {
     owned = std::make_unique<ero::Evolution>(config, 1);
   } else {
-    const auto text = ero::ReadTextFile(from);
-    ero::v1::PopulationRecord record;
-    if (!text.ok() || !ero::ParseJson(*text, &record).ok()) {
+    std::vector<ero::Genome> genomes = ero::bench::LoadPopulationGenomes(from);
+    if (genomes.empty()) {
       std::fprintf(stderr, "%s: not a population file\n", from.c_str());
       return 1;
-    }
-    std::vector<ero::Genome> genomes;
-    for (const auto& individual : record.individuals()) {
-      auto genome = ero::FromProto(individual.genome());
-      if (genome.ok()) genomes.push_back(*std::move(genome));
     }
     owned = std::make_unique<ero::Evolution>(config, 1, std::move(genomes));
     warmup = 0;

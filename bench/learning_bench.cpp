@@ -19,6 +19,7 @@
 #include "genome/genome_proto.h"
 #include "io/file.h"
 #include "io/proto_json.h"
+#include "population_file.h"
 #include "sim/evaluation.h"
 
 namespace {
@@ -63,17 +64,12 @@ int main(int argc, char** argv) {
     if (flag == "--count") count = std::atoi(argv[i + 1]);
     if (flag == "--threads") threads = std::atoi(argv[i + 1]);
   }
-  const auto text = ero::ReadTextFile(from);
-  ero::v1::PopulationRecord record;
-  if (from.empty() || !text.ok() || !ero::ParseJson(*text, &record).ok()) {
+  const std::vector<ero::Genome> genomes =
+      ero::bench::LoadPopulationGenomes(from, static_cast<std::size_t>(std::max(0, count)));
+  if (genomes.empty()) {
     std::fprintf(stderr, "usage: learning_bench --from FINAL_POPULATION.json [--count N] "
                          "[--env NAME] [--threads T]\n");
     return 1;
-  }
-  std::vector<ero::Genome> genomes;
-  for (const auto& individual : record.individuals()) {
-    auto genome = ero::FromProto(individual.genome());
-    if (genome.ok() && static_cast<int>(genomes.size()) < count) genomes.push_back(*std::move(genome));
   }
   const auto env = ero::Environment::Named(environment);
   if (!env || genomes.empty() || threads < 1) {

@@ -7,6 +7,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "test_files.h"
+
 #include "io/file.h"
 
 namespace ero {
@@ -14,18 +16,10 @@ namespace {
 
 using ::testing::HasSubstr;
 namespace fs = std::filesystem;
+using proc::Scratch;
+using proc::WriteSpec;
 
-fs::path Scratch(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("ero_experiment_test_" + name);
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
 
-fs::path WriteSpec(const fs::path& path, const std::string& text) {
-  std::ofstream(path) << text;
-  return path;
-}
 
 // The rows of a CSV file, each split at commas, the header first.
 std::vector<std::vector<std::string>> Csv(const fs::path& path) {
@@ -50,11 +44,11 @@ TEST(ExperimentCommandTest, CrossEnvironmentsTestEveryGenerationsBest) {
   const fs::path dir = Scratch("cross");
   ExperimentArgs args;
   args.spec_paths = {
-      WriteSpec(dir / "water.txtpb",
+      WriteSpec(dir, "water",
                 R"(name: "water" population_size: 12 generations: 3
                    initial_population: RANDOM evaluation { seconds: 3 })")
           .string(),
-      WriteSpec(dir / "both.txtpb",
+      WriteSpec(dir, "both",
                 R"(name: "both" population_size: 12 generations: 3 initial_population: RANDOM
                    evaluation { seconds: 3 environments { name: "water" }
                                 environments { name: "sea-floor" } })")
@@ -120,7 +114,7 @@ TEST(ExperimentCommandTest, CrossEnvironmentsTestEveryGenerationsBest) {
 TEST(ExperimentCommandTest, UnknownCrossEnvironmentIsNamed) {
   const fs::path dir = Scratch("unknown");
   ExperimentArgs args;
-  args.spec_paths = {WriteSpec(dir / "s.txtpb", R"(population_size: 8 generations: 1
+  args.spec_paths = {WriteSpec(dir, "s", R"(population_size: 8 generations: 1
                                                   evaluation { seconds: 1 })")
                          .string()};
   args.seeds = 1;
@@ -134,7 +128,7 @@ TEST(ExperimentCommandTest, UnknownCrossEnvironmentIsNamed) {
 TEST(ExperimentCommandTest, SummaryHasEveryConfigurationAndPValues) {
   const fs::path dir = Scratch("summary");
   ExperimentArgs args;
-  args.spec_paths = {WriteSpec(dir / "s.txtpb", R"(name: "s" population_size: 10 generations: 2
+  args.spec_paths = {WriteSpec(dir, "s", R"(name: "s" population_size: 10 generations: 2
                                                   initial_population: RANDOM
                                                   evaluation { seconds: 2 })")
                          .string()};

@@ -470,7 +470,6 @@ TEST(FaultTest, AThousandBadRequestsLeaveTheServerUpAndAnswered) {
   grpc::GenericStub generic(channel);
   std::mt19937_64 rng(20261213);
   int invalid_specs = 0, accepted_specs = 0, garbage = 0;
-  std::map<grpc::StatusCode, int> codes;
   const auto deadline = [](grpc::ClientContext& c) {
     c.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
   };
@@ -555,7 +554,6 @@ TEST(FaultTest, AThousandBadRequestsLeaveTheServerUpAndAnswered) {
         continue;
       }
     }
-    ++codes[status.error_code()];
     EXPECT_NE(status.error_code(), grpc::StatusCode::UNAVAILABLE) << "request " << i;
     if (!status.ok()) {
       EXPECT_FALSE(status.error_message().empty()) << "request " << i << " code " << status.error_code();

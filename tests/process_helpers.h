@@ -19,7 +19,7 @@
 #include <thread>
 #include <vector>
 
-#include "io/file.h"
+#include "test_files.h"
 
 extern char** environ;
 
@@ -79,22 +79,12 @@ class Process {
   bool waited_ = false;
 };
 
-inline std::string Read(const fs::path& path) {
-  StatusOr<std::string> text = ReadTextFile(path);
-  return text.ok() ? *text : std::string();
-}
 
 struct Output {
   int code = -1;
   std::string text;  // stdout and stderr
 };
 
-inline fs::path Scratch(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("ero_system_test_" + name);
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
 
 // Runs `ero ARGS...` to its end.
 inline Output Ero(const fs::path& dir, const std::vector<std::string>& args,
@@ -150,20 +140,6 @@ inline std::unique_ptr<Process> Worker(const fs::path& dir, const std::string& n
   return std::make_unique<Process>(argv, dir / (name + ".log"), env);
 }
 
-inline std::map<std::string, std::string> Folder(const fs::path& dir) {
-  std::map<std::string, std::string> files;
-  for (const auto& entry : fs::recursive_directory_iterator(dir)) {
-    if (entry.is_regular_file()) {
-      files[fs::relative(entry.path(), dir).generic_string()] = *ReadTextFile(entry.path());
-    }
-  }
-  return files;
-}
 
-inline fs::path WriteSpec(const fs::path& dir, const std::string& name, const std::string& text) {
-  const fs::path path = dir / (name + ".txtpb");
-  std::ofstream(path) << text;
-  return path;
-}
 
 }  // namespace ero::proc

@@ -9,6 +9,8 @@
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
 
+#include "test_files.h"
+
 #include "commands/local_run.h"
 #include "ero/v1/service.grpc.pb.h"
 #include "evaluation/evaluation_result.h"
@@ -23,6 +25,7 @@ namespace {
 
 using ::testing::HasSubstr;
 namespace fs = std::filesystem;
+using proc::Folder;
 
 v1::ProjectSpec Spec(const std::string& text) {
   v1::ProjectSpec spec;
@@ -136,15 +139,6 @@ class RpcTest : public ::testing::Test {
   std::unique_ptr<v1::WorkerService::Stub> workers_;
 };
 
-std::map<std::string, std::string> Folder(const fs::path& dir) {
-  std::map<std::string, std::string> files;
-  for (const auto& entry : fs::recursive_directory_iterator(dir)) {
-    if (entry.is_regular_file()) {
-      files[fs::relative(entry.path(), dir).generic_string()] = *ReadTextFile(entry.path());
-    }
-  }
-  return files;
-}
 
 TEST_F(RpcTest, AProjectRunsThroughTheServicesAndDownloadsAsEroRunWritesIt) {
   const std::uint64_t id = Submit(Spec(kSpec));

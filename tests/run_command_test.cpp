@@ -7,6 +7,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "test_files.h"
+
 #include "commands/simulate_command.h"
 #include "io/file.h"
 
@@ -15,19 +17,11 @@ namespace {
 
 using ::testing::HasSubstr;
 namespace fs = std::filesystem;
+using proc::Folder;
+using proc::Scratch;
+using proc::WriteSpec;
 
-fs::path Scratch(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("ero_run_test_" + name);
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
 
-fs::path WriteSpec(const fs::path& dir, const std::string& text) {
-  const fs::path path = dir / "spec.txtpb";
-  std::ofstream(path) << text;
-  return path;
-}
 
 const char* kTinySpec = R"(
   name: "tiny"
@@ -36,20 +30,10 @@ const char* kTinySpec = R"(
   evaluation { seconds: 4 }
 )";
 
-// Every file under `dir`, relative path -> contents.
-std::map<std::string, std::string> Folder(const fs::path& dir) {
-  std::map<std::string, std::string> files;
-  for (const auto& entry : fs::recursive_directory_iterator(dir)) {
-    if (entry.is_regular_file()) {
-      files[fs::relative(entry.path(), dir).string()] = *ReadTextFile(entry.path());
-    }
-  }
-  return files;
-}
 
 TEST(RunCommandTest, OneThreadOrThreeGiveTheSameResultsFolder) {
   const fs::path dir = Scratch("threads");
-  const fs::path spec = WriteSpec(dir, kTinySpec);
+  const fs::path spec = WriteSpec(dir, "spec", kTinySpec);
   std::ostringstream out, err;
   RunArgs args;
   args.spec_path = spec.string();
@@ -76,7 +60,7 @@ TEST(RunCommandTest, OneThreadOrThreeGiveTheSameResultsFolder) {
 
 TEST(RunCommandTest, SimulateReproducesTheRecordedFitness) {
   const fs::path dir = Scratch("reproduce");
-  const fs::path spec = WriteSpec(dir, kTinySpec);
+  const fs::path spec = WriteSpec(dir, "spec", kTinySpec);
   std::ostringstream out, err;
   RunArgs args;
   args.spec_path = spec.string();
@@ -96,7 +80,7 @@ TEST(RunCommandTest, SimulateReproducesTheRecordedFitness) {
 TEST(RunCommandTest, SimulateUsesTheProjectsGenomeLimits) {
   // Genomes may exceed the default limits when the spec widens them.
   const fs::path dir = Scratch("limits");
-  const fs::path spec = WriteSpec(dir, R"(
+  const fs::path spec = WriteSpec(dir, "spec", R"(
     population_size: 16
     generations: 2
     initial_population: RANDOM
@@ -122,8 +106,8 @@ TEST(RunCommandTest, SimulateUsesTheProjectsGenomeLimits) {
 }
 
 TEST(RunCommandTest, OverridesAndErrors) {
-  const fs::path dir = Scratch("errors");
-  const fs::path spec = WriteSpec(dir, kTinySpec);
+  const fs::path dir = Scratch("run_errors");
+  const fs::path spec = WriteSpec(dir, "spec", kTinySpec);
   RunArgs args;
   args.spec_path = spec.string();
   args.quiet = true;
@@ -149,7 +133,7 @@ TEST(RunCommandTest, OverridesAndErrors) {
   EXPECT_EQ(RunProject(args, out, err3), 1);
   EXPECT_THAT(err3.str(), HasSubstr("--algorithm: unknown algorithm 'magic'"));
   args.overrides.algorithm.clear();
-  args.spec_path = WriteSpec(dir, "population_size: 1").string();
+  args.spec_path = WriteSpec(dir, "spec", "population_size: 1").string();
   std::ostringstream err4;
   EXPECT_EQ(RunProject(args, out, err4), 1);
   EXPECT_THAT(err4.str(), HasSubstr("population_size"));

@@ -15,42 +15,37 @@
 #include <string>
 #include <vector>
 
+#include "random/random.h"
+
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size);
 
 namespace {
 
-std::uint64_t Next(std::uint64_t& s) {  // SplitMix64
-  std::uint64_t z = (s += 0x9e3779b97f4a7c15ull);
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-  return z ^ (z >> 31);
-}
-
-std::string Mutate(const std::string& a, const std::string& b, std::uint64_t& rng) {
+std::string Mutate(const std::string& a, const std::string& b, ero::Random& rng) {
   std::string s = a;
-  const int edits = 1 + static_cast<int>(Next(rng) % 4);
+  const int edits = 1 + static_cast<int>(rng.Next() % 4);
   static const char* tokens[] = {"{", "}", "[", "]", ":", ",", "\"", "-1", "1e308", "nan",
                                  "0", "99999999999", "true", "null", "#", "\n", "\\u0000"};
   for (int e = 0; e < edits; ++e) {
-    const std::size_t at = s.empty() ? 0 : Next(rng) % (s.size() + 1);
-    switch (Next(rng) % 6) {
+    const std::size_t at = s.empty() ? 0 : rng.Next() % (s.size() + 1);
+    switch (rng.Next() % 6) {
       case 0:
-        if (!s.empty() && at < s.size()) s[at] = static_cast<char>(s[at] ^ (1u << (Next(rng) % 8)));
+        if (!s.empty() && at < s.size()) s[at] = static_cast<char>(s[at] ^ (1u << (rng.Next() % 8)));
         break;
       case 1:
-        s.insert(at, 1, static_cast<char>(Next(rng)));
+        s.insert(at, 1, static_cast<char>(rng.Next()));
         break;
       case 2:
-        if (at < s.size()) s.erase(at, 1 + Next(rng) % 8);
+        if (at < s.size()) s.erase(at, 1 + rng.Next() % 8);
         break;
       case 3:
-        s.insert(at, tokens[Next(rng) % (sizeof tokens / sizeof *tokens)]);
+        s.insert(at, tokens[rng.Next() % (sizeof tokens / sizeof *tokens)]);
         break;
       case 4:
-        if (at < s.size()) s.insert(at, s.substr(at, 1 + Next(rng) % 16));
+        if (at < s.size()) s.insert(at, s.substr(at, 1 + rng.Next() % 16));
         break;
       default:
-        s = s.substr(0, at) + b.substr(b.empty() ? 0 : Next(rng) % b.size());
+        s = s.substr(0, at) + b.substr(b.empty() ? 0 : rng.Next() % b.size());
         break;
     }
   }
@@ -61,14 +56,14 @@ std::string Mutate(const std::string& a, const std::string& b, std::uint64_t& rn
 
 int main(int argc, char** argv) {
   long iterations = 20000;
-  std::uint64_t rng = 1;
+  std::uint64_t seed = 1;
   std::vector<std::string> corpus;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     if (arg == "--iterations" && i + 1 < argc) {
       iterations = std::atol(argv[++i]);
     } else if (arg == "--seed" && i + 1 < argc) {
-      rng = std::strtoull(argv[++i], nullptr, 10);
+      seed = std::strtoull(argv[++i], nullptr, 10);
     } else {
       for (const auto& entry : std::filesystem::recursive_directory_iterator(arg)) {
         if (!entry.is_regular_file()) continue;
@@ -88,9 +83,10 @@ int main(int argc, char** argv) {
     LLVMFuzzerTestOneInput(reinterpret_cast<const std::uint8_t*>(input.data()), input.size());
   };
   for (const std::string& input : corpus) run(input);
+  ero::Random rng(seed);
   for (long i = 0; i < iterations; ++i) {
-    const std::string& a = corpus[Next(rng) % corpus.size()];
-    const std::string& b = corpus[Next(rng) % corpus.size()];
+    const std::string& a = corpus[rng.Next() % corpus.size()];
+    const std::string& b = corpus[rng.Next() % corpus.size()];
     run(Mutate(a, b, rng));
   }
   std::filesystem::remove("fuzz-crash-input");

@@ -1,0 +1,32 @@
+// The genomes of a population file a run wrote (final_population.json: ero.v1.PopulationRecord),
+// for the benchmarks that measure on real evolved creatures.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "ero/v1/results.pb.h"
+#include "genome/genome.h"
+#include "genome/genome_proto.h"
+#include "io/file.h"
+#include "io/proto_json.h"
+
+namespace ero::bench {
+
+// The genomes that read back (at most `limit`); empty when the file is missing or no
+// population.
+inline std::vector<Genome> LoadPopulationGenomes(const std::string& path,
+                                                 std::size_t limit = static_cast<std::size_t>(-1)) {
+  std::vector<Genome> genomes;
+  const StatusOr<std::string> text = ReadTextFile(path);
+  v1::PopulationRecord record;
+  if (path.empty() || !text.ok() || !ParseJson(*text, &record).ok()) return genomes;
+  for (const auto& individual : record.individuals()) {
+    if (genomes.size() == limit) break;
+    StatusOr<Genome> genome = FromProto(individual.genome());
+    if (genome.ok()) genomes.push_back(*std::move(genome));
+  }
+  return genomes;
+}
+
+}  // namespace ero::bench
