@@ -1,5 +1,7 @@
 #include "commands/experiment_command.h"
 
+#include "commands/spec_overrides.h"
+
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
@@ -52,7 +54,7 @@ StatusOr<std::vector<Environment>> CrossEnvironments(const std::vector<std::stri
 // Every generation's best of `run` in every environment (with the run's learning and seeds,
 // environment e drawing TaskSeed(seed, e) as the project does): writes
 // `folder/cross_environments.csv` and returns the minimum per generation.
-StatusOr<std::vector<double>> CrossEvaluate(const RunSummary& run, const ProjectOptions& options,
+StatusOr<std::vector<double>> CrossEvaluate(const RunSummary& run, const EvaluationOptions& base,
                                             const std::vector<Environment>& environments,
                                             const std::filesystem::path& folder,
                                             ThreadPool& pool) {
@@ -62,7 +64,7 @@ StatusOr<std::vector<double>> CrossEvaluate(const RunSummary& run, const Project
   pool.ParallelFor(fitness.size(), [&](std::size_t i) {
     const std::size_t g = i / n;
     const std::size_t e = i % n;
-    EvaluationOptions evaluation = options.evaluation.base;
+    EvaluationOptions evaluation = base;
     evaluation.environment = environments[e];
     const EvaluationSeed& seed = run.best_seeds[g];
     fitness[i] = Evaluate(run.best_genomes[g], evaluation, TaskSeed(seed, e)).fitness;
@@ -84,35 +86,22 @@ StatusOr<std::vector<double>> CrossEvaluate(const RunSummary& run, const Project
   return minimum;
 }
 
-StatusOr<v1::ProjectSpec::Algorithm> AlgorithmNamed(const std::string& name) {
-  if (name == "neat") return v1::ProjectSpec::HIERARCHICAL_NEAT;
-  if (name == "ga") return v1::ProjectSpec::STANDARD_GA;
-  if (name == "random") return v1::ProjectSpec::RANDOM_SEARCH;
-  return InvalidArgumentError(
-      fmt::format("--algorithms: unknown algorithm '{}' (choose neat, ga or random)", name));
-}
-
 // The configurations: every spec, under every requested algorithm, with the overrides.
 StatusOr<std::vector<Configuration>> Configurations(const ExperimentArgs& args) {
   std::vector<Configuration> configs;
   for (const std::string& path : args.spec_paths) {
-    StatusOr<v1::ProjectSpec> spec = LoadSpecFile(path);
-    if (!spec.ok()) return spec.status();
-    if (args.population) spec->set_population_size(static_cast<std::uint32_t>(*args.population));
-    if (args.generations) spec->set_generations(static_cast<std::uint32_t>(*args.generations));
-    if (args.seconds) spec->mutable_evaluation()->set_seconds(*args.seconds);
-    const std::string stem = std::filesystem::path(path).stem().string();
-    const std::string name = spec->name().empty() ? stem : spec->name();
-    if (args.algorithms.empty()) {
-      configs.push_back({name, *spec, {}, {}});
-      continue;
-    }
-    for (const std::string& algorithm : args.algorithms) {
-      StatusOr<v1::ProjectSpec::Algorithm> a = AlgorithmNamed(algorithm);
-      if (!a.ok()) return a.status();
-      Configuration c{fmt::format("{}-{}", name, algorithm), *spec, {}, {}};
-      c.spec.set_algorithm(*a);
-      configs.push_back(std::move(c));
+    // The spec's own algorithm, or each of --algorithms in turn, with the scale-down overrides.
+    const std::vector<std::string> algorithms =
+        args.algorithms.empty() ? std::vector<std::string>{""} : args.algorithms;
+    for (const std::string& algorithm : algorithms) {
+      StatusOr<v1::ProjectSpec> spec = LoadSpecWithOverrides(
+          path, SpecOverrides{args.generations, args.population, std::nullopt, algorithm});
+      if (!spec.ok()) return spec.status();
+      if (args.seconds) spec->mutable_evaluation()->set_seconds(*args.seconds);
+      const std::string stem = std::filesystem::path(path).stem().string();
+      const std::string name = spec->name().empty() ? stem : spec->name();
+      configs.push_back(
+          {algorithm.empty() ? name : fmt::format("{}-{}", name, algorithm), *spec, {}, {}});
     }
   }
   for (const Configuration& c : configs) {
@@ -160,6 +149,19 @@ int RunExperiment(const ExperimentArgs& args, std::ostream& out, std::ostream& e
 
   // Every configuration over every seed.
   for (Configuration& c : *configs) {
+    // The environments every best is tested in: the configuration's own, or presets.
+    std::vector<Environment> cross;
+    if (!args.cross_environments.empty()) {
+      const StatusOr<ProjectOptions> plan = ProjectFromSpec(c.spec);
+      StatusOr<std::vector<Environment>> named =
+          plan.ok() ? CrossEnvironments(args.cross_environments, plan->evaluation)
+                    : StatusOr<std::vector<Environment>>(plan.status());
+      if (!named.ok()) {
+        err << "error: " << named.status().message() << "\n";
+        return 1;
+      }
+      cross = *std::move(named);
+    }
     for (int seed = 1; seed <= args.seeds; ++seed) {
       v1::ProjectSpec spec = c.spec;
       spec.set_seed(static_cast<std::uint64_t>(seed));
@@ -169,17 +171,7 @@ int RunExperiment(const ExperimentArgs& args, std::ostream& out, std::ostream& e
         err << "error: " << c.label << ": " << options.status().message() << "\n";
         return 1;
       }
-      std::vector<Environment> cross;
-      if (!args.cross_environments.empty()) {
-        StatusOr<std::vector<Environment>> named =
-            CrossEnvironments(args.cross_environments, options->evaluation);
-        if (!named.ok()) {
-          err << "error: " << named.status().message() << "\n";
-          return 1;
-        }
-        cross = *std::move(named);
-      }
-      const ProjectOptions run_options = *options;
+      const EvaluationOptions base = options->evaluation.base;
       const std::filesystem::path folder = root / c.label / fmt::format("seed_{}", seed);
       const auto start = std::chrono::steady_clock::now();
       StatusOr<RunSummary> run =
@@ -191,7 +183,7 @@ int RunExperiment(const ExperimentArgs& args, std::ostream& out, std::ostream& e
       std::string cross_note;
       if (!args.cross_environments.empty()) {
         StatusOr<std::vector<double>> minimum =
-            CrossEvaluate(*run, run_options, cross, folder, pool);
+            CrossEvaluate(*run, base, cross, folder, pool);
         if (!minimum.ok()) {
           err << "error: " << c.label << " seed " << seed << ": " << minimum.status().message()
               << "\n";

@@ -85,8 +85,8 @@ std::vector<Task> Project::Tasks() const {
   std::vector<Task> tasks;
   const auto& population = evolution_.population();
   for (std::size_t i = 0; i < population.size(); ++i) {
+    const EvaluationSeed seed = SeedOf(population[i]);
     for (std::size_t e = 0; e < options_.evaluation.environments.size(); ++e) {
-      const EvaluationSeed seed = SeedOf(population[i]);
       tasks.push_back(Task{evolution_.generation(), static_cast<int>(i), static_cast<int>(e),
                            TaskSeed(seed, e)});
     }

@@ -12,18 +12,13 @@
 #include "project/project_spec.h"
 #include "rpc/auth.h"
 #include "rpc/grpc_status.h"
+#include "rpc/reply.h"
 #include "rpc/task_codec.h"
 
 namespace ero {
 namespace {
 
 constexpr std::size_t kChunkBytes = 1 << 20;
-
-grpc::ServerUnaryReactor* Reply(grpc::CallbackServerContext* context, const Status& status) {
-  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
-  reactor->Finish(ToGrpc(status));
-  return reactor;
-}
 
 template <typename T>
 grpc::ServerUnaryReactor* ReplyWith(grpc::CallbackServerContext* context, StatusOr<T> result,
@@ -203,9 +198,7 @@ ProjectServiceImpl::ProjectServiceImpl(Scheduler& scheduler, ResultsStore& store
       tokens_(std::move(tokens)) {}
 
 Status ProjectServiceImpl::Allowed(grpc::CallbackServerContext* context) const {
-  Status status = CheckToken(context->client_metadata(), tokens_, Role::kClient);
-  if (!status.ok()) spdlog::warn("refused a client call from {}: {}", context->peer(), status.message());
-  return status;
+  return Authorize(context, tokens_, Role::kClient);
 }
 
 grpc::ServerUnaryReactor* ProjectServiceImpl::SubmitProject(

@@ -4,6 +4,7 @@
 #include <spdlog/spdlog.h>
 
 #include "rpc/grpc_status.h"
+#include "rpc/reply.h"
 #include "rpc/task_codec.h"
 
 namespace ero {
@@ -12,12 +13,6 @@ namespace {
 constexpr int kMaxResultsPerCall = 1024;
 constexpr int kMaxHeartbeatTasks = 4096;
 
-grpc::ServerUnaryReactor* Reply(grpc::CallbackServerContext* context, const Status& status) {
-  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
-  reactor->Finish(ToGrpc(status));
-  return reactor;
-}
-
 }  // namespace
 
 WorkerServiceImpl::WorkerServiceImpl(Scheduler& scheduler, Scheduler::Options options,
@@ -25,9 +20,7 @@ WorkerServiceImpl::WorkerServiceImpl(Scheduler& scheduler, Scheduler::Options op
     : scheduler_(scheduler), options_(std::move(options)), tokens_(std::move(tokens)) {}
 
 Status WorkerServiceImpl::Allowed(grpc::CallbackServerContext* context) const {
-  Status status = CheckToken(context->client_metadata(), tokens_, Role::kWorker);
-  if (!status.ok()) spdlog::warn("refused a worker call from {}: {}", context->peer(), status.message());
-  return status;
+  return Authorize(context, tokens_, Role::kWorker);
 }
 
 grpc::ServerUnaryReactor* WorkerServiceImpl::Register(grpc::CallbackServerContext* context,
