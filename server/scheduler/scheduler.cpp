@@ -51,11 +51,7 @@ struct Scheduler::Entry {
   double submitted = 0.0;       // on the scheduler's clock
   double submitted_unix = 0.0;
   double ended = -1.0;          // when it finished or failed
-  long tasks_generated = 0;
-  long tasks_finished = 0;
-  double simulating = 0.0;
-  std::vector<v1::GenerationStats> history;
-  std::vector<v1::ActivitySample> activity;
+  ProjectProgress progress;     // its runtime is computed from `submitted` and `ended`
 };
 
 struct Scheduler::Waiter {
@@ -203,17 +199,14 @@ void Scheduler::Restore(RestoredProject restored) {
   entry->state = restored.project_state;
   entry->error = restored.error;
   entry->generation = entry->project->generation();
-  entry->tasks_generated = restored.progress.tasks_generated;
-  entry->tasks_finished = restored.progress.tasks_finished;
-  entry->simulating = restored.progress.simulating;
-  entry->history = std::move(restored.progress.history);
-  entry->activity = std::move(restored.progress.activity);
+  const double runtime = restored.progress.runtime;
+  entry->progress = std::move(restored.progress);
   Pending pending;
   std::vector<std::shared_ptr<Entry>> complete;
   {
     std::lock_guard lock(mutex_);
     entry->id = restored.id;
-    entry->submitted = Now() - restored.progress.runtime;
+    entry->submitted = Now() - runtime;
     next_project_ = std::max(next_project_, restored.id + 1);
     const bool done = entry->project->finished() || entry->state == v1::PROJECT_FINISHED ||
                       entry->state == v1::PROJECT_FAILED;
@@ -238,7 +231,7 @@ void Scheduler::Restore(RestoredProject restored) {
           }
           TakeOffLocked(*entry, static_cast<int>(index));
           slot.state = Slot::State::kDone;
-          ++entry->tasks_finished;
+          ++entry->progress.tasks_finished;
         }
       }
       if (entry->project->GenerationComplete()) CompleteLocked(entry, complete);
@@ -316,7 +309,7 @@ void Scheduler::QueueGeneration(Entry& e) {
     e.queue.push_back(static_cast<int>(e.slots.size()));
     e.slots.push_back(slot);
   }
-  e.tasks_generated += static_cast<long>(e.slots.size());
+  e.progress.tasks_generated += static_cast<long>(e.slots.size());
 }
 
 v1::ProjectStatus Scheduler::StatusLocked(const Entry& e) const {
@@ -337,9 +330,9 @@ v1::ProjectStatus Scheduler::StatusLocked(const Entry& e) const {
       e.state == v1::PROJECT_FINISHED ? o.generations : e.generation));
   s.set_generations(static_cast<std::uint32_t>(o.generations));
   s.set_population_size(static_cast<std::uint32_t>(o.evolution.population_size));
-  if (!e.history.empty()) *s.mutable_last() = e.history.back();
-  s.set_tasks_generated(static_cast<std::uint64_t>(e.tasks_generated));
-  s.set_tasks_finished(static_cast<std::uint64_t>(e.tasks_finished));
+  if (!e.progress.history.empty()) *s.mutable_last() = e.progress.history.back();
+  s.set_tasks_generated(static_cast<std::uint64_t>(e.progress.tasks_generated));
+  s.set_tasks_finished(static_cast<std::uint64_t>(e.progress.tasks_finished));
   s.set_tasks_in_flight(static_cast<std::uint32_t>(e.in_flight));
   s.set_tasks_queued(static_cast<std::uint32_t>(e.queue.size()));
   std::set<std::uint64_t> workers;
@@ -372,9 +365,9 @@ StatusOr<v1::ProjectStatistics> Scheduler::Statistics(std::uint64_t project) con
   if (!e) return NoProject(project);
   v1::ProjectStatistics s;
   *s.mutable_status() = StatusLocked(*e);
-  for (const v1::GenerationStats& g : e->history) *s.add_generations() = g;
-  for (const v1::ActivitySample& a : e->activity) *s.add_activity() = a;
-  s.set_simulating_seconds(e->simulating);
+  for (const v1::GenerationStats& g : e->progress.history) *s.add_generations() = g;
+  for (const v1::ActivitySample& a : e->progress.activity) *s.add_activity() = a;
+  s.set_simulating_seconds(e->progress.simulating);
   return s;
 }
 
@@ -653,8 +646,8 @@ SubmitSummary Scheduler::Submit(std::uint64_t worker, std::vector<TaskOutcome> r
       TakeOffLocked(*e, index);
       slot.state = Slot::State::kDone;
       ++summary.accepted;
-      ++e->tasks_finished;
-      e->simulating += std::max(0.0, outcome.wall_seconds);
+      ++e->progress.tasks_finished;
+      e->progress.simulating += std::max(0.0, outcome.wall_seconds);
       e->wall_sum += std::max(0.0, outcome.wall_seconds);
       ++e->wall_count;
       if (w != workers_.end()) ++w->second.done;
@@ -718,7 +711,7 @@ bool Scheduler::LoseAttemptLocked(Entry& e, int index, const std::string& why) {
   failed.stop_detail = fmt::format("given up after {} attempts: {}", slot.attempts, why);
   e.project->Record(slot.task, std::move(failed));
   slot.state = Slot::State::kDone;
-  ++e.tasks_finished;
+  ++e.progress.tasks_finished;
   ++counters_.failed;
   return e.project->GenerationComplete();
 }
@@ -762,13 +755,9 @@ void Scheduler::FinishGenerations(std::vector<std::shared_ptr<Entry>> entries) {
       ProjectProgress progress;
       {
         std::lock_guard lock(mutex_);
-        progress.tasks_generated = e->tasks_generated;
-        progress.tasks_finished = e->tasks_finished;
-        progress.simulating = e->simulating;
+        progress = e->progress;
         progress.runtime = Now() - e->submitted;
-        progress.history = e->history;
         progress.history.push_back(stats);
-        progress.activity = e->activity;
       }
       written = e->sink->OnCheckpoint(*e->project, progress);
     }
@@ -778,7 +767,7 @@ void Scheduler::FinishGenerations(std::vector<std::shared_ptr<Entry>> entries) {
       e->finishing = false;
       if (e->removed) continue;
       for (const Slot& slot : e->slots) tasks_.erase(slot.id);
-      e->history.push_back(stats);
+      e->progress.history.push_back(stats);
       if (!written.ok() || last) e->ended = Now();
       if (!written.ok()) {
         e->state = v1::PROJECT_FAILED;
@@ -868,11 +857,12 @@ void Scheduler::Tick() {
         sample.set_seconds(now - e->submitted);
         sample.set_in_flight(static_cast<std::uint32_t>(e->in_flight));
         sample.set_queued(static_cast<std::uint32_t>(e->queue.size()));
-        e->activity.push_back(sample);
-        if (e->activity.size() > 100000) {
+        std::vector<v1::ActivitySample>& activity = e->progress.activity;
+        activity.push_back(sample);
+        if (activity.size() > 100000) {
           std::vector<v1::ActivitySample> half;
-          for (std::size_t i = 0; i < e->activity.size(); i += 2) half.push_back(e->activity[i]);
-          e->activity = std::move(half);
+          for (std::size_t i = 0; i < activity.size(); i += 2) half.push_back(activity[i]);
+          activity = std::move(half);
         }
       }
     }
