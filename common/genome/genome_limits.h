@@ -29,4 +29,22 @@ struct GenomeLimits {
   int max_neural_connections = 1024;  // per network
 };
 
+// The widest limits a project spec may set (its bounds in server/project/project_spec.cpp):
+// what a worker accepts in any task, whatever the project.
+inline GenomeLimits WidestGenomeLimits() {
+  GenomeLimits l;
+  l.max_side = 100;
+  l.min_volume = 1e-9;
+  l.max_recursive_limit = 100;
+  l.min_scale = 0.01;
+  l.max_scale = 100;
+  l.max_weight = 1e6;
+  l.max_bias = 1e6;
+  l.max_nodes = 256;
+  l.max_connections = 1024;
+  l.max_neurons = 512;
+  l.max_neural_connections = 4096;
+  return l;
+}
+
 }  // namespace ero

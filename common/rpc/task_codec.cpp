@@ -29,23 +29,7 @@ v1::Task EncodeTask(std::uint64_t task_id, std::uint64_t project_id, int generat
   return t;
 }
 
-GenomeLimits WireLimits() {
-  // The widest a project spec may set (server/project/project_spec.cpp): the server checked
-  // the genome against its project's own limits when it made it; here only its size matters.
-  GenomeLimits l;
-  l.max_side = 100;
-  l.min_volume = 1e-9;
-  l.max_recursive_limit = 100;
-  l.min_scale = 0.01;
-  l.max_scale = 100;
-  l.max_weight = 1e6;
-  l.max_bias = 1e6;
-  l.max_nodes = 256;
-  l.max_connections = 1024;
-  l.max_neurons = 512;
-  l.max_neural_connections = 4096;
-  return l;
-}
+GenomeLimits WireLimits() { return WidestGenomeLimits(); }
 
 StatusOr<DecodedTask> DecodeTask(const v1::Task& task) {
   if (task.evaluation().environments_size() != 1) {

@@ -86,18 +86,20 @@ void Bind(const Io<v1::DistanceSpec>& io, DistanceParameters& d) {
 
 void Bind(const Io<v1::GenomeLimitsSpec>& io, GenomeLimits& l) {
   using P = v1::GenomeLimitsSpec;
-  ERO_FIELD(max_side, l.max_side, 1e-3, 100);
-  ERO_FIELD(min_volume, l.min_volume, 1e-9, 1e6);
-  ERO_FIELD(max_recursive_limit, l.max_recursive_limit, 1, 100);
-  ERO_FIELD(min_scale, l.min_scale, 0.01, 100);
-  ERO_FIELD(max_scale, l.max_scale, 0.01, 100);
-  ERO_FIELD(max_weight, l.max_weight, 1e-6, 1e6);
-  ERO_FIELD(max_bias, l.max_bias, 0, 1e6);
-  // Upper bounds keep a hostile spec from making genomes too large to handle in time.
-  ERO_FIELD(max_nodes, l.max_nodes, 1, 256);
-  ERO_FIELD(max_connections, l.max_connections, 0, 1024);
-  ERO_FIELD(max_neurons, l.max_neurons, 0, 512);
-  ERO_FIELD(max_neural_connections, l.max_neural_connections, 0, 4096);
+  // The widest bounds are also what workers accept (WidestGenomeLimits); the size bounds keep a
+  // hostile spec from making genomes too large to handle in time.
+  const GenomeLimits w = WidestGenomeLimits();
+  ERO_FIELD(max_side, l.max_side, 1e-3, w.max_side);
+  ERO_FIELD(min_volume, l.min_volume, w.min_volume, 1e6);
+  ERO_FIELD(max_recursive_limit, l.max_recursive_limit, 1, w.max_recursive_limit);
+  ERO_FIELD(min_scale, l.min_scale, w.min_scale, w.max_scale);
+  ERO_FIELD(max_scale, l.max_scale, w.min_scale, w.max_scale);
+  ERO_FIELD(max_weight, l.max_weight, 1e-6, w.max_weight);
+  ERO_FIELD(max_bias, l.max_bias, 0, w.max_bias);
+  ERO_FIELD(max_nodes, l.max_nodes, 1, w.max_nodes);
+  ERO_FIELD(max_connections, l.max_connections, 0, w.max_connections);
+  ERO_FIELD(max_neurons, l.max_neurons, 0, w.max_neurons);
+  ERO_FIELD(max_neural_connections, l.max_neural_connections, 0, w.max_neural_connections);
 }
 
 // The transfer-function lists, which have no presence bit: empty means the default.
