@@ -75,7 +75,8 @@ Status Range(std::string_view name, double value, double lo, double hi) {
 
 }  // namespace
 
-Status ValidateEvaluationOptions(const EvaluationOptions& o) {
+Status ValidateEvaluationOptions(const EvaluationOptions& o, std::string_view environment) {
+  const auto env = [&](std::string_view field) { return fmt::format("{}.{}", environment, field); };
   const double inf = std::numeric_limits<double>::infinity();
   ERO_RETURN_IF_ERROR(Range("physics.steps_per_second", o.physics.steps_per_second, 1, 1000));
   ERO_RETURN_IF_ERROR(Range("seconds", o.seconds, 1.0 / o.physics.steps_per_second, 3600));
@@ -98,8 +99,8 @@ Status ValidateEvaluationOptions(const EvaluationOptions& o) {
       Range("watchdog.oscillation_min_speed", o.watchdog.oscillation_min_speed, 0, inf));
   ERO_RETURN_IF_ERROR(
       Range("watchdog.oscillation_min_spin", o.watchdog.oscillation_min_spin, 0, inf));
-  ERO_RETURN_IF_ERROR(Range("environment.gravity", o.environment.gravity, -1e3, 1e3));
-  ERO_RETURN_IF_ERROR(Range("environment.drag_factor", o.environment.drag_factor, 0, 1e3));
+  ERO_RETURN_IF_ERROR(Range(env("gravity"), o.environment.gravity, -1e3, 1e3));
+  ERO_RETURN_IF_ERROR(Range(env("drag_factor"), o.environment.drag_factor, 0, 1e3));
   ERO_RETURN_IF_ERROR(Range("validity.max_parts", o.validity.max_parts, 1, 1000));
   ERO_RETURN_IF_ERROR(Range("validity.min_part_volume", o.validity.min_part_volume, 0, inf));
   ERO_RETURN_IF_ERROR(Range("validity.max_part_side", o.validity.max_part_side, 0, inf));
@@ -116,17 +117,17 @@ Status ValidateEvaluationOptions(const EvaluationOptions& o) {
         o.environment.name));
   }
   if (const auto& b = o.environment.barrier) {
-    ERO_RETURN_IF_ERROR(Range("environment.barrier.container.x", b->container.x(), 1, 1000));
-    ERO_RETURN_IF_ERROR(Range("environment.barrier.container.y", b->container.y(), 1, 1000));
-    ERO_RETURN_IF_ERROR(Range("environment.barrier.container.z", b->container.z(), 1, 1000));
-    ERO_RETURN_IF_ERROR(Range("environment.barrier.barrier.x", b->barrier.x(), 0, b->container.x()));
-    ERO_RETURN_IF_ERROR(Range("environment.barrier.barrier.y", b->barrier.y(), 0, b->container.y()));
-    ERO_RETURN_IF_ERROR(Range("environment.barrier.barrier.z", b->barrier.z(), 0,
+    ERO_RETURN_IF_ERROR(Range(env("barrier.container.x"), b->container.x(), 1, 1000));
+    ERO_RETURN_IF_ERROR(Range(env("barrier.container.y"), b->container.y(), 1, 1000));
+    ERO_RETURN_IF_ERROR(Range(env("barrier.container.z"), b->container.z(), 1, 1000));
+    ERO_RETURN_IF_ERROR(Range(env("barrier.barrier.x"), b->barrier.x(), 0, b->container.x()));
+    ERO_RETURN_IF_ERROR(Range(env("barrier.barrier.y"), b->barrier.y(), 0, b->container.y()));
+    ERO_RETURN_IF_ERROR(Range(env("barrier.barrier.z"), b->barrier.z(), 0,
                               b->container.z() - b->floor_gap));
-    ERO_RETURN_IF_ERROR(Range("environment.barrier.floor_gap", b->floor_gap, 0, b->container.z()));
-    ERO_RETURN_IF_ERROR(Range("environment.barrier.target_distance", b->target_distance, 0,
+    ERO_RETURN_IF_ERROR(Range(env("barrier.floor_gap"), b->floor_gap, 0, b->container.z()));
+    ERO_RETURN_IF_ERROR(Range(env("barrier.target_distance"), b->target_distance, 0,
                               b->container.z() - b->floor_gap));
-    ERO_RETURN_IF_ERROR(Range("environment.barrier.wall", b->wall, 0.01, b->barrier.minCoeff() / 2));
+    ERO_RETURN_IF_ERROR(Range(env("barrier.wall"), b->wall, 0.01, b->barrier.minCoeff() / 2));
   }
   return Status::Ok();
 }

@@ -115,7 +115,9 @@ struct EvaluationSeed {
 };
 
 // OK, or InvalidArgument naming the first field out of its range (e.g. a test shorter than one
-// step, a non-positive density, an effector window beyond 32).
-Status ValidateEvaluationOptions(const EvaluationOptions& options);
+// step, a non-positive density, an effector window beyond 32); the environment's fields are
+// named under `environment` (a spec names them "environments[1]").
+Status ValidateEvaluationOptions(const EvaluationOptions& options,
+                                 std::string_view environment = "environment");
 
 }  // namespace ero

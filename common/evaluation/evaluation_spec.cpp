@@ -13,47 +13,49 @@ using spec::kInf;
 using spec::Reading;
 using spec::Writing;
 
+// The ranges of these four are ValidateEvaluationOptions's, checked once the plan is whole
+// (some depend on others: a step's length on steps_per_second).
 void Bind(const Io<v1::PhysicsSpec>& io, PhysicsOptions& p) {
   using P = v1::PhysicsSpec;
-  ERO_FIELD(steps_per_second, p.steps_per_second, 1, 1000);
-  ERO_FIELD(cfm, p.cfm, 0, 1);
-  ERO_FIELD(erp, p.erp, 0, 1);
-  ERO_FIELD(solver_iterations, p.solver_iterations, 1, 1000);
-  ERO_FIELD(density, p.density, 1e-6, 1e6);
-  ERO_FIELD(drag, p.drag, 0, 1e6);
-  ERO_FIELD(torque_per_mass, p.torque_per_mass, 0, 1e6);
-  ERO_FIELD(joint_limit, p.joint_limit, 0.01, 3.14159);
-  ERO_FIELD(friction, p.friction, 0, 1000);
-  ERO_FIELD(effector_window, p.effector_window, 1, 32);
+  ERO_ANY(steps_per_second, p.steps_per_second);
+  ERO_ANY(cfm, p.cfm);
+  ERO_ANY(erp, p.erp);
+  ERO_ANY(solver_iterations, p.solver_iterations);
+  ERO_ANY(density, p.density);
+  ERO_ANY(drag, p.drag);
+  ERO_ANY(torque_per_mass, p.torque_per_mass);
+  ERO_ANY(joint_limit, p.joint_limit);
+  ERO_ANY(friction, p.friction);
+  ERO_ANY(effector_window, p.effector_window);
 }
 
 void Bind(const Io<v1::WatchdogSpec>& io, WatchdogOptions& w) {
   using P = v1::WatchdogSpec;
-  ERO_FIELD(max_separation, w.max_separation, 0, kInf);
-  ERO_FIELD(max_linear_speed, w.max_linear_speed, 0, kInf);
-  ERO_FIELD(max_angular_speed, w.max_angular_speed, 0, kInf);
-  ERO_FIELD(oscillation_window, w.oscillation_window, 1, 64);
-  ERO_FIELD(max_reversals, w.max_reversals, 0, 64);
-  ERO_FIELD(oscillation_min_speed, w.oscillation_min_speed, 0, kInf);
-  ERO_FIELD(oscillation_min_spin, w.oscillation_min_spin, 0, kInf);
+  ERO_ANY(max_separation, w.max_separation);
+  ERO_ANY(max_linear_speed, w.max_linear_speed);
+  ERO_ANY(max_angular_speed, w.max_angular_speed);
+  ERO_ANY(oscillation_window, w.oscillation_window);
+  ERO_ANY(max_reversals, w.max_reversals);
+  ERO_ANY(oscillation_min_speed, w.oscillation_min_speed);
+  ERO_ANY(oscillation_min_spin, w.oscillation_min_spin);
 }
 
 void Bind(const Io<v1::ValiditySpec>& io, ValidityOptions& v) {
   using P = v1::ValiditySpec;
-  ERO_FIELD(max_parts, v.max_parts, 1, 1000);
-  ERO_FIELD(min_part_volume, v.min_part_volume, 0, kInf);
-  ERO_FIELD(max_part_side, v.max_part_side, 0, kInf);
-  ERO_FIELD(overlap_tolerance, v.overlap_tolerance, 0, kInf);
+  ERO_ANY(max_parts, v.max_parts);
+  ERO_ANY(min_part_volume, v.min_part_volume);
+  ERO_ANY(max_part_side, v.max_part_side);
+  ERO_ANY(overlap_tolerance, v.overlap_tolerance);
 }
 
 void Bind(const Io<v1::LearningSpec>& io, LearningOptions& l) {
   using P = v1::LearningSpec;
   ERO_FLAG(enabled, l.enabled);
-  ERO_FIELD(steps, l.steps, 0, 1000);
-  ERO_FIELD(step_seconds, l.step_seconds, 1e-3, 3600);
-  ERO_FIELD(adjustment, l.adjustment, 0, 1);
-  ERO_FIELD(max_side, l.max_side, 1e-3, 100);
-  ERO_FIELD(min_volume, l.min_volume, 0, 1e6);
+  ERO_ANY(steps, l.steps);
+  ERO_ANY(step_seconds, l.step_seconds);
+  ERO_ANY(adjustment, l.adjustment);
+  ERO_ANY(max_side, l.max_side);
+  ERO_ANY(min_volume, l.min_volume);
 }
 
 void Bind(const Io<v1::BarrierSpec>& io, BarrierContainer& b) {
@@ -129,11 +131,9 @@ StatusOr<EvaluationPlan> EvaluationFromSpec(const v1::EvaluationSpec& e, const s
   }
   if (plan.environments.empty()) plan.environments.push_back(Environment{});
   for (std::size_t i = 0; i < plan.environments.size() && status.ok(); ++i) {
-    if (Status s = ValidateEvaluationOptions(plan.For(i)); !s.ok()) {
-      const bool environment = s.message().rfind("environment.", 0) == 0;
-      status = InvalidArgumentError(
-          environment ? fmt::format("{}.environments[{}].{}", path, i, s.message().substr(12))
-                      : fmt::format("{}.{}", path, s.message()));
+    if (Status s = ValidateEvaluationOptions(plan.For(i), fmt::format("environments[{}]", i));
+        !s.ok()) {
+      status = InvalidArgumentError(fmt::format("{}.{}", path, s.message()));
     }
   }
   ERO_RETURN_IF_ERROR(status);

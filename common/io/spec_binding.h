@@ -52,6 +52,10 @@ struct Io {
 
 #define ERO_FIELD(field, target, lo, hi) \
   io.Field(#field, &P::has_##field, &P::field, &P::set_##field, target, lo, hi)
+// A field whose ranges another validator owns (ValidateEvaluationOptions): read as any number.
+#define ERO_ANY(field, target) \
+  io.Field(#field, &P::has_##field, &P::field, &P::set_##field, target, -::ero::spec::kInf, \
+           ::ero::spec::kInf)
 #define ERO_FLAG(field, target) \
   io.Field(#field, &P::has_##field, &P::field, &P::set_##field, target, 0, 1)
 

@@ -5,11 +5,13 @@
 #include <algorithm>
 #include <array>
 
+#include "evaluation/evaluation_options.h"
+
 namespace ero {
 
 class EffectorFilter {
  public:
-  static constexpr int kMaxWindow = 32;
+  static constexpr int kMaxWindow = kMaxEffectorWindow;
 
   // `window` in [1, kMaxWindow]; the history starts at zero so torques ramp up gently.
   explicit EffectorFilter(int window = 10) : window_(std::clamp(window, 1, kMaxWindow)) {}
