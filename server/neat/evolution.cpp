@@ -218,11 +218,7 @@ std::vector<SpeciesReport> Evolution::AdvanceNeat(std::span<const double> scores
   std::vector<SpeciesReport> reports;
   for (std::size_t j = 0; j < species_.size(); ++j) {
     const Species& s = species_[j];
-    double sum = 0.0;
-    for (int i : s.members) sum += scores[i];
-    reports.push_back(SpeciesReport{s.id, sizes[j], s.age, s.stagnation,
-                                    sum / std::max(1, sizes[j]), scores[ranked[j].front()],
-                                    fitness[j], slots[j]});
+    reports.push_back(SpeciesReport{s.id, sizes[j], s.age, s.stagnation, fitness[j], slots[j]});
   }
 
   std::vector<Individual> next;
@@ -331,8 +327,7 @@ std::vector<SpeciesReport> Evolution::AdvanceGa(std::span<const double> scores, 
   const double mean = std::accumulate(scores.begin(), scores.end(), 0.0) /
                       std::max<double>(1.0, static_cast<double>(scores.size()));
   std::vector<SpeciesReport> reports = {
-      SpeciesReport{s.id, static_cast<int>(population_.size()), s.age, s.stagnation, mean, best,
-                    mean, n}};
+      SpeciesReport{s.id, static_cast<int>(population_.size()), s.age, s.stagnation, mean, n}};
   ++s.age;
 
   std::vector<Individual> next;

@@ -58,8 +58,6 @@ struct SpeciesReport {
   int size = 0;
   int age = 0;
   int stagnation = 0;
-  double mean_score = 0.0;
-  double best_score = 0.0;
   double fitness = 0.0;  // F_j used for allocation (Eqs. 2.6-2.8)
   int offspring = 0;     // slots in the next generation, its champion included
 };

@@ -182,16 +182,11 @@ GenerationRecord Project::FinishGeneration() {
 
   const bool last = evolution_.generation() + 1 >= options_.generations;
   if (last) {
-    // The final population stays; report the species as they are, without an allocation.
+    // The final population stays; report the species as they are, without an allocation (the
+    // results folder computes their fitness from the individuals).
     for (const Species& s : evolution_.species()) {
-      SpeciesReport report{s.id, static_cast<int>(s.members.size()), s.age, s.stagnation, 0, 0, 0, 0};
-      double sum = 0.0;
-      for (int i : s.members) {
-        sum += fitness[i];
-        report.best_score = std::max(report.best_score, fitness[i]);
-      }
-      report.mean_score = sum / static_cast<double>(std::max<std::size_t>(1, s.members.size()));
-      record.species.push_back(report);
+      record.species.push_back(
+          SpeciesReport{s.id, static_cast<int>(s.members.size()), s.age, s.stagnation, 0, 0});
     }
     finished_ = true;
   } else {
