@@ -1,6 +1,6 @@
 # Benchmarks and calibration tools: they print numbers, they assert nothing.
 add_executable(calibrate calibrate.cpp)
-target_link_libraries(calibrate PRIVATE ero_sim ero_genome ero_warnings)
+target_link_libraries(calibrate PRIVATE ero_sim ero_genome ero_neat ero_concurrency ero_io ero_proto ero_warnings)
 
 add_executable(sim_bench sim_bench.cpp)
 target_link_libraries(sim_bench PRIVATE ero_sim ero_phenotype ero_warnings)

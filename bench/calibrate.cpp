@@ -1,17 +1,41 @@
-// Calibration of the open physics points (docs/physics.md): evaluates genome files over a grid
-// of drag coefficients and torque scales and prints the distance swum, or the watchdog's reason
-// for stopping, so the defaults can be chosen against the thesis's swimming speeds.
+// Calibration of the open physics points (docs/physics.md): evaluates creatures over a grid of
+// drag coefficients and torque scales and prints how far they swim, so the defaults can be
+// chosen against the thesis's results.
 //
-//   calibrate [--seconds S] [--density D] GENOME.json...          the grid
-//   calibrate [--seconds S] [--density D] --at DRAG TORQUE GENOME.json...
-//                                        one point, with peak speeds and the widest joint gap
+//   calibrate [OPTIONS] GENOME.json...        per creature: the distance swum in each cell of the
+//                                             grid, or the watchdog's reason for stopping
+//   calibrate [OPTIONS] --random N            N random creatures (Algorithm A.1.1), summarised
+//   calibrate [OPTIONS] --mutants N [--mutations M]
+//                                             N minimal creatures mutated M times (default 20)
+//                                             without selection, those with a joint
+//   calibrate [OPTIONS] --from POP.json       a run's population (final_population.json), summarised
+//   calibrate [OPTIONS] --at DRAG TORQUE GENOME.json...
+//                                             one point, with peak speeds and the widest joint gap
+//
+// OPTIONS: --seconds S, --drags a,b,..., --torques a,b,..., --threads T, --seed S (of the random
+// creatures), --neurons K (neurons per random network, Table A.3's 0 by default; with K > 0 they
+// are drawn from all three transfer functions), --count N (of --from), and --set FIELD=VALUE for
+// density, joint_limit, max_angular_speed, max_linear_speed, max_separation, effector_window,
+// cfm, steps_per_second.
+//
+// A summary cell is "valid creatures / share that moved >= 1 m / median / 90th percentile / best /
+// share stopped by the watchdog / share whose joints a varying signal drives / their median",
+// distances in metres over the test.
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
+#include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
+#include "concurrency/thread_pool.h"
 #include "genome/genome_io.h"
+#include "neat/creature_operators.h"
+#include "population_file.h"
+#include "phenotype/phenotype.h"
+#include "phenotype/validity.h"
+#include "random/seed.h"
 #include "sim/evaluation.h"
 
 namespace {
@@ -31,15 +55,112 @@ class Peaks : public ero::StepObserver {
   double gap = 0.0;
 };
 
+// Whether any joint is driven by a varying signal: the largest standard deviation over the run
+// of a joint's applied torque, relative to the torque at effector value 1.
+class Drive : public ero::StepObserver {
+ public:
+  void OnStep(const ero::Simulation& sim) override {
+    if (sum.empty()) {
+      sum.assign(static_cast<std::size_t>(sim.part_count()) * 3, 0.0);
+      sum2 = sum;
+    }
+    for (int p = 1; p < sim.part_count(); ++p) {
+      const double scale = 1.0 / std::max(1e-12, sim.torque_scale(p));
+      for (int d = 0; d < 3; ++d) {
+        const double t = sim.joint_torque(p, d) * scale;
+        sum[static_cast<std::size_t>(3 * p + d)] += t;
+        sum2[static_cast<std::size_t>(3 * p + d)] += t * t;
+      }
+    }
+    ++steps;
+  }
+  double Variation() const {
+    double best = 0.0;
+    for (std::size_t i = 0; i < sum.size(); ++i) {
+      const double mean = sum[i] / steps;
+      best = std::max(best, std::sqrt(std::max(0.0, sum2[i] / steps - mean * mean)));
+    }
+    return best;
+  }
+  std::vector<double> sum, sum2;
+  double steps = 0.0;
+};
+
+// The distance moved, whether or not the watchdog stopped the run.
+double Moved(const ero::EvaluationResult& r) { return (r.final_centre - r.start_centre).norm(); }
+
 // "12.34" for a finished run, else the first letters of the stop reason.
 std::string Cell(const ero::EvaluationResult& r) {
   char text[32];
   if (r.stop_reason == ero::StopReason::kFinished) {
-    std::snprintf(text, sizeof(text), "%7.2f", r.fitness);
+    std::snprintf(text, sizeof(text), "%7.2f", Moved(r));
   } else {
-    std::snprintf(text, sizeof(text), "%7s", std::string(ero::StopReasonName(r.stop_reason)).substr(0, 7).c_str());
+    std::snprintf(text, sizeof(text), "%7s",
+                  std::string(ero::StopReasonName(r.stop_reason)).substr(0, 7).c_str());
   }
   return text;
+}
+
+// One creature's run in a summary: its result and how much its joints were driven.
+struct Run {
+  ero::EvaluationResult result;
+  double drive = 0.0;
+};
+
+// Over the valid creatures: how many, the share that moved >= 1 m, median, 90th percentile and
+// best distance (a watchdog stop counts 0), the share stopped, the share whose joints a varying
+// signal drives (torque standard deviation above 5 % of its scale) and their median distance.
+std::string Summary(const std::vector<Run>& runs) {
+  std::vector<double> moved;
+  std::vector<double> driven;
+  int stopped = 0;
+  for (const Run& run : runs) {
+    const ero::EvaluationResult& r = run.result;
+    if (r.stop_reason == ero::StopReason::kInvalid) continue;
+    const bool finished = r.stop_reason == ero::StopReason::kFinished;
+    if (!finished) ++stopped;
+    moved.push_back(finished ? Moved(r) : 0.0);
+    if (run.drive > 0.05) driven.push_back(moved.back());
+  }
+  if (moved.empty()) return "no valid creature";
+  std::sort(moved.begin(), moved.end());
+  std::sort(driven.begin(), driven.end());
+  const auto at = [](const std::vector<double>& v, double q) {
+    return v.empty() ? 0.0 : v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1))];
+  };
+  const double n = static_cast<double>(moved.size());
+  const auto far = std::count_if(moved.begin(), moved.end(), [](double d) { return d >= 1.0; });
+  char text[128];
+  std::snprintf(text, sizeof(text), "%3zu %3.0f%% %5.2f %5.2f %6.2f %3.0f%% %3.0f%% %5.2f",
+                moved.size(), 100.0 * static_cast<double>(far) / n, at(moved, 0.5),
+                at(moved, 0.9), moved.back(), 100.0 * stopped / n,
+                100.0 * static_cast<double>(driven.size()) / n, at(driven, 0.5));
+  return text;
+}
+
+std::vector<double> ParseList(const std::string& text) {
+  std::vector<double> out;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) out.push_back(std::atof(item.c_str()));
+  return out;
+}
+
+bool SetField(ero::EvaluationOptions& o, const std::string& assignment) {
+  const auto eq = assignment.find('=');
+  if (eq == std::string::npos) return false;
+  const std::string name = assignment.substr(0, eq);
+  const double value = std::atof(assignment.c_str() + eq + 1);
+  if (name == "density") o.physics.density = value;
+  else if (name == "joint_limit") o.physics.joint_limit = value;
+  else if (name == "effector_window") o.physics.effector_window = static_cast<int>(value);
+  else if (name == "cfm") o.physics.cfm = value;
+  else if (name == "steps_per_second") o.physics.steps_per_second = static_cast<int>(value);
+  else if (name == "max_angular_speed") o.watchdog.max_angular_speed = value;
+  else if (name == "max_linear_speed") o.watchdog.max_linear_speed = value;
+  else if (name == "max_separation") o.watchdog.max_separation = value;
+  else return false;
+  return true;
 }
 
 }  // namespace
@@ -47,23 +168,135 @@ std::string Cell(const ero::EvaluationResult& r) {
 int main(int argc, char** argv) {
   ero::EvaluationOptions base;
   std::vector<std::string> files;
+  std::vector<double> drags = {0.25, 0.5, 1.0, 2.0};
+  std::vector<double> torques = {4.0, 8.0, 16.0, 32.0, 64.0};
   double at_drag = -1.0;
   double at_torque = -1.0;
+  int random_count = 0;
+  int mutants = 0;
+  int mutations = 20;
+  int neurons = 0;
+  std::uint64_t seed = 1;
+  std::string from;
+  int count = 300;
+  int threads = ero::ThreadPool::HardwareThreads();
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--seconds" && i + 1 < argc) {
+    const bool has_value = i + 1 < argc;
+    if (a == "--seconds" && has_value) {
       base.seconds = std::atof(argv[++i]);
-    } else if (a == "--density" && i + 1 < argc) {
-      base.physics.density = std::atof(argv[++i]);
+    } else if (a == "--drags" && has_value) {
+      drags = ParseList(argv[++i]);
+    } else if (a == "--torques" && has_value) {
+      torques = ParseList(argv[++i]);
+    } else if (a == "--set" && has_value) {
+      if (!SetField(base, argv[++i])) {
+        std::fprintf(stderr, "calibrate: unknown --set %s\n", argv[i]);
+        return 1;
+      }
     } else if (a == "--at" && i + 2 < argc) {
       at_drag = std::atof(argv[++i]);
       at_torque = std::atof(argv[++i]);
+    } else if (a == "--random" && has_value) {
+      random_count = std::atoi(argv[++i]);
+    } else if (a == "--mutants" && has_value) {
+      mutants = std::atoi(argv[++i]);
+    } else if (a == "--mutations" && has_value) {
+      mutations = std::atoi(argv[++i]);
+    } else if (a == "--neurons" && has_value) {
+      neurons = std::atoi(argv[++i]);
+    } else if (a == "--seed" && has_value) {
+      seed = std::strtoull(argv[++i], nullptr, 10);
+    } else if (a == "--from" && has_value) {
+      from = argv[++i];
+    } else if (a == "--count" && has_value) {
+      count = std::atoi(argv[++i]);
+    } else if (a == "--threads" && has_value) {
+      threads = std::max(1, std::atoi(argv[++i]));
+    } else if (a.rfind("--", 0) == 0) {
+      std::fprintf(stderr, "calibrate: unknown flag %s\n", a.c_str());
+      return 1;
     } else {
       files.push_back(a);
     }
   }
-  const std::vector<double> drags = {0.25, 0.5, 1.0, 2.0};
-  const std::vector<double> torques = {4.0, 8.0, 16.0, 32.0, 64.0};
+  ero::ThreadPool pool(threads);
+  auto options_at = [&](double drag, double torque) {
+    ero::EvaluationOptions options = base;
+    options.physics.drag = drag;
+    options.physics.torque_per_mass = torque;
+    return options;
+  };
+
+  // A population: random creatures or a run's, summarised per cell.
+  std::vector<ero::Genome> population;
+  if (random_count > 0) {
+    ero::NeatParameters params;
+    params.network.neuron_count = neurons;
+    if (neurons > 0) params.network.functions = params.network_mutation.functions;
+    ero::MarkingCounters markings;
+    ero::Random rng(seed);
+    // As evolution makes them (2.2.5): an invalid creature is made again, up to 10 times.
+    for (int i = 0; i < random_count; ++i) {
+      ero::Genome genome = ero::RandomCreature(params, markings, rng);
+      for (int attempt = 1; attempt < params.validity_attempts; ++attempt) {
+        if (ero::TestValidity(genome, base.validity).valid) break;
+        genome = ero::RandomCreature(params, markings, rng);
+      }
+      population.push_back(std::move(genome));
+    }
+  } else if (mutants > 0) {
+    // A random search's lineages without selection: a minimal creature mutated `mutations`
+    // times, each mutant tried up to 10 times for validity; only those with a joint are kept.
+    ero::NeatParameters params;
+    ero::Random rng(seed);
+    while (static_cast<int>(population.size()) < mutants) {
+      ero::MarkingCounters markings;
+      ero::Genome genome = ero::MinimalCreature(markings);
+      for (int m = 0; m < mutations; ++m) {
+        ero::Genome next = genome;
+        for (int attempt = 0; attempt < params.validity_attempts; ++attempt) {
+          next = genome;
+          ero::MutateCreature(next, params, markings, rng);
+          if (ero::TestValidity(next, base.validity).valid) break;
+        }
+        genome = std::move(next);
+      }
+      if (ero::BuildPhenotype(genome, base.validity.max_parts).parts.size() > 1) {
+        population.push_back(std::move(genome));
+      }
+    }
+  } else if (!from.empty()) {
+    population = ero::bench::LoadPopulationGenomes(from, static_cast<std::size_t>(std::max(0, count)));
+    if (population.empty()) {
+      std::fprintf(stderr, "calibrate: no genomes in %s\n", from.c_str());
+      return 1;
+    }
+  }
+  if (!population.empty()) {
+    std::printf("%zu creatures, %g s; cell: valid, moved >= 1 m, median, 90th pct, best (m), "
+                "stopped, driven, median of the driven (m)\n", population.size(), base.seconds);
+    std::printf("%6s", "drag");
+    for (double t : torques) std::printf(" | torque %-33g", t);
+    std::printf("\n");
+    for (double d : drags) {
+      std::printf("%6.3g", d);
+      for (double t : torques) {
+        const ero::EvaluationOptions options = options_at(d, t);
+        std::vector<Run> results(population.size());
+        pool.ParallelFor(population.size(), [&](std::size_t i) {
+          Drive drive;
+          results[i].result = ero::Evaluate(population[i], options,
+                                            ero::EvaluationSeed(ero::DeriveSeed(seed, {i})), &drive);
+          results[i].drive = drive.Variation();
+        });
+        std::printf(" | %s", Summary(results).c_str());
+        std::fflush(stdout);
+      }
+      std::printf("\n");
+    }
+    return 0;
+  }
 
   for (const std::string& file : files) {
     const auto genome = ero::LoadGenomeFile(file);
@@ -71,28 +304,26 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "%s\n", genome.status().ToString().c_str());
       return 1;
     }
-    auto evaluate = [&](double drag, double torque, Peaks* peaks) {
-      ero::EvaluationOptions options = base;
-      options.physics.drag = drag;
-      options.physics.torque_per_mass = torque;
-      return ero::Evaluate(*genome, options, 1, peaks);
-    };
     if (at_drag > 0.0) {
       Peaks peaks;
-      const ero::EvaluationResult r = evaluate(at_drag, at_torque, &peaks);
+      const ero::EvaluationResult r = ero::Evaluate(*genome, options_at(at_drag, at_torque), 1, &peaks);
       std::printf("%s: %.3f m, %s %s; peak part speed %.2f m/s, spin %.2f rad/s, gap %.3f m\n",
-                  file.c_str(), r.fitness, std::string(ero::StopReasonName(r.stop_reason)).c_str(),
+                  file.c_str(), Moved(r), std::string(ero::StopReasonName(r.stop_reason)).c_str(),
                   r.stop_detail.c_str(), peaks.speed, peaks.spin, peaks.gap);
       continue;
     }
     std::printf("%s: distance in %g s (m); rows: drag, columns: torque per mass\n", file.c_str(),
                 base.seconds);
     std::printf("%7s", "drag");
-    for (double t : torques) std::printf(" %7.0f", t);
+    for (double t : torques) std::printf(" %7g", t);
     std::printf("\n");
     for (double d : drags) {
-      std::printf("%7.2f", d);
-      for (double t : torques) std::printf(" %s", Cell(evaluate(d, t, nullptr)).c_str());
+      std::vector<ero::EvaluationResult> row(torques.size());
+      pool.ParallelFor(torques.size(), [&](std::size_t i) {
+        row[i] = ero::Evaluate(*genome, options_at(d, torques[i]), 1);
+      });
+      std::printf("%7.3g", d);
+      for (const ero::EvaluationResult& r : row) std::printf(" %s", Cell(r).c_str());
       std::printf("\n");
     }
   }

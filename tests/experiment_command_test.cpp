@@ -143,16 +143,28 @@ TEST(ExperimentCommandTest, SummaryHasEveryConfigurationAndPValues) {
   EXPECT_EQ(summary[1][0], "s-neat");
   EXPECT_EQ(summary[2][0], "s-random");
   EXPECT_EQ(summary[1][Column(summary[0], "runs")], "3");
-  // The mean of the final best equals the mean over the runs' own generations.csv.
+  // The mean of the final best, and of the best found in the run (each generation's
+  // best_so_far the running maximum of best_fitness), equal those over the runs' own
+  // generations.csv.
   double sum = 0.0;
+  double sum_so_far = 0.0;
   for (int seed = 1; seed <= 3; ++seed) {
-    const auto g = Csv(dir / "out" / "s-neat" / ("seed_" + std::to_string(seed)) /
+    const auto g = Csv(dir / "out" / "s-random" / ("seed_" + std::to_string(seed)) /
                        "generations.csv");
     sum += std::stod(g.back()[Column(g[0], "best_fitness")]);
+    double running = 0.0;
+    for (std::size_t row = 1; row < g.size(); ++row) {
+      running = std::max(running, std::stod(g[row][Column(g[0], "best_fitness")]));
+      EXPECT_NEAR(std::stod(g[row][Column(g[0], "best_so_far")]), running, 1e-6 * (1.0 + running));
+    }
+    sum_so_far += running;
   }
-  EXPECT_NEAR(std::stod(summary[1][Column(summary[0], "final_best_mean")]), sum / 3.0,
+  EXPECT_NEAR(std::stod(summary[2][Column(summary[0], "final_best_mean")]), sum / 3.0,
               1e-4 * (1.0 + sum));
-  EXPECT_THAT(*ReadTextFile(dir / "out" / "summary.md"), HasSubstr("Welch's t-test"));
+  EXPECT_NEAR(std::stod(summary[2][Column(summary[0], "best_so_far_mean")]), sum_so_far / 3.0,
+              1e-4 * (1.0 + sum_so_far));
+  EXPECT_THAT(*ReadTextFile(dir / "out" / "summary.md"),
+              HasSubstr("Welch's t-test on the best fitness found in the run"));
   args.algorithms = {"annealing"};
   EXPECT_EQ(RunExperiment(args, out, err), 1);
   EXPECT_THAT(err.str(), HasSubstr("unknown algorithm 'annealing'"));

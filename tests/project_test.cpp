@@ -133,11 +133,69 @@ TEST(ProjectTest, CoverageCountsOneMetreCellsCumulatively) {
   ProjectOptions o = Small();
   o.evolution.population_size = 4;
   Project p(o);
-  // (0.5, 0.5, 0.5) and (0.7, 0.2, 0.9) share a cell; (1.5, 0, 0) and (-0.1, 0, 0) do not.
-  RecordBehaviours(p, {{0.5, 0.5, 0.5}, {0.7, 0.2, 0.9}, {1.5, 0, 0}, {-0.1, 0, 0}});
+  // Cells are centred on the start: (0.6, 0.6, 0.6) and (0.7, 0.8, 1.4) share one; (1.6, 0, 0)
+  // and (-0.4, 0, 0) (the start's own) do not.
+  RecordBehaviours(p, {{0.6, 0.6, 0.6}, {0.7, 0.8, 1.4}, {1.6, 0, 0}, {-0.4, 0, 0}});
   EXPECT_EQ(p.FinishGeneration().coverage, 3);
-  RecordBehaviours(p, {{0.1, 0.1, 0.1}, {2.5, 0, 0}, {1.5, 0, 0}, {-0.1, 0, 0}});
+  RecordBehaviours(p, {{0.1, 0.1, 0.1}, {2.6, 0, 0}, {1.6, 0, 0}, {-0.1, 0, 0}});
   EXPECT_EQ(p.FinishGeneration().coverage, 4);
+}
+
+TEST(ProjectTest, CreaturesThatStayPutCoverOneCell) {
+  ProjectOptions o = Small();
+  o.evolution.population_size = 4;
+  o.generations = 2;
+  Project p(o);
+  // Rounding noise on either side of the start is the start's cell.
+  RecordBehaviours(p, {{1e-17, -1e-17, 0}, {-3e-17, 2e-17, -1e-17}, {0, 0, 0}, {-1e-9, 0, 1e-9}});
+  EXPECT_EQ(p.FinishGeneration().coverage, 1);
+}
+
+TEST(ProjectTest, StoppedAndInvalidCreaturesStayAtTheStart) {
+  ProjectOptions o = Small();
+  o.evolution.population_size = 3;
+  o.search.novelty = true;
+  o.search.k = 1;
+  Project p(o);
+  const std::vector<Task> tasks = p.Tasks();
+  for (const Task& t : tasks) {
+    EvaluationResult r;
+    r.final_centre = {40.0 + t.individual, 0, 0};  // a blow-up flings the centre far
+    r.stop_reason = t.individual == 0   ? StopReason::kFinished
+                    : t.individual == 1 ? StopReason::kAngularSpeed
+                                        : StopReason::kInvalid;
+    if (t.individual == 0) r.fitness = 40.0;
+    p.Record(t, r);
+  }
+  const GenerationRecord g = p.FinishGeneration();
+  EXPECT_EQ(g.results[0].behaviour, Eigen::Vector3d(40, 0, 0));
+  EXPECT_EQ(g.results[1].behaviour, Eigen::Vector3d::Zero());
+  EXPECT_EQ(g.results[2].behaviour, Eigen::Vector3d::Zero());
+  // Novelty against the nearest of the archive (the start, then the first creature): none for
+  // staying put.
+  EXPECT_GT(g.results[0].novelty, 0.0);
+  EXPECT_EQ(g.results[1].novelty, 0.0);
+  EXPECT_EQ(g.coverage, 2);
+}
+
+TEST(ProjectTest, BestSoFarIsTheRunningMaximumAndSurvivesACheckpoint) {
+  ProjectOptions o = Small();
+  o.evolution.population_size = 2;
+  o.generations = 4;
+  Project p(o);
+  const std::vector<double> best = {3.0, 5.0, 2.0, 6.0};
+  const std::vector<double> expected = {3.0, 5.0, 5.0, 6.0};
+  for (std::size_t g = 0; g < best.size(); ++g) {
+    if (g == 2) p = Project(o, p.State());  // resumed from its state between generations
+    for (const Task& t : p.Tasks()) {
+      EvaluationResult r;
+      r.fitness = t.individual == 0 ? best[g] : 1.0;
+      p.Record(t, r);
+    }
+    const GenerationRecord r = p.FinishGeneration();
+    EXPECT_EQ(r.best_fitness, best[g]);
+    EXPECT_EQ(r.best_so_far, expected[g]) << g;
+  }
 }
 
 TEST(ProjectTest, NoveltySearchSwitchesToFitness) {

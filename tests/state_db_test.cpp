@@ -3,6 +3,7 @@
 #include <sqlite3.h>
 
 #include <filesystem>
+#include <cmath>
 #include <fstream>
 
 #include <gmock/gmock.h>
@@ -128,12 +129,19 @@ TEST(ProjectCheckpointTest, AProjectStateSurvivesItsProtoForm) {
   ProjectState state = project.State();
   state.archive = {Eigen::Vector3d(1, 2, 3)};
   state.visited = {{1, -2, 3}, {4, 5, -6}};
+  state.best_so_far = 12.5;
   const v1::SavedProject proto = ToProto(state);
   const auto back = FromProto(proto, options.evolution.neat.limits);
   ASSERT_TRUE(back.ok()) << back.status().message();
   EXPECT_EQ(ToProto(*back).SerializeAsString(), proto.SerializeAsString());
   EXPECT_EQ(back->evolution.population.size(), 6u);
   EXPECT_EQ(back->visited, state.visited);
+  EXPECT_EQ(back->best_so_far, 12.5);
+  // A best fitness that no evaluation gives is refused.
+  v1::SavedProject nan = proto;
+  nan.set_best_so_far(std::nan(""));
+  EXPECT_THAT(FromProto(nan, options.evolution.neat.limits).status().message(),
+              HasSubstr("best_so_far"));
   // A species member out of range is found, not trusted.
   v1::SavedProject bad = proto;
   bad.mutable_evolution()->mutable_species(0)->add_members(99);

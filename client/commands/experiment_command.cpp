@@ -111,15 +111,15 @@ StatusOr<std::vector<Configuration>> Configurations(const ExperimentArgs& args) 
   return configs;
 }
 
-// What the t-tests compare: the best of the last generation, or its minimum over the cross
-// environments.
-std::vector<double> FinalBest(const Configuration& c) {
+// What the t-tests compare: the best fitness found over the run (4.3's "maximum fitness"), or,
+// with cross environments, the last generation's best's minimum over them (3.4's measure).
+std::vector<double> Compared(const Configuration& c) {
   std::vector<double> v;
   if (!c.cross.empty()) {
     for (const std::vector<double>& r : c.cross) v.push_back(r.back());
     return v;
   }
-  for (const RunSummary& r : c.runs) v.push_back(r.best_fitness.back());
+  for (const RunSummary& r : c.runs) v.push_back(r.best_so_far.back());
   return v;
 }
 
@@ -194,10 +194,11 @@ int RunExperiment(const ExperimentArgs& args, std::ostream& out, std::ostream& e
       }
       const double seconds =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      out << fmt::format("{} seed {}: best {:.3f} (generation 0: {:.3f}){}, coverage {}, {} "
-                         "evaluations, {:.0f} s\n",
-                         c.label, seed, run->best_fitness.back(), run->best_fitness.front(),
-                         cross_note, run->coverage.back(), run->evaluations, seconds);
+      out << fmt::format("{} seed {}: best {:.3f} (last generation {:.3f}, generation 0 {:.3f}){}, "
+                         "coverage {}, {} evaluations, {:.0f} s\n",
+                         c.label, seed, run->best_so_far.back(), run->best_fitness.back(),
+                         run->best_fitness.front(), cross_note, run->coverage.back(),
+                         run->evaluations, seconds);
       out.flush();
       c.runs.push_back(*std::move(run));
     }
@@ -206,8 +207,9 @@ int RunExperiment(const ExperimentArgs& args, std::ostream& out, std::ostream& e
   // The summary: one row per configuration.
   std::string csv =
       "configuration,runs,evaluations_per_run,first_best_mean,first_best_sd,final_best_mean,"
-      "final_best_sd,final_mean_fitness_mean,coverage_mean,coverage_sd,reached_target,"
-      "generations_to_target_mean,cross_minimum_mean,cross_minimum_sd\n";
+      "final_best_sd,best_so_far_mean,best_so_far_sd,final_mean_fitness_mean,coverage_mean,"
+      "coverage_sd,reached_target,generations_to_target_mean,cross_minimum_mean,"
+      "cross_minimum_sd\n";
   const bool crossed = !args.cross_environments.empty();
   std::string cross_names;
   for (const std::string& e : args.cross_environments) {
@@ -215,15 +217,17 @@ int RunExperiment(const ExperimentArgs& args, std::ostream& out, std::ostream& e
   }
   std::string md = fmt::format(
       "| configuration | runs | evaluations per run | best, generation 0 | best, last generation | "
-      "mean, last generation | coverage (1 m³ cells) |{}{}\n|---|---|---|---|---|---|---|{}{}\n",
+      "best found in the run | mean, last generation | coverage (1 m³ cells) |{}{}\n"
+      "|---|---|---|---|---|---|---|---|{}{}\n",
       args.target ? fmt::format(" reached {:g} (generation) |", *args.target) : "",
       crossed ? fmt::format(" last generation's best, minimum over {} |", cross_names) : "",
       args.target ? "---|" : "", crossed ? "---|" : "");
   for (const Configuration& c : *configs) {
-    std::vector<double> first, final_best, final_mean, coverage, to_target;
+    std::vector<double> first, final_best, so_far, final_mean, coverage, to_target;
     for (const RunSummary& r : c.runs) {
       first.push_back(r.best_fitness.front());
       final_best.push_back(r.best_fitness.back());
+      so_far.push_back(r.best_so_far.back());
       final_mean.push_back(r.mean_fitness.back());
       coverage.push_back(r.coverage.back());
       if (args.target) {
@@ -236,16 +240,18 @@ int RunExperiment(const ExperimentArgs& args, std::ostream& out, std::ostream& e
       }
     }
     const long evaluations = c.runs.front().evaluations;
-    const std::vector<double> cross = crossed ? FinalBest(c) : std::vector<double>{};
-    csv += fmt::format("{},{},{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{},{},{},{}\n",
+    const std::vector<double> cross = crossed ? Compared(c) : std::vector<double>{};
+    csv += fmt::format("{},{},{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{},"
+                       "{},{},{}\n",
                        c.label, c.runs.size(), evaluations, Mean(first), StandardDeviation(first),
-                       Mean(final_best), StandardDeviation(final_best), Mean(final_mean),
+                       Mean(final_best), StandardDeviation(final_best), Mean(so_far),
+                       StandardDeviation(so_far), Mean(final_mean),
                        Mean(coverage), StandardDeviation(coverage), to_target.size(),
                        to_target.empty() ? "" : fmt::format("{:.6g}", Mean(to_target)),
                        crossed ? fmt::format("{:.6g}", Mean(cross)) : "",
                        crossed ? fmt::format("{:.6g}", StandardDeviation(cross)) : "");
-    md += fmt::format("| {} | {} | {} | {} | {} | {:.3f} | {:.1f} ± {:.1f} |{}{}\n", c.label,
-                      c.runs.size(), evaluations, MeanSd(first), MeanSd(final_best),
+    md += fmt::format("| {} | {} | {} | {} | {} | {} | {:.3f} | {:.1f} ± {:.1f} |{}{}\n", c.label,
+                      c.runs.size(), evaluations, MeanSd(first), MeanSd(final_best), MeanSd(so_far),
                       Mean(final_mean), Mean(coverage), StandardDeviation(coverage),
                       args.target ? fmt::format(" {}/{} ({}) |", to_target.size(), c.runs.size(),
                                                 to_target.empty()
@@ -254,13 +260,12 @@ int RunExperiment(const ExperimentArgs& args, std::ostream& out, std::ostream& e
                                   : "",
                       crossed ? fmt::format(" {} |", MeanSd(cross)) : "");
   }
-  // Welch's t-test on the final best fitness, every pair.
+  // Welch's t-test on what Compared() gives, every pair.
   if (configs->size() > 1) {
     md += crossed ? fmt::format("\nWelch's t-test on the last generation's best, minimum over "
                                 "{} (two-sided p):\n\n|  |",
                                 cross_names)
-                  : "\nWelch's t-test on the best fitness of the last generation (two-sided "
-                    "p):\n\n|  |";
+                  : "\nWelch's t-test on the best fitness found in the run (two-sided p):\n\n|  |";
     for (const Configuration& c : *configs) md += fmt::format(" {} |", c.label);
     md += "\n|---|";
     for (std::size_t i = 0; i < configs->size(); ++i) md += "---|";
@@ -268,7 +273,7 @@ int RunExperiment(const ExperimentArgs& args, std::ostream& out, std::ostream& e
     for (const Configuration& a : *configs) {
       md += fmt::format("| {} |", a.label);
       for (const Configuration& b : *configs) {
-        md += &a == &b ? " |" : fmt::format(" {:.3g} |", WelchTTest(FinalBest(a), FinalBest(b)).p);
+        md += &a == &b ? " |" : fmt::format(" {:.3g} |", WelchTTest(Compared(a), Compared(b)).p);
       }
       md += "\n";
     }

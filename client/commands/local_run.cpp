@@ -21,6 +21,7 @@ class LocalSink : public ProjectSink {
   Status OnGeneration(const GenerationRecord& record, bool last, double seconds) override {
     const Status written = writer_->Write(record, last);
     summary_.best_fitness.push_back(record.best_fitness);
+    summary_.best_so_far.push_back(record.best_so_far);
     summary_.mean_fitness.push_back(record.mean_fitness);
     summary_.coverage.push_back(record.coverage);
     summary_.best_genomes.push_back(record.population[static_cast<std::size_t>(record.best)].genome);

@@ -16,6 +16,7 @@ namespace ero {
 // What a run leaves besides its folder, for summaries.
 struct RunSummary {
   std::vector<double> best_fitness;  // per generation
+  std::vector<double> best_so_far;   // per generation: the best of it and all before (4.3)
   std::vector<double> mean_fitness;  // per generation
   std::vector<int> coverage;         // per generation, cumulative (4.3.1)
   // The fittest individual of every generation and its evaluation seeds (before TaskSeed).

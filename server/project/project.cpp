@@ -35,13 +35,15 @@ Project::Project(ProjectOptions options, ProjectState state)
       evolution_(options_.evolution, options_.seed, std::move(state.evolution)),
       finished_(state.finished),
       visited_(state.visited.begin(), state.visited.end()),
-      archive_(std::move(state.archive)) {
+      archive_(std::move(state.archive)),
+      best_so_far_(state.best_so_far) {
   ResetResults();
 }
 
 ProjectState Project::State() const {
   return ProjectState{evolution_.State(), finished_, archive_,
-                      std::vector<std::array<long, 3>>(visited_.begin(), visited_.end())};
+                      std::vector<std::array<long, 3>>(visited_.begin(), visited_.end()),
+                      best_so_far_};
 }
 
 void Project::ResetResults() {
@@ -137,13 +139,16 @@ GenerationRecord Project::FinishGeneration() {
     r.seed = SeedOf(record.population[i]);
     for (auto& e : results_[i]) r.evaluations.push_back(std::move(*e));
     // 3.4: an individual must do well in every environment: the minimum counts. The behaviour
-    // (4.1) is the displacement in the first environment.
+    // (4.1) is the displacement in the first environment; a creature the watchdog stopped or
+    // the validity test refused stays at the start, so that novelty never rewards a blow-up.
     const EvaluationResult& first = r.evaluations[0];
     r.fitness = first.fitness;
     for (const EvaluationResult& e : r.evaluations) r.fitness = std::min(r.fitness, e.fitness);
-    r.behaviour = first.final_centre - first.start_centre;
-    visited_.insert({std::lround(std::floor(r.behaviour.x())), std::lround(std::floor(r.behaviour.y())),
-                     std::lround(std::floor(r.behaviour.z()))});
+    if (first.stop_reason == StopReason::kFinished) {
+      r.behaviour = first.final_centre - first.start_centre;
+    }
+    visited_.insert({std::lround(r.behaviour.x()), std::lround(r.behaviour.y()),
+                     std::lround(r.behaviour.z())});
     fitness[i] = r.fitness;
     record.results.push_back(std::move(r));
     record.evaluations += static_cast<int>(record.results.back().evaluations.size());
@@ -178,6 +183,8 @@ GenerationRecord Project::FinishGeneration() {
   }
   record.best = static_cast<int>(std::max_element(fitness.begin(), fitness.end()) - fitness.begin());
   record.best_fitness = fitness[record.best];
+  best_so_far_ = std::max(best_so_far_, record.best_fitness);
+  record.best_so_far = best_so_far_;
   for (double f : fitness) record.mean_fitness += f / static_cast<double>(n);
 
   const bool last = evolution_.generation() + 1 >= options_.generations;

@@ -65,11 +65,15 @@ struct GenerationRecord {
   double threshold = 0.0;                // the compatibility threshold the population was split with
   int best = 0;                          // index of the fittest individual
   double best_fitness = 0.0;
+  // 4.3's "maximum fitness": the best fitness found in this generation or any before it.
+  double best_so_far = 0.0;
   double mean_fitness = 0.0;
   int evaluations = 0;
   int invalid = 0;         // individuals whose worst evaluation failed the validity test
   int watchdog_stops = 0;  // ... was stopped by the watchdog
-  // 4.3.1: 1 m cubes holding the behaviour of at least one individual so far, this run.
+  // 4.3.1: 1 m cubes holding the behaviour of at least one individual so far, this run. The
+  // cubes are centred on the start, so a creature that stays put is in the start's own cube
+  // however its rounding falls.
   int coverage = 0;
   bool novelty = false;    // whether selection used novelty this generation
   int archive_size = 0;    // the novelty archive after this generation
@@ -81,6 +85,7 @@ struct ProjectState {
   bool finished = false;
   std::vector<Eigen::Vector3d> archive;
   std::vector<std::array<long, 3>> visited;  // in order
+  double best_so_far = 0.0;  // the best fitness of every generation finished so far
 };
 
 class Project {
@@ -135,6 +140,7 @@ class Project {
   bool finished_ = false;
   std::set<std::array<long, 3>> visited_;  // cells of the behaviour space seen (4.3.1)
   std::vector<Eigen::Vector3d> archive_;   // novelty search's past behaviours (4.1)
+  double best_so_far_ = 0.0;               // the best fitness of the generations finished
   void ResetResults();
 };
 

@@ -1,5 +1,7 @@
 #include "project/project_checkpoint.h"
 
+#include <cmath>
+
 #include <fmt/format.h>
 
 #include "genome/genome_proto.h"
@@ -61,6 +63,7 @@ v1::SavedProject ToProto(const ProjectState& state) {
     cell.set_y(c[1]);
     cell.set_z(c[2]);
   }
+  out.set_best_so_far(state.best_so_far);
   return out;
 }
 
@@ -125,6 +128,10 @@ StatusOr<ProjectState> FromProto(const v1::SavedProject& proto, const GenomeLimi
     state.visited.push_back({static_cast<long>(c.x()), static_cast<long>(c.y()),
                              static_cast<long>(c.z())});
   }
+  if (!std::isfinite(proto.best_so_far()) || proto.best_so_far() < 0.0) {
+    return DataLossError(fmt::format("best_so_far: {} is not a fitness", proto.best_so_far()));
+  }
+  state.best_so_far = proto.best_so_far();
   return state;
 }
 

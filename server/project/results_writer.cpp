@@ -62,8 +62,9 @@ StatusOr<std::unique_ptr<ResultsWriter>> ResultsWriter::Create(
   if (!writer->generations_ || !writer->individuals_ || !writer->species_) {
     return FailedPreconditionError(fmt::format("{}: cannot write", folder.string()));
   }
-  writer->generations_ << "generation,best_fitness,mean_fitness,best_id,species,threshold,"
-                          "evaluations,invalid,watchdog_stops,coverage,selection,archive\n";
+  writer->generations_ << "generation,best_fitness,best_so_far,mean_fitness,best_id,species,"
+                          "threshold,evaluations,invalid,watchdog_stops,coverage,selection,"
+                          "archive\n";
   writer->individuals_ << "generation,id,parent1,parent2,origin,species,fitness,novelty,"
                           "stop_reason,behaviour_x,behaviour_y,behaviour_z,parts,volume,seed";
   // With several environments (3.4), each one's fitness and phenotype volume (learning may
@@ -160,8 +161,8 @@ Status ResultsWriter::Write(const GenerationRecord& record, bool last) {
     sum += r.fitness;
     best = std::max(best, r.fitness);
   }
-  generations_ << fmt::format("{},{:.9g},{:.9g},{},{},{:.6g},{},{},{},{},{},{}\n", g,
-                              record.best_fitness, record.mean_fitness,
+  generations_ << fmt::format("{},{:.9g},{:.9g},{:.9g},{},{},{:.6g},{},{},{},{},{},{}\n", g,
+                              record.best_fitness, record.best_so_far, record.mean_fitness,
                               record.population[record.best].id, record.species.size(),
                               record.threshold, record.evaluations, record.invalid,
                               record.watchdog_stops,

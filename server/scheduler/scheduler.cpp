@@ -91,6 +91,7 @@ v1::GenerationStats StatsOf(const GenerationRecord& record, double seconds) {
   v1::GenerationStats s;
   s.set_generation(static_cast<std::uint32_t>(record.generation));
   s.set_best_fitness(record.best_fitness);
+  s.set_best_so_far(record.best_so_far);
   s.set_mean_fitness(record.mean_fitness);
   s.set_species(static_cast<std::uint32_t>(record.species.size()));
   s.set_threshold(record.threshold);

@@ -76,6 +76,8 @@ class Simulation {
   double mass(int part) const { return parts_[part].mass; }
   // Torque applied on DOF `dof` of the joint to `part`'s parent in the last step, N m.
   double joint_torque(int part, int dof) const { return parts_[part].torque[dof]; }
+  // Torque at effector value 1 on the joint to `part`'s parent (0 for the root), N m.
+  double torque_scale(int part) const { return parts_[part].torque_scale; }
   const Controller& controller() const { return controller_; }
 
  private:
