@@ -9,6 +9,10 @@
 //                                             N minimal creatures mutated M times (default 20)
 //                                             without selection, those with a joint
 //   calibrate [OPTIONS] --from POP.json       a run's population (final_population.json), summarised
+//   calibrate [OPTIONS] --random N|--mutants N|--from POP.json --reference K
+//                                             the integration's error: each creature at one ODE
+//                                             step per step against K shorter ones (first drag
+//                                             and torque of the lists), no watchdog
 //   calibrate [OPTIONS] --at DRAG TORQUE GENOME.json...
 //                                             one point, with peak speeds and the widest joint gap
 //
@@ -16,13 +20,16 @@
 // creatures), --neurons K (neurons per random network, Table A.3's 0 by default; with K > 0 they
 // are drawn from all three transfer functions), --count N (of --from), and --set FIELD=VALUE for
 // density, joint_limit, max_angular_speed, max_linear_speed, max_separation, effector_window,
+// substeps,
 // cfm, steps_per_second.
 //
 // A summary cell is "valid creatures / share that moved >= 1 m / median / 90th percentile / best /
 // share stopped by the watchdog / share whose joints a varying signal drives / their median",
 // distances in metres over the test.
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <limits>
 #include <cstdlib>
 #include <sstream>
 #include <string>
@@ -138,6 +145,79 @@ std::string Summary(const std::vector<Run>& runs) {
   return text;
 }
 
+// The integration's error (--reference K): every creature without a watchdog, at one ODE step
+// per step and at K shorter ones with the controller held over them; the runs are binned by the
+// largest rotation a part made in one step of the first, and by its widest joint gap. A bin shows
+// how many runs fell in it, the median relative difference of the distance moved,
+// |d1 - dK| / (dK + 0.1 m), the share of runs that differ by more than 20 %, and the median
+// difference between K/2 and K steps (what the sensitivity of the motion alone gives).
+int Reference(const std::vector<ero::Genome>& population, ero::EvaluationOptions options, int k,
+              std::uint64_t seed, ero::ThreadPool& pool) {
+  const double inf = std::numeric_limits<double>::infinity();
+  options.watchdog.max_separation = inf;
+  options.watchdog.max_linear_speed = inf;
+  options.watchdog.max_angular_speed = inf;
+  options.watchdog.max_reversals = 64;
+  ero::EvaluationOptions fine = options;
+  fine.physics.substeps = k;
+  ero::EvaluationOptions half = options;
+  half.physics.substeps = std::max(1, k / 2);
+  struct Pair {
+    double error = 0.0;
+    double floor = 0.0;  // the same between K/2 and K steps: what chaos alone gives
+    double spin = 0.0;  // rad per step
+    double gap = 0.0;
+    double speed = 0.0;
+    bool valid = false;
+  };
+  std::vector<Pair> pairs(population.size());
+  pool.ParallelFor(population.size(), [&](std::size_t i) {
+    const ero::EvaluationSeed s(ero::DeriveSeed(seed, {i}));
+    Peaks peaks;
+    const ero::EvaluationResult coarse = ero::Evaluate(population[i], options, s, &peaks);
+    if (coarse.stop_reason == ero::StopReason::kInvalid) return;
+    const ero::EvaluationResult reference = ero::Evaluate(population[i], fine, s);
+    const ero::EvaluationResult between = ero::Evaluate(population[i], half, s);
+    const auto error = [&](const ero::EvaluationResult& r) {
+      const bool both = r.stop_reason == ero::StopReason::kFinished &&
+                        reference.stop_reason == ero::StopReason::kFinished;
+      return both ? std::abs(Moved(r) - Moved(reference)) / (Moved(reference) + 0.1) : inf;
+    };
+    pairs[i] = {error(coarse), error(between), peaks.spin / options.physics.steps_per_second,
+                peaks.gap, peaks.speed, true};
+  });
+  auto table = [&](const char* what, const std::vector<double>& edges, auto value) {
+    std::printf("%-24s %6s %14s %12s %16s\n", what, "runs", "median error", "error > 20%",
+                "K/2 against K");
+    for (std::size_t b = 0; b + 1 < edges.size(); ++b) {
+      std::vector<double> errors, floors;
+      for (const Pair& p : pairs) {
+        if (p.valid && value(p) >= edges[b] && value(p) < edges[b + 1]) {
+          errors.push_back(p.error);
+          floors.push_back(p.floor);
+        }
+      }
+      if (errors.empty()) continue;
+      std::sort(errors.begin(), errors.end());
+      std::sort(floors.begin(), floors.end());
+      const auto bad = std::count_if(errors.begin(), errors.end(), [](double e) { return e > 0.2; });
+      std::printf("[%6.3g, %6.3g) %10zu %13.1f%% %11.0f%% %15.1f%%\n", edges[b], edges[b + 1],
+                  errors.size(), 100.0 * errors[errors.size() / 2],
+                  100.0 * static_cast<double>(bad) / static_cast<double>(errors.size()),
+                  100.0 * floors[floors.size() / 2]);
+    }
+  };
+  std::printf("%zu creatures, %g s, drag %g, torque %g: 1 ODE step per step against %d\n",
+              population.size(), options.seconds, options.physics.drag,
+              options.physics.torque_per_mass, k);
+  table("largest rotation, rad/step", {0, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.8, 1.0, 1.5, 2.0, 4.0, inf},
+        [](const Pair& p) { return p.spin; });
+  table("widest joint gap, m", {0, 0.002, 0.005, 0.01, 0.02, 0.03, 0.05, 0.1, 0.2, 0.5, 1.0, inf},
+        [](const Pair& p) { return p.gap; });
+  table("fastest part, m/s", {0, 1, 2, 5, 10, 20, 50, inf}, [](const Pair& p) { return p.speed; });
+  return 0;
+}
+
 std::vector<double> ParseList(const std::string& text) {
   std::vector<double> out;
   std::stringstream in(text);
@@ -155,6 +235,8 @@ bool SetField(ero::EvaluationOptions& o, const std::string& assignment) {
   else if (name == "joint_limit") o.physics.joint_limit = value;
   else if (name == "effector_window") o.physics.effector_window = static_cast<int>(value);
   else if (name == "cfm") o.physics.cfm = value;
+  else if (name == "substeps") o.physics.substeps = static_cast<int>(value);
+  else if (name == "torque_per_mass") o.physics.torque_per_mass = value;
   else if (name == "steps_per_second") o.physics.steps_per_second = static_cast<int>(value);
   else if (name == "max_angular_speed") o.watchdog.max_angular_speed = value;
   else if (name == "max_linear_speed") o.watchdog.max_linear_speed = value;
@@ -174,6 +256,7 @@ int main(int argc, char** argv) {
   double at_torque = -1.0;
   int random_count = 0;
   int mutants = 0;
+  int reference = 0;
   int mutations = 20;
   int neurons = 0;
   std::uint64_t seed = 1;
@@ -201,6 +284,8 @@ int main(int argc, char** argv) {
       random_count = std::atoi(argv[++i]);
     } else if (a == "--mutants" && has_value) {
       mutants = std::atoi(argv[++i]);
+    } else if (a == "--reference" && has_value) {
+      reference = std::atoi(argv[++i]);
     } else if (a == "--mutations" && has_value) {
       mutations = std::atoi(argv[++i]);
     } else if (a == "--neurons" && has_value) {
@@ -272,6 +357,9 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "calibrate: no genomes in %s\n", from.c_str());
       return 1;
     }
+  }
+  if (!population.empty() && reference > 1) {
+    return Reference(population, options_at(drags.front(), torques.front()), reference, seed, pool);
   }
   if (!population.empty()) {
     std::printf("%zu creatures, %g s; cell: valid, moved >= 1 m, median, 90th pct, best (m), "

@@ -20,7 +20,7 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--generations", run.overrides.generations, "Override the spec's generations");
   run_cmd->add_option("--population", run.overrides.population, "Override the spec's population size");
   run_cmd->add_option("--seed", run.overrides.seed, "Override the spec's seed");
-  run_cmd->add_option("--algorithm", run.overrides.algorithm, "Override the algorithm: neat, ga or random");
+  run_cmd->add_option("--algorithm", run.overrides.algorithm, "Override the algorithm: neat, ga (from random creatures, as Sims) or random");
   run_cmd->add_option("--out", run.out, "Results folder (default: results/<name>)");
   run_cmd->add_flag("--overwrite", run.overwrite, "Replace a run already in the results folder");
   run_cmd->add_flag("--quiet", run.quiet, "No progress lines");
@@ -47,7 +47,7 @@ int main(int argc, char** argv) {
   exp->add_option("--seeds", experiment.seeds, "Seeds per configuration (1..N)")
       ->capture_default_str();
   exp->add_option("--algorithms", experiment.algorithms,
-                  "Run every spec under each of these: neat, ga, random")
+                  "Run every spec under each of these: neat, ga (from random creatures, as Sims), random")
       ->delimiter(',');
   exp->add_option("--population", experiment.population, "Override the population size");
   exp->add_option("--generations", experiment.generations, "Override the generations");
@@ -85,7 +85,7 @@ int main(int argc, char** argv) {
   submit->add_option("--population", submit_overrides.population, "Override the spec's population size");
   submit->add_option("--seed", submit_overrides.seed, "Override the spec's seed");
   submit->add_option("--algorithm", submit_overrides.algorithm,
-                     "Override the algorithm: neat, ga or random");
+                     "Override the algorithm: neat, ga (from random creatures, as Sims) or random");
   CLI::App* list = app.add_subcommand("list", "List the server's projects");
   list->add_flag("--json", remote.json, "Print JSON");
   std::uint64_t project = 0;

@@ -49,11 +49,37 @@ TEST(EvaluationTest, WatchdogStopsScoreZero) {
   EXPECT_LT(r.steps, r.max_steps);
 }
 
+// The watchdog's thresholds mark where ODE's 60 Hz integration stops being trustworthy
+// (docs/physics.md): a good swimmer stays well inside them, and what it does at 60 Hz is what
+// it does at 16 ODE steps per step, to the integration's error at low speeds.
+TEST(EvaluationTest, TheWatchdogPassesAGoodSwimmerWhoseIntegrationHolds) {
+  const auto paddler =
+      LoadGenomeFile(std::string(ERO_SOURCE_DIR) + "/examples/creatures/paddler.json");
+  ASSERT_TRUE(paddler.ok()) << paddler.status().message();
+  EvaluationOptions options;
+  options.seconds = 30.0;
+  const EvaluationResult coarse = Evaluate(*paddler, options, 1);
+  ASSERT_EQ(coarse.stop_reason, StopReason::kFinished) << coarse.stop_detail;
+  options.physics.substeps = 16;
+  const EvaluationResult fine = Evaluate(*paddler, options, 1);
+  ASSERT_EQ(fine.stop_reason, StopReason::kFinished) << fine.stop_detail;
+  EXPECT_GT(fine.fitness, 0.5 * options.seconds);  // 0.5 m/s in the reference too
+  EXPECT_NEAR(coarse.fitness, fine.fitness, 0.3 * fine.fitness);
+}
+
 TEST(EvaluationTest, OptionsOutOfRangeAreNamed) {
   EXPECT_TRUE(ValidateEvaluationOptions(EvaluationOptions{}).ok());
   EvaluationOptions o;
   o.seconds = 0.001;  // less than one step
   EXPECT_THAT(ValidateEvaluationOptions(o).message(), HasSubstr("seconds: must be in"));
+  o = EvaluationOptions{};
+  o.physics.substeps = 0;
+  EXPECT_THAT(ValidateEvaluationOptions(o).message(), HasSubstr("physics.substeps"));
+  o = EvaluationOptions{};
+  o.physics.joint_limit = 3.5;  // beyond what ODE can hold; 0 means no stop
+  EXPECT_THAT(ValidateEvaluationOptions(o).message(), HasSubstr("physics.joint_limit"));
+  o.physics.joint_limit = 0.0;
+  EXPECT_TRUE(ValidateEvaluationOptions(o).ok());
   o = EvaluationOptions{};
   o.physics.effector_window = 33;
   EXPECT_THAT(ValidateEvaluationOptions(o).message(), HasSubstr("physics.effector_window"));

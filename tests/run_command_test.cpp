@@ -121,6 +121,7 @@ TEST(RunCommandTest, OverridesAndErrors) {
   EXPECT_THAT(as_run, HasSubstr("generations: 1"));
   EXPECT_THAT(as_run, HasSubstr("seed: 9"));
   EXPECT_THAT(as_run, HasSubstr("algorithm: STANDARD_GA"));
+  EXPECT_THAT(as_run, HasSubstr("initial_population: RANDOM"));  // as Sims ran it
   // The folder now holds a run: refused unless --overwrite.
   std::ostringstream err2;
   EXPECT_EQ(RunProject(args, out, err2), 1);

@@ -110,6 +110,37 @@ TEST(SimulationTest, TheWatchdogStopsAnExplodingCreature) {
   EXPECT_FALSE(sim.Step());  // stays stopped
 }
 
+// Table 2.1 names the rotations a joint leaves free and no stops: a hinge held at a constant
+// torque keeps turning (the angle ODE reports wraps at pi), unless a limit is asked for.
+TEST(SimulationTest, JointsTurnFreelyUnlessAStopIsSet) {
+  Genome g = Flapper();
+  g.nodes[1].network.neurons.clear();
+  g.nodes[1].network.connections = {
+      Wire(In(EndpointKind::kConstant), Out(EndpointKind::kEffector), 1.0)};
+  const Phenotype p = BuildPhenotype(g, 40);
+  for (const double limit : {0.0, 1.0}) {
+    EvaluationOptions options;
+    options.physics.joint_limit = limit;
+    Simulation sim(g, p, options, 1);
+    double turned = 0.0;  // accumulated rotation of the hinge
+    double last = 0.0;
+    for (int i = 0; i < 600 && sim.Step(); ++i) {
+      double angle = sim.controller().joint_angle(1, 0);
+      double step = angle - last;
+      if (step > kPi) step -= 2 * kPi;
+      if (step < -kPi) step += 2 * kPi;
+      turned += step;
+      last = angle;
+    }
+    ASSERT_FALSE(sim.stop().has_value()) << sim.stop()->detail;
+    if (limit == 0.0) {
+      EXPECT_GT(std::abs(turned), 2 * kPi) << "a free hinge turns full circles";
+    } else {
+      EXPECT_LT(std::abs(turned), limit + 0.1) << "a stop holds it";
+    }
+  }
+}
+
 struct JointCase {
   JointType type;
   // Axis (0 = n, 1 = u, 2 = v of the child's anchor frame) of each DOF, in Table 2.1's order.

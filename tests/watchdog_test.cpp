@@ -22,7 +22,7 @@ TEST(WatchdogTest, QuietPartsPass) {
   PartKinematics k;
   k.velocity = {1.0, 0.5, 0.0};
   k.angular_velocity = {3.0, 0.0, 0.0};
-  JointGap gap{0, {0, 0, 0}, {0.05, 0, 0}};
+  JointGap gap{0, {0, 0, 0}, {0.02, 0, 0}};
   for (int i = 0; i < 100; ++i) EXPECT_FALSE(CheckOne(w, k, &gap).has_value());
 }
 

@@ -23,7 +23,9 @@ StatusOr<v1::ProjectSpec> LoadSpecWithOverrides(const std::string& path,
     if (overrides.algorithm == "neat") {
       spec->set_algorithm(v1::ProjectSpec::HIERARCHICAL_NEAT);
     } else if (overrides.algorithm == "ga") {
+      // The standard GA as Sims ran it: from random creatures (A.1.1), not from single boxes.
       spec->set_algorithm(v1::ProjectSpec::STANDARD_GA);
+      spec->set_initial_population(v1::ProjectSpec::RANDOM);
     } else if (overrides.algorithm == "random") {
       spec->set_algorithm(v1::ProjectSpec::RANDOM_SEARCH);
     } else {

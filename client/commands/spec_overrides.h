@@ -15,7 +15,7 @@ struct SpecOverrides {
   std::optional<int> generations;
   std::optional<int> population;
   std::optional<std::uint64_t> seed;
-  std::string algorithm;  // neat, ga or random; empty: the spec's
+  std::string algorithm;  // neat, ga (which also starts from random creatures) or random; empty: the spec's
 };
 
 // Reads the spec and applies the overrides; errors name the file or the flag.

@@ -83,10 +83,14 @@ Status ValidateEvaluationOptions(const EvaluationOptions& o, std::string_view en
   ERO_RETURN_IF_ERROR(Range("physics.cfm", o.physics.cfm, 0, 1));
   ERO_RETURN_IF_ERROR(Range("physics.erp", o.physics.erp, 0, 1));
   ERO_RETURN_IF_ERROR(Range("physics.solver_iterations", o.physics.solver_iterations, 1, 1000));
+  ERO_RETURN_IF_ERROR(Range("physics.substeps", o.physics.substeps, 1, 64));
   ERO_RETURN_IF_ERROR(Range("physics.density", o.physics.density, 1e-6, 1e6));
   ERO_RETURN_IF_ERROR(Range("physics.drag", o.physics.drag, 0, 1e6));
   ERO_RETURN_IF_ERROR(Range("physics.torque_per_mass", o.physics.torque_per_mass, 0, 1e6));
-  ERO_RETURN_IF_ERROR(Range("physics.joint_limit", o.physics.joint_limit, 0.01, 3.14159));
+  // 0: no stops; otherwise a stop that ODE can hold (it ignores stops beyond +-pi).
+  if (o.physics.joint_limit != 0.0) {
+    ERO_RETURN_IF_ERROR(Range("physics.joint_limit", o.physics.joint_limit, 0.01, 3.14159));
+  }
   ERO_RETURN_IF_ERROR(Range("physics.friction", o.physics.friction, 0, 1e3));
   ERO_RETURN_IF_ERROR(Range("physics.effector_window", o.physics.effector_window, 1,
                             kMaxEffectorWindow));

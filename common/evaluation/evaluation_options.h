@@ -26,20 +26,26 @@ struct PhysicsOptions {
   double cfm = 0.01;          // ODE constraint force mixing
   double erp = 0.2;           // ODE error reduction parameter
   int solver_iterations = 20; // ODE QuickStep iterations (ODE's default)
+  // ODE steps per simulation step, the controller's held over them: 1 is the thesis's; more
+  // give a reference to measure the integration's error against (docs/physics.md, watchdog).
+  int substeps = 1;
 
-  // Open points (docs/physics.md).
-  double density = 1.0;         // kg/m^3 of every box
-  double drag = 1.0;            // viscous force per m^2 of face and m/s of normal speed, N s/m^3
-  double torque_per_mass = 32.0; // effector torque at value 1 per kg of the lighter part, N m/kg
-  double joint_limit = 1.4;     // stop on every rotational axis of every joint, +- radians
-  double friction = 0.5;        // Coulomb friction coefficient of every contact
-  int effector_window = 10;     // 2.2.2: effector values averaged over this many steps (1..32)
+  // Open points, calibrated against the thesis's results (docs/physics.md).
+  double density = 1.0;          // kg/m^3 of every box
+  double drag = 0.3;             // viscous force per m^2 of face and m/s of normal speed, N s/m^3
+  double torque_per_mass = 4.0;  // effector torque at value 1 per kg of the lighter part, N m/kg
+  double joint_limit = 0.0;      // stop on every rotational axis, +- radians; 0: none (Table 2.1)
+  double friction = 0.5;         // Coulomb friction coefficient of every contact
+  int effector_window = 10;      // 2.2.2: effector values averaged over this many steps (1..32)
 };
 
+// 2.2.4's watchdog. The thresholds mark where ODE's 60 Hz integration stops being trustworthy
+// (measured against runs at 16 ODE steps per step, docs/physics.md), not how fast a good
+// swimmer may go.
 struct WatchdogOptions {
-  double max_separation = 0.2;      // distance between a joint's two anchor points, m
-  double max_linear_speed = 20.0;   // of any part, m/s
-  double max_angular_speed = 50.0;  // of any part, rad/s
+  double max_separation = 0.05;     // distance between a joint's two anchor points, m
+  double max_linear_speed = 10.0;   // of any part, m/s (1/6 m per step: no tunnelling)
+  double max_angular_speed = 30.0;  // of any part, rad/s (1/2 rad per step)
   // Oscillation detector: a part whose velocity reverses more than `max_reversals` times within
   // `oscillation_window` steps, at speeds above `oscillation_min_speed`, oscillates too fast.
   // Both linear and angular velocity are watched.

@@ -27,6 +27,7 @@ void Bind(const Io<v1::PhysicsSpec>& io, PhysicsOptions& p) {
   ERO_ANY(joint_limit, p.joint_limit);
   ERO_ANY(friction, p.friction);
   ERO_ANY(effector_window, p.effector_window);
+  ERO_ANY(substeps, p.substeps);
 }
 
 void Bind(const Io<v1::WatchdogSpec>& io, WatchdogOptions& w) {

@@ -31,6 +31,11 @@ class Controller {
     return {values_.data() + parts_[part].inputs + kAngleOffset, kMaxDegreesOfFreedom};
   }
 
+  // The joint angle last written for `part`'s DOF `dof`, in radians.
+  double joint_angle(int part, int dof) const {
+    return values_[parts_[part].inputs + kAngleOffset + dof];
+  }
+
   // Propagates signals through every network once; `dt` is the step length in seconds.
   void Step(double dt);
 

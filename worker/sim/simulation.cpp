@@ -91,6 +91,7 @@ Simulation::Simulation(const Genome& genome, const Phenotype& phenotype,
                        const EvaluationOptions& options, std::uint32_t ode_seed)
     : options_(options),
       dt_(1.0 / options.physics.steps_per_second),
+      h_(dt_ / options.physics.substeps),
       ode_seed_(ode_seed),
       controller_(genome, phenotype),
       watchdog_(options.watchdog, static_cast<int>(phenotype.parts.size())) {
@@ -171,7 +172,7 @@ void Simulation::CreateBodies(const Phenotype& phenotype) {
 
     const Eigen::Vector3d inertia(m.I[0], m.I[5], m.I[10]);
     part.drag = StableDragCoefficients(BoxDragCoefficients(spec.half_extents, drag), part.mass,
-                                       inertia, dt_);
+                                       inertia, h_);
     for (auto& filter : part.filters) filter = EffectorFilter(options_.physics.effector_window);
   }
 
@@ -207,8 +208,10 @@ void Simulation::CreateJoint(const PhenotypePart& spec, Part& part) {
     dJointAttach(j, parent, part.body);
     dJointSetHingeAnchor(j, a.x(), a.y(), a.z());
     dJointSetHingeAxis(j, axis.x(), axis.y(), axis.z());
-    dJointSetHingeParam(j, dParamLoStop, -limit);
-    dJointSetHingeParam(j, dParamHiStop, limit);
+    if (limit > 0.0) {
+      dJointSetHingeParam(j, dParamLoStop, -limit);
+      dJointSetHingeParam(j, dParamHiStop, limit);
+    }
     return j;
   };
   // Universal joint: `first` fixed in the parent, `second` turning with the child (Table 2.1's
@@ -218,10 +221,12 @@ void Simulation::CreateJoint(const PhenotypePart& spec, Part& part) {
     dJointAttach(j, parent, part.body);
     dJointSetUniversalAnchor(j, a.x(), a.y(), a.z());
     SetUniversalAxes(j, first, second);
-    dJointSetUniversalParam(j, dParamLoStop, -limit);
-    dJointSetUniversalParam(j, dParamHiStop, limit);
-    dJointSetUniversalParam(j, dParamLoStop2, -limit);
-    dJointSetUniversalParam(j, dParamHiStop2, limit);
+    if (limit > 0.0) {
+      dJointSetUniversalParam(j, dParamLoStop, -limit);
+      dJointSetUniversalParam(j, dParamHiStop, limit);
+      dJointSetUniversalParam(j, dParamLoStop2, -limit);
+      dJointSetUniversalParam(j, dParamHiStop2, limit);
+    }
     return j;
   };
 
@@ -257,13 +262,15 @@ void Simulation::CreateJoint(const PhenotypePart& spec, Part& part) {
       dJointSetAMotorMode(part.motor, dAMotorEuler);
       dJointSetAMotorAxis(part.motor, 0, 1, n.x(), n.y(), n.z());
       dJointSetAMotorAxis(part.motor, 2, 2, v.x(), v.y(), v.z());
-      const double middle = std::min(limit, 1.5);
-      dJointSetAMotorParam(part.motor, dParamLoStop, -limit);
-      dJointSetAMotorParam(part.motor, dParamHiStop, limit);
+      const double middle = limit > 0.0 ? std::min(limit, 1.5) : 1.5;
+      if (limit > 0.0) {
+        dJointSetAMotorParam(part.motor, dParamLoStop, -limit);
+        dJointSetAMotorParam(part.motor, dParamHiStop, limit);
+        dJointSetAMotorParam(part.motor, dParamLoStop3, -limit);
+        dJointSetAMotorParam(part.motor, dParamHiStop3, limit);
+      }
       dJointSetAMotorParam(part.motor, dParamLoStop2, -middle);
       dJointSetAMotorParam(part.motor, dParamHiStop2, middle);
-      dJointSetAMotorParam(part.motor, dParamLoStop3, -limit);
-      dJointSetAMotorParam(part.motor, dParamHiStop3, limit);
       const Eigen::Matrix3d parent_rotation = GetRotation(parent);
       part.euler_axes = parent_rotation.transpose() * spec.joint_axes;
       part.initial_relative = parent_rotation.transpose() * GetRotation(part.body);
@@ -308,15 +315,21 @@ void Simulation::ReadSensors() {
   }
 }
 
-void Simulation::ApplyTorques() {
+void Simulation::ComputeTorques() {
   for (int i = 0; i < part_count(); ++i) {
     Part& part = parts_[i];
     if (part.parent < 0 || part.dof == 0) continue;
     // 2.2.2: clip, average the last ten values, scale by the lighter part's mass.
-    std::array<double, kMaxDegreesOfFreedom>& torque = part.torque;
     for (int d = 0; d < part.dof; ++d) {
-      torque[d] = part.torque_scale * part.filters[d].Push(controller_.effector(i, d));
+      part.torque[d] = part.torque_scale * part.filters[d].Push(controller_.effector(i, d));
     }
+  }
+}
+
+void Simulation::AddTorques() {
+  for (Part& part : parts_) {
+    if (part.parent < 0 || part.dof == 0) continue;
+    const std::array<double, kMaxDegreesOfFreedom>& torque = part.torque;
     // ODE's joint torques turn the parent positively and the child negatively: negated, a
     // positive effector turns the child towards positive angles.
     switch (part.joint) {
@@ -383,7 +396,7 @@ void Simulation::PhysicsStep() {
         SetOdeThreadSeed(thread);
       }
     } swap(ode_seed_);
-    dWorldQuickStep(world_.get(), dt_);
+    dWorldQuickStep(world_.get(), h_);
   }
   dJointGroupEmpty(contacts_.get());
 }
@@ -413,9 +426,13 @@ bool Simulation::Step() {
   try {
     ReadSensors();
     controller_.Step(dt_);
-    ApplyTorques();
-    ApplyDrag();
-    PhysicsStep();
+    ComputeTorques();
+    // ODE clears its force accumulators after each of its steps: torques and drag every one.
+    for (int k = 0; k < options_.physics.substeps; ++k) {
+      AddTorques();
+      ApplyDrag();
+      PhysicsStep();
+    }
   } catch (const OdeError& e) {
     // ODE gave up on this world (ode_runtime.h): the run ends like any other blow-up.
     ++steps_;
@@ -428,7 +445,7 @@ bool Simulation::Step() {
 }
 
 void Simulation::StepBare() {
-  PhysicsStep();
+  for (int k = 0; k < options_.physics.substeps; ++k) PhysicsStep();
   ++steps_;
 }
 

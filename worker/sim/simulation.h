@@ -2,7 +2,8 @@
 // joints (Table 2.1, docs/physics.md), its controller, water drag, and the watchdog.
 //
 // Each step: sensors -> neural network -> smoothed torques (and drag) -> collisions and one ODE
-// QuickStep -> watchdog. Everything the step needs is allocated at construction.
+// QuickStep (or several shorter ones, PhysicsOptions::substeps, for reference runs) -> watchdog.
+// Everything the step needs is allocated at construction.
 //
 // A Simulation owns its ODE world and is used from one thread at a time; any number of
 // simulations may run on different threads at once (ode_runtime.h keeps them independent).
@@ -106,7 +107,8 @@ class Simulation {
   void CreateBodies(const Phenotype& phenotype);
   void CreateJoint(const PhenotypePart& spec, Part& part);
   void ReadSensors();
-  void ApplyTorques();
+  void ComputeTorques();  // the effectors' torques of this step (2.2.2)
+  void AddTorques();      // ... handed to ODE, once per ODE step
   void ApplyDrag();
   void PhysicsStep();
   void CheckWatchdog();
@@ -127,7 +129,8 @@ class Simulation {
   };
 
   EvaluationOptions options_;
-  double dt_;
+  double dt_;  // a step: sensors, network and effectors run once per step
+  double h_;   // an ODE step: dt_ / substeps
   std::uint32_t ode_seed_;
   Eigen::Vector3d offset_ = Eigen::Vector3d::Zero();  // phenotype to world (sea floor lift)
   // ODE's default threading object is one global shared by every world, with unsynchronised
