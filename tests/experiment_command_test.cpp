@@ -170,5 +170,37 @@ TEST(ExperimentCommandTest, SummaryHasEveryConfigurationAndPValues) {
   EXPECT_THAT(err.str(), HasSubstr("unknown algorithm 'annealing'"));
 }
 
+// Issue 14's resumption: a finished seed is read back, not run again, and gives the same
+// summary; a folder holding another spec's run is refused, not reused.
+TEST(ExperimentCommandTest, FinishedRunsAreReadBackNotRunAgain) {
+  const fs::path dir = Scratch("resume");
+  ExperimentArgs args;
+  args.spec_paths = {WriteSpec(dir, "s", R"(name: "s" population_size: 10 generations: 3
+                                                  initial_population: RANDOM
+                                                  evaluation { seconds: 2 })")
+                         .string()};
+  args.seeds = 2;
+  args.threads = 2;
+  args.out = (dir / "out").string();
+  std::ostringstream out, err;
+  ASSERT_EQ(RunExperiment(args, out, err), 0) << err.str();
+  const std::string first = *ReadTextFile(dir / "out" / "summary.csv");
+  EXPECT_THAT(out.str(), ::testing::Not(HasSubstr("not run again")));
+
+  // Seed 2 never ran (an experiment stopped after seed 1): it runs, seed 1 does not.
+  fs::remove_all(dir / "out" / "s" / "seed_2");
+  std::ostringstream again, err2;
+  ASSERT_EQ(RunExperiment(args, again, err2), 0) << err2.str();
+  EXPECT_THAT(again.str(), HasSubstr("s seed 1: finished in"));
+  EXPECT_THAT(again.str(), ::testing::Not(HasSubstr("s seed 2: finished in")));
+  EXPECT_EQ(*ReadTextFile(dir / "out" / "summary.csv"), first);
+
+  // Another spec in the same folder: not the same run.
+  args.generations = 2;
+  std::ostringstream other, err3;
+  EXPECT_EQ(RunExperiment(args, other, err3), 1);
+  EXPECT_THAT(err3.str(), HasSubstr("already holds a run"));
+}
+
 }  // namespace
 }  // namespace ero

@@ -4,14 +4,20 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
+#include <map>
 #include <optional>
 #include <ostream>
+#include <sstream>
 
 #include <fmt/format.h>
 
 #include "commands/local_run.h"
+#include "ero/v1/results.pb.h"
+#include "genome/genome_proto.h"
 #include "io/file.h"
+#include "io/proto_json.h"
 #include "project/project.h"
 #include "project/project_spec.h"
 #include "sim/evaluation.h"
@@ -84,6 +90,58 @@ StatusOr<std::vector<double>> CrossEvaluate(const RunSummary& run, const Evaluat
   }
   ERO_RETURN_IF_ERROR(WriteTextFileAtomically(folder / "cross_environments.csv", csv));
   return minimum;
+}
+
+// The summary of a finished run of `options` already in `folder`, read back from its files; none
+// when the folder holds no run, an unfinished one or one of another spec. So an experiment
+// stopped half-way goes on where it stopped, and a finished one summarises again without
+// running.
+std::optional<RunSummary> FinishedRun(const std::filesystem::path& folder,
+                                      const ProjectOptions& options) {
+  const StatusOr<std::string> spec = ReadTextFile(folder / "spec.txtpb");
+  if (!spec.ok() || *spec != SpecToText(SpecFromProject(options)) ||
+      !std::filesystem::exists(folder / "final_population.json")) {
+    return std::nullopt;
+  }
+  const StatusOr<std::string> csv = ReadTextFile(folder / "generations.csv");
+  if (!csv.ok()) return std::nullopt;
+  std::istringstream lines(*csv);
+  std::string line;
+  std::getline(lines, line);
+  std::map<std::string, std::size_t> column;
+  {
+    std::istringstream header(line);
+    std::string name;
+    for (std::size_t i = 0; std::getline(header, name, ','); ++i) column[name] = i;
+  }
+  for (const char* name : {"best_fitness", "best_so_far", "mean_fitness", "coverage", "evaluations"}) {
+    if (!column.count(name)) return std::nullopt;
+  }
+  RunSummary run;
+  while (std::getline(lines, line)) {
+    std::vector<std::string> cells;
+    std::istringstream row(line);
+    for (std::string cell; std::getline(row, cell, ',');) cells.push_back(cell);
+    if (cells.size() < column.size()) return std::nullopt;
+    run.best_fitness.push_back(std::stod(cells[column["best_fitness"]]));
+    run.best_so_far.push_back(std::stod(cells[column["best_so_far"]]));
+    run.mean_fitness.push_back(std::stod(cells[column["mean_fitness"]]));
+    run.coverage.push_back(std::stoi(cells[column["coverage"]]));
+    run.evaluations += std::stol(cells[column["evaluations"]]);
+    // The generation's best, for --cross-environments.
+    const std::size_t g = run.best_fitness.size() - 1;
+    char name[32];
+    std::snprintf(name, sizeof(name), "gen_%04zu.json", g);
+    const StatusOr<std::string> json = ReadTextFile(folder / "best" / name);
+    v1::IndividualRecord best;
+    if (!json.ok() || !ParseJson(*json, &best).ok()) return std::nullopt;
+    StatusOr<Genome> genome = FromProto(best.genome(), options.evolution.neat.limits);
+    if (!genome.ok()) return std::nullopt;
+    run.best_genomes.push_back(*std::move(genome));
+    run.best_seeds.push_back(EvaluationSeed(best.seed(), best.learning_seed()));
+  }
+  if (static_cast<int>(run.best_fitness.size()) != options.generations) return std::nullopt;
+  return run;
 }
 
 // The configurations: every spec, under every requested algorithm, with the overrides.
@@ -174,8 +232,12 @@ int RunExperiment(const ExperimentArgs& args, std::ostream& out, std::ostream& e
       const EvaluationOptions base = options->evaluation.base;
       const std::filesystem::path folder = root / c.label / fmt::format("seed_{}", seed);
       const auto start = std::chrono::steady_clock::now();
+      std::optional<RunSummary> finished =
+          args.overwrite ? std::nullopt : FinishedRun(folder, *options);
+      if (finished) out << fmt::format("{} seed {}: finished in {}, not run again\n", c.label, seed, folder.string());
       StatusOr<RunSummary> run =
-          RunLocally(*std::move(options), folder, args.overwrite, pool, nullptr);
+          finished ? StatusOr<RunSummary>(*std::move(finished))
+                   : RunLocally(*std::move(options), folder, args.overwrite, pool, nullptr);
       if (!run.ok()) {
         err << "error: " << c.label << " seed " << seed << ": " << run.status().message() << "\n";
         return 1;
