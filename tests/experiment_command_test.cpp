@@ -195,6 +195,18 @@ TEST(ExperimentCommandTest, FinishedRunsAreReadBackNotRunAgain) {
   EXPECT_THAT(again.str(), ::testing::Not(HasSubstr("s seed 2: finished in")));
   EXPECT_EQ(*ReadTextFile(dir / "out" / "summary.csv"), first);
 
+  // A damaged generations.csv is no finished run: the folder is refused by name, nothing crashes.
+  const fs::path csv = dir / "out" / "s" / "seed_1" / "generations.csv";
+  const std::string good = *ReadTextFile(csv);
+  std::string bad = good;  // the last row's best_fitness (second column) made unreadable
+  const std::size_t cell = bad.find(',', bad.rfind('\n', bad.size() - 2)) + 1;
+  bad.replace(cell, bad.find(',', cell) - cell, "x");
+  ASSERT_TRUE(WriteTextFileAtomically(csv, bad).ok());
+  std::ostringstream damaged, err4;
+  EXPECT_EQ(RunExperiment(args, damaged, err4), 1);
+  EXPECT_THAT(err4.str(), HasSubstr("seed_1 already holds a run"));
+  ASSERT_TRUE(WriteTextFileAtomically(csv, good).ok());
+
   // Another spec in the same folder: not the same run.
   args.generations = 2;
   std::ostringstream other, err3;

@@ -4,7 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cstdio>
+#include <exception>
 #include <filesystem>
 #include <map>
 #include <optional>
@@ -19,6 +19,7 @@
 #include "io/file.h"
 #include "io/proto_json.h"
 #include "project/project.h"
+#include "project/results_writer.h"
 #include "project/project_spec.h"
 #include "sim/evaluation.h"
 #include "stats/statistics.h"
@@ -123,16 +124,19 @@ std::optional<RunSummary> FinishedRun(const std::filesystem::path& folder,
     std::istringstream row(line);
     for (std::string cell; std::getline(row, cell, ',');) cells.push_back(cell);
     if (cells.size() < column.size()) return std::nullopt;
-    run.best_fitness.push_back(std::stod(cells[column["best_fitness"]]));
-    run.best_so_far.push_back(std::stod(cells[column["best_so_far"]]));
-    run.mean_fitness.push_back(std::stod(cells[column["mean_fitness"]]));
-    run.coverage.push_back(std::stoi(cells[column["coverage"]]));
-    run.evaluations += std::stol(cells[column["evaluations"]]);
+    // A damaged file is no finished run (RunLocally then refuses the folder, naming it).
+    try {
+      run.best_fitness.push_back(std::stod(cells[column["best_fitness"]]));
+      run.best_so_far.push_back(std::stod(cells[column["best_so_far"]]));
+      run.mean_fitness.push_back(std::stod(cells[column["mean_fitness"]]));
+      run.coverage.push_back(std::stoi(cells[column["coverage"]]));
+      run.evaluations += std::stol(cells[column["evaluations"]]);
+    } catch (const std::exception&) {
+      return std::nullopt;
+    }
     // The generation's best, for --cross-environments.
-    const std::size_t g = run.best_fitness.size() - 1;
-    char name[32];
-    std::snprintf(name, sizeof(name), "gen_%04zu.json", g);
-    const StatusOr<std::string> json = ReadTextFile(folder / "best" / name);
+    const int g = static_cast<int>(run.best_fitness.size()) - 1;
+    const StatusOr<std::string> json = ReadTextFile(folder / "best" / BestFileName(g));
     v1::IndividualRecord best;
     if (!json.ok() || !ParseJson(*json, &best).ok()) return std::nullopt;
     StatusOr<Genome> genome = FromProto(best.genome(), options.evolution.neat.limits);

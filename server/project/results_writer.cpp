@@ -19,6 +19,8 @@ constexpr const char* kFiles[] = {"spec.txtpb", "generations.csv", "individuals.
 
 }  // namespace
 
+std::string BestFileName(int generation) { return fmt::format("gen_{:04}.json", generation); }
+
 v1::IndividualRecord ToRecord(const Individual& individual, const IndividualResult& result,
                               int generation) {
   v1::IndividualRecord out;
@@ -183,7 +185,7 @@ Status ResultsWriter::Write(const GenerationRecord& record, bool last) {
 
   const v1::IndividualRecord best =
       ToRecord(record.population[record.best], record.results[record.best], g);
-  ERO_RETURN_IF_ERROR(WriteTextFileAtomically(folder_ / "best" / fmt::format("gen_{:04}.json", g),
+  ERO_RETURN_IF_ERROR(WriteTextFileAtomically(folder_ / "best" / BestFileName(g),
                                               ToJson(best, true)));
   if (last) {
     v1::PopulationRecord population;

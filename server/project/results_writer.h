@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <string>
 
 #include "ero/v1/results.pb.h"
 #include "ero/v1/spec.pb.h"
@@ -60,6 +61,9 @@ class ResultsWriter {
   std::ofstream species_;
   int environments_ = 1;  // per-environment columns in individuals.csv when more than one
 };
+
+// The file in best/ that holds generation `generation`'s fittest individual: gen_NNNN.json.
+std::string BestFileName(int generation);
 
 // The record of one individual as evaluated (for best/ and the final population).
 v1::IndividualRecord ToRecord(const Individual& individual, const IndividualResult& result,
