@@ -4,13 +4,15 @@ add_library(ero_commands
   commands/local_run.cpp
   commands/remote_commands.cpp
   commands/run_command.cpp
+  commands/creature_input.cpp
   commands/simulate_command.cpp
   commands/spec_overrides.cpp
-  commands/trajectory_writer.cpp)
+  commands/trajectory_writer.cpp
+  commands/view_command.cpp)
 target_include_directories(ero_commands PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ero_commands
   PUBLIC ero_project ero_scheduler ero_sim ero_genome ero_io ero_status ero_concurrency ero_stats ero_rpc
-  PRIVATE ero_proto gRPC::grpc++ ero_warnings fmt::fmt)
+  PRIVATE ero_web ero_proto gRPC::grpc++ ero_warnings fmt::fmt)
 
 add_executable(ero main.cpp)
 target_link_libraries(ero PRIVATE ero_commands CLI11::CLI11 ero_warnings)

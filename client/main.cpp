@@ -7,6 +7,7 @@
 #include "commands/remote_commands.h"
 #include "commands/run_command.h"
 #include "commands/simulate_command.h"
+#include "commands/view_command.h"
 #include "rpc/auth.h"
 
 int main(int argc, char** argv) {
@@ -24,6 +25,25 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--out", run.out, "Results folder (default: results/<name>)");
   run_cmd->add_flag("--overwrite", run.overwrite, "Replace a run already in the results folder");
   run_cmd->add_flag("--quiet", run.quiet, "No progress lines");
+
+  ero::ViewArgs view;
+  CLI::App* view_cmd = app.add_subcommand(
+      "view", "Simulate a creature and write a page that plays it in 3D (docs/replay.md)");
+  view_cmd->add_option("genome", view.genome_path,
+                       "A genome file, or an individual a run recorded (JSON)")->required();
+  view_cmd->add_option("--project", view.evaluation.project,
+                       "A run's results folder or a spec: its own evaluation and seed");
+  view_cmd->add_option("--env", view.evaluation.environment,
+                       "Environment: water, sea-floor, low-viscosity, barrier");
+  view_cmd->add_option("--seconds", view.evaluation.seconds, "Simulated seconds (default 60)");
+  view_cmd->add_option("--fitness", view.evaluation.fitness,
+                       "Fitness measure: distance, speed or target");
+  view_cmd->add_option("--seed", view.seed, "Evaluation seed (default: the recorded one, else 0)");
+  view_cmd->add_option("-o,--output", view.output, "The page (default: the file's stem + .html)");
+  view_cmd->add_option("--replay", view.replay_path,
+                       "Also write the replay itself: .json as JSON, else binary");
+  view_cmd->add_option("--frame-steps", view.steps_per_frame,
+                       "A frame every this many steps (default 2: 30 frames a second)");
 
   ero::SimulateArgs simulate;
   CLI::App* sim = app.add_subcommand("simulate", "Evaluate saved genomes and print their fitness");
@@ -48,7 +68,8 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   exp->add_option("--algorithms", experiment.algorithms,
                   "Run every spec under each of these: neat, ga (from random creatures, as Sims), random")
-      ->delimiter(',');
+      ->delimiter(',')
+      ->allow_extra_args(false);
   exp->add_option("--population", experiment.population, "Override the population size");
   exp->add_option("--generations", experiment.generations, "Override the generations");
   exp->add_option("--seconds", experiment.seconds, "Override the evaluation's seconds");
@@ -57,7 +78,8 @@ int main(int argc, char** argv) {
   exp->add_option("--cross-environments", experiment.cross_environments,
                   "Also test every generation's best in each of these environments and compare "
                   "the minimum (3.4's baselines)")
-      ->delimiter(',');
+      ->delimiter(',')
+      ->allow_extra_args(false);
   exp->add_option("--threads", experiment.threads, "Simulation threads (default: one per core)");
   exp->add_option("--out", experiment.out, "Folder for the runs and the summary")
       ->capture_default_str();
@@ -128,6 +150,7 @@ int main(int argc, char** argv) {
     remote.token = connection->token;
     remote.credentials = connection->credentials;
   }
+  if (view_cmd->parsed()) return ero::RunView(view, std::cout, std::cerr);
   if (sim->parsed()) return ero::RunSimulate(simulate, std::cout, std::cerr);
   if (exp->parsed()) return ero::RunExperiment(experiment, std::cout, std::cerr);
   if (submit->parsed()) {

@@ -6,7 +6,8 @@ add_library(ero_proto
   ero/v1/spec.proto
   ero/v1/results.proto
   ero/v1/service.proto
-  ero/v1/checkpoint.proto)
+  ero/v1/checkpoint.proto
+  ero/v1/replay.proto)
 protobuf_generate(TARGET ero_proto LANGUAGE cpp
   IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR}
   PROTOC_OUT_DIR ${CMAKE_CURRENT_BINARY_DIR})

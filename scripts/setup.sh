@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Installs the Debian packages ERO builds with, and nothing when all of them are there.
+# Installs the Debian packages ERO builds with, and nothing when all of them are there; with
+# --test also what the tests need beyond the build (Chromium, for the browser tests).
 # Idempotent: safe to run before every build. Needs root (or sudo) only when something is missing.
 set -euo pipefail
 
@@ -9,7 +10,11 @@ packages=(
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
   libspdlog-dev libfmt-dev libcli11-dev libsqlite3-dev openssl
   libgtest-dev libgmock-dev
+  libjs-three libjs-chart.js
 )
+if [ "${1:-}" = "--test" ]; then
+  packages+=(chromium)
+fi
 
 missing=()
 for p in "${packages[@]}"; do

@@ -20,6 +20,9 @@ add_executable(ero_tests
   evaluation_test.cpp
   evaluation_spec_test.cpp
   simulate_command_test.cpp
+  view_command_test.cpp
+  replay_recorder_test.cpp
+  browser_test.cpp
   network_operators_test.cpp
   creature_operators_test.cpp
   speciation_test.cpp

@@ -198,5 +198,21 @@ TEST(SystemTest, AWorkerKilledMidRunLosesItsTasksToAnother) {
   EXPECT_EQ(Folder(got), Folder(dir / "local"));
 }
 
+// List flags take one comma-separated value, so the specs after them stay specs (the
+// documented `ero experiment --cross-environments water,sea-floor A.txtpb B.txtpb`).
+TEST(SystemTest, ListFlagsBeforeTheSpecsLeaveTheSpecsAlone) {
+  const fs::path dir = Scratch("list_flags");
+  const fs::path a = WriteSpec(dir, "a", "name: \"a\" population_size: 4 generations: 1 evaluation { seconds: 0.5 }");
+  const fs::path b = WriteSpec(dir, "b", "name: \"b\" population_size: 4 generations: 1 evaluation { seconds: 0.5 }");
+  const Output o = Ero(dir, {"experiment", "--seeds", "1", "--cross-environments", "water,sea-floor",
+                             "--algorithms", "neat,random", a.string(), b.string(), "--out",
+                             (dir / "x").string()});
+  ASSERT_EQ(o.code, 0) << o.text;
+  const std::string summary = Read(dir / "x" / "summary.md");
+  for (const char* config : {"a-neat", "a-random", "b-neat", "b-random"}) {
+    EXPECT_THAT(summary, HasSubstr(config)) << summary;
+  }
+}
+
 }  // namespace
 }  // namespace ero

@@ -6,6 +6,7 @@
 
 #include <fmt/format.h>
 
+#include "commands/creature_input.h"
 #include "commands/trajectory_writer.h"
 #include "ero/v1/results.pb.h"
 #include "evaluation/evaluation_result.h"
@@ -19,79 +20,6 @@
 
 namespace ero {
 namespace {
-
-// A genome file or an individual a run recorded.
-struct Creature {
-  std::string path;
-  Genome genome;
-  std::optional<v1::IndividualRecord> record;
-};
-
-StatusOr<Creature> LoadCreature(const std::string& path, const GenomeLimits& limits) {
-  StatusOr<std::string> text = ReadTextFile(path);
-  if (!text.ok()) return text.status();
-  Creature creature;
-  creature.path = path;
-  v1::IndividualRecord record;
-  if (ParseJson(*text, &record).ok() && record.has_genome()) {
-    StatusOr<Genome> genome = FromProto(record.genome(), limits);
-    if (!genome.ok()) return genome.status().WithPrefix(fmt::format("{}: genome", path));
-    creature.genome = *std::move(genome);
-    creature.record = std::move(record);
-    return creature;
-  }
-  StatusOr<Genome> genome = ParseGenomeJson(*text, limits);
-  if (!genome.ok()) return genome.status().WithPrefix(path);
-  creature.genome = *std::move(genome);
-  return creature;
-}
-
-// The evaluation settings: the project's, or the defaults, with the flags' overrides; and the
-// genome limits the project's genomes were made under.
-StatusOr<EvaluationPlan> MakePlan(const SimulateArgs& args, GenomeLimits* limits) {
-  EvaluationPlan plan;
-  plan.environments = {Environment{}};
-  if (!args.project.empty()) {
-    std::filesystem::path spec_path = args.project;
-    if (std::filesystem::is_directory(spec_path)) spec_path /= "spec.txtpb";
-    StatusOr<v1::ProjectSpec> spec = LoadSpecFile(spec_path);
-    if (!spec.ok()) return spec.status().WithPrefix("--project");
-    StatusOr<ProjectOptions> options = ProjectFromSpec(*spec);
-    if (!options.ok()) return options.status().WithPrefix(fmt::format("--project: {}", spec_path.string()));
-    plan = options->evaluation;
-    *limits = options->evolution.neat.limits;
-  }
-  if (args.environment) {
-    const auto environment = Environment::Named(*args.environment);
-    if (!environment) {
-      return InvalidArgumentError(fmt::format(
-          "--env: unknown environment '{}' (choose water, sea-floor, low-viscosity or barrier)",
-          *args.environment));
-    }
-    plan.environments = {*environment};
-  }
-  if (args.seconds) plan.base.seconds = *args.seconds;
-  if (args.fitness) {
-    if (*args.fitness == "distance") {
-      plan.base.fitness = FitnessMeasure::kDistance;
-    } else if (*args.fitness == "speed") {
-      plan.base.fitness = FitnessMeasure::kSpeed;
-    } else if (*args.fitness == "target") {
-      plan.base.fitness = FitnessMeasure::kTarget;
-    } else {
-      return InvalidArgumentError(fmt::format(
-          "--fitness: unknown measure '{}' (choose distance, speed or target)", *args.fitness));
-    }
-  }
-  for (std::size_t e = 0; e < plan.environments.size(); ++e) {
-    if (Status s = ValidateEvaluationOptions(plan.For(e)); !s.ok()) {
-      // Of the flags only --seconds can be out of range.
-      if (args.seconds) return InvalidArgumentError("--" + s.message());
-      return s.WithPrefix("the project's evaluation");
-    }
-  }
-  return plan;
-}
 
 void PrintReport(const Creature& creature, const EvaluationOptions& options,
                  const EvaluationResult& result, std::ostream& out) {
@@ -117,7 +45,8 @@ void PrintReport(const Creature& creature, const EvaluationOptions& options,
 
 int RunSimulate(const SimulateArgs& args, std::ostream& out, std::ostream& err) {
   GenomeLimits limits;
-  const StatusOr<EvaluationPlan> plan = MakePlan(args, &limits);
+  const StatusOr<EvaluationPlan> plan = MakeEvaluationPlan(
+      {args.project, args.environment, args.seconds, args.fitness}, &limits);
   if (!plan.ok()) {
     err << "error: " << plan.status().message() << "\n";
     return 1;

@@ -90,6 +90,7 @@ void Simulation::GroupDeleter::operator()(dxJointGroup* g) const { dJointGroupDe
 Simulation::Simulation(const Genome& genome, const Phenotype& phenotype,
                        const EvaluationOptions& options, std::uint32_t ode_seed)
     : options_(options),
+      phenotype_(phenotype),
       dt_(1.0 / options.physics.steps_per_second),
       h_(dt_ / options.physics.substeps),
       ode_seed_(ode_seed),

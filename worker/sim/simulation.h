@@ -80,6 +80,10 @@ class Simulation {
   // Torque at effector value 1 on the joint to `part`'s parent (0 for the root), N m.
   double torque_scale(int part) const { return parts_[part].torque_scale; }
   const Controller& controller() const { return controller_; }
+  // What this simulation was built from: the phenotype (placed as built; poses() are in the
+  // world, StartOffset() away) and the options.
+  const Phenotype& phenotype() const { return phenotype_; }
+  const EvaluationOptions& options() const { return options_; }
 
  private:
   struct Part {
@@ -129,6 +133,7 @@ class Simulation {
   };
 
   EvaluationOptions options_;
+  Phenotype phenotype_;
   double dt_;  // a step: sensors, network and effectors run once per step
   double h_;   // an ODE step: dt_ / substeps
   std::uint32_t ode_seed_;

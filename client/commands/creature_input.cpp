@@ -1,0 +1,80 @@
+#include "commands/creature_input.h"
+
+#include <filesystem>
+
+#include <fmt/format.h>
+
+#include "genome/genome_io.h"
+#include "genome/genome_proto.h"
+#include "io/file.h"
+#include "io/proto_json.h"
+#include "project/project.h"
+#include "project/project_spec.h"
+
+namespace ero {
+
+StatusOr<Creature> LoadCreature(const std::string& path, const GenomeLimits& limits) {
+  StatusOr<std::string> text = ReadTextFile(path);
+  if (!text.ok()) return text.status();
+  Creature creature;
+  creature.path = path;
+  v1::IndividualRecord record;
+  if (ParseJson(*text, &record).ok() && record.has_genome()) {
+    StatusOr<Genome> genome = FromProto(record.genome(), limits);
+    if (!genome.ok()) return genome.status().WithPrefix(fmt::format("{}: genome", path));
+    creature.genome = *std::move(genome);
+    creature.record = std::move(record);
+    return creature;
+  }
+  StatusOr<Genome> genome = ParseGenomeJson(*text, limits);
+  if (!genome.ok()) return genome.status().WithPrefix(path);
+  creature.genome = *std::move(genome);
+  return creature;
+}
+
+StatusOr<EvaluationPlan> MakeEvaluationPlan(const EvaluationFlags& args, GenomeLimits* limits) {
+  EvaluationPlan plan;
+  plan.environments = {Environment{}};
+  if (!args.project.empty()) {
+    std::filesystem::path spec_path = args.project;
+    if (std::filesystem::is_directory(spec_path)) spec_path /= "spec.txtpb";
+    StatusOr<v1::ProjectSpec> spec = LoadSpecFile(spec_path);
+    if (!spec.ok()) return spec.status().WithPrefix("--project");
+    StatusOr<ProjectOptions> options = ProjectFromSpec(*spec);
+    if (!options.ok()) return options.status().WithPrefix(fmt::format("--project: {}", spec_path.string()));
+    plan = options->evaluation;
+    *limits = options->evolution.neat.limits;
+  }
+  if (args.environment) {
+    const auto environment = Environment::Named(*args.environment);
+    if (!environment) {
+      return InvalidArgumentError(fmt::format(
+          "--env: unknown environment '{}' (choose water, sea-floor, low-viscosity or barrier)",
+          *args.environment));
+    }
+    plan.environments = {*environment};
+  }
+  if (args.seconds) plan.base.seconds = *args.seconds;
+  if (args.fitness) {
+    if (*args.fitness == "distance") {
+      plan.base.fitness = FitnessMeasure::kDistance;
+    } else if (*args.fitness == "speed") {
+      plan.base.fitness = FitnessMeasure::kSpeed;
+    } else if (*args.fitness == "target") {
+      plan.base.fitness = FitnessMeasure::kTarget;
+    } else {
+      return InvalidArgumentError(fmt::format(
+          "--fitness: unknown measure '{}' (choose distance, speed or target)", *args.fitness));
+    }
+  }
+  for (std::size_t e = 0; e < plan.environments.size(); ++e) {
+    if (Status s = ValidateEvaluationOptions(plan.For(e)); !s.ok()) {
+      // Of the flags only --seconds can be out of range.
+      if (args.seconds) return InvalidArgumentError("--" + s.message());
+      return s.WithPrefix("the project's evaluation");
+    }
+  }
+  return plan;
+}
+
+}  // namespace ero

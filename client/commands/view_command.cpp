@@ -1,0 +1,144 @@
+#include "commands/view_command.h"
+
+#include <filesystem>
+#include <ostream>
+
+#include <fmt/format.h>
+
+#include "evaluation/evaluation_result.h"
+#include "io/file.h"
+#include "io/proto_json.h"
+#include "project/project.h"
+#include "sim/evaluation.h"
+#include "sim/replay_recorder.h"
+#include "web/replay_page.h"
+
+namespace ero {
+namespace {
+
+// Which of the plan's environments to show: the one --env names when the project has it (so
+// its seed is the run's), else the first; `note` says which when there was a choice.
+std::size_t ChooseEnvironment(const EvaluationPlan& plan, const std::optional<std::string>& name,
+                              std::string* note) {
+  if (plan.environments.size() <= 1) return 0;
+  if (name) {
+    for (std::size_t e = 0; e < plan.environments.size(); ++e) {
+      if (plan.environments[e].name == *name) return e;
+    }
+  }
+  std::string names;
+  for (const Environment& environment : plan.environments) {
+    names += (names.empty() ? "" : ", ") + environment.name;
+  }
+  *note = fmt::format("the project has {} environments ({}); showing {} (--env chooses)",
+                      plan.environments.size(), names, plan.environments[0].name);
+  return 0;
+}
+
+std::string DefaultOutput(const std::string& genome_path) {
+  return std::filesystem::path(genome_path).stem().string() + ".html";
+}
+
+}  // namespace
+
+int RunView(const ViewArgs& args, std::ostream& out, std::ostream& err) {
+  if (args.steps_per_frame < 1) {
+    err << "error: --frame-steps: must be at least 1, got " << args.steps_per_frame << "\n";
+    return 1;
+  }
+  // A project's environment is chosen among its own, keeping the run's seeds; --env naming
+  // another replaces them, as in `ero simulate`.
+  EvaluationFlags flags = args.evaluation;
+  GenomeLimits limits;
+  StatusOr<EvaluationPlan> plan = MakeEvaluationPlan(
+      {flags.project, std::nullopt, flags.seconds, flags.fitness}, &limits);
+  if (!plan.ok()) {
+    err << "error: " << plan.status().message() << "\n";
+    return 1;
+  }
+  bool in_project = false;
+  if (flags.environment) {
+    for (const Environment& environment : plan->environments) {
+      in_project |= environment.name == *flags.environment;
+    }
+    if (!in_project) {
+      plan = MakeEvaluationPlan(flags, &limits);
+      if (!plan.ok()) {
+        err << "error: " << plan.status().message() << "\n";
+        return 1;
+      }
+    }
+  }
+  std::string note;
+  const std::size_t environment = ChooseEnvironment(*plan, flags.environment, &note);
+
+  StatusOr<Creature> creature = LoadCreature(args.genome_path, limits);
+  if (!creature.ok()) {
+    err << "error: " << creature.status().message() << "\n";
+    return 1;
+  }
+  const std::string output = args.output.empty() ? DefaultOutput(args.genome_path) : args.output;
+
+  // The run's own evaluation: its recorded seed, split per environment as the project does.
+  const EvaluationSeed seed =
+      args.seed ? EvaluationSeed(*args.seed, *args.seed)
+      : creature->record
+          ? EvaluationSeed(creature->record->seed(), creature->record->learning_seed())
+          : EvaluationSeed(0, 0);
+  const EvaluationOptions options = plan->For(environment);
+  ReplayRecorder recorder(args.steps_per_frame);
+  const EvaluationResult result =
+      Evaluate(creature->genome, options, TaskSeed(seed, environment), &recorder);
+  std::string title = std::filesystem::path(args.genome_path).filename().string();
+  if (creature->record) {
+    title = fmt::format("{}, generation {}", title, creature->record->generation());
+  }
+  v1::Replay replay = recorder.Finish(result, title);
+  replay.set_environment(options.environment.name);
+  // The recorded fitness is the minimum over the project's environments (3.4): comparable only
+  // when the project has one.
+  const bool comparable = creature->record && plan->environments.size() == 1;
+  if (comparable) {
+    replay.set_recorded_fitness(creature->record->fitness());
+    replay.set_has_recorded_fitness(true);
+  }
+
+  if (!args.replay_path.empty()) {
+    const bool json = std::filesystem::path(args.replay_path).extension() == ".json";
+    const std::string bytes = json ? ToJson(replay, false) + "\n" : replay.SerializeAsString();
+    if (Status s = WriteTextFileAtomically(args.replay_path, bytes); !s.ok()) {
+      err << "error: --replay: " << s.message() << "\n";
+      return 1;
+    }
+  }
+  const std::string page = web::ReplayPage(replay);
+  if (Status s = WriteTextFileAtomically(output, page); !s.ok()) {
+    err << "error: -o: " << s.message() << "\n";
+    return 1;
+  }
+
+  if (!note.empty()) out << note << "\n";
+  out << fmt::format("wrote {} ({:.1f} MB): {} parts, {} frames of {:g} s in {}\n", output,
+                     static_cast<double>(page.size()) / 1e6, replay.parts_size(), replay.time_size(),
+                     result.steps / static_cast<double>(options.physics.steps_per_second),
+                     options.environment.name);
+  out << fmt::format("fitness {:.9g}, final centre ({:.4f}, {:.4f}, {:.4f}), {}{}{}\n",
+                     result.fitness, result.final_centre.x(), result.final_centre.y(),
+                     result.final_centre.z(), StopReasonName(result.stop_reason),
+                     result.stop_detail.empty() ? "" : ": ", result.stop_detail);
+  if (!args.replay_path.empty()) out << "wrote " << args.replay_path << "\n";
+  if (comparable) {
+    const double recorded = creature->record->fitness();
+    if (recorded != result.fitness) {
+      out << fmt::format("recorded {:.9g} in generation {}: not reproduced{}\n", recorded,
+                         creature->record->generation(),
+                         flags.project.empty() ? " (pass --project with the run's folder)" : "");
+      return 3;
+    }
+    out << fmt::format("recorded {:.9g} in generation {}: reproduced exactly\n", recorded,
+                       creature->record->generation());
+  }
+  return 0;
+}
+
+}  // namespace ero
