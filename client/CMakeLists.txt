@@ -3,6 +3,7 @@ add_library(ero_commands
   commands/experiment_command.cpp
   commands/local_run.cpp
   commands/remote_commands.cpp
+  commands/report_command.cpp
   commands/run_command.cpp
   commands/creature_input.cpp
   commands/simulate_command.cpp

@@ -5,6 +5,7 @@
 
 #include "commands/experiment_command.h"
 #include "commands/remote_commands.h"
+#include "commands/report_command.h"
 #include "commands/run_command.h"
 #include "commands/simulate_command.h"
 #include "commands/view_command.h"
@@ -44,6 +45,23 @@ int main(int argc, char** argv) {
                        "Also write the replay itself: .json as JSON, else binary");
   view_cmd->add_option("--frame-steps", view.steps_per_frame,
                        "A frame every this many steps (default 2: 30 frames a second)");
+
+  ero::ReportArgs report;
+  CLI::App* report_cmd = app.add_subcommand(
+      "report", "Write one HTML file with a run's graphs and replays (docs/report.md)");
+  report_cmd->add_option("results", report.results_dir, "A run's results folder")->required();
+  report_cmd->add_option("-o,--output", report.output, "The report (default RESULTS/report.html)");
+  report_cmd->add_option("--replays", report.replays,
+                         "Replay the bests of this many generations: the best found, the last "
+                         "and evenly spaced others")
+      ->capture_default_str();
+  report_cmd->add_option("--generations", report.generations,
+                         "Replay the bests of exactly these generations instead")
+      ->delimiter(',')
+      ->allow_extra_args(false);
+  report_cmd->add_option("--frame-steps", report.steps_per_frame,
+                         "A replay frame every this many steps")
+      ->capture_default_str();
 
   ero::SimulateArgs simulate;
   CLI::App* sim = app.add_subcommand("simulate", "Evaluate saved genomes and print their fitness");
@@ -150,6 +168,7 @@ int main(int argc, char** argv) {
     remote.token = connection->token;
     remote.credentials = connection->credentials;
   }
+  if (report_cmd->parsed()) return ero::RunReport(report, std::cout, std::cerr);
   if (view_cmd->parsed()) return ero::RunView(view, std::cout, std::cerr);
   if (sim->parsed()) return ero::RunSimulate(simulate, std::cout, std::cerr);
   if (exp->parsed()) return ero::RunExperiment(experiment, std::cout, std::cerr);

@@ -21,6 +21,7 @@ add_executable(ero_tests
   evaluation_spec_test.cpp
   simulate_command_test.cpp
   view_command_test.cpp
+  report_command_test.cpp
   replay_recorder_test.cpp
   browser_test.cpp
   network_operators_test.cpp

@@ -9,7 +9,10 @@
 #include <gtest/gtest.h>
 
 #include "browser.h"
+#include "commands/report_command.h"
+#include "commands/run_command.h"
 #include "commands/view_command.h"
+#include "io/csv.h"
 #include "ero/v1/replay.pb.h"
 #include "io/proto_json.h"
 #include "test_files.h"
@@ -20,6 +23,7 @@ namespace {
 namespace fs = std::filesystem;
 using proc::Read;
 using proc::Scratch;
+using proc::WriteSpec;
 
 const std::string kPaddler = std::string(ERO_SOURCE_DIR) + "/examples/creatures/paddler.json";
 
@@ -60,6 +64,68 @@ TEST(BrowserTest, TheCreaturePageDrawsTheCreatureAndPlaysIt) {
   for (int a = 0; a < 3; ++a) {
     EXPECT_NEAR(last.values(a).number_value(), replay.centre_of_mass(n - 3 + a), 1e-6);
   }
+}
+
+// Reads the self-test the page at `path` leaves (#selftest), or fails.
+google::protobuf::Struct SelfTest(const fs::path& path, const fs::path& dir) {
+  const std::string dom = browser::DumpDom("file://" + path.string() + "#selftest", dir);
+  const std::string json = browser::PreText(dom, "ero-selftest");
+  google::protobuf::Struct report;
+  EXPECT_FALSE(json.empty()) << "no self-test in " << path << "; Chromium said:\n"
+                             << Read(dir / "chromium.log").substr(0, 4000);
+  EXPECT_TRUE(json.empty() || google::protobuf::util::JsonStringToMessage(json, &report).ok())
+      << json;
+  return report;
+}
+
+std::vector<double> Numbers(const google::protobuf::Value& list) {
+  std::vector<double> out;
+  for (const auto& v : list.list_value().values()) out.push_back(v.number_value());
+  return out;
+}
+
+TEST(BrowserTest, TheReportHoldsTheRunsNumbersAndDrawsItsReplay) {
+  ASSERT_TRUE(browser::ChromiumFound()) << browser::Chromium() << " not found";
+  const fs::path dir = Scratch("browser_report");
+  const fs::path spec = WriteSpec(dir, "spec", R"(
+    name: "browser_report"
+    population_size: 16
+    generations: 5
+    evaluation { seconds: 3 }
+    search { objective: NOVELTY }
+  )");
+  RunArgs run;
+  run.spec_path = spec.string();
+  run.out = (dir / "run").string();
+  run.quiet = true;
+  std::ostringstream out, err;
+  ASSERT_EQ(RunProject(run, out, err), 0) << err.str();
+  ReportArgs report;
+  report.results_dir = run.out;
+  ASSERT_EQ(RunReport(report, out, err), 0) << err.str();
+
+  const google::protobuf::Struct test = SelfTest(dir / "run" / "report.html", dir);
+  const auto& f = test.fields();
+  ASSERT_TRUE(f.count("fitness")) << "no self-test";
+  EXPECT_EQ(f.at("errors").list_value().values_size(), 0);
+  // The fitness graph holds generations.csv's numbers, and every individual is a mark.
+  const auto generations = CsvTable::Read(dir / "run" / "generations.csv");
+  ASSERT_TRUE(generations.ok());
+  const auto& fitness = f.at("fitness").struct_value().fields();
+  EXPECT_EQ(Numbers(fitness.at("best")), *generations->Numbers("best_fitness"));
+  EXPECT_EQ(Numbers(fitness.at("best_so_far")), *generations->Numbers("best_so_far"));
+  EXPECT_EQ(Numbers(fitness.at("mean")), *generations->Numbers("mean_fitness"));
+  EXPECT_EQ(fitness.at("points").number_value(), 16 * 5);
+  EXPECT_EQ(Numbers(f.at("coverage")), *generations->Numbers("coverage"));
+  EXPECT_EQ(f.at("positions").number_value(), 16 * 5);
+  // The speciation graph: a row per generation, each the whole population.
+  const auto& speciation = f.at("speciation").struct_value().fields();
+  EXPECT_EQ(speciation.at("rows").number_value(), 5);
+  for (double total : Numbers(speciation.at("totals"))) EXPECT_EQ(total, 16);
+  // The replay of the last generation's best draws the creature.
+  EXPECT_GE(f.at("replays").number_value(), 2);
+  const auto& replay = f.at("replay").struct_value().fields();
+  EXPECT_GT(replay.at("creature_pixels").number_value(), 0) << "no creature drawn";
 }
 
 }  // namespace

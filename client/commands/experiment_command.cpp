@@ -16,6 +16,7 @@
 #include "commands/local_run.h"
 #include "ero/v1/results.pb.h"
 #include "genome/genome_proto.h"
+#include "io/csv.h"
 #include "io/file.h"
 #include "io/proto_json.h"
 #include "project/project.h"
@@ -104,36 +105,24 @@ std::optional<RunSummary> FinishedRun(const std::filesystem::path& folder,
       !std::filesystem::exists(folder / "final_population.json")) {
     return std::nullopt;
   }
-  const StatusOr<std::string> csv = ReadTextFile(folder / "generations.csv");
+  // A damaged file is no finished run (RunLocally then refuses the folder, naming it).
+  const StatusOr<CsvTable> csv = CsvTable::Read(folder / "generations.csv");
   if (!csv.ok()) return std::nullopt;
-  std::istringstream lines(*csv);
-  std::string line;
-  std::getline(lines, line);
-  std::map<std::string, std::size_t> column;
-  {
-    std::istringstream header(line);
-    std::string name;
-    for (std::size_t i = 0; std::getline(header, name, ','); ++i) column[name] = i;
-  }
-  for (const char* name : {"best_fitness", "best_so_far", "mean_fitness", "coverage", "evaluations"}) {
-    if (!column.count(name)) return std::nullopt;
-  }
   RunSummary run;
-  while (std::getline(lines, line)) {
-    std::vector<std::string> cells;
-    std::istringstream row(line);
-    for (std::string cell; std::getline(row, cell, ',');) cells.push_back(cell);
-    if (cells.size() < column.size()) return std::nullopt;
-    // A damaged file is no finished run (RunLocally then refuses the folder, naming it).
-    try {
-      run.best_fitness.push_back(std::stod(cells[column["best_fitness"]]));
-      run.best_so_far.push_back(std::stod(cells[column["best_so_far"]]));
-      run.mean_fitness.push_back(std::stod(cells[column["mean_fitness"]]));
-      run.coverage.push_back(std::stoi(cells[column["coverage"]]));
-      run.evaluations += std::stol(cells[column["evaluations"]]);
-    } catch (const std::exception&) {
-      return std::nullopt;
-    }
+  const auto best_fitness = csv->Numbers("best_fitness");
+  const auto best_so_far = csv->Numbers("best_so_far");
+  const auto mean_fitness = csv->Numbers("mean_fitness");
+  const auto coverage = csv->Numbers("coverage");
+  const auto evaluations = csv->Numbers("evaluations");
+  for (const auto* column : {&best_fitness, &best_so_far, &mean_fitness, &coverage, &evaluations}) {
+    if (!column->ok()) return std::nullopt;
+  }
+  for (int row = 0; row < csv->rows(); ++row) {
+    run.best_fitness.push_back((*best_fitness)[row]);
+    run.best_so_far.push_back((*best_so_far)[row]);
+    run.mean_fitness.push_back((*mean_fitness)[row]);
+    run.coverage.push_back(static_cast<int>((*coverage)[row]));
+    run.evaluations += static_cast<long>((*evaluations)[row]);
     // The generation's best, for --cross-environments.
     const int g = static_cast<int>(run.best_fitness.size()) - 1;
     const StatusOr<std::string> json = ReadTextFile(folder / "best" / BestFileName(g));

@@ -15,12 +15,6 @@ namespace ero::web {
 // little-endian float32 bytes in base64}.
 std::string ReplayData(const v1::Replay& replay);
 
-// `text` made safe inside an HTML <script> element (no "</" can close it).
-std::string ScriptSafe(std::string_view text);
-
-// `text` with &, <, >, " escaped, for HTML text and attribute values.
-std::string HtmlEscape(std::string_view text);
-
 // A page that plays `replay`: play/pause, speed, time slider, a camera that follows the
 // creature or stays, the centre-of-mass trace, each genome node in its own colour with its
 // copies in shades and mirrored copies outlined, and the watchdog's stop when it stopped.

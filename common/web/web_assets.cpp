@@ -17,6 +17,8 @@ ERO_EMBED(ero_web_three_js, ERO_THREE_JS)
 ERO_EMBED(ero_web_orbit_controls_js, ERO_ORBIT_CONTROLS_JS)
 ERO_EMBED(ero_web_chart_js, ERO_CHART_JS)
 ERO_EMBED(ero_web_replay_js, ERO_REPLAY_JS)
+ERO_EMBED(ero_web_charts_js, ERO_CHARTS_JS)
+ERO_EMBED(ero_web_report_js, ERO_REPORT_JS)
 ERO_EMBED(ero_web_css, ERO_CSS)
 
 namespace ero::web {
@@ -34,6 +36,8 @@ std::string_view OrbitControlsJs() {
 }
 std::string_view ChartJs() { return Span(ero_web_chart_js_begin, ero_web_chart_js_end); }
 std::string_view ReplayJs() { return Span(ero_web_replay_js_begin, ero_web_replay_js_end); }
+std::string_view ChartsJs() { return Span(ero_web_charts_js_begin, ero_web_charts_js_end); }
+std::string_view ReportJs() { return Span(ero_web_report_js_begin, ero_web_report_js_end); }
 std::string_view Css() { return Span(ero_web_css_begin, ero_web_css_end); }
 
 }  // namespace ero::web

@@ -299,7 +299,10 @@
       orbit.update();
       renderer.render(scene, camera);
     }
+    let animation = 0;
+    let destroyed = false;
     function tick(now) {
+      if (destroyed) return;
       if (playing) {
         if (lastClock !== null) simTime += (now - lastClock) / 1000 * Number(speed.value);
         lastClock = now;
@@ -307,10 +310,21 @@
         if (frame >= frames - 1) setPlaying(false);
       }
       render();
-      global.requestAnimationFrame(tick);
+      animation = global.requestAnimationFrame(tick);
     }
     render();
-    global.requestAnimationFrame(tick);
+    animation = global.requestAnimationFrame(tick);
+
+    // Frees the WebGL context (a page may show many replays one after another).
+    function destroy() {
+      destroyed = true;
+      global.cancelAnimationFrame(animation);
+      global.removeEventListener('resize', resize);
+      orbit.dispose();
+      renderer.dispose();
+      renderer.forceContextLoss();
+      root.textContent = '';
+    }
 
     // What the browser tests read back: the creature's pixels at two moments, the data's
     // sizes and the last centre of mass (docs/replay.md, "Testing the page").
@@ -355,7 +369,7 @@
     }
 
     return {setFrame: setFrame, setPlaying: setPlaying, render: render, selfTest: selfTest,
-            frames: frames};
+            destroy: destroy, frames: frames};
   }
 
   global.EroReplay = {mount: mount, decode: decode};

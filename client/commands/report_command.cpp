@@ -1,0 +1,144 @@
+#include "commands/report_command.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <ostream>
+#include <set>
+
+#include <fmt/format.h>
+
+#include "commands/creature_input.h"
+#include "io/csv.h"
+#include "io/file.h"
+#include "project/project.h"
+#include "project/project_spec.h"
+#include "project/results_writer.h"
+#include "sim/evaluation.h"
+#include "sim/replay_recorder.h"
+#include "web/report_page.h"
+
+namespace ero {
+namespace {
+
+namespace fs = std::filesystem;
+
+// The generations whose bests are replayed: the best found, the last, and evenly spaced others
+// up to `count` in all, in order.
+std::vector<int> ChooseGenerations(const std::vector<double>& best, int count) {
+  const int last = static_cast<int>(best.size()) - 1;
+  if (last < 0 || count <= 0) return {};
+  // The first generation whose best is the run's best.
+  const int best_found =
+      static_cast<int>(std::max_element(best.begin(), best.end()) - best.begin());
+  if (count == 1) return {best_found};
+  std::set<int> chosen = {best_found, last};
+  for (int i = 0; i < count - 1 && static_cast<int>(chosen.size()) < count; ++i) {
+    chosen.insert(static_cast<int>(std::lround(i * last / (count - 1.0))));
+  }
+  return {chosen.begin(), chosen.end()};
+}
+
+}  // namespace
+
+int RunReport(const ReportArgs& args, std::ostream& out, std::ostream& err) {
+  const fs::path folder = args.results_dir;
+  if (args.steps_per_frame < 1) {
+    err << "error: --frame-steps: must be at least 1, got " << args.steps_per_frame << "\n";
+    return 1;
+  }
+  if (args.replays < 0) {
+    err << "error: --replays: must be at least 0, got " << args.replays << "\n";
+    return 1;
+  }
+  if (!fs::is_directory(folder) || !fs::exists(folder / "spec.txtpb")) {
+    err << "error: " << folder.string() << ": not a results folder (no spec.txtpb)\n";
+    return 1;
+  }
+  // The run's settings, as `ero view --project` uses them.
+  GenomeLimits limits;
+  const StatusOr<EvaluationPlan> plan = MakeEvaluationPlan({folder.string(), {}, {}, {}}, &limits);
+  if (!plan.ok()) {
+    err << "error: " << plan.status().message() << "\n";
+    return 1;
+  }
+  const StatusOr<v1::ProjectSpec> spec = LoadSpecFile(folder / "spec.txtpb");
+  if (!spec.ok()) {
+    err << "error: " << spec.status().message() << "\n";
+    return 1;
+  }
+
+  web::RunTables tables;
+  for (auto [name, table] : {std::pair{"generations.csv", &tables.generations},
+                             std::pair{"individuals.csv", &tables.individuals},
+                             std::pair{"species.csv", &tables.species}}) {
+    StatusOr<CsvTable> csv = CsvTable::Read(folder / name);
+    if (!csv.ok()) {
+      err << "error: " << csv.status().message() << "\n";
+      return 1;
+    }
+    *table = *std::move(csv);
+  }
+  StatusOr<web::RunData> data = web::MakeRunData(*spec, tables);
+  if (!data.ok()) {
+    err << "error: " << data.status().message() << "\n";
+    return 1;
+  }
+  const int generations = tables.generations.rows();
+  if (generations == 0) {
+    err << "error: " << (folder / "generations.csv").string() << ": no generation yet\n";
+    return 1;
+  }
+
+  // The replays: each generation's best, evaluated as the run did (its first environment).
+  std::vector<int> chosen = args.generations;
+  for (int g : chosen) {
+    if (g < 0 || g >= generations) {
+      err << fmt::format("error: --generations: the run has generations 0 to {}, got {}\n",
+                         generations - 1, g);
+      return 1;
+    }
+  }
+  if (chosen.empty()) {
+    chosen = ChooseGenerations(*tables.generations.Numbers("best_fitness"), args.replays);
+  }
+  const EvaluationOptions options = plan->For(0);
+  for (int g : chosen) {
+    const fs::path best = folder / "best" / BestFileName(g);
+    StatusOr<Creature> creature = LoadCreature(best.string(), limits);
+    if (!creature.ok() || !creature->record) {
+      err << "error: " << (creature.ok() ? best.string() + ": not a recorded individual"
+                                         : creature.status().message())
+          << "\n";
+      return 1;
+    }
+    const EvaluationSeed seed(creature->record->seed(), creature->record->learning_seed());
+    ReplayRecorder recorder(args.steps_per_frame);
+    const EvaluationResult result =
+        Evaluate(creature->genome, options, TaskSeed(seed, 0), &recorder);
+    v1::Replay replay = recorder.Finish(result, fmt::format("generation {}", g));
+    replay.set_environment(options.environment.name);
+    if (plan->environments.size() == 1) {
+      replay.set_recorded_fitness(creature->record->fitness());
+      replay.set_has_recorded_fitness(true);
+    }
+    data->replays.push_back({g, std::move(replay)});
+  }
+
+  const std::string output =
+      args.output.empty() ? (folder / "report.html").string() : args.output;
+  const std::string page = web::ReportPage(*data);
+  if (Status s = WriteTextFileAtomically(output, page); !s.ok()) {
+    err << "error: -o: " << s.message() << "\n";
+    return 1;
+  }
+  std::string list;
+  for (int g : chosen) list += (list.empty() ? "" : ", ") + std::to_string(g);
+  out << fmt::format("wrote {} ({:.1f} MB): {} generations, {} individuals, replays of the best "
+                     "of generation{} {}\n",
+                     output, static_cast<double>(page.size()) / 1e6, generations,
+                     tables.individuals.rows(), chosen.size() == 1 ? "" : "s", list);
+  return 0;
+}
+
+}  // namespace ero

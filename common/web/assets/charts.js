@@ -1,0 +1,176 @@
+// ERO's graphs of a run, on Chart.js (docs/report.md): the fitness graph (thesis Fig. 2.17),
+// the speciation graph (Fig. 2.18), behaviour coverage, final positions (Fig. 4.6) and the
+// trajectories of replayed creatures (Fig. 4.3). Each function draws into a <canvas> from the
+// run data that ero::web::MakeRunData writes and returns the Chart.
+(function (global) {
+  'use strict';
+
+  const TEXT = '#e8f1f5';
+  const GRID = 'rgba(232, 241, 245, 0.12)';
+
+  function decode(base64) {
+    return global.EroReplay.decode(base64);
+  }
+
+  function axis(title, extra) {
+    return Object.assign({
+      type: 'linear',
+      title: {display: true, text: title, color: TEXT},
+      ticks: {color: TEXT},
+      grid: {color: GRID},
+    }, extra || {});
+  }
+
+  function options(x, y, extra) {
+    return Object.assign({
+      animation: false,
+      responsive: true,
+      maintainAspectRatio: false,
+      parsing: false,
+      scales: {x: x, y: y},
+      plugins: {legend: {labels: {color: TEXT}}},
+    }, extra || {});
+  }
+
+  // Axis bounds that hold every point (Chart.js's own miss some with parsing off).
+  function bounds(datasets, key) {
+    let lo = Infinity, hi = -Infinity;
+    for (const d of datasets) {
+      for (const p of d.data) {
+        if (p[key] < lo) lo = p[key];
+        if (p[key] > hi) hi = p[key];
+      }
+    }
+    if (!isFinite(lo)) return {};
+    const pad = Math.max(0.5, 0.03 * (hi - lo));
+    return {min: Math.floor(lo - pad), max: Math.ceil(hi + pad)};
+  }
+
+  function series(xs, ys) {
+    return xs.map((x, i) => ({x: x, y: ys[i]}));
+  }
+
+  // Fig. 2.17: every individual a faint red mark, the best of each generation joined in blue.
+  function fitness(canvas, run) {
+    const g = run.generations;
+    const generation = decode(run.individuals.generation);
+    const value = decode(run.individuals.fitness);
+    const marks = new Array(generation.length);
+    for (let i = 0; i < generation.length; ++i) marks[i] = {x: generation[i], y: value[i]};
+    return new Chart(canvas, {
+      type: 'scatter',
+      data: {datasets: [
+        {label: 'every individual', data: marks, pointRadius: 1.5, borderWidth: 0,
+         backgroundColor: 'rgba(230, 60, 50, 0.12)', order: 4},
+        {label: 'best of the generation', data: series(g.generation, g.best_fitness),
+         showLine: true, pointRadius: 0, borderColor: '#4ea3ff', borderWidth: 2, order: 1},
+        {label: 'best so far', data: series(g.generation, g.best_so_far), showLine: true,
+         pointRadius: 0, borderColor: '#ffd166', borderDash: [6, 4], borderWidth: 1.5, order: 0},
+        {label: 'mean', data: series(g.generation, g.mean_fitness), showLine: true,
+         pointRadius: 0, borderColor: '#c9d3d8', borderWidth: 1, order: 2},
+      ]},
+      options: options(axis('generation'), axis('fitness (' + run.unit + ')')),
+    });
+  }
+
+  // A grey of its own for each species (the thesis's random darkness, but the same every time).
+  function grey(id) {
+    const h = Math.sin(id * 12.9898) * 43758.5453;
+    const shade = Math.round(70 + 150 * (h - Math.floor(h)));
+    return 'rgb(' + shade + ',' + shade + ',' + shade + ')';
+  }
+
+  // Fig. 2.18: one row per generation (from the top), the population split into its species,
+  // oldest on the left, new species appearing on the right.
+  function speciation(canvas, run) {
+    const s = run.species;
+    const generations = run.generations.generation.length;
+    const ids = [...new Set(s.species)].sort((a, b) => a - b);
+    const index = new Map(ids.map((id, i) => [id, i]));
+    const sizes = ids.map(() => new Array(generations).fill(0));
+    for (let i = 0; i < s.species.length; ++i) {
+      if (s.generation[i] < generations) sizes[index.get(s.species[i])][s.generation[i]] = s.size[i];
+    }
+    const labels = run.generations.generation;
+    return new Chart(canvas, {
+      type: 'bar',
+      data: {
+        labels: labels,
+        datasets: ids.map((id, i) => ({
+          label: 'species ' + id, data: sizes[i], backgroundColor: grey(id),
+          borderWidth: 0, barPercentage: 1.0, categoryPercentage: 1.0,
+        })),
+      },
+      options: {
+        animation: false, responsive: true, maintainAspectRatio: false, indexAxis: 'y',
+        scales: {
+          x: axis('individuals', {stacked: true, max: Math.max(...labels.map((_, g) =>
+            sizes.reduce((sum, row) => sum + row[g], 0)))}),
+          y: {type: 'category', stacked: true, reverse: false, title: {display: true,
+              text: 'generation', color: TEXT}, ticks: {color: TEXT, autoSkip: true},
+              grid: {display: false}},
+        },
+        plugins: {legend: {display: false}},
+      },
+    });
+  }
+
+  // Behaviour coverage: the 1 m cells of final positions reached so far (4.3).
+  function coverage(canvas, run) {
+    const g = run.generations;
+    return new Chart(canvas, {
+      type: 'scatter',
+      data: {datasets: [{label: 'cells reached', data: series(g.generation, g.coverage),
+                         showLine: true, pointRadius: 0, borderColor: '#7bd389', borderWidth: 2}]},
+      options: options(axis('generation'), axis('1 m cells reached', {min: 0})),
+    });
+  }
+
+  const EPOCHS = ['#8e7dff', '#4ea3ff', '#3cc7b3', '#9be15d', '#ffd166'];
+
+  // Fig. 4.6: every individual's final position, coloured by when it lived.
+  function positions(canvas, run, a, b) {
+    const generation = decode(run.individuals.generation);
+    const pa = decode(run.individuals[a]);
+    const pb = decode(run.individuals[b]);
+    const last = Math.max(1, run.generations.generation.length);
+    const bins = EPOCHS.map(() => []);
+    for (let i = 0; i < generation.length; ++i) {
+      const bin = Math.min(EPOCHS.length - 1, Math.floor(generation[i] / last * EPOCHS.length));
+      bins[bin].push({x: pa[i], y: pb[i]});
+    }
+    const size = Math.ceil(last / EPOCHS.length);
+    const datasets = bins.map((data, i) => ({
+      label: 'generations ' + i * size + '-' + Math.min(last - 1, (i + 1) * size - 1),
+      data: data, pointRadius: 1.5, borderWidth: 0, backgroundColor: EPOCHS[i] + '99'}));
+    return new Chart(canvas, {
+      type: 'scatter',
+      data: {datasets: datasets},
+      options: options(axis(a + ' (m)', bounds(datasets, 'x')),
+                       axis(b + ' (m)', bounds(datasets, 'y'))),
+    });
+  }
+
+  // Fig. 4.3: the centre of mass of each replayed creature over its test.
+  function trajectories(canvas, replays, a, b) {
+    const axes = {x: 0, y: 1, z: 2};
+    const datasets = replays.map((r, i) => {
+        const com = decode(r.data.centre_of_mass);
+        const points = [];
+        for (let f = 0; f + 2 < com.length; f += 3) {
+          points.push({x: com[f + axes[a]], y: com[f + axes[b]]});
+        }
+        return {label: 'best of generation ' + r.generation, data: points, showLine: true,
+                pointRadius: 0, borderWidth: 2,
+                borderColor: EPOCHS[Math.min(EPOCHS.length - 1, Math.floor(i * EPOCHS.length / replays.length))]};
+    });
+    return new Chart(canvas, {
+      type: 'scatter',
+      data: {datasets: datasets},
+      options: options(axis(a + ' (m)', bounds(datasets, 'x')),
+                       axis(b + ' (m)', bounds(datasets, 'y'))),
+    });
+  }
+
+  global.EroCharts = {fitness, speciation, coverage, positions, trajectories};
+})(typeof window !== 'undefined' ? window : this);

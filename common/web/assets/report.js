@@ -1,0 +1,113 @@
+// The offline report of a run (docs/report.md): facts, graphs (EroCharts) and the 3D replays
+// of chosen generations' bests (EroReplay). EroReport.mount(element, run, replays).
+(function (global) {
+  'use strict';
+
+  function element(tag, className, text) {
+    const e = document.createElement(tag);
+    if (className) e.className = className;
+    if (text !== undefined) e.textContent = text;
+    return e;
+  }
+
+  function section(root, title, note) {
+    const s = element('section', 'ero-section');
+    s.appendChild(element('h2', '', title));
+    if (note) s.appendChild(element('p', 'ero-note', note));
+    root.appendChild(s);
+    return s;
+  }
+
+  function chartBox(parent, tall) {
+    const box = element('div', tall ? 'ero-chart ero-chart-tall' : 'ero-chart');
+    const canvas = element('canvas');
+    box.appendChild(canvas);
+    parent.appendChild(box);
+    return canvas;
+  }
+
+  function mount(root, run, replays) {
+    root.textContent = '';
+    root.className = 'ero-report';
+    root.appendChild(element('h1', '', run.name + ': ERO report'));
+    const facts = element('dl', 'ero-facts');
+    for (const [name, value] of run.facts) {
+      facts.appendChild(element('dt', '', name));
+      facts.appendChild(element('dd', '', value));
+    }
+    root.appendChild(facts);
+    const spec = element('details', 'ero-spec');
+    spec.appendChild(element('summary', '', 'the spec as run'));
+    spec.appendChild(element('pre', '', run.spec));
+    root.appendChild(spec);
+
+    const charts = {};
+    charts.fitness = EroCharts.fitness(chartBox(section(root, 'Fitness',
+      'Every individual is a faint red mark (thesis Fig. 2.17); species show as strands. ' +
+      'Blue: the best of each generation; dashed: the best found so far.'), true), run);
+    charts.speciation = EroCharts.speciation(chartBox(section(root, 'Species',
+      'Each row is a generation (the first at the top), the population split into its ' +
+      'species (Fig. 2.18), each in its own grey; new species appear on the right.'), true), run);
+    charts.coverage = EroCharts.coverage(chartBox(section(root, 'Behaviour coverage',
+      'The 1 m cells holding some individual\'s final position, counted over the run so far (4.3).')), run);
+    const positions = section(root, 'Final positions',
+      'Every individual\'s final centre of mass (Fig. 4.6), coloured by when it lived: from above ' +
+      '(x, y) and from the side (x, z).');
+    const pair = element('div', 'ero-pair');
+    positions.appendChild(pair);
+    charts.top = EroCharts.positions(chartBox(pair), run, 'x', 'y');
+    charts.side = EroCharts.positions(chartBox(pair), run, 'x', 'z');
+
+    let player = null;
+    if (replays.length) {
+      const side = !!replays[0].data.replay.target || replays[0].data.replay.floor;
+      charts.trajectories = EroCharts.trajectories(chartBox(section(root, 'Trajectories',
+        'The centre of mass of each replayed creature during its test (Fig. 4.3), ' +
+        (side ? 'from the side (x, z).' : 'from above (x, y).'))), replays, 'x', side ? 'z' : 'y');
+      const s = section(root, 'Replays', 'The best creature of each of these generations, ' +
+        'simulated again as the run evaluated it.');
+      const choose = element('select', 'ero-choose');
+      replays.forEach((r, i) => {
+        const result = r.data.replay.result || {};
+        const option = element('option', '', 'generation ' + r.generation + ': fitness ' +
+          Number(result.fitness || 0).toPrecision(5));
+        option.value = String(i);
+        choose.appendChild(option);
+      });
+      s.appendChild(choose);
+      const stage = element('div', 'ero-replay ero-stage');
+      s.appendChild(stage);
+      const show = (i) => {
+        if (player) player.destroy();
+        player = EroReplay.mount(stage, replays[i].data);
+      };
+      choose.addEventListener('change', () => show(Number(choose.value)));
+      choose.value = String(replays.length - 1);
+      show(replays.length - 1);
+    }
+
+    // What the browser tests read back: the charts' own numbers, and the replay's self-test.
+    function selfTest(errors) {
+      const ys = (chart, i) => chart.data.datasets[i].data.map((p) => p.y);
+      const loaded = global.performance ? global.performance.now() : 0;
+      return {
+        load_ms: loaded,
+        fitness: {points: charts.fitness.data.datasets[0].data.length,
+                  best: ys(charts.fitness, 1), best_so_far: ys(charts.fitness, 2),
+                  mean: ys(charts.fitness, 3)},
+        speciation: {rows: charts.speciation.data.labels.length,
+                     species: charts.speciation.data.datasets.length,
+                     totals: charts.speciation.data.labels.map((_, g) =>
+                       charts.speciation.data.datasets.reduce((sum, d) => sum + d.data[g], 0))},
+        coverage: ys(charts.coverage, 0),
+        positions: charts.top.data.datasets.reduce((sum, d) => sum + d.data.length, 0),
+        replays: replays.length,
+        replay: player ? player.selfTest([]) : null,
+        errors: errors || [],
+      };
+    }
+    return {charts: charts, selfTest: selfTest};
+  }
+
+  global.EroReport = {mount: mount};
+})(typeof window !== 'undefined' ? window : this);
