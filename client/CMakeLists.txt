@@ -12,7 +12,7 @@ add_library(ero_commands
   commands/view_command.cpp)
 target_include_directories(ero_commands PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ero_commands
-  PUBLIC ero_project ero_scheduler ero_sim ero_genome ero_io ero_status ero_concurrency ero_stats ero_rpc
+  PUBLIC ero_project ero_scheduler ero_dashboard ero_sim ero_genome ero_io ero_status ero_concurrency ero_stats ero_rpc
   PRIVATE ero_web ero_proto gRPC::grpc++ ero_warnings fmt::fmt)
 
 add_executable(ero main.cpp)

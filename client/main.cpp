@@ -26,6 +26,8 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--out", run.out, "Results folder (default: results/<name>)");
   run_cmd->add_flag("--overwrite", run.overwrite, "Replace a run already in the results folder");
   run_cmd->add_flag("--quiet", run.quiet, "No progress lines");
+  run_cmd->add_option("--http", run.http,
+                      "Serve the live dashboard on host:port while it runs (docs/dashboard.md)");
 
   ero::ViewArgs view;
   CLI::App* view_cmd = app.add_subcommand(

@@ -10,7 +10,7 @@ packages=(
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
   libspdlog-dev libfmt-dev libcli11-dev libsqlite3-dev openssl
   libgtest-dev libgmock-dev
-  libjs-three libjs-chart.js
+  libjs-three libjs-chart.js libcpp-httplib-dev libssl-dev
 )
 if [ "${1:-}" = "--test" ]; then
   packages+=(chromium)

@@ -3,6 +3,7 @@ add_subdirectory(project)
 add_subdirectory(scheduler)
 add_subdirectory(state)
 add_subdirectory(rpc)
+add_subdirectory(http)
 
 # ero-server: flags and signals; everything else is ServerApp.
 add_executable(ero-server main.cpp)

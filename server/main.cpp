@@ -45,6 +45,8 @@ int main(int argc, char** argv) {
   app.add_option("--tls-cert", options.tls.cert, "TLS certificate chain (PEM)");
   app.add_option("--tls-key", options.tls.key, "TLS private key (PEM)");
   app.add_option("--tls-ca", options.tls.ca, "CA of client certificates; makes them required");
+  app.add_option("--http", options.http,
+                 "Serve the live dashboard on host:port (loopback unless named; docs/dashboard.md)");
   bool plaintext = false;
   app.add_flag("--plaintext", plaintext,
                "Serve without TLS on an address other than loopback (a trusted network only)");
@@ -106,6 +108,9 @@ int main(int argc, char** argv) {
                options.tokens.client.empty() && options.tokens.worker.empty() ? ", no tokens"
                                                                               : ", tokens required",
                data_dir);
+  if (!(*server)->dashboard_url().empty()) {
+    spdlog::info("dashboard at {}", (*server)->dashboard_url());
+  }
   std::thread stopper([&] {
     int signal = 0;
     sigwait(&signals, &signal);

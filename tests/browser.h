@@ -42,20 +42,22 @@ inline std::string Capture(const std::string& command) {
   return out;
 }
 
-// The DOM of `url` once it has loaded and its scripts ran, as Chromium prints it.
-inline std::string DumpDom(const std::string& url, const std::filesystem::path& scratch) {
-  return Capture(fmt::format("timeout 120 '{}' {} --virtual-time-budget=3000 --dump-dom '{}' "
-                             "2>'{}'",
-                             Chromium(), Flags(scratch), url, (scratch / "chromium.log").string()));
+// The DOM of `url` once it has loaded and its scripts ran, as Chromium prints it. With a
+// virtual time budget, timers and animation frames run that many virtual milliseconds first;
+// without one (a live page), the DOM is taken at the load event.
+inline std::string DumpDom(const std::string& url, const std::filesystem::path& scratch,
+                           bool virtual_time = true) {
+  return Capture(fmt::format("timeout 120 '{}' {} {} --dump-dom '{}' 2>'{}'", Chromium(),
+                             Flags(scratch), virtual_time ? "--virtual-time-budget=3000" : "",
+                             url, (scratch / "chromium.log").string()));
 }
 
 // The text of the element <pre id="`id`"> in `dom` (HTML-escaped as Chromium serialises it:
 // only &, < and > matter for JSON), or "" when it is not there.
 inline std::string PreText(const std::string& dom, const std::string& id) {
-  const std::string open = fmt::format("<pre id=\"{}\">", id);
-  const std::size_t begin = dom.find(open);
+  const std::size_t begin = dom.find(fmt::format("<pre id=\"{}\"", id));
   if (begin == std::string::npos) return "";
-  const std::size_t start = begin + open.size();
+  const std::size_t start = dom.find('>', begin) + 1;
   const std::size_t end = dom.find("</pre>", start);
   std::string text = dom.substr(start, end == std::string::npos ? std::string::npos : end - start);
   std::string out;

@@ -1,5 +1,11 @@
 #include "commands/local_run.h"
 
+#include <atomic>
+#include <chrono>
+#include <thread>
+
+#include "http/dashboard.h"
+
 #include <future>
 #include <utility>
 
@@ -53,7 +59,8 @@ StatusOr<std::vector<LeasedTask>> LeaseAndWait(Scheduler& scheduler, std::uint64
 }  // namespace
 
 StatusOr<RunSummary> RunLocally(ProjectOptions options, const std::filesystem::path& folder,
-                                bool overwrite, ThreadPool& pool, const Progress& progress) {
+                                bool overwrite, ThreadPool& pool, const Progress& progress,
+                                const LocalDashboard* dashboard) {
   StatusOr<std::unique_ptr<ResultsWriter>> writer =
       ResultsWriter::Create(folder, SpecFromProject(options), overwrite);
   if (!writer.ok()) return writer.status();
@@ -64,6 +71,29 @@ StatusOr<RunSummary> RunLocally(ProjectOptions options, const std::filesystem::p
   const std::uint64_t project = scheduler.AddProject(
       std::move(options),
       std::make_unique<LocalSink>(*std::move(writer), summary, progress, scheduler));
+  // The dashboard reads the scheduler, whose activity samples (the efficiency graph) need
+  // time to pass: a ticker, as the server has, while it serves.
+  std::unique_ptr<Dashboard> served;
+  std::thread ticker;
+  std::atomic<bool> done{false};
+  if (dashboard) {
+    DashboardOptions http;
+    http.listen = dashboard->listen;
+    StatusOr<std::unique_ptr<Dashboard>> started = Dashboard::Start(
+        http, scheduler, [folder](std::uint64_t) { return folder; });
+    if (!started.ok()) {
+      scheduler.Shutdown();
+      return started.status();
+    }
+    served = *std::move(started);
+    if (dashboard->started) dashboard->started(served->url());
+    ticker = std::thread([&scheduler, &done] {
+      while (!done) {
+        scheduler.Tick();
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      }
+    });
+  }
   pool.ParallelFor(static_cast<std::size_t>(pool.size()), [&](std::size_t) {
     for (;;) {
       StatusOr<std::vector<LeasedTask>> tasks = LeaseAndWait(scheduler, worker);
@@ -75,6 +105,9 @@ StatusOr<RunSummary> RunLocally(ProjectOptions options, const std::filesystem::p
       scheduler.Submit(worker, std::move(outcomes));
     }
   });
+  done = true;
+  if (ticker.joinable()) ticker.join();
+  if (served) served->Stop();
   const StatusOr<v1::ProjectStatus> status = scheduler.Get(project);
   if (!status.ok()) return status.status();
   if (status->state() == v1::PROJECT_FAILED) return InternalError(status->error());

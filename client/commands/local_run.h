@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <functional>
+#include <string>
 #include <vector>
 
 #include "concurrency/thread_pool.h"
@@ -28,9 +29,18 @@ struct RunSummary {
 // Called after every generation with its record and the seconds its evaluation took.
 using Progress = std::function<void(const GenerationRecord&, double seconds)>;
 
+// The run's live dashboard (server/http/dashboard.h): served on `listen` while the run lasts;
+// `started` is told its URL once it serves.
+struct LocalDashboard {
+  std::string listen;
+  std::function<void(const std::string& url)> started;
+};
+
 // Runs `options` on `pool`, writing the results folder `folder` (see ResultsWriter::Create for
-// `overwrite`).
+// `overwrite`), with its dashboard when `dashboard` is given (an address that cannot be served
+// stops the run before it starts).
 StatusOr<RunSummary> RunLocally(ProjectOptions options, const std::filesystem::path& folder,
-                                bool overwrite, ThreadPool& pool, const Progress& progress);
+                                bool overwrite, ThreadPool& pool, const Progress& progress,
+                                const LocalDashboard* dashboard = nullptr);
 
 }  // namespace ero

@@ -33,6 +33,10 @@ int RunProject(const RunArgs& args, std::ostream& out, std::ostream& err) {
                        options->name, options->evolution.population_size, options->generations,
                        threads, threads == 1 ? "" : "s", folder);
   }
+  LocalDashboard dashboard{args.http, [&](const std::string& url) {
+                              out << "dashboard at " << url << "\n";
+                              out.flush();
+                            }};
   const StatusOr<RunSummary> summary = RunLocally(
       *std::move(options), folder, args.overwrite, pool,
       [&](const GenerationRecord& record, double seconds) {
@@ -42,7 +46,8 @@ int RunProject(const RunArgs& args, std::ostream& out, std::ostream& err) {
             record.generation, record.best_fitness, record.mean_fitness, record.species.size(),
             record.threshold, seconds > 0 ? record.evaluations / seconds : 0.0);
         out.flush();
-      });
+      },
+      args.http.empty() ? nullptr : &dashboard);
   if (!summary.ok()) {
     err << "error: " << summary.status().message() << "\n";
     return 1;

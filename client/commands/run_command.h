@@ -18,6 +18,7 @@ struct RunArgs {
   std::string out;                           // default: results/<name>
   bool overwrite = false;                    // replace a run already in `out`
   bool quiet = false;                        // no progress lines
+  std::string http;                          // the live dashboard's host:port; empty: none
 };
 
 // Runs the project; progress to `out`, problems to `err`. 0 on success, 1 when the spec or an

@@ -16,16 +16,18 @@ set(ERO_WEB_ASSETS
   ${CMAKE_CURRENT_SOURCE_DIR}/assets/replay.js
   ${CMAKE_CURRENT_SOURCE_DIR}/assets/charts.js
   ${CMAKE_CURRENT_SOURCE_DIR}/assets/report.js
+  ${CMAKE_CURRENT_SOURCE_DIR}/assets/dashboard.js
   ${CMAKE_CURRENT_SOURCE_DIR}/assets/ero.css)
 set_source_files_properties(web_assets.cpp PROPERTIES
   OBJECT_DEPENDS "${ERO_WEB_ASSETS}"
-  COMPILE_DEFINITIONS "ERO_THREE_JS=\"${ERO_THREE_JS}\";ERO_ORBIT_CONTROLS_JS=\"${ERO_ORBIT_CONTROLS_JS}\";ERO_CHART_JS=\"${ERO_CHART_JS}\";ERO_REPLAY_JS=\"${CMAKE_CURRENT_SOURCE_DIR}/assets/replay.js\";ERO_CHARTS_JS=\"${CMAKE_CURRENT_SOURCE_DIR}/assets/charts.js\";ERO_REPORT_JS=\"${CMAKE_CURRENT_SOURCE_DIR}/assets/report.js\";ERO_CSS=\"${CMAKE_CURRENT_SOURCE_DIR}/assets/ero.css\"")
+  COMPILE_DEFINITIONS "ERO_THREE_JS=\"${ERO_THREE_JS}\";ERO_ORBIT_CONTROLS_JS=\"${ERO_ORBIT_CONTROLS_JS}\";ERO_CHART_JS=\"${ERO_CHART_JS}\";ERO_REPLAY_JS=\"${CMAKE_CURRENT_SOURCE_DIR}/assets/replay.js\";ERO_CHARTS_JS=\"${CMAKE_CURRENT_SOURCE_DIR}/assets/charts.js\";ERO_REPORT_JS=\"${CMAKE_CURRENT_SOURCE_DIR}/assets/report.js\";ERO_DASHBOARD_JS=\"${CMAKE_CURRENT_SOURCE_DIR}/assets/dashboard.js\";ERO_CSS=\"${CMAKE_CURRENT_SOURCE_DIR}/assets/ero.css\"")
 
 add_library(ero_web
   web_assets.cpp
   html.cpp
   replay_page.cpp
-  report_page.cpp)
+  report_page.cpp
+  dashboard_page.cpp)
 target_include_directories(ero_web PUBLIC ${PROJECT_SOURCE_DIR}/common)
 target_link_libraries(ero_web
   PUBLIC ero_proto ero_io

@@ -19,6 +19,7 @@ ERO_EMBED(ero_web_chart_js, ERO_CHART_JS)
 ERO_EMBED(ero_web_replay_js, ERO_REPLAY_JS)
 ERO_EMBED(ero_web_charts_js, ERO_CHARTS_JS)
 ERO_EMBED(ero_web_report_js, ERO_REPORT_JS)
+ERO_EMBED(ero_web_dashboard_js, ERO_DASHBOARD_JS)
 ERO_EMBED(ero_web_css, ERO_CSS)
 
 namespace ero::web {
@@ -38,6 +39,9 @@ std::string_view ChartJs() { return Span(ero_web_chart_js_begin, ero_web_chart_j
 std::string_view ReplayJs() { return Span(ero_web_replay_js_begin, ero_web_replay_js_end); }
 std::string_view ChartsJs() { return Span(ero_web_charts_js_begin, ero_web_charts_js_end); }
 std::string_view ReportJs() { return Span(ero_web_report_js_begin, ero_web_report_js_end); }
+std::string_view DashboardJs() {
+  return Span(ero_web_dashboard_js_begin, ero_web_dashboard_js_end);
+}
 std::string_view Css() { return Span(ero_web_css_begin, ero_web_css_end); }
 
 }  // namespace ero::web

@@ -12,6 +12,7 @@ std::string_view ChartJs();             // Chart.js (libjs-chart.js), defines Ch
 std::string_view ReplayJs();            // ours: EroReplay, the 3D replay player
 std::string_view ChartsJs();            // ours: EroCharts, the run's graphs on Chart.js
 std::string_view ReportJs();            // ours: EroReport, the report page
+std::string_view DashboardJs();         // ours: EroDashboard, the live dashboard
 std::string_view Css();                 // ours: the pages' style
 
 }  // namespace ero::web

@@ -66,6 +66,20 @@ StatusOr<std::unique_ptr<ServerApp>> ServerApp::Start(ServerOptions options) {
   if (grpc::HealthCheckServiceInterface* health = app->server_->GetHealthCheckService()) {
     health->SetServingStatus(true);
   }
+  if (!options.http.empty()) {
+    DashboardOptions dashboard;
+    dashboard.listen = options.http;
+    dashboard.token = options.tokens.client;
+    dashboard.tls = {options.tls.cert, options.tls.key, ""};
+    ResultsStore* results = app->store_.get();
+    StatusOr<std::unique_ptr<Dashboard>> started = Dashboard::Start(
+        dashboard, *app->scheduler_, [results](std::uint64_t id) { return results->FolderOf(id); });
+    if (!started.ok()) {
+      app->server_->Shutdown();
+      return started.status();
+    }
+    app->dashboard_ = *std::move(started);
+  }
   app->options_ = std::move(options);
   app->ticker_ = std::thread([raw = app.get()] { raw->TickLoop(); });
   return app;
@@ -78,6 +92,8 @@ std::string ServerApp::address() const {
   const std::size_t colon = listen.rfind(':');
   return fmt::format("{}:{}", colon == std::string::npos ? listen : listen.substr(0, colon), port_);
 }
+
+std::string ServerApp::dashboard_url() const { return dashboard_ ? dashboard_->url() : ""; }
 
 void ServerApp::TickLoop() {
   long expired = 0;
@@ -103,6 +119,7 @@ void ServerApp::Shutdown(double grace_seconds) {
   }
   stop_.notify_all();
   if (ticker_.joinable()) ticker_.join();
+  if (dashboard_) dashboard_->Stop();
   if (scheduler_) scheduler_->Shutdown();
   if (server_) {
     if (grpc::HealthCheckServiceInterface* health = server_->GetHealthCheckService()) {

@@ -12,6 +12,7 @@
 
 #include <grpcpp/grpcpp.h>
 
+#include "http/dashboard.h"
 #include "rpc/auth.h"
 #include "rpc/project_service.h"
 #include "rpc/results_store.h"
@@ -31,6 +32,9 @@ struct ServerOptions {
   TlsFiles tls;                            // cert and key: TLS (ca: client certificates required)
   bool plaintext = true;                   // no TLS; ero-server asks for it off loopback
   int max_message_bytes = kMaxMessageBytes;
+  // The live dashboard's host:port (http/dashboard.h); empty: none. It takes the client token
+  // and the TLS certificate and key of the gRPC side.
+  std::string http;
 };
 
 class ServerApp {
@@ -44,6 +48,9 @@ class ServerApp {
   int port() const { return port_; }
   std::string address() const;
   Scheduler& scheduler() { return *scheduler_; }
+  // The dashboard's address (http(s)://host:port/), empty without --http.
+  std::string dashboard_url() const;
+  Dashboard* dashboard() { return dashboard_.get(); }
 
   // Answers waiting long polls, ends streams, stops within `grace_seconds`.
   void Shutdown(double grace_seconds = 5.0);
@@ -58,6 +65,7 @@ class ServerApp {
   std::unique_ptr<ResultsStore> store_;
   std::unique_ptr<Scheduler> scheduler_;
   std::unique_ptr<ProjectServiceImpl> project_service_;
+  std::unique_ptr<Dashboard> dashboard_;
   std::unique_ptr<WorkerServiceImpl> worker_service_;
   std::unique_ptr<grpc::Server> server_;
   int port_ = 0;

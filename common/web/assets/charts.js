@@ -172,5 +172,20 @@
     });
   }
 
-  global.EroCharts = {fitness, speciation, coverage, positions, trajectories};
+  // Fig. 2.15: how many tasks the workers computed at once over time, and how many waited.
+  function efficiency(canvas, activity) {
+    const seconds = activity.map((a) => Number(a.seconds || 0));
+    return new Chart(canvas, {
+      type: 'scatter',
+      data: {datasets: [
+        {label: 'tasks in flight', data: series(seconds, activity.map((a) => Number(a.in_flight || 0))),
+         showLine: true, pointRadius: 0, borderColor: '#4ea3ff', borderWidth: 1.5, stepped: true},
+        {label: 'tasks queued', data: series(seconds, activity.map((a) => Number(a.queued || 0))),
+         showLine: true, pointRadius: 0, borderColor: '#c9d3d8', borderWidth: 1, stepped: true},
+      ]},
+      options: options(axis('seconds since submission'), axis('tasks', {min: 0})),
+    });
+  }
+
+  global.EroCharts = {fitness, speciation, coverage, positions, trajectories, efficiency};
 })(typeof window !== 'undefined' ? window : this);

@@ -312,6 +312,12 @@
       render();
       animation = global.requestAnimationFrame(tick);
     }
+    // A page opened at #t=SECONDS starts there (the README's pictures).
+    const at = /[#&]t=([0-9.]+)/.exec(global.location ? global.location.hash : '');
+    if (at && frames) {
+      setFrame(frameAt(Number(at[1])));
+      simTime = time[frame];
+    }
     render();
     animation = global.requestAnimationFrame(tick);
 

@@ -1,0 +1,270 @@
+#include "http/dashboard.h"
+
+#include <httplib.h>
+
+#include <algorithm>
+#include <chrono>
+
+#include <fmt/format.h>
+
+#include "io/csv.h"
+#include "io/proto_json.h"
+#include "project/project_spec.h"
+#include "web/dashboard_page.h"
+#include "web/report_page.h"
+
+namespace ero {
+namespace {
+
+constexpr const char* kJson = "application/json";
+
+// Every string compared in full, so the time taken says nothing of where they differ.
+bool SameToken(const std::string& a, const std::string& b) {
+  unsigned char diff = a.size() == b.size() ? 0 : 1;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    diff |= static_cast<unsigned char>(a[i] ^ (i < b.size() ? b[i] : 0));
+  }
+  return diff == 0;
+}
+
+void Error(httplib::Response& res, int code, const std::string& message) {
+  res.status = code;
+  res.set_content(fmt::format("{{\"error\":{}}}\n", [&] {
+                    std::string out = "\"";
+                    for (char c : message) out += c == '"' ? std::string("\\\"") : std::string(1, c);
+                    return out + "\"";
+                  }()),
+                  kJson);
+}
+
+// The id in the path (digits, by the route's pattern); 0, no project, when out of range.
+std::uint64_t ProjectId(const httplib::Request& req) {
+  try {
+    return std::stoull(req.matches[1].str());
+  } catch (const std::exception&) {
+    return 0;
+  }
+}
+
+// Counts itself in `counter` while it lives.
+struct Counted {
+  explicit Counted(std::atomic<int>& c) : counter(c) { ++counter; }
+  ~Counted() { --counter; }
+  std::atomic<int>& counter;
+};
+
+double UnixMillis() {
+  return std::chrono::duration<double, std::milli>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+}  // namespace
+
+Dashboard::Dashboard(DashboardOptions options, Scheduler& scheduler, FolderOf folder_of)
+    : options_(std::move(options)), scheduler_(scheduler), folder_of_(std::move(folder_of)) {}
+
+Dashboard::~Dashboard() { Stop(); }
+
+StatusOr<std::unique_ptr<Dashboard>> Dashboard::Start(DashboardOptions options,
+                                                     Scheduler& scheduler, FolderOf folder_of) {
+  const std::size_t colon = options.listen.rfind(':');
+  int port = -1;
+  if (colon != std::string::npos) {
+    try {
+      std::size_t used = 0;
+      port = std::stoi(options.listen.substr(colon + 1), &used);
+      if (used != options.listen.size() - colon - 1) port = -1;
+    } catch (const std::exception&) {
+      port = -1;
+    }
+  }
+  if (colon == std::string::npos || colon == 0 || port < 0 || port > 65535) {
+    return InvalidArgumentError(
+        fmt::format("--http: '{}' is not host:port (e.g. 127.0.0.1:8080)", options.listen));
+  }
+  std::string host = options.listen.substr(0, colon);
+  if (host.size() > 2 && host.front() == '[' && host.back() == ']') host = host.substr(1, host.size() - 2);
+
+  std::unique_ptr<Dashboard> d(new Dashboard(std::move(options), scheduler, std::move(folder_of)));
+  d->host_ = host;
+  const TlsFiles& tls = d->options_.tls;
+  if (!tls.cert.empty() || !tls.key.empty()) {
+    auto ssl = std::make_unique<httplib::SSLServer>(tls.cert.c_str(), tls.key.c_str());
+    if (!ssl->is_valid()) {
+      return FailedPreconditionError(fmt::format(
+          "--http: cannot use the TLS certificate {} with the key {}", tls.cert, tls.key));
+    }
+    d->server_ = std::move(ssl);
+    d->https_ = true;
+  } else {
+    d->server_ = std::make_unique<httplib::Server>();
+  }
+  d->Routes();
+  if (port == 0) {
+    d->port_ = d->server_->bind_to_any_port(host);
+  } else {
+    d->port_ = d->server_->bind_to_port(host, port) ? port : -1;
+  }
+  if (d->port_ <= 0) {
+    return FailedPreconditionError(
+        fmt::format("--http: cannot listen on {} (in use, or not an address of this machine)",
+                    d->options_.listen));
+  }
+  Dashboard* raw = d.get();
+  d->thread_ = std::thread([raw] { raw->server_->listen_after_bind(); });
+  return d;
+}
+
+void Dashboard::Stop() {
+  if (stopping_.exchange(true)) return;
+  if (server_) server_->stop();
+  if (thread_.joinable()) thread_.join();
+}
+
+std::string Dashboard::url() const {
+  const bool v6 = host_.find(':') != std::string::npos;
+  return fmt::format("{}://{}{}{}:{}/", https_ ? "https" : "http", v6 ? "[" : "", host_,
+                     v6 ? "]" : "", port_);
+}
+
+std::string Dashboard::ProjectsJson(std::string* signature) const {
+  std::string out = "[";
+  std::string sig;
+  bool first = true;
+  for (const v1::ProjectStatus& p : scheduler_.List()) {
+    out += (first ? "" : ",") + ToJson(p, false, true);
+    first = false;
+    sig += fmt::format("{}:{}:{}:{}:{};", p.id(), static_cast<int>(p.state()), p.generation(),
+                       p.tasks_finished(), p.tasks_in_flight());
+  }
+  if (signature) *signature = sig;
+  return out + "]";
+}
+
+void Dashboard::Routes() {
+  httplib::Server& s = *server_;
+  // The token, on every request: a header for programs, ?token= for a browser's page.
+  s.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
+    if (options_.token.empty()) return httplib::Server::HandlerResponse::Unhandled;
+    std::string given;
+    const std::string header = req.get_header_value("Authorization");
+    if (header.rfind("Bearer ", 0) == 0) given = header.substr(7);
+    if (given.empty() && req.has_param("token")) given = req.get_param_value("token");
+    if (!given.empty() && SameToken(given, options_.token)) {
+      return httplib::Server::HandlerResponse::Unhandled;
+    }
+    Error(res, 401,
+          given.empty() ? "this server needs its client token: open the dashboard as "
+                          "URL/?token=TOKEN, or send 'Authorization: Bearer TOKEN'"
+                        : "wrong token");
+    return httplib::Server::HandlerResponse::Handled;
+  });
+
+  const std::string page = web::DashboardPage();
+  s.Get("/", [page](const httplib::Request&, httplib::Response& res) {
+    res.set_content(page, "text/html; charset=utf-8");
+  });
+  s.Get("/api/projects", [this](const httplib::Request&, httplib::Response& res) {
+    res.set_content(fmt::format("{{\"projects\":{}}}\n", ProjectsJson(nullptr)), kJson);
+  });
+  s.Get("/api/workers", [this](const httplib::Request&, httplib::Response& res) {
+    std::string out = "{\"workers\":[";
+    bool first = true;
+    for (const v1::WorkerInfo& w : scheduler_.Workers()) {
+      out += (first ? "" : ",") + ToJson(w, false, true);
+      first = false;
+    }
+    res.set_content(out + "]}\n", kJson);
+  });
+  // The statistics the scheduler keeps: every finished generation, and the activity samples
+  // of the efficiency graph (Fig. 2.15).
+  s.Get(R"(/api/projects/(\d+))", [this](const httplib::Request& req, httplib::Response& res) {
+    const StatusOr<v1::ProjectStatistics> stats = scheduler_.Statistics(ProjectId(req));
+    if (!stats.ok()) return Error(res, 404, stats.status().message());
+    res.set_content(ToJson(*stats, false, true) + "\n", kJson);
+  });
+  // The graphs' data of a project, from its results folder (web/report_page.h).
+  s.Get(R"(/api/projects/(\d+)/run)", [this](const httplib::Request& req, httplib::Response& res) {
+    const std::uint64_t id = ProjectId(req);
+    if (!scheduler_.Get(id).ok()) return Error(res, 404, fmt::format("no project {}", id));
+    const std::filesystem::path folder = folder_of_(id);
+    const StatusOr<v1::ProjectSpec> spec = LoadSpecFile(folder / "spec.txtpb");
+    if (!spec.ok()) return Error(res, 404, spec.status().message());
+    web::RunTables tables;
+    for (auto [name, table] : {std::pair{"generations.csv", &tables.generations},
+                               std::pair{"individuals.csv", &tables.individuals},
+                               std::pair{"species.csv", &tables.species}}) {
+      StatusOr<CsvTable> csv = CsvTable::Read(folder / name);
+      if (!csv.ok()) return Error(res, 503, csv.status().message());
+      *table = *std::move(csv);
+    }
+    StatusOr<web::RunData> data = web::MakeRunData(*spec, tables);
+    if (!data.ok()) return Error(res, 503, data.status().message());
+    res.set_content(data->json + "\n", kJson);
+  });
+  // A long poll: the project's status once generation G has finished (without G: the
+  // generation in progress now), or it stopped, or after `timeout` seconds (at most 60) as it
+  // is then; `delay` seconds (at most 5) later still, when asked (the browser tests give the
+  // page that long to show it).
+  s.Get(R"(/api/projects/(\d+)/wait)", [this](const httplib::Request& req, httplib::Response& res) {
+    const std::uint64_t id = ProjectId(req);
+    const StatusOr<v1::ProjectStatus> now = scheduler_.Get(id);
+    if (!now.ok()) return Error(res, 404, now.status().message());
+    long generation = static_cast<long>(now->generation());
+    double timeout = 30.0;
+    double delay = 0.0;
+    try {
+      if (req.has_param("delay")) delay = std::clamp(std::stod(req.get_param_value("delay")), 0.0, 5.0);
+      if (req.has_param("generation")) generation = std::stol(req.get_param_value("generation"));
+      if (req.has_param("timeout")) timeout = std::stod(req.get_param_value("timeout"));
+    } catch (const std::exception&) {
+      return Error(res, 400, "generation and timeout must be numbers");
+    }
+    timeout = std::clamp(timeout, 0.0, 60.0);
+    const Counted waiting(waits_);
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout);
+    for (;;) {
+      const StatusOr<v1::ProjectStatus> status = scheduler_.Get(id);
+      if (!status.ok()) return Error(res, 404, status.status().message());
+      const bool done = static_cast<long>(status->generation()) > generation ||
+                        status->state() != v1::PROJECT_RUNNING;
+      if (done || stopping_ || std::chrono::steady_clock::now() >= deadline) {
+        if (delay > 0.0 && !stopping_) std::this_thread::sleep_for(std::chrono::duration<double>(delay));
+        res.set_content(ToJson(*status, false, true) + "\n", kJson);
+        return;
+      }
+      std::this_thread::sleep_for(std::chrono::duration<double>(options_.poll_seconds));
+    }
+  });
+  // Server-sent events: every project's status at once, then again whenever one changes
+  // (state, generation, tasks done), with the server's clock (unix ms) when it saw the change;
+  // a comment every 15 s keeps proxies from closing the stream.
+  s.Get("/api/events", [this](const httplib::Request&, httplib::Response& res) {
+    res.set_header("Cache-Control", "no-cache");
+    auto last = std::make_shared<std::string>();
+    auto quiet = std::make_shared<double>(0.0);
+    auto counted = std::make_shared<Counted>(streams_);
+    res.set_chunked_content_provider(
+        "text/event-stream", [this, last, quiet, counted](std::size_t, httplib::DataSink& sink) {
+          if (stopping_) return false;
+          std::string signature;
+          const std::string projects = ProjectsJson(&signature);
+          if (signature != *last) {
+            *last = signature;
+            *quiet = 0.0;
+            const std::string event = fmt::format(
+                "retry: 1000\ndata: {{\"server_ms\":{:.0f},\"projects\":{}}}\n\n", UnixMillis(),
+                projects);
+            if (!sink.write(event.data(), event.size())) return false;
+          } else if ((*quiet += options_.poll_seconds) >= 15.0) {
+            *quiet = 0.0;
+            if (!sink.write(": still here\n\n", 14)) return false;
+          }
+          std::this_thread::sleep_for(std::chrono::duration<double>(options_.poll_seconds));
+          return !stopping_.load();
+        });
+  });
+}
+
+}  // namespace ero
