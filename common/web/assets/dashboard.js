@@ -3,12 +3,7 @@
 (function (global) {
   'use strict';
 
-  function element(tag, className, text) {
-    const e = document.createElement(tag);
-    if (className) e.className = className;
-    if (text !== undefined) e.textContent = text;
-    return e;
-  }
+  const element = (tag, className, text) => global.EroReplay.element(tag, className, text);
 
   const params = new URLSearchParams(global.location.search);
   const token = params.get('token') || '';

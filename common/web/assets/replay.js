@@ -378,5 +378,5 @@
             destroy: destroy, frames: frames};
   }
 
-  global.EroReplay = {mount: mount, decode: decode};
+  global.EroReplay = {mount: mount, decode: decode, element: element};
 })(typeof window !== 'undefined' ? window : this);
