@@ -1,6 +1,8 @@
 // ero: the command-line client. Parses flags and hands them to the commands in commands/.
 #include <iostream>
 
+#include <unistd.h>
+
 #include <CLI/CLI.hpp>
 
 #include "commands/experiment_command.h"
@@ -160,7 +162,10 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
-  if (run_cmd->parsed()) return ero::RunProject(run, std::cout, std::cerr);
+  if (run_cmd->parsed()) {
+    run.tty = isatty(STDOUT_FILENO) != 0;
+    return ero::RunProject(run, std::cout, std::cerr);
+  }
   if (!sim->parsed() && !exp->parsed()) {  // a server command
     const auto connection = ero::ConnectionFrom(token_file, "ERO_TOKEN", tls, use_tls);
     if (!connection.ok()) {
@@ -179,7 +184,10 @@ int main(int argc, char** argv) {
   }
   if (list->parsed()) return ero::RunList(remote, std::cout, std::cerr);
   if (status->parsed()) return ero::RunStatus(remote, project, std::cout, std::cerr);
-  if (watch->parsed()) return ero::RunWatch(remote, project, std::cout, std::cerr);
+  if (watch->parsed()) {
+    remote.tty = isatty(STDOUT_FILENO) != 0;
+    return ero::RunWatch(remote, project, std::cout, std::cerr);
+  }
   for (const auto& [action, command] : actions) {
     if (command->parsed()) return ero::RunProjectAction(remote, action, project, std::cout, std::cerr);
   }

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <random>
 #include <regex>
+#include <sstream>
 #include <thread>
 
 #include <gmock/gmock.h>
@@ -115,6 +116,8 @@ TEST(FaultTest, AServerKilledTwiceMidRunFinishesWithTheUndisturbedResults) {
   const std::string s = first->address();
   const std::string id = Submit(dir, s, spec);
   auto worker = Worker(dir, "worker", s);
+  // A watcher from the start: it waits out both restarts (issue 11) and ends with the run.
+  Process watcher({ERO_BIN, "watch", id, "--server", s}, dir / "watch.log");
   ASSERT_TRUE(WaitForGeneration(dir, s, id, 3));
   first->process().Signal(SIGKILL);
   first->process().Wait();
@@ -128,6 +131,14 @@ TEST(FaultTest, AServerKilledTwiceMidRunFinishesWithTheUndisturbedResults) {
   ASSERT_EQ(third.address(), s) << third.log();
   const Output watched = Ero(dir, {"watch", id, "--server", s});
   EXPECT_EQ(watched.code, 0) << watched.text << third.log();
+  EXPECT_EQ(watcher.Wait(), 0) << Read(dir / "watch.log");
+  const std::string watch_log = Read(dir / "watch.log");
+  EXPECT_THAT(watch_log, HasSubstr("unavailable: reconnecting"));
+  EXPECT_THAT(watch_log, HasSubstr("reconnected"));
+  EXPECT_THAT(watch_log, HasSubstr("gen   11"));
+  EXPECT_THAT(watch_log, HasSubstr("finished"));
+  std::istringstream lines(watch_log);
+  for (std::string l; std::getline(lines, l);) EXPECT_LE(l.size(), 80u) << l;
   EXPECT_EQ(Folder(Download(dir, s, id, "got")), Folder(LocalRun(dir, spec)));
   EXPECT_THAT(Read(dir / "worker.log"), HasSubstr("registering again"));
 }

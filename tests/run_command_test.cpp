@@ -16,6 +16,7 @@ namespace ero {
 namespace {
 
 using ::testing::HasSubstr;
+using ::testing::Not;
 namespace fs = std::filesystem;
 using proc::Folder;
 using proc::Scratch;
@@ -142,6 +143,30 @@ TEST(RunCommandTest, OverridesAndErrors) {
   std::ostringstream err5;
   EXPECT_EQ(RunProject(args, out, err5), 1);
   EXPECT_THAT(err5.str(), HasSubstr("missing.txtpb: no such file"));
+}
+
+// On a terminal a progress bar shows the generation in progress, overwritten in place (\r) and
+// cleared before each generation's line; plain output has none.
+TEST(RunCommandTest, ATerminalGetsAProgressBarWithinGenerations) {
+  const fs::path dir = Scratch("tty");
+  const fs::path spec = WriteSpec(dir, "spec", R"(
+    name: "tty" population_size: 120 generations: 2 initial_population: RANDOM
+    evaluation { seconds: 30 })");
+  RunArgs args;
+  args.spec_path = spec.string();
+  args.threads = 1;
+  args.out = (dir / "run").string();
+  args.tty = true;
+  std::ostringstream out, err;
+  ASSERT_EQ(RunProject(args, out, err), 0) << err.str();
+  EXPECT_THAT(out.str(), HasSubstr("/120 evaluations"));
+  EXPECT_THAT(out.str(), HasSubstr("\rgen    0 ["));
+  EXPECT_THAT(out.str(), HasSubstr("gen    1  best"));
+  args.tty = false;
+  args.overwrite = true;
+  std::ostringstream plain;
+  ASSERT_EQ(RunProject(args, plain, err), 0) << err.str();
+  EXPECT_THAT(plain.str(), Not(HasSubstr("\r")));
 }
 
 }  // namespace

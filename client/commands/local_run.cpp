@@ -60,7 +60,7 @@ StatusOr<std::vector<LeasedTask>> LeaseAndWait(Scheduler& scheduler, std::uint64
 
 StatusOr<RunSummary> RunLocally(ProjectOptions options, const std::filesystem::path& folder,
                                 bool overwrite, ThreadPool& pool, const Progress& progress,
-                                const LocalDashboard* dashboard) {
+                                const LocalRunExtras* extras) {
   StatusOr<std::unique_ptr<ResultsWriter>> writer =
       ResultsWriter::Create(folder, SpecFromProject(options), overwrite);
   if (!writer.ok()) return writer.status();
@@ -72,13 +72,14 @@ StatusOr<RunSummary> RunLocally(ProjectOptions options, const std::filesystem::p
       std::move(options),
       std::make_unique<LocalSink>(*std::move(writer), summary, progress, scheduler));
   // The dashboard reads the scheduler, whose activity samples (the efficiency graph) need
-  // time to pass: a ticker, as the server has, while it serves.
+  // time to pass: a ticker, as the server has, while it serves; the same thread reports the
+  // status.
   std::unique_ptr<Dashboard> served;
   std::thread ticker;
   std::atomic<bool> done{false};
-  if (dashboard) {
+  if (extras && !extras->http.empty()) {
     DashboardOptions http;
-    http.listen = dashboard->listen;
+    http.listen = extras->http;
     StatusOr<std::unique_ptr<Dashboard>> started = Dashboard::Start(
         http, scheduler, [folder](std::uint64_t) { return folder; });
     if (!started.ok()) {
@@ -86,11 +87,16 @@ StatusOr<RunSummary> RunLocally(ProjectOptions options, const std::filesystem::p
       return started.status();
     }
     served = *std::move(started);
-    if (dashboard->started) dashboard->started(served->url());
-    ticker = std::thread([&scheduler, &done] {
-      while (!done) {
-        scheduler.Tick();
-        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    if (extras->dashboard_started) extras->dashboard_started(served->url());
+  }
+  if (extras && (served || extras->status)) {
+    ticker = std::thread([&] {
+      for (int tick = 0; !done; ++tick) {
+        if (served) scheduler.Tick();
+        if (extras->status && tick % 2 == 0) {
+          if (StatusOr<v1::ProjectStatus> s = scheduler.Get(project); s.ok()) extras->status(*s);
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(125));
       }
     });
   }

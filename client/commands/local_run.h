@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "concurrency/thread_pool.h"
+#include "ero/v1/service.pb.h"
 #include "project/project.h"
 #include "project/project_spec.h"
 #include "status/status.h"
@@ -29,18 +30,20 @@ struct RunSummary {
 // Called after every generation with its record and the seconds its evaluation took.
 using Progress = std::function<void(const GenerationRecord&, double seconds)>;
 
-// The run's live dashboard (server/http/dashboard.h): served on `listen` while the run lasts;
-// `started` is told its URL once it serves.
-struct LocalDashboard {
-  std::string listen;
-  std::function<void(const std::string& url)> started;
+// What a run may do besides running: serve its live dashboard (server/http/dashboard.h) on
+// `http` while it lasts (`dashboard_started` is told its URL once it serves), and tell
+// `status` the project's status every quarter second (a progress bar within generations).
+struct LocalRunExtras {
+  std::string http;  // empty: no dashboard
+  std::function<void(const std::string& url)> dashboard_started;
+  std::function<void(const v1::ProjectStatus&)> status;
 };
 
 // Runs `options` on `pool`, writing the results folder `folder` (see ResultsWriter::Create for
-// `overwrite`), with its dashboard when `dashboard` is given (an address that cannot be served
-// stops the run before it starts).
+// `overwrite`), with `extras` when given (a dashboard address that cannot be served stops the
+// run before it starts).
 StatusOr<RunSummary> RunLocally(ProjectOptions options, const std::filesystem::path& folder,
                                 bool overwrite, ThreadPool& pool, const Progress& progress,
-                                const LocalDashboard* dashboard = nullptr);
+                                const LocalRunExtras* extras = nullptr);
 
 }  // namespace ero

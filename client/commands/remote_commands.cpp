@@ -1,6 +1,10 @@
 #include "commands/remote_commands.h"
 
+#include <algorithm>
+#include <atomic>
 #include <chrono>
+#include <mutex>
+#include <thread>
 #include <filesystem>
 #include <ostream>
 
@@ -175,40 +179,111 @@ int RunWatch(const RemoteArgs& remote, std::uint64_t project, std::ostream& out,
              std::ostream& err) {
   v1::ProjectRequest request;
   request.set_project_id(project);
-  grpc::ClientContext context;
-  Prepare(context, remote, 0.0);
-  std::unique_ptr<grpc::ClientReader<v1::WatchEvent>> reader =
-      Connect(remote)->WatchProject(&context, request);
-  v1::WatchEvent event;
+  std::mutex mutex;            // `out` is shared with the progress line's thread
+  bool transient = false;      // a progress line is on the terminal now
+  auto line = [&](const std::string& text) {
+    std::lock_guard lock(mutex);
+    if (transient) out << "\r" << std::string(79, ' ') << "\r";
+    transient = false;
+    out << text << "\n";
+    out.flush();
+  };
   v1::ProjectState state = v1::PROJECT_STATE_UNSPECIFIED;
-  bool first = true;
-  while (reader->Read(&event)) {
-    const v1::ProjectStatus& s = event.status();
-    if (first) {
-      out << fmt::format("project {} '{}': population {}, {} generations\n", s.id(), s.name(),
-                         s.population_size(), s.generations());
-      first = false;
+  long last = -1;              // the last generation printed
+  bool header = false;
+  bool connected_once = false;
+  bool away = false;           // the server went away; reconnecting
+  std::uint64_t finished_at_start = 0;  // tasks done when the generation in progress began
+  for (;;) {
+    grpc::ClientContext context;
+    Prepare(context, remote, 0.0);
+    const auto stub = Connect(remote);
+    std::unique_ptr<grpc::ClientReader<v1::WatchEvent>> reader =
+        stub->WatchProject(&context, request);
+    // On a terminal, the generation in progress: its tasks done of all, every second.
+    std::atomic<bool> reading{true};
+    std::thread progress;
+    if (remote.tty) {
+      progress = std::thread([&] {
+        while (reading) {
+          for (int i = 0; i < 10 && reading; ++i) {
+            std::this_thread::sleep_for(std::chrono::milliseconds(100));
+          }
+          if (!reading) break;
+          v1::ProjectStatus s;
+          grpc::ClientContext c;
+          Prepare(c, remote, 5.0);
+          if (!stub->GetProject(&c, request, &s).ok() || s.state() != v1::PROJECT_RUNNING) continue;
+          std::lock_guard lock(mutex);
+          const std::uint64_t done = s.tasks_finished() - std::min(s.tasks_finished(), finished_at_start);
+          const std::uint64_t total = done + s.tasks_in_flight() + s.tasks_queued();
+          out << "\r" << fmt::format("gen {:4} [{}] {:>6}/{:<6} tasks, {} in flight", s.generation(),
+                                     Bar(total ? static_cast<double>(done) / static_cast<double>(total) : 0.0, 30),
+                                     done, total, s.tasks_in_flight()).substr(0, 79);
+          out.flush();
+          transient = true;
+        }
+      });
     }
-    for (const v1::GenerationStats& g : event.generations()) {
-      const double done = static_cast<double>(g.generation() + 1) / std::max(1u, s.generations());
-      out << fmt::format(
-          "[{}] gen {:4}  best {:9.3f}  mean {:8.3f}  species {:3}  evals/s {:7.1f}\n",
-          Bar(done, 20), g.generation(), g.best_fitness(), g.mean_fitness(), g.species(),
-          g.evaluations_per_second());
-    }
-    if (s.state() != state) {
-      state = s.state();
-      if (state != v1::PROJECT_RUNNING || event.generations_size() == 0) {
-        out << fmt::format("{}: {} ({} tasks done, {} in flight, {} workers)\n",
-                           ProjectStateName(state), s.error().empty() ? Duration(s.runtime_seconds())
-                                                               : s.error(),
-                           s.tasks_finished(), s.tasks_in_flight(), s.workers());
+    v1::WatchEvent event;
+    while (reader->Read(&event)) {
+      const v1::ProjectStatus& s = event.status();
+      connected_once = true;
+      if (away) {
+        line("reconnected");
+        away = false;
+      }
+      if (!header) {
+        line(fmt::format("project {} '{}': population {}, {} generations", s.id(),
+                         s.name().substr(0, 30), s.population_size(), s.generations()));
+        header = true;
+      }
+      for (const v1::GenerationStats& g : event.generations()) {
+        if (static_cast<long>(g.generation()) <= last) continue;
+        if (last >= 0 && static_cast<long>(g.generation()) > last + 1) {
+          line(fmt::format("gen {}-{} finished while the server was away (ero stats {})", last + 1,
+                           g.generation() - 1, project));
+        }
+        // 80 columns: 12 + 5 + 13 + 12 + 8 + 14 + up to 16.
+        const double done = static_cast<double>(g.generation() + 1) / std::max(1u, s.generations());
+        line(fmt::format("[{}] gen {:4} best {:8.3f} mean {:8.3f} species {:3} evals/s {:6.1f}",
+                         Bar(done, 10), g.generation(), g.best_fitness(), g.mean_fitness(),
+                         g.species(), g.evaluations_per_second()));
+        last = g.generation();
+      }
+      // A generation ended (or this is the first news): its successor's tasks count from here.
+      if (!event.generations().empty() || finished_at_start == 0) {
+        std::lock_guard lock(mutex);
+        finished_at_start = s.tasks_finished();
+      }
+      if (s.state() != state) {
+        state = s.state();
+        if (state != v1::PROJECT_RUNNING || event.generations_size() == 0) {
+          line(fmt::format("{}: {} ({} tasks done, {} in flight, {} workers)",
+                           ProjectStateName(state),
+                           s.error().empty() ? Duration(s.runtime_seconds()) : s.error(),
+                           s.tasks_finished(), s.tasks_in_flight(), s.workers()));
+        }
       }
     }
+    const grpc::Status status = reader->Finish();
+    reading = false;
+    if (progress.joinable()) progress.join();
+    if (status.ok()) break;
+    // A server that went away after we had its stream: wait for it to come back.
+    if (connected_once && status.error_code() == grpc::StatusCode::UNAVAILABLE) {
+      if (!away) line(fmt::format("server at {} unavailable: reconnecting", remote.server));
+      away = true;
+      std::this_thread::sleep_for(std::chrono::seconds(1));
+      continue;
+    }
+    return Fail(remote, status, err);
+  }
+  {
+    std::lock_guard lock(mutex);
+    if (transient) out << "\r" << std::string(79, ' ') << "\r";
     out.flush();
   }
-  const grpc::Status status = reader->Finish();
-  if (!status.ok()) return Fail(remote, status, err);
   return state == v1::PROJECT_FINISHED ? 0 : 6;
 }
 

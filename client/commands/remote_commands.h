@@ -25,6 +25,7 @@ struct RemoteArgs {
   double timeout = 30.0;      // seconds per call (not for watch)
   std::string token;          // the client token, when the server wants one
   std::shared_ptr<grpc::ChannelCredentials> credentials;  // TLS; null: plaintext
+  bool tty = false;           // watch: output is a terminal (a progress line within generations)
 };
 
 int RunSubmit(const RemoteArgs& remote, const std::string& spec_path,
@@ -33,7 +34,9 @@ int RunList(const RemoteArgs& remote, std::ostream& out, std::ostream& err);
 int RunStatus(const RemoteArgs& remote, std::uint64_t project, std::ostream& out,
               std::ostream& err);
 // Until the project ends (exit 0 when finished, 6 when it failed or was removed) or the
-// process is interrupted.
+// process is interrupted; a line per generation, at most 80 columns; on a terminal also the
+// generation in progress. A server that goes away mid-watch is waited for (reconnecting every
+// second) and the watch goes on once it is back.
 int RunWatch(const RemoteArgs& remote, std::uint64_t project, std::ostream& out,
              std::ostream& err);
 // `action`: pause, resume or remove.

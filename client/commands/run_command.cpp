@@ -1,5 +1,7 @@
 #include "commands/run_command.h"
 
+#include <algorithm>
+#include <mutex>
 #include <ostream>
 
 #include <fmt/format.h>
@@ -33,21 +35,56 @@ int RunProject(const RunArgs& args, std::ostream& out, std::ostream& err) {
                        options->name, options->evolution.population_size, options->generations,
                        threads, threads == 1 ? "" : "s", folder);
   }
-  LocalDashboard dashboard{args.http, [&](const std::string& url) {
-                              out << "dashboard at " << url << "\n";
-                              out.flush();
-                            }};
+  // Lines go through one lock, the generation lines from the run, the progress bar (on a
+  // terminal: the generation in progress, its evaluations done of all) from its ticker.
+  std::mutex mutex;
+  bool transient = false;
+  auto clear = [&] {
+    if (transient) out << "\r" << std::string(79, ' ') << "\r";
+    transient = false;
+  };
+  const int per_generation =
+      options->evolution.population_size * static_cast<int>(options->evaluation.environments.size());
+  LocalRunExtras extras;
+  extras.http = args.http;
+  extras.dashboard_started = [&](const std::string& url) {
+    std::lock_guard lock(mutex);
+    out << "dashboard at " << url << "\n";
+    out.flush();
+  };
+  if (args.tty && !args.quiet) {
+    extras.status = [&](const v1::ProjectStatus& s) {
+      if (s.state() != v1::PROJECT_RUNNING) return;
+      const int open = static_cast<int>(s.tasks_in_flight() + s.tasks_queued());
+      const int done = std::clamp(per_generation - open, 0, per_generation);
+      const int width = 30;
+      const int full = per_generation > 0 ? done * width / per_generation : 0;
+      std::lock_guard lock(mutex);
+      out << fmt::format("\rgen {:4} [{}{}] {:>6}/{} evaluations", s.generation(),
+                         std::string(static_cast<std::size_t>(full), '#'),
+                         std::string(static_cast<std::size_t>(width - full), '.'), done,
+                         per_generation);
+      out.flush();
+      transient = true;
+    };
+  }
   const StatusOr<RunSummary> summary = RunLocally(
       *std::move(options), folder, args.overwrite, pool,
       [&](const GenerationRecord& record, double seconds) {
         if (args.quiet) return;
+        std::lock_guard lock(mutex);
+        clear();
         out << fmt::format(
             "gen {:4}  best {:9.3f}  mean {:8.3f}  species {:3}  threshold {:.3f}  evals/s {:7.1f}\n",
             record.generation, record.best_fitness, record.mean_fitness, record.species.size(),
             record.threshold, seconds > 0 ? record.evaluations / seconds : 0.0);
         out.flush();
       },
-      args.http.empty() ? nullptr : &dashboard);
+      &extras);
+  {
+    std::lock_guard lock(mutex);
+    clear();
+  }
   if (!summary.ok()) {
     err << "error: " << summary.status().message() << "\n";
     return 1;

@@ -19,6 +19,7 @@ struct RunArgs {
   bool overwrite = false;                    // replace a run already in `out`
   bool quiet = false;                        // no progress lines
   std::string http;                          // the live dashboard's host:port; empty: none
+  bool tty = false;                          // `out` is a terminal: a progress bar as well
 };
 
 // Runs the project; progress to `out`, problems to `err`. 0 on success, 1 when the spec or an
