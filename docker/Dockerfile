@@ -5,12 +5,13 @@
 FROM debian:12 AS build
 WORKDIR /ero
 COPY . .
-RUN ./scripts/build.sh && ctest --test-dir build --output-on-failure -j"$(nproc)"
+RUN ./scripts/setup.sh --test && ./scripts/build.sh \
+ && ctest --test-dir build --output-on-failure -j"$(nproc)"
 
 FROM debian:12
 RUN apt-get update -q \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends \
-      libode8 libprotobuf32 libfmt9 \
+      libode8 libprotobuf32 libfmt9 libgrpc++1.51 libcpp-httplib0.11 \
  && rm -rf /var/lib/apt/lists/*
 WORKDIR /ero
 COPY --from=build /ero/build/client/ero /usr/local/bin/ero
