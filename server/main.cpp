@@ -85,6 +85,12 @@ int main(int argc, char** argv) {
                  "--plaintext on a trusted network\n";
     return 1;
   }
+  if (!options.http.empty() && !tls && !plaintext && !ero::IsLoopback(options.http)) {
+    std::cerr << "error: --http " << options.http
+              << " is reachable from other machines: give --tls-cert and --tls-key (the "
+                 "dashboard is then HTTPS), or --plaintext on a trusted network\n";
+    return 1;
+  }
   options.plaintext = !tls;
   if (options.scheduler.heartbeat_seconds >= options.scheduler.lease_seconds) {
     std::cerr << "error: --heartbeat-seconds must be shorter than --lease-seconds\n";

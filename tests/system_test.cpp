@@ -198,6 +198,28 @@ TEST(SystemTest, AWorkerKilledMidRunLosesItsTasksToAnother) {
   EXPECT_EQ(Folder(got), Folder(dir / "local"));
 }
 
+// The dashboard as the gRPC side: an address reachable from other machines needs TLS or an
+// explicit --plaintext; a bad one is named.
+TEST(SystemTest, TheServersDashboardAddressIsChecked) {
+  const fs::path dir = Scratch("dashboard_flags");
+  auto server = [&](const std::vector<std::string>& extra) {
+    std::vector<std::string> argv{ERO_SERVER_BIN, "--listen", "127.0.0.1:0", "--data-dir",
+                                  (dir / "data").string()};
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    Process p(argv, dir / "server.log");
+    Output out;
+    out.code = p.Wait();
+    out.text = Read(dir / "server.log");
+    return out;
+  };
+  Output o = server({"--http", "0.0.0.0:0"});
+  EXPECT_EQ(o.code, 1);
+  EXPECT_THAT(o.text, HasSubstr("--http 0.0.0.0:0 is reachable from other machines"));
+  o = server({"--http", "127.0.0.1:http"});
+  EXPECT_EQ(o.code, 1);
+  EXPECT_THAT(o.text, HasSubstr("--http: '127.0.0.1:http' is not host:port"));
+}
+
 // List flags take one comma-separated value, so the specs after them stay specs (the
 // documented `ero experiment --cross-environments water,sea-floor A.txtpb B.txtpb`).
 TEST(SystemTest, ListFlagsBeforeTheSpecsLeaveTheSpecsAlone) {
