@@ -179,10 +179,13 @@ std::string ReportPage(const RunData& data) {
       "  JSON.parse(document.getElementById('ero-run-data').textContent),\n"
       "  JSON.parse(document.getElementById('ero-replays-data').textContent));\n"
       "if (location.hash.indexOf('selftest') >= 0) {\n"
-      "  const pre = document.createElement('pre');\n"
-      "  pre.id = 'ero-selftest';\n"
-      "  pre.textContent = JSON.stringify(window.eroReport.selfTest(window.eroErrors));\n"
-      "  document.body.appendChild(pre);\n"
+      "  // After the first frame, once the charts in view have been drawn.\n"
+      "  requestAnimationFrame(() => requestAnimationFrame(() => setTimeout(() => {\n"
+      "    const pre = document.createElement('pre');\n"
+      "    pre.id = 'ero-selftest';\n"
+      "    pre.textContent = JSON.stringify(window.eroReport.selfTest(window.eroErrors));\n"
+      "    document.body.appendChild(pre);\n"
+      "  }, 100)));\n"
       "}\n"
       "</script>\n</body>\n</html>\n";
   return page;

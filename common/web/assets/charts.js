@@ -81,15 +81,19 @@
   }
 
   // Fig. 2.18: one row per generation (from the top), the population split into its species,
-  // oldest on the left, new species appearing on the right.
+  // oldest on the left, new species appearing on the right. Each species holds only the rows it
+  // lives in (a run has hundreds of species, each alive in a few generations).
   function speciation(canvas, run) {
     const s = run.species;
     const generations = run.generations.generation.length;
     const ids = [...new Set(s.species)].sort((a, b) => a - b);
     const index = new Map(ids.map((id, i) => [id, i]));
-    const sizes = ids.map(() => new Array(generations).fill(0));
+    const rows = ids.map(() => []);
+    const totals = new Array(generations).fill(0);
     for (let i = 0; i < s.species.length; ++i) {
-      if (s.generation[i] < generations) sizes[index.get(s.species[i])][s.generation[i]] = s.size[i];
+      if (s.generation[i] >= generations) continue;
+      rows[index.get(s.species[i])].push({x: s.size[i], y: s.generation[i]});
+      totals[s.generation[i]] += s.size[i];
     }
     const labels = run.generations.generation;
     return new Chart(canvas, {
@@ -97,18 +101,16 @@
       data: {
         labels: labels,
         datasets: ids.map((id, i) => ({
-          label: 'species ' + id, data: sizes[i], backgroundColor: grey(id),
+          label: 'species ' + id, data: rows[i], backgroundColor: grey(id),
           borderWidth: 0, barPercentage: 1.0, categoryPercentage: 1.0,
         })),
       },
       options: {
         animation: false, responsive: true, maintainAspectRatio: false, indexAxis: 'y',
         scales: {
-          x: axis('individuals', {stacked: true, max: Math.max(...labels.map((_, g) =>
-            sizes.reduce((sum, row) => sum + row[g], 0)))}),
-          y: {type: 'category', stacked: true, reverse: false, title: {display: true,
-              text: 'generation', color: TEXT}, ticks: {color: TEXT, autoSkip: true},
-              grid: {display: false}},
+          x: axis('individuals', {stacked: true, max: Math.max(1, ...totals)}),
+          y: {type: 'category', stacked: true, title: {display: true, text: 'generation',
+              color: TEXT}, ticks: {color: TEXT, autoSkip: true}, grid: {display: false}},
         },
         plugins: {legend: {display: false}},
       },

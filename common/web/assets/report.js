@@ -36,29 +36,56 @@
     spec.appendChild(element('pre', '', run.spec));
     root.appendChild(spec);
 
+    // Charts are drawn when they come into view (a 300 x 150 run has 45 000 marks per scatter
+    // chart); drawAll() draws the rest at once.
     const charts = {};
-    charts.fitness = EroCharts.fitness(chartBox(section(root, 'Fitness',
+    const drawn = {};  // when each chart was drawn, ms since the page began to load
+    const pending = new Map();
+    const observer = 'IntersectionObserver' in global ? new IntersectionObserver((entries) => {
+      for (const entry of entries) {
+        if (entry.isIntersecting && pending.has(entry.target)) pending.get(entry.target)();
+      }
+    }, {rootMargin: '300px'}) : null;
+    function lazy(name, canvas, create) {
+      const draw = () => {
+        if (!pending.has(canvas)) return;
+        pending.delete(canvas);
+        if (observer) observer.unobserve(canvas);
+        charts[name] = create(canvas);
+        drawn[name] = global.performance ? Math.round(global.performance.now()) : 0;
+      };
+      pending.set(canvas, draw);
+      if (observer) observer.observe(canvas); else draw();
+    }
+    function drawAll() {
+      for (const draw of [...pending.values()]) draw();
+    }
+    lazy('fitness', chartBox(section(root, 'Fitness',
       'Every individual is a faint red mark (thesis Fig. 2.17); species show as strands. ' +
-      'Blue: the best of each generation; dashed: the best found so far.'), true), run);
-    charts.speciation = EroCharts.speciation(chartBox(section(root, 'Species',
+      'Blue: the best of each generation; dashed: the best found so far.'), true),
+      (c) => EroCharts.fitness(c, run));
+    lazy('speciation', chartBox(section(root, 'Species',
       'Each row is a generation (the first at the top), the population split into its ' +
-      'species (Fig. 2.18), each in its own grey; new species appear on the right.'), true), run);
-    charts.coverage = EroCharts.coverage(chartBox(section(root, 'Behaviour coverage',
-      'The 1 m cells holding some individual\'s final position, counted over the run so far (4.3).')), run);
+      'species (Fig. 2.18), each in its own grey; new species appear on the right.'), true),
+      (c) => EroCharts.speciation(c, run));
+    lazy('coverage', chartBox(section(root, 'Behaviour coverage',
+      'The 1 m cells holding some individual\'s final position, counted over the run so far (4.3).')),
+      (c) => EroCharts.coverage(c, run));
     const positions = section(root, 'Final positions',
       'Every individual\'s final centre of mass (Fig. 4.6), coloured by when it lived: from above ' +
       '(x, y) and from the side (x, z).');
     const pair = element('div', 'ero-pair');
     positions.appendChild(pair);
-    charts.top = EroCharts.positions(chartBox(pair), run, 'x', 'y');
-    charts.side = EroCharts.positions(chartBox(pair), run, 'x', 'z');
+    lazy('top', chartBox(pair), (c) => EroCharts.positions(c, run, 'x', 'y'));
+    lazy('side', chartBox(pair), (c) => EroCharts.positions(c, run, 'x', 'z'));
 
     let player = null;
     if (replays.length) {
       const side = !!replays[0].data.replay.target || replays[0].data.replay.floor;
-      charts.trajectories = EroCharts.trajectories(chartBox(section(root, 'Trajectories',
+      lazy('trajectories', chartBox(section(root, 'Trajectories',
         'The centre of mass of each replayed creature during its test (Fig. 4.3), ' +
-        (side ? 'from the side (x, z).' : 'from above (x, y).'))), replays, 'x', side ? 'z' : 'y');
+        (side ? 'from the side (x, z).' : 'from above (x, y).'))),
+        (c) => EroCharts.trajectories(c, replays, 'x', side ? 'z' : 'y'));
       const s = section(root, 'Replays', 'The best creature of each of these generations, ' +
         'simulated again as the run evaluated it.');
       const choose = element('select', 'ero-choose');
@@ -85,15 +112,19 @@
     function selfTest(errors) {
       const ys = (chart, i) => chart.data.datasets[i].data.map((p) => p.y);
       const loaded = global.performance ? global.performance.now() : 0;
+      const inView = Object.assign({}, drawn);
+      drawAll();
       return {
         load_ms: loaded,
+        drawn_in_view_ms: inView,
         fitness: {points: charts.fitness.data.datasets[0].data.length,
                   best: ys(charts.fitness, 1), best_so_far: ys(charts.fitness, 2),
                   mean: ys(charts.fitness, 3)},
         speciation: {rows: charts.speciation.data.labels.length,
                      species: charts.speciation.data.datasets.length,
                      totals: charts.speciation.data.labels.map((_, g) =>
-                       charts.speciation.data.datasets.reduce((sum, d) => sum + d.data[g], 0))},
+                       charts.speciation.data.datasets.reduce((sum, d) => sum +
+                         d.data.reduce((t, p) => t + (p.y === g ? p.x : 0), 0), 0))},
         coverage: ys(charts.coverage, 0),
         positions: charts.top.data.datasets.reduce((sum, d) => sum + d.data.length, 0),
         replays: replays.length,
@@ -101,7 +132,7 @@
         errors: errors || [],
       };
     }
-    return {charts: charts, selfTest: selfTest};
+    return {charts: charts, drawAll: drawAll, selfTest: selfTest};
   }
 
   global.EroReport = {mount: mount};
