@@ -1,6 +1,7 @@
 // The pages in real headless Chromium (tests/browser.h): they load without a console error, and
 // the 3D canvas draws the creature and changes as the replay plays.
 #include <filesystem>
+#include <iostream>
 #include <sstream>
 
 #include <gmock/gmock.h>
@@ -67,9 +68,10 @@ TEST(BrowserTest, TheCreaturePageDrawsTheCreatureAndPlaysIt) {
 }
 
 // Reads the self-test the page at `path` leaves (#selftest), or fails.
-google::protobuf::Struct SelfTest(const fs::path& path, const fs::path& dir) {
+google::protobuf::Struct SelfTest(const fs::path& path, const fs::path& dir, std::string* text) {
   const std::string dom = browser::DumpDom("file://" + path.string() + "#selftest", dir);
   const std::string json = browser::PreText(dom, "ero-selftest");
+  *text = json;
   google::protobuf::Struct report;
   EXPECT_FALSE(json.empty()) << "no self-test in " << path << "; Chromium said:\n"
                              << Read(dir / "chromium.log").substr(0, 4000);
@@ -104,7 +106,20 @@ TEST(BrowserTest, TheReportHoldsTheRunsNumbersAndDrawsItsReplay) {
   report.results_dir = run.out;
   ASSERT_EQ(RunReport(report, out, err), 0) << err.str();
 
-  const google::protobuf::Struct test = SelfTest(dir / "run" / "report.html", dir);
+  // Software WebGL under a fully loaded machine once left the report's replay canvas (far below
+  // the fold) blank for its first frames in a full parallel ctest; a blank replay is loaded
+  // again, up to three times in all, and must be drawn in one of them.
+  std::string json;
+  google::protobuf::Struct test;
+  for (int attempt = 0; attempt < 3; ++attempt) {
+    test = SelfTest(dir / "run" / "report.html", dir, &json);
+    const auto& fields = test.fields();
+    if (!fields.count("replay") ||
+        fields.at("replay").struct_value().fields().at("creature_pixels").number_value() > 0) {
+      break;
+    }
+    std::cerr << "the report's replay drew nothing (attempt " << attempt + 1 << "): " << json << "\n";
+  }
   const auto& f = test.fields();
   ASSERT_TRUE(f.count("fitness")) << "no self-test";
   EXPECT_EQ(f.at("errors").list_value().values_size(), 0);
@@ -125,7 +140,7 @@ TEST(BrowserTest, TheReportHoldsTheRunsNumbersAndDrawsItsReplay) {
   // The replay of the last generation's best draws the creature.
   EXPECT_GE(f.at("replays").number_value(), 2);
   const auto& replay = f.at("replay").struct_value().fields();
-  EXPECT_GT(replay.at("creature_pixels").number_value(), 0) << "no creature drawn";
+  EXPECT_GT(replay.at("creature_pixels").number_value(), 0) << "no creature drawn: " << json;
 }
 
 }  // namespace
