@@ -168,7 +168,7 @@ TEST_F(DashboardTest, EndpointsServeTheServersState) {
   ASSERT_EQ(run->status, 200) << run->body;
   google::protobuf::Struct data;
   ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(run->body, &data).ok());
-  const auto csv = CsvTable::Read(app_->dashboard() ? dir_ / "data" / "projects" / "1" / "generations.csv" : "");
+  const auto csv = CsvTable::Read(dir_ / "data" / "projects" / "1" / "generations.csv");
   ASSERT_TRUE(csv.ok()) << csv.status().message();
   const auto& best = data.fields().at("generations").struct_value().fields().at("best_fitness");
   ASSERT_EQ(best.list_value().values_size(), csv->rows());

@@ -10,6 +10,8 @@
 #include "io/proto_json.h"
 #include "project/project.h"
 #include "project/project_spec.h"
+#include "sim/evaluation.h"
+#include "sim/replay_recorder.h"
 
 namespace ero {
 
@@ -75,6 +77,23 @@ StatusOr<EvaluationPlan> MakeEvaluationPlan(const EvaluationFlags& args, GenomeL
     }
   }
   return plan;
+}
+
+v1::Replay RecordReplay(const Creature& creature, const EvaluationPlan& plan,
+                        std::size_t environment, const EvaluationSeed& seed, int steps_per_frame,
+                        const std::string& title, EvaluationResult* result) {
+  const EvaluationOptions options = plan.For(environment);
+  ReplayRecorder recorder(steps_per_frame);
+  const EvaluationResult evaluated =
+      Evaluate(creature.genome, options, TaskSeed(seed, environment), &recorder);
+  v1::Replay replay = recorder.Finish(evaluated, title);
+  replay.set_environment(options.environment.name);  // also for an invalid, unsimulated one
+  if (creature.record && plan.environments.size() == 1) {
+    replay.set_recorded_fitness(creature.record->fitness());
+    replay.set_has_recorded_fitness(true);
+  }
+  if (result) *result = evaluated;
+  return replay;
 }
 
 }  // namespace ero

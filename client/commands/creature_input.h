@@ -5,7 +5,9 @@
 #include <optional>
 #include <string>
 
+#include "ero/v1/replay.pb.h"
 #include "ero/v1/results.pb.h"
+#include "evaluation/evaluation_result.h"
 #include "evaluation/evaluation_spec.h"
 #include "genome/genome.h"
 #include "genome/genome_limits.h"
@@ -35,5 +37,14 @@ struct EvaluationFlags {
 // replaces the environments with the one named); and the genome limits the project's genomes
 // were made under. Errors name the flag.
 StatusOr<EvaluationPlan> MakeEvaluationPlan(const EvaluationFlags& flags, GenomeLimits* limits);
+
+// `creature` evaluated as the plan's environment `environment` with `seed` (split per
+// environment as the project does, TaskSeed), recorded as a replay titled `title`, every
+// `steps_per_frame` steps. A recorded individual of a one-environment plan carries its recorded
+// fitness (with several, the recorded one is their minimum, 3.4, and is not comparable).
+// `result` receives the evaluation's result when given.
+v1::Replay RecordReplay(const Creature& creature, const EvaluationPlan& plan,
+                        std::size_t environment, const EvaluationSeed& seed, int steps_per_frame,
+                        const std::string& title, EvaluationResult* result = nullptr);
 
 }  // namespace ero

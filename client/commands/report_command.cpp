@@ -14,8 +14,6 @@
 #include "project/project.h"
 #include "project/project_spec.h"
 #include "project/results_writer.h"
-#include "sim/evaluation.h"
-#include "sim/replay_recorder.h"
 #include "web/report_page.h"
 
 namespace ero {
@@ -102,7 +100,6 @@ int RunReport(const ReportArgs& args, std::ostream& out, std::ostream& err) {
   if (chosen.empty()) {
     chosen = ChooseGenerations(*tables.generations.Numbers("best_fitness"), args.replays);
   }
-  const EvaluationOptions options = plan->For(0);
   for (int g : chosen) {
     const fs::path best = folder / "best" / BestFileName(g);
     StatusOr<Creature> creature = LoadCreature(best.string(), limits);
@@ -113,16 +110,8 @@ int RunReport(const ReportArgs& args, std::ostream& out, std::ostream& err) {
       return 1;
     }
     const EvaluationSeed seed(creature->record->seed(), creature->record->learning_seed());
-    ReplayRecorder recorder(args.steps_per_frame);
-    const EvaluationResult result =
-        Evaluate(creature->genome, options, TaskSeed(seed, 0), &recorder);
-    v1::Replay replay = recorder.Finish(result, fmt::format("generation {}", g));
-    replay.set_environment(options.environment.name);
-    if (plan->environments.size() == 1) {
-      replay.set_recorded_fitness(creature->record->fitness());
-      replay.set_has_recorded_fitness(true);
-    }
-    data->replays.push_back({g, std::move(replay)});
+    data->replays.push_back({g, RecordReplay(*creature, *plan, 0, seed, args.steps_per_frame,
+                                             fmt::format("generation {}", g))});
   }
 
   const std::string output =

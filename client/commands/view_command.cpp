@@ -10,7 +10,6 @@
 #include "io/proto_json.h"
 #include "project/project.h"
 #include "sim/evaluation.h"
-#include "sim/replay_recorder.h"
 #include "web/replay_page.h"
 
 namespace ero {
@@ -85,23 +84,15 @@ int RunView(const ViewArgs& args, std::ostream& out, std::ostream& err) {
       : creature->record
           ? EvaluationSeed(creature->record->seed(), creature->record->learning_seed())
           : EvaluationSeed(0, 0);
-  const EvaluationOptions options = plan->For(environment);
-  ReplayRecorder recorder(args.steps_per_frame);
-  const EvaluationResult result =
-      Evaluate(creature->genome, options, TaskSeed(seed, environment), &recorder);
   std::string title = std::filesystem::path(args.genome_path).filename().string();
   if (creature->record) {
     title = fmt::format("{}, generation {}", title, creature->record->generation());
   }
-  v1::Replay replay = recorder.Finish(result, title);
-  replay.set_environment(options.environment.name);
-  // The recorded fitness is the minimum over the project's environments (3.4): comparable only
-  // when the project has one.
-  const bool comparable = creature->record && plan->environments.size() == 1;
-  if (comparable) {
-    replay.set_recorded_fitness(creature->record->fitness());
-    replay.set_has_recorded_fitness(true);
-  }
+  EvaluationResult result;
+  const v1::Replay replay =
+      RecordReplay(*creature, *plan, environment, seed, args.steps_per_frame, title, &result);
+  const EvaluationOptions options = plan->For(environment);
+  const bool comparable = replay.has_recorded_fitness();
 
   if (!args.replay_path.empty()) {
     const bool json = std::filesystem::path(args.replay_path).extension() == ".json";

@@ -5,6 +5,8 @@
 
 #include <fmt/format.h>
 
+#include "web/web_assets.h"
+
 namespace ero::web {
 
 static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__, "page floats are little-endian");
@@ -105,6 +107,16 @@ std::string_view ErrorCollectorScript() {
          "  };\n"
          "})();\n"
          "</script>\n";
+}
+
+std::string PageStart(std::string_view title, std::string_view body_class) {
+  std::string page = "<!doctype html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n";
+  page += fmt::format("<title>{} - ERO</title>\n<style>\n", HtmlEscape(title));
+  page += Css();
+  page += "</style>\n";
+  page += ErrorCollectorScript();
+  page += fmt::format("</head>\n<body class=\"{}\">\n", body_class);
+  return page;
 }
 
 std::string InlineScripts(const std::vector<std::string_view>& scripts) {

@@ -32,6 +32,10 @@ std::string JsonString(std::string_view text);
 // The first script of a page: it keeps every error and console.error in window.eroErrors.
 std::string_view ErrorCollectorScript();
 
+// A page up to its <body class="`body_class`">: doctype, <title>`title` - ERO</title>, our style
+// sheet and the error collector. The three pages start with it.
+std::string PageStart(std::string_view title, std::string_view body_class);
+
 // `<script>` elements holding each of `scripts`.
 std::string InlineScripts(const std::vector<std::string_view>& scripts);
 

@@ -19,14 +19,7 @@ std::string ReplayData(const v1::Replay& replay) {
 }
 
 std::string ReplayPage(const v1::Replay& replay) {
-  std::string page;
-  page += "<!doctype html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n";
-  page += fmt::format("<title>{} - ERO replay</title>\n", HtmlEscape(replay.title()));
-  page += "<style>\n";
-  page += Css();
-  page += "</style>\n";
-  page += ErrorCollectorScript();
-  page += "</head>\n<body class=\"ero-replay-page\">\n";
+  std::string page = PageStart(replay.title() + " - replay", "ero-replay-page");
   page += "<div id=\"ero-replay\" class=\"ero-replay\"></div>\n";
   page += "<script type=\"application/json\" id=\"ero-replay-data\">";
   page += ScriptSafe(ReplayData(replay));

@@ -159,14 +159,8 @@ std::string ReportPage(const RunData& data) {
                            data.replays[i].generation, ReplayData(data.replays[i].replay));
   }
   replays += "]";
-  std::string page;
-  page += "<!doctype html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n";
-  page += fmt::format("<title>{} - ERO report</title>\n", HtmlEscape(data.name));
-  page += "<style>\n";
-  page += Css();
-  page += "</style>\n";
-  page += ErrorCollectorScript();
-  page += "</head>\n<body class=\"ero-report-page\">\n<div id=\"ero-report\"></div>\n";
+  std::string page = PageStart(data.name + " - report", "ero-report-page");
+  page += "<div id=\"ero-report\"></div>\n";
   page += "<script type=\"application/json\" id=\"ero-run-data\">";
   page += ScriptSafe(data.json);
   page += "</script>\n<script type=\"application/json\" id=\"ero-replays-data\">";

@@ -11,6 +11,7 @@
 #include "io/proto_json.h"
 #include "project/project_spec.h"
 #include "web/dashboard_page.h"
+#include "web/html.h"
 #include "web/report_page.h"
 
 namespace ero {
@@ -29,12 +30,7 @@ bool SameToken(const std::string& a, const std::string& b) {
 
 void Error(httplib::Response& res, int code, const std::string& message) {
   res.status = code;
-  res.set_content(fmt::format("{{\"error\":{}}}\n", [&] {
-                    std::string out = "\"";
-                    for (char c : message) out += c == '"' ? std::string("\\\"") : std::string(1, c);
-                    return out + "\"";
-                  }()),
-                  kJson);
+  res.set_content(fmt::format("{{\"error\":{}}}\n", web::JsonString(message)), kJson);
 }
 
 // The id in the path (digits, by the route's pattern); 0, no project, when out of range.
