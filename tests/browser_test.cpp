@@ -137,6 +137,14 @@ TEST(BrowserTest, TheReportHoldsTheRunsNumbersAndDrawsItsReplay) {
   const auto& speciation = f.at("speciation").struct_value().fields();
   EXPECT_EQ(speciation.at("rows").number_value(), 5);
   for (double total : Numbers(speciation.at("totals"))) EXPECT_EQ(total, 16);
+  // The compatibility map of the final population: a row per individual, zero on the
+  // diagonal, and individuals that differ.
+  ASSERT_TRUE(f.count("compatibility") && f.at("compatibility").has_struct_value()) << json;
+  const auto& map = f.at("compatibility").struct_value().fields();
+  EXPECT_EQ(map.at("rows").number_value(), 16);
+  EXPECT_EQ(map.at("cells").number_value(), 16 * 16);
+  EXPECT_EQ(map.at("diagonal").number_value(), 0);
+  EXPECT_GT(map.at("largest").number_value(), 0);
   // The replay of the last generation's best draws the creature.
   EXPECT_GE(f.at("replays").number_value(), 2);
   const auto& replay = f.at("replay").struct_value().fields();

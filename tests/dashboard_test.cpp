@@ -6,6 +6,7 @@
 #include <httplib.h>
 
 #include <chrono>
+#include <cstring>
 #include <filesystem>
 #include <future>
 #include <iostream>
@@ -19,11 +20,17 @@
 #include <gtest/gtest.h>
 
 #include "browser.h"
+#include "commands/local_run.h"
+#include "project/project_spec.h"
+#include "ero/v1/results.pb.h"
 #include "ero/v1/service.grpc.pb.h"
 #include "io/csv.h"
 #include "rpc/server_app.h"
 #include "rpc/task_codec.h"
+#include "io/file.h"
+#include "io/proto_json.h"
 #include "sim/evaluation.h"
+#include "sim/replay_recorder.h"
 #include "test_files.h"
 
 namespace ero {
@@ -33,6 +40,7 @@ namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 using proc::Read;
 using proc::Scratch;
+using proc::Unbase64;
 
 double UnixMillis() {
   return std::chrono::duration<double, std::milli>(
@@ -87,6 +95,38 @@ class DashboardTest : public ::testing::Test {
     return response.worker_id();
   }
 
+  // Leases one task and returns its result as ero-worker does (a replay task recorded, unless
+  // `record` is false: a worker older than replays); false when none was queued.
+  bool EvaluateOne(std::uint64_t worker, bool record = true) {
+    grpc::ClientContext context;
+    v1::LeaseRequest lease;
+    lease.set_worker_id(worker);
+    lease.set_max_tasks(1);
+    v1::LeaseResponse leased;
+    EXPECT_TRUE(workers_->LeaseTasks(&context, lease, &leased).ok());
+    if (leased.tasks_size() == 0) return false;
+    v1::SubmitResultsRequest submit;
+    submit.set_worker_id(worker);
+    for (const v1::Task& task : leased.tasks()) {
+      StatusOr<DecodedTask> decoded = DecodeTask(task);
+      EXPECT_TRUE(decoded.ok());
+      v1::TaskResult* r = submit.add_results();
+      r->set_task_id(task.task_id());
+      EvaluationResult result;
+      if (decoded->replay_steps_per_frame > 0 && record) {
+        *r->mutable_replay() = RecordTest(decoded->genome, decoded->options, decoded->seed,
+                                          decoded->replay_steps_per_frame, "", &result);
+      } else {
+        result = Evaluate(decoded->genome, decoded->options, decoded->seed);
+      }
+      *r->mutable_result() = ToProto(result);
+    }
+    grpc::ClientContext submit_context;
+    v1::SubmitResultsResponse response;
+    EXPECT_TRUE(workers_->SubmitResults(&submit_context, submit, &response).ok());
+    return true;
+  }
+
   // Evaluates the tasks of project 1's generation in progress one by one, as ero-worker does,
   // until that generation has finished; false when there was none.
   bool EvaluateQueued(std::uint64_t worker) {
@@ -96,27 +136,22 @@ class DashboardTest : public ::testing::Test {
     for (;;) {
       const StatusOr<v1::ProjectStatus> now = app_->scheduler().Get(1);
       if (!now.ok() || now->generation() != start->generation()) return any;
-      grpc::ClientContext context;
-      v1::LeaseRequest lease;
-      lease.set_worker_id(worker);
-      lease.set_max_tasks(1);
-      v1::LeaseResponse leased;
-      EXPECT_TRUE(workers_->LeaseTasks(&context, lease, &leased).ok());
-      if (leased.tasks_size() == 0) return any;
+      if (!EvaluateOne(worker)) return any;
       any = true;
-      v1::SubmitResultsRequest submit;
-      submit.set_worker_id(worker);
-      for (const v1::Task& task : leased.tasks()) {
-        StatusOr<DecodedTask> decoded = DecodeTask(task);
-        EXPECT_TRUE(decoded.ok());
-        v1::TaskResult* r = submit.add_results();
-        r->set_task_id(task.task_id());
-        *r->mutable_result() = ToProto(Evaluate(decoded->genome, decoded->options, decoded->seed));
-      }
-      grpc::ClientContext submit_context;
-      v1::SubmitResultsResponse response;
-      EXPECT_TRUE(workers_->SubmitResults(&submit_context, submit, &response).ok());
     }
+  }
+
+  // GET `path` on another connection while `worker` serves what is queued, until it answers.
+  httplib::Result GetServed(const std::string& path, std::uint64_t worker, bool record = true) {
+    std::future<httplib::Result> answer = std::async(std::launch::async, [&] {
+      httplib::Client c("127.0.0.1", app_->dashboard()->port());
+      c.set_read_timeout(60, 0);
+      return c.Get(path);
+    });
+    while (answer.wait_for(std::chrono::milliseconds(20)) != std::future_status::ready) {
+      EvaluateOne(worker, record);
+    }
+    return answer.get();
   }
 
   // The project's finished generations, waiting up to 30 s for `at_least`.
@@ -256,6 +291,119 @@ TEST_F(DashboardTest, TheClientTokenIsRequired) {
   EXPECT_EQ(header->status, 200);
 }
 
+// The replay of a generation's best comes from a worker (a replay task), as the run evaluated
+// it: it ends where the recorded individual ended.
+TEST_F(DashboardTest, ReplaysAreRecordedByAWorkerAndEndWhereTheRunSaid) {
+  Start();
+  const std::uint64_t id = Submit(kSpec);
+  const std::uint64_t worker = Register();
+  ASSERT_TRUE(EvaluateQueued(worker));
+  ASSERT_GE(Generations(id, 1), 1);
+  const long leased = app_->scheduler().counters().leased;
+
+  httplib::Result replay = GetServed("/api/projects/1/replay?generation=0", worker);
+  ASSERT_TRUE(replay);
+  ASSERT_EQ(replay->status, 200) << replay->body;
+  EXPECT_EQ(app_->scheduler().counters().leased, leased) << "a replay is no evaluation task";
+  google::protobuf::Struct data;
+  ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(replay->body, &data).ok());
+  const auto& meta = data.fields().at("replay").struct_value().fields();
+  EXPECT_THAT(meta.at("title").string_value(), HasSubstr("dash, generation 0"));
+  EXPECT_TRUE(meta.at("has_recorded_fitness").bool_value());
+  // The last centre of mass is the recorded individual's final centre.
+  const StatusOr<std::string> text = ReadTextFile(dir_ / "data" / "projects" / "1" / "best" / "gen_0000.json");
+  ASSERT_TRUE(text.ok());
+  v1::IndividualRecord record;
+  ASSERT_TRUE(ParseJson(*text, &record).ok());
+  const auto& result = meta.at("result").struct_value().fields();
+  EXPECT_EQ(result.at("fitness").number_value(), record.fitness());
+  EXPECT_EQ(meta.at("recorded_fitness").number_value(), record.fitness());
+  const std::string com = data.fields().at("centre_of_mass").string_value();
+  const std::string bytes = Unbase64(com);
+  ASSERT_GE(bytes.size(), 12u);
+  float last[3];
+  std::memcpy(last, bytes.data() + bytes.size() - 12, 12);
+  EXPECT_NEAR(last[0], record.evaluations(0).final_centre().x(), 1e-4);
+  EXPECT_NEAR(last[1], record.evaluations(0).final_centre().y(), 1e-4);
+  EXPECT_NEAR(last[2], record.evaluations(0).final_centre().z(), 1e-4);
+
+  // Asked again, it is served without a worker.
+  auto again = http_->Get("/api/projects/1/replay?generation=0&timeout=1");
+  ASSERT_TRUE(again);
+  EXPECT_EQ(again->status, 200);
+  EXPECT_EQ(again->body, replay->body);
+  // Without a generation: the last finished one's.
+  httplib::Result latest = GetServed("/api/projects/1/replay", worker);
+  ASSERT_TRUE(latest);
+  EXPECT_EQ(latest->status, 200);
+  // What cannot be replayed is named.
+  auto unknown = http_->Get("/api/projects/1/replay?generation=7");
+  ASSERT_TRUE(unknown);
+  EXPECT_EQ(unknown->status, 404);
+  EXPECT_THAT(unknown->body, HasSubstr("no best individual of generation 7"));
+  auto environment = http_->Get("/api/projects/1/replay?generation=0&environment=3");
+  ASSERT_TRUE(environment);
+  EXPECT_EQ(environment->status, 400);
+  EXPECT_THAT(environment->body, HasSubstr("environment: project 1 has 1"));
+  auto nobody = http_->Get("/api/projects/99/replay");
+  ASSERT_TRUE(nobody);
+  EXPECT_EQ(nobody->status, 404);
+  ASSERT_TRUE(EvaluateQueued(worker));
+  ASSERT_GE(Generations(id, 2), 2);
+  // No worker: the request says so and the task stays queued.
+  auto waiting = http_->Get("/api/projects/1/replay?generation=1&timeout=0.3");
+  ASSERT_TRUE(waiting);
+  EXPECT_EQ(waiting->status, 503);
+  EXPECT_THAT(waiting->body, HasSubstr("no worker has recorded the replay yet"));
+  // A worker that cannot record (older than replays) returns plain results: after the
+  // attempts allowed, the request says why and the run is not disturbed.
+  httplib::Result old = GetServed("/api/projects/1/replay?generation=1", worker, /*record=*/false);
+  ASSERT_TRUE(old);
+  EXPECT_EQ(old->status, 503);
+  EXPECT_THAT(old->body, HasSubstr("without a recording")) << old->body;
+  EXPECT_EQ(app_->scheduler().Get(id)->state(), v1::PROJECT_RUNNING);
+}
+
+// `ero run --http`: the run's own worker threads record replays between evaluations, and the
+// run's results are the same as without anyone watching.
+TEST(EmbeddedDashboardTest, TheRunsThreadsRecordReplaysAndTheResultsDoNotChange) {
+  const fs::path dir = Scratch("embedded_replay");
+  const StatusOr<v1::ProjectSpec> spec = ParseSpec(
+      R"(name: "embedded" population_size: 8 generations: 3 initial_population: RANDOM
+         evaluation { seconds: 2 })");
+  ASSERT_TRUE(spec.ok());
+  const StatusOr<ProjectOptions> options = ProjectFromSpec(*spec);
+  ASSERT_TRUE(options.ok()) << options.status().message();
+  ThreadPool pool(2);
+  int port = 0;
+  LocalRunExtras extras;
+  extras.http = "127.0.0.1:0";
+  extras.dashboard_started = [&](const std::string& url) {
+    port = std::stoi(url.substr(url.rfind(':') + 1));
+  };
+  // When generation 0 has finished, its best is asked for, and the run waits for the answer
+  // (its worker threads, idle meanwhile, are the only ones that can record it).
+  int status = 0;
+  std::string body;
+  const Progress progress = [&](const GenerationRecord& record, double) {
+    if (record.generation != 0) return;
+    httplib::Client c("127.0.0.1", port);
+    c.set_read_timeout(60, 0);
+    if (httplib::Result r = c.Get("/api/projects/1/replay?generation=0")) {
+      status = r->status;
+      body = r->body;
+    }
+  };
+  const StatusOr<RunSummary> watched =
+      RunLocally(*options, dir / "watched", false, pool, progress, &extras);
+  ASSERT_TRUE(watched.ok()) << watched.status().message();
+  ASSERT_EQ(status, 200) << body;
+  EXPECT_THAT(body, HasSubstr("\"title\":\"embedded, generation 0: the best"));
+  const StatusOr<RunSummary> alone = RunLocally(*options, dir / "alone", false, pool, {});
+  ASSERT_TRUE(alone.ok());
+  EXPECT_EQ(proc::Folder(dir / "watched"), proc::Folder(dir / "alone"));
+}
+
 TEST(DashboardOptionsTest, AddressesThatCannotBeServedAreNamed) {
   Scheduler scheduler(Scheduler::Options{});
   for (const char* bad : {"nonsense", "127.0.0.1:", "127.0.0.1:99999", ":80", "127.0.0.1:8x"}) {
@@ -304,7 +452,13 @@ TEST_F(DashboardTest, ThePageShowsANewGenerationWithinTwoSeconds) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   ASSERT_GT(app_->dashboard()->waiting(), 0) << "the page never connected";
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));  // its first drawing settles
+  // It asks for generation 0's replay (a second request waiting): the worker records it first.
+  while (app_->dashboard()->waiting() < 2 && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_EQ(app_->dashboard()->waiting(), 2) << "the page asked for no replay";
+  ASSERT_TRUE(EvaluateOne(worker));
+  std::this_thread::sleep_for(std::chrono::milliseconds(800));  // its first drawing settles
   ASSERT_TRUE(EvaluateQueued(worker));
   ASSERT_GE(Generations(id, 2), 2);
 
@@ -340,6 +494,29 @@ TEST_F(DashboardTest, ThePageShowsANewGenerationWithinTwoSeconds) {
   const std::vector<double> expected = *csv->Numbers("best_fitness");
   ASSERT_GE(expected.size(), 2u);
   EXPECT_EQ(best, std::vector<double>(expected.begin(), expected.begin() + 2));
+  // The compatibility map of the population: a row per individual, zero on the diagonal.
+  ASSERT_TRUE(f.count("compatibility") && f.at("compatibility").has_struct_value()) << json;
+  const auto& map = f.at("compatibility").struct_value().fields();
+  EXPECT_EQ(map.at("rows").number_value(), 8) << json;
+  EXPECT_EQ(map.at("diagonal").number_value(), 0) << json;
+  // It replayed generation 0's best, recorded by the worker, in 3D.
+  ASSERT_TRUE(f.count("replay") && f.at("replay").has_struct_value()) << json;
+  const auto& replay = f.at("replay").struct_value().fields();
+  EXPECT_EQ(replay.at("generation").number_value(), 0) << json;
+  EXPECT_GT(replay.at("frames").number_value(), 1) << json;
+  EXPECT_GT(replay.at("creature_pixels").number_value(), 0) << json;
+  // (Whether it moves between two moments is the creature page's test: this run's best may
+  // lie still.) It ends where the run recorded it ending.
+  const StatusOr<std::string> text =
+      ReadTextFile(dir_ / "data" / "projects" / std::to_string(id) / "best" / "gen_0000.json");
+  ASSERT_TRUE(text.ok());
+  v1::IndividualRecord record;
+  ASSERT_TRUE(ParseJson(*text, &record).ok());
+  const auto& last = replay.at("last_centre_of_mass").list_value();
+  ASSERT_EQ(last.values_size(), 3) << json;
+  EXPECT_NEAR(last.values(0).number_value(), record.evaluations(0).final_centre().x(), 1e-4);
+  EXPECT_NEAR(last.values(1).number_value(), record.evaluations(0).final_centre().y(), 1e-4);
+  EXPECT_NEAR(last.values(2).number_value(), record.evaluations(0).final_centre().z(), 1e-4);
 }
 
 }  // namespace

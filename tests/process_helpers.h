@@ -140,6 +140,4 @@ inline std::unique_ptr<Process> Worker(const fs::path& dir, const std::string& n
   return std::make_unique<Process>(argv, dir / (name + ".log"), env);
 }
 
-
-
 }  // namespace ero::proc

@@ -8,11 +8,14 @@
 
 #include "project/project_spec.h"
 #include "sim/evaluation.h"
+#include "sim/replay_recorder.h"
+#include "test_genomes.h"
 
 namespace ero {
 namespace {
 
 using ::testing::HasSubstr;
+using ero::testing::Flapper;
 
 // A clock the test moves by hand.
 struct FakeClock {
@@ -69,7 +72,7 @@ std::vector<LeasedTask> Take(Scheduler& s, std::uint64_t worker, int max) {
 std::vector<TaskOutcome> Evaluated(const std::vector<LeasedTask>& tasks) {
   std::vector<TaskOutcome> out;
   for (const LeasedTask& t : tasks) {
-    out.push_back({t.task_id, Evaluate(t.genome, t.options, t.task.seed), 0.01});
+    out.push_back({t.task_id, Evaluate(t.genome, t.options, t.task.seed), 0.01, nullptr});
   }
   return out;
 }
@@ -117,7 +120,7 @@ TEST(SchedulerTest, DuplicateAndUnknownResultsAreIgnored) {
   ASSERT_EQ(tasks.size(), 1u);
   std::vector<TaskOutcome> twice = Evaluated(tasks);
   twice.push_back(twice.front());
-  twice.push_back({999999, EvaluationResult{}, 0.0});
+  twice.push_back({999999, EvaluationResult{}, 0.0, nullptr});
   const SubmitSummary summary = s.Submit(w, twice);
   EXPECT_EQ(summary.accepted, 1);
   EXPECT_EQ(summary.ignored, 2);
@@ -559,6 +562,111 @@ TEST(SchedulerTest, ABrokenProjectIsListedAsFailedWithItsError) {
   EXPECT_FALSE(s.Pause(4).ok());
   EXPECT_TRUE(s.Remove(4).ok());
   EXPECT_FALSE(s.Get(4).ok());
+}
+
+// Replay tasks (replay_jobs.h): first in line, not part of any generation, leased, kept and
+// lost like evaluation tasks, and ended when their project or the scheduler goes.
+TEST(SchedulerTest, ReplayTasksGoFirstAndReturnTheirRecording) {
+  FakeClock clock;
+  Scheduler s(Opts(clock));
+  int generations = 0;
+  const std::uint64_t id = s.AddProject(Small(4, 2), std::make_unique<CountingSink>(&generations));
+  const std::uint64_t w = s.RegisterWorker("w", 1);
+  const Genome genome = Flapper();
+  const EvaluationSeed seed(11, 12);
+  auto ignore = [](StatusOr<v1::Replay>) {};
+  // What cannot be replayed is named, and nothing is queued.
+  EXPECT_EQ(s.RequestReplay(99, genome, 0, seed, 2, ignore).code(), StatusCode::kNotFound);
+  EXPECT_THAT(std::string(s.RequestReplay(id, genome, 1, seed, 2, ignore).message()),
+              HasSubstr("environment: project 1 has 1"));
+  EXPECT_THAT(std::string(s.RequestReplay(id, genome, 0, seed, 0, ignore).message()),
+              HasSubstr("steps per frame"));
+
+  // A long poll waiting for work gets the replay task at once.
+  std::optional<StatusOr<std::vector<LeasedTask>>> waited;
+  Take(s, w, 4);  // the generation's tasks, so that nothing else is queued
+  s.Lease(w, 2, 5.0, [&](StatusOr<std::vector<LeasedTask>> r) { waited = std::move(r); });
+  ASSERT_FALSE(waited.has_value());
+  std::optional<StatusOr<v1::Replay>> got;
+  ASSERT_TRUE(s.RequestReplay(id, genome, 0, seed, 3, [&](StatusOr<v1::Replay> r) {
+                 got = std::move(r);
+               }).ok());
+  ASSERT_TRUE(waited.has_value() && waited->ok());
+  ASSERT_EQ((*waited)->size(), 1u);
+  const LeasedTask task = (**waited)[0];
+  EXPECT_EQ(task.replay_steps_per_frame, 3);
+  EXPECT_EQ(task.project_id, id);
+  EXPECT_EQ(task.task.seed.physics, TaskSeed(seed, 0).physics);
+  EXPECT_EQ(task.task.seed.learning, TaskSeed(seed, 0).learning);
+  // Heartbeats keep it; its holder counts it in flight.
+  EXPECT_TRUE(s.Heartbeat(w, {task.task_id})->empty());
+  EXPECT_EQ(s.Workers()[0].tasks_in_flight(), 5u);
+  clock.now += 8.0;
+  EXPECT_TRUE(s.Heartbeat(w, {task.task_id})->empty());
+  clock.now += 8.0;
+  s.Tick();  // 16 s after the lease, 8 after the last heartbeat: still held
+  EXPECT_FALSE(got.has_value());
+
+  TaskOutcome outcome{task.task_id, {}, 0.0, nullptr};
+  outcome.replay = std::make_shared<const v1::Replay>(
+      RecordTest(task.genome, task.options, task.task.seed, task.replay_steps_per_frame, "", &outcome.result));
+  const long leased = s.counters().leased;
+  EXPECT_EQ(s.Submit(w, {outcome}).accepted, 1);
+  ASSERT_TRUE(got.has_value() && got->ok()) << got->status().message();
+  EXPECT_EQ((*got)->steps_per_frame(), 3);
+  EXPECT_EQ((*got)->result().fitness(), outcome.replay->result().fitness());
+  // It was no task of the generation: nothing of the project changed.
+  EXPECT_EQ(s.counters().leased, leased);
+  EXPECT_EQ(s.Get(id)->tasks_finished(), 0u);
+  EXPECT_EQ(s.Submit(w, {outcome}).ignored, 1);  // a second result is a late one
+}
+
+TEST(SchedulerTest, ReplayTasksAreLostAndGivenUpLikeOthersAndEndWithTheirProject) {
+  FakeClock clock;
+  Scheduler::Options options = Opts(clock);
+  options.max_attempts = 2;
+  Scheduler s(options);
+  int generations = 0;
+  const std::uint64_t id = s.AddProject(Small(4, 2), std::make_unique<CountingSink>(&generations));
+  const std::uint64_t w = s.RegisterWorker("w", 1);
+  std::vector<StatusOr<v1::Replay>> got;
+  auto keep = [&](StatusOr<v1::Replay> r) { got.push_back(std::move(r)); };
+  ASSERT_TRUE(s.RequestReplay(id, Flapper(), 0, EvaluationSeed(1, 2), 2, keep).ok());
+  // A lease that runs out: queued again, first in line.
+  std::vector<LeasedTask> first = Take(s, w, 1);
+  ASSERT_EQ(first.size(), 1u);
+  ASSERT_GT(first[0].replay_steps_per_frame, 0);
+  clock.now += 11.0;
+  s.Tick();
+  EXPECT_TRUE(got.empty());
+  // Given back by a stopping worker: first in line again, no attempt lost.
+  std::vector<LeasedTask> second = Take(s, w, 1);
+  ASSERT_EQ(second.size(), 1u);
+  EXPECT_EQ(second[0].task_id, first[0].task_id);
+  EXPECT_EQ(s.Release(w, {second[0].task_id}), 1);
+  // A result without a recording (a worker older than replays) is the second lost attempt.
+  std::vector<LeasedTask> third = Take(s, w, 1);
+  ASSERT_EQ(third.size(), 1u);
+  EXPECT_EQ(third[0].task_id, first[0].task_id);
+  EXPECT_EQ(s.Submit(w, Evaluated(third)).ignored, 1);
+  ASSERT_EQ(got.size(), 1u);
+  EXPECT_THAT(std::string(got[0].status().message()), HasSubstr("without a recording"));
+  EXPECT_THAT(std::string(got[0].status().message()), HasSubstr("after 2 attempts"));
+  // The generation's tasks were not touched.
+  EXPECT_EQ(Take(s, w, 8).size(), 4u);
+
+  // Removing the project ends its replays; stopping the scheduler ends every one.
+  ASSERT_TRUE(s.RequestReplay(id, Flapper(), 0, EvaluationSeed(1, 2), 2, keep).ok());
+  ASSERT_TRUE(s.Remove(id).ok());
+  ASSERT_EQ(got.size(), 2u);
+  EXPECT_THAT(std::string(got[1].status().message()), HasSubstr("project 1 was removed"));
+  const std::uint64_t other = s.AddProject(Small(4, 2), std::make_unique<CountingSink>(&generations));
+  ASSERT_TRUE(s.RequestReplay(other, Flapper(), 0, EvaluationSeed(1, 2), 2, keep).ok());
+  s.Shutdown();
+  ASSERT_EQ(got.size(), 3u);
+  EXPECT_EQ(got[2].status().code(), StatusCode::kUnavailable);
+  EXPECT_EQ(s.RequestReplay(other, Flapper(), 0, EvaluationSeed(1, 2), 2, keep).code(),
+            StatusCode::kUnavailable);
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include "neat/compatibility.h"
 #include "random/random.h"
 #include "test_genomes.h"
 
@@ -100,6 +101,38 @@ TEST(SpeciationTest, GenomesJoinTheFirstCloseSpeciesOrFoundANewOne) {
   EXPECT_EQ(species[0].members, (std::vector<int>{0, 1}));
   EXPECT_EQ(species[1].id, 2);
   EXPECT_EQ(next_id, 3);
+}
+
+// Fig. 2.16's matrix: ordered by species as they first appear, symmetric with a zero diagonal,
+// each entry the compatibility distance; sampled evenly, every species keeps a row.
+TEST(CompatibilityMapTest, RowsAreOrderedBySpeciesAndEverySpeciesKeepsARow) {
+  const std::vector<Genome> genomes = {Flapper(1.5), Figure211(), Flapper(0.5), Figure211(2),
+                                       Flapper(1.0), Flapper(1.5)};
+  const std::vector<int> species = {7, 3, 7, 3, 9, 7};
+  const DistanceParameters params;
+  const GenomeLimits limits;
+  const CompatibilityMap all = MapCompatibility(genomes, species, params, limits, 100);
+  EXPECT_EQ(all.population, 6);
+  EXPECT_EQ(all.individual, (std::vector<int>{0, 2, 5, 1, 3, 4}));
+  EXPECT_EQ(all.species, (std::vector<int>{7, 7, 7, 3, 3, 9}));
+  ASSERT_EQ(all.distance.size(), 36u);
+  for (int a = 0; a < 6; ++a) {
+    EXPECT_EQ(all.distance[a * 6 + a], 0.0);
+    for (int b = 0; b < 6; ++b) {
+      EXPECT_EQ(all.distance[a * 6 + b], all.distance[b * 6 + a]);
+      EXPECT_DOUBLE_EQ(all.distance[a * 6 + b],
+                       a == b ? 0.0
+                              : CreatureDistance(genomes[all.individual[a]],
+                                                 genomes[all.individual[b]], params, limits));
+    }
+  }
+  EXPECT_GT(all.distance[0 * 6 + 3], 0.0);  // a flapper and Fig. 2.11's creature differ
+  EXPECT_EQ(all.distance[0 * 6 + 2], 0.0);  // two identical flappers do not
+  // Three rows of six: evenly spaced would miss species 9; it takes one of species 7's.
+  const CompatibilityMap three = MapCompatibility(genomes, species, params, limits, 3);
+  EXPECT_EQ(three.population, 6);
+  EXPECT_EQ(three.species, (std::vector<int>{7, 3, 9}));
+  EXPECT_EQ(three.distance.size(), 9u);
 }
 
 }  // namespace

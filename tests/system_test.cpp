@@ -6,12 +6,15 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <regex>
 #include <sstream>
 #include <thread>
+
+#include <httplib.h>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -218,6 +221,49 @@ TEST(SystemTest, TheServersDashboardAddressIsChecked) {
   o = server({"--http", "127.0.0.1:http"});
   EXPECT_EQ(o.code, 1);
   EXPECT_THAT(o.text, HasSubstr("--http: '127.0.0.1:http' is not host:port"));
+}
+
+// The dashboard's replays come from ero-worker processes (a replay task), and a recorded best
+// creature's replay ends where `ero simulate --project` says it ends.
+TEST(SystemTest, TheDashboardsReplayIsRecordedByAWorkerAndEndsWhereSimulateSays) {
+  const fs::path dir = Scratch("dashboard_replay");
+  const fs::path spec = WriteSpec(dir, "spec", kSpec);
+  Server server(dir, "server", {"--http", "127.0.0.1:0"});
+  ASSERT_FALSE(server.address().empty()) << server.log();
+  std::smatch m;
+  const std::string log = server.log();
+  ASSERT_TRUE(std::regex_search(log, m, std::regex(R"(dashboard at http://127\.0\.0\.1:([0-9]+)/)")))
+      << log;
+  const int port = std::stoi(m[1]);
+  auto worker = Worker(dir, "w", server.address());
+  const fs::path got = RunOnServer(dir, server.address(), spec, "got");
+
+  httplib::Client http("127.0.0.1", port);
+  http.set_read_timeout(90, 0);
+  const httplib::Result replay = http.Get("/api/projects/1/replay?generation=3");
+  ASSERT_TRUE(replay);
+  ASSERT_EQ(replay->status, 200) << replay->body;
+  // The viewer's data: the last frame's centre of mass, from the packed floats.
+  const std::regex packed(R"x("centre_of_mass":"([A-Za-z0-9+/=]*)")x");
+  std::smatch c;
+  ASSERT_TRUE(std::regex_search(replay->body, c, packed));
+  const std::string bytes = Unbase64(c[1]);
+  ASSERT_GE(bytes.size(), 12u);
+  float last[3];
+  std::memcpy(last, bytes.data() + bytes.size() - 12, 12);
+
+  const Output simulated = Ero(dir, {"simulate", "--json", "--project", got.string(),
+                                     (got / "best" / "gen_0003.json").string()});
+  ASSERT_EQ(simulated.code, 0) << simulated.text;
+  std::smatch f;
+  ASSERT_TRUE(std::regex_search(
+      simulated.text, f,
+      std::regex(R"x("final_centre":\{"x":([-0-9.e]+),"y":([-0-9.e]+),"z":([-0-9.e]+)\})x")))
+      << simulated.text;
+  EXPECT_NEAR(last[0], std::stod(f[1]), 1e-4);
+  EXPECT_NEAR(last[1], std::stod(f[2]), 1e-4);
+  EXPECT_NEAR(last[2], std::stod(f[3]), 1e-4);
+  EXPECT_THAT(replay->body, HasSubstr("\"title\":\"system, generation 3: the best"));
 }
 
 // List flags take one comma-separated value, so the specs after them stay specs (the

@@ -43,4 +43,24 @@ inline std::map<std::string, std::string> Folder(const fs::path& dir) {
   return files;
 }
 
+// Base64 (as the pages pack their floats) back to bytes.
+inline std::string Unbase64(const std::string& in) {
+  static const std::string digits =
+      "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  unsigned bits = 0;
+  int count = 0;
+  for (const char c : in) {
+    const std::size_t d = digits.find(c);
+    if (d == std::string::npos) continue;  // '=' padding
+    bits = (bits << 6) | static_cast<unsigned>(d);
+    count += 6;
+    if (count >= 8) {
+      count -= 8;
+      out.push_back(static_cast<char>((bits >> count) & 0xff));
+    }
+  }
+  return out;
+}
+
 }  // namespace ero::proc

@@ -82,12 +82,9 @@ StatusOr<EvaluationPlan> MakeEvaluationPlan(const EvaluationFlags& args, GenomeL
 v1::Replay RecordReplay(const Creature& creature, const EvaluationPlan& plan,
                         std::size_t environment, const EvaluationSeed& seed, int steps_per_frame,
                         const std::string& title, EvaluationResult* result) {
-  const EvaluationOptions options = plan.For(environment);
-  ReplayRecorder recorder(steps_per_frame);
-  const EvaluationResult evaluated =
-      Evaluate(creature.genome, options, TaskSeed(seed, environment), &recorder);
-  v1::Replay replay = recorder.Finish(evaluated, title);
-  replay.set_environment(options.environment.name);  // also for an invalid, unsimulated one
+  EvaluationResult evaluated;
+  v1::Replay replay = RecordTest(creature.genome, plan.For(environment),
+                                 TaskSeed(seed, environment), steps_per_frame, title, &evaluated);
   if (creature.record && plan.environments.size() == 1) {
     replay.set_recorded_fitness(creature.record->fitness());
     replay.set_has_recorded_fitness(true);

@@ -12,6 +12,7 @@
 #include "project/results_writer.h"
 #include "scheduler/scheduler.h"
 #include "sim/evaluation.h"
+#include "sim/replay_recorder.h"
 
 namespace ero {
 namespace {
@@ -106,7 +107,14 @@ StatusOr<RunSummary> RunLocally(ProjectOptions options, const std::filesystem::p
       if (!tasks.ok()) return;  // the run is over
       std::vector<TaskOutcome> outcomes;
       for (const LeasedTask& t : *tasks) {
-        outcomes.push_back({t.task_id, Evaluate(t.genome, t.options, t.task.seed), 0.0});
+        if (t.replay_steps_per_frame > 0) {  // someone watching the dashboard asked for it
+          TaskOutcome outcome{t.task_id, {}, 0.0, nullptr};
+          outcome.replay = std::make_shared<const v1::Replay>(RecordTest(
+              t.genome, t.options, t.task.seed, t.replay_steps_per_frame, "", &outcome.result));
+          outcomes.push_back(std::move(outcome));
+        } else {
+          outcomes.push_back({t.task_id, Evaluate(t.genome, t.options, t.task.seed), 0.0, nullptr});
+        }
       }
       scheduler.Submit(worker, std::move(outcomes));
     }

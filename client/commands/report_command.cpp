@@ -9,6 +9,10 @@
 #include <fmt/format.h>
 
 #include "commands/creature_input.h"
+#include "ero/v1/results.pb.h"
+#include "genome/genome_proto.h"
+#include "io/proto_json.h"
+#include "neat/compatibility.h"
 #include "io/csv.h"
 #include "io/file.h"
 #include "project/project.h"
@@ -35,6 +39,32 @@ std::vector<int> ChooseGenerations(const std::vector<double>& best, int count) {
     chosen.insert(static_cast<int>(std::lround(i * last / (count - 1.0))));
   }
   return {chosen.begin(), chosen.end()};
+}
+
+// The compatibility map (Fig. 2.16) of the final population, at most 150 rows.
+StatusOr<std::string> FinalCompatibility(const fs::path& folder, const v1::ProjectSpec& spec,
+                                         const GenomeLimits& limits) {
+  const fs::path file = folder / "final_population.json";
+  const StatusOr<std::string> text = ReadTextFile(file);
+  if (!text.ok()) return text.status();
+  v1::PopulationRecord population;
+  if (Status s = ParseJson(*text, &population); !s.ok()) return s.WithPrefix(file.string());
+  const StatusOr<ProjectOptions> options = ProjectFromSpec(spec);
+  if (!options.ok()) return options.status();
+  std::vector<Genome> genomes;
+  std::vector<int> species;
+  for (int i = 0; i < population.individuals_size(); ++i) {
+    StatusOr<Genome> genome = FromProto(population.individuals(i).genome(), limits);
+    if (!genome.ok()) {
+      return genome.status().WithPrefix(fmt::format("{}: individuals[{}].genome", file.string(), i));
+    }
+    genomes.push_back(*std::move(genome));
+    species.push_back(population.individuals(i).species());
+  }
+  const CompatibilityMap map = MapCompatibility(genomes, species, options->evolution.neat.distance,
+                                                options->evolution.neat.limits, 150);
+  return web::CompatibilityJson(map.population, static_cast<int>(population.generation()),
+                                map.species, map.distance);
 }
 
 }  // namespace
@@ -76,6 +106,15 @@ int RunReport(const ReportArgs& args, std::ostream& out, std::ostream& err) {
       return 1;
     }
     *table = *std::move(csv);
+  }
+  // The compatibility map of the final population, when the run finished.
+  if (fs::exists(folder / "final_population.json")) {
+    StatusOr<std::string> compatibility = FinalCompatibility(folder, *spec, limits);
+    if (!compatibility.ok()) {
+      err << "error: " << compatibility.status().message() << "\n";
+      return 1;
+    }
+    tables.compatibility = *std::move(compatibility);
   }
   StatusOr<web::RunData> data = web::MakeRunData(*spec, tables);
   if (!data.ok()) {

@@ -12,7 +12,8 @@ namespace ero {
 
 v1::Task EncodeTask(std::uint64_t task_id, std::uint64_t project_id, int generation,
                     int individual, int environment, const Genome& genome,
-                    const EvaluationOptions& options, EvaluationSeed seed) {
+                    const EvaluationOptions& options, EvaluationSeed seed,
+                    int replay_steps_per_frame) {
   v1::Task t;
   t.set_task_id(task_id);
   t.set_project_id(project_id);
@@ -26,6 +27,7 @@ v1::Task EncodeTask(std::uint64_t task_id, std::uint64_t project_id, int generat
   *t.mutable_evaluation() = SpecFromEvaluation(plan);
   t.set_physics_seed(seed.physics);
   t.set_learning_seed(seed.learning);
+  t.set_replay_steps_per_frame(static_cast<std::uint32_t>(replay_steps_per_frame));
   return t;
 }
 
@@ -37,6 +39,10 @@ StatusOr<DecodedTask> DecodeTask(const v1::Task& task) {
         "task {}: evaluation.environments: exactly one expected, got {}", task.task_id(),
         task.evaluation().environments_size()));
   }
+  if (task.replay_steps_per_frame() > 60) {
+    return InvalidArgumentError(fmt::format("task {}: replay_steps_per_frame: must be in [0, 60], got {}",
+                                            task.task_id(), task.replay_steps_per_frame()));
+  }
   StatusOr<EvaluationPlan> plan = EvaluationFromSpec(task.evaluation(), "task.evaluation");
   if (!plan.ok()) return plan.status().WithPrefix(fmt::format("task {}", task.task_id()));
   StatusOr<Genome> genome = FromProto(task.genome(), WireLimits());
@@ -46,6 +52,7 @@ StatusOr<DecodedTask> DecodeTask(const v1::Task& task) {
   out.genome = *std::move(genome);
   out.options = plan->For(0);
   out.seed = EvaluationSeed(task.physics_seed(), task.learning_seed());
+  out.replay_steps_per_frame = static_cast<int>(task.replay_steps_per_frame());
   return out;
 }
 

@@ -26,17 +26,19 @@ struct DecodedTask {
   Genome genome;
   EvaluationOptions options;
   EvaluationSeed seed;
+  int replay_steps_per_frame = 0;  // > 0: a replay task (record the test, a frame every so many steps)
 };
 
 v1::Task EncodeTask(std::uint64_t task_id, std::uint64_t project_id, int generation,
                     int individual, int environment, const Genome& genome,
-                    const EvaluationOptions& options, EvaluationSeed seed);
+                    const EvaluationOptions& options, EvaluationSeed seed,
+                    int replay_steps_per_frame = 0);
 
 // The genome limits a worker checks tasks against: the widest a project may set.
 GenomeLimits WireLimits();
 
-// InvalidArgument naming the field for a malformed genome, settings out of range, or other
-// than one environment.
+// InvalidArgument naming the field for a malformed genome, settings out of range, other than
+// one environment, or a replay frame step out of [0, 60].
 StatusOr<DecodedTask> DecodeTask(const v1::Task& task);
 
 // The path of the first field of `message` (or of a message inside it) that this build does

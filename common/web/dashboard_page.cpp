@@ -9,7 +9,7 @@ std::string DashboardPage() {
   std::string page = PageStart("dashboard", "ero-report-page");
   page += "<div id=\"ero-dashboard\"></div>\n";
   page += InlineScripts({ChartJs(), ThreeJs(), OrbitControlsJs(), ReplayJs(), ChartsJs(),
-                         DashboardJs()});
+                         ReportJs(), DashboardJs()});
   page += "<script>\nwindow.eroDashboard = "
           "EroDashboard.mount(document.getElementById('ero-dashboard'));\n</script>\n"
           "</body>\n</html>\n";

@@ -1,5 +1,8 @@
 #include "web/replay_page.h"
 
+#include <algorithm>
+#include <cmath>
+
 #include <fmt/format.h>
 
 #include "io/proto_json.h"
@@ -7,6 +10,35 @@
 #include "web/web_assets.h"
 
 namespace ero::web {
+
+std::string ReplayProblem(const v1::Replay& replay) {
+  const long frames = replay.time_size();
+  const long parts = replay.parts_size();
+  if (replay.poses_size() != frames * parts * 7) {
+    return fmt::format("poses: {} numbers for {} frames of {} parts (7 each expected)",
+                       replay.poses_size(), frames, parts);
+  }
+  if (replay.centre_of_mass_size() != frames * 3) {
+    return fmt::format("centre_of_mass: {} numbers for {} frames (3 each expected)",
+                       replay.centre_of_mass_size(), frames);
+  }
+  for (int i = 0; i < parts; ++i) {
+    const v1::ReplayPart& part = replay.parts(i);
+    if (part.parent() < -1 || part.parent() >= i || (i > 0 && part.parent() < 0)) {
+      return fmt::format("parts[{}].parent: {} is not an earlier part", i, part.parent());
+    }
+    for (const double side : {part.size().x(), part.size().y(), part.size().z()}) {
+      if (!(side > 0.0 && side < 1e6)) return fmt::format("parts[{}].size: not a box", i);
+    }
+  }
+  const auto finite = [](const auto& values) {
+    return std::all_of(values.begin(), values.end(), [](float v) { return std::isfinite(v); });
+  };
+  if (!finite(replay.time()) || !finite(replay.poses()) || !finite(replay.centre_of_mass())) {
+    return "a frame holds a number that is not finite";
+  }
+  return "";
+}
 
 std::string ReplayData(const v1::Replay& replay) {
   v1::Replay meta = replay;

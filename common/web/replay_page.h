@@ -10,6 +10,11 @@
 
 namespace ero::web {
 
+// What makes `replay` unplayable — frames, poses and centre of mass of different lengths,
+// a part that hangs from no earlier part, a number that is not finite — or empty when it holds
+// together. A replay from elsewhere (a worker) is checked before it is shown.
+std::string ReplayProblem(const v1::Replay& replay);
+
 // The replay as the viewer reads it: one JSON object, {"replay": the message without its
 // packed arrays (proto field names), "time", "poses", "centre_of_mass": each the array's
 // little-endian float32 bytes in base64}.

@@ -1,5 +1,6 @@
 #include "web/report_page.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include <fmt/format.h>
@@ -115,10 +116,16 @@ StatusOr<RunData> MakeRunData(const v1::ProjectSpec& spec, const RunTables& tabl
   double total = 0.0;
   for (double e : evaluations) total += e;
   std::string environments;
+  std::string environments_json = "[";
   for (const auto& e : spec.evaluation().environments()) {
+    environments_json += (environments.empty() ? "" : ",") + JsonString(e.name());
     environments += (environments.empty() ? "" : ", ") + e.name();
   }
-  if (environments.empty()) environments = "water";
+  if (environments.empty()) {
+    environments = "water";
+    environments_json += "\"water\"";
+  }
+  environments_json += "]";
   const std::vector<std::pair<std::string, std::string>> facts = {
       {"seed", std::to_string(spec.seed())},
       {"population", std::to_string(spec.population_size())},
@@ -145,11 +152,25 @@ StatusOr<RunData> MakeRunData(const v1::ProjectSpec& spec, const RunTables& tabl
   const bool novelty = spec.search().objective() == v1::SearchSpec::NOVELTY;
   data.json = fmt::format(
       "{{\"name\":{},\"facts\":{},\"spec\":{},\"unit\":{},\"novelty\":{},\"generations\":{},"
-      "\"selection\":{},\"species\":{},\"individuals\":{}}}",
+      "\"selection\":{},\"species\":{},\"individuals\":{},\"environments\":{},"
+      "\"compatibility\":{}}}",
       JsonString(spec.name()), facts_json, JsonString(spec_text),
       JsonString(spec.evaluation().fitness() == v1::EvaluationSpec::SPEED ? "m/s" : "m"),
-      novelty ? "true" : "false", *generations, selection, *species, individuals);
+      novelty ? "true" : "false", *generations, selection, *species, individuals,
+      environments_json, tables.compatibility.empty() ? "null" : tables.compatibility);
   return data;
+}
+
+std::string CompatibilityJson(int population, int generation, const std::vector<int>& species,
+                              const std::vector<double>& distance) {
+  std::string bytes(distance.size(), '\0');
+  for (std::size_t i = 0; i < distance.size(); ++i) {
+    bytes[i] = static_cast<char>(std::lround(std::clamp(distance[i], 0.0, 1.0) * 255.0));
+  }
+  std::string rows = "[";
+  for (std::size_t i = 0; i < species.size(); ++i) rows += (i ? "," : "") + std::to_string(species[i]);
+  return fmt::format(R"({{"population":{},"generation":{},"species":{}],"distance":"{}"}})",
+                     population, generation, rows, Base64(bytes.data(), bytes.size()));
 }
 
 std::string ReportPage(const RunData& data) {
@@ -173,13 +194,19 @@ std::string ReportPage(const RunData& data) {
       "  JSON.parse(document.getElementById('ero-run-data').textContent),\n"
       "  JSON.parse(document.getElementById('ero-replays-data').textContent));\n"
       "if (location.hash.indexOf('selftest') >= 0) {\n"
-      "  // After the first frame, once the charts in view have been drawn.\n"
-      "  requestAnimationFrame(() => requestAnimationFrame(() => setTimeout(() => {\n"
+      "  // After the first frame, once the charts in view have been drawn; or, when no frame\n"
+      "  // comes (a headless browser whose compositor is not up yet), after 1.5 s anyway.\n"
+      "  let written = false;\n"
+      "  const write = () => {\n"
+      "    if (written) return;\n"
+      "    written = true;\n"
       "    const pre = document.createElement('pre');\n"
       "    pre.id = 'ero-selftest';\n"
       "    pre.textContent = JSON.stringify(window.eroReport.selfTest(window.eroErrors));\n"
       "    document.body.appendChild(pre);\n"
-      "  }, 100)));\n"
+      "  };\n"
+      "  requestAnimationFrame(() => requestAnimationFrame(() => setTimeout(write, 100)));\n"
+      "  setTimeout(write, 1500);\n"
       "}\n"
       "</script>\n</body>\n</html>\n";
   return page;

@@ -14,12 +14,19 @@
 
 namespace ero::web {
 
-// The CSV files of a results folder.
+// The CSV files of a results folder, and what else the graphs draw.
 struct RunTables {
   CsvTable generations;
   CsvTable individuals;
   CsvTable species;
+  std::string compatibility;  // CompatibilityJson of a population, or empty: none
 };
+
+// The compatibility map's data (Fig. 2.16; server/neat MapCompatibility): {"population": the
+// individuals it was drawn from, "generation", "species": per row, "distance": base64 of one
+// byte per cell, row-major, 0..255 for distances 0..1}.
+std::string CompatibilityJson(int population, int generation, const std::vector<int>& species,
+                              const std::vector<double>& distance);
 
 struct RunReplay {
   int generation = 0;  // whose best it is

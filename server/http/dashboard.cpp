@@ -7,9 +7,15 @@
 
 #include <fmt/format.h>
 
+#include "ero/v1/results.pb.h"
+#include "genome/genome_proto.h"
 #include "io/csv.h"
+#include "io/file.h"
 #include "io/proto_json.h"
 #include "project/project_spec.h"
+#include "project/results_writer.h"
+#include "rpc/task_codec.h"
+#include "web/replay_page.h"
 #include "web/dashboard_page.h"
 #include "web/html.h"
 #include "web/report_page.h"
@@ -138,6 +144,84 @@ std::string Dashboard::ProjectsJson(std::string* signature) const {
   return out + "]";
 }
 
+StatusOr<std::shared_future<StatusOr<std::string>>> Dashboard::Replay(std::uint64_t project,
+                                                                      int generation,
+                                                                      int environment) {
+  const ReplayKey key{project, generation, environment};
+  {
+    std::lock_guard lock(replays_mutex_);
+    const auto cached = replays_.find(key);
+    if (cached != replays_.end()) return cached->second;
+  }
+  // The individual as the run recorded it: its genome and seeds.
+  const std::filesystem::path file = folder_of_(project) / "best" / BestFileName(generation);
+  const StatusOr<std::string> text = ReadTextFile(file);
+  if (!text.ok()) {
+    return NotFoundError(fmt::format("project {} has no best individual of generation {} yet",
+                                     project, generation));
+  }
+  v1::IndividualRecord record;
+  if (Status parsed = ParseJson(*text, &record); !parsed.ok()) return parsed.WithPrefix(file.string());
+  StatusOr<Genome> genome = FromProto(record.genome(), WireLimits());
+  if (!genome.ok()) return genome.status().WithPrefix(file.string() + ": genome");
+  const StatusOr<v1::ProjectStatus> status = scheduler_.Get(project);
+  if (!status.ok()) return status.status();
+
+  auto promise = std::make_shared<std::promise<StatusOr<std::string>>>();
+  std::shared_future<StatusOr<std::string>> future = promise->get_future().share();
+  const std::string title =
+      fmt::format("{}, generation {}: the best ({:.3f})", status->name(), generation, record.fitness());
+  // The recorded fitness is the replayed test's own only with one environment (else their
+  // minimum, 3.4).
+  const bool comparable = record.evaluations_size() == 1;
+  const double fitness = record.fitness();
+  Status asked = scheduler_.RequestReplay(
+      project, *genome, environment, EvaluationSeed(record.seed(), record.learning_seed()),
+      /*steps_per_frame=*/2,
+      [promise, title, comparable, fitness](StatusOr<v1::Replay> replay) {
+        if (!replay.ok()) {
+          promise->set_value(replay.status());
+          return;
+        }
+        replay->set_title(title);
+        if (comparable) {
+          replay->set_recorded_fitness(fitness);
+          replay->set_has_recorded_fitness(true);
+        }
+        promise->set_value(web::ReplayData(*replay));
+      });
+  if (!asked.ok()) return asked;
+  std::lock_guard lock(replays_mutex_);
+  const auto [it, added] = replays_.emplace(key, future);
+  if (added) {
+    replay_order_.push_back(key);
+    while (static_cast<int>(replay_order_.size()) > std::max(1, options_.replay_cache)) {
+      replays_.erase(replay_order_.front());
+      replay_order_.pop_front();
+    }
+  }
+  return it->second;
+}
+
+std::string Dashboard::CompatibilityOf(std::uint64_t project) {
+  const StatusOr<v1::ProjectStatus> status = scheduler_.Get(project);
+  if (!status.ok()) return "";
+  const int generation = static_cast<int>(status->generation());
+  {
+    std::lock_guard lock(compatibility_mutex_);
+    const auto it = compatibility_.find(project);
+    if (it != compatibility_.end() && it->second.first == generation) return it->second.second;
+  }
+  // None while a generation is being finished: the next drawing has it.
+  int of = 0;
+  const StatusOr<CompatibilityMap> map = scheduler_.Compatibility(project, 150, &of);
+  if (!map.ok()) return "";
+  std::string json = web::CompatibilityJson(map->population, of, map->species, map->distance);
+  std::lock_guard lock(compatibility_mutex_);
+  compatibility_[project] = {generation, json};  // as the status said: at worst computed again
+  return json;
+}
+
 void Dashboard::Routes() {
   httplib::Server& s = *server_;
   // The token, on every request: a header for programs, ?token= for a browser's page.
@@ -195,6 +279,7 @@ void Dashboard::Routes() {
       if (!csv.ok()) return Error(res, 503, csv.status().message());
       *table = *std::move(csv);
     }
+    tables.compatibility = CompatibilityOf(id);
     StatusOr<web::RunData> data = web::MakeRunData(*spec, tables);
     if (!data.ok()) return Error(res, 503, data.status().message());
     res.set_content(data->json + "\n", kJson);
@@ -232,6 +317,61 @@ void Dashboard::Routes() {
       }
       std::this_thread::sleep_for(std::chrono::duration<double>(options_.poll_seconds));
     }
+  });
+  // The 3D replay of a generation's best individual (default: the last finished generation's),
+  // in one of its environments (default 0), recorded by a worker: the viewer's data
+  // (docs/replay.md). Waits up to `timeout` seconds (default 60, at most 300) for a worker.
+  s.Get(R"(/api/projects/(\d+)/replay)", [this](const httplib::Request& req, httplib::Response& res) {
+    const std::uint64_t id = ProjectId(req);
+    const StatusOr<v1::ProjectStatus> status = scheduler_.Get(id);
+    if (!status.ok()) return Error(res, 404, status.status().message());
+    long generation = status->has_last() ? static_cast<long>(status->last().generation()) : -1;
+    long environment = 0;
+    double timeout = 60.0;
+    try {
+      if (req.has_param("generation")) generation = std::stol(req.get_param_value("generation"));
+      if (req.has_param("environment")) environment = std::stol(req.get_param_value("environment"));
+      if (req.has_param("timeout")) timeout = std::stod(req.get_param_value("timeout"));
+    } catch (const std::exception&) {
+      return Error(res, 400, "generation, environment and timeout must be numbers");
+    }
+    if (generation < 0 || generation > 1000000) {
+      return Error(res, 404, status->has_last()
+                                 ? fmt::format("generation: {} is not one of project {}'s", generation, id)
+                                 : fmt::format("project {} has no finished generation yet", id));
+    }
+    if (environment < 0 || environment > 1000) {
+      return Error(res, 400, fmt::format("environment: {} is out of range", environment));
+    }
+    StatusOr<std::shared_future<StatusOr<std::string>>> replay =
+        Replay(id, static_cast<int>(generation), static_cast<int>(environment));
+    if (!replay.ok()) {
+      const int code = replay.status().code() == StatusCode::kNotFound          ? 404
+                       : replay.status().code() == StatusCode::kInvalidArgument ? 400
+                                                                                 : 503;
+      return Error(res, code, replay.status().message());
+    }
+    const Counted waiting(waits_);
+    const auto deadline = std::chrono::steady_clock::now() +
+                          std::chrono::duration<double>(std::clamp(timeout, 0.0, 300.0));
+    while (replay->wait_for(std::chrono::milliseconds(200)) != std::future_status::ready) {
+      if (stopping_ || std::chrono::steady_clock::now() >= deadline) {
+        return Error(res, 503, fmt::format("no worker has recorded the replay yet ({} connected); "
+                                           "it stays queued: ask again",
+                                           scheduler_.Workers().size()));
+      }
+    }
+    const StatusOr<std::string>& data = replay->get();
+    if (!data.ok()) {
+      // Not kept: the next request asks the workers again.
+      const ReplayKey key{id, static_cast<int>(generation), static_cast<int>(environment)};
+      std::lock_guard lock(replays_mutex_);
+      replays_.erase(key);
+      replay_order_.erase(std::remove(replay_order_.begin(), replay_order_.end(), key),
+                          replay_order_.end());
+      return Error(res, 503, data.status().message());
+    }
+    res.set_content(*data + "\n", kJson);
   });
   // Server-sent events: every project's status at once, then again whenever one changes
   // (state, generation, tasks done), with the server's clock (unix ms) when it saw the change;

@@ -13,11 +13,16 @@
 
 #include <atomic>
 #include <cstdint>
+#include <deque>
 #include <filesystem>
 #include <functional>
+#include <future>
+#include <map>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <thread>
+#include <tuple>
 
 #include "rpc/auth.h"
 #include "scheduler/scheduler.h"
@@ -34,6 +39,7 @@ struct DashboardOptions {
   std::string token;                       // required of every request when set
   TlsFiles tls;                            // cert and key: HTTPS with them
   double poll_seconds = 0.2;               // how often the event stream looks for changes
+  int replay_cache = 32;                   // replays kept for the next viewer
 };
 
 class Dashboard {
@@ -64,6 +70,15 @@ class Dashboard {
   // One JSON line of every project's status, and a signature that changes when any of them
   // does (state, generation, tasks done).
   std::string ProjectsJson(std::string* signature) const;
+  // The compatibility map of the project's population now (CompatibilityJson), computed once
+  // per generation; empty while a generation is being finished.
+  std::string CompatibilityOf(std::uint64_t project);
+  // The viewer's data (web::ReplayData) of generation `generation`'s best individual tested
+  // in environment `environment`, once a worker has recorded it: asked of the scheduler the
+  // first time, shared by every request for it while it is recorded, kept for the next ones.
+  using ReplayKey = std::tuple<std::uint64_t, int, int>;
+  StatusOr<std::shared_future<StatusOr<std::string>>> Replay(std::uint64_t project,
+                                                             int generation, int environment);
 
   DashboardOptions options_;
   Scheduler& scheduler_;
@@ -76,6 +91,12 @@ class Dashboard {
   std::atomic<bool> stopping_{false};
   std::atomic<int> streams_{0};
   std::atomic<int> waits_{0};
+  // The last compatibility map drawn per project: (generation, CompatibilityJson).
+  std::mutex compatibility_mutex_;
+  std::map<std::uint64_t, std::pair<int, std::string>> compatibility_;
+  std::mutex replays_mutex_;
+  std::map<ReplayKey, std::shared_future<StatusOr<std::string>>> replays_;
+  std::deque<ReplayKey> replay_order_;  // oldest first, for the cache's bound
 };
 
 }  // namespace ero

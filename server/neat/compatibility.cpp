@@ -1,6 +1,7 @@
 #include "neat/compatibility.h"
 
 #include <algorithm>
+#include <map>
 #include <cmath>
 #include <numbers>
 
@@ -165,6 +166,69 @@ double CreatureDistance(const CreatureSignature& a, const CreatureSignature& b,
 double CreatureDistance(const Genome& a, const Genome& b, const DistanceParameters& params,
                         const GenomeLimits& limits) {
   return CreatureDistance(CreatureSignature(a), CreatureSignature(b), params, limits);
+}
+
+CompatibilityMap MapCompatibility(const std::vector<Genome>& genomes,
+                                  const std::vector<int>& species,
+                                  const DistanceParameters& params, const GenomeLimits& limits,
+                                  int max_individuals) {
+  CompatibilityMap map;
+  const int n = static_cast<int>(std::min(genomes.size(), species.size()));
+  map.population = n;
+  // Species in the order they first appear; members in population order.
+  std::vector<int> first_seen;
+  for (int i = 0; i < n; ++i) {
+    if (std::find(first_seen.begin(), first_seen.end(), species[i]) == first_seen.end()) {
+      first_seen.push_back(species[i]);
+    }
+  }
+  std::vector<int> ordered;
+  for (const int s : first_seen) {
+    for (int i = 0; i < n; ++i) {
+      if (species[i] == s) ordered.push_back(i);
+    }
+  }
+  const int rows = std::clamp(max_individuals, 0, n);
+  if (rows < n) {
+    // Evenly spaced rows; then every species without one takes a row of the species with the
+    // most (while that one keeps two or more), for its first member.
+    std::vector<int> chosen;
+    for (int r = 0; r < rows; ++r) chosen.push_back(static_cast<int>((static_cast<long>(r) * n) / rows));
+    for (const int s : first_seen) {
+      const auto has = [&](int row) { return species[ordered[row]] == s; };
+      if (std::any_of(chosen.begin(), chosen.end(), has)) continue;
+      std::map<int, int> count;
+      for (const int row : chosen) ++count[species[ordered[row]]];
+      int give = -1;
+      for (int k = 0; k < rows; ++k) {
+        if (count[species[ordered[chosen[k]]]] < 2) continue;
+        if (give < 0 || count[species[ordered[chosen[k]]]] > count[species[ordered[chosen[give]]]]) give = k;
+      }
+      if (give < 0) break;
+      int row = 0;
+      while (!has(row)) ++row;
+      chosen[give] = row;
+      std::sort(chosen.begin(), chosen.end());
+    }
+    std::vector<int> sampled;
+    for (const int row : chosen) sampled.push_back(ordered[row]);
+    ordered = std::move(sampled);
+  }
+  std::vector<CreatureSignature> signatures;
+  for (const int i : ordered) {
+    map.individual.push_back(i);
+    map.species.push_back(species[i]);
+    signatures.emplace_back(genomes[i]);
+  }
+  const std::size_t m = ordered.size();
+  map.distance.assign(m * m, 0.0);
+  for (std::size_t a = 0; a < m; ++a) {
+    for (std::size_t b = a + 1; b < m; ++b) {
+      const double d = CreatureDistance(signatures[a], signatures[b], params, limits);
+      map.distance[a * m + b] = map.distance[b * m + a] = d;
+    }
+  }
+  return map;
 }
 
 }  // namespace ero

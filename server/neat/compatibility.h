@@ -60,4 +60,19 @@ double CreatureDistance(const CreatureSignature& a, const CreatureSignature& b,
 double CreatureDistance(const Genome& a, const Genome& b, const DistanceParameters& params,
                         const GenomeLimits& limits);
 
+// Fig. 2.16, the compatibility map: the distances among a population's individuals, ordered by
+// species (in the order species first appear), so that a species is a dark square on the
+// diagonal. With more than `max_individuals`, that many are drawn evenly from the ordered
+// population, every species keeping at least one row while there is room.
+struct CompatibilityMap {
+  int population = 0;             // individuals it was drawn from
+  std::vector<int> individual;    // per row: the index in the population
+  std::vector<int> species;       // per row: the species id
+  std::vector<double> distance;   // rows x rows, row-major, in [0, 1]; symmetric, 0 diagonal
+};
+CompatibilityMap MapCompatibility(const std::vector<Genome>& genomes,
+                                  const std::vector<int>& species,
+                                  const DistanceParameters& params, const GenomeLimits& limits,
+                                  int max_individuals);
+
 }  // namespace ero

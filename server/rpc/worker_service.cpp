@@ -6,6 +6,7 @@
 #include "rpc/grpc_status.h"
 #include "rpc/reply.h"
 #include "rpc/task_codec.h"
+#include "web/replay_page.h"
 
 namespace ero {
 namespace {
@@ -76,7 +77,7 @@ grpc::ServerUnaryReactor* WorkerServiceImpl::LeaseTasks(grpc::CallbackServerCont
                          *response->add_tasks() =
                              EncodeTask(t.task_id, t.project_id, t.task.generation,
                                         t.task.individual, t.task.environment, t.genome,
-                                        t.options, t.task.seed);
+                                        t.options, t.task.seed, t.replay_steps_per_frame);
                        }
                      }
                      reactor->Finish(ToGrpc(tasks.status()));
@@ -116,7 +117,18 @@ grpc::ServerUnaryReactor* WorkerServiceImpl::SubmitResults(grpc::CallbackServerC
       return Reply(context, InvalidArgumentError(fmt::format(
                                 "results: task {}: learned_sizes: at most 4096", r.task_id())));
     }
-    outcomes.push_back({r.task_id(), FromProto(r.result()), r.wall_seconds()});
+    TaskOutcome outcome{r.task_id(), FromProto(r.result()), r.wall_seconds(), nullptr};
+    if (r.has_replay()) {
+      // A recording that does not hold together is no recording: the task is tried again.
+      const std::string problem = web::ReplayProblem(r.replay());
+      if (problem.empty()) {
+        outcome.replay = std::make_shared<const v1::Replay>(r.replay());
+      } else {
+        spdlog::warn("worker {}: task {}: replay dropped: {}", request->worker_id(), r.task_id(),
+                     problem);
+      }
+    }
+    outcomes.push_back(std::move(outcome));
   }
   const SubmitSummary summary = scheduler_.Submit(request->worker_id(), std::move(outcomes));
   response->set_accepted(static_cast<std::uint32_t>(summary.accepted));

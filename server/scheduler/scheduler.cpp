@@ -74,6 +74,7 @@ struct Scheduler::Pending {
   std::vector<std::pair<LeaseCallback, StatusOr<std::vector<LeasedTask>>>> leases;
   std::vector<std::pair<WatchCallback, v1::WatchEvent>> events;
   std::vector<std::function<void()>> calls;  // sinks' state changes
+  std::vector<ReplayJobs::Due> replays;
 };
 
 namespace {
@@ -154,6 +155,7 @@ void Scheduler::Run(Pending& pending) {
   for (auto& [done, result] : pending.leases) done(std::move(result));
   for (auto& [callback, event] : pending.events) callback(event);
   for (auto& call : pending.calls) call();
+  for (auto& [done, replay] : pending.replays) done(std::move(replay));
 }
 
 // Projects -------------------------------------------------------------------------------------
@@ -372,6 +374,30 @@ StatusOr<v1::ProjectStatistics> Scheduler::Statistics(std::uint64_t project) con
   return s;
 }
 
+StatusOr<CompatibilityMap> Scheduler::Compatibility(std::uint64_t project, int max_individuals,
+                                                    int* generation) const {
+  std::vector<Genome> genomes;
+  std::vector<int> species;
+  NeatParameters neat;
+  {
+    std::lock_guard lock(mutex_);
+    const Entry* e = Find(project);
+    if (!e) return NoProject(project);
+    if (!e->project) return FailedPreconditionError(fmt::format("project {} could not be read", project));
+    if (e->finishing) {
+      return FailedPreconditionError(
+          fmt::format("project {} is finishing a generation: ask again", project));
+    }
+    for (const Individual& i : e->project->evolution().population()) {
+      genomes.push_back(i.genome);
+      species.push_back(i.species);
+    }
+    neat = e->project->options().evolution.neat;
+    if (generation) *generation = e->generation;
+  }
+  return MapCompatibility(genomes, species, neat.distance, neat.limits, max_individuals);
+}
+
 StatusOr<v1::ProjectStatus> Scheduler::Pause(std::uint64_t project) {
   return SetPaused(project, true);
 }
@@ -436,6 +462,8 @@ StatusOr<v1::ProjectStatus> Scheduler::Remove(std::uint64_t project) {
         ++it;
       }
     }
+    replays_.Cancel(project, NotFoundError(fmt::format("project {} was removed", project)),
+                    pending.replays);
     projects_.erase(project);  // a generation being finished holds its own reference
   }
   Run(pending);
@@ -490,6 +518,12 @@ std::vector<LeasedTask> Scheduler::TakeLocked(std::uint64_t worker, int max_task
   std::vector<LeasedTask> leased;
   const double now = Now();
   WorkerState& w = workers_.at(worker);
+  // Replays first: someone is waiting for each.
+  while (static_cast<int>(leased.size()) < max_tasks) {
+    std::optional<LeasedTask> replay = replays_.Take(worker, now);
+    if (!replay) break;
+    leased.push_back(*std::move(replay));
+  }
   while (static_cast<int>(leased.size()) < max_tasks) {
     // The running project with the fewest tasks in flight; among equals, the one served
     // least recently (so that one worker thread alternates between projects).
@@ -598,6 +632,7 @@ StatusOr<std::vector<std::uint64_t>> Scheduler::Heartbeat(
   w->second.last_seen = now;
   std::vector<std::uint64_t> cancelled;
   for (const std::uint64_t id : tasks) {
+    if (replays_.Heartbeat(id, worker, now)) continue;
     const auto t = tasks_.find(id);
     if (t == tasks_.end()) {
       cancelled.push_back(id);  // removed project, or a generation already finished
@@ -619,11 +654,18 @@ StatusOr<std::vector<std::uint64_t>> Scheduler::Heartbeat(
 SubmitSummary Scheduler::Submit(std::uint64_t worker, std::vector<TaskOutcome> results) {
   SubmitSummary summary;
   std::vector<std::shared_ptr<Entry>> complete;
+  Pending pending;
   {
     std::lock_guard lock(mutex_);
     const auto w = workers_.find(worker);
     if (w != workers_.end()) w->second.last_seen = Now();
     for (TaskOutcome& outcome : results) {
+      const bool recorded = outcome.replay != nullptr;
+      if (replays_.Submit(outcome, options_.max_attempts, pending.replays)) {
+        ++(recorded ? summary.accepted : summary.ignored);
+        if (!recorded) ServeWaitersLocked(pending);
+        continue;
+      }
       const auto t = tasks_.find(outcome.task_id);
       if (t == tasks_.end()) {
         ++summary.ignored;
@@ -656,6 +698,7 @@ SubmitSummary Scheduler::Submit(std::uint64_t worker, std::vector<TaskOutcome> r
     }
     counters_.ignored += summary.ignored;
   }
+  Run(pending);
   FinishGenerations(std::move(complete));
   return summary;
 }
@@ -723,6 +766,10 @@ int Scheduler::Release(std::uint64_t worker, const std::vector<std::uint64_t>& t
   {
     std::lock_guard lock(mutex_);
     for (const std::uint64_t id : tasks) {
+      if (replays_.Release(id, worker)) {
+        ++released;
+        continue;
+      }
       const auto t = tasks_.find(id);
       if (t == tasks_.end()) continue;
       Entry& e = *projects_.at(t->second.first);
@@ -801,13 +848,54 @@ std::vector<v1::WorkerInfo> Scheduler::Workers() const {
     info.set_id(id);
     info.set_name(w.name);
     info.set_threads(static_cast<std::uint32_t>(w.threads));
-    info.set_tasks_in_flight(static_cast<std::uint32_t>(w.tasks.size()));
+    info.set_tasks_in_flight(static_cast<std::uint32_t>(w.tasks.size()) +
+                             static_cast<std::uint32_t>(replays_.HeldBy(id)));
     info.set_tasks_done(static_cast<std::uint64_t>(w.done));
     info.set_connected_seconds(now - w.registered);
     info.set_idle_seconds(now - w.last_seen);
     list.push_back(std::move(info));
   }
   return list;
+}
+
+// Replays ---------------------------------------------------------------------------------------
+
+Status Scheduler::RequestReplay(std::uint64_t project, const Genome& genome, int environment,
+                                const EvaluationSeed& seed, int steps_per_frame,
+                                ReplayCallback done) {
+  if (steps_per_frame < 1 || steps_per_frame > 60) {
+    return InvalidArgumentError(
+        fmt::format("steps per frame: must be in [1, 60], got {}", steps_per_frame));
+  }
+  Pending pending;
+  {
+    std::lock_guard lock(mutex_);
+    if (shutdown_) return UnavailableError("the server is shutting down");
+    const Entry* e = Find(project);
+    if (!e) return NoProject(project);
+    if (!e->project) {
+      return FailedPreconditionError(
+          fmt::format("project {} could not be read: {}", project, e->error));
+    }
+    const int environments = static_cast<int>(e->environment_options.size());
+    if (environment < 0 || environment >= environments) {
+      return InvalidArgumentError(fmt::format(
+          "environment: project {} has {} (0..{}), got {}", project, environments,
+          environments - 1, environment));
+    }
+    LeasedTask task;
+    task.task_id = next_task_++;
+    task.project_id = project;
+    task.task.environment = environment;
+    task.task.seed = TaskSeed(seed, static_cast<std::size_t>(environment));
+    task.genome = genome;
+    task.options = e->environment_options[static_cast<std::size_t>(environment)];
+    task.replay_steps_per_frame = steps_per_frame;
+    replays_.Add(std::move(task), std::move(done));
+    ServeWaitersLocked(pending);
+  }
+  Run(pending);
+  return Status::Ok();
 }
 
 // Time -----------------------------------------------------------------------------------------
@@ -835,6 +923,8 @@ void Scheduler::Tick() {
         if (LoseAttemptLocked(*e, i, why)) CompleteLocked(e, complete);
       }
     }
+    replays_.Expire(now, options_.lease_seconds, options_.task_timeout, options_.max_attempts,
+                    pending.replays);
     // Silent workers are forgotten (their leases run out on their own).
     for (auto it = workers_.begin(); it != workers_.end();) {
       it = now - it->second.last_seen > options_.worker_timeout ? workers_.erase(it) : ++it;
@@ -881,6 +971,7 @@ void Scheduler::Shutdown() {
       pending.leases.emplace_back(std::move(w.done), UnavailableError("the server is shutting down"));
     }
     waiters_.clear();
+    replays_.Cancel(0, UnavailableError("the server is shutting down"), pending.replays);
   }
   Run(pending);
 }

@@ -37,7 +37,10 @@
 #include "evaluation/evaluation_options.h"
 #include "evaluation/evaluation_result.h"
 #include "genome/genome.h"
+#include "neat/compatibility.h"
 #include "project/project.h"
+#include "scheduler/replay_jobs.h"
+#include "scheduler/tasks.h"
 #include "status/status.h"
 
 namespace ero {
@@ -89,21 +92,6 @@ struct RestoredProject {
   std::vector<Project::Recorded> partial;
 };
 
-// One task as a worker receives it.
-struct LeasedTask {
-  std::uint64_t task_id = 0;
-  std::uint64_t project_id = 0;
-  Task task;                   // generation, individual, environment, seeds
-  Genome genome;
-  EvaluationOptions options;   // with the task's environment
-};
-
-struct TaskOutcome {
-  std::uint64_t task_id = 0;
-  EvaluationResult result;
-  double wall_seconds = 0.0;   // the worker's time on it
-};
-
 struct SubmitSummary {
   int accepted = 0;
   int ignored = 0;
@@ -135,6 +123,7 @@ class Scheduler {
   };
   using LeaseCallback = std::function<void(StatusOr<std::vector<LeasedTask>>)>;
   using WatchCallback = std::function<void(const v1::WatchEvent&)>;
+  using ReplayCallback = ReplayJobs::Callback;
 
   explicit Scheduler(Options options);
   ~Scheduler();
@@ -158,6 +147,13 @@ class Scheduler {
   StatusOr<v1::ProjectStatus> Get(std::uint64_t project) const;
   std::vector<v1::ProjectStatus> List() const;
   StatusOr<v1::ProjectStatistics> Statistics(std::uint64_t project) const;
+  // The compatibility map (Fig. 2.16) of the project's population now (the generation in
+  // progress, or the last one), at most `max_individuals` rows; computed outside the lock.
+  // FailedPrecondition while a generation is being finished (ask again) and for a project that
+  // could not be read.
+  // `generation`, when given, receives the generation of that population.
+  StatusOr<CompatibilityMap> Compatibility(std::uint64_t project, int max_individuals,
+                                           int* generation = nullptr) const;
   // FailedPrecondition for a finished or failed project.
   StatusOr<v1::ProjectStatus> Pause(std::uint64_t project);
   StatusOr<v1::ProjectStatus> Resume(std::uint64_t project);
@@ -185,6 +181,18 @@ class Scheduler {
   // in line, without counting as a lost attempt. Returns how many it held.
   int Release(std::uint64_t worker, const std::vector<std::uint64_t>& tasks);
   std::vector<v1::WorkerInfo> Workers() const;
+
+  // Replays (replay_jobs.h) ------------------------------------------------------------------
+
+  // Queues a replay task: `genome` tested in the project's environment `environment` with the
+  // individual seed `seed` (split per environment as its tasks are, TaskSeed), recorded every
+  // `steps_per_frame` steps (1..60). `done` is called once with the recording (environment set,
+  // nothing else added) or why there is none (the project removed, the server stopping, no
+  // worker able to record it). NotFound for an unknown project, InvalidArgument for an
+  // environment or frame step out of range, FailedPrecondition for a project that could not
+  // be read, Unavailable after Shutdown(); `done` is not called then.
+  Status RequestReplay(std::uint64_t project, const Genome& genome, int environment,
+                       const EvaluationSeed& seed, int steps_per_frame, ReplayCallback done);
 
   // Time passes: expired leases go back to the queue, long polls past their wait answer
   // empty, silent workers are forgotten, activity is sampled (once a second). Call it often
@@ -251,6 +259,7 @@ class Scheduler {
   double last_sample_ = -1.0;
   bool shutdown_ = false;
   Counters counters_;
+  ReplayJobs replays_;
 };
 
 }  // namespace ero

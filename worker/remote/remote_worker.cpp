@@ -24,6 +24,7 @@
 #include "rpc/auth.h"
 #include "rpc/task_codec.h"
 #include "sim/evaluation.h"
+#include "sim/replay_recorder.h"
 
 namespace ero {
 namespace {
@@ -214,8 +215,12 @@ class RemoteWorker {
     CrashIfPoison(task);
     const auto start = Clock::now();
     EvaluationResult result;
+    std::optional<v1::Replay> replay;
     StatusOr<DecodedTask> decoded = DecodeTask(task);
-    if (decoded.ok()) {
+    if (decoded.ok() && decoded->replay_steps_per_frame > 0) {
+      replay = RecordTest(decoded->genome, decoded->options, decoded->seed,
+                          decoded->replay_steps_per_frame, "", &result);
+    } else if (decoded.ok()) {
       result = ero::Evaluate(decoded->genome, decoded->options, decoded->seed);
     } else {
       // A task this worker cannot read scores as invalid, with the reason.
@@ -240,6 +245,7 @@ class RemoteWorker {
     r->set_task_id(task.task_id());
     *r->mutable_result() = ToProto(result);
     r->set_wall_seconds(seconds);
+    if (replay) *r->mutable_replay() = *std::move(replay);
     // A few tries; after that the lease runs out and another worker evaluates the task again.
     for (int attempt = 0; attempt < 4; ++attempt) {
       v1::SubmitResultsResponse response;

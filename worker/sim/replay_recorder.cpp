@@ -105,4 +105,14 @@ v1::Replay ReplayRecorder::Finish(const EvaluationResult& result, const std::str
   return out;
 }
 
+v1::Replay RecordTest(const Genome& genome, const EvaluationOptions& options, EvaluationSeed seed,
+                      int steps_per_frame, const std::string& title, EvaluationResult* result) {
+  ReplayRecorder recorder(steps_per_frame);
+  const EvaluationResult evaluated = Evaluate(genome, options, seed, &recorder);
+  v1::Replay replay = recorder.Finish(evaluated, title);
+  replay.set_environment(options.environment.name);  // also for an invalid, unsimulated one
+  if (result) *result = evaluated;
+  return replay;
+}
+
 }  // namespace ero

@@ -40,4 +40,10 @@ class ReplayRecorder : public StepObserver {
   float pending_com_[3] = {0.0f, 0.0f, 0.0f};
 };
 
+// `genome` evaluated as Evaluate does, its test recorded every `steps_per_frame` steps, titled
+// `title`, with the environment's name; `result` receives the evaluation's result when given.
+v1::Replay RecordTest(const Genome& genome, const EvaluationOptions& options, EvaluationSeed seed,
+                      int steps_per_frame, const std::string& title,
+                      EvaluationResult* result = nullptr);
+
 }  // namespace ero

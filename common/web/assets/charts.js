@@ -51,25 +51,65 @@
   }
 
   // Fig. 2.17: every individual a faint red mark, the best of each generation joined in blue.
+  // Individuals at one place (the same generation, fitness within 1/1000 of the range) are one
+  // mark, as dark as their semi-transparent marks would be on top of each other ("the darkness
+  // of red represents the number of individuals at the same position"), so that 45 000
+  // individuals are a few thousand marks to draw. Each mark: {x, y: its first individual's,
+  // n: how many}.
   function fitness(canvas, run) {
     const g = run.generations;
     const generation = decode(run.individuals.generation);
     const value = decode(run.individuals.fitness);
-    const marks = new Array(generation.length);
-    for (let i = 0; i < generation.length; ++i) marks[i] = {x: generation[i], y: value[i]};
+    let lo = Infinity, hi = -Infinity;
+    for (const v of value) {
+      if (v < lo) lo = v;
+      if (v > hi) hi = v;
+    }
+    const step = hi > lo ? (hi - lo) / 1000 : 1;
+    const bins = new Map();
+    const marks = [];
+    for (let i = 0; i < generation.length; ++i) {
+      const key = generation[i] * 2000 + Math.round((value[i] - lo) / step);
+      const mark = bins.get(key);
+      if (mark) {
+        ++mark.n;
+      } else {
+        const m = {x: generation[i], y: value[i], n: 1};
+        bins.set(key, m);
+        marks.push(m);
+      }
+    }
+    // Marks of 1, 2, 3-4, 5-8, ... individuals: one dataset each, of one shade (Chart.js draws a
+    // dataset of one style much faster than points styled one by one).
+    const levels = [];
+    for (const m of marks) {
+      const level = Math.min(6, Math.ceil(Math.log2(m.n)));
+      (levels[level] = levels[level] || []).push(m);
+    }
+    const shade = (level) => 'rgba(230, 60, 50, ' +
+      (1 - Math.pow(0.88, Math.pow(2, level))).toFixed(3) + ')';
+    const individuals = [];
+    levels.forEach((data, level) => {
+      if (!data) return;
+      individuals.push({label: 'every individual', data: data, pointRadius: 1.5, borderWidth: 0,
+                        backgroundColor: shade(level), order: 4});
+    });
+    if (!individuals.length) individuals.push({label: 'every individual', data: []});
     return new Chart(canvas, {
       type: 'scatter',
       data: {datasets: [
-        {label: 'every individual', data: marks, pointRadius: 1.5, borderWidth: 0,
-         backgroundColor: 'rgba(230, 60, 50, 0.12)', order: 4},
+        ...individuals.slice(0, 1),
         {label: 'best of the generation', data: series(g.generation, g.best_fitness),
          showLine: true, pointRadius: 0, borderColor: '#4ea3ff', borderWidth: 2, order: 1},
         {label: 'best so far', data: series(g.generation, g.best_so_far), showLine: true,
          pointRadius: 0, borderColor: '#ffd166', borderDash: [6, 4], borderWidth: 1.5, order: 0},
         {label: 'mean', data: series(g.generation, g.mean_fitness), showLine: true,
          pointRadius: 0, borderColor: '#c9d3d8', borderWidth: 1, order: 2},
+        ...individuals.slice(1),
       ]},
-      options: options(axis('generation'), axis('fitness (' + run.unit + ')')),
+      options: options(axis('generation'), axis('fitness (' + run.unit + ')'),
+                       {plugins: {legend: {labels: {color: TEXT,
+                         filter: (item) => item.datasetIndex < 4}}}}),
     });
   }
 
@@ -189,5 +229,50 @@
     });
   }
 
-  global.EroCharts = {fitness, speciation, coverage, positions, trajectories, efficiency};
+  // Fig. 2.16: the compatibility distances among the population's individuals, ordered by
+  // species; black is 0, bright green 1, each cell a square point. The species' bounds are
+  // marked on both axes.
+  function compatibility(canvas, map) {
+    const rows = map.species.length;
+    const bytes = atob(map.distance || '');
+    const cells = new Array(rows * rows);
+    const colours = new Array(rows * rows);
+    for (let i = 0; i < rows; ++i) {
+      for (let j = 0; j < rows; ++j) {
+        const v = bytes.charCodeAt(i * rows + j);
+        cells[i * rows + j] = {x: j, y: i, v: v / 255};
+        colours[i * rows + j] = 'rgb(0,' + v + ',0)';
+      }
+    }
+    // Where each species starts, and its id (the thesis's letters).
+    const starts = {};
+    // (A species too close to the last one labelled stays unlabelled.)
+    let labelled = -rows;
+    map.species.forEach((s, i) => {
+      if ((i === 0 || map.species[i - 1] !== s) && i - labelled >= rows / 30) {
+        starts[i] = s;
+        labelled = i;
+      }
+    });
+    const side = (chart) => chart.chartArea ? Math.min(chart.chartArea.width, chart.chartArea.height) / rows : 4;
+    const ticks = {color: TEXT, autoSkip: false, callback: (v) => 'species ' + starts[v]};
+    const range = {min: -0.5, max: rows - 0.5, ticks: ticks, grid: {display: false},
+                   afterBuildTicks: (scale) => {
+                     scale.ticks = Object.keys(starts).map((v) => ({value: Number(v)}));
+                   }};
+    return new Chart(canvas, {
+      type: 'scatter',
+      data: {datasets: [{label: 'distance (black 0, green 1)', data: cells,
+        backgroundColor: colours, borderWidth: 0, pointStyle: 'rect',
+        radius: (ctx) => side(ctx.chart) / 2 * 1.45, hoverRadius: (ctx) => side(ctx.chart) / 2 * 1.45}]},
+      options: options(axis('individual (by species)', range),
+                       axis('individual (by species)', Object.assign({reverse: true}, range)),
+                       {plugins: {legend: {labels: {color: TEXT}}, tooltip: {callbacks: {
+                         label: (item) => 'species ' + map.species[item.raw.y] + ' / ' +
+                           map.species[item.raw.x] + ': ' + item.raw.v.toFixed(3)}}}}),
+    });
+  }
+
+  global.EroCharts = {fitness, speciation, coverage, positions, trajectories, efficiency,
+                      compatibility};
 })(typeof window !== 'undefined' ? window : this);

@@ -47,9 +47,14 @@
     root.appendChild(workersTable);
     const detail = element('div', 'ero-detail');
     root.appendChild(detail);
+    const replayBox = element('section', 'ero-section');
+    replayBox.hidden = true;
+    root.appendChild(replayBox);
 
     const state = {projects: [], selected: null, charts: {}, shown: [], loading: false,
-                   again: false, lastWorkers: 0, serverMs: 0, errors: []};
+                   again: false, lastWorkers: 0, serverMs: 0, errors: [],
+                   replay: {project: null, player: null, asked: null, shown: null, test: null,
+                            finished: -1, run: null}};
 
     function table(t, head, rows, onClick) {
       t.textContent = '';
@@ -98,6 +103,77 @@
         (id) => { state.selected = id; showProjects(); loadProject(); });
     }
 
+    // The replay of a generation's best, recorded by a worker on request (docs/dashboard.md):
+    // the last finished generation's when a project is chosen, any other on demand. It stays
+    // while the graphs are drawn again.
+    function replayControls(id, run) {
+      const r = state.replay;
+      const finished = run.generations.generation.length - 1;
+      if (r.project === id && r.finished === finished) return;
+      const first = r.project !== id;
+      r.finished = finished;
+      if (first) {
+        if (r.player) r.player.destroy();
+        Object.assign(r, {project: id, player: null, asked: null, shown: null, test: null, run: run});
+        replayBox.textContent = '';
+        replayBox.appendChild(element('h2', '', 'Replay'));
+        replayBox.appendChild(element('p', 'ero-note', 'The best creature of a generation, ' +
+          'simulated again by a worker as the run evaluated it.'));
+        const row = element('div', 'ero-controls');
+        r.generation = element('select', 'ero-choose');
+        r.environment = element('select', 'ero-choose');
+        (run.environments || ['water']).forEach((name, i) => {
+          const option = element('option', '', name);
+          option.value = String(i);
+          r.environment.appendChild(option);
+        });
+        r.environment.hidden = (run.environments || []).length < 2;
+        const show = element('button', '', 'show');
+        show.addEventListener('click', () => askReplay(id, Number(r.generation.value),
+                                                       Number(r.environment.value)));
+        r.status = element('span', 'ero-note');
+        row.appendChild(r.generation);
+        row.appendChild(r.environment);
+        row.appendChild(show);
+        row.appendChild(r.status);
+        replayBox.appendChild(row);
+        r.stage = element('div', 'ero-replay ero-stage');
+        replayBox.appendChild(r.stage);
+      }
+      replayBox.hidden = finished < 0;
+      const chosen = r.generation.value;
+      r.generation.textContent = '';
+      const best = run.generations.best_fitness || [];
+      for (let g = finished; g >= 0; --g) {
+        const option = element('option', '', 'generation ' + g + ': best ' +
+          Number(best[g] || 0).toPrecision(5));
+        option.value = String(g);
+        r.generation.appendChild(option);
+      }
+      if (chosen !== '' && Number(chosen) <= finished) r.generation.value = chosen;
+      if (first && finished >= 0) askReplay(id, finished, 0);
+    }
+
+    async function askReplay(id, generation, environment) {
+      const r = state.replay;
+      const asked = {project: id, generation: generation, environment: environment};
+      r.asked = asked;
+      r.status.textContent = 'waiting for a worker to record generation ' + generation + '\u2026';
+      try {
+        const data = await getJson('/api/projects/' + id + '/replay?generation=' + generation +
+                                   '&environment=' + environment);
+        if (r.asked !== asked) return;  // another was asked for meanwhile
+        if (r.player) r.player.destroy();
+        r.player = EroReplay.mount(r.stage, data);
+        r.shown = asked;
+        r.status.textContent = '';
+        if (test) r.test = Object.assign({generation: generation}, r.player.selfTest([]));
+      } catch (e) {
+        if (r.asked === asked) r.status.textContent = String(e.message || e);
+      }
+      writeSelfTest();
+    }
+
     async function showWorkers() {
       try {
         const body = await getJson('/api/workers');
@@ -120,7 +196,8 @@
       const s = element('section', 'ero-section');
       s.appendChild(element('h2', '', title));
       if (note) s.appendChild(element('p', 'ero-note', note));
-      const box = element('div', tall ? 'ero-chart ero-chart-tall' : 'ero-chart');
+      const box = element('div', tall === 'square' ? 'ero-chart ero-chart-square'
+                                : tall ? 'ero-chart ero-chart-tall' : 'ero-chart');
       const canvas = element('canvas');
       box.appendChild(canvas);
       s.appendChild(box);
@@ -147,6 +224,11 @@
           'dashed: the best so far.', true), run);
         state.charts.speciation = EroCharts.speciation(section('Species',
           'A row per generation, the population split into its species (Fig. 2.18).', true), run);
+        if (run.compatibility) {
+          state.charts.compatibility = EroCharts.compatibility(section('Compatibility map',
+            EroReport.compatibilityNote(run.compatibility, 'the population now'), 'square'),
+            run.compatibility);
+        }
         state.charts.efficiency = EroCharts.efficiency(section('Efficiency',
           'Tasks the workers computed at once, sampled every second (Fig. 2.15); gaps are the ' +
           'server between generations.'), stats.activity || []);
@@ -158,6 +240,7 @@
         }
         state.shown.push({project: id, generations: run.generations.generation.length,
                           at_ms: Date.now(), server_ms: serverMs});
+        replayControls(id, run);
         problem.hidden = true;
       } catch (e) {
         report(e);
@@ -220,6 +303,9 @@
                                               state: p.state})),
         shown: state.shown, charts: charts, best: best,
         workers_rows: workersTable.rows.length - 1,
+        replay: state.replay.test,
+        compatibility: state.charts.compatibility
+          ? EroReport.compatibilityTest(state.charts.compatibility) : null,
         errors: global.eroErrors || [], problem: problem.hidden ? '' : problem.textContent});
     }
     return {state: state};

@@ -226,7 +226,9 @@
     }
 
     let frame = 0;
+    let dirty = true;  // drawn again at the next animation frame (only then: it is costly)
     function setFrame(f) {
+      dirty = true;
       frame = Math.max(0, Math.min(frames - 1, f));
       if (frames === 0) frame = 0;
       const base = 7 * parts.length * frame;
@@ -267,6 +269,7 @@
       renderer.domElement.style.height = '100%';
       camera.aspect = w / h;
       camera.updateProjectionMatrix();
+      dirty = true;
     }
     resize();
     global.addEventListener('resize', resize);
@@ -294,7 +297,7 @@
       setFrame(Number(slider.value));
       simTime = frames ? time[frame] : 0;
     });
-    showTrace.addEventListener('change', () => { trace.visible = showTrace.checked; });
+    showTrace.addEventListener('change', () => { trace.visible = showTrace.checked; dirty = true; });
     function render() {
       orbit.update();
       renderer.render(scene, camera);
@@ -309,7 +312,11 @@
         setFrame(frameAt(simTime));
         if (frame >= frames - 1) setPlaying(false);
       }
-      render();
+      // The camera moved (by the user, or still gliding), or the scene changed.
+      if (orbit.update() || dirty) {
+        renderer.render(scene, camera);
+        dirty = false;
+      }
       animation = global.requestAnimationFrame(tick);
     }
     // A page opened at #t=SECONDS starts there (the README's pictures).

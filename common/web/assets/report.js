@@ -14,11 +14,31 @@
   }
 
   function chartBox(parent, tall) {
-    const box = element('div', tall ? 'ero-chart ero-chart-tall' : 'ero-chart');
+    const box = element('div', tall === 'square' ? 'ero-chart ero-chart-square'
+                              : tall ? 'ero-chart ero-chart-tall' : 'ero-chart');
     const canvas = element('canvas');
     box.appendChild(canvas);
     parent.appendChild(box);
     return canvas;
+  }
+
+  function compatibilityNote(map, what) {
+    return 'The compatibility distance between every two individuals of ' + what + ' (generation ' +
+      map.generation + '), ordered by species (Fig. 2.16): black is 0, bright green 1; a species ' +
+      'is a dark square on the diagonal.' + (map.species.length < map.population
+        ? ' ' + map.species.length + ' of its ' + map.population + ' individuals, evenly chosen.' : '');
+  }
+
+  // The map's own numbers, for the browser tests: its rows, cells and largest diagonal value.
+  function compatibilityTest(chart) {
+    const cells = chart.data.datasets[0].data;
+    const rows = Math.round(Math.sqrt(cells.length));
+    let diagonal = 0, largest = 0;
+    for (const c of cells) {
+      if (c.x === c.y) diagonal = Math.max(diagonal, c.v);
+      largest = Math.max(largest, c.v);
+    }
+    return {rows: rows, cells: cells.length, diagonal: diagonal, largest: largest};
   }
 
   function mount(root, run, replays) {
@@ -68,6 +88,11 @@
       'Each row is a generation (the first at the top), the population split into its ' +
       'species (Fig. 2.18), each in its own grey; new species appear on the right.'), true),
       (c) => EroCharts.speciation(c, run));
+    if (run.compatibility) {
+      lazy('compatibility', chartBox(section(root, 'Compatibility map',
+        compatibilityNote(run.compatibility, 'the final population')), 'square'),
+        (c) => EroCharts.compatibility(c, run.compatibility));
+    }
     lazy('coverage', chartBox(section(root, 'Behaviour coverage',
       'The 1 m cells holding some individual\'s final position, counted over the run so far (4.3).')),
       (c) => EroCharts.coverage(c, run));
@@ -105,7 +130,8 @@
       };
       choose.addEventListener('change', () => show(Number(choose.value)));
       choose.value = String(replays.length - 1);
-      show(replays.length - 1);
+      // Like the charts, the player (a WebGL context) is made when it comes into view.
+      lazy('replay', stage, () => { if (!player) show(Number(choose.value)); });
     }
 
     // What the browser tests read back: the charts' own numbers, and the replay's self-test.
@@ -114,10 +140,13 @@
       const loaded = global.performance ? global.performance.now() : 0;
       const inView = Object.assign({}, drawn);
       drawAll();
+      // The fitness graph's marks: its first dataset and those after the three lines.
+      const marks = charts.fitness.data.datasets.filter((d, i) => i === 0 || i >= 4);
       return {
         load_ms: loaded,
         drawn_in_view_ms: inView,
-        fitness: {points: charts.fitness.data.datasets[0].data.length,
+        fitness: {points: marks.reduce((t, d) => t + d.data.reduce((u, m) => u + m.n, 0), 0),
+                  marks: marks.reduce((t, d) => t + d.data.length, 0),
                   best: ys(charts.fitness, 1), best_so_far: ys(charts.fitness, 2),
                   mean: ys(charts.fitness, 3)},
         speciation: {rows: charts.speciation.data.labels.length,
@@ -127,6 +156,7 @@
                          d.data.reduce((t, p) => t + (p.y === g ? p.x : 0), 0), 0))},
         coverage: ys(charts.coverage, 0),
         positions: charts.top.data.datasets.reduce((sum, d) => sum + d.data.length, 0),
+        compatibility: charts.compatibility ? compatibilityTest(charts.compatibility) : null,
         replays: replays.length,
         replay: player ? player.selfTest([]) : null,
         errors: errors || [],
@@ -135,5 +165,6 @@
     return {charts: charts, drawAll: drawAll, selfTest: selfTest};
   }
 
-  global.EroReport = {mount: mount};
+  global.EroReport = {mount: mount, compatibilityNote: compatibilityNote,
+                      compatibilityTest: compatibilityTest};
 })(typeof window !== 'undefined' ? window : this);

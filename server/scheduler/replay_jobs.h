@@ -1,0 +1,71 @@
+// Replay tasks (docs/dashboard.md): a viewer asks to watch a creature, the scheduler queues a
+// task that records its test, a worker returns the frames. They are not part of any
+// generation — nothing of a project's run depends on them — and go first in line, since someone
+// is waiting for each. Like evaluation tasks they are leased, kept by heartbeats, queued again
+// when a lease runs out or a worker returns no recording (one older than the server), and given
+// up after max_attempts.
+//
+// The bookkeeping only: the Scheduler owns one and calls it under its lock. Callbacks are
+// returned, not called, so that the scheduler can call them once its lock is released.
+#pragma once
+
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <map>
+#include <memory>
+#include <optional>
+#include <utility>
+#include <vector>
+
+#include "ero/v1/replay.pb.h"
+#include "scheduler/tasks.h"
+#include "status/status.h"
+
+namespace ero {
+
+class ReplayJobs {
+ public:
+  using Callback = std::function<void(StatusOr<v1::Replay>)>;
+  // A callback made due, with what it is to be told.
+  using Due = std::pair<Callback, StatusOr<v1::Replay>>;
+
+  // Queues `task` (its replay_steps_per_frame > 0) after those already queued.
+  void Add(LeasedTask task, Callback done);
+  // The next queued task, leased to `worker` now; none when none is queued.
+  std::optional<LeasedTask> Take(std::uint64_t worker, double now);
+  bool Has(std::uint64_t task_id) const { return jobs_.count(task_id) > 0; }
+  // Extends the lease when `worker` holds the task; false when the task is not a replay task
+  // (any more).
+  bool Heartbeat(std::uint64_t task_id, std::uint64_t worker, double now);
+  // A result for a replay task: with a recording, its callback is due and the job is done;
+  // without one (a worker that cannot record), an attempt is lost. False: not a replay task.
+  bool Submit(TaskOutcome& outcome, int max_attempts, std::vector<Due>& due);
+  // `worker` gives the task back unevaluated: first in line again. False when it did not hold it.
+  bool Release(std::uint64_t task_id, std::uint64_t worker);
+  // Leases past their time are lost attempts (see Scheduler::Options for the times).
+  void Expire(double now, double lease_seconds, double task_timeout, int max_attempts,
+              std::vector<Due>& due);
+  // Every job of `project` (all of them for 0) ends with `why`.
+  void Cancel(std::uint64_t project, const Status& why, std::vector<Due>& due);
+  // How many `worker` holds now.
+  int HeldBy(std::uint64_t worker) const;
+
+ private:
+  struct Job {
+    LeasedTask task;
+    Callback done;
+    bool leased = false;
+    std::uint64_t worker = 0;
+    double leased_at = 0.0;
+    double heard = 0.0;
+    int attempts = 0;
+  };
+  void Lose(std::map<std::uint64_t, Job>::iterator it, int max_attempts, const char* why,
+            std::vector<Due>& due);
+
+  std::map<std::uint64_t, Job> jobs_;
+  std::deque<std::uint64_t> queue_;
+};
+
+}  // namespace ero

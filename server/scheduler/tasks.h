@@ -1,0 +1,33 @@
+// A task as the scheduler leases it to a worker, and what the worker hands back.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+
+#include "ero/v1/replay.pb.h"
+#include "evaluation/evaluation_options.h"
+#include "evaluation/evaluation_result.h"
+#include "genome/genome.h"
+#include "project/project.h"
+
+namespace ero {
+
+// One task as a worker receives it.
+struct LeasedTask {
+  std::uint64_t task_id = 0;
+  std::uint64_t project_id = 0;
+  Task task;                   // generation, individual, environment, seeds
+  Genome genome;
+  EvaluationOptions options;   // with the task's environment
+  // A replay task (replay_jobs.h) when > 0: record the test, a frame every this many steps.
+  int replay_steps_per_frame = 0;
+};
+
+struct TaskOutcome {
+  std::uint64_t task_id = 0;
+  EvaluationResult result;
+  double wall_seconds = 0.0;   // the worker's time on it
+  std::shared_ptr<const v1::Replay> replay;  // a replay task's recording
+};
+
+}  // namespace ero
