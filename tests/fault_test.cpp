@@ -334,7 +334,11 @@ TEST(FaultTest, APoisonTaskThatCrashesItsWorkersIsFailedAfterThreeAttempts) {
     if (status.text.find("finished") != std::string::npos) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
-  EXPECT_THAT(Ero(dir, {"status", id, "--server", s}).text, HasSubstr("finished"));
+  const Output final = Ero(dir, {"status", id, "--server", s});
+  EXPECT_THAT(final.text, HasSubstr("finished"));
+  // Giving up is said: in `ero status` and in the server's log.
+  EXPECT_THAT(final.text, HasSubstr("given up    1 tasks"));
+  EXPECT_THAT(server.log(), HasSubstr("1 tasks given up: every attempt was lost"));
   EXPECT_EQ(crashes, 3);
   EXPECT_THAT(Read(dir / "worker0.log"), HasSubstr("ERO_FAULT_CRASH_TASK"));
   // Generation 1's fourth individual is recorded as failed, and nobody else.

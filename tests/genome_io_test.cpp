@@ -60,6 +60,19 @@ TEST(GenomeIoTest, FileRoundTrip) {
   std::filesystem::remove(path);
 }
 
+// Issue 12: a recursive limit out of range is reported as given (it was once "got 1073741824").
+TEST(GenomeIoTest, AHugeRecursiveLimitIsReportedAsGiven) {
+  const StatusOr<Genome> g = ParseGenomeJson(R"({
+    "root": 1,
+    "nodes": [{"marking": 1, "size": {"x": 0.5, "y": 0.5, "z": 0.5}, "joint": "HINGE",
+               "recursiveLimit": 2147483647}]
+  })");
+  ASSERT_FALSE(g.ok());
+  EXPECT_THAT(std::string(g.status().message()),
+              ::testing::HasSubstr("nodes[0].recursive_limit: must be in [1, "));
+  EXPECT_THAT(std::string(g.status().message()), ::testing::HasSubstr("got 2147483647"));
+}
+
 TEST(GenomeIoTest, DefaultsForOmittedOptionalFields) {
   const StatusOr<Genome> g = ParseGenomeJson(R"({
     "root": 1,

@@ -88,6 +88,11 @@ TEST(ProjectSpecTest, ErrorsNameTheField) {
   EXPECT_THAT(Error("speciation { youth_bonus: -1 }"), HasSubstr("speciation.youth_bonus"));
   EXPECT_THAT(Error("evaluation { physics { drag: -2 } }"),
               HasSubstr("evaluation.physics.drag: must be in"));
+  // Issue 12: the range said is the field's own, and a huge integer is not wrapped.
+  EXPECT_THAT(Error("evaluation { physics { drag: nan } }"),
+              HasSubstr("evaluation.physics.drag: must be in [0, 1e+06], got nan"));
+  EXPECT_THAT(Error("evaluation { physics { steps_per_second: 2147483647 } }"),
+              HasSubstr("must be in [1, 1000], got 2147483647"));
   EXPECT_THAT(Error("evaluation { seconds: 0.001 }"), HasSubstr("evaluation.seconds"));
   EXPECT_THAT(Error("evaluation { environments { name: \"lava\" } }"),
               HasSubstr("evaluation.environments[0].name: unknown environment 'lava'"));

@@ -24,6 +24,8 @@ namespace ero {
 namespace {
 
 using ::testing::HasSubstr;
+using ::testing::Not;
+using proc::Read;
 namespace fs = std::filesystem;
 using proc::Folder;
 
@@ -77,7 +79,7 @@ class RpcTest : public ::testing::Test {
     v1::RegisterRequest request;
     request.set_protocol_version(kProtocolVersion);
     request.set_name("test");
-    request.set_threads(1);
+    request.set_threads(8);
     v1::RegisterResponse response;
     EXPECT_TRUE(workers_->Register(&context, request, &response).ok());
     EXPECT_GT(response.lease_seconds(), response.heartbeat_seconds());
@@ -383,10 +385,91 @@ TEST_F(RpcTest, WatchStreamsEveryGenerationUntilTheEnd) {
   EXPECT_EQ(last, v1::PROJECT_FINISHED);
 }
 
+// Issue 12's hostile worker, through the worker service: results for a task leased to someone
+// else, from a worker id that never registered, or that no evaluation gives, are refused and
+// never reach the results folder; the honest run is unchanged.
+TEST_F(RpcTest, AHostileWorkerCannotPlantResults) {
+  const std::uint64_t id = Submit(Spec(kSpec));
+  const std::uint64_t honest = Register();
+  const std::uint64_t hostile = Register();
+  v1::LeaseResponse leased;
+  ASSERT_TRUE(Lease(honest, 1, 0.0, &leased).ok());
+  ASSERT_EQ(leased.tasks_size(), 1);
+  const std::uint64_t task = leased.tasks(0).task_id();
+  auto plant = [&](std::uint64_t worker, std::uint64_t task_id, double fitness, double wall) {
+    v1::SubmitResultsRequest request;
+    request.set_worker_id(worker);
+    v1::TaskResult* r = request.add_results();
+    r->set_task_id(task_id);
+    r->mutable_result()->set_fitness(fitness);
+    r->mutable_result()->set_parts(-100);
+    r->set_wall_seconds(wall);
+    grpc::ClientContext context;
+    v1::SubmitResultsResponse response;
+    EXPECT_TRUE(workers_->SubmitResults(&context, request, &response).ok());
+    return response;
+  };
+  // Another worker's task, a queued one (the next ids), a worker that never registered.
+  EXPECT_EQ(plant(hostile, task, 1e308, 0.1).refused(), 1u);
+  EXPECT_EQ(plant(hostile, task + 1, 1e308, 0.1).refused(), 1u);
+  EXPECT_EQ(plant(999999999, task, 1e308, 0.1).refused(), 1u);
+  // Its own task, with a result no evaluation gives.
+  v1::LeaseResponse own;
+  ASSERT_TRUE(Lease(hostile, 1, 0.0, &own).ok());
+  ASSERT_EQ(own.tasks_size(), 1);
+  EXPECT_EQ(plant(hostile, own.tasks(0).task_id(), 1e308, 1e308).refused(), 1u);
+  EXPECT_EQ(app_->scheduler().counters().refused, 4);
+  // The honest worker runs the project; its folder is what `ero run` writes.
+  EvaluateAndSubmit(honest, leased);
+  Drain(honest);
+  v1::ProjectStatus status;
+  ASSERT_TRUE(Get(id, &status).ok());
+  ASSERT_EQ(status.state(), v1::PROJECT_FINISHED);
+  const std::string generations = Read(data_ / "projects" / "1" / "generations.csv");
+  EXPECT_THAT(generations, Not(HasSubstr("e+308")));
+  const std::string individuals = Read(data_ / "projects" / "1" / "individuals.csv");
+  EXPECT_THAT(individuals, Not(HasSubstr("-100")));
+}
+
+// Issue 12: a results folder whose state database was deleted is listed as damaged (failed,
+// with why) after a restart, not forgotten: its files download, and it can be removed.
+TEST_F(RpcTest, AFolderWithoutItsStateDatabaseIsListedAsDamaged) {
+  const std::uint64_t id = Submit(Spec(kSpec));
+  Drain(Register());
+  app_->Shutdown(1.0);
+  app_.reset();
+  ASSERT_TRUE(fs::remove(data_ / "state" / "1.db"));
+  ServerOptions options;
+  options.listen = "127.0.0.1:0";
+  options.data_dir = data_;
+  StatusOr<std::unique_ptr<ServerApp>> again = ServerApp::Start(options);
+  ASSERT_TRUE(again.ok()) << again.status().message();
+  app_ = *std::move(again);
+  auto channel = grpc::CreateChannel(app_->address(), grpc::InsecureChannelCredentials());
+  projects_ = v1::ProjectService::NewStub(channel);
+  workers_ = v1::WorkerService::NewStub(channel);
+  v1::ProjectStatus status;
+  ASSERT_TRUE(Get(id, &status).ok());
+  EXPECT_EQ(status.state(), v1::PROJECT_FAILED);
+  EXPECT_EQ(status.name(), "rpc");
+  EXPECT_THAT(status.error(), HasSubstr("1.db) is missing"));
+  grpc::Status downloaded;
+  const std::map<std::string, std::string> files = Download(id, &downloaded);
+  EXPECT_TRUE(downloaded.ok()) << downloaded.error_message();
+  EXPECT_TRUE(files.count("generations.csv"));
+  grpc::ClientContext context;
+  v1::ProjectRequest request;
+  request.set_project_id(id);
+  v1::ProjectStatus removed;
+  EXPECT_TRUE(projects_->RemoveProject(&context, request, &removed).ok());
+  EXPECT_FALSE(fs::exists(data_ / "projects" / "1"));
+}
+
 TEST_F(RpcTest, NewIdsContinueAfterTheDataDirsLast) {
   Submit(Spec(kSpec));
   Submit(Spec(kSpec));
   app_->Shutdown(1.0);
+  app_.reset();  // (it holds its data dir until then)
   ServerOptions options;
   options.listen = "127.0.0.1:0";
   options.data_dir = data_;

@@ -169,5 +169,33 @@ TEST(RunCommandTest, ATerminalGetsAProgressBarWithinGenerations) {
   EXPECT_THAT(plain.str(), Not(HasSubstr("\r")));
 }
 
+// Issue 12: a run is not written into a folder that holds something else (it once wrote one
+// into `/`), nor into a file; --threads past the bound is refused, not an abort.
+TEST(RunCommandTest, ARunIsNotWrittenIntoAFolderOfSomethingElseAndThreadsAreBounded) {
+  const fs::path dir = Scratch("out_checks");
+  const fs::path spec = WriteSpec(dir, "spec", kTinySpec);
+  fs::create_directories(dir / "busy");
+  std::ofstream(dir / "busy" / "thesis.tex") << "mine";
+  std::ofstream(dir / "file") << "a file";
+  for (const fs::path& out_dir : {dir / "busy", dir / "file"}) {
+    std::ostringstream out, err;
+    RunArgs args;
+    args.spec_path = spec.string();
+    args.out = out_dir.string();
+    args.quiet = true;
+    EXPECT_EQ(RunProject(args, out, err), 1) << out_dir;
+    EXPECT_THAT(err.str(), HasSubstr(out_dir.string())) << err.str();
+  }
+  EXPECT_EQ(proc::Read(dir / "busy" / "thesis.tex"), "mine");
+  EXPECT_FALSE(fs::exists(dir / "busy" / "spec.txtpb"));
+  std::ostringstream out, err;
+  RunArgs args;
+  args.spec_path = spec.string();
+  args.out = (dir / "new").string();
+  args.threads = 100000;
+  EXPECT_EQ(RunProject(args, out, err), 1);
+  EXPECT_THAT(err.str(), HasSubstr("--threads: must be in [1, 4096], got 100000"));
+}
+
 }  // namespace
 }  // namespace ero

@@ -1,5 +1,6 @@
 #include "scheduler/scheduler.h"
 
+#include <functional>
 #include <optional>
 
 #include <fmt/format.h>
@@ -83,7 +84,7 @@ TEST(SchedulerTest, RunsAProjectToTheEnd) {
   int generations = 0;
   const std::uint64_t id = s.AddProject(Small(6, 3), std::make_unique<CountingSink>(&generations));
   EXPECT_EQ(id, 1u);
-  const std::uint64_t w = s.RegisterWorker("w", 2);
+  const std::uint64_t w = s.RegisterWorker("w", 64);
   for (int g = 0; g < 3; ++g) {
     ASSERT_EQ(s.Get(id)->state(), v1::PROJECT_RUNNING);
     EXPECT_EQ(s.Get(id)->tasks_queued(), 6u);
@@ -115,7 +116,7 @@ TEST(SchedulerTest, DuplicateAndUnknownResultsAreIgnored) {
   Scheduler s(Opts(clock));
   int generations = 0;
   const std::uint64_t id = s.AddProject(Small(4, 2), std::make_unique<CountingSink>(&generations));
-  const std::uint64_t w = s.RegisterWorker("w", 1);
+  const std::uint64_t w = s.RegisterWorker("w", 64);
   const std::vector<LeasedTask> tasks = Take(s, w, 1);
   ASSERT_EQ(tasks.size(), 1u);
   std::vector<TaskOutcome> twice = Evaluated(tasks);
@@ -125,13 +126,17 @@ TEST(SchedulerTest, DuplicateAndUnknownResultsAreIgnored) {
   EXPECT_EQ(summary.accepted, 1);
   EXPECT_EQ(summary.ignored, 2);
   EXPECT_EQ(s.Get(id)->tasks_finished(), 1u);
-  // A result whose fitness is not a number puts the task back in the queue.
+  // A result whose fitness is not a number is refused and puts the task back in the queue.
   std::vector<LeasedTask> next = Take(s, w, 1);
   std::vector<TaskOutcome> bad = Evaluated(next);
   bad[0].result.fitness = std::nan("");
-  EXPECT_EQ(s.Submit(w, bad).ignored, 1);
+  const SubmitSummary refused = s.Submit(w, bad);
+  EXPECT_EQ(refused.refused, 1);
+  ASSERT_EQ(refused.refusals.size(), 1u);
+  EXPECT_THAT(refused.refusals[0], HasSubstr("fitness: nan"));
   EXPECT_EQ(s.Get(id)->tasks_queued(), 3u);
-  EXPECT_EQ(s.counters().ignored, 3);
+  EXPECT_EQ(s.counters().ignored, 2);
+  EXPECT_EQ(s.counters().refused, 1);
 }
 
 TEST(SchedulerTest, ExpiredLeasesGoToAnotherWorkerAndTheFirstResultWins) {
@@ -141,8 +146,8 @@ TEST(SchedulerTest, ExpiredLeasesGoToAnotherWorkerAndTheFirstResultWins) {
   Scheduler s(options);
   int generations = 0;
   const std::uint64_t id = s.AddProject(Small(4, 1), std::make_unique<CountingSink>(&generations));
-  const std::uint64_t a = s.RegisterWorker("a", 1);
-  const std::uint64_t b = s.RegisterWorker("b", 1);
+  const std::uint64_t a = s.RegisterWorker("a", 64);
+  const std::uint64_t b = s.RegisterWorker("b", 64);
   const std::vector<LeasedTask> held = Take(s, a, 4);
   ASSERT_EQ(held.size(), 4u);
   EXPECT_TRUE(Take(s, b, 4).empty());
@@ -176,7 +181,7 @@ TEST(SchedulerTest, ExpiredLeasesGoToAnotherWorkerAndTheFirstResultWins) {
 TEST(SchedulerTest, LongPollsAreServedWhenTasksAppearAndAnswerEmptyWhenTheWaitEnds) {
   FakeClock clock;
   Scheduler s(Opts(clock));
-  const std::uint64_t w = s.RegisterWorker("w", 1);
+  const std::uint64_t w = s.RegisterWorker("w", 64);
   std::optional<StatusOr<std::vector<LeasedTask>>> answer;
   s.Lease(w, 2, 5.0, [&](StatusOr<std::vector<LeasedTask>> r) { answer = std::move(r); });
   EXPECT_FALSE(answer.has_value());  // waiting
@@ -210,7 +215,7 @@ TEST(SchedulerTest, RunningProjectsShareTheWorkers) {
   int g1 = 0, g2 = 0;
   const std::uint64_t big = s.AddProject(Small(20, 1), std::make_unique<CountingSink>(&g1));
   const std::uint64_t small = s.AddProject(Small(8, 1), std::make_unique<CountingSink>(&g2));
-  const std::uint64_t w = s.RegisterWorker("w", 8);
+  const std::uint64_t w = s.RegisterWorker("w", 64);
   const std::vector<LeasedTask> tasks = Take(s, w, 8);
   int from_big = 0;
   for (const LeasedTask& t : tasks) from_big += t.project_id == big;
@@ -239,7 +244,7 @@ TEST(SchedulerTest, RemoveCancelsTasksAndForgetsTheProject) {
   Scheduler s(Opts(clock));
   int generations = 0;
   const std::uint64_t id = s.AddProject(Small(4, 2), std::make_unique<CountingSink>(&generations));
-  const std::uint64_t w = s.RegisterWorker("w", 1);
+  const std::uint64_t w = s.RegisterWorker("w", 64);
   std::vector<v1::WatchEvent> events;
   ASSERT_TRUE(s.Watch(id, [&](const v1::WatchEvent& e) { events.push_back(e); }).ok());
   ASSERT_EQ(events.size(), 1u);
@@ -269,7 +274,7 @@ TEST(SchedulerTest, ErrorsNameWhatIsWrong) {
   // Pausing or resuming a finished project.
   int generations = 0;
   const std::uint64_t id = s.AddProject(Small(2, 1), std::make_unique<CountingSink>(&generations));
-  const std::uint64_t w = s.RegisterWorker("w", 1);
+  const std::uint64_t w = s.RegisterWorker("w", 64);
   s.Submit(w, Evaluated(Take(s, w, 2)));
   ASSERT_EQ(s.Get(id)->state(), v1::PROJECT_FINISHED);
   EXPECT_THAT(std::string(s.Pause(id).status().message()),
@@ -285,7 +290,7 @@ TEST(SchedulerTest, ASinkErrorFailsTheProject) {
   FakeClock clock;
   Scheduler s(Opts(clock));
   const std::uint64_t id = s.AddProject(Small(2, 3), std::make_unique<FailingSink>());
-  const std::uint64_t w = s.RegisterWorker("w", 1);
+  const std::uint64_t w = s.RegisterWorker("w", 64);
   s.Submit(w, Evaluated(Take(s, w, 2)));
   const v1::ProjectStatus status = *s.Get(id);
   EXPECT_EQ(status.state(), v1::PROJECT_FAILED);
@@ -300,7 +305,7 @@ TEST(SchedulerTest, WatchersSeeEveryGeneration) {
   const std::uint64_t id = s.AddProject(Small(3, 2), std::make_unique<CountingSink>(&generations));
   std::vector<v1::WatchEvent> events;
   const std::uint64_t watch = *s.Watch(id, [&](const v1::WatchEvent& e) { events.push_back(e); });
-  const std::uint64_t w = s.RegisterWorker("w", 1);
+  const std::uint64_t w = s.RegisterWorker("w", 64);
   s.Submit(w, Evaluated(Take(s, w, 3)));
   ASSERT_EQ(events.size(), 2u);
   ASSERT_EQ(events[1].generations_size(), 1);
@@ -323,8 +328,8 @@ TEST(SchedulerTest, IdleWorkersRunCopiesOfStragglersAndTheFirstResultWins) {
   Scheduler s(Opts(clock));
   int generations = 0;
   const std::uint64_t id = s.AddProject(Small(4, 1), std::make_unique<CountingSink>(&generations));
-  const std::uint64_t a = s.RegisterWorker("a", 1);
-  const std::uint64_t b = s.RegisterWorker("b", 1);
+  const std::uint64_t a = s.RegisterWorker("a", 64);
+  const std::uint64_t b = s.RegisterWorker("b", 64);
   const std::vector<LeasedTask> held = Take(s, a, 4);
   ASSERT_EQ(held.size(), 4u);
   // Three results come in at once; the fourth straggles.
@@ -352,8 +357,8 @@ TEST(SchedulerTest, NoCopiesOfTasksWhoseHolderWentSilentOrThatFailedBefore) {
   Scheduler s(options);
   int generations = 0;
   s.AddProject(Small(2, 1), std::make_unique<CountingSink>(&generations));
-  const std::uint64_t a = s.RegisterWorker("a", 1);
-  const std::uint64_t b = s.RegisterWorker("b", 1);
+  const std::uint64_t a = s.RegisterWorker("a", 64);
+  const std::uint64_t b = s.RegisterWorker("b", 64);
   const std::vector<LeasedTask> held = Take(s, a, 2);
   ASSERT_EQ(held.size(), 2u);
   clock.now += 5.0;  // a is silent: perhaps it crashed on these
@@ -369,7 +374,7 @@ TEST(SchedulerTest, NoCopiesOfTasksWhoseHolderWentSilentOrThatFailedBefore) {
   clock.now += 1.0;
   s.Tick();
   EXPECT_EQ(s.counters().expired, 1);
-  const std::uint64_t c = s.RegisterWorker("c", 1);
+  const std::uint64_t c = s.RegisterWorker("c", 64);
   ASSERT_EQ(Take(s, c, 1).size(), 1u);
   clock.now += 2.0;
   EXPECT_TRUE(Take(s, a, 1).empty());
@@ -382,8 +387,8 @@ TEST(SchedulerTest, ReleasedTasksAreQueuedAgainWithoutLosingAnAttempt) {
   Scheduler s(options);
   int generations = 0;
   const std::uint64_t id = s.AddProject(Small(2, 1), std::make_unique<CountingSink>(&generations));
-  const std::uint64_t a = s.RegisterWorker("a", 1);
-  const std::uint64_t b = s.RegisterWorker("b", 1);
+  const std::uint64_t a = s.RegisterWorker("a", 64);
+  const std::uint64_t b = s.RegisterWorker("b", 64);
   for (int i = 0; i < 3; ++i) {
     const std::vector<LeasedTask> held = Take(s, a, 2);
     ASSERT_EQ(held.size(), 2u);
@@ -403,8 +408,8 @@ TEST(SchedulerTest, TaskIdsDifferFromOneStartToTheNext) {
   int generations = 0;
   one.AddProject(Small(2, 1), std::make_unique<CountingSink>(&generations));
   two.AddProject(Small(2, 1), std::make_unique<CountingSink>(&generations));
-  const auto a = Take(one, one.RegisterWorker("w", 1), 1);
-  const auto b = Take(two, two.RegisterWorker("w", 1), 1);
+  const auto a = Take(one, one.RegisterWorker("w", 64), 1);
+  const auto b = Take(two, two.RegisterWorker("w", 64), 1);
   ASSERT_EQ(a.size(), 1u);
   ASSERT_EQ(b.size(), 1u);
   EXPECT_NE(a[0].task_id, b[0].task_id);  // a result meant for one is unknown to the other
@@ -419,14 +424,15 @@ TEST(SchedulerTest, ATaskLostMaxAttemptsTimesIsRecordedAsFailedAndTheProjectGoes
   Scheduler s(options);
   int generations = 0;
   const std::uint64_t id = s.AddProject(Small(2, 1), std::make_unique<CountingSink>(&generations));
-  const std::uint64_t w = s.RegisterWorker("w", 1);
+  const std::uint64_t w = s.RegisterWorker("w", 64);
   const std::vector<LeasedTask> first = Take(s, w, 2);
   ASSERT_EQ(first.size(), 2u);
   EXPECT_EQ(s.Submit(w, Evaluated({first[0]})).accepted, 1);
-  // The second task kills its worker three times: its lease runs out each time.
+  // The second task kills its worker (w, then two more): its lease runs out each time.
   for (int attempt = 1; attempt <= 3; ++attempt) {
     if (attempt > 1) {
-      ASSERT_EQ(Take(s, w, 1).size(), 1u) << "attempt " << attempt;
+      const std::uint64_t next = s.RegisterWorker("next", 1);
+      ASSERT_EQ(Take(s, next, 1).size(), 1u) << "attempt " << attempt;
     }
     clock.now += 11.0;
     s.Tick();
@@ -434,7 +440,83 @@ TEST(SchedulerTest, ATaskLostMaxAttemptsTimesIsRecordedAsFailedAndTheProjectGoes
   EXPECT_EQ(s.counters().failed, 1);
   EXPECT_EQ(s.counters().expired, 3);
   EXPECT_EQ(s.Get(id)->state(), v1::PROJECT_FINISHED);
+  EXPECT_EQ(s.Get(id)->tasks_failed(), 1u);  // what `ero status` shows
   EXPECT_EQ(generations, 1);
+}
+
+// Issue 12: one worker that leases and lets its leases run out, again and again, condemns no
+// task (its losses count once), and it holds no more than its threads and a small prefetch.
+TEST(SchedulerTest, OneWorkerCannotFailAProjectByLettingItsLeasesRunOut) {
+  FakeClock clock;
+  Scheduler::Options options = Opts(clock);
+  options.max_attempts = 3;
+  Scheduler s(options);
+  int generations = 0;
+  const std::uint64_t id = s.AddProject(Small(8, 1), std::make_unique<CountingSink>(&generations));
+  const std::uint64_t rogue = s.RegisterWorker("rogue", 1);
+  for (int round = 0; round < 10; ++round) {
+    EXPECT_EQ(Take(s, rogue, 256).size(), 3u) << "one thread, prefetch 2";
+    clock.now += 11.0;
+    s.Tick();
+    ASSERT_TRUE(s.Heartbeat(rogue, {}).ok());  // it stays registered
+  }
+  EXPECT_EQ(s.counters().failed, 0);
+  EXPECT_EQ(s.Get(id)->tasks_failed(), 0u);
+  // An honest worker still evaluates every individual.
+  const std::uint64_t honest = s.RegisterWorker("honest", 8);
+  while (s.Get(id)->state() == v1::PROJECT_RUNNING) {
+    const std::vector<LeasedTask> tasks = Take(s, honest, 8);
+    ASSERT_FALSE(tasks.empty());
+    s.Submit(honest, Evaluated(tasks));
+  }
+  EXPECT_EQ(generations, 1);
+  EXPECT_EQ(s.Get(id)->tasks_failed(), 0u);
+}
+
+// Issue 12: a result counts only from a worker that was leased the task, and only when an
+// evaluation could give it; refusals say why.
+TEST(SchedulerTest, ResultsFromOtherWorkersOrThatNoEvaluationGivesAreRefused) {
+  FakeClock clock;
+  Scheduler s(Opts(clock));
+  int generations = 0;
+  const std::uint64_t id = s.AddProject(Small(4, 2), std::make_unique<CountingSink>(&generations));
+  const std::uint64_t holder = s.RegisterWorker("holder", 4);
+  const std::uint64_t other = s.RegisterWorker("other", 4);
+  const std::vector<LeasedTask> tasks = Take(s, holder, 2);
+  ASSERT_EQ(tasks.size(), 2u);
+  // Another worker, or one never registered, cannot answer for the holder's task.
+  for (const std::uint64_t forger : {other, std::uint64_t{12345}}) {
+    const SubmitSummary forged = s.Submit(forger, Evaluated({tasks[0]}));
+    EXPECT_EQ(forged.refused, 1);
+    ASSERT_EQ(forged.refusals.size(), 1u);
+    EXPECT_THAT(forged.refusals[0], HasSubstr("never leased to worker"));
+  }
+  EXPECT_EQ(s.Get(id)->tasks_finished(), 0u);
+  // The holder's impossible results are refused, each naming its field.
+  auto with = [&](auto change) {
+    std::vector<TaskOutcome> out = Evaluated({tasks[1]});
+    change(out[0]);
+    return s.Submit(holder, out);
+  };
+  const std::vector<std::pair<std::function<void(TaskOutcome&)>, std::string>> lies = {
+      {[](TaskOutcome& o) { o.result.fitness = 1e308; }, "fitness"},
+      {[](TaskOutcome& o) { o.result.parts = -100; }, "parts"},
+      {[](TaskOutcome& o) { o.result.volume = std::nan(""); }, "volume"},
+      {[](TaskOutcome& o) { o.wall_seconds = 1e308; }, "wall_seconds"},
+      {[](TaskOutcome& o) { o.result.steps = 1000000; }, "steps"},
+      {[](TaskOutcome& o) { o.result.final_centre.x() = std::nan(""); }, "final_centre"},
+  };
+  for (const auto& [lie, field] : lies) {
+    const std::vector<LeasedTask> again = Take(s, holder, 1);  // the refused task, queued again
+    const SubmitSummary summary = with(lie);
+    EXPECT_EQ(summary.refused, 1) << field;
+    ASSERT_EQ(summary.refusals.size(), 1u) << field;
+    EXPECT_THAT(summary.refusals[0], HasSubstr(field));
+  }
+  EXPECT_EQ(s.Get(id)->tasks_finished(), 0u);
+  EXPECT_EQ(s.counters().refused, 8);
+  // The truth is taken.
+  EXPECT_EQ(s.Submit(holder, Evaluated({tasks[0]})).accepted, 1);
 }
 
 TEST(SchedulerTest, LeasesHeldPastTheTaskTimeoutAreTakenBackDespiteHeartbeats) {
@@ -445,7 +527,7 @@ TEST(SchedulerTest, LeasesHeldPastTheTaskTimeoutAreTakenBackDespiteHeartbeats) {
   Scheduler s(options);
   int generations = 0;
   s.AddProject(Small(1, 1), std::make_unique<CountingSink>(&generations));
-  const std::uint64_t w = s.RegisterWorker("w", 1);
+  const std::uint64_t w = s.RegisterWorker("w", 64);
   const std::vector<LeasedTask> hung = Take(s, w, 1);
   ASSERT_EQ(hung.size(), 1u);
   for (int i = 0; i < 3; ++i) {
@@ -499,7 +581,7 @@ TEST(SchedulerTest, ARestoredProjectGoesOnAsTheOriginalWould) {
   FakeClock clock;
   RecordingSink::Log whole;
   Scheduler original(Opts(clock));
-  const std::uint64_t w = original.RegisterWorker("w", 1);
+  const std::uint64_t w = original.RegisterWorker("w", 64);
   const std::uint64_t id = original.AddProject(options, std::make_unique<RecordingSink>(&whole));
   RunToEnd(original, w, id, 6);
   ASSERT_EQ(whole.generations.size(), 6u);
@@ -507,7 +589,7 @@ TEST(SchedulerTest, ARestoredProjectGoesOnAsTheOriginalWould) {
   // The same project stopped after three generations, and taken back from its checkpoint.
   RecordingSink::Log first;
   Scheduler before(Opts(clock));
-  const std::uint64_t w1 = before.RegisterWorker("w", 1);
+  const std::uint64_t w1 = before.RegisterWorker("w", 64);
   const std::uint64_t id1 = before.AddProject(options, std::make_unique<RecordingSink>(&first));
   RunToEnd(before, w1, id1, 3);
   ASSERT_TRUE(first.state.has_value());
@@ -523,7 +605,7 @@ TEST(SchedulerTest, ARestoredProjectGoesOnAsTheOriginalWould) {
   after.Restore(std::move(restored));
   EXPECT_EQ(after.Get(7)->generation(), 3u);
   EXPECT_EQ(after.Get(7)->tasks_finished(), 24u);
-  const std::uint64_t w2 = after.RegisterWorker("w", 1);
+  const std::uint64_t w2 = after.RegisterWorker("w", 64);
   RunToEnd(after, w2, 7, 3);
   EXPECT_EQ(after.Get(7)->state(), v1::PROJECT_FINISHED);
   std::vector<std::pair<int, std::string>> joined = first.generations;
@@ -541,7 +623,7 @@ TEST(SchedulerTest, OneWorkerThreadAlternatesBetweenProjects) {
   int generations = 0;
   const std::uint64_t p1 = s.AddProject(Small(6, 1), std::make_unique<CountingSink>(&generations));
   const std::uint64_t p2 = s.AddProject(Small(6, 1), std::make_unique<CountingSink>(&generations));
-  const std::uint64_t w = s.RegisterWorker("w", 1);
+  const std::uint64_t w = s.RegisterWorker("w", 64);
   std::vector<std::uint64_t> served;
   for (int i = 0; i < 6; ++i) {
     const std::vector<LeasedTask> one = Take(s, w, 1);
@@ -571,7 +653,7 @@ TEST(SchedulerTest, ReplayTasksGoFirstAndReturnTheirRecording) {
   Scheduler s(Opts(clock));
   int generations = 0;
   const std::uint64_t id = s.AddProject(Small(4, 2), std::make_unique<CountingSink>(&generations));
-  const std::uint64_t w = s.RegisterWorker("w", 1);
+  const std::uint64_t w = s.RegisterWorker("w", 64);
   const Genome genome = Flapper();
   const EvaluationSeed seed(11, 12);
   auto ignore = [](StatusOr<v1::Replay>) {};
@@ -628,7 +710,7 @@ TEST(SchedulerTest, ReplayTasksAreLostAndGivenUpLikeOthersAndEndWithTheirProject
   Scheduler s(options);
   int generations = 0;
   const std::uint64_t id = s.AddProject(Small(4, 2), std::make_unique<CountingSink>(&generations));
-  const std::uint64_t w = s.RegisterWorker("w", 1);
+  const std::uint64_t w = s.RegisterWorker("w", 64);
   std::vector<StatusOr<v1::Replay>> got;
   auto keep = [&](StatusOr<v1::Replay> r) { got.push_back(std::move(r)); };
   ASSERT_TRUE(s.RequestReplay(id, Flapper(), 0, EvaluationSeed(1, 2), 2, keep).ok());

@@ -134,6 +134,13 @@ TEST(SystemTest, ClientErrorsSayWhatToDo) {
   o = Ero(dir, {"list"}, {"ERO_SERVER=" + server.address()});
   EXPECT_EQ(o.code, 0) << o.text;
   EXPECT_THAT(o.text, HasSubstr("state"));
+  // A folder where a spec file is wanted, a file where a folder is (issue 12's wrong words).
+  o = Ero(dir, {"submit", dir.string(), "--server", server.address()});
+  EXPECT_NE(o.code, 0);
+  EXPECT_THAT(o.text, HasSubstr(dir.string() + ": a folder, not a file"));
+  o = Ero(dir, {"download", "1", "-o", (dir / "server.log").string(), "--server", server.address()});
+  EXPECT_EQ(o.code, 1);
+  EXPECT_THAT(o.text, HasSubstr("server.log: a file, not a folder"));
   o = Ero(dir, {"list", "--server", "127.0.0.1:1"});
   EXPECT_EQ(o.code, 3);
   EXPECT_THAT(o.text, HasSubstr("cannot reach server at 127.0.0.1:1"));
@@ -161,6 +168,21 @@ TEST(SystemTest, ClientErrorsSayWhatToDo) {
   EXPECT_EQ(o.code, 1);
   EXPECT_THAT(o.text, HasSubstr("is not empty"));
   EXPECT_TRUE(fs::exists(full / "keep.txt"));
+  // Not even with --overwrite: it replaces results folders only.
+  o = Ero(dir, {"download", "1", "-o", full.string(), "--overwrite", "--server", server.address()});
+  EXPECT_EQ(o.code, 1);
+  EXPECT_THAT(o.text, HasSubstr("holds no run (no spec.txtpb)"));
+  EXPECT_TRUE(fs::exists(full / "keep.txt"));
+  // A results folder is replaced whole: a file the new download lacks does not stay (issue 12).
+  const fs::path got = dir / "got";
+  ASSERT_EQ(Ero(dir, {"download", "1", "-o", got.string(), "--server", server.address()}).code, 0);
+  std::ofstream(got / "stale.csv") << "old";
+  o = Ero(dir, {"download", "1", "-o", got.string() + "/", "--overwrite", "--server", server.address()});
+  EXPECT_EQ(o.code, 0) << o.text;
+  EXPECT_FALSE(fs::exists(got / "stale.csv"));
+  EXPECT_TRUE(fs::exists(got / "spec.txtpb"));
+  EXPECT_FALSE(fs::exists(dir / "got.download"));
+  EXPECT_FALSE(fs::exists(dir / "got.replaced"));
   // Wrong flags.
   o = Ero(dir, {"status", "--server", server.address()});
   EXPECT_NE(o.code, 0);
@@ -264,6 +286,34 @@ TEST(SystemTest, TheDashboardsReplayIsRecordedByAWorkerAndEndsWhereSimulateSays)
   EXPECT_NEAR(last[1], std::stod(f[2]), 1e-4);
   EXPECT_NEAR(last[2], std::stod(f[3]), 1e-4);
   EXPECT_THAT(replay->body, HasSubstr("\"title\":\"system, generation 3: the best"));
+}
+
+// Issue 12: a data dir serves one server, and a port one server (gRPC would share it, and
+// calls would alternate between the two).
+TEST(SystemTest, ASecondServerOnTheSameDataDirOrPortIsRefused) {
+  const fs::path dir = Scratch("second_server");
+  Server first(dir, "first");
+  ASSERT_FALSE(first.address().empty()) << first.log();
+  auto start = [&](const std::string& listen, const fs::path& data, const std::string& name) {
+    Process p({ERO_SERVER_BIN, "--listen", listen, "--data-dir", data.string()}, dir / (name + ".log"));
+    Output out;
+    out.code = p.Wait();
+    out.text = Read(dir / (name + ".log"));
+    return out;
+  };
+  const Output same_dir = start("127.0.0.1:0", dir / "first-data", "same_dir");
+  EXPECT_EQ(same_dir.code, 1) << same_dir.text;
+  EXPECT_THAT(same_dir.text, HasSubstr("is in use by another process (pid "));
+  const Output same_port = start(first.address(), dir / "other-data", "same_port");
+  EXPECT_EQ(same_port.code, 1) << same_port.text;
+  EXPECT_THAT(same_port.text, HasSubstr("cannot listen there (in use"));
+  // The first goes on alone; once it is gone, the data dir is free again (even after kill -9).
+  const Output listed = Ero(dir, {"list", "--server", first.address()});
+  EXPECT_EQ(listed.code, 0) << listed.text;
+  first.process().Signal(SIGKILL);
+  first.process().Wait();
+  Server again(dir, "again", {}, "127.0.0.1:0", dir / "first-data");
+  EXPECT_FALSE(again.address().empty()) << again.log();
 }
 
 // List flags take one comma-separated value, so the specs after them stay specs (the

@@ -194,6 +194,11 @@ int RunExperiment(const ExperimentArgs& args, std::ostream& out, std::ostream& e
     err << "error: " << configs.status().message() << "\n";
     return 1;
   }
+  if (args.threads < 0 || args.threads > ThreadPool::kMaxThreads) {
+    err << "error: --threads: must be in [1, " << ThreadPool::kMaxThreads << "], got "
+        << args.threads << "\n";
+    return 1;
+  }
   const int threads = args.threads > 0 ? args.threads : ThreadPool::HardwareThreads();
   ThreadPool pool(threads);
   const std::filesystem::path root = args.out;

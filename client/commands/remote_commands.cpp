@@ -94,6 +94,10 @@ std::string StatusText(const v1::ProjectStatus& s) {
       "runtime     {}\n",
       s.tasks_finished(), s.tasks_in_flight(), s.tasks_queued(), s.tasks_generated(), s.workers(),
       Duration(s.runtime_seconds()));
+  if (s.tasks_failed() > 0) {
+    text += fmt::format("given up    {} tasks: every attempt was lost; recorded as failed, fitness 0\n",
+                        s.tasks_failed());
+  }
   return text;
 }
 
@@ -314,8 +318,19 @@ int RunProjectAction(const RemoteArgs& remote, const std::string& action, std::u
 int RunDownload(const RemoteArgs& remote, std::uint64_t project, const std::string& folder,
                 bool overwrite, std::ostream& out, std::ostream& err) {
   std::error_code ec;
-  if (fs::exists(folder, ec) && !fs::is_empty(folder, ec) && !overwrite) {
-    err << fmt::format("error: {} is not empty (--overwrite replaces its files)\n", folder);
+  if (fs::exists(folder, ec) && !fs::is_directory(folder, ec)) {
+    err << fmt::format("error: -o {}: a file, not a folder\n", folder);
+    return 1;
+  }
+  const bool occupied = fs::exists(folder, ec) && !fs::is_empty(folder, ec);
+  if (occupied && !overwrite) {
+    err << fmt::format("error: {} is not empty (--overwrite replaces it)\n", folder);
+    return 1;
+  }
+  // --overwrite replaces the whole folder, so it must be a results folder: never a home.
+  if (occupied && !fs::exists(fs::path(folder) / "spec.txtpb", ec)) {
+    err << fmt::format("error: {} holds no run (no spec.txtpb): --overwrite replaces results "
+                       "folders only\n", folder);
     return 1;
   }
   v1::ProjectRequest request;
@@ -342,14 +357,31 @@ int RunDownload(const RemoteArgs& remote, std::uint64_t project, const std::stri
   }
   const grpc::Status status = reader->Finish();
   if (!status.ok()) return Fail(remote, status, err);
+  // Written beside it, then swapped in whole: no file of an older download stays behind, and
+  // a failure leaves the old folder as it was.
+  fs::path target_dir = fs::path(folder).lexically_normal();
+  if (target_dir.filename().empty()) target_dir = target_dir.parent_path();  // "dir/"
+  const fs::path fresh = target_dir.string() + ".download";
+  const fs::path old = target_dir.string() + ".replaced";
+  fs::remove_all(fresh, ec);
   for (const auto& [path, data] : files) {
-    const fs::path target = fs::path(folder) / path;
+    const fs::path target = fresh / path;
     fs::create_directories(target.parent_path(), ec);
     if (Status s = WriteTextFileAtomically(target, data); !s.ok()) {
       err << "error: " << s.message() << "\n";
+      fs::remove_all(fresh, ec);
       return 1;
     }
   }
+  fs::create_directories(fresh, ec);  // (a project without files yet)
+  fs::remove_all(old, ec);
+  if (fs::exists(target_dir, ec)) fs::rename(target_dir, old, ec);
+  if (!ec) fs::rename(fresh, target_dir, ec);
+  if (ec) {
+    err << fmt::format("error: -o {}: {}\n", folder, ec.message());
+    return 1;
+  }
+  fs::remove_all(old, ec);
   out << fmt::format("{} files, {:.1f} MB in {}\n", files.size(), static_cast<double>(bytes) / 1e6, folder);
   return 0;
 }

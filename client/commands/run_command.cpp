@@ -13,8 +13,9 @@
 namespace ero {
 
 int RunProject(const RunArgs& args, std::ostream& out, std::ostream& err) {
-  if (args.threads < 0) {
-    err << "error: --threads: must be at least 1\n";
+  if (args.threads < 0 || args.threads > ThreadPool::kMaxThreads) {
+    err << "error: --threads: must be in [1, " << ThreadPool::kMaxThreads << "], got "
+        << args.threads << "\n";
     return 1;
   }
   const StatusOr<v1::ProjectSpec> spec = LoadSpecWithOverrides(args.spec_path, args.overrides);

@@ -29,6 +29,8 @@ class ThreadPool {
 
   // The number of hardware threads, at least 1.
   static int HardwareThreads();
+  // The most threads a command asks for (ero-worker's --threads has the same bound).
+  static constexpr int kMaxThreads = 4096;
 
  private:
   void Work();

@@ -68,7 +68,8 @@ namespace {
 // OK when lo <= value <= hi (and value is a number).
 Status Range(std::string_view name, double value, double lo, double hi) {
   if (!(value >= lo && value <= hi)) {
-    return InvalidArgumentError(fmt::format("{}: must be in [{:g}, {:g}], got {:g}", name, lo, hi, value));
+    return InvalidArgumentError(
+        fmt::format("{}: must be in [{:g}, {:g}], got {:.12g}", name, lo, hi, value));
   }
   return Status::Ok();
 }

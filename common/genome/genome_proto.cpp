@@ -142,9 +142,14 @@ StatusOr<Genome> FromProto(const v1::Genome& proto, const GenomeLimits& limits) 
         FromProtoEnum<JointType>(p.joint(), kJointTypeCount, fmt::format("{}.joint", path));
     if (!joint.ok()) return joint.status();
     node.joint = *joint;
-    // Clamp before the narrowing cast; the validator reports the out-of-range value.
+    // Out of any genome's range: named here with the value given (a narrowing cast would
+    // change it before the validator could report it).
     const std::uint32_t limit = p.has_recursive_limit() ? p.recursive_limit() : 1u;
-    node.recursive_limit = static_cast<int>(std::min<std::uint32_t>(limit, 1u << 30));
+    if (limit > static_cast<std::uint32_t>(limits.max_recursive_limit)) {
+      return InvalidArgumentError(fmt::format("{}.recursive_limit: must be in [1, {}], got {}",
+                                              path, limits.max_recursive_limit, limit));
+    }
+    node.recursive_limit = static_cast<int>(limit);
     StatusOr<NeuralNetwork> network =
         FromProtoNetwork(p.network(), fmt::format("{}.network", path));
     if (!network.ok()) return network.status();

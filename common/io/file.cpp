@@ -14,6 +14,12 @@ StatusOr<std::string> ReadTextFile(const std::filesystem::path& path,
                                          std::size_t max_bytes) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) {
+    if (std::filesystem::is_directory(path, ec)) {
+      return InvalidArgumentError(fmt::format("{}: a folder, not a file", path.string()));
+    }
+    if (std::filesystem::exists(path, ec)) {
+      return InvalidArgumentError(fmt::format("{}: not a regular file", path.string()));
+    }
     return NotFoundError(fmt::format("{}: no such file", path.string()));
   }
   const auto size = std::filesystem::file_size(path, ec);

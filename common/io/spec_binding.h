@@ -36,6 +36,20 @@ struct Io {
     const V v = (in->*get)();
     if constexpr (std::is_same_v<V, bool>) {
       value = v;
+    } else if (lo == -kInf && hi == kInf) {
+      // Checked later, where its range is known (ValidateEvaluationOptions...): a NaN passes to
+      // be named there with the right range, an integer too large for the field is kept at the
+      // field's largest rather than wrapped, so the message shows a value near the given one.
+      if constexpr (std::is_integral_v<T>) {
+        const long double wide = static_cast<long double>(v);
+        value = wide > static_cast<long double>(std::numeric_limits<T>::max())
+                    ? std::numeric_limits<T>::max()
+                    : wide < static_cast<long double>(std::numeric_limits<T>::min())
+                          ? std::numeric_limits<T>::min()
+                          : static_cast<T>(v);
+      } else {
+        value = static_cast<T>(v);
+      }
     } else {
       if (!(static_cast<double>(v) >= lo && static_cast<double>(v) <= hi)) {
         Fail(fmt::format("{}.{}: must be in [{:g}, {:g}], got {:g}", path, name, lo, hi,

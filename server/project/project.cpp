@@ -180,6 +180,7 @@ GenerationRecord Project::FinishGeneration() {
     const StopReason reason = WorstEvaluation(r).stop_reason;
     record.invalid += reason == StopReason::kInvalid;
     record.watchdog_stops += reason != StopReason::kInvalid && reason != StopReason::kFinished;
+    for (const EvaluationResult& e : r.evaluations) record.failed += e.stop_reason == StopReason::kFailed;
   }
   record.best = static_cast<int>(std::max_element(fitness.begin(), fitness.end()) - fitness.begin());
   record.best_fitness = fitness[record.best];

@@ -71,6 +71,7 @@ struct GenerationRecord {
   int evaluations = 0;
   int invalid = 0;         // individuals whose worst evaluation failed the validity test
   int watchdog_stops = 0;  // ... was stopped by the watchdog
+  int failed = 0;          // evaluations given up by the scheduler (StopReason::kFailed)
   // 4.3.1: 1 m cubes holding the behaviour of at least one individual so far, this run. The
   // cubes are centred on the start, so a creature that stays put is in the start's own cube
   // however its rounding falls.

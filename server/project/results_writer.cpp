@@ -52,6 +52,14 @@ StatusOr<std::unique_ptr<ResultsWriter>> ResultsWriter::Create(
     }
     for (const char* file : kFiles) std::filesystem::remove(folder / file, ec);
     std::filesystem::remove_all(folder / "best", ec);
+  } else if (std::filesystem::is_directory(folder, ec) &&
+             !std::filesystem::is_empty(folder, ec)) {
+    // Not a results folder: a run written into it would mix with what is there (issue 12: `--out
+    // /` wrote a run into the root).
+    return FailedPreconditionError(fmt::format(
+        "{} is not empty and holds no run: choose a new or empty --out", folder.string()));
+  } else if (std::filesystem::exists(folder, ec) && !std::filesystem::is_directory(folder, ec)) {
+    return FailedPreconditionError(fmt::format("{} is a file, not a folder", folder.string()));
   }
   std::filesystem::create_directories(folder / "best", ec);
   if (ec) return FailedPreconditionError(fmt::format("{}: {}", folder.string(), ec.message()));

@@ -112,7 +112,12 @@ StatusOr<std::unique_ptr<ResultsStore>> ResultsStore::Open(const fs::path& data_
                                                  data_dir.string(), dir.string(), ec.message()));
     }
   }
+  // Before anything is read: a second server on this data dir would resume the same projects
+  // and hand out the same ids.
+  StatusOr<DirectoryLock> lock = DirectoryLock::Acquire(data_dir, "--data-dir " + data_dir.string());
+  if (!lock.ok()) return lock.status();
   std::unique_ptr<ResultsStore> store(new ResultsStore(root, state_root));
+  store->lock_ = *std::move(lock);
   for (const fs::path& dir : {root, state_root}) {
     for (const fs::directory_entry& entry : fs::directory_iterator(dir, ec)) {
       const fs::path& path = entry.path();
@@ -167,6 +172,32 @@ ResultsStore::Recovery ResultsStore::Recover() {
     if (const auto id = IdOf(entry.path().stem().string())) ids.push_back(*id);
   }
   std::sort(ids.begin(), ids.end());
+  // A results folder whose state database is gone (deleted, or lost with a disk) is damage to
+  // report, not a project to forget: listed as failed, its files downloadable and removable.
+  std::vector<std::uint64_t> orphans;
+  for (const fs::directory_entry& entry : fs::directory_iterator(root_, ec)) {
+    const auto id = IdOf(entry.path().filename().string());
+    if (id && entry.is_directory() && !std::binary_search(ids.begin(), ids.end(), *id)) {
+      orphans.push_back(*id);
+    }
+  }
+  std::sort(orphans.begin(), orphans.end());
+  for (const std::uint64_t id : orphans) {
+    std::string name = "?";
+    if (const StatusOr<v1::ProjectSpec> spec = LoadSpecFile(FolderOf(id) / "spec.txtpb"); spec.ok()) {
+      name = spec->name();
+    }
+    recovery.broken.push_back(Recovery::Broken{
+        id, name,
+        fmt::format("its state database ({}) is missing: the project cannot go on; its results "
+                    "folder is kept (download it, or remove the project)",
+                    DatabaseOf(id).string()),
+        0.0});
+    auto folder = std::make_shared<Folder>();
+    folder->path = FolderOf(id);
+    std::lock_guard lock(mutex_);
+    folders_[id] = folder;
+  }
   for (const std::uint64_t id : ids) {
     const auto broken = [&](const std::string& name, const std::string& error, double submitted) {
       recovery.broken.push_back(Recovery::Broken{id, name, error, submitted});

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "ero/v1/spec.pb.h"
+#include "io/dir_lock.h"
 #include "scheduler/scheduler.h"
 #include "status/status.h"
 
@@ -67,6 +68,7 @@ class ResultsStore {
   std::filesystem::path root_;
   std::filesystem::path state_root_;
   std::uint64_t last_id_ = 0;
+  DirectoryLock lock_;  // the data dir is this server's alone (io/dir_lock.h)
   std::mutex mutex_;
   std::map<std::uint64_t, std::shared_ptr<Folder>> folders_;
 };

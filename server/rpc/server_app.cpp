@@ -59,9 +59,15 @@ StatusOr<std::unique_ptr<ServerApp>> ServerApp::Start(ServerOptions options) {
   builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_PERMIT_WITHOUT_CALLS, 1);
   builder.AddChannelArgument(GRPC_ARG_HTTP2_MIN_RECV_PING_INTERVAL_WITHOUT_DATA_MS, 5000);
   builder.AddChannelArgument(GRPC_ARG_HTTP2_MAX_PINGS_WITHOUT_DATA, 0);
+  // gRPC shares a port with any other server by default (SO_REUSEPORT), and calls would then
+  // alternate between the two: an address in use is refused instead.
+  builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
   app->server_ = builder.BuildAndStart();
   if (!app->server_ || app->port_ == 0) {
-    return FailedPreconditionError(fmt::format("--listen {}: cannot listen there", options.listen));
+    return FailedPreconditionError(fmt::format(
+        "--listen {}: cannot listen there (in use by another process, or not an address of "
+        "this machine)",
+        options.listen));
   }
   if (grpc::HealthCheckServiceInterface* health = app->server_->GetHealthCheckService()) {
     health->SetServingStatus(true);
@@ -97,15 +103,23 @@ std::string ServerApp::dashboard_url() const { return dashboard_ ? dashboard_->u
 
 void ServerApp::TickLoop() {
   long expired = 0;
+  long failed = 0;
   std::unique_lock lock(mutex_);
   while (!stopping_) {
     stop_.wait_for(lock, std::chrono::duration<double>(options_.tick_seconds));
     if (stopping_) break;
     lock.unlock();
     scheduler_->Tick();
-    if (const long now = scheduler_->counters().expired; now > expired) {
-      spdlog::warn("{} leases expired: their tasks are queued again", now - expired);
-      expired = now;
+    const Scheduler::Counters counters = scheduler_->counters();
+    if (counters.expired > expired) {
+      spdlog::warn("{} leases expired: their tasks are queued again", counters.expired - expired);
+      expired = counters.expired;
+    }
+    if (counters.failed > failed) {
+      spdlog::error("{} tasks given up: every attempt was lost (recorded as failed with fitness "
+                    "0; `ero status` counts them)",
+                    counters.failed - failed);
+      failed = counters.failed;
     }
     lock.lock();
   }

@@ -133,6 +133,16 @@ grpc::ServerUnaryReactor* WorkerServiceImpl::SubmitResults(grpc::CallbackServerC
   const SubmitSummary summary = scheduler_.Submit(request->worker_id(), std::move(outcomes));
   response->set_accepted(static_cast<std::uint32_t>(summary.accepted));
   response->set_ignored(static_cast<std::uint32_t>(summary.ignored));
+  response->set_refused(static_cast<std::uint32_t>(summary.refused));
+  // Refusals are logged (a faulty or hostile worker shows here), a few per call.
+  for (std::size_t i = 0; i < summary.refusals.size() && i < 3; ++i) {
+    spdlog::warn("worker {} ({}): result refused: {}", request->worker_id(), context->peer(),
+                 summary.refusals[i]);
+  }
+  if (summary.refusals.size() > 3) {
+    spdlog::warn("worker {}: {} more results refused in the same call", request->worker_id(),
+                 summary.refusals.size() - 3);
+  }
   return Reply(context, Status::Ok());
 }
 

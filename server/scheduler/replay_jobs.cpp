@@ -21,6 +21,9 @@ std::optional<LeasedTask> ReplayJobs::Take(std::uint64_t worker, double now) {
   job.leased = true;
   job.worker = worker;
   job.leased_at = job.heard = now;
+  if (std::find(job.holders.begin(), job.holders.end(), worker) == job.holders.end()) {
+    job.holders.push_back(worker);
+  }
   return job.task;
 }
 
@@ -47,13 +50,16 @@ void ReplayJobs::Lose(std::map<std::uint64_t, Job>::iterator it, int max_attempt
   queue_.push_front(it->first);
 }
 
-bool ReplayJobs::Submit(TaskOutcome& outcome, int max_attempts, std::vector<Due>& due) {
+ReplayJobs::Taken ReplayJobs::Submit(TaskOutcome& outcome, std::uint64_t worker,
+                                     int max_attempts, std::vector<Due>& due) {
   const auto it = jobs_.find(outcome.task_id);
-  if (it == jobs_.end()) return false;
+  if (it == jobs_.end()) return Taken::kNotReplay;
+  const std::vector<std::uint64_t>& holders = it->second.holders;
+  if (std::find(holders.begin(), holders.end(), worker) == holders.end()) return Taken::kRefused;
   if (!outcome.replay) {
     Lose(it, max_attempts,
          "the worker returned a result without a recording (is it older than the server?)", due);
-    return true;
+    return Taken::kLost;
   }
   v1::Replay replay = *outcome.replay;
   due.emplace_back(std::move(it->second.done), std::move(replay));
@@ -61,7 +67,7 @@ bool ReplayJobs::Submit(TaskOutcome& outcome, int max_attempts, std::vector<Due>
     queue_.erase(std::remove(queue_.begin(), queue_.end(), it->first), queue_.end());
   }
   jobs_.erase(it);
-  return true;
+  return Taken::kRecorded;
 }
 
 bool ReplayJobs::Release(std::uint64_t task_id, std::uint64_t worker) {

@@ -38,9 +38,11 @@ class ReplayJobs {
   // Extends the lease when `worker` holds the task; false when the task is not a replay task
   // (any more).
   bool Heartbeat(std::uint64_t task_id, std::uint64_t worker, double now);
-  // A result for a replay task: with a recording, its callback is due and the job is done;
-  // without one (a worker that cannot record), an attempt is lost. False: not a replay task.
-  bool Submit(TaskOutcome& outcome, int max_attempts, std::vector<Due>& due);
+  // A result for a replay task from `worker`: with a recording, its callback is due and the job
+  // is done; without one (a worker that cannot record), an attempt is lost; from a worker never
+  // leased the task, refused.
+  enum class Taken { kNotReplay, kRecorded, kLost, kRefused };
+  Taken Submit(TaskOutcome& outcome, std::uint64_t worker, int max_attempts, std::vector<Due>& due);
   // `worker` gives the task back unevaluated: first in line again. False when it did not hold it.
   bool Release(std::uint64_t task_id, std::uint64_t worker);
   // Leases past their time are lost attempts (see Scheduler::Options for the times).
@@ -60,6 +62,7 @@ class ReplayJobs {
     double leased_at = 0.0;
     double heard = 0.0;
     int attempts = 0;
+    std::vector<std::uint64_t> holders;  // every worker it was leased to
   };
   void Lose(std::map<std::uint64_t, Job>::iterator it, int max_attempts, const char* why,
             std::vector<Due>& due);

@@ -22,6 +22,9 @@ struct Scheduler::Slot {
   double leased_at = 0.0;    // while leased
   int attempts = 0;          // lost so far
   std::uint64_t backup = 0;  // the worker running a copy of a straggler, if any
+  std::vector<std::uint64_t> holders;  // every worker it was leased to (copies included)
+  std::vector<std::uint64_t> losers;   // the workers that lost an attempt at it
+  double first_leased = -1.0;
   double heard = 0.0;        // while leased: the lease or the holder's last heartbeat; the
                              // lease runs out lease_seconds after it
 };
@@ -47,6 +50,7 @@ struct Scheduler::Entry {
   std::uint64_t last_served = 0;   // lease_sequence_ when it last had a task leased
   double wall_sum = 0.0;           // the current generation's finished tasks' wall times
   int wall_count = 0;
+  int failed = 0;                  // the current generation's tasks given up
   // Statistics (2.3.1).
   double submitted = 0.0;       // on the scheduler's clock
   double submitted_unix = 0.0;
@@ -99,6 +103,7 @@ v1::GenerationStats StatsOf(const GenerationRecord& record, double seconds) {
   s.set_evaluations(static_cast<std::uint32_t>(record.evaluations));
   s.set_invalid(static_cast<std::uint32_t>(record.invalid));
   s.set_watchdog_stops(static_cast<std::uint32_t>(record.watchdog_stops));
+  s.set_failed(static_cast<std::uint32_t>(record.failed));
   s.set_coverage(static_cast<std::uint32_t>(record.coverage));
   s.set_novelty(record.novelty);
   s.set_archive(static_cast<std::uint32_t>(record.archive_size));
@@ -303,6 +308,7 @@ void Scheduler::QueueGeneration(Entry& e) {
   e.generation_start = -1.0;
   e.wall_sum = 0.0;
   e.wall_count = 0;
+  e.failed = 0;
   e.generation = e.project->generation();
   for (const Task& task : e.project->Tasks()) {
     Slot slot;
@@ -343,6 +349,9 @@ v1::ProjectStatus Scheduler::StatusLocked(const Entry& e) const {
     if (slot.state == Slot::State::kLeased) workers.insert(slot.worker);
   }
   s.set_workers(static_cast<std::uint32_t>(workers.size()));
+  std::uint64_t failed = static_cast<std::uint64_t>(e.failed);
+  for (const v1::GenerationStats& g : e.progress.history) failed += g.failed();
+  s.set_tasks_failed(failed);
   s.set_runtime_seconds((e.ended >= 0.0 ? e.ended : Now()) - e.submitted);
   s.set_submitted_unix(e.submitted_unix);
   return s;
@@ -509,7 +518,7 @@ std::uint64_t Scheduler::RegisterWorker(const std::string& name, int threads) {
   const std::uint64_t id = next_worker_++;
   WorkerState& w = workers_[id];
   w.name = name;
-  w.threads = std::max(1, threads);
+  w.threads = std::clamp(threads, 1, 4096);
   w.registered = w.last_seen = Now();
   return id;
 }
@@ -518,6 +527,10 @@ std::vector<LeasedTask> Scheduler::TakeLocked(std::uint64_t worker, int max_task
   std::vector<LeasedTask> leased;
   const double now = Now();
   WorkerState& w = workers_.at(worker);
+  // No more than its threads and a little prefetch in its hands at once.
+  const int room = w.threads + options_.prefetch - static_cast<int>(w.tasks.size()) -
+                   replays_.HeldBy(worker);
+  max_tasks = std::min(max_tasks, std::max(0, room));
   // Replays first: someone is waiting for each.
   while (static_cast<int>(leased.size()) < max_tasks) {
     std::optional<LeasedTask> replay = replays_.Take(worker, now);
@@ -545,6 +558,10 @@ std::vector<LeasedTask> Scheduler::TakeLocked(std::uint64_t worker, int max_task
     slot.leased_at = now;
     slot.heard = now;
     slot.backup = 0;
+    if (slot.first_leased < 0.0) slot.first_leased = now;
+    if (std::find(slot.holders.begin(), slot.holders.end(), worker) == slot.holders.end()) {
+      slot.holders.push_back(worker);
+    }
     ++pick->in_flight;
     if (pick->generation_start < 0.0) pick->generation_start = now;
     w.tasks.insert(slot.id);
@@ -573,8 +590,12 @@ std::vector<LeasedTask> Scheduler::TakeLocked(std::uint64_t worker, int max_task
         }
       }
     }
-    if (straggler) {
+    if (straggler && room > 0) {
       straggler->backup = worker;
+      if (std::find(straggler->holders.begin(), straggler->holders.end(), worker) ==
+          straggler->holders.end()) {
+        straggler->holders.push_back(worker);
+      }
       ++counters_.backups;
       leased.push_back(LeasedTaskLocked(*owner, *straggler));
     }
@@ -660,10 +681,21 @@ SubmitSummary Scheduler::Submit(std::uint64_t worker, std::vector<TaskOutcome> r
     const auto w = workers_.find(worker);
     if (w != workers_.end()) w->second.last_seen = Now();
     for (TaskOutcome& outcome : results) {
-      const bool recorded = outcome.replay != nullptr;
-      if (replays_.Submit(outcome, options_.max_attempts, pending.replays)) {
-        ++(recorded ? summary.accepted : summary.ignored);
-        if (!recorded) ServeWaitersLocked(pending);
+      const ReplayJobs::Taken replay =
+          replays_.Submit(outcome, worker, options_.max_attempts, pending.replays);
+      if (replay == ReplayJobs::Taken::kRecorded) {
+        ++summary.accepted;
+        continue;
+      }
+      if (replay == ReplayJobs::Taken::kLost) {
+        ++summary.ignored;
+        ServeWaitersLocked(pending);
+        continue;
+      }
+      if (replay == ReplayJobs::Taken::kRefused) {
+        ++summary.refused;
+        summary.refusals.push_back(
+            fmt::format("task {}: a replay never leased to worker {}", outcome.task_id, worker));
         continue;
       }
       const auto t = tasks_.find(outcome.task_id);
@@ -678,12 +710,27 @@ SubmitSummary Scheduler::Submit(std::uint64_t worker, std::vector<TaskOutcome> r
         continue;
       }
       const int index = t->second.second;
-      if (!e->project->Record(slot.task, std::move(outcome.result))) {
-        // Not a usable result (a fitness that is not a finite number >= 0): evaluate again,
-        // up to the attempts allowed.
-        ++summary.ignored;
-        RequeueLocked(*e, index, /*front=*/false);
-        if (LoseAttemptLocked(*e, index, "its results were unusable")) CompleteLocked(e, complete);
+      if (std::find(slot.holders.begin(), slot.holders.end(), worker) == slot.holders.end()) {
+        ++summary.refused;
+        summary.refusals.push_back(fmt::format("task {}: never leased to worker {}",
+                                               outcome.task_id, worker));
+        continue;
+      }
+      const std::string problem = ResultProblem(
+          outcome, e->project->GenomeOf(slot.task),
+          e->environment_options[static_cast<std::size_t>(slot.task.environment)],
+          Now() - slot.first_leased + 5.0);
+      if (!problem.empty() || !e->project->Record(slot.task, std::move(outcome.result))) {
+        // Not a result an evaluation gives: evaluated again, up to the attempts allowed.
+        ++summary.refused;
+        summary.refusals.push_back(fmt::format("task {}: {}", outcome.task_id,
+                                               problem.empty() ? "unusable" : problem));
+        if (slot.state == Slot::State::kLeased && slot.worker == worker) {
+          RequeueLocked(*e, index, /*front=*/false);
+        }
+        if (LoseAttemptLocked(*e, index, "its results were refused: " + problem, worker)) {
+          CompleteLocked(e, complete);
+        }
         continue;
       }
       TakeOffLocked(*e, index);
@@ -697,6 +744,8 @@ SubmitSummary Scheduler::Submit(std::uint64_t worker, std::vector<TaskOutcome> r
       if (e->project->GenerationComplete()) CompleteLocked(e, complete);
     }
     counters_.ignored += summary.ignored;
+    counters_.refused += summary.refused;
+    if (summary.refused > 0) ServeWaitersLocked(pending);
   }
   Run(pending);
   FinishGenerations(std::move(complete));
@@ -743,8 +792,13 @@ LeasedTask Scheduler::LeasedTaskLocked(const Entry& e, const Slot& slot) const {
   return t;
 }
 
-bool Scheduler::LoseAttemptLocked(Entry& e, int index, const std::string& why) {
+bool Scheduler::LoseAttemptLocked(Entry& e, int index, const std::string& why,
+                                  std::uint64_t worker) {
   Slot& slot = e.slots[static_cast<std::size_t>(index)];
+  if (std::find(slot.losers.begin(), slot.losers.end(), worker) != slot.losers.end()) {
+    return false;  // this worker lost it before: its losses count once
+  }
+  slot.losers.push_back(worker);
   ++slot.attempts;
   if (options_.max_attempts <= 0 || slot.attempts < options_.max_attempts) return false;
   // A poison task: recorded as failed, with zero fitness, and the project goes on.
@@ -756,6 +810,7 @@ bool Scheduler::LoseAttemptLocked(Entry& e, int index, const std::string& why) {
   e.project->Record(slot.task, std::move(failed));
   slot.state = Slot::State::kDone;
   ++e.progress.tasks_finished;
+  ++e.failed;
   ++counters_.failed;
   return e.project->GenerationComplete();
 }
@@ -816,6 +871,7 @@ void Scheduler::FinishGenerations(std::vector<std::shared_ptr<Entry>> entries) {
       if (e->removed) continue;
       for (const Slot& slot : e->slots) tasks_.erase(slot.id);
       e->progress.history.push_back(stats);
+      e->failed = 0;  // counted in the history now
       if (!written.ok() || last) e->ended = Now();
       if (!written.ok()) {
         e->state = v1::PROJECT_FAILED;
@@ -915,12 +971,13 @@ void Scheduler::Tick() {
         const bool timed_out =
             options_.task_timeout > 0.0 && now - slot.leased_at > options_.task_timeout;
         if (slot.heard + options_.lease_seconds > now && !timed_out) continue;
+        const std::uint64_t holder = slot.worker;
         RequeueLocked(*e, i, /*front=*/true);
         ++counters_.expired;
         const std::string why =
             timed_out ? fmt::format("evaluation took over {:g} s", options_.task_timeout)
                       : "its lease ran out (the worker crashed, hung or was cut off)";
-        if (LoseAttemptLocked(*e, i, why)) CompleteLocked(e, complete);
+        if (LoseAttemptLocked(*e, i, why, holder)) CompleteLocked(e, complete);
       }
     }
     replays_.Expire(now, options_.lease_seconds, options_.task_timeout, options_.max_attempts,

@@ -40,6 +40,7 @@
 #include "neat/compatibility.h"
 #include "project/project.h"
 #include "scheduler/replay_jobs.h"
+#include "scheduler/result_check.h"
 #include "scheduler/tasks.h"
 #include "status/status.h"
 
@@ -95,6 +96,10 @@ struct RestoredProject {
 struct SubmitSummary {
   int accepted = 0;
   int ignored = 0;
+  // Results refused: for a task never leased to the worker, or that no evaluation gives
+  // (result_check.h); `refusals` says why for each (task id first).
+  int refused = 0;
+  std::vector<std::string> refusals;
 };
 
 class Scheduler {
@@ -105,6 +110,9 @@ class Scheduler {
     double worker_timeout = 180.0;    // a worker silent this long is forgotten
     double max_wait_seconds = 30.0;   // longest long poll
     int max_tasks_per_lease = 256;
+    // A worker holds at most its declared threads plus this many tasks at once (issue 12: one
+    // worker leasing everything and letting it expire failed a whole project).
+    int prefetch = 2;
     // A task lost this many times (its lease ran out, or its result was unusable) is recorded
     // as failed with zero fitness and the project goes on (a poison task); 0: never give up.
     int max_attempts = 3;
@@ -174,8 +182,10 @@ class Scheduler {
   // Extends the leases of `tasks` that `worker` holds; returns those it should drop.
   StatusOr<std::vector<std::uint64_t>> Heartbeat(std::uint64_t worker,
                                                  const std::vector<std::uint64_t>& tasks);
-  // Takes results; those of tasks no longer pending are ignored. Results are accepted from
-  // any worker, registered or not (the task id is what counts).
+  // Takes results; those of tasks no longer pending are ignored. A result is refused unless
+  // `worker` was leased that task (its holder now, one before whose lease ran out, or a backup
+  // copy's), and when it is not one an evaluation of the task can give (result_check.h); a
+  // refused result of the task's holder costs the task an attempt.
   SubmitSummary Submit(std::uint64_t worker, std::vector<TaskOutcome> results);
   // Takes back tasks `worker` holds and will not evaluate (it is stopping): queued again, first
   // in line, without counting as a lost attempt. Returns how many it held.
@@ -211,6 +221,7 @@ class Scheduler {
     long ignored = 0;         // results not applied
     long failed = 0;          // tasks given up after max_attempts
     long backups = 0;         // copies of straggling tasks handed out
+    long refused = 0;         // results refused (Submit)
   };
   Counters counters() const;
 
@@ -230,9 +241,10 @@ class Scheduler {
   void NotifyLocked(Entry& e, Pending& pending, std::vector<v1::GenerationStats> generations);
   void FinishGenerations(std::vector<std::shared_ptr<Entry>> entries);
   StatusOr<v1::ProjectStatus> SetPaused(std::uint64_t project, bool paused);
-  // A lost attempt at a slot's task: queued again, or failed after max_attempts. Returns
-  // whether that completed the generation.
-  bool LoseAttemptLocked(Entry& e, int index, const std::string& why);
+  // A lost attempt at a slot's task by `worker`: queued again, or failed after max_attempts
+  // lost by as many different workers (one worker's losses count once). Returns whether that
+  // completed the generation.
+  bool LoseAttemptLocked(Entry& e, int index, const std::string& why, std::uint64_t worker);
   // Slot `index` off the queue, or out of its holder's hands (in flight no more).
   void TakeOffLocked(Entry& e, int index);
   // ... and queued again, at the front or the back.

@@ -253,7 +253,10 @@ class RemoteWorker {
       Prepare(context, 30.0);
       const grpc::Status status = stub_->SubmitResults(&context, request, &response);
       if (status.ok()) {
-        if (response.ignored() > 0) {
+        if (response.refused() > 0) {
+          spdlog::error("result of task {} refused by the server (see its log for why)",
+                        task.task_id());
+        } else if (response.ignored() > 0) {
           spdlog::info("result of task {} ignored by the server (late, duplicated or cancelled)",
                        task.task_id());
         }

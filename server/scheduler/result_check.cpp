@@ -1,0 +1,63 @@
+#include "scheduler/result_check.h"
+
+#include <cmath>
+
+#include <fmt/format.h>
+
+namespace ero {
+namespace {
+
+bool Finite(const Eigen::Vector3d& v) { return v.allFinite(); }
+
+// Farther than any creature swims in a test (the watchdog stops far slower ones).
+constexpr double kFarthest = 1e6;
+
+}  // namespace
+
+std::string ResultProblem(const TaskOutcome& outcome, const Genome& genome,
+                          const EvaluationOptions& options, double max_wall_seconds) {
+  const EvaluationResult& r = outcome.result;
+  if (!std::isfinite(r.fitness) || r.fitness < 0.0 || r.fitness > kFarthest) {
+    return fmt::format("fitness: {} is no fitness a test gives", r.fitness);
+  }
+  if (!Finite(r.start_centre) || !Finite(r.final_centre) ||
+      r.start_centre.cwiseAbs().maxCoeff() > kFarthest ||
+      r.final_centre.cwiseAbs().maxCoeff() > kFarthest) {
+    return "start_centre, final_centre: not finite, or farther than any test goes";
+  }
+  const int steps = static_cast<int>(std::llround(options.seconds * options.physics.steps_per_second));
+  if (r.max_steps != 0 && r.max_steps != steps) {
+    return fmt::format("max_steps: the test has {} steps, got {}", steps, r.max_steps);
+  }
+  if (r.steps < 0 || r.steps > steps) {
+    return fmt::format("steps: must be in [0, {}], got {}", steps, r.steps);
+  }
+  if (r.simulated_steps < r.steps) {
+    return fmt::format("simulated_steps: {} is fewer than the test's {} steps", r.simulated_steps,
+                       r.steps);
+  }
+  const bool invalid = r.stop_reason == StopReason::kInvalid;
+  if (r.parts < 0 || (!invalid && r.parts > options.validity.max_parts)) {
+    return fmt::format("parts: must be in [0, {}], got {}", options.validity.max_parts, r.parts);
+  }
+  if (!std::isfinite(r.volume) || r.volume < 0.0 || r.volume > kFarthest) {
+    return fmt::format("volume: {} is no volume of boxes", r.volume);
+  }
+  if (!r.learned_sizes.empty() && r.learned_sizes.size() != genome.nodes.size()) {
+    return fmt::format("learned_sizes: {} for a genome of {} nodes", r.learned_sizes.size(),
+                       genome.nodes.size());
+  }
+  for (const Eigen::Vector3d& size : r.learned_sizes) {
+    if (!Finite(size) || size.minCoeff() <= 0.0 || size.maxCoeff() > kFarthest) {
+      return "learned_sizes: a side that is not a positive finite length";
+    }
+  }
+  if (!std::isfinite(outcome.wall_seconds) || outcome.wall_seconds < 0.0 ||
+      outcome.wall_seconds > max_wall_seconds) {
+    return fmt::format("wall_seconds: must be in [0, {:g}], got {}", max_wall_seconds,
+                       outcome.wall_seconds);
+  }
+  return "";
+}
+
+}  // namespace ero

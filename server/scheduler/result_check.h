@@ -1,0 +1,22 @@
+// What the server checks of every result before it stores it (issue 12, docs/reliability.md
+// "Hostile workers"): a worker is trusted to have evaluated, not to tell the truth, so a result
+// must be one an evaluation of this task can produce.
+#pragma once
+
+#include <string>
+
+#include "evaluation/evaluation_options.h"
+#include "genome/genome.h"
+#include "scheduler/tasks.h"
+
+namespace ero {
+
+// Empty when `outcome` could come from evaluating `genome` under `options`; else what is
+// wrong with it, naming the field: a number that is not finite or out of range, more steps
+// than the test has, more parts than the genome can make, a volume of nothing or of more than
+// every part at its largest, learned sizes for another genome, a wall time beyond
+// `max_wall_seconds`.
+std::string ResultProblem(const TaskOutcome& outcome, const Genome& genome,
+                          const EvaluationOptions& options, double max_wall_seconds);
+
+}  // namespace ero
