@@ -37,6 +37,10 @@ int main(int argc, char** argv) {
   bool no_backups = false;
   app.add_flag("--no-backups", no_backups,
                "Never give idle workers copies of straggling tasks at generation ends");
+  bool verify = false;
+  app.add_flag("--verify-results", verify,
+               "Untrusted pools: every task evaluated by two different workers and taken only "
+               "when both agree (needs two workers; docs/reliability.md)");
   std::string client_token_file, worker_token_file;
   app.add_option("--client-token-file", client_token_file,
                  "File with the token clients must send (or ERO_CLIENT_TOKEN)");
@@ -57,6 +61,7 @@ int main(int argc, char** argv) {
   }
   options.data_dir = data_dir;
   options.scheduler.backups = !no_backups;
+  options.scheduler.verify = verify;
   const auto client_token = ero::ReadToken(client_token_file, "ERO_CLIENT_TOKEN");
   const auto worker_token = ero::ReadToken(worker_token_file, "ERO_WORKER_TOKEN");
   for (const auto* token : {&client_token, &worker_token}) {

@@ -751,5 +751,52 @@ TEST(SchedulerTest, ReplayTasksAreLostAndGivenUpLikeOthersAndEndWithTheirProject
             StatusCode::kUnavailable);
 }
 
+// Issue 12's untrusted pools: with verify, every task is taken only when two different workers
+// returned the same result; a plausible lie is caught by the disagreement and outvoted, and the
+// run is the one honest workers give.
+TEST(SchedulerTest, VerifiedTasksNeedTwoWorkersThatAgreeAndALiarIsOutvoted) {
+  auto run = [](bool verify, bool liar, long* disagreements, std::vector<std::string>* said) {
+    FakeClock clock;
+    Scheduler::Options options = Opts(clock);
+    options.verify = verify;
+    Scheduler s(options);
+    int generations = 0;
+    const std::uint64_t id = s.AddProject(Small(6, 2), std::make_unique<CountingSink>(&generations));
+    std::vector<std::uint64_t> workers = {s.RegisterWorker("a", 1), s.RegisterWorker("b", 1)};
+    if (liar) workers.push_back(s.RegisterWorker("liar", 1));
+    for (int round = 0; round < 1000 && s.Get(id)->state() == v1::PROJECT_RUNNING; ++round) {
+      for (const std::uint64_t w : workers) {
+        std::vector<LeasedTask> tasks = Take(s, w, 1);
+        std::vector<TaskOutcome> results = Evaluated(tasks);
+        for (TaskOutcome& r : results) {
+          if (liar && w == workers.back()) r.result.fitness += 0.25;  // plausible, and false
+        }
+        const SubmitSummary summary = s.Submit(w, results);
+        if (said) said->insert(said->end(), summary.disagreements.begin(), summary.disagreements.end());
+      }
+    }
+    EXPECT_EQ(s.Get(id)->state(), v1::PROJECT_FINISHED);
+    if (disagreements) *disagreements = s.counters().disagreements;
+    std::vector<double> best;
+    const StatusOr<v1::ProjectStatistics> statistics = s.Statistics(id);
+    EXPECT_TRUE(statistics.ok());
+    for (const v1::GenerationStats& g : statistics->generations()) {
+      best.push_back(g.best_fitness());
+      best.push_back(g.mean_fitness());
+    }
+    return best;
+  };
+  const std::vector<double> honest = run(false, false, nullptr, nullptr);
+  long disagreements = -1;
+  EXPECT_EQ(run(true, false, &disagreements, nullptr), honest);
+  EXPECT_EQ(disagreements, 0);
+  std::vector<std::string> said;
+  EXPECT_EQ(run(true, true, &disagreements, &said), honest);
+  EXPECT_GT(disagreements, 0);
+  ASSERT_FALSE(said.empty());
+  EXPECT_THAT(said[0], HasSubstr("returned different results"));
+  EXPECT_THAT(said[0], HasSubstr("faulty or hostile"));
+}
+
 }  // namespace
 }  // namespace ero

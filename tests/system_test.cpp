@@ -26,6 +26,7 @@ namespace {
 
 using namespace ero::proc;  // NOLINT: the helpers are this file's vocabulary
 using ::testing::HasSubstr;
+using ::testing::Not;
 
 const char* kSpec = R"(name: "system" population_size: 16 generations: 4
                        initial_population: RANDOM evaluation { seconds: 4 })";
@@ -67,10 +68,19 @@ TEST(SystemTest, OneSpecGivesOneFolderThroughEroRunAndServersWithOneAndThreeWork
     EXPECT_THAT(workers.text, HasSubstr(name));
   }
 
+  // An untrusted pool's server: every task evaluated by two workers that must agree.
+  Server verifying(dir, "verifying", {"--verify-results"});
+  ASSERT_FALSE(verifying.address().empty()) << verifying.log();
+  auto v1 = Worker(dir, "v1", verifying.address());
+  auto v2 = Worker(dir, "v2", verifying.address());
+  const fs::path verified = RunOnServer(dir, verifying.address(), spec, "verified");
+
   const auto expected = Folder(dir / "local");
   EXPECT_EQ(expected.size(), 9u);  // spec, 3 CSV, 4 best, final population
   EXPECT_EQ(Folder(by_one), expected);
   EXPECT_EQ(Folder(by_three), expected);
+  EXPECT_EQ(Folder(verified), expected);
+  EXPECT_THAT(verifying.log(), Not(HasSubstr("different results")));
 
   // Workers stop on SIGTERM; the server too.
   a->Signal(SIGTERM);

@@ -139,6 +139,9 @@ grpc::ServerUnaryReactor* WorkerServiceImpl::SubmitResults(grpc::CallbackServerC
     spdlog::warn("worker {} ({}): result refused: {}", request->worker_id(), context->peer(),
                  summary.refusals[i]);
   }
+  for (const std::string& d : summary.disagreements) {
+    spdlog::error("{} (reported by worker {}, {})", d, request->worker_id(), context->peer());
+  }
   if (summary.refusals.size() > 3) {
     spdlog::warn("worker {}: {} more results refused in the same call", request->worker_id(),
                  summary.refusals.size() - 3);

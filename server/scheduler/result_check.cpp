@@ -60,4 +60,12 @@ std::string ResultProblem(const TaskOutcome& outcome, const Genome& genome,
   return "";
 }
 
+bool SameResult(const EvaluationResult& a, const EvaluationResult& b) {
+  return a.fitness == b.fitness && a.stop_reason == b.stop_reason &&
+         a.start_centre == b.start_centre && a.final_centre == b.final_centre &&
+         a.steps == b.steps && a.max_steps == b.max_steps && a.parts == b.parts &&
+         a.volume == b.volume && a.learned_sizes == b.learned_sizes &&
+         a.simulated_steps == b.simulated_steps;
+}
+
 }  // namespace ero

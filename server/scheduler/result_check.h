@@ -19,4 +19,8 @@ namespace ero {
 std::string ResultProblem(const TaskOutcome& outcome, const Genome& genome,
                           const EvaluationOptions& options, double max_wall_seconds);
 
+// Whether two results of one task are the same, field for field (evaluation is deterministic:
+// two honest workers give the same bytes).
+bool SameResult(const EvaluationResult& a, const EvaluationResult& b);
+
 }  // namespace ero

@@ -24,6 +24,8 @@ struct Scheduler::Slot {
   std::uint64_t backup = 0;  // the worker running a copy of a straggler, if any
   std::vector<std::uint64_t> holders;  // every worker it was leased to (copies included)
   std::vector<std::uint64_t> losers;   // the workers that lost an attempt at it
+  // With Options::verify: the results so far, each from another worker, none agreeing yet.
+  std::vector<std::pair<std::uint64_t, EvaluationResult>> opinions;
   double first_leased = -1.0;
   double heard = 0.0;        // while leased: the lease or the holder's last heartbeat; the
                              // lease runs out lease_seconds after it
@@ -543,6 +545,7 @@ std::vector<LeasedTask> Scheduler::TakeLocked(std::uint64_t worker, int max_task
     Entry* pick = nullptr;
     for (const auto& [id, e] : projects_) {
       if (e->state != v1::PROJECT_RUNNING || e->finishing || e->queue.empty()) continue;
+      if (options_.verify && QueuedForLocked(*e, worker) < 0) continue;
       if (!pick || e->in_flight < pick->in_flight ||
           (e->in_flight == pick->in_flight && e->last_served < pick->last_served)) {
         pick = e.get();
@@ -550,8 +553,9 @@ std::vector<LeasedTask> Scheduler::TakeLocked(std::uint64_t worker, int max_task
     }
     if (!pick) break;
     pick->last_served = ++lease_sequence_;
-    const int index = pick->queue.front();
-    pick->queue.pop_front();
+    const int at = options_.verify ? QueuedForLocked(*pick, worker) : 0;
+    const int index = pick->queue[static_cast<std::size_t>(at)];
+    pick->queue.erase(pick->queue.begin() + at);
     Slot& slot = pick->slots[static_cast<std::size_t>(index)];
     slot.state = Slot::State::kLeased;
     slot.worker = worker;
@@ -568,7 +572,7 @@ std::vector<LeasedTask> Scheduler::TakeLocked(std::uint64_t worker, int max_task
     ++counters_.leased;
     leased.push_back(LeasedTaskLocked(*pick, slot));
   }
-  if (leased.empty() && options_.backups) {
+  if (leased.empty() && options_.backups && !options_.verify) {
     // Nothing queued anywhere: a copy of the straggler that has run longest past its due.
     Entry* owner = nullptr;
     Slot* straggler = nullptr;
@@ -720,6 +724,11 @@ SubmitSummary Scheduler::Submit(std::uint64_t worker, std::vector<TaskOutcome> r
           outcome, e->project->GenomeOf(slot.task),
           e->environment_options[static_cast<std::size_t>(slot.task.environment)],
           Now() - slot.first_leased + 5.0);
+      if (problem.empty() && options_.verify &&
+          !SecondOpinionLocked(*e, index, worker, outcome.result, summary, complete)) {
+        ++summary.accepted;  // taken as an opinion; the task waits for another worker's
+        continue;
+      }
       if (!problem.empty() || !e->project->Record(slot.task, std::move(outcome.result))) {
         // Not a result an evaluation gives: evaluated again, up to the attempts allowed.
         ++summary.refused;
@@ -790,6 +799,50 @@ LeasedTask Scheduler::LeasedTaskLocked(const Entry& e, const Slot& slot) const {
   t.genome = e.project->GenomeOf(slot.task);
   t.options = e.environment_options[static_cast<std::size_t>(slot.task.environment)];
   return t;
+}
+
+int Scheduler::QueuedForLocked(const Entry& e, std::uint64_t worker) const {
+  for (std::size_t i = 0; i < e.queue.size(); ++i) {
+    const Slot& slot = e.slots[static_cast<std::size_t>(e.queue[i])];
+    const bool gave = std::any_of(slot.opinions.begin(), slot.opinions.end(),
+                                  [&](const auto& o) { return o.first == worker; });
+    if (!gave) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+bool Scheduler::SecondOpinionLocked(Entry& e, int index, std::uint64_t worker,
+                                    const EvaluationResult& mine, SubmitSummary& summary,
+                                    std::vector<std::shared_ptr<Entry>>& complete) {
+  Slot& slot = e.slots[static_cast<std::size_t>(index)];
+  for (const auto& [other, theirs] : slot.opinions) {
+    if (other == worker) return false;  // (its own second word is no second opinion)
+    if (SameResult(theirs, mine)) return true;
+  }
+  if (!slot.opinions.empty()) {
+    ++counters_.disagreements;
+    summary.disagreements.push_back(fmt::format(
+        "task {}: worker {} and worker {} returned different results (fitness {} and {}): one "
+        "of them is faulty or hostile; another worker is asked",
+        slot.id, slot.opinions.back().first, worker, slot.opinions.back().second.fitness,
+        mine.fitness));
+  }
+  slot.opinions.emplace_back(worker, mine);
+  if (slot.state == Slot::State::kLeased && slot.worker == worker) {
+    RequeueLocked(e, index, /*front=*/true);
+  }
+  const int most = 1 + std::max(1, options_.max_attempts);
+  if (static_cast<int>(slot.opinions.size()) >= most) {
+    // As many opinions as attempts allowed, no two alike: given up.
+    slot.losers.clear();
+    slot.attempts = std::max(0, options_.max_attempts - 1);
+    if (LoseAttemptLocked(e, index, fmt::format("{} workers returned {} different results",
+                                                slot.opinions.size(), slot.opinions.size()),
+                          worker)) {
+      CompleteLocked(projects_.at(e.id), complete);
+    }
+  }
+  return false;
 }
 
 bool Scheduler::LoseAttemptLocked(Entry& e, int index, const std::string& why,

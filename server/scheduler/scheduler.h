@@ -100,6 +100,7 @@ struct SubmitSummary {
   // (result_check.h); `refusals` says why for each (task id first).
   int refused = 0;
   std::vector<std::string> refusals;
+  std::vector<std::string> disagreements;  // with Options::verify: proof of a wrong worker
 };
 
 class Scheduler {
@@ -123,6 +124,12 @@ class Scheduler {
     // given a copy of the task leased longest, once it has run backup_factor times the
     // generation's mean task time (and at least backup_min_seconds); the first result wins.
     bool backups = true;
+    // Untrusted pools (docs/reliability.md, "Hostile workers"): every task is evaluated by two
+    // different workers and taken only when both results are the same (evaluation is
+    // deterministic, so a difference proves one of them wrong); on a difference it goes to a
+    // third, and so on, until two agree or max_attempts + 1 opinions disagree (then it fails).
+    // Needs two workers at least; no straggler copies then.
+    bool verify = false;
     double backup_factor = 3.0;
     double backup_min_seconds = 1.0;
     std::uint64_t first_project_id = 1;  // the server continues after its data dir's last
@@ -222,6 +229,7 @@ class Scheduler {
     long failed = 0;          // tasks given up after max_attempts
     long backups = 0;         // copies of straggling tasks handed out
     long refused = 0;         // results refused (Submit)
+    long disagreements = 0;   // with verify: results that differed from another worker's
   };
   Counters counters() const;
 
@@ -249,6 +257,15 @@ class Scheduler {
   void TakeOffLocked(Entry& e, int index);
   // ... and queued again, at the front or the back.
   void RequeueLocked(Entry& e, int index, bool front);
+  // With Options::verify: the queue position of the first task `worker` has given no opinion
+  // on, or -1.
+  int QueuedForLocked(const Entry& e, std::uint64_t worker) const;
+  // With Options::verify, for slot `index`'s result `mine` from `worker` (checked, not yet
+  // recorded): true when another worker's result is the same (record it); else it is kept as
+  // an opinion and the task queued again for another worker (disagreements go to `summary`).
+  bool SecondOpinionLocked(Entry& e, int index, std::uint64_t worker,
+                           const EvaluationResult& mine, SubmitSummary& summary,
+                           std::vector<std::shared_ptr<Entry>>& complete);
   // Marks `e`'s generation as being finished; FinishGenerations(complete) does it.
   void CompleteLocked(const std::shared_ptr<Entry>& e, std::vector<std::shared_ptr<Entry>>& complete);
   LeasedTask LeasedTaskLocked(const Entry& e, const Slot& slot) const;
