@@ -1,6 +1,7 @@
 // Every call of both services through a real server on a loopback port.
 #include <chrono>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <thread>
 
@@ -44,6 +45,12 @@ class RpcTest : public ::testing::Test {
     data_ = fs::temp_directory_path() /
             ("ero_rpc_test_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
     fs::remove_all(data_);
+    StartServer();
+  }
+  void TearDown() override { app_->Shutdown(1.0); }
+
+  // A server on the data dir (again, after Restart's stop), and stubs for it.
+  void StartServer() {
     ServerOptions options;
     options.listen = "127.0.0.1:0";
     options.data_dir = data_;
@@ -55,7 +62,13 @@ class RpcTest : public ::testing::Test {
     projects_ = v1::ProjectService::NewStub(channel);
     workers_ = v1::WorkerService::NewStub(channel);
   }
-  void TearDown() override { app_->Shutdown(1.0); }
+  // Stops the server (it holds its data dir until it is gone), runs `between`, starts another.
+  void Restart(const std::function<void()>& between = {}) {
+    app_->Shutdown(1.0);
+    app_.reset();
+    if (between) between();
+    StartServer();
+  }
 
   std::uint64_t Submit(const v1::ProjectSpec& spec) {
     grpc::ClientContext context;
@@ -436,18 +449,7 @@ TEST_F(RpcTest, AHostileWorkerCannotPlantResults) {
 TEST_F(RpcTest, AFolderWithoutItsStateDatabaseIsListedAsDamaged) {
   const std::uint64_t id = Submit(Spec(kSpec));
   Drain(Register());
-  app_->Shutdown(1.0);
-  app_.reset();
-  ASSERT_TRUE(fs::remove(data_ / "state" / "1.db"));
-  ServerOptions options;
-  options.listen = "127.0.0.1:0";
-  options.data_dir = data_;
-  StatusOr<std::unique_ptr<ServerApp>> again = ServerApp::Start(options);
-  ASSERT_TRUE(again.ok()) << again.status().message();
-  app_ = *std::move(again);
-  auto channel = grpc::CreateChannel(app_->address(), grpc::InsecureChannelCredentials());
-  projects_ = v1::ProjectService::NewStub(channel);
-  workers_ = v1::WorkerService::NewStub(channel);
+  Restart([&] { ASSERT_TRUE(fs::remove(data_ / "state" / "1.db")); });
   v1::ProjectStatus status;
   ASSERT_TRUE(Get(id, &status).ok());
   EXPECT_EQ(status.state(), v1::PROJECT_FAILED);
@@ -468,16 +470,7 @@ TEST_F(RpcTest, AFolderWithoutItsStateDatabaseIsListedAsDamaged) {
 TEST_F(RpcTest, NewIdsContinueAfterTheDataDirsLast) {
   Submit(Spec(kSpec));
   Submit(Spec(kSpec));
-  app_->Shutdown(1.0);
-  app_.reset();  // (it holds its data dir until then)
-  ServerOptions options;
-  options.listen = "127.0.0.1:0";
-  options.data_dir = data_;
-  StatusOr<std::unique_ptr<ServerApp>> again = ServerApp::Start(options);
-  ASSERT_TRUE(again.ok());
-  app_ = *std::move(again);
-  projects_ = v1::ProjectService::NewStub(
-      grpc::CreateChannel(app_->address(), grpc::InsecureChannelCredentials()));
+  Restart();
   EXPECT_EQ(Submit(Spec(kSpec)), 3u);
 }
 

@@ -9,7 +9,9 @@
 
 #include "test_files.h"
 
+#include "commands/local_run.h"
 #include "commands/simulate_command.h"
+#include "project/project_spec.h"
 #include "io/file.h"
 
 namespace ero {
@@ -195,6 +197,26 @@ TEST(RunCommandTest, ARunIsNotWrittenIntoAFolderOfSomethingElseAndThreadsAreBoun
   args.threads = 100000;
   EXPECT_EQ(RunProject(args, out, err), 1);
   EXPECT_THAT(err.str(), HasSubstr("--threads: must be in [1, 4096], got 100000"));
+}
+
+// Issue 12: a results file changed under a running project (here generations.csv cut short
+// after generation 0) is found at the next write and named; the run stops rather than append
+// after a gap.
+TEST(RunCommandTest, AResultsFileChangedUnderTheRunIsFoundAndNamed) {
+  const fs::path dir = Scratch("changed_under");
+  const StatusOr<v1::ProjectSpec> spec = ParseSpec(kTinySpec);
+  ASSERT_TRUE(spec.ok());
+  const StatusOr<ProjectOptions> options = ProjectFromSpec(*spec);
+  ASSERT_TRUE(options.ok());
+  ThreadPool pool(2);
+  const fs::path csv = dir / "run" / "generations.csv";
+  const Progress cut = [&](const GenerationRecord& record, double) {
+    if (record.generation == 0) fs::resize_file(csv, fs::file_size(csv) - 5);
+  };
+  const StatusOr<RunSummary> run = RunLocally(*options, dir / "run", false, pool, cut);
+  ASSERT_FALSE(run.ok());
+  EXPECT_THAT(std::string(run.status().message()), HasSubstr("generations.csv"));
+  EXPECT_THAT(std::string(run.status().message()), HasSubstr("changed by something else"));
 }
 
 }  // namespace

@@ -88,6 +88,10 @@ StatusOr<std::unique_ptr<ResultsWriter>> ResultsWriter::Create(
   writer->individuals_ << "\n";
   writer->species_ << "generation,species,size,age,stagnation,mean_fitness,best_fitness,"
                       "species_fitness,offspring\n";
+  writer->generations_.flush();
+  writer->individuals_.flush();
+  writer->species_.flush();
+  writer->NoteWritten();
   return writer;
 }
 
@@ -126,7 +130,32 @@ StatusOr<std::unique_ptr<ResultsWriter>> ResultsWriter::Resume(
   if (!writer->generations_ || !writer->individuals_ || !writer->species_) {
     return FailedPreconditionError(fmt::format("{}: cannot write", folder.string()));
   }
+  writer->written_ = sizes;
   return writer;
+}
+
+void ResultsWriter::NoteWritten() {
+  StatusOr<Sizes> sizes = CurrentSizes();
+  if (sizes.ok()) written_ = *sizes;
+}
+
+Status ResultsWriter::CheckUntouched() const {
+  if (!written_) return Status::Ok();
+  StatusOr<Sizes> now = CurrentSizes();
+  if (!now.ok()) return now.status();
+  const std::pair<const char*, std::pair<std::uint64_t, std::uint64_t>> files[] = {
+      {"generations.csv", {now->generations, written_->generations}},
+      {"individuals.csv", {now->individuals, written_->individuals}},
+      {"species.csv", {now->species, written_->species}}};
+  for (const auto& [name, sizes] : files) {
+    if (sizes.first != sizes.second) {
+      return DataLossError(fmt::format(
+          "{}: {} bytes, but {} were written: changed by something else while the project "
+          "ran, so its results cannot be trusted (the checkpoints are intact)",
+          (folder_ / name).string(), sizes.first, sizes.second));
+    }
+  }
+  return Status::Ok();
 }
 
 Status ResultsWriter::Sync() const {
@@ -147,6 +176,7 @@ StatusOr<ResultsWriter::Sizes> ResultsWriter::CurrentSizes() const {
 }
 
 Status ResultsWriter::Write(const GenerationRecord& record, bool last) {
+  ERO_RETURN_IF_ERROR(CheckUntouched());
   const int g = record.generation;
   // Objective fitness per species, from the individuals (selection may have used other scores).
   std::map<int, std::pair<double, double>> by_species;  // sum, best
@@ -187,6 +217,7 @@ Status ResultsWriter::Write(const GenerationRecord& record, bool last) {
   generations_.flush();
   individuals_.flush();
   species_.flush();
+  NoteWritten();
   if (!generations_ || !individuals_ || !species_) {
     return DataLossError(fmt::format("{}: writing the CSV files failed", folder_.string()));
   }

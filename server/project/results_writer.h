@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <memory>
 #include <string>
 
@@ -59,6 +60,11 @@ class ResultsWriter {
   std::ofstream generations_;
   std::ofstream individuals_;
   std::ofstream species_;
+  // What this writer has written so far: the files must still be that long when it appends
+  // (issue 12: a file truncated under a running project once ended in a NUL-filled gap).
+  std::optional<Sizes> written_;
+  Status CheckUntouched() const;
+  void NoteWritten();
   int environments_ = 1;  // per-environment columns in individuals.csv when more than one
 };
 
