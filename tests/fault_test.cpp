@@ -2,11 +2,14 @@
 // server killed mid-generation, damaged state databases, a poison task that crashes its
 // workers, tokens, and a thousand bad requests. Each asserts what happened.
 #include <chrono>
+#include <fstream>
+#include <cstdlib>
 #include <random>
 #include <regex>
 #include <sstream>
 #include <thread>
 
+#include <fmt/format.h>
 #include <gmock/gmock.h>
 #include <google/protobuf/descriptor.h>
 #include <google/protobuf/reflection.h>
@@ -583,6 +586,55 @@ TEST(FaultTest, AThousandBadRequestsLeaveTheServerUpAndAnswered) {
   EXPECT_EQ(list.projects_size(), 0) << accepted_specs << " accepted specs were not removed";
   server.process().Signal(SIGTERM);
   EXPECT_EQ(server.process().Wait(), 0);
+}
+
+// Issue 12, item 5: a real full disk (a 2 MB tmpfs under the data dir, filled mid-run). The
+// project pauses with the reason (logged, and in `ero status`), nothing is lost, and once there
+// is room `ero resume` goes on to exactly the results of an undisturbed run.
+TEST(FaultTest, AFullDiskPausesTheProjectAndResumeGoesOnOnceThereIsRoom) {
+  // (A run of this test that was killed leaves its disk mounted: unmounted first.)
+  const fs::path left = fs::temp_directory_path() / "ero_test_full_disk" / "disk";
+  (void)std::system(fmt::format("umount -l '{}' 2>/dev/null", left.string()).c_str());
+  const fs::path dir = Scratch("full_disk");
+  const fs::path disk = dir / "disk";
+  fs::create_directories(disk);
+  const int mounted = std::system(
+      fmt::format("mount -t tmpfs -o size=2m tmpfs '{}' 2>/dev/null", disk.string()).c_str());
+  ASSERT_EQ(mounted, 0) << "this test mounts a 2 MB tmpfs (as root, as the test set-up runs)";
+  struct Unmount {
+    fs::path at;
+    ~Unmount() { (void)std::system(fmt::format("umount -l '{}'", at.string()).c_str()); }
+  } unmount{disk};
+  const fs::path spec = WriteSpec(dir, "spec", R"(name: "full" population_size: 16
+      generations: 8 initial_population: RANDOM evaluation { seconds: 4 })");
+  Server server(dir, "server", {}, "127.0.0.1:0", disk / "data");
+  ASSERT_FALSE(server.address().empty()) << server.log();
+  const std::string& s = server.address();
+  const std::string id = Submit(dir, s, spec);
+  auto worker = Worker(dir, "w", s);
+  ASSERT_TRUE(WaitForGeneration(dir, s, id, 2));
+  // The disk fills up.
+  {
+    std::ofstream filler(disk / "filler", std::ios::binary);
+    const std::string block(64 * 1024, 'x');
+    while (filler.write(block.data(), static_cast<std::streamsize>(block.size()))) filler.flush();
+  }
+  Output status;
+  for (int i = 0; i < 300; ++i) {
+    status = Ero(dir, {"status", id, "--server", s});
+    if (status.text.find("paused") != std::string::npos) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  ASSERT_THAT(status.text, HasSubstr("paused")) << status.text << server.log();
+  EXPECT_THAT(status.text, HasSubstr("could not be saved"));
+  EXPECT_THAT(server.log(), HasSubstr("could not be saved"));
+  // Room again: resumed, it ends as an undisturbed run.
+  fs::remove(disk / "filler");
+  const Output resumed = Ero(dir, {"resume", id, "--server", s});
+  EXPECT_EQ(resumed.code, 0) << resumed.text;
+  const Output watched = Ero(dir, {"watch", id, "--server", s});
+  EXPECT_THAT(watched.text, HasSubstr("finished")) << watched.text << server.log();
+  EXPECT_EQ(Folder(Download(dir, s, id, "got")), Folder(LocalRun(dir, spec)));
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 #include "scheduler/scheduler.h"
 
 #include <functional>
+#include <map>
 #include <optional>
 
 #include <fmt/format.h>
@@ -501,6 +502,8 @@ TEST(SchedulerTest, ResultsFromOtherWorkersOrThatNoEvaluationGivesAreRefused) {
   const std::vector<std::pair<std::function<void(TaskOutcome&)>, std::string>> lies = {
       {[](TaskOutcome& o) { o.result.fitness = 1e308; }, "fitness"},
       {[](TaskOutcome& o) { o.result.parts = -100; }, "parts"},
+      {[](TaskOutcome& o) { o.result.parts += 1; }, "parts: the genome makes"},
+      {[](TaskOutcome& o) { o.result.volume *= 1.5; }, "volume: the genome's parts make"},
       {[](TaskOutcome& o) { o.result.volume = std::nan(""); }, "volume"},
       {[](TaskOutcome& o) { o.wall_seconds = 1e308; }, "wall_seconds"},
       {[](TaskOutcome& o) { o.result.steps = 1000000; }, "steps"},
@@ -514,7 +517,7 @@ TEST(SchedulerTest, ResultsFromOtherWorkersOrThatNoEvaluationGivesAreRefused) {
     EXPECT_THAT(summary.refusals[0], HasSubstr(field));
   }
   EXPECT_EQ(s.Get(id)->tasks_finished(), 0u);
-  EXPECT_EQ(s.counters().refused, 8);
+  EXPECT_EQ(s.counters().refused, 10);
   // The truth is taken.
   EXPECT_EQ(s.Submit(holder, Evaluated({tasks[0]})).accepted, 1);
 }
@@ -796,6 +799,89 @@ TEST(SchedulerTest, VerifiedTasksNeedTwoWorkersThatAgreeAndALiarIsOutvoted) {
   ASSERT_FALSE(said.empty());
   EXPECT_THAT(said[0], HasSubstr("returned different results"));
   EXPECT_THAT(said[0], HasSubstr("faulty or hostile"));
+}
+
+// Issue 12: a generation that cannot be saved (a full disk) pauses the server's project with
+// the reason; once there is room, Resume saves it (only what was not saved: a checkpoint that
+// failed after the rows were written does not write them twice) and the run ends as it would
+// have without the fault.
+class FlakySink : public ProjectSink {
+ public:
+  FlakySink(int fail_rows_at, int fail_checkpoint_at, std::map<int, int>* rows)
+      : fail_rows_at_(fail_rows_at), fail_checkpoint_at_(fail_checkpoint_at), rows_(rows) {}
+  Status OnGeneration(const GenerationRecord& record, bool, double) override {
+    if (record.generation == fail_rows_at_ && !failed_rows_) {
+      failed_rows_ = true;
+      return DataLossError("generations.csv: writing failed (is the disk full?)");
+    }
+    ++(*rows_)[record.generation];
+    last_ = record.generation;
+    return Status::Ok();
+  }
+  Status OnCheckpoint(const Project&, const ProjectProgress&) override {
+    if (last_ == fail_checkpoint_at_ && !failed_checkpoint_) {
+      failed_checkpoint_ = true;
+      return DataLossError("state/1.db: database or disk is full");
+    }
+    return Status::Ok();
+  }
+
+ private:
+  int fail_rows_at_, fail_checkpoint_at_;
+  std::map<int, int>* rows_;
+  bool failed_rows_ = false, failed_checkpoint_ = false;
+  int last_ = -1;
+};
+
+TEST(SchedulerTest, AGenerationThatCannotBeSavedPausesTheProjectAndResumeSavesIt) {
+  auto run = [](int fail_rows_at, int fail_checkpoint_at, std::map<int, int>* rows,
+                std::vector<std::string>* errors) {
+    FakeClock clock;
+    Scheduler::Options options = Opts(clock);
+    options.pause_on_save_error = true;
+    Scheduler s(options);
+    const std::uint64_t id =
+        s.AddProject(Small(6, 4), std::make_unique<FlakySink>(fail_rows_at, fail_checkpoint_at, rows));
+    const std::uint64_t w = s.RegisterWorker("w", 8);
+    for (int round = 0; round < 100 && s.Get(id)->state() != v1::PROJECT_FINISHED; ++round) {
+      if (s.Get(id)->state() == v1::PROJECT_PAUSED) {
+        errors->push_back(s.Get(id)->error());
+        EXPECT_TRUE(Take(s, w, 8).empty()) << "a paused project leases nothing";
+        const StatusOr<v1::ProjectStatus> resumed = s.Resume(id);
+        EXPECT_TRUE(resumed.ok());
+        continue;
+      }
+      s.Submit(w, Evaluated(Take(s, w, 8)));
+    }
+    EXPECT_EQ(s.Get(id)->state(), v1::PROJECT_FINISHED);
+    EXPECT_EQ(s.Get(id)->error(), "");
+    std::vector<double> stats;
+    const StatusOr<v1::ProjectStatistics> statistics = s.Statistics(id);
+    for (const v1::GenerationStats& g : statistics->generations()) {
+      stats.push_back(g.generation());
+      stats.push_back(g.best_fitness());
+      stats.push_back(g.mean_fitness());
+    }
+    return stats;
+  };
+  std::map<int, int> rows;
+  std::vector<std::string> errors;
+  const std::vector<double> undisturbed = run(-1, -1, &rows, &errors);
+  EXPECT_TRUE(errors.empty());
+  // The rows of generation 1 cannot be written once.
+  rows.clear();
+  EXPECT_EQ(run(1, -1, &rows, &errors), undisturbed);
+  ASSERT_EQ(errors.size(), 1u);
+  EXPECT_THAT(errors[0], HasSubstr("generation 1 could not be saved: generations.csv"));
+  EXPECT_THAT(errors[0], HasSubstr("`ero resume` saves it"));
+  EXPECT_EQ(rows, (std::map<int, int>{{0, 1}, {1, 1}, {2, 1}, {3, 1}}));
+  // Generation 2's checkpoint cannot be written once: its rows are written once all the same.
+  rows.clear();
+  errors.clear();
+  EXPECT_EQ(run(-1, 2, &rows, &errors), undisturbed);
+  ASSERT_EQ(errors.size(), 1u);
+  EXPECT_THAT(errors[0], HasSubstr("database or disk is full"));
+  EXPECT_EQ(rows, (std::map<int, int>{{0, 1}, {1, 1}, {2, 1}, {3, 1}}));
 }
 
 }  // namespace

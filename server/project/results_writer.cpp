@@ -177,6 +177,28 @@ StatusOr<ResultsWriter::Sizes> ResultsWriter::CurrentSizes() const {
 
 Status ResultsWriter::Write(const GenerationRecord& record, bool last) {
   ERO_RETURN_IF_ERROR(CheckUntouched());
+  // All or nothing: a write that fails part way (a full disk) is undone, so that the same
+  // generation can be written again later (the server pauses the project; resume does it).
+  const std::optional<Sizes> before = written_;
+  Status written = Append(record, last);
+  if (!written.ok() && before) {
+    generations_.close();
+    individuals_.close();
+    species_.close();
+    std::error_code ec;
+    std::filesystem::resize_file(folder_ / "generations.csv", before->generations, ec);
+    std::filesystem::resize_file(folder_ / "individuals.csv", before->individuals, ec);
+    std::filesystem::resize_file(folder_ / "species.csv", before->species, ec);
+    std::filesystem::remove(folder_ / "best" / BestFileName(record.generation), ec);
+    generations_.open(folder_ / "generations.csv", std::ios::app);
+    individuals_.open(folder_ / "individuals.csv", std::ios::app);
+    species_.open(folder_ / "species.csv", std::ios::app);
+    written_ = before;
+  }
+  return written;
+}
+
+Status ResultsWriter::Append(const GenerationRecord& record, bool last) {
   const int g = record.generation;
   // Objective fitness per species, from the individuals (selection may have used other scores).
   std::map<int, std::pair<double, double>> by_species;  // sum, best
@@ -217,9 +239,9 @@ Status ResultsWriter::Write(const GenerationRecord& record, bool last) {
   generations_.flush();
   individuals_.flush();
   species_.flush();
-  NoteWritten();
   if (!generations_ || !individuals_ || !species_) {
-    return DataLossError(fmt::format("{}: writing the CSV files failed", folder_.string()));
+    return DataLossError(fmt::format("{}: writing the CSV files failed (is the disk full?)",
+                                     folder_.string()));
   }
 
   const v1::IndividualRecord best =
@@ -235,6 +257,7 @@ Status ResultsWriter::Write(const GenerationRecord& record, bool last) {
     ERO_RETURN_IF_ERROR(
         WriteTextFileAtomically(folder_ / "final_population.json", ToJson(population, true)));
   }
+  NoteWritten();
   return Status::Ok();
 }
 

@@ -64,6 +64,7 @@ class ResultsWriter {
   // (issue 12: a file truncated under a running project once ended in a NUL-filled gap).
   std::optional<Sizes> written_;
   Status CheckUntouched() const;
+  Status Append(const GenerationRecord& record, bool last);
   void NoteWritten();
   int environments_ = 1;  // per-environment columns in individuals.csv when more than one
 };

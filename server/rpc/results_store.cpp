@@ -4,6 +4,7 @@
 #include <system_error>
 
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 
 #include "io/file.h"
 #include "evaluation/evaluation_result.h"
@@ -92,6 +93,9 @@ class ResultsStore::Sink : public ProjectSink {
   }
 
   void OnStateChange(v1::ProjectState state, const std::string& error) override {
+    if (!error.empty()) {
+      spdlog::error("project {}: {}", folder_->path.filename().string(), error);
+    }
     std::lock_guard lock(folder_->db_mutex);
     if (folder_->db) (void)folder_->db->SetState(state, error);
   }

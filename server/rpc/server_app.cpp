@@ -14,6 +14,8 @@ StatusOr<std::unique_ptr<ServerApp>> ServerApp::Start(ServerOptions options) {
   if (!store.ok()) return store.status();
   app->store_ = *std::move(store);
   options.scheduler.first_project_id = app->store_->LastProjectId() + 1;
+  // A generation that cannot be saved (a full disk) pauses its project; resume saves it.
+  options.scheduler.pause_on_save_error = true;
   StatusOr<std::shared_ptr<grpc::ServerCredentials>> credentials =
       ServerCredentials(options.tls, options.plaintext);
   if (!credentials.ok()) return credentials.status();

@@ -4,6 +4,8 @@
 
 #include <fmt/format.h>
 
+#include "phenotype/phenotype.h"
+
 namespace ero {
 namespace {
 
@@ -36,13 +38,6 @@ std::string ResultProblem(const TaskOutcome& outcome, const Genome& genome,
     return fmt::format("simulated_steps: {} is fewer than the test's {} steps", r.simulated_steps,
                        r.steps);
   }
-  const bool invalid = r.stop_reason == StopReason::kInvalid;
-  if (r.parts < 0 || (!invalid && r.parts > options.validity.max_parts)) {
-    return fmt::format("parts: must be in [0, {}], got {}", options.validity.max_parts, r.parts);
-  }
-  if (!std::isfinite(r.volume) || r.volume < 0.0 || r.volume > kFarthest) {
-    return fmt::format("volume: {} is no volume of boxes", r.volume);
-  }
   if (!r.learned_sizes.empty() && r.learned_sizes.size() != genome.nodes.size()) {
     return fmt::format("learned_sizes: {} for a genome of {} nodes", r.learned_sizes.size(),
                        genome.nodes.size());
@@ -50,6 +45,22 @@ std::string ResultProblem(const TaskOutcome& outcome, const Genome& genome,
   for (const Eigen::Vector3d& size : r.learned_sizes) {
     if (!Finite(size) || size.minCoeff() <= 0.0 || size.maxCoeff() > kFarthest) {
       return "learned_sizes: a side that is not a positive finite length";
+    }
+  }
+  // The phenotype the genome makes (2.2.1; no simulation): its parts, and its volume with the
+  // sizes the test used. A worker that could not read the task reports an invalid creature
+  // of no parts.
+  const bool unread = r.stop_reason == StopReason::kInvalid && r.parts == 0 && r.volume == 0.0;
+  if (!unread) {
+    const Phenotype phenotype = BuildPhenotype(
+        genome, options.validity.max_parts, r.learned_sizes.empty() ? nullptr : &r.learned_sizes);
+    if (r.parts != static_cast<int>(phenotype.parts.size())) {
+      return fmt::format("parts: the genome makes {}, got {}", phenotype.parts.size(), r.parts);
+    }
+    double volume = 0.0;
+    for (const PhenotypePart& p : phenotype.parts) volume += p.volume();
+    if (!(std::abs(r.volume - volume) <= 1e-9 * std::max(1.0, volume))) {
+      return fmt::format("volume: the genome's parts make {:.9g} m^3, got {}", volume, r.volume);
     }
   }
   if (!std::isfinite(outcome.wall_seconds) || outcome.wall_seconds < 0.0 ||

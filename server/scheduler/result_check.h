@@ -13,8 +13,8 @@ namespace ero {
 
 // Empty when `outcome` could come from evaluating `genome` under `options`; else what is
 // wrong with it, naming the field: a number that is not finite or out of range, more steps
-// than the test has, more parts than the genome can make, a volume of nothing or of more than
-// every part at its largest, learned sizes for another genome, a wall time beyond
+// than the test has, parts or a volume other than the genome's phenotype has (with the learned
+// sizes when learning ran), learned sizes for another genome, a wall time beyond
 // `max_wall_seconds`.
 std::string ResultProblem(const TaskOutcome& outcome, const Genome& genome,
                           const EvaluationOptions& options, double max_wall_seconds);

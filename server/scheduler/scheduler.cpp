@@ -31,6 +31,15 @@ struct Scheduler::Slot {
                              // lease runs out lease_seconds after it
 };
 
+// A finished generation not yet (all) in its sink's hands.
+struct Scheduler::Unsaved {
+  GenerationRecord record;
+  bool last = false;
+  double seconds = 0.0;
+  v1::GenerationStats stats;
+  bool written = false;  // OnGeneration succeeded; only the checkpoint is left
+};
+
 struct Scheduler::Entry {
   std::uint64_t id = 0;
   std::unique_ptr<Project> project;
@@ -53,6 +62,8 @@ struct Scheduler::Entry {
   double wall_sum = 0.0;           // the current generation's finished tasks' wall times
   int wall_count = 0;
   int failed = 0;                  // the current generation's tasks given up
+  // A generation its sink could not save (Options::pause_on_save_error): Resume saves it.
+  std::unique_ptr<Unsaved> unsaved;
   // Statistics (2.3.1).
   double submitted = 0.0;       // on the scheduler's clock
   double submitted_unix = 0.0;
@@ -422,23 +433,52 @@ StatusOr<v1::ProjectStatus> Scheduler::SetPaused(std::uint64_t project, bool pau
   const v1::ProjectState to = paused ? v1::PROJECT_PAUSED : v1::PROJECT_RUNNING;
   Pending pending;
   v1::ProjectStatus status;
+  std::unique_ptr<Unsaved> retry;
+  std::shared_ptr<Entry> retried;
   {
     std::lock_guard lock(mutex_);
     Entry* e = Find(project);
     if (!e) return NoProject(project);
-    if (e->state == v1::PROJECT_FINISHED || e->state == v1::PROJECT_FAILED) {
+    if (!paused && e->state == v1::PROJECT_PAUSED && e->unsaved && !e->finishing) {
+      // Paused because its last generation could not be saved: saved again first.
+      retried = projects_.at(project);
+      retry = std::move(e->unsaved);
+      e->state = v1::PROJECT_RUNNING;
+      e->finishing = true;
+    }
+    if (retry) {
+      // (the state change follows from the save)
+    } else if (e->state == v1::PROJECT_FINISHED || e->state == v1::PROJECT_FAILED) {
       return FailedPreconditionError(
           fmt::format("project {} is {}: only a {} project can be {}", project,
                       ProjectStateName(e->state), ProjectStateName(from),
                       paused ? "paused" : "resumed"));
     }
-    if (e->state == from) {  // (already `to`: nothing changes)
+    if (!retry && e->state == from) {  // (already `to`: nothing changes)
       e->state = to;
       NotifyLocked(*e, pending, {});
       StateChangedLocked(projects_.at(project), pending);
       if (!paused) ServeWaitersLocked(pending);
     }
     status = StatusLocked(*e);
+  }
+  Run(pending);
+  if (retry) {
+    SaveGeneration(retried, std::move(*retry));
+    std::lock_guard lock(mutex_);
+    if (!retried->removed) status = StatusLocked(*retried);
+    // A running project whose state the sink last heard as paused: told it runs again.
+    if (retried->state == v1::PROJECT_RUNNING) {
+      Pending told;
+      StateChangedLocked(retried, told);
+      NotifyLocked(*retried, told, {});
+      // (run below, outside the lock)
+      pending = std::move(told);
+    } else {
+      pending = Pending{};
+    }
+  } else {
+    return status;
   }
   Run(pending);
   return status;
@@ -901,12 +941,24 @@ void Scheduler::FinishGenerations(std::vector<std::shared_ptr<Entry>> entries) {
     }
     // Speciation, reproduction and the results folder, outside the lock: nothing else touches
     // this project's Project while `finishing` is set.
-    GenerationRecord record = e->project->FinishGeneration();
-    const bool last = e->project->finished();
-    const double seconds = start >= 0.0 ? Now() - start : 0.0;
-    ero::Status written = e->sink ? e->sink->OnGeneration(record, last, seconds)
-                                  : ero::Status::Ok();
-    const v1::GenerationStats stats = StatsOf(record, seconds);
+    Unsaved unsaved;
+    unsaved.record = e->project->FinishGeneration();
+    unsaved.last = e->project->finished();
+    unsaved.seconds = start >= 0.0 ? Now() - start : 0.0;
+    unsaved.stats = StatsOf(unsaved.record, unsaved.seconds);
+    SaveGeneration(e, std::move(unsaved));
+  }
+}
+
+void Scheduler::SaveGeneration(const std::shared_ptr<Entry>& e, Unsaved unsaved) {
+  {
+    ero::Status written = Status::Ok();
+    if (e->sink && !unsaved.written) {
+      written = e->sink->OnGeneration(unsaved.record, unsaved.last, unsaved.seconds);
+      unsaved.written = written.ok();
+    }
+    const v1::GenerationStats stats = unsaved.stats;
+    const bool last = unsaved.last;
     if (written.ok() && e->sink) {
       ProjectProgress progress;
       {
@@ -921,7 +973,27 @@ void Scheduler::FinishGenerations(std::vector<std::shared_ptr<Entry>> entries) {
     {
       std::lock_guard lock(mutex_);
       e->finishing = false;
-      if (e->removed) continue;
+      if (e->removed) return;
+      if (!written.ok() && options_.pause_on_save_error) {
+        // Paused, not failed: nothing is lost but the writing, which Resume does again.
+        e->state = v1::PROJECT_PAUSED;
+        e->error = fmt::format(
+            "generation {} could not be saved: {}; paused: `ero resume` saves it and goes on "
+            "once the cause is fixed",
+            unsaved.record.generation, written.message());
+        e->unsaved = std::make_unique<Unsaved>(std::move(unsaved));
+        StateChangedLocked(e, pending);
+        NotifyLocked(*e, pending, {});
+      }
+    }
+    if (!written.ok() && options_.pause_on_save_error) {
+      Run(pending);
+      return;
+    }
+    {
+      std::lock_guard lock(mutex_);
+      e->unsaved.reset();
+      e->error.clear();
       for (const Slot& slot : e->slots) tasks_.erase(slot.id);
       e->progress.history.push_back(stats);
       e->failed = 0;  // counted in the history now

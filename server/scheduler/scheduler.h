@@ -130,6 +130,10 @@ class Scheduler {
     // third, and so on, until two agree or max_attempts + 1 opinions disagree (then it fails).
     // Needs two workers at least; no straggler copies then.
     bool verify = false;
+    // A finished generation that its sink could not save (a full disk, a damaged file) pauses
+    // the project with the reason, and Resume saves it again before going on (the server);
+    // false: it fails the project (`ero run`, which stops with the error).
+    bool pause_on_save_error = false;
     double backup_factor = 3.0;
     double backup_min_seconds = 1.0;
     std::uint64_t first_project_id = 1;  // the server continues after its data dir's last
@@ -248,6 +252,11 @@ class Scheduler {
   void ServeWaitersLocked(Pending& pending);
   void NotifyLocked(Entry& e, Pending& pending, std::vector<v1::GenerationStats> generations);
   void FinishGenerations(std::vector<std::shared_ptr<Entry>> entries);
+  struct Unsaved;
+  // Hands a finished generation to the project's sink (what of it was not handed before) and
+  // goes on: the next generation queued, the project finished, or (the sink failing) paused or
+  // failed as Options::pause_on_save_error says. Outside the lock, with `finishing` set.
+  void SaveGeneration(const std::shared_ptr<Entry>& e, Unsaved unsaved);
   StatusOr<v1::ProjectStatus> SetPaused(std::uint64_t project, bool paused);
   // A lost attempt at a slot's task by `worker`: queued again, or failed after max_attempts
   // lost by as many different workers (one worker's losses count once). Returns whether that
