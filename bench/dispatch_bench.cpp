@@ -62,13 +62,15 @@ int Workers(const std::string& address, int workers, double seconds, int batch, 
         ero::v1::RegisterRequest request;
         request.set_protocol_version(ero::kProtocolVersion);
         request.set_name("bench-" + std::to_string(w));
-        request.set_threads(1);
+        request.set_threads(batch);  // (the server leases a worker at most its threads + 2)
         ero::v1::RegisterResponse response;
         if (!stub->Register(&context, request, &response).ok()) return;
         id = response.worker_id();
       }
       ero::v1::TaskResult zero;
-      zero.mutable_result()->set_stop_reason(ero::v1::FINISHED);
+      // An invalid creature, never simulated: a result the server's checks accept without
+      // the worker having built anything (result_check.h).
+      zero.mutable_result()->set_stop_reason(ero::v1::INVALID);
       while (std::chrono::steady_clock::now() < end) {
         grpc::ClientContext lease_context;
         ero::v1::LeaseRequest lease;

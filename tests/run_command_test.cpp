@@ -217,6 +217,14 @@ TEST(RunCommandTest, AResultsFileChangedUnderTheRunIsFoundAndNamed) {
   ASSERT_FALSE(run.ok());
   EXPECT_THAT(std::string(run.status().message()), HasSubstr("generations.csv"));
   EXPECT_THAT(std::string(run.status().message()), HasSubstr("changed by something else"));
+  // And a best/ file removed under it.
+  const fs::path best = dir / "again" / "best" / "gen_0000.json";
+  const Progress remove = [&](const GenerationRecord& record, double) {
+    if (record.generation == 0) fs::remove(best);
+  };
+  const StatusOr<RunSummary> again = RunLocally(*options, dir / "again", false, pool, remove);
+  ASSERT_FALSE(again.ok());
+  EXPECT_THAT(std::string(again.status().message()), HasSubstr("gen_0000.json: removed"));
 }
 
 }  // namespace

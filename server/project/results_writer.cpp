@@ -122,6 +122,8 @@ StatusOr<std::unique_ptr<ResultsWriter>> ResultsWriter::Resume(
     int g = -1;
     if (std::sscanf(name.c_str(), "gen_%d.json", &g) == 1 && g >= next_generation) {
       fs::remove(entry.path(), ec);
+    } else if (g >= 0) {
+      writer->best_written_[g] = entry.file_size(ec);  // as found: checked from now on
     }
   }
   writer->generations_.open(folder / "generations.csv", std::ios::app);
@@ -153,6 +155,17 @@ Status ResultsWriter::CheckUntouched() const {
           "{}: {} bytes, but {} were written: changed by something else while the project "
           "ran, so its results cannot be trusted (the checkpoints are intact)",
           (folder_ / name).string(), sizes.first, sizes.second));
+    }
+  }
+  for (const auto& [generation, size] : best_written_) {
+    const std::filesystem::path path = folder_ / "best" / BestFileName(generation);
+    std::error_code ec;
+    const std::uintmax_t found = std::filesystem::file_size(path, ec);
+    if (ec || found != size) {
+      return DataLossError(fmt::format(
+          "{}: {} while the project ran (it was written with {} bytes), so its results cannot "
+          "be trusted (the checkpoints are intact)",
+          path.string(), ec ? "removed" : fmt::format("changed to {} bytes", found), size));
     }
   }
   return Status::Ok();
@@ -190,6 +203,7 @@ Status ResultsWriter::Write(const GenerationRecord& record, bool last) {
     std::filesystem::resize_file(folder_ / "individuals.csv", before->individuals, ec);
     std::filesystem::resize_file(folder_ / "species.csv", before->species, ec);
     std::filesystem::remove(folder_ / "best" / BestFileName(record.generation), ec);
+    best_written_.erase(record.generation);
     generations_.open(folder_ / "generations.csv", std::ios::app);
     individuals_.open(folder_ / "individuals.csv", std::ios::app);
     species_.open(folder_ / "species.csv", std::ios::app);
@@ -246,8 +260,9 @@ Status ResultsWriter::Append(const GenerationRecord& record, bool last) {
 
   const v1::IndividualRecord best =
       ToRecord(record.population[record.best], record.results[record.best], g);
-  ERO_RETURN_IF_ERROR(WriteTextFileAtomically(folder_ / "best" / BestFileName(g),
-                                              ToJson(best, true)));
+  const std::string best_text = ToJson(best, true);
+  ERO_RETURN_IF_ERROR(WriteTextFileAtomically(folder_ / "best" / BestFileName(g), best_text));
+  best_written_[g] = best_text.size();
   if (last) {
     v1::PopulationRecord population;
     population.set_generation(static_cast<std::uint32_t>(g));

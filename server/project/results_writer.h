@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <optional>
 #include <memory>
 #include <string>
@@ -63,6 +64,7 @@ class ResultsWriter {
   // What this writer has written so far: the files must still be that long when it appends
   // (issue 12: a file truncated under a running project once ended in a NUL-filled gap).
   std::optional<Sizes> written_;
+  std::map<int, std::uintmax_t> best_written_;  // best/gen_NNNN.json: its size when written
   Status CheckUntouched() const;
   Status Append(const GenerationRecord& record, bool last);
   void NoteWritten();
