@@ -141,6 +141,19 @@ class DashboardTest : public ::testing::Test {
     }
   }
 
+  // GET `path`: it must answer `status`, with `text` in its body when given; returns the body.
+  std::string Expect(const std::string& path, int status, const std::string& text = "",
+                     const httplib::Headers& headers = {}) {
+    const httplib::Result answer = http_->Get(path, headers);
+    EXPECT_TRUE(answer) << path;
+    if (!answer) return "";
+    EXPECT_EQ(answer->status, status) << path << ": " << answer->body;
+    if (!text.empty()) {
+      EXPECT_THAT(answer->body, HasSubstr(text)) << path;
+    }
+    return answer->body;
+  }
+
   // GET `path` on another connection while `worker` serves what is queued, until it answers.
   httplib::Result GetServed(const std::string& path, std::uint64_t worker, bool record = true) {
     std::future<httplib::Result> answer = std::async(std::launch::async, [&] {
@@ -182,10 +195,7 @@ TEST_F(DashboardTest, EndpointsServeTheServersState) {
   ASSERT_TRUE(EvaluateQueued(worker));
   ASSERT_GE(Generations(id, 1), 1);
 
-  auto page = http_->Get("/");
-  ASSERT_TRUE(page);
-  EXPECT_EQ(page->status, 200);
-  EXPECT_THAT(page->body, HasSubstr("EroDashboard.mount"));
+  Expect("/", 200, "EroDashboard.mount");
   auto projects = http_->Get("/api/projects");
   ASSERT_TRUE(projects);
   EXPECT_EQ(projects->status, 200);
@@ -193,10 +203,7 @@ TEST_F(DashboardTest, EndpointsServeTheServersState) {
   auto workers = http_->Get("/api/workers");
   ASSERT_TRUE(workers);
   EXPECT_THAT(workers->body, HasSubstr("\"name\":\"dashboard-test\""));
-  auto stats = http_->Get("/api/projects/1");
-  ASSERT_TRUE(stats);
-  EXPECT_EQ(stats->status, 200);
-  EXPECT_THAT(stats->body, HasSubstr("\"generations\":[{\"generation\":0"));
+  Expect("/api/projects/1", 200, "\"generations\":[{\"generation\":0");
   // The graphs' data holds the results folder's numbers.
   auto run = http_->Get("/api/projects/1/run");
   ASSERT_TRUE(run);
@@ -209,16 +216,9 @@ TEST_F(DashboardTest, EndpointsServeTheServersState) {
   ASSERT_EQ(best.list_value().values_size(), csv->rows());
   EXPECT_EQ(best.list_value().values(0).number_value(), (*csv->Numbers("best_fitness"))[0]);
   // Unknown projects and paths are named.
-  auto missing = http_->Get("/api/projects/99/run");
-  ASSERT_TRUE(missing);
-  EXPECT_EQ(missing->status, 404);
-  EXPECT_THAT(missing->body, HasSubstr("no project 99"));
-  auto huge = http_->Get("/api/projects/99999999999999999999999");
-  ASSERT_TRUE(huge);
-  EXPECT_EQ(huge->status, 404);
-  auto bad = http_->Get("/api/projects/1/wait?generation=x");
-  ASSERT_TRUE(bad);
-  EXPECT_EQ(bad->status, 400);
+  Expect("/api/projects/99/run", 404, "no project 99");
+  Expect("/api/projects/99999999999999999999999", 404);
+  Expect("/api/projects/1/wait?generation=x", 400);
   // A long poll answers once the generation asked for has finished.
   std::future<httplib::Result> waited = std::async(std::launch::async, [&] {
     httplib::Client c("127.0.0.1", app_->dashboard()->port());
@@ -275,20 +275,10 @@ TEST_F(DashboardTest, TheEventStreamSendsTheProjectsAndEveryChange) {
 
 TEST_F(DashboardTest, TheClientTokenIsRequired) {
   Start("dash-token");
-  auto none = http_->Get("/api/projects");
-  ASSERT_TRUE(none);
-  EXPECT_EQ(none->status, 401);
-  EXPECT_THAT(none->body, HasSubstr("?token=TOKEN"));
-  auto wrong = http_->Get("/api/projects?token=nope");
-  ASSERT_TRUE(wrong);
-  EXPECT_EQ(wrong->status, 401);
-  EXPECT_THAT(wrong->body, HasSubstr("wrong token"));
-  auto page = http_->Get("/?token=dash-token");
-  ASSERT_TRUE(page);
-  EXPECT_EQ(page->status, 200);
-  auto header = http_->Get("/api/projects", {{"Authorization", "Bearer dash-token"}});
-  ASSERT_TRUE(header);
-  EXPECT_EQ(header->status, 200);
+  Expect("/api/projects", 401, "?token=TOKEN");
+  Expect("/api/projects?token=nope", 401, "wrong token");
+  Expect("/?token=dash-token", 200);
+  Expect("/api/projects", 200, "", {{"Authorization", "Bearer dash-token"}});
 }
 
 // The replay of a generation's best comes from a worker (a replay task), as the run evaluated
@@ -337,24 +327,13 @@ TEST_F(DashboardTest, ReplaysAreRecordedByAWorkerAndEndWhereTheRunSaid) {
   ASSERT_TRUE(latest);
   EXPECT_EQ(latest->status, 200);
   // What cannot be replayed is named.
-  auto unknown = http_->Get("/api/projects/1/replay?generation=7");
-  ASSERT_TRUE(unknown);
-  EXPECT_EQ(unknown->status, 404);
-  EXPECT_THAT(unknown->body, HasSubstr("no best individual of generation 7"));
-  auto environment = http_->Get("/api/projects/1/replay?generation=0&environment=3");
-  ASSERT_TRUE(environment);
-  EXPECT_EQ(environment->status, 400);
-  EXPECT_THAT(environment->body, HasSubstr("environment: project 1 has 1"));
-  auto nobody = http_->Get("/api/projects/99/replay");
-  ASSERT_TRUE(nobody);
-  EXPECT_EQ(nobody->status, 404);
+  Expect("/api/projects/1/replay?generation=7", 404, "no best individual of generation 7");
+  Expect("/api/projects/1/replay?generation=0&environment=3", 400, "environment: project 1 has 1");
+  Expect("/api/projects/99/replay", 404);
   ASSERT_TRUE(EvaluateQueued(worker));
   ASSERT_GE(Generations(id, 2), 2);
   // No worker: the request says so and the task stays queued.
-  auto waiting = http_->Get("/api/projects/1/replay?generation=1&timeout=0.3");
-  ASSERT_TRUE(waiting);
-  EXPECT_EQ(waiting->status, 503);
-  EXPECT_THAT(waiting->body, HasSubstr("no worker has recorded the replay yet"));
+  Expect("/api/projects/1/replay?generation=1&timeout=0.3", 503, "no worker has recorded the replay yet");
   // A worker that cannot record (older than replays) returns plain results: after the
   // attempts allowed, the request says why and the run is not disturbed.
   httplib::Result old = GetServed("/api/projects/1/replay?generation=1", worker, /*record=*/false);

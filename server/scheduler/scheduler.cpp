@@ -440,21 +440,20 @@ StatusOr<v1::ProjectStatus> Scheduler::SetPaused(std::uint64_t project, bool pau
     Entry* e = Find(project);
     if (!e) return NoProject(project);
     if (!paused && e->state == v1::PROJECT_PAUSED && e->unsaved && !e->finishing) {
-      // Paused because its last generation could not be saved: saved again first.
+      // Paused because its last generation could not be saved: running again once it is
+      // saved (below, outside the lock; a second failure pauses it again).
       retried = projects_.at(project);
       retry = std::move(e->unsaved);
       e->state = v1::PROJECT_RUNNING;
       e->finishing = true;
-    }
-    if (retry) {
-      // (the state change follows from the save)
+      NotifyLocked(*e, pending, {});
+      StateChangedLocked(retried, pending);
     } else if (e->state == v1::PROJECT_FINISHED || e->state == v1::PROJECT_FAILED) {
       return FailedPreconditionError(
           fmt::format("project {} is {}: only a {} project can be {}", project,
                       ProjectStateName(e->state), ProjectStateName(from),
                       paused ? "paused" : "resumed"));
-    }
-    if (!retry && e->state == from) {  // (already `to`: nothing changes)
+    } else if (e->state == from) {  // (already `to`: nothing changes)
       e->state = to;
       NotifyLocked(*e, pending, {});
       StateChangedLocked(projects_.at(project), pending);
@@ -463,25 +462,10 @@ StatusOr<v1::ProjectStatus> Scheduler::SetPaused(std::uint64_t project, bool pau
     status = StatusLocked(*e);
   }
   Run(pending);
-  if (retry) {
-    SaveGeneration(retried, std::move(*retry));
-    std::lock_guard lock(mutex_);
-    if (!retried->removed) status = StatusLocked(*retried);
-    // A running project whose state the sink last heard as paused: told it runs again.
-    if (retried->state == v1::PROJECT_RUNNING) {
-      Pending told;
-      StateChangedLocked(retried, told);
-      NotifyLocked(*retried, told, {});
-      // (run below, outside the lock)
-      pending = std::move(told);
-    } else {
-      pending = Pending{};
-    }
-  } else {
-    return status;
-  }
-  Run(pending);
-  return status;
+  if (!retry) return status;
+  SaveGeneration(retried, std::move(*retry));
+  StatusOr<v1::ProjectStatus> after = Get(project);
+  return after.ok() ? after : status;  // (removed meanwhile: as it was)
 }
 
 StatusOr<v1::ProjectStatus> Scheduler::Remove(std::uint64_t project) {
@@ -871,16 +855,12 @@ bool Scheduler::SecondOpinionLocked(Entry& e, int index, std::uint64_t worker,
   if (slot.state == Slot::State::kLeased && slot.worker == worker) {
     RequeueLocked(e, index, /*front=*/true);
   }
-  const int most = 1 + std::max(1, options_.max_attempts);
-  if (static_cast<int>(slot.opinions.size()) >= most) {
-    // As many opinions as attempts allowed, no two alike: given up.
-    slot.losers.clear();
-    slot.attempts = std::max(0, options_.max_attempts - 1);
-    if (LoseAttemptLocked(e, index, fmt::format("{} workers returned {} different results",
-                                                slot.opinions.size(), slot.opinions.size()),
-                          worker)) {
-      CompleteLocked(projects_.at(e.id), complete);
-    }
+  // One more opinion than the attempts allowed, no two alike: given up.
+  if (options_.max_attempts > 0 &&
+      static_cast<int>(slot.opinions.size()) > options_.max_attempts &&
+      GiveUpLocked(e, index, fmt::format("given up: {} workers returned as many different results",
+                                         slot.opinions.size()))) {
+    CompleteLocked(projects_.at(e.id), complete);
   }
   return false;
 }
@@ -894,12 +874,17 @@ bool Scheduler::LoseAttemptLocked(Entry& e, int index, const std::string& why,
   slot.losers.push_back(worker);
   ++slot.attempts;
   if (options_.max_attempts <= 0 || slot.attempts < options_.max_attempts) return false;
+  return GiveUpLocked(e, index, fmt::format("given up after {} attempts: {}", slot.attempts, why));
+}
+
+bool Scheduler::GiveUpLocked(Entry& e, int index, const std::string& why) {
   // A poison task: recorded as failed, with zero fitness, and the project goes on.
+  Slot& slot = e.slots[static_cast<std::size_t>(index)];
   TakeOffLocked(e, index);
   EvaluationResult failed;
   failed.fitness = 0.0;
   failed.stop_reason = StopReason::kFailed;
-  failed.stop_detail = fmt::format("given up after {} attempts: {}", slot.attempts, why);
+  failed.stop_detail = why;
   e.project->Record(slot.task, std::move(failed));
   slot.state = Slot::State::kDone;
   ++e.progress.tasks_finished;

@@ -262,6 +262,9 @@ class Scheduler {
   // lost by as many different workers (one worker's losses count once). Returns whether that
   // completed the generation.
   bool LoseAttemptLocked(Entry& e, int index, const std::string& why, std::uint64_t worker);
+  // Records slot `index`'s task as failed (fitness 0, `why`); returns whether that completed
+  // the generation.
+  bool GiveUpLocked(Entry& e, int index, const std::string& why);
   // Slot `index` off the queue, or out of its holder's hands (in flight no more).
   void TakeOffLocked(Entry& e, int index);
   // ... and queued again, at the front or the back.
