@@ -36,14 +36,14 @@
 #include <thread>
 #include <vector>
 
-#include "concurrency/thread_pool.h"
-#include "genome/genome_io.h"
-#include "neat/creature_operators.h"
-#include "population_file.h"
-#include "phenotype/phenotype.h"
-#include "phenotype/validity.h"
-#include "random/seed.h"
-#include "sim/evaluation.h"
+#include "bench/population_file.h"
+#include "common/concurrency/thread_pool.h"
+#include "common/genome/genome_io.h"
+#include "common/phenotype/phenotype.h"
+#include "common/phenotype/validity.h"
+#include "common/random/seed.h"
+#include "server/neat/creature_operators.h"
+#include "worker/sim/evaluation.h"
 
 namespace {
 

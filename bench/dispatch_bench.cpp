@@ -26,10 +26,10 @@
 #include <grpcpp/grpcpp.h>
 #include <spdlog/spdlog.h>
 
+#include "common/rpc/task_codec.h"
 #include "ero/v1/service.grpc.pb.h"
-#include "project/project_spec.h"
-#include "rpc/server_app.h"
-#include "rpc/task_codec.h"
+#include "server/project/project_spec.h"
+#include "server/rpc/server_app.h"
 
 namespace {
 

@@ -31,15 +31,16 @@
 #include <string>
 #include <vector>
 
+#include "bench/population_file.h"
+#include "common/genome/genome_proto.h"
+#include "common/io/file.h"
+#include "common/io/proto_json.h"
+#include "common/random/random.h"
+#include "common/spec/spec_text.h"
 #include "ero/v1/results.pb.h"
-#include "genome/genome_proto.h"
-#include "io/file.h"
-#include "io/proto_json.h"
-#include "neat/evolution.h"
-#include "population_file.h"
-#include "project/project_spec.h"
-#include "random/random.h"
-#include "sim/evaluation.h"
+#include "server/neat/evolution.h"
+#include "server/project/project_spec.h"
+#include "worker/sim/evaluation.h"
 
 namespace {
 

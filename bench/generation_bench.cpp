@@ -19,13 +19,13 @@
 
 #include <memory>
 
+#include "bench/population_file.h"
+#include "common/genome/genome_proto.h"
+#include "common/io/file.h"
+#include "common/io/proto_json.h"
+#include "common/random/random.h"
 #include "ero/v1/results.pb.h"
-#include "genome/genome_proto.h"
-#include "io/file.h"
-#include "io/proto_json.h"
-#include "neat/evolution.h"
-#include "population_file.h"
-#include "random/random.h"
+#include "server/neat/evolution.h"
 
 namespace {
 

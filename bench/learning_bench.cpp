@@ -14,13 +14,13 @@
 #include <thread>
 #include <vector>
 
-#include "concurrency/thread_pool.h"
+#include "bench/population_file.h"
+#include "common/concurrency/thread_pool.h"
+#include "common/genome/genome_proto.h"
+#include "common/io/file.h"
+#include "common/io/proto_json.h"
 #include "ero/v1/results.pb.h"
-#include "genome/genome_proto.h"
-#include "io/file.h"
-#include "io/proto_json.h"
-#include "population_file.h"
-#include "sim/evaluation.h"
+#include "worker/sim/evaluation.h"
 
 namespace {
 

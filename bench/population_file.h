@@ -5,11 +5,11 @@
 #include <string>
 #include <vector>
 
+#include "common/genome/genome.h"
+#include "common/genome/genome_proto.h"
+#include "common/io/file.h"
+#include "common/io/proto_json.h"
 #include "ero/v1/results.pb.h"
-#include "genome/genome.h"
-#include "genome/genome_proto.h"
-#include "io/file.h"
-#include "io/proto_json.h"
 
 namespace ero::bench {
 

@@ -23,8 +23,8 @@
 #include <string>
 #include <vector>
 
-#include "phenotype/phenotype.h"
-#include "sim/simulation.h"
+#include "common/phenotype/phenotype.h"
+#include "worker/sim/simulation.h"
 
 namespace {
 

@@ -7,12 +7,11 @@ add_library(ero_commands
   commands/run_command.cpp
   commands/creature_input.cpp
   commands/simulate_command.cpp
-  commands/spec_overrides.cpp
   commands/trajectory_writer.cpp
   commands/view_command.cpp)
-target_include_directories(ero_commands PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(ero_commands PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(ero_commands
-  PUBLIC ero_project ero_scheduler ero_dashboard ero_sim ero_genome ero_io ero_status ero_concurrency ero_stats ero_rpc
+  PUBLIC ero_spec ero_project ero_scheduler ero_dashboard ero_sim ero_genome ero_io ero_status ero_concurrency ero_stats ero_rpc
   PRIVATE ero_web ero_proto gRPC::grpc++ ero_warnings fmt::fmt)
 
 add_executable(ero main.cpp)

@@ -5,13 +5,13 @@
 
 #include <CLI/CLI.hpp>
 
-#include "commands/experiment_command.h"
-#include "commands/remote_commands.h"
-#include "commands/report_command.h"
-#include "commands/run_command.h"
-#include "commands/simulate_command.h"
-#include "commands/view_command.h"
-#include "rpc/auth.h"
+#include "client/commands/experiment_command.h"
+#include "client/commands/remote_commands.h"
+#include "client/commands/report_command.h"
+#include "client/commands/run_command.h"
+#include "client/commands/simulate_command.h"
+#include "client/commands/view_command.h"
+#include "common/rpc/auth.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"ero: evolve the bodies and brains of virtual creatures"};

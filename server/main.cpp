@@ -8,7 +8,7 @@
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
-#include "rpc/server_app.h"
+#include "server/rpc/server_app.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"ero-server: runs projects and hands their evaluations to ero-worker processes"};

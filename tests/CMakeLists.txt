@@ -39,8 +39,9 @@ add_executable(ero_tests
   auth_test.cpp
   rpc_test.cpp
   system_test.cpp
-  fault_test.cpp)
-target_include_directories(ero_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  fault_test.cpp
+  include_layers_test.cpp)
+target_include_directories(ero_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(ero_tests PRIVATE
   ero_commands ero_dashboard PkgConfig::HTTPLIB ero_server_rpc ero_state ero_rpc ero_scheduler ero_stats ero_project ero_neat ero_sim ero_control ero_phenotype ero_genome ero_io ero_status ero_math ero_random
   GTest::gtest GTest::gtest_main GTest::gmock fmt::fmt Threads::Threads PkgConfig::SQLITE3 ero_warnings)

@@ -1,4 +1,4 @@
-#include "phenotype/anchor.h"
+#include "common/phenotype/anchor.h"
 
 #include <cmath>
 #include <random>
@@ -6,7 +6,7 @@
 #include <Eigen/LU>
 #include <gtest/gtest.h>
 
-#include "test_genomes.h"
+#include "tests/test_genomes.h"
 
 namespace ero {
 namespace {

@@ -1,4 +1,4 @@
-#include "rpc/auth.h"
+#include "common/rpc/auth.h"
 
 #include <cstdlib>
 #include <filesystem>
@@ -6,6 +6,8 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include "tests/test_files.h"
 
 namespace ero {
 namespace {
@@ -40,8 +42,7 @@ TEST(AuthTest, EachServiceWantsItsOwnToken) {
 }
 
 TEST(AuthTest, TokensComeFromFilesOrTheEnvironment) {
-  const auto dir = std::filesystem::temp_directory_path() / "ero_auth_test";
-  std::filesystem::create_directories(dir);
+  const auto dir = proc::Scratch("auth");
   std::ofstream(dir / "good") << "  s3cret\n";
   std::ofstream(dir / "empty") << "\n";
   std::ofstream(dir / "two") << "a b\n";

@@ -9,14 +9,14 @@
 #include <google/protobuf/util/json_util.h>
 #include <gtest/gtest.h>
 
-#include "browser.h"
-#include "commands/report_command.h"
-#include "commands/run_command.h"
-#include "commands/view_command.h"
-#include "io/csv.h"
+#include "client/commands/report_command.h"
+#include "client/commands/run_command.h"
+#include "client/commands/view_command.h"
+#include "common/io/csv.h"
+#include "common/io/proto_json.h"
 #include "ero/v1/replay.pb.h"
-#include "io/proto_json.h"
-#include "test_files.h"
+#include "tests/browser.h"
+#include "tests/test_files.h"
 
 namespace ero {
 namespace {

@@ -1,11 +1,11 @@
-#include "control/controller.h"
+#include "worker/control/controller.h"
 
 #include <cmath>
 
 #include <gtest/gtest.h>
 
-#include "control/transfer_function.h"
-#include "test_genomes.h"
+#include "tests/test_genomes.h"
+#include "worker/control/transfer_function.h"
 
 namespace ero {
 namespace {

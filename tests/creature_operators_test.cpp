@@ -1,14 +1,14 @@
-#include "neat/creature_operators.h"
+#include "server/neat/creature_operators.h"
 
 #include <cstdlib>
 #include <set>
 
 #include <gtest/gtest.h>
 
-#include "genome/genome_validation.h"
-#include "neat/compatibility.h"
-#include "neat/network_operators.h"
-#include "test_genomes.h"
+#include "common/genome/genome_validation.h"
+#include "server/neat/compatibility.h"
+#include "server/neat/network_operators.h"
+#include "tests/test_genomes.h"
 
 namespace ero {
 namespace {

@@ -1,7 +1,7 @@
 // The live dashboard (server/http/dashboard.h) through a real ero-server (ServerApp) and real
 // HTTP: its endpoints, its token, its event stream, and in headless Chromium the page showing
 // a new generation within 2 s of its end.
-#include "http/dashboard.h"
+#include "server/http/dashboard.h"
 
 #include <httplib.h>
 
@@ -19,19 +19,20 @@
 #include <google/protobuf/util/json_util.h>
 #include <gtest/gtest.h>
 
-#include "browser.h"
-#include "commands/local_run.h"
-#include "project/project_spec.h"
+#include "client/commands/local_run.h"
+#include "common/io/csv.h"
+#include "common/io/file.h"
+#include "common/io/proto_json.h"
+#include "common/rpc/task_codec.h"
+#include "common/spec/spec_text.h"
 #include "ero/v1/results.pb.h"
 #include "ero/v1/service.grpc.pb.h"
-#include "io/csv.h"
-#include "rpc/server_app.h"
-#include "rpc/task_codec.h"
-#include "io/file.h"
-#include "io/proto_json.h"
-#include "sim/evaluation.h"
-#include "sim/replay_recorder.h"
-#include "test_files.h"
+#include "server/project/project_spec.h"
+#include "server/rpc/server_app.h"
+#include "tests/browser.h"
+#include "tests/test_files.h"
+#include "worker/sim/evaluation.h"
+#include "worker/sim/replay_recorder.h"
 
 namespace ero {
 namespace {

@@ -1,4 +1,4 @@
-#include "sim/drag.h"
+#include "worker/sim/drag.h"
 
 #include <random>
 

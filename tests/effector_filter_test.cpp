@@ -1,4 +1,4 @@
-#include "control/effector_filter.h"
+#include "worker/control/effector_filter.h"
 
 #include <gtest/gtest.h>
 

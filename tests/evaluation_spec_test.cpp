@@ -1,4 +1,4 @@
-#include "evaluation/evaluation_spec.h"
+#include "common/evaluation/evaluation_spec.h"
 
 #include <google/protobuf/text_format.h>
 #include <gmock/gmock.h>

@@ -1,12 +1,12 @@
-#include "sim/evaluation.h"
+#include "worker/sim/evaluation.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "genome/genome_io.h"
-#include "phenotype/phenotype.h"
-#include "random/random.h"
-#include "test_genomes.h"
+#include "common/genome/genome_io.h"
+#include "common/phenotype/phenotype.h"
+#include "common/random/random.h"
+#include "tests/test_genomes.h"
 
 namespace ero {
 namespace {

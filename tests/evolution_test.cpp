@@ -1,4 +1,4 @@
-#include "neat/evolution.h"
+#include "server/neat/evolution.h"
 
 #include <algorithm>
 #include <map>
@@ -7,7 +7,7 @@
 
 #include <gtest/gtest.h>
 
-#include "genome/genome_validation.h"
+#include "common/genome/genome_validation.h"
 
 namespace ero {
 namespace {

@@ -1,4 +1,4 @@
-#include "commands/experiment_command.h"
+#include "client/commands/experiment_command.h"
 
 #include <filesystem>
 #include <fstream>
@@ -7,9 +7,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "test_files.h"
+#include "tests/test_files.h"
 
-#include "io/file.h"
+#include "common/io/file.h"
 
 namespace ero {
 namespace {

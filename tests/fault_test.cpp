@@ -18,9 +18,9 @@
 #include <gtest/gtest.h>
 #include <sqlite3.h>
 
+#include "common/rpc/task_codec.h"
 #include "ero/v1/service.grpc.pb.h"
-#include "process_helpers.h"
-#include "rpc/task_codec.h"
+#include "tests/process_helpers.h"
 
 namespace ero {
 namespace {
@@ -593,8 +593,8 @@ TEST(FaultTest, AThousandBadRequestsLeaveTheServerUpAndAnswered) {
 // is room `ero resume` goes on to exactly the results of an undisturbed run.
 TEST(FaultTest, AFullDiskPausesTheProjectAndResumeGoesOnOnceThereIsRoom) {
   // (A run of this test that was killed leaves its disk mounted: unmounted first.)
-  const fs::path left = fs::temp_directory_path() / "ero_test_full_disk" / "disk";
-  (void)std::system(fmt::format("umount -l '{}' 2>/dev/null", left.string()).c_str());
+  const std::string left = (fs::temp_directory_path() / "ero_test_*_full_disk" / "disk").string();
+  (void)std::system(fmt::format("for d in {}; do umount -l \"$d\" 2>/dev/null; done", left).c_str());
   const fs::path dir = Scratch("full_disk");
   const fs::path disk = dir / "disk";
   fs::create_directories(disk);

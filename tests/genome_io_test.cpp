@@ -1,13 +1,14 @@
-#include "genome/genome_io.h"
+#include "common/genome/genome_io.h"
 
 #include <filesystem>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "genome/genome_proto.h"
-#include "genome/genome_validation.h"
-#include "test_genomes.h"
+#include "common/genome/genome_proto.h"
+#include "common/genome/genome_validation.h"
+#include "tests/test_files.h"
+#include "tests/test_genomes.h"
 
 namespace ero {
 namespace {
@@ -52,7 +53,7 @@ TEST(GenomeIoTest, JsonRoundTripsEveryField) {
 }
 
 TEST(GenomeIoTest, FileRoundTrip) {
-  const auto path = std::filesystem::temp_directory_path() / "ero_genome_io_test.json";
+  const auto path = proc::Scratch("genome_io") / "genome.json";
   ASSERT_TRUE(SaveGenomeFile(path, Everything()).ok());
   const StatusOr<Genome> loaded = LoadGenomeFile(path);
   ASSERT_TRUE(loaded.ok()) << loaded.status().message();

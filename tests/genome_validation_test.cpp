@@ -1,9 +1,9 @@
-#include "genome/genome_validation.h"
+#include "common/genome/genome_validation.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "test_genomes.h"
+#include "tests/test_genomes.h"
 
 namespace ero {
 namespace {

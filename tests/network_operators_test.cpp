@@ -1,10 +1,10 @@
-#include "neat/network_operators.h"
+#include "server/neat/network_operators.h"
 
 #include <gtest/gtest.h>
 
-#include "genome/genome_validation.h"
-#include "neat/compatibility.h"
-#include "test_genomes.h"
+#include "common/genome/genome_validation.h"
+#include "server/neat/compatibility.h"
+#include "tests/test_genomes.h"
 
 namespace ero {
 namespace {

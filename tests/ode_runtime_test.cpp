@@ -1,4 +1,4 @@
-#include "sim/ode_runtime.h"
+#include "worker/sim/ode_runtime.h"
 
 #include <barrier>
 #include <thread>

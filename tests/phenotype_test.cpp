@@ -1,9 +1,9 @@
-#include "phenotype/phenotype.h"
+#include "common/phenotype/phenotype.h"
 
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
-#include "test_genomes.h"
+#include "tests/test_genomes.h"
 
 namespace ero {
 namespace {

@@ -19,7 +19,7 @@
 #include <thread>
 #include <vector>
 
-#include "test_files.h"
+#include "tests/test_files.h"
 
 extern char** environ;
 

@@ -1,4 +1,5 @@
-#include "project/project_spec.h"
+#include "common/spec/spec_text.h"
+#include "server/project/project_spec.h"
 
 #include <filesystem>
 

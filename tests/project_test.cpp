@@ -1,4 +1,4 @@
-#include "project/project.h"
+#include "server/project/project.h"
 
 #include <algorithm>
 #include <cmath>

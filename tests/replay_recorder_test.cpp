@@ -1,10 +1,10 @@
-#include "sim/replay_recorder.h"
+#include "worker/sim/replay_recorder.h"
 
 #include <gtest/gtest.h>
 
-#include "genome/genome_io.h"
-#include "sim/evaluation.h"
-#include "test_genomes.h"
+#include "common/genome/genome_io.h"
+#include "tests/test_genomes.h"
+#include "worker/sim/evaluation.h"
 
 namespace ero {
 namespace {

@@ -1,4 +1,4 @@
-#include "commands/report_command.h"
+#include "client/commands/report_command.h"
 
 #include <filesystem>
 #include <fstream>
@@ -7,9 +7,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "commands/run_command.h"
-#include "io/csv.h"
-#include "test_files.h"
+#include "client/commands/run_command.h"
+#include "common/io/csv.h"
+#include "tests/test_files.h"
 
 namespace ero {
 namespace {

@@ -10,16 +10,16 @@
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
 
-#include "test_files.h"
+#include "tests/test_files.h"
 
-#include "commands/local_run.h"
+#include "client/commands/local_run.h"
+#include "common/evaluation/evaluation_result.h"
+#include "common/io/file.h"
+#include "common/rpc/task_codec.h"
 #include "ero/v1/service.grpc.pb.h"
-#include "evaluation/evaluation_result.h"
-#include "io/file.h"
-#include "project/project_spec.h"
-#include "rpc/server_app.h"
-#include "rpc/task_codec.h"
-#include "sim/evaluation.h"
+#include "server/project/project_spec.h"
+#include "server/rpc/server_app.h"
+#include "worker/sim/evaluation.h"
 
 namespace ero {
 namespace {
@@ -42,8 +42,8 @@ const char* kSpec = R"(name: "rpc" population_size: 8 generations: 3 initial_pop
 class RpcTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    data_ = fs::temp_directory_path() /
-            ("ero_rpc_test_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    data_ = proc::Scratch(std::string("rpc_") +
+                          ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(data_);
     StartServer();
   }

@@ -1,4 +1,4 @@
-#include "commands/run_command.h"
+#include "client/commands/run_command.h"
 
 #include <filesystem>
 #include <fstream>
@@ -7,12 +7,13 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "test_files.h"
+#include "tests/test_files.h"
 
-#include "commands/local_run.h"
-#include "commands/simulate_command.h"
-#include "project/project_spec.h"
-#include "io/file.h"
+#include "client/commands/local_run.h"
+#include "client/commands/simulate_command.h"
+#include "common/io/file.h"
+#include "common/spec/spec_text.h"
+#include "server/project/project_spec.h"
 
 namespace ero {
 namespace {

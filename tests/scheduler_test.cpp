@@ -1,4 +1,4 @@
-#include "scheduler/scheduler.h"
+#include "server/scheduler/scheduler.h"
 
 #include <functional>
 #include <map>
@@ -8,10 +8,10 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "project/project_spec.h"
-#include "sim/evaluation.h"
-#include "sim/replay_recorder.h"
-#include "test_genomes.h"
+#include "server/project/project_spec.h"
+#include "tests/test_genomes.h"
+#include "worker/sim/evaluation.h"
+#include "worker/sim/replay_recorder.h"
 
 namespace ero {
 namespace {

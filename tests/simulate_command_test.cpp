@@ -1,4 +1,4 @@
-#include "commands/simulate_command.h"
+#include "client/commands/simulate_command.h"
 
 #include <algorithm>
 #include <filesystem>
@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include "ero/v1/evaluation.pb.h"
+#include "tests/test_files.h"
 
 namespace ero {
 namespace {
@@ -71,7 +72,7 @@ TEST(SimulateCommandTest, SeveralGenomesMakeATable) {
 }
 
 TEST(SimulateCommandTest, WritesTheTrajectory) {
-  const auto path = std::filesystem::temp_directory_path() / "ero_trajectory_test.csv";
+  const auto path = proc::Scratch("trajectory") / "trajectory.csv";
   SimulateArgs args;
   args.genome_paths = {kSnake};
   args.seconds = 1.0;

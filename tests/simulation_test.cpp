@@ -1,4 +1,4 @@
-#include "sim/simulation.h"
+#include "worker/sim/simulation.h"
 
 #include <cmath>
 #include <thread>
@@ -6,8 +6,8 @@
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
-#include "phenotype/phenotype.h"
-#include "test_genomes.h"
+#include "common/phenotype/phenotype.h"
+#include "tests/test_genomes.h"
 
 namespace ero {
 namespace {

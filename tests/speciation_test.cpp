@@ -1,13 +1,13 @@
-#include "neat/speciation.h"
+#include "server/neat/speciation.h"
 
 #include <cmath>
 #include <numeric>
 
 #include <gtest/gtest.h>
 
-#include "neat/compatibility.h"
-#include "random/random.h"
-#include "test_genomes.h"
+#include "common/random/random.h"
+#include "server/neat/compatibility.h"
+#include "tests/test_genomes.h"
 
 namespace ero {
 namespace {

@@ -1,4 +1,4 @@
-#include "state/state_db.h"
+#include "server/state/state_db.h"
 
 #include <sqlite3.h>
 
@@ -9,8 +9,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "project/project.h"
-#include "project/project_checkpoint.h"
+#include "server/project/project.h"
+#include "server/project/project_checkpoint.h"
+#include "tests/test_files.h"
 
 namespace ero {
 namespace {
@@ -19,10 +20,7 @@ using ::testing::HasSubstr;
 namespace fs = std::filesystem;
 
 fs::path Fresh(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("ero_state_db_test_" + name);
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir / "1.db";
+  return proc::Scratch("state_db_" + name) / "1.db";
 }
 
 v1::ProjectSpec Spec() {

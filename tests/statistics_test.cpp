@@ -1,4 +1,4 @@
-#include "stats/statistics.h"
+#include "common/stats/statistics.h"
 
 #include <cmath>
 #include <numbers>

@@ -1,4 +1,4 @@
-#include "status/status.h"
+#include "common/status/status.h"
 
 #include <gtest/gtest.h>
 

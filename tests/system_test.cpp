@@ -19,7 +19,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "process_helpers.h"
+#include "tests/process_helpers.h"
 
 namespace ero {
 namespace {

@@ -6,7 +6,9 @@
 #include <map>
 #include <string>
 
-#include "io/file.h"
+#include <unistd.h>
+
+#include "common/io/file.h"
 
 namespace ero::proc {
 
@@ -17,9 +19,11 @@ inline std::string Read(const fs::path& path) {
   return text.ok() ? *text : std::string();
 }
 
-// A fresh, empty folder under the temporary directory, named after the test.
+// A fresh, empty folder under the temporary directory, named after the test and this process,
+// so that two suites running at once never share one.
 inline fs::path Scratch(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("ero_test_" + name);
+  const fs::path dir =
+      fs::temp_directory_path() / ("ero_test_" + std::to_string(::getpid()) + "_" + name);
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;

@@ -3,7 +3,7 @@
 
 #include <numbers>
 
-#include "genome/genome.h"
+#include "common/genome/genome.h"
 
 namespace ero::testing {
 

@@ -1,4 +1,4 @@
-#include "control/transfer_function.h"
+#include "worker/control/transfer_function.h"
 
 #include <cmath>
 #include <numbers>

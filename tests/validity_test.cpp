@@ -1,9 +1,9 @@
-#include "phenotype/validity.h"
+#include "common/phenotype/validity.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "test_genomes.h"
+#include "tests/test_genomes.h"
 
 namespace ero {
 namespace {

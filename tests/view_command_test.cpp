@@ -1,4 +1,4 @@
-#include "commands/view_command.h"
+#include "client/commands/view_command.h"
 
 #include <filesystem>
 #include <fstream>
@@ -8,12 +8,12 @@
 #include <google/protobuf/util/json_util.h>
 #include <gtest/gtest.h>
 
-#include "commands/run_command.h"
-#include "commands/simulate_command.h"
+#include "client/commands/run_command.h"
+#include "client/commands/simulate_command.h"
+#include "common/io/proto_json.h"
 #include "ero/v1/evaluation.pb.h"
 #include "ero/v1/replay.pb.h"
-#include "io/proto_json.h"
-#include "test_files.h"
+#include "tests/test_files.h"
 
 namespace ero {
 namespace {

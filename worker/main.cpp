@@ -9,9 +9,9 @@
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
-#include "concurrency/thread_pool.h"
-#include "remote/remote_worker.h"
-#include "rpc/auth.h"
+#include "common/concurrency/thread_pool.h"
+#include "common/rpc/auth.h"
+#include "worker/remote/remote_worker.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"ero-worker: evaluates creatures for an ero-server"};

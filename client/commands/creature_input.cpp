@@ -1,17 +1,18 @@
-#include "commands/creature_input.h"
+#include "client/commands/creature_input.h"
 
 #include <filesystem>
 
 #include <fmt/format.h>
 
-#include "genome/genome_io.h"
-#include "genome/genome_proto.h"
-#include "io/file.h"
-#include "io/proto_json.h"
-#include "project/project.h"
-#include "project/project_spec.h"
-#include "sim/evaluation.h"
-#include "sim/replay_recorder.h"
+#include "common/genome/genome_io.h"
+#include "common/genome/genome_proto.h"
+#include "common/io/file.h"
+#include "common/io/proto_json.h"
+#include "common/spec/spec_text.h"
+#include "server/project/project.h"
+#include "server/project/project_spec.h"
+#include "worker/sim/evaluation.h"
+#include "worker/sim/replay_recorder.h"
 
 namespace ero {
 

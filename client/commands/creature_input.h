@@ -5,13 +5,13 @@
 #include <optional>
 #include <string>
 
+#include "common/evaluation/evaluation_result.h"
+#include "common/evaluation/evaluation_spec.h"
+#include "common/genome/genome.h"
+#include "common/genome/genome_limits.h"
+#include "common/status/status.h"
 #include "ero/v1/replay.pb.h"
 #include "ero/v1/results.pb.h"
-#include "evaluation/evaluation_result.h"
-#include "evaluation/evaluation_spec.h"
-#include "genome/genome.h"
-#include "genome/genome_limits.h"
-#include "status/status.h"
 
 namespace ero {
 

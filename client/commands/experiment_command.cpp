@@ -1,6 +1,6 @@
-#include "commands/experiment_command.h"
+#include "client/commands/experiment_command.h"
 
-#include "commands/spec_overrides.h"
+#include "common/spec/spec_overrides.h"
 
 #include <algorithm>
 #include <chrono>
@@ -13,17 +13,18 @@
 
 #include <fmt/format.h>
 
-#include "commands/local_run.h"
+#include "client/commands/local_run.h"
+#include "common/genome/genome_proto.h"
+#include "common/io/csv.h"
+#include "common/io/file.h"
+#include "common/io/proto_json.h"
+#include "common/spec/spec_text.h"
+#include "common/stats/statistics.h"
 #include "ero/v1/results.pb.h"
-#include "genome/genome_proto.h"
-#include "io/csv.h"
-#include "io/file.h"
-#include "io/proto_json.h"
-#include "project/project.h"
-#include "project/results_writer.h"
-#include "project/project_spec.h"
-#include "sim/evaluation.h"
-#include "stats/statistics.h"
+#include "server/project/project.h"
+#include "server/project/project_spec.h"
+#include "server/project/results_writer.h"
+#include "worker/sim/evaluation.h"
 
 namespace ero {
 namespace {

@@ -1,18 +1,18 @@
-#include "commands/local_run.h"
+#include "client/commands/local_run.h"
 
 #include <atomic>
 #include <chrono>
 #include <thread>
 
-#include "http/dashboard.h"
+#include "server/http/dashboard.h"
 
 #include <future>
 #include <utility>
 
-#include "project/results_writer.h"
-#include "scheduler/scheduler.h"
-#include "sim/evaluation.h"
-#include "sim/replay_recorder.h"
+#include "server/project/results_writer.h"
+#include "server/scheduler/scheduler.h"
+#include "worker/sim/evaluation.h"
+#include "worker/sim/replay_recorder.h"
 
 namespace ero {
 namespace {

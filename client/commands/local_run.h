@@ -7,11 +7,11 @@
 #include <string>
 #include <vector>
 
-#include "concurrency/thread_pool.h"
+#include "common/concurrency/thread_pool.h"
+#include "common/status/status.h"
 #include "ero/v1/service.pb.h"
-#include "project/project.h"
-#include "project/project_spec.h"
-#include "status/status.h"
+#include "server/project/project.h"
+#include "server/project/project_spec.h"
 
 namespace ero {
 

@@ -1,4 +1,4 @@
-#include "commands/remote_commands.h"
+#include "client/commands/remote_commands.h"
 
 #include <algorithm>
 #include <atomic>
@@ -11,13 +11,13 @@
 #include <fmt/format.h>
 #include <grpcpp/grpcpp.h>
 
+#include "common/io/file.h"
+#include "common/io/proto_json.h"
+#include "common/rpc/auth.h"
+#include "common/rpc/project_state.h"
+#include "common/rpc/task_codec.h"
 #include "ero/v1/service.grpc.pb.h"
-#include "io/file.h"
-#include "rpc/auth.h"
-#include "rpc/task_codec.h"
-#include "scheduler/scheduler.h"
-#include "io/proto_json.h"
-#include "project/project_spec.h"
+#include "server/project/project_spec.h"
 
 namespace ero {
 namespace {

@@ -15,7 +15,7 @@
 
 #include <grpcpp/security/credentials.h>
 
-#include "commands/spec_overrides.h"
+#include "common/spec/spec_overrides.h"
 
 namespace ero {
 

@@ -1,4 +1,4 @@
-#include "commands/report_command.h"
+#include "client/commands/report_command.h"
 
 #include <algorithm>
 #include <cmath>
@@ -8,17 +8,18 @@
 
 #include <fmt/format.h>
 
-#include "commands/creature_input.h"
+#include "client/commands/creature_input.h"
+#include "common/genome/genome_proto.h"
+#include "common/io/csv.h"
+#include "common/io/file.h"
+#include "common/io/proto_json.h"
+#include "common/spec/spec_text.h"
+#include "common/web/report_page.h"
 #include "ero/v1/results.pb.h"
-#include "genome/genome_proto.h"
-#include "io/proto_json.h"
-#include "neat/compatibility.h"
-#include "io/csv.h"
-#include "io/file.h"
-#include "project/project.h"
-#include "project/project_spec.h"
-#include "project/results_writer.h"
-#include "web/report_page.h"
+#include "server/neat/compatibility.h"
+#include "server/project/project.h"
+#include "server/project/project_spec.h"
+#include "server/project/results_writer.h"
 
 namespace ero {
 namespace {

@@ -1,4 +1,4 @@
-#include "commands/run_command.h"
+#include "client/commands/run_command.h"
 
 #include <algorithm>
 #include <mutex>
@@ -6,9 +6,9 @@
 
 #include <fmt/format.h>
 
-#include "commands/local_run.h"
-#include "commands/spec_overrides.h"
-#include "project/project_spec.h"
+#include "client/commands/local_run.h"
+#include "common/spec/spec_overrides.h"
+#include "server/project/project_spec.h"
 
 namespace ero {
 

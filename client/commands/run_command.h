@@ -7,7 +7,7 @@
 #include <optional>
 #include <string>
 
-#include "commands/spec_overrides.h"
+#include "common/spec/spec_overrides.h"
 
 namespace ero {
 

@@ -1,4 +1,4 @@
-#include "commands/simulate_command.h"
+#include "client/commands/simulate_command.h"
 
 #include <algorithm>
 #include <filesystem>
@@ -6,17 +6,17 @@
 
 #include <fmt/format.h>
 
-#include "commands/creature_input.h"
-#include "commands/trajectory_writer.h"
+#include "client/commands/creature_input.h"
+#include "client/commands/trajectory_writer.h"
+#include "common/evaluation/evaluation_result.h"
+#include "common/genome/genome_io.h"
+#include "common/genome/genome_proto.h"
+#include "common/io/file.h"
+#include "common/io/proto_json.h"
 #include "ero/v1/results.pb.h"
-#include "evaluation/evaluation_result.h"
-#include "genome/genome_io.h"
-#include "genome/genome_proto.h"
-#include "io/file.h"
-#include "io/proto_json.h"
-#include "project/project.h"
-#include "project/project_spec.h"
-#include "sim/evaluation.h"
+#include "server/project/project.h"
+#include "server/project/project_spec.h"
+#include "worker/sim/evaluation.h"
 
 namespace ero {
 namespace {

@@ -1,4 +1,4 @@
-#include "commands/trajectory_writer.h"
+#include "client/commands/trajectory_writer.h"
 
 #include <fmt/format.h>
 

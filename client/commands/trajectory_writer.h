@@ -5,8 +5,8 @@
 #include <filesystem>
 #include <fstream>
 
-#include "status/status.h"
-#include "sim/evaluation.h"
+#include "common/status/status.h"
+#include "worker/sim/evaluation.h"
 
 namespace ero {
 

@@ -1,16 +1,16 @@
-#include "commands/view_command.h"
+#include "client/commands/view_command.h"
 
 #include <filesystem>
 #include <ostream>
 
 #include <fmt/format.h>
 
-#include "evaluation/evaluation_result.h"
-#include "io/file.h"
-#include "io/proto_json.h"
-#include "project/project.h"
-#include "sim/evaluation.h"
-#include "web/replay_page.h"
+#include "common/evaluation/evaluation_result.h"
+#include "common/io/file.h"
+#include "common/io/proto_json.h"
+#include "common/web/replay_page.h"
+#include "server/project/project.h"
+#include "worker/sim/evaluation.h"
 
 namespace ero {
 namespace {

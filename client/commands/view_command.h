@@ -9,7 +9,7 @@
 #include <optional>
 #include <string>
 
-#include "commands/creature_input.h"
+#include "client/commands/creature_input.h"
 
 namespace ero {
 

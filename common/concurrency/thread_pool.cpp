@@ -1,4 +1,4 @@
-#include "concurrency/thread_pool.h"
+#include "common/concurrency/thread_pool.h"
 
 #include <algorithm>
 

@@ -1,4 +1,4 @@
-#include "evaluation/evaluation_options.h"
+#include "common/evaluation/evaluation_options.h"
 
 #include <cmath>
 #include <limits>

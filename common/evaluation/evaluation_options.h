@@ -11,9 +11,9 @@
 
 #include <Eigen/Core>
 
-#include "math/obb.h"
-#include "phenotype/validity.h"
-#include "status/status.h"
+#include "common/math/obb.h"
+#include "common/phenotype/validity.h"
+#include "common/status/status.h"
 
 namespace ero {
 

@@ -1,6 +1,6 @@
-#include "evaluation/evaluation_result.h"
+#include "common/evaluation/evaluation_result.h"
 
-#include "genome/genome_proto.h"
+#include "common/genome/genome_proto.h"
 
 namespace ero {
 

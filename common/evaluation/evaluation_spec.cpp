@@ -1,9 +1,9 @@
-#include "evaluation/evaluation_spec.h"
+#include "common/evaluation/evaluation_spec.h"
 
 #include <fmt/format.h>
 
-#include "genome/genome_proto.h"
-#include "io/spec_binding.h"
+#include "common/genome/genome_proto.h"
+#include "common/spec/spec_binding.h"
 
 namespace ero {
 namespace {

@@ -7,9 +7,9 @@
 #include <string>
 #include <vector>
 
+#include "common/evaluation/evaluation_options.h"
+#include "common/status/status.h"
 #include "ero/v1/spec.pb.h"
-#include "evaluation/evaluation_options.h"
-#include "status/status.h"
 
 namespace ero {
 

@@ -4,7 +4,7 @@ add_library(ero_genome
   genome_validation.cpp
   genome_proto.cpp
   genome_io.cpp)
-target_include_directories(ero_genome PUBLIC ${PROJECT_SOURCE_DIR}/common)
+target_include_directories(ero_genome PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(ero_genome
   PUBLIC ero_status ero_proto Eigen3::Eigen
   PRIVATE ero_io

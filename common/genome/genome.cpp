@@ -1,4 +1,4 @@
-#include "genome/genome.h"
+#include "common/genome/genome.h"
 
 namespace ero {
 

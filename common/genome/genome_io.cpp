@@ -1,8 +1,8 @@
-#include "genome/genome_io.h"
+#include "common/genome/genome_io.h"
 
-#include "genome/genome_proto.h"
-#include "io/file.h"
-#include "io/proto_json.h"
+#include "common/genome/genome_proto.h"
+#include "common/io/file.h"
+#include "common/io/proto_json.h"
 
 namespace ero {
 

@@ -4,9 +4,9 @@
 #include <filesystem>
 #include <string>
 
-#include "status/status.h"
-#include "genome/genome.h"
-#include "genome/genome_limits.h"
+#include "common/genome/genome.h"
+#include "common/genome/genome_limits.h"
+#include "common/status/status.h"
 
 namespace ero {
 

@@ -1,10 +1,10 @@
-#include "genome/genome_proto.h"
+#include "common/genome/genome_proto.h"
 
 #include <fmt/format.h>
 
 #include <string>
 
-#include "genome/genome_validation.h"
+#include "common/genome/genome_validation.h"
 
 namespace ero {
 namespace {

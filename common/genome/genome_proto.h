@@ -1,10 +1,10 @@
 // Conversion between the domain Genome and its file/wire form ero.v1.Genome.
 #pragma once
 
-#include "status/status.h"
+#include "common/genome/genome.h"
+#include "common/genome/genome_limits.h"
+#include "common/status/status.h"
 #include "ero/v1/genome.pb.h"
-#include "genome/genome.h"
-#include "genome/genome_limits.h"
 
 namespace ero {
 

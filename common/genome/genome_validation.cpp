@@ -1,4 +1,4 @@
-#include "genome/genome_validation.h"
+#include "common/genome/genome_validation.h"
 
 #include <algorithm>
 #include <cmath>

@@ -3,9 +3,9 @@
 // same path the JSON file uses, e.g. "nodes[2].size.x: must be in (0, 1], got 1.5".
 #pragma once
 
-#include "status/status.h"
-#include "genome/genome.h"
-#include "genome/genome_limits.h"
+#include "common/genome/genome.h"
+#include "common/genome/genome_limits.h"
+#include "common/status/status.h"
 
 namespace ero {
 

@@ -1,11 +1,11 @@
-#include "io/csv.h"
+#include "common/io/csv.h"
 
 #include <charconv>
 #include <cmath>
 
 #include <fmt/format.h>
 
-#include "io/file.h"
+#include "common/io/file.h"
 
 namespace ero {
 namespace {

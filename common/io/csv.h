@@ -9,7 +9,7 @@
 #include <string_view>
 #include <vector>
 
-#include "status/status.h"
+#include "common/status/status.h"
 
 namespace ero {
 

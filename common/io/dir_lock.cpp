@@ -1,4 +1,4 @@
-#include "io/dir_lock.h"
+#include "common/io/dir_lock.h"
 
 #include <fcntl.h>
 #include <sys/file.h>

@@ -7,7 +7,7 @@
 #include <filesystem>
 #include <string>
 
-#include "status/status.h"
+#include "common/status/status.h"
 
 namespace ero {
 

@@ -1,4 +1,4 @@
-#include "io/file.h"
+#include "common/io/file.h"
 
 #include <fcntl.h>
 #include <unistd.h>

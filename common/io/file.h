@@ -6,7 +6,7 @@
 #include <string>
 #include <string_view>
 
-#include "status/status.h"
+#include "common/status/status.h"
 
 namespace ero {
 

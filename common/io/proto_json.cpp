@@ -1,4 +1,4 @@
-#include "io/proto_json.h"
+#include "common/io/proto_json.h"
 
 #include <google/protobuf/util/json_util.h>
 

@@ -7,7 +7,7 @@
 
 #include <google/protobuf/message.h>
 
-#include "status/status.h"
+#include "common/status/status.h"
 
 namespace ero {
 

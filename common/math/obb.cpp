@@ -1,4 +1,4 @@
-#include "math/obb.h"
+#include "common/math/obb.h"
 
 #include <algorithm>
 #include <cmath>

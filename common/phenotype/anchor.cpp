@@ -1,4 +1,4 @@
-#include "phenotype/anchor.h"
+#include "common/phenotype/anchor.h"
 
 #include <cmath>
 #include <limits>

@@ -3,7 +3,7 @@
 
 #include <Eigen/Core>
 
-#include "genome/genome.h"
+#include "common/genome/genome.h"
 
 namespace ero {
 

@@ -1,10 +1,10 @@
-#include "phenotype/phenotype.h"
+#include "common/phenotype/phenotype.h"
 
 #include <cassert>
 
 #include <Eigen/Geometry>
 
-#include "phenotype/anchor.h"
+#include "common/phenotype/anchor.h"
 
 namespace ero {
 

@@ -11,7 +11,7 @@
 #include <Eigen/Core>
 #include <Eigen/LU>
 
-#include "genome/genome.h"
+#include "common/genome/genome.h"
 
 namespace ero {
 

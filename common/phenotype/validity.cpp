@@ -1,8 +1,8 @@
-#include "phenotype/validity.h"
+#include "common/phenotype/validity.h"
 
 #include <fmt/format.h>
 
-#include "math/obb.h"
+#include "common/math/obb.h"
 
 namespace ero {
 

@@ -3,8 +3,8 @@
 
 #include <string>
 
-#include "genome/genome.h"
-#include "phenotype/phenotype.h"
+#include "common/genome/genome.h"
+#include "common/phenotype/phenotype.h"
 
 namespace ero {
 

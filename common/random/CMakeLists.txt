@@ -1,3 +1,3 @@
 # Deterministic seeds and random streams.
 add_library(ero_random INTERFACE)
-target_include_directories(ero_random INTERFACE ${PROJECT_SOURCE_DIR}/common)
+target_include_directories(ero_random INTERFACE ${PROJECT_SOURCE_DIR})

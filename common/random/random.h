@@ -11,7 +11,7 @@
 #include <cstdint>
 #include <numbers>
 
-#include "random/seed.h"
+#include "common/random/seed.h"
 
 namespace ero {
 

@@ -1,10 +1,10 @@
-#include "rpc/auth.h"
+#include "common/rpc/auth.h"
 
 #include <cstdlib>
 
 #include <fmt/format.h>
 
-#include "io/file.h"
+#include "common/io/file.h"
 
 namespace ero {
 namespace {

@@ -13,7 +13,7 @@
 
 #include <grpcpp/grpcpp.h>
 
-#include "status/status.h"
+#include "common/status/status.h"
 
 namespace ero {
 

@@ -4,7 +4,7 @@
 
 #include <grpcpp/support/status.h>
 
-#include "status/status.h"
+#include "common/status/status.h"
 
 namespace ero {
 

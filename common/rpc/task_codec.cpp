@@ -1,12 +1,12 @@
-#include "rpc/task_codec.h"
+#include "common/rpc/task_codec.h"
 
 #include <fmt/format.h>
 #include <google/protobuf/descriptor.h>
 #include <google/protobuf/reflection.h>
 #include <google/protobuf/unknown_field_set.h>
 
-#include "evaluation/evaluation_spec.h"
-#include "genome/genome_proto.h"
+#include "common/evaluation/evaluation_spec.h"
+#include "common/genome/genome_proto.h"
 
 namespace ero {
 

@@ -8,11 +8,11 @@
 
 #include <google/protobuf/message.h>
 
+#include "common/evaluation/evaluation_options.h"
+#include "common/genome/genome.h"
+#include "common/genome/genome_limits.h"
+#include "common/status/status.h"
 #include "ero/v1/service.pb.h"
-#include "evaluation/evaluation_options.h"
-#include "genome/genome.h"
-#include "genome/genome_limits.h"
-#include "status/status.h"
 
 namespace ero {
 

@@ -28,7 +28,7 @@ add_library(ero_web
   replay_page.cpp
   report_page.cpp
   dashboard_page.cpp)
-target_include_directories(ero_web PUBLIC ${PROJECT_SOURCE_DIR}/common)
+target_include_directories(ero_web PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(ero_web
   PUBLIC ero_proto ero_io
   PRIVATE ero_io ero_warnings fmt::fmt)

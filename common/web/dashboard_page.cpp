@@ -1,7 +1,7 @@
-#include "web/dashboard_page.h"
+#include "common/web/dashboard_page.h"
 
-#include "web/html.h"
-#include "web/web_assets.h"
+#include "common/web/html.h"
+#include "common/web/web_assets.h"
 
 namespace ero::web {
 

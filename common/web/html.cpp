@@ -1,11 +1,11 @@
-#include "web/html.h"
+#include "common/web/html.h"
 
 #include <cmath>
 #include <cstdint>
 
 #include <fmt/format.h>
 
-#include "web/web_assets.h"
+#include "common/web/web_assets.h"
 
 namespace ero::web {
 

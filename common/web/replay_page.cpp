@@ -1,13 +1,13 @@
-#include "web/replay_page.h"
+#include "common/web/replay_page.h"
 
 #include <algorithm>
 #include <cmath>
 
 #include <fmt/format.h>
 
-#include "io/proto_json.h"
-#include "web/html.h"
-#include "web/web_assets.h"
+#include "common/io/proto_json.h"
+#include "common/web/html.h"
+#include "common/web/web_assets.h"
 
 namespace ero::web {
 

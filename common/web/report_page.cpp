@@ -1,4 +1,4 @@
-#include "web/report_page.h"
+#include "common/web/report_page.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,9 +6,9 @@
 #include <fmt/format.h>
 #include <google/protobuf/text_format.h>
 
-#include "web/html.h"
-#include "web/replay_page.h"
-#include "web/web_assets.h"
+#include "common/web/html.h"
+#include "common/web/replay_page.h"
+#include "common/web/web_assets.h"
 
 namespace ero::web {
 namespace {

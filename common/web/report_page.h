@@ -7,10 +7,10 @@
 #include <string>
 #include <vector>
 
+#include "common/io/csv.h"
+#include "common/status/status.h"
 #include "ero/v1/replay.pb.h"
 #include "ero/v1/spec.pb.h"
-#include "io/csv.h"
-#include "status/status.h"
 
 namespace ero::web {
 

@@ -1,4 +1,4 @@
-#include "web/web_assets.h"
+#include "common/web/web_assets.h"
 
 // Each file is included byte for byte by the assembler, with its end marked by a symbol, so a
 // change to a file rebuilds this object (OBJECT_DEPENDS) and nothing is copied at run time.

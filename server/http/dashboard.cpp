@@ -1,4 +1,4 @@
-#include "http/dashboard.h"
+#include "server/http/dashboard.h"
 
 #include <httplib.h>
 
@@ -7,18 +7,19 @@
 
 #include <fmt/format.h>
 
+#include "common/genome/genome_proto.h"
+#include "common/io/csv.h"
+#include "common/io/file.h"
+#include "common/io/proto_json.h"
+#include "common/rpc/task_codec.h"
+#include "common/spec/spec_text.h"
+#include "common/web/dashboard_page.h"
+#include "common/web/html.h"
+#include "common/web/replay_page.h"
+#include "common/web/report_page.h"
 #include "ero/v1/results.pb.h"
-#include "genome/genome_proto.h"
-#include "io/csv.h"
-#include "io/file.h"
-#include "io/proto_json.h"
-#include "project/project_spec.h"
-#include "project/results_writer.h"
-#include "rpc/task_codec.h"
-#include "web/replay_page.h"
-#include "web/dashboard_page.h"
-#include "web/html.h"
-#include "web/report_page.h"
+#include "server/project/project_spec.h"
+#include "server/project/results_writer.h"
 
 namespace ero {
 namespace {

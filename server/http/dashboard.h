@@ -24,9 +24,9 @@
 #include <thread>
 #include <tuple>
 
-#include "rpc/auth.h"
-#include "scheduler/scheduler.h"
-#include "status/status.h"
+#include "common/rpc/auth.h"
+#include "common/status/status.h"
+#include "server/scheduler/scheduler.h"
 
 namespace httplib {
 class Server;

@@ -5,7 +5,7 @@ add_library(ero_neat
   compatibility.cpp
   speciation.cpp
   evolution.cpp)
-target_include_directories(ero_neat PUBLIC ${PROJECT_SOURCE_DIR}/server)
+target_include_directories(ero_neat PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(ero_neat
   PUBLIC ero_genome ero_phenotype ero_random
   PRIVATE ero_warnings)

@@ -1,4 +1,4 @@
-#include "neat/compatibility.h"
+#include "server/neat/compatibility.h"
 
 #include <algorithm>
 #include <map>

@@ -9,9 +9,9 @@
 #include <utility>
 #include <vector>
 
-#include "genome/genome.h"
-#include "genome/genome_limits.h"
-#include "neat/parameters.h"
+#include "common/genome/genome.h"
+#include "common/genome/genome_limits.h"
+#include "server/neat/parameters.h"
 
 namespace ero {
 

@@ -1,4 +1,4 @@
-#include "neat/creature_operators.h"
+#include "server/neat/creature_operators.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,7 +6,7 @@
 #include <numbers>
 #include <set>
 
-#include "neat/network_operators.h"
+#include "server/neat/network_operators.h"
 
 namespace ero {
 namespace {

@@ -4,10 +4,10 @@
 // operator returns a genome that passes ValidateGenome and takes its random stream explicitly.
 #pragma once
 
-#include "genome/genome.h"
-#include "neat/markings.h"
-#include "neat/parameters.h"
-#include "random/random.h"
+#include "common/genome/genome.h"
+#include "common/random/random.h"
+#include "server/neat/markings.h"
+#include "server/neat/parameters.h"
 
 namespace ero {
 

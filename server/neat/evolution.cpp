@@ -1,14 +1,14 @@
-#include "neat/evolution.h"
+#include "server/neat/evolution.h"
 
 #include <algorithm>
 #include <cassert>
 #include <cmath>
 #include <numeric>
 
-#include "genome/genome_validation.h"
-#include "neat/creature_operators.h"
-#include "random/random.h"
-#include "random/seed.h"
+#include "common/genome/genome_validation.h"
+#include "common/random/random.h"
+#include "common/random/seed.h"
+#include "server/neat/creature_operators.h"
 
 namespace ero {
 namespace {

@@ -11,12 +11,12 @@
 #include <string>
 #include <vector>
 
-#include "genome/genome.h"
-#include "neat/markings.h"
-#include "neat/parameters.h"
-#include "neat/speciation.h"
-#include "phenotype/validity.h"
-#include "random/random.h"
+#include "common/genome/genome.h"
+#include "common/phenotype/validity.h"
+#include "common/random/random.h"
+#include "server/neat/markings.h"
+#include "server/neat/parameters.h"
+#include "server/neat/speciation.h"
 
 namespace ero {
 

@@ -1,4 +1,4 @@
-#include "neat/network_operators.h"
+#include "server/neat/network_operators.h"
 
 #include <algorithm>
 #include <cmath>

@@ -6,11 +6,11 @@
 
 #include <vector>
 
-#include "genome/genome.h"
-#include "genome/genome_limits.h"
-#include "neat/markings.h"
-#include "neat/parameters.h"
-#include "random/random.h"
+#include "common/genome/genome.h"
+#include "common/genome/genome_limits.h"
+#include "common/random/random.h"
+#include "server/neat/markings.h"
+#include "server/neat/parameters.h"
 
 namespace ero {
 

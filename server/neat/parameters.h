@@ -5,8 +5,8 @@
 
 #include <vector>
 
-#include "genome/genome.h"
-#include "genome/genome_limits.h"
+#include "common/genome/genome.h"
+#include "common/genome/genome_limits.h"
 
 namespace ero {
 

@@ -1,10 +1,10 @@
-#include "neat/speciation.h"
+#include "server/neat/speciation.h"
 
 #include <algorithm>
 #include <cmath>
 #include <numeric>
 
-#include "neat/compatibility.h"
+#include "server/neat/compatibility.h"
 
 namespace ero {
 

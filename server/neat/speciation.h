@@ -5,8 +5,8 @@
 #include <span>
 #include <vector>
 
-#include "genome/genome.h"
-#include "neat/parameters.h"
+#include "common/genome/genome.h"
+#include "server/neat/parameters.h"
 
 namespace ero {
 

@@ -4,7 +4,7 @@ add_library(ero_project
   project.cpp
   project_checkpoint.cpp
   results_writer.cpp)
-target_include_directories(ero_project PUBLIC ${PROJECT_SOURCE_DIR}/server)
+target_include_directories(ero_project PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(ero_project
-  PUBLIC ero_neat ero_evaluation ero_proto ero_status
+  PUBLIC ero_spec ero_neat ero_evaluation ero_proto ero_status
   PRIVATE ero_io ero_genome ero_random ero_warnings fmt::fmt)

@@ -1,10 +1,10 @@
-#include "project/project.h"
+#include "server/project/project.h"
 
 #include <algorithm>
 #include <cassert>
 #include <cmath>
 
-#include "random/seed.h"
+#include "common/random/seed.h"
 
 namespace ero {
 namespace {

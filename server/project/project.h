@@ -15,10 +15,10 @@
 
 #include <Eigen/Core>
 
-#include "neat/evolution.h"
-#include "project/project_spec.h"
-#include "evaluation/evaluation_options.h"
-#include "evaluation/evaluation_result.h"
+#include "common/evaluation/evaluation_options.h"
+#include "common/evaluation/evaluation_result.h"
+#include "server/neat/evolution.h"
+#include "server/project/project_spec.h"
 
 namespace ero {
 

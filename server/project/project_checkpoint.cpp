@@ -1,10 +1,10 @@
-#include "project/project_checkpoint.h"
+#include "server/project/project_checkpoint.h"
 
 #include <cmath>
 
 #include <fmt/format.h>
 
-#include "genome/genome_proto.h"
+#include "common/genome/genome_proto.h"
 
 namespace ero {
 namespace {

@@ -1,10 +1,10 @@
 // A project's state between generations in its checkpoint form (ero.v1.SavedProject) and back.
 #pragma once
 
+#include "common/genome/genome_limits.h"
+#include "common/status/status.h"
 #include "ero/v1/checkpoint.pb.h"
-#include "genome/genome_limits.h"
-#include "project/project.h"
-#include "status/status.h"
+#include "server/project/project.h"
 
 namespace ero {
 

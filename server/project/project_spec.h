@@ -8,10 +8,10 @@
 #include <string>
 #include <vector>
 
+#include "common/evaluation/evaluation_spec.h"
+#include "common/status/status.h"
 #include "ero/v1/spec.pb.h"
-#include "neat/evolution.h"
-#include "evaluation/evaluation_spec.h"
-#include "status/status.h"
+#include "server/neat/evolution.h"
 
 namespace ero {
 
@@ -41,16 +41,5 @@ StatusOr<ProjectOptions> ProjectFromSpec(const v1::ProjectSpec& spec);
 
 // The complete spec of `options`: ProjectFromSpec(SpecFromProject(o)) gives `o` back.
 v1::ProjectSpec SpecFromProject(const ProjectOptions& options);
-
-// Parses a spec in protobuf text format (# comments) or, when the text starts with '{', JSON
-// (// and /* */ comments allowed). Unknown fields and malformed text are InvalidArgument
-// errors naming the line and the field.
-StatusOr<v1::ProjectSpec> ParseSpec(std::string_view text);
-
-// Reads and parses a spec file; errors are prefixed with the path.
-StatusOr<v1::ProjectSpec> LoadSpecFile(const std::filesystem::path& path);
-
-// The text format of a spec, for the results folder.
-std::string SpecToText(const v1::ProjectSpec& spec);
 
 }  // namespace ero

@@ -1,15 +1,16 @@
-#include "project/results_writer.h"
+#include "server/project/results_writer.h"
 
 #include <cstdio>
 #include <map>
 
 #include <fmt/format.h>
 
-#include "genome/genome_proto.h"
-#include "io/file.h"
-#include "io/proto_json.h"
-#include "project/project_spec.h"
-#include "evaluation/evaluation_result.h"
+#include "common/evaluation/evaluation_result.h"
+#include "common/genome/genome_proto.h"
+#include "common/io/file.h"
+#include "common/io/proto_json.h"
+#include "common/spec/spec_text.h"
+#include "server/project/project_spec.h"
 
 namespace ero {
 namespace {

@@ -16,10 +16,10 @@
 #include <memory>
 #include <string>
 
+#include "common/status/status.h"
 #include "ero/v1/results.pb.h"
 #include "ero/v1/spec.pb.h"
-#include "project/project.h"
-#include "status/status.h"
+#include "server/project/project.h"
 
 namespace ero {
 

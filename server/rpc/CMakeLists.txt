@@ -4,7 +4,7 @@ add_library(ero_server_rpc
   results_store.cpp
   server_app.cpp
   worker_service.cpp)
-target_include_directories(ero_server_rpc PUBLIC ${PROJECT_SOURCE_DIR}/server)
+target_include_directories(ero_server_rpc PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(ero_server_rpc
   PUBLIC ero_dashboard ero_scheduler ero_project ero_state ero_rpc ero_proto gRPC::grpc++ ero_status
   PRIVATE ero_web ero_io spdlog::spdlog ero_warnings fmt::fmt)

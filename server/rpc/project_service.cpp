@@ -1,4 +1,4 @@
-#include "rpc/project_service.h"
+#include "server/rpc/project_service.h"
 
 #include <deque>
 #include <memory>
@@ -9,11 +9,11 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
-#include "project/project_spec.h"
-#include "rpc/auth.h"
-#include "rpc/grpc_status.h"
-#include "rpc/reply.h"
-#include "rpc/task_codec.h"
+#include "common/rpc/auth.h"
+#include "common/rpc/grpc_status.h"
+#include "common/rpc/task_codec.h"
+#include "server/project/project_spec.h"
+#include "server/rpc/reply.h"
 
 namespace ero {
 namespace {

@@ -4,10 +4,10 @@
 
 #include <functional>
 
+#include "common/rpc/auth.h"
 #include "ero/v1/service.grpc.pb.h"
-#include "rpc/auth.h"
-#include "rpc/results_store.h"
-#include "scheduler/scheduler.h"
+#include "server/rpc/results_store.h"
+#include "server/scheduler/scheduler.h"
 
 namespace ero {
 

@@ -5,9 +5,9 @@
 #include <grpcpp/grpcpp.h>
 #include <spdlog/spdlog.h>
 
-#include "rpc/auth.h"
-#include "rpc/grpc_status.h"
-#include "status/status.h"
+#include "common/rpc/auth.h"
+#include "common/rpc/grpc_status.h"
+#include "common/status/status.h"
 
 namespace ero {
 

@@ -1,4 +1,4 @@
-#include "rpc/results_store.h"
+#include "server/rpc/results_store.h"
 
 #include <algorithm>
 #include <system_error>
@@ -6,12 +6,13 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
-#include "io/file.h"
-#include "evaluation/evaluation_result.h"
-#include "project/project_checkpoint.h"
-#include "project/project_spec.h"
-#include "project/results_writer.h"
-#include "state/state_db.h"
+#include "common/evaluation/evaluation_result.h"
+#include "common/io/file.h"
+#include "common/spec/spec_text.h"
+#include "server/project/project_checkpoint.h"
+#include "server/project/project_spec.h"
+#include "server/project/results_writer.h"
+#include "server/state/state_db.h"
 
 namespace ero {
 

@@ -15,10 +15,10 @@
 #include <utility>
 #include <vector>
 
+#include "common/io/dir_lock.h"
+#include "common/status/status.h"
 #include "ero/v1/spec.pb.h"
-#include "io/dir_lock.h"
-#include "scheduler/scheduler.h"
-#include "status/status.h"
+#include "server/scheduler/scheduler.h"
 
 namespace ero {
 

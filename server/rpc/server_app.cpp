@@ -1,4 +1,4 @@
-#include "rpc/server_app.h"
+#include "server/rpc/server_app.h"
 
 #include <chrono>
 

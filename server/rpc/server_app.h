@@ -12,14 +12,14 @@
 
 #include <grpcpp/grpcpp.h>
 
-#include "http/dashboard.h"
-#include "rpc/auth.h"
-#include "rpc/project_service.h"
-#include "rpc/results_store.h"
-#include "rpc/task_codec.h"
-#include "rpc/worker_service.h"
-#include "scheduler/scheduler.h"
-#include "status/status.h"
+#include "common/rpc/auth.h"
+#include "common/rpc/task_codec.h"
+#include "common/status/status.h"
+#include "server/http/dashboard.h"
+#include "server/rpc/project_service.h"
+#include "server/rpc/results_store.h"
+#include "server/rpc/worker_service.h"
+#include "server/scheduler/scheduler.h"
 
 namespace ero {
 

@@ -1,12 +1,12 @@
-#include "rpc/worker_service.h"
+#include "server/rpc/worker_service.h"
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
-#include "rpc/grpc_status.h"
-#include "rpc/reply.h"
-#include "rpc/task_codec.h"
-#include "web/replay_page.h"
+#include "common/rpc/grpc_status.h"
+#include "common/rpc/task_codec.h"
+#include "common/web/replay_page.h"
+#include "server/rpc/reply.h"
 
 namespace ero {
 namespace {

@@ -2,9 +2,9 @@
 // protocol check, leases with long polls, heartbeats, results. Callback API.
 #pragma once
 
+#include "common/rpc/auth.h"
 #include "ero/v1/service.grpc.pb.h"
-#include "rpc/auth.h"
-#include "scheduler/scheduler.h"
+#include "server/scheduler/scheduler.h"
 
 namespace ero {
 

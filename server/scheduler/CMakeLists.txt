@@ -1,6 +1,6 @@
 # The scheduler: projects, tasks, leases, workers, statistics. Shared by ero-server and `ero run`.
 add_library(ero_scheduler scheduler.cpp replay_jobs.cpp result_check.cpp)
-target_include_directories(ero_scheduler PUBLIC ${PROJECT_SOURCE_DIR}/server)
+target_include_directories(ero_scheduler PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(ero_scheduler
   PUBLIC ero_project ero_proto ero_status
-  PRIVATE ero_warnings fmt::fmt)
+  PRIVATE ero_rpc ero_warnings fmt::fmt)

@@ -1,4 +1,4 @@
-#include "scheduler/replay_jobs.h"
+#include "server/scheduler/replay_jobs.h"
 
 #include <algorithm>
 

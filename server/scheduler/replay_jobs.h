@@ -18,9 +18,9 @@
 #include <utility>
 #include <vector>
 
+#include "common/status/status.h"
 #include "ero/v1/replay.pb.h"
-#include "scheduler/tasks.h"
-#include "status/status.h"
+#include "server/scheduler/tasks.h"
 
 namespace ero {
 

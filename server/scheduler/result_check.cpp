@@ -1,10 +1,10 @@
-#include "scheduler/result_check.h"
+#include "server/scheduler/result_check.h"
 
 #include <cmath>
 
 #include <fmt/format.h>
 
-#include "phenotype/phenotype.h"
+#include "common/phenotype/phenotype.h"
 
 namespace ero {
 namespace {

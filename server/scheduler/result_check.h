@@ -5,9 +5,9 @@
 
 #include <string>
 
-#include "evaluation/evaluation_options.h"
-#include "genome/genome.h"
-#include "scheduler/tasks.h"
+#include "common/evaluation/evaluation_options.h"
+#include "common/genome/genome.h"
+#include "server/scheduler/tasks.h"
 
 namespace ero {
 

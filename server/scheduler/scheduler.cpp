@@ -1,4 +1,4 @@
-#include "scheduler/scheduler.h"
+#include "server/scheduler/scheduler.h"
 
 #include <algorithm>
 #include <atomic>
@@ -10,6 +10,7 @@
 #include <utility>
 
 #include <fmt/format.h>
+#include "common/rpc/project_state.h"
 
 namespace ero {
 
@@ -126,23 +127,6 @@ v1::GenerationStats StatsOf(const GenerationRecord& record, double seconds) {
 }
 
 }  // namespace
-
-std::string_view ProjectStateName(v1::ProjectState state) {
-  switch (state) {
-    case v1::PROJECT_RUNNING:
-      return "running";
-    case v1::PROJECT_PAUSED:
-      return "paused";
-    case v1::PROJECT_FINISHED:
-      return "finished";
-    case v1::PROJECT_FAILED:
-      return "failed";
-    case v1::PROJECT_REMOVED:
-      return "removed";
-    default:
-      return "unknown";
-  }
-}
 
 Scheduler::Scheduler(Options options)
     : options_(std::move(options)), next_project_(std::max<std::uint64_t>(1, options_.first_project_id)) {

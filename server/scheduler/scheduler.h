@@ -33,21 +33,19 @@
 #include <string_view>
 #include <vector>
 
+#include "common/evaluation/evaluation_options.h"
+#include "common/evaluation/evaluation_result.h"
+#include "common/genome/genome.h"
+#include "common/status/status.h"
 #include "ero/v1/service.pb.h"
-#include "evaluation/evaluation_options.h"
-#include "evaluation/evaluation_result.h"
-#include "genome/genome.h"
-#include "neat/compatibility.h"
-#include "project/project.h"
-#include "scheduler/replay_jobs.h"
-#include "scheduler/result_check.h"
-#include "scheduler/tasks.h"
-#include "status/status.h"
+#include "server/neat/compatibility.h"
+#include "server/project/project.h"
+#include "server/scheduler/replay_jobs.h"
+#include "server/scheduler/result_check.h"
+#include "server/scheduler/tasks.h"
 
 namespace ero {
 
-// "running", "paused", "finished", "failed", "removed": for messages and tables.
-std::string_view ProjectStateName(v1::ProjectState state);
 
 // A project's progress as the scheduler counts it (2.3.1): what a checkpoint keeps besides the
 // project itself.

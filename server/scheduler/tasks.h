@@ -4,11 +4,11 @@
 #include <cstdint>
 #include <memory>
 
+#include "common/evaluation/evaluation_options.h"
+#include "common/evaluation/evaluation_result.h"
+#include "common/genome/genome.h"
 #include "ero/v1/replay.pb.h"
-#include "evaluation/evaluation_options.h"
-#include "evaluation/evaluation_result.h"
-#include "genome/genome.h"
-#include "project/project.h"
+#include "server/project/project.h"
 
 namespace ero {
 

@@ -1,4 +1,4 @@
-#include "state/state_db.h"
+#include "server/state/state_db.h"
 
 #include <sqlite3.h>
 

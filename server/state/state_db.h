@@ -15,10 +15,10 @@
 #include <utility>
 #include <vector>
 
+#include "common/status/status.h"
 #include "ero/v1/checkpoint.pb.h"
 #include "ero/v1/service.pb.h"
 #include "ero/v1/spec.pb.h"
-#include "status/status.h"
 
 struct sqlite3;
 

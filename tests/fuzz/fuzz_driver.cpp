@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "random/random.h"
+#include "common/random/random.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size);
 

@@ -4,10 +4,10 @@
 #include <cstdint>
 #include <string_view>
 
-#include "genome/genome_io.h"
-#include "genome/genome_proto.h"
-#include "phenotype/phenotype.h"
-#include "phenotype/validity.h"
+#include "common/genome/genome_io.h"
+#include "common/genome/genome_proto.h"
+#include "common/phenotype/phenotype.h"
+#include "common/phenotype/validity.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string_view json(reinterpret_cast<const char*>(data), size);

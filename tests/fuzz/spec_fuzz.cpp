@@ -4,7 +4,8 @@
 #include <cstdint>
 #include <string_view>
 
-#include "project/project_spec.h"
+#include "common/spec/spec_text.h"
+#include "server/project/project_spec.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string_view text(reinterpret_cast<const char*>(data), size);

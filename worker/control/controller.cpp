@@ -1,10 +1,10 @@
-#include "control/controller.h"
+#include "worker/control/controller.h"
 
 #include <algorithm>
 #include <cassert>
 #include <map>
 
-#include "control/transfer_function.h"
+#include "worker/control/transfer_function.h"
 
 namespace ero {
 namespace {

@@ -14,8 +14,8 @@
 #include <span>
 #include <vector>
 
-#include "genome/genome.h"
-#include "phenotype/phenotype.h"
+#include "common/genome/genome.h"
+#include "common/phenotype/phenotype.h"
 
 namespace ero {
 

@@ -5,7 +5,7 @@
 #include <algorithm>
 #include <array>
 
-#include "evaluation/evaluation_options.h"
+#include "common/evaluation/evaluation_options.h"
 
 namespace ero {
 

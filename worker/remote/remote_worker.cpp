@@ -1,4 +1,4 @@
-#include "remote/remote_worker.h"
+#include "worker/remote/remote_worker.h"
 
 #include <unistd.h>
 
@@ -18,13 +18,13 @@
 #include <grpcpp/grpcpp.h>
 #include <spdlog/spdlog.h>
 
+#include "common/evaluation/evaluation_result.h"
+#include "common/rpc/auth.h"
+#include "common/rpc/grpc_status.h"
+#include "common/rpc/task_codec.h"
 #include "ero/v1/service.grpc.pb.h"
-#include "evaluation/evaluation_result.h"
-#include "rpc/grpc_status.h"
-#include "rpc/auth.h"
-#include "rpc/task_codec.h"
-#include "sim/evaluation.h"
-#include "sim/replay_recorder.h"
+#include "worker/sim/evaluation.h"
+#include "worker/sim/replay_recorder.h"
 
 namespace ero {
 namespace {

@@ -6,7 +6,7 @@ add_library(ero_sim
   simulation.cpp
   evaluation.cpp
   replay_recorder.cpp)
-target_include_directories(ero_sim PUBLIC ${PROJECT_SOURCE_DIR}/worker)
+target_include_directories(ero_sim PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(ero_sim
   PUBLIC ero_evaluation ero_control ero_phenotype ero_genome ero_proto PkgConfig::ODE Eigen3::Eigen
   PRIVATE ero_warnings ero_random ero_math fmt::fmt)

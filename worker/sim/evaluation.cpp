@@ -1,4 +1,4 @@
-#include "sim/evaluation.h"
+#include "worker/sim/evaluation.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,11 +6,11 @@
 
 #include <fmt/format.h>
 
-#include "math/obb.h"
-#include "phenotype/phenotype.h"
-#include "phenotype/validity.h"
-#include "random/seed.h"
-#include "sim/ode_runtime.h"
+#include "common/math/obb.h"
+#include "common/phenotype/phenotype.h"
+#include "common/phenotype/validity.h"
+#include "common/random/seed.h"
+#include "worker/sim/ode_runtime.h"
 
 namespace ero {
 

@@ -10,12 +10,12 @@
 
 #include <vector>
 
-#include "genome/genome.h"
-#include "random/random.h"
-#include "evaluation/evaluation_options.h"
-#include "evaluation/evaluation_result.h"
-#include "sim/simulation.h"
-#include "sim/watchdog.h"
+#include "common/evaluation/evaluation_options.h"
+#include "common/evaluation/evaluation_result.h"
+#include "common/genome/genome.h"
+#include "common/random/random.h"
+#include "worker/sim/simulation.h"
+#include "worker/sim/watchdog.h"
 
 namespace ero {
 

@@ -1,11 +1,11 @@
-#include "sim/replay_recorder.h"
+#include "worker/sim/replay_recorder.h"
 
 #include <algorithm>
 #include <cassert>
 
 #include <Eigen/Geometry>
 
-#include "math/obb.h"
+#include "common/math/obb.h"
 
 namespace ero {
 namespace {

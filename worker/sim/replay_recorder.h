@@ -8,9 +8,9 @@
 
 #include <string>
 
+#include "common/evaluation/evaluation_result.h"
 #include "ero/v1/replay.pb.h"
-#include "evaluation/evaluation_result.h"
-#include "sim/evaluation.h"
+#include "worker/sim/evaluation.h"
 
 namespace ero {
 

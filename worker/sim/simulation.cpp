@@ -1,4 +1,4 @@
-#include "sim/simulation.h"
+#include "worker/sim/simulation.h"
 
 #include <algorithm>
 #include <cstdint>
@@ -6,7 +6,7 @@
 
 #include <ode/ode.h>
 
-#include "sim/ode_runtime.h"
+#include "worker/sim/ode_runtime.h"
 
 namespace ero {
 namespace {

@@ -17,13 +17,13 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
-#include "control/controller.h"
-#include "control/effector_filter.h"
-#include "genome/genome.h"
-#include "phenotype/phenotype.h"
-#include "sim/drag.h"
-#include "evaluation/evaluation_options.h"
-#include "sim/watchdog.h"
+#include "common/evaluation/evaluation_options.h"
+#include "common/genome/genome.h"
+#include "common/phenotype/phenotype.h"
+#include "worker/control/controller.h"
+#include "worker/control/effector_filter.h"
+#include "worker/sim/drag.h"
+#include "worker/sim/watchdog.h"
 
 // ODE's opaque handles.
 struct dxWorld;

@@ -1,4 +1,4 @@
-#include "sim/watchdog.h"
+#include "worker/sim/watchdog.h"
 
 #include <fmt/format.h>
 

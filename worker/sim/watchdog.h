@@ -12,8 +12,8 @@
 
 #include <Eigen/Core>
 
-#include "evaluation/evaluation_options.h"
-#include "evaluation/evaluation_result.h"
+#include "common/evaluation/evaluation_options.h"
+#include "common/evaluation/evaluation_result.h"
 
 namespace ero {
 

@@ -6,8 +6,8 @@
 #include <optional>
 #include <string>
 
+#include "common/status/status.h"
 #include "ero/v1/spec.pb.h"
-#include "status/status.h"
 
 namespace ero {
 

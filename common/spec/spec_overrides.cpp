@@ -1,8 +1,8 @@
-#include "commands/spec_overrides.h"
+#include "common/spec/spec_overrides.h"
 
 #include <fmt/format.h>
 
-#include "project/project_spec.h"
+#include "common/spec/spec_text.h"
 
 namespace ero {
 

@@ -10,7 +10,7 @@
 
 #include <fmt/format.h>
 
-#include "status/status.h"
+#include "common/status/status.h"
 
 namespace ero::spec {
 
