@@ -2,6 +2,7 @@ add_subdirectory(neat)
 add_subdirectory(project)
 add_subdirectory(scheduler)
 add_subdirectory(state)
+add_subdirectory(core)
 add_subdirectory(rpc)
 add_subdirectory(http)
 

@@ -113,3 +113,14 @@ class [[nodiscard]] StatusOr {
     ::ero::Status ero_status_ = (expr);        \
     if (!ero_status_.ok()) return ero_status_; \
   } while (false)
+
+// Declares or assigns `lhs` from the StatusOr `expr`, or returns its Status from the enclosing
+// function when it is not OK: ERO_ASSIGN_OR_RETURN(std::string text, ReadTextFile(path));
+#define ERO_ASSIGN_OR_RETURN(lhs, expr) \
+  ERO_ASSIGN_OR_RETURN_IMPL_(ERO_STATUS_CONCAT_(ero_status_or_, __LINE__), lhs, expr)
+#define ERO_ASSIGN_OR_RETURN_IMPL_(tmp, lhs, expr) \
+  auto tmp = (expr);                               \
+  if (!tmp.ok()) return tmp.status();              \
+  lhs = std::move(tmp).value()
+#define ERO_STATUS_CONCAT_(a, b) ERO_STATUS_CONCAT_INNER_(a, b)
+#define ERO_STATUS_CONCAT_INNER_(a, b) a##b

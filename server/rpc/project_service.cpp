@@ -190,10 +190,10 @@ class WatchWriter final : public grpc::ServerWriteReactor<v1::WatchEvent> {
 
 }  // namespace
 
-ProjectServiceImpl::ProjectServiceImpl(Scheduler& scheduler, ResultsStore& store,
-                                       std::function<double()> unix_clock, Tokens tokens)
-    : scheduler_(scheduler),
-      store_(store),
+ProjectServiceImpl::ProjectServiceImpl(ServerCore& core, std::function<double()> unix_clock,
+                                       Tokens tokens)
+    : core_(core),
+      scheduler_(core.scheduler()),
       unix_clock_(std::move(unix_clock)),
       tokens_(std::move(tokens)) {}
 
@@ -205,27 +205,9 @@ grpc::ServerUnaryReactor* ProjectServiceImpl::SubmitProject(
     grpc::CallbackServerContext* context, const v1::SubmitProjectRequest* request,
     v1::SubmitProjectResponse* response) {
   if (Status denied = Allowed(context); !denied.ok()) return Reply(context, denied);
-  if (const std::string unknown = UnknownFieldPath(request->spec()); !unknown.empty()) {
-    return Reply(context, InvalidArgumentError(fmt::format(
-                              "spec: unknown {} (a newer client? this server speaks protocol {})",
-                              unknown, kProtocolVersion)));
-  }
-  StatusOr<ProjectOptions> options = ProjectFromSpec(request->spec());
-  if (!options.ok()) return Reply(context, options.status().WithPrefix("spec"));
-  const std::uint64_t id = scheduler_.ReserveProjectId();
-  const double submitted = unix_clock_();
-  StatusOr<std::unique_ptr<ProjectSink>> sink =
-      store_.Create(id, SpecFromProject(*options), submitted);
-  if (!sink.ok()) {
-    spdlog::error("project {}: {}", id, sink.status().message());
-    return Reply(context, InternalError(fmt::format("cannot store project {}: {}", id,
-                                                    sink.status().message())));
-  }
-  const std::string name = options->name;
-  scheduler_.AddProject(*std::move(options), *std::move(sink), submitted, id);
-  spdlog::info("project {} '{}' submitted from {}", id, name, context->peer());
-  response->set_project_id(id);
-  return Reply(context, Status::Ok());
+  const StatusOr<std::uint64_t> id = core_.Submit(request->spec(), unix_clock_(), context->peer());
+  if (id.ok()) response->set_project_id(*id);
+  return Reply(context, id.status());
 }
 
 grpc::ServerUnaryReactor* ProjectServiceImpl::ListProjects(grpc::CallbackServerContext* context,
@@ -247,32 +229,21 @@ grpc::ServerUnaryReactor* ProjectServiceImpl::PauseProject(grpc::CallbackServerC
                                                            const v1::ProjectRequest* request,
                                                            v1::ProjectStatus* response) {
   if (Status denied = Allowed(context); !denied.ok()) return Reply(context, denied);
-  StatusOr<v1::ProjectStatus> s = scheduler_.Pause(request->project_id());
-  if (s.ok()) spdlog::info("project {} paused", request->project_id());
-  return ReplyWith(context, std::move(s), response);
+  return ReplyWith(context, core_.Pause(request->project_id()), response);
 }
 
 grpc::ServerUnaryReactor* ProjectServiceImpl::ResumeProject(grpc::CallbackServerContext* context,
                                                             const v1::ProjectRequest* request,
                                                             v1::ProjectStatus* response) {
   if (Status denied = Allowed(context); !denied.ok()) return Reply(context, denied);
-  StatusOr<v1::ProjectStatus> s = scheduler_.Resume(request->project_id());
-  if (s.ok()) spdlog::info("project {} resumed", request->project_id());
-  return ReplyWith(context, std::move(s), response);
+  return ReplyWith(context, core_.Resume(request->project_id()), response);
 }
 
 grpc::ServerUnaryReactor* ProjectServiceImpl::RemoveProject(grpc::CallbackServerContext* context,
                                                             const v1::ProjectRequest* request,
                                                             v1::ProjectStatus* response) {
   if (Status denied = Allowed(context); !denied.ok()) return Reply(context, denied);
-  StatusOr<v1::ProjectStatus> s = scheduler_.Remove(request->project_id());
-  if (s.ok()) {
-    if (Status deleted = store_.Delete(request->project_id()); !deleted.ok()) {
-      spdlog::error("project {}: {}", request->project_id(), deleted.message());
-    }
-    spdlog::info("project {} removed", request->project_id());
-  }
-  return ReplyWith(context, std::move(s), response);
+  return ReplyWith(context, core_.Remove(request->project_id()), response);
 }
 
 grpc::ServerWriteReactor<v1::FileChunk>* ProjectServiceImpl::DownloadResults(
@@ -281,7 +252,7 @@ grpc::ServerWriteReactor<v1::FileChunk>* ProjectServiceImpl::DownloadResults(
   const std::uint64_t id = request->project_id();
   StatusOr<std::vector<v1::FileChunk>> chunks = [&]() -> StatusOr<std::vector<v1::FileChunk>> {
     if (StatusOr<v1::ProjectStatus> s = scheduler_.Get(id); !s.ok()) return s.status();
-    StatusOr<std::vector<std::pair<std::string, std::string>>> files = store_.Snapshot(id);
+    StatusOr<std::vector<std::pair<std::string, std::string>>> files = core_.Snapshot(id);
     if (!files.ok()) return files.status();
     std::vector<v1::FileChunk> out;
     for (const auto& [path, data] : *files) {

@@ -1,12 +1,12 @@
-// ProjectService (proto/ero/v1/service.proto) over the scheduler and the results store:
-// translation between the wire and those two, nothing else. Callback API.
+// ProjectService (proto/ero/v1/service.proto) over the server's core (server/core): translation
+// between the wire and it, nothing else. Callback API.
 #pragma once
 
 #include <functional>
 
 #include "common/rpc/auth.h"
 #include "ero/v1/service.grpc.pb.h"
-#include "server/rpc/results_store.h"
+#include "server/core/server_core.h"
 #include "server/scheduler/scheduler.h"
 
 namespace ero {
@@ -15,8 +15,7 @@ class ProjectServiceImpl final : public v1::ProjectService::CallbackService {
  public:
   // `unix_clock`: seconds since 1970, for submission times.
   // `tokens.client`: the token every call must carry (none when empty).
-  ProjectServiceImpl(Scheduler& scheduler, ResultsStore& store,
-                     std::function<double()> unix_clock, Tokens tokens = {});
+  ProjectServiceImpl(ServerCore& core, std::function<double()> unix_clock, Tokens tokens = {});
 
   grpc::ServerUnaryReactor* SubmitProject(grpc::CallbackServerContext* context,
                                           const v1::SubmitProjectRequest* request,
@@ -50,8 +49,8 @@ class ProjectServiceImpl final : public v1::ProjectService::CallbackService {
  private:
   Status Allowed(grpc::CallbackServerContext* context) const;
 
+  ServerCore& core_;
   Scheduler& scheduler_;
-  ResultsStore& store_;
   std::function<double()> unix_clock_;
   Tokens tokens_;
 };

@@ -10,43 +10,20 @@ namespace ero {
 
 StatusOr<std::unique_ptr<ServerApp>> ServerApp::Start(ServerOptions options) {
   std::unique_ptr<ServerApp> app(new ServerApp());
-  StatusOr<std::unique_ptr<ResultsStore>> store = ResultsStore::Open(options.data_dir);
-  if (!store.ok()) return store.status();
-  app->store_ = *std::move(store);
-  options.scheduler.first_project_id = app->store_->LastProjectId() + 1;
-  // A generation that cannot be saved (a full disk) pauses its project; resume saves it.
-  options.scheduler.pause_on_save_error = true;
   StatusOr<std::shared_ptr<grpc::ServerCredentials>> credentials =
       ServerCredentials(options.tls, options.plaintext);
   if (!credentials.ok()) return credentials.status();
-  app->scheduler_ = std::make_unique<Scheduler>(options.scheduler);
-  // Every project on disk goes on from its last checkpoint.
-  ResultsStore::Recovery recovery = app->store_->Recover();
-  for (const std::string& warning : recovery.warnings) spdlog::warn("{}", warning);
-  for (const ResultsStore::Recovery::Broken& b : recovery.broken) {
-    spdlog::error("project {}: {}; it is listed as failed, its files are kept", b.id, b.error);
-    app->scheduler_->AddBroken(b.id, b.name, b.error, b.submitted_unix);
-  }
-  for (RestoredProject& p : recovery.projects) {
-    const std::uint64_t id = p.id;
-    const int generation = p.state ? p.state->evolution.generation : 0;
-    const v1::ProjectState state = p.project_state;
-    const std::size_t kept = p.partial_generation == generation ? p.partial.size() : 0;
-    app->scheduler_->Restore(std::move(p));
-    if (state == v1::PROJECT_RUNNING || state == v1::PROJECT_PAUSED) {
-      spdlog::info("project {}: resumed at generation {}{}, {} of its results kept", id,
-                   generation, state == v1::PROJECT_PAUSED ? " (paused)" : "", kept);
-    }
-  }
+  // The data dir, and every project on it going on from its last checkpoint.
+  ERO_ASSIGN_OR_RETURN(app->core_, ServerCore::Open(options.data_dir, options.scheduler));
   app->project_service_ = std::make_unique<ProjectServiceImpl>(
-      *app->scheduler_, *app->store_, [] {
+      *app->core_, [] {
         return std::chrono::duration<double>(
                    std::chrono::system_clock::now().time_since_epoch())
             .count();
       },
       options.tokens);
   app->worker_service_ =
-      std::make_unique<WorkerServiceImpl>(*app->scheduler_, options.scheduler, options.tokens);
+      std::make_unique<WorkerServiceImpl>(app->core_->scheduler(), options.scheduler, options.tokens);
 
   grpc::EnableDefaultHealthCheckService(true);
   grpc::ServerBuilder builder;
@@ -79,9 +56,10 @@ StatusOr<std::unique_ptr<ServerApp>> ServerApp::Start(ServerOptions options) {
     dashboard.listen = options.http;
     dashboard.token = options.tokens.client;
     dashboard.tls = {options.tls.cert, options.tls.key, ""};
-    ResultsStore* results = app->store_.get();
-    StatusOr<std::unique_ptr<Dashboard>> started = Dashboard::Start(
-        dashboard, *app->scheduler_, [results](std::uint64_t id) { return results->FolderOf(id); });
+    ResultsStore* results = &app->core_->store();
+    StatusOr<std::unique_ptr<Dashboard>> started =
+        Dashboard::Start(dashboard, app->core_->scheduler(),
+                         [results](std::uint64_t id) { return results->FolderOf(id); });
     if (!started.ok()) {
       app->server_->Shutdown();
       return started.status();
@@ -111,8 +89,8 @@ void ServerApp::TickLoop() {
     stop_.wait_for(lock, std::chrono::duration<double>(options_.tick_seconds));
     if (stopping_) break;
     lock.unlock();
-    scheduler_->Tick();
-    const Scheduler::Counters counters = scheduler_->counters();
+    core_->scheduler().Tick();
+    const Scheduler::Counters counters = core_->scheduler().counters();
     if (counters.expired > expired) {
       spdlog::warn("{} leases expired: their tasks are queued again", counters.expired - expired);
       expired = counters.expired;
@@ -136,7 +114,7 @@ void ServerApp::Shutdown(double grace_seconds) {
   stop_.notify_all();
   if (ticker_.joinable()) ticker_.join();
   if (dashboard_) dashboard_->Stop();
-  if (scheduler_) scheduler_->Shutdown();
+  if (core_) core_->scheduler().Shutdown();
   if (server_) {
     if (grpc::HealthCheckServiceInterface* health = server_->GetHealthCheckService()) {
       health->SetServingStatus(false);
@@ -145,7 +123,7 @@ void ServerApp::Shutdown(double grace_seconds) {
                       std::chrono::milliseconds(static_cast<long>(grace_seconds * 1000)));
   }
   // No result can come in any more: what the generations in progress have goes to disk.
-  if (scheduler_) scheduler_->SaveProgress();
+  if (core_) core_->scheduler().SaveProgress();
   stop_.notify_all();
 }
 

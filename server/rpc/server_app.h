@@ -17,7 +17,7 @@
 #include "common/status/status.h"
 #include "server/http/dashboard.h"
 #include "server/rpc/project_service.h"
-#include "server/rpc/results_store.h"
+#include "server/core/server_core.h"
 #include "server/rpc/worker_service.h"
 #include "server/scheduler/scheduler.h"
 
@@ -47,7 +47,7 @@ class ServerApp {
   // The port it listens on (the chosen one for port 0).
   int port() const { return port_; }
   std::string address() const;
-  Scheduler& scheduler() { return *scheduler_; }
+  Scheduler& scheduler() { return core_->scheduler(); }
   // The dashboard's address (http(s)://host:port/), empty without --http.
   std::string dashboard_url() const;
   Dashboard* dashboard() { return dashboard_.get(); }
@@ -62,8 +62,7 @@ class ServerApp {
   void TickLoop();
 
   ServerOptions options_;
-  std::unique_ptr<ResultsStore> store_;
-  std::unique_ptr<Scheduler> scheduler_;
+  std::unique_ptr<ServerCore> core_;
   std::unique_ptr<ProjectServiceImpl> project_service_;
   std::unique_ptr<Dashboard> dashboard_;
   std::unique_ptr<WorkerServiceImpl> worker_service_;

@@ -3,6 +3,11 @@
 // finishes generations and starts the next. The gRPC services (server/rpc) only translate
 // between the wire and this class; `ero run` drives the same class with in-process workers.
 //
+// Its parts: a task table per project's generation (task_table.h), the worker registry
+// (worker_registry.h), the lease policy (lease_policy.h: pure), replay tasks (replay_jobs.h)
+// and result checks (result_check.h); this class holds the lock over all of them and runs the
+// callbacks they make due once it is released.
+//
 // Leases: a leased task belongs to its worker until its deadline (lease_seconds after the
 // lease, extended by heartbeats); past it, the task is queued again for anyone. The first
 // result for a task wins; later ones — duplicates, results for cancelled tasks or finished
@@ -42,7 +47,9 @@
 #include "server/project/project.h"
 #include "server/scheduler/replay_jobs.h"
 #include "server/scheduler/result_check.h"
+#include "server/scheduler/task_table.h"
 #include "server/scheduler/tasks.h"
+#include "server/scheduler/worker_registry.h"
 
 namespace ero {
 
@@ -236,26 +243,32 @@ class Scheduler {
   Counters counters() const;
 
  private:
-  struct Slot;
   struct Entry;
+  struct Unsaved;
   struct Waiter;
-  struct WorkerState;
-  struct Pending;  // callbacks to run once the lock is released
+  struct Deferred;  // callbacks to run once the lock is released
 
   double Now() const;
   Entry* Find(std::uint64_t project) const;
+  // Runs the callbacks made due under the lock; call without it.
+  void RunDeferred(Deferred& deferred);
   v1::ProjectStatus StatusLocked(const Entry& e) const;
-  void QueueGeneration(Entry& e);
-  std::vector<LeasedTask> TakeLocked(std::uint64_t worker, int max_tasks);
-  void ServeWaitersLocked(Pending& pending);
-  void NotifyLocked(Entry& e, Pending& pending, std::vector<v1::GenerationStats> generations);
-  void FinishGenerations(std::vector<std::shared_ptr<Entry>> entries);
-  struct Unsaved;
-  // Hands a finished generation to the project's sink (what of it was not handed before) and
-  // goes on: the next generation queued, the project finished, or (the sink failing) paused or
-  // failed as Options::pause_on_save_error says. Outside the lock, with `finishing` set.
-  void SaveGeneration(const std::shared_ptr<Entry>& e, Unsaved unsaved);
+  void NotifyLocked(Entry& e, Deferred& deferred, std::vector<v1::GenerationStats> generations);
+  // Tells the project's sink of its new state, once the lock is released.
+  void StateChangedLocked(const std::shared_ptr<Entry>& e, Deferred& deferred);
   StatusOr<v1::ProjectStatus> SetPaused(std::uint64_t project, bool paused);
+
+  // Leases (scheduler_leases.cpp).
+  std::vector<LeasedTask> TakeLocked(std::uint64_t worker, int max_tasks);
+  // One queued task for `worker` from the project the lease policy picks, or none.
+  std::optional<LeasedTask> TakeQueuedLocked(std::uint64_t worker, double now);
+  // A copy of the straggler the lease policy picks, or none.
+  std::optional<LeasedTask> TakeBackupLocked(std::uint64_t worker, double now);
+  void ServeWaitersLocked(Deferred& deferred);
+  LeasedTask LeasedTaskLocked(const Entry& e, const TaskSlot& slot) const;
+  // One result of Submit: recorded, ignored or refused (counted in `summary`).
+  void AcceptLocked(std::uint64_t worker, TaskOutcome& outcome, SubmitSummary& summary,
+                    std::vector<std::shared_ptr<Entry>>& complete);
   // A lost attempt at a slot's task by `worker`: queued again, or failed after max_attempts
   // lost by as many different workers (one worker's losses count once). Returns whether that
   // completed the generation.
@@ -267,32 +280,45 @@ class Scheduler {
   void TakeOffLocked(Entry& e, int index);
   // ... and queued again, at the front or the back.
   void RequeueLocked(Entry& e, int index, bool front);
-  // With Options::verify: the queue position of the first task `worker` has given no opinion
-  // on, or -1.
-  int QueuedForLocked(const Entry& e, std::uint64_t worker) const;
   // With Options::verify, for slot `index`'s result `mine` from `worker` (checked, not yet
   // recorded): true when another worker's result is the same (record it); else it is kept as
   // an opinion and the task queued again for another worker (disagreements go to `summary`).
   bool SecondOpinionLocked(Entry& e, int index, std::uint64_t worker,
                            const EvaluationResult& mine, SubmitSummary& summary,
                            std::vector<std::shared_ptr<Entry>>& complete);
+  // Expired leases, and leases held past the task timeout: queued again, first in line, or
+  // given up after max_attempts.
+  void ExpireLeasesLocked(double now, std::vector<std::shared_ptr<Entry>>& complete);
+  // Activity, once a second (Fig. 2.15).
+  void SampleActivityLocked(double now);
+
+  // Generations (scheduler_generations.cpp).
+  // The project's current generation as tasks, all queued.
+  void QueueGenerationLocked(Entry& e);
   // Marks `e`'s generation as being finished; FinishGenerations(complete) does it.
-  void CompleteLocked(const std::shared_ptr<Entry>& e, std::vector<std::shared_ptr<Entry>>& complete);
-  LeasedTask LeasedTaskLocked(const Entry& e, const Slot& slot) const;
-  // Tells the project's sink of its new state, once the lock is released.
-  void StateChangedLocked(const std::shared_ptr<Entry>& e, Pending& pending);
-  void Run(Pending& pending);
+  void MarkFinishingLocked(const std::shared_ptr<Entry>& e,
+                           std::vector<std::shared_ptr<Entry>>& complete);
+  // Speciation, reproduction and saving of each generation marked as finishing, outside the
+  // lock.
+  void FinishGenerations(std::vector<std::shared_ptr<Entry>> entries);
+  // Hands a finished generation to the project's sink (what of it was not handed before) and
+  // goes on: the next generation queued, the project finished, or (the sink failing) paused or
+  // failed as Options::pause_on_save_error says. Outside the lock, with `finishing` set.
+  void SaveGeneration(const std::shared_ptr<Entry>& e, Unsaved unsaved);
+  // After SaveGeneration's writing: the generation in the history, and the next queued (or the
+  // project ended by `written`'s error or its last generation).
+  void GoOnLocked(const std::shared_ptr<Entry>& e, const Status& written, bool last,
+                  const v1::GenerationStats& stats, Deferred& deferred);
 
   Options options_;
   mutable std::mutex mutex_;
   std::map<std::uint64_t, std::shared_ptr<Entry>> projects_;
   std::map<std::uint64_t, std::pair<std::uint64_t, int>> tasks_;  // task id -> project, slot
-  std::map<std::uint64_t, WorkerState> workers_;
+  WorkerRegistry workers_;
   std::deque<Waiter> waiters_;
   std::map<std::uint64_t, std::pair<std::uint64_t, WatchCallback>> watchers_;  // id -> project
   std::uint64_t next_project_ = 1;
   std::uint64_t next_task_ = 1;
-  std::uint64_t next_worker_ = 1;
   std::uint64_t next_watch_ = 1;
   std::uint64_t lease_sequence_ = 0;
   double last_sample_ = -1.0;

@@ -178,10 +178,7 @@ Status StateDb::SetState(v1::ProjectState state, const std::string& error) {
   ERO_RETURN_IF_ERROR(Exec("BEGIN"));
   Status put = Put(kStateKey, std::to_string(state));
   if (put.ok()) put = Put(kErrorKey, error);
-  if (!put.ok()) {
-    (void)Exec("ROLLBACK");
-    return put;
-  }
+  if (!put.ok()) return RollBack(std::move(put));
   ERO_RETURN_IF_ERROR(Commit());
   state_ = state;
   error_ = error;
@@ -212,17 +209,21 @@ Status StateDb::SaveCheckpoint(int generation, const v1::ProjectCheckpoint& chec
         "DELETE FROM checkpoints WHERE generation NOT IN "
         "(SELECT generation FROM checkpoints ORDER BY generation DESC LIMIT {})", kKept));
   }
-  if (!saved.ok()) {
-    (void)Exec("ROLLBACK");
-    return saved;
-  }
+  if (!saved.ok()) return RollBack(std::move(saved));
   return Commit();
+}
+
+Status StateDb::RollBack(Status cause) {
+  const Status rolled = Exec("ROLLBACK");
+  if (rolled.ok()) return cause;
+  return Status(cause.code(),
+                fmt::format("{}; rolling back failed too: {}", cause.message(), rolled.message()));
 }
 
 Status StateDb::Commit() {
   Status committed = Exec("COMMIT");
   // A COMMIT that failed may leave the transaction open; the next BEGIN would fail forever.
-  if (!committed.ok() && sqlite3_get_autocommit(db_) == 0) (void)Exec("ROLLBACK");
+  if (!committed.ok() && sqlite3_get_autocommit(db_) == 0) return RollBack(std::move(committed));
   return committed;
 }
 

@@ -72,6 +72,9 @@ class StateDb {
   StateDb(std::filesystem::path path, sqlite3* db) : path_(std::move(path)), db_(db) {}
   Status Exec(const std::string& sql) const;
   Status Commit();
+  // Rolls back the transaction open after `cause`; returns `cause`, saying so when rolling back
+  // failed too.
+  Status RollBack(Status cause);
   Status Put(const std::string& key, const std::string& value);
   StatusOr<std::optional<std::string>> Get(const std::string& key) const;
   Status Load();

@@ -1,4 +1,4 @@
-#include "server/rpc/results_store.h"
+#include "server/core/results_store.h"
 
 #include <algorithm>
 #include <system_error>
@@ -8,7 +8,9 @@
 
 #include "common/evaluation/evaluation_result.h"
 #include "common/io/file.h"
+#include "common/rpc/project_state.h"
 #include "common/spec/spec_text.h"
+#include "server/core/checkpoint_codec.h"
 #include "server/project/project_checkpoint.h"
 #include "server/project/project_spec.h"
 #include "server/project/results_writer.h"
@@ -52,15 +54,7 @@ class ResultsStore::Sink : public ProjectSink {
   }
 
   Status OnCheckpoint(const Project& project, const ProjectProgress& progress) override {
-    v1::ProjectCheckpoint checkpoint;
-    checkpoint.set_format(1);
-    *checkpoint.mutable_project() = ToProto(project.State());
-    checkpoint.set_tasks_generated(static_cast<std::uint64_t>(progress.tasks_generated));
-    checkpoint.set_tasks_finished(static_cast<std::uint64_t>(progress.tasks_finished));
-    checkpoint.set_simulating_seconds(progress.simulating);
-    checkpoint.set_runtime_seconds(progress.runtime);
-    for (const v1::GenerationStats& g : progress.history) *checkpoint.add_history() = g;
-    for (const v1::ActivitySample& a : progress.activity) *checkpoint.add_activity() = a;
+    v1::ProjectCheckpoint checkpoint = CheckpointOf(project.State(), progress);
     {
       std::lock_guard lock(folder_->mutex);
       if (!writer_) return FailedPreconditionError("the project's results folder is closed");
@@ -90,7 +84,12 @@ class ResultsStore::Sink : public ProjectSink {
       *out.mutable_result() = ToProto(r.result);
     }
     std::lock_guard lock(folder_->db_mutex);
-    if (folder_->db) (void)folder_->db->SavePartial(partial);
+    if (!folder_->db) return;
+    if (const Status saved = folder_->db->SavePartial(partial); !saved.ok()) {
+      // Lost only the results of the generation in progress: they are evaluated again.
+      spdlog::error("project {}: the results of generation {} so far could not be saved: {}",
+                    folder_->path.filename().string(), generation, saved.message());
+    }
   }
 
   void OnStateChange(v1::ProjectState state, const std::string& error) override {
@@ -98,7 +97,12 @@ class ResultsStore::Sink : public ProjectSink {
       spdlog::error("project {}: {}", folder_->path.filename().string(), error);
     }
     std::lock_guard lock(folder_->db_mutex);
-    if (folder_->db) (void)folder_->db->SetState(state, error);
+    if (!folder_->db) return;
+    if (const Status saved = folder_->db->SetState(state, error); !saved.ok()) {
+      // The state in memory holds; after a restart the project is in the state last saved.
+      spdlog::error("project {}: its state ({}) could not be saved: {}",
+                    folder_->path.filename().string(), ProjectStateName(state), saved.message());
+    }
   }
 
  private:
@@ -177,9 +181,25 @@ ResultsStore::Recovery ResultsStore::Recover() {
     if (const auto id = IdOf(entry.path().stem().string())) ids.push_back(*id);
   }
   std::sort(ids.begin(), ids.end());
+  RecoverOrphans(ids, recovery);
+  for (const std::uint64_t id : ids) RecoverProject(id, recovery);
+  return recovery;
+}
+
+void ResultsStore::AddBroken(Recovery& recovery, std::uint64_t id, const std::string& name,
+                             const std::string& error, double submitted_unix) {
+  recovery.broken.push_back(Recovery::Broken{id, name, error, submitted_unix});
+  auto folder = std::make_shared<Folder>();
+  folder->path = FolderOf(id);
+  std::lock_guard lock(mutex_);
+  folders_[id] = folder;  // its files stay downloadable and removable
+}
+
+void ResultsStore::RecoverOrphans(const std::vector<std::uint64_t>& ids, Recovery& recovery) {
   // A results folder whose state database is gone (deleted, or lost with a disk) is damage to
   // report, not a project to forget: listed as failed, its files downloadable and removable.
   std::vector<std::uint64_t> orphans;
+  std::error_code ec;
   for (const fs::directory_entry& entry : fs::directory_iterator(root_, ec)) {
     const auto id = IdOf(entry.path().filename().string());
     if (id && entry.is_directory() && !std::binary_search(ids.begin(), ids.end(), *id)) {
@@ -192,138 +212,138 @@ ResultsStore::Recovery ResultsStore::Recover() {
     if (const StatusOr<v1::ProjectSpec> spec = LoadSpecFile(FolderOf(id) / "spec.txtpb"); spec.ok()) {
       name = spec->name();
     }
-    recovery.broken.push_back(Recovery::Broken{
-        id, name,
-        fmt::format("its state database ({}) is missing: the project cannot go on; its results "
-                    "folder is kept (download it, or remove the project)",
-                    DatabaseOf(id).string()),
-        0.0});
-    auto folder = std::make_shared<Folder>();
-    folder->path = FolderOf(id);
+    AddBroken(recovery, id, name,
+              fmt::format("its state database ({}) is missing: the project cannot go on; its "
+                          "results folder is kept (download it, or remove the project)",
+                          DatabaseOf(id).string()),
+              0.0);
+  }
+}
+
+namespace {
+
+// Where a project goes on from: the newest checkpoint that the project and its results folder
+// can go on from, or an older one when the newest does not fit (a results file shorter than it
+// recorded, after a crash of the machine).
+struct Resumption {
+  bool from_checkpoint = false;
+  std::unique_ptr<ResultsWriter> writer;  // none for a project that is done
+  std::vector<std::string> unusable;      // checkpoints skipped, and why
+};
+
+Resumption ResumeFromNewest(const StateDb::Usable& usable, const ProjectOptions& options,
+                            const v1::ProjectSpec& spec, const fs::path& folder,
+                            RestoredProject& restored) {
+  Resumption r;
+  for (const auto& [generation, c] : usable.checkpoints) {
+    StatusOr<ProjectState> state = FromProto(c.project(), options.evolution.neat.limits);
+    if (!state.ok()) {
+      r.unusable.push_back(fmt::format("checkpoint of generation {}: {}", generation,
+                                       state.status().message()));
+      continue;
+    }
+    const bool done = state->finished || restored.project_state == v1::PROJECT_FAILED ||
+                      restored.project_state == v1::PROJECT_FINISHED;
+    if (!done) {
+      StatusOr<std::unique_ptr<ResultsWriter>> resumed = ResultsWriter::Resume(
+          folder, spec,
+          ResultsWriter::Sizes{c.generations_bytes(), c.individuals_bytes(), c.species_bytes()},
+          generation + 1);
+      if (!resumed.ok()) {
+        r.unusable.push_back(fmt::format("checkpoint of generation {}: {}", generation,
+                                         resumed.status().message()));
+        continue;
+      }
+      r.writer = *std::move(resumed);
+    }
+    restored.state = *std::move(state);
+    restored.progress = ProgressOf(c);
+    r.from_checkpoint = true;
+    break;
+  }
+  return r;
+}
+
+}  // namespace
+
+void ResultsStore::RecoverProject(std::uint64_t id, Recovery& recovery) {
+  StatusOr<std::unique_ptr<StateDb>> db = StateDb::Open(DatabaseOf(id));
+  if (!db.ok()) {
+    AddBroken(recovery, id, "?", fmt::format("state database damaged: {}", db.status().message()), 0.0);
+    return;
+  }
+  const v1::ProjectSpec spec = (*db)->spec();
+  const double submitted = (*db)->submitted_unix();
+  if ((*db)->state() == v1::PROJECT_REMOVED) {
+    // Removed before the last stop, deleting not finished: finish it.
+    std::error_code ec;
+    fs::remove_all(FolderOf(id), ec);
+    db->reset();
+    StateDb::Remove(DatabaseOf(id));
+    recovery.warnings.push_back(fmt::format("project {}: removed; its leftovers deleted", id));
+    return;
+  }
+  StatusOr<ProjectOptions> options = ProjectFromSpec(spec);
+  if (!options.ok()) {
+    AddBroken(recovery, id, spec.name(),
+              fmt::format("the stored spec is no longer valid: {}", options.status().message()),
+              submitted);
+    return;
+  }
+  StatusOr<StateDb::Usable> usable = (*db)->UsableCheckpoints();
+  if (!usable.ok()) {
+    AddBroken(recovery, id, spec.name(), std::string(usable.status().message()), submitted);
+    return;
+  }
+  for (const std::string& d : usable->damage) {
+    recovery.warnings.push_back(fmt::format("project {}: {} (skipped)", id, d));
+  }
+  RestoredProject restored;
+  restored.id = id;
+  restored.project_state = (*db)->state();
+  restored.error = (*db)->error();
+  restored.submitted_unix = submitted;
+  Resumption resumption = ResumeFromNewest(*usable, *options, spec, FolderOf(id), restored);
+  if (!resumption.from_checkpoint && !resumption.unusable.empty()) {
+    std::string all;
+    for (const std::string& u : resumption.unusable) all += (all.empty() ? "" : "; ") + u;
+    AddBroken(recovery, id, spec.name(), "no checkpoint fits: " + all, submitted);
+    return;
+  }
+  for (const std::string& u : resumption.unusable) {
+    recovery.warnings.push_back(fmt::format("project {}: {} (skipped)", id, u));
+  }
+  if (!resumption.from_checkpoint && restored.project_state != v1::PROJECT_FAILED) {
+    // No generation had finished: it starts again from its seed.
+    StatusOr<std::unique_ptr<ResultsWriter>> fresh =
+        ResultsWriter::Create(FolderOf(id), spec, /*overwrite=*/true);
+    if (!fresh.ok()) {
+      AddBroken(recovery, id, spec.name(), std::string(fresh.status().message()), submitted);
+      return;
+    }
+    resumption.writer = *std::move(fresh);
+  }
+  std::string partial_damage;
+  if (const auto partial = (*db)->LoadPartial(&partial_damage)) {
+    restored.partial_generation = static_cast<int>(partial->generation());
+    for (const v1::PartialGeneration::Result& r : partial->results()) {
+      restored.partial.push_back({static_cast<int>(r.individual()),
+                                  static_cast<int>(r.environment()), FromProto(r.result())});
+    }
+  }
+  if (!partial_damage.empty()) {
+    recovery.warnings.push_back(fmt::format("project {}: {}", id, partial_damage));
+  }
+  auto folder = std::make_shared<Folder>();
+  folder->path = FolderOf(id);
+  folder->db = *std::move(db);
+  {
     std::lock_guard lock(mutex_);
     folders_[id] = folder;
   }
-  for (const std::uint64_t id : ids) {
-    const auto broken = [&](const std::string& name, const std::string& error, double submitted) {
-      recovery.broken.push_back(Recovery::Broken{id, name, error, submitted});
-      auto folder = std::make_shared<Folder>();
-      folder->path = FolderOf(id);
-      std::lock_guard lock(mutex_);
-      folders_[id] = folder;  // its files stay downloadable and removable
-    };
-    StatusOr<std::unique_ptr<StateDb>> db = StateDb::Open(DatabaseOf(id));
-    if (!db.ok()) {
-      broken("?", fmt::format("state database damaged: {}", db.status().message()), 0.0);
-      continue;
-    }
-    const v1::ProjectSpec spec = (*db)->spec();
-    const double submitted = (*db)->submitted_unix();
-    if ((*db)->state() == v1::PROJECT_REMOVED) {
-      // Removed before the last stop, deleting not finished: finish it.
-      fs::remove_all(FolderOf(id), ec);
-      db->reset();
-      StateDb::Remove(DatabaseOf(id));
-      recovery.warnings.push_back(fmt::format("project {}: removed; its leftovers deleted", id));
-      continue;
-    }
-    StatusOr<ProjectOptions> options = ProjectFromSpec(spec);
-    if (!options.ok()) {
-      broken(spec.name(), fmt::format("the stored spec is no longer valid: {}",
-                                      options.status().message()), submitted);
-      continue;
-    }
-    StatusOr<StateDb::Usable> usable = (*db)->UsableCheckpoints();
-    if (!usable.ok()) {
-      broken(spec.name(), std::string(usable.status().message()), submitted);
-      continue;
-    }
-    for (const std::string& d : usable->damage) {
-      recovery.warnings.push_back(fmt::format("project {}: {} (skipped)", id, d));
-    }
-    RestoredProject restored;
-    restored.id = id;
-    restored.project_state = (*db)->state();
-    restored.error = (*db)->error();
-    restored.submitted_unix = submitted;
-    std::unique_ptr<ResultsWriter> writer;
-    // The newest checkpoint that the project and its results folder can go on from; an older
-    // one when the newest does not fit (a results file shorter than it recorded, after a
-    // crash of the machine).
-    std::vector<std::string> unusable;
-    bool resumed_from_checkpoint = false;
-    for (auto& [generation, c] : usable->checkpoints) {
-      StatusOr<ProjectState> state = FromProto(c.project(), options->evolution.neat.limits);
-      if (!state.ok()) {
-        unusable.push_back(fmt::format("checkpoint of generation {}: {}", generation,
-                                       state.status().message()));
-        continue;
-      }
-      const bool done = state->finished || restored.project_state == v1::PROJECT_FAILED ||
-                        restored.project_state == v1::PROJECT_FINISHED;
-      if (!done) {
-        StatusOr<std::unique_ptr<ResultsWriter>> resumed = ResultsWriter::Resume(
-            FolderOf(id), spec,
-            ResultsWriter::Sizes{c.generations_bytes(), c.individuals_bytes(), c.species_bytes()},
-            generation + 1);
-        if (!resumed.ok()) {
-          unusable.push_back(fmt::format("checkpoint of generation {}: {}", generation,
-                                         resumed.status().message()));
-          continue;
-        }
-        writer = *std::move(resumed);
-      }
-      restored.state = *std::move(state);
-      restored.progress.tasks_generated = static_cast<long>(c.tasks_generated());
-      restored.progress.tasks_finished = static_cast<long>(c.tasks_finished());
-      restored.progress.simulating = c.simulating_seconds();
-      restored.progress.runtime = c.runtime_seconds();
-      restored.progress.history.assign(c.history().begin(), c.history().end());
-      restored.progress.activity.assign(c.activity().begin(), c.activity().end());
-      resumed_from_checkpoint = true;
-      break;
-    }
-    if (!resumed_from_checkpoint && !unusable.empty()) {
-      std::string all;
-      for (const std::string& u : unusable) all += (all.empty() ? "" : "; ") + u;
-      broken(spec.name(), "no checkpoint fits: " + all, submitted);
-      continue;
-    }
-    for (const std::string& u : unusable) {
-      recovery.warnings.push_back(fmt::format("project {}: {} (skipped)", id, u));
-    }
-    if (!resumed_from_checkpoint && restored.project_state != v1::PROJECT_FAILED) {
-      // No generation had finished: it starts again from its seed.
-      StatusOr<std::unique_ptr<ResultsWriter>> fresh =
-          ResultsWriter::Create(FolderOf(id), spec, /*overwrite=*/true);
-      if (!fresh.ok()) {
-        broken(spec.name(), std::string(fresh.status().message()), submitted);
-        continue;
-      }
-      writer = *std::move(fresh);
-    }
-    std::string partial_damage;
-    if (const auto partial = (*db)->LoadPartial(&partial_damage)) {
-      restored.partial_generation = static_cast<int>(partial->generation());
-      for (const v1::PartialGeneration::Result& r : partial->results()) {
-        restored.partial.push_back({static_cast<int>(r.individual()),
-                                    static_cast<int>(r.environment()), FromProto(r.result())});
-      }
-    }
-    if (!partial_damage.empty()) {
-      recovery.warnings.push_back(fmt::format("project {}: {}", id, partial_damage));
-    }
-    auto folder = std::make_shared<Folder>();
-    folder->path = FolderOf(id);
-    folder->db = *std::move(db);
-    {
-      std::lock_guard lock(mutex_);
-      folders_[id] = folder;
-    }
-    restored.options = *std::move(options);
-    restored.sink = std::unique_ptr<ProjectSink>(new Sink(folder, std::move(writer)));
-    recovery.projects.push_back(std::move(restored));
-  }
-  return recovery;
+  restored.options = *std::move(options);
+  restored.sink = std::unique_ptr<ProjectSink>(new Sink(folder, std::move(resumption.writer)));
+  recovery.projects.push_back(std::move(restored));
 }
 
 StatusOr<std::vector<std::pair<std::string, std::string>>> ResultsStore::Snapshot(

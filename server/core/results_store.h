@@ -62,6 +62,12 @@ class ResultsStore {
  private:
   struct Folder;
   class Sink;
+  // Recover's parts: results folders without a state database, one project's database, and a
+  // project listed as failed with its files kept.
+  void RecoverOrphans(const std::vector<std::uint64_t>& ids, Recovery& recovery);
+  void RecoverProject(std::uint64_t id, Recovery& recovery);
+  void AddBroken(Recovery& recovery, std::uint64_t id, const std::string& name,
+                 const std::string& error, double submitted_unix);
   ResultsStore(std::filesystem::path root, std::filesystem::path state_root)
       : root_(std::move(root)), state_root_(std::move(state_root)) {}
 

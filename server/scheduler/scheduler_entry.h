@@ -1,0 +1,70 @@
+// The Scheduler's own records (scheduler.h), shared by its three source files: scheduler.cpp
+// (projects, statuses, watchers), scheduler_leases.cpp (workers, leases, results, time) and
+// scheduler_generations.cpp (a generation queued, finished and saved). Not for other users.
+#pragma once
+
+#include <atomic>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "server/scheduler/scheduler.h"
+#include "server/scheduler/task_table.h"
+
+namespace ero {
+
+// A finished generation not yet (all) in its sink's hands.
+struct Scheduler::Unsaved {
+  GenerationRecord record;
+  bool last = false;
+  double seconds = 0.0;
+  v1::GenerationStats stats;
+  bool written = false;  // OnGeneration succeeded; only the checkpoint is left
+};
+
+struct Scheduler::Entry {
+  std::uint64_t id = 0;
+  std::unique_ptr<Project> project;
+  std::unique_ptr<ProjectSink> sink;
+  std::vector<EvaluationOptions> environment_options;  // per environment
+  v1::ProjectState state = v1::PROJECT_RUNNING;
+  std::string error;
+  std::string error_name;  // a broken project's name
+  bool finishing = false;  // a generation is being finished outside the lock
+  std::atomic<bool> removed{false};
+  int generation = 0;        // the project's, kept here so that status never reads the
+                             // Project while a generation is being finished outside the lock
+  std::mutex sink_state;     // orders the sink's state changes (taken before mutex_, never after)
+  TaskTable tasks;           // the current generation's
+  std::uint64_t last_served = 0;  // lease_sequence_ when it last had a task leased
+  // A generation its sink could not save (Options::pause_on_save_error): Resume saves it.
+  std::unique_ptr<Unsaved> unsaved;
+  // Statistics (2.3.1).
+  double submitted = 0.0;       // on the scheduler's clock
+  double submitted_unix = 0.0;
+  double ended = -1.0;          // when it finished or failed
+  ProjectProgress progress;     // its runtime is computed from `submitted` and `ended`
+};
+
+struct Scheduler::Waiter {
+  std::uint64_t worker = 0;
+  int max_tasks = 1;
+  double deadline = 0.0;
+  LeaseCallback done;
+};
+
+// Callbacks made due under the lock, run by RunDeferred once it is released.
+struct Scheduler::Deferred {
+  std::vector<std::pair<LeaseCallback, StatusOr<std::vector<LeasedTask>>>> leases;
+  std::vector<std::pair<WatchCallback, v1::WatchEvent>> events;
+  std::vector<std::function<void()>> calls;  // sinks' state changes
+  std::vector<ReplayJobs::Due> replays;
+};
+
+Status NoProject(std::uint64_t project);
+Status NoWorker(std::uint64_t worker);
+
+}  // namespace ero

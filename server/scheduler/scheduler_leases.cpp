@@ -1,0 +1,413 @@
+// The Scheduler's side that faces workers: registration, leases (by the lease policy), heartbeats,
+// results and their checks, releases, and time (expiry, silent workers, long polls, activity).
+#include "server/scheduler/scheduler.h"
+
+#include <algorithm>
+#include <optional>
+#include <utility>
+
+#include <fmt/format.h>
+
+#include "server/scheduler/lease_policy.h"
+#include "server/scheduler/scheduler_entry.h"
+
+namespace ero {
+
+std::uint64_t Scheduler::RegisterWorker(const std::string& name, int threads) {
+  std::lock_guard lock(mutex_);
+  return workers_.Register(name, threads, Now());
+}
+
+std::vector<v1::WorkerInfo> Scheduler::Workers() const {
+  std::lock_guard lock(mutex_);
+  return workers_.Infos(Now(), [&](std::uint64_t id) { return replays_.HeldBy(id); });
+}
+
+// Leases ---------------------------------------------------------------------------------------
+
+std::vector<LeasedTask> Scheduler::TakeLocked(std::uint64_t worker, int max_tasks) {
+  std::vector<LeasedTask> leased;
+  const double now = Now();
+  const WorkerRecord& w = *workers_.Find(worker);
+  // No more than its threads and a little prefetch in its hands at once.
+  const int room = w.threads + options_.prefetch - static_cast<int>(w.tasks.size()) -
+                   replays_.HeldBy(worker);
+  max_tasks = std::min(max_tasks, std::max(0, room));
+  // Replays first: someone is waiting for each.
+  while (static_cast<int>(leased.size()) < max_tasks) {
+    std::optional<LeasedTask> replay = replays_.Take(worker, now);
+    if (!replay) break;
+    leased.push_back(*std::move(replay));
+  }
+  while (static_cast<int>(leased.size()) < max_tasks) {
+    std::optional<LeasedTask> task = TakeQueuedLocked(worker, now);
+    if (!task) break;
+    leased.push_back(*std::move(task));
+  }
+  if (leased.empty() && room > 0 && options_.backups && !options_.verify) {
+    // Nothing queued anywhere: a copy of the straggler that has run longest past its due.
+    std::optional<LeasedTask> copy = TakeBackupLocked(worker, now);
+    if (copy) leased.push_back(*std::move(copy));
+  }
+  return leased;
+}
+
+std::optional<LeasedTask> Scheduler::TakeQueuedLocked(std::uint64_t worker, double now) {
+  std::vector<Entry*> candidates;
+  std::vector<ProjectLoad> loads;
+  for (const auto& [id, e] : projects_) {
+    if (e->state != v1::PROJECT_RUNNING || e->finishing || e->tasks.queue().empty()) continue;
+    if (options_.verify && e->tasks.QueuedFor(worker) < 0) continue;
+    candidates.push_back(e.get());
+    loads.push_back(ProjectLoad{e->tasks.in_flight(), e->last_served});
+  }
+  const int pick = FairPick(loads);
+  if (pick < 0) return std::nullopt;
+  Entry& e = *candidates[static_cast<std::size_t>(pick)];
+  e.last_served = ++lease_sequence_;
+  const int at = options_.verify ? e.tasks.QueuedFor(worker) : 0;
+  const TaskSlot& slot = e.tasks.slot(e.tasks.Lease(at, worker, now));
+  workers_.Hold(worker, slot.id);
+  ++counters_.leased;
+  return LeasedTaskLocked(e, slot);
+}
+
+std::optional<LeasedTask> Scheduler::TakeBackupLocked(std::uint64_t worker, double now) {
+  std::vector<std::pair<Entry*, int>> slots;
+  std::vector<LeasedTaskView> views;
+  for (const auto& [id, e] : projects_) {
+    if (e->state != v1::PROJECT_RUNNING || e->finishing || !e->tasks.queue().empty()) continue;
+    const double mean = e->tasks.MeanWallTime();
+    for (int i = 0; i < static_cast<int>(e->tasks.slots().size()); ++i) {
+      const TaskSlot& s = e->tasks.slot(i);
+      if (s.state != TaskSlot::State::kLeased) continue;
+      slots.emplace_back(e.get(), i);
+      views.push_back(LeasedTaskView{s.leased_at, s.heard, s.worker, s.backup != 0, s.attempts, mean});
+    }
+  }
+  const int pick = StragglerPick(
+      views, worker, now,
+      BackupPolicy{options_.backup_factor, options_.backup_min_seconds, options_.heartbeat_seconds});
+  if (pick < 0) return std::nullopt;
+  auto [owner, index] = slots[static_cast<std::size_t>(pick)];
+  owner->tasks.LeaseBackup(index, worker);
+  ++counters_.backups;
+  return LeasedTaskLocked(*owner, owner->tasks.slot(index));
+}
+
+LeasedTask Scheduler::LeasedTaskLocked(const Entry& e, const TaskSlot& slot) const {
+  LeasedTask t;
+  t.task_id = slot.id;
+  t.project_id = e.id;
+  t.task = slot.task;
+  t.genome = e.project->GenomeOf(slot.task);
+  t.options = e.environment_options[static_cast<std::size_t>(slot.task.environment)];
+  return t;
+}
+
+void Scheduler::ServeWaitersLocked(Deferred& deferred) {
+  while (!waiters_.empty()) {
+    Waiter& w = waiters_.front();
+    if (!workers_.Find(w.worker)) {
+      deferred.leases.emplace_back(std::move(w.done), NoWorker(w.worker));
+      waiters_.pop_front();
+      continue;
+    }
+    std::vector<LeasedTask> tasks = TakeLocked(w.worker, w.max_tasks);
+    if (tasks.empty()) return;  // nothing queued anywhere
+    deferred.leases.emplace_back(std::move(w.done), std::move(tasks));
+    waiters_.pop_front();
+  }
+}
+
+void Scheduler::Lease(std::uint64_t worker, int max_tasks, double wait_seconds,
+                      LeaseCallback done) {
+  Deferred deferred;
+  {
+    std::lock_guard lock(mutex_);
+    if (shutdown_) {
+      deferred.leases.emplace_back(std::move(done), UnavailableError("the server is shutting down"));
+    } else if (!workers_.Seen(worker, Now())) {
+      deferred.leases.emplace_back(std::move(done), NoWorker(worker));
+    } else {
+      const int max = std::clamp(max_tasks, 1, options_.max_tasks_per_lease);
+      std::vector<LeasedTask> tasks = TakeLocked(worker, max);
+      if (!tasks.empty() || !(wait_seconds > 0.0)) {
+        deferred.leases.emplace_back(std::move(done), std::move(tasks));
+      } else {
+        waiters_.push_back(Waiter{worker, max,
+                                  Now() + std::min(wait_seconds, options_.max_wait_seconds),
+                                  std::move(done)});
+      }
+    }
+  }
+  RunDeferred(deferred);
+}
+
+StatusOr<std::vector<std::uint64_t>> Scheduler::Heartbeat(
+    std::uint64_t worker, const std::vector<std::uint64_t>& tasks) {
+  std::lock_guard lock(mutex_);
+  const double now = Now();
+  if (!workers_.Seen(worker, now)) return NoWorker(worker);
+  std::vector<std::uint64_t> cancelled;
+  for (const std::uint64_t id : tasks) {
+    if (replays_.Heartbeat(id, worker, now)) continue;
+    const auto t = tasks_.find(id);
+    if (t == tasks_.end()) {
+      cancelled.push_back(id);  // removed project, or a generation already finished
+      continue;
+    }
+    TaskSlot& slot = projects_.at(t->second.first)->tasks.slot(t->second.second);
+    if (slot.state == TaskSlot::State::kDone) {
+      cancelled.push_back(id);  // another worker's result came first
+    } else if (slot.state == TaskSlot::State::kLeased && slot.worker == worker) {
+      slot.heard = now;
+    }
+    // Leased to another worker after this one's lease ran out, or queued again: let it run;
+    // the first result wins.
+  }
+  return cancelled;
+}
+
+int Scheduler::Release(std::uint64_t worker, const std::vector<std::uint64_t>& tasks) {
+  Deferred deferred;
+  int released = 0;
+  {
+    std::lock_guard lock(mutex_);
+    for (const std::uint64_t id : tasks) {
+      if (replays_.Release(id, worker)) {
+        ++released;
+        continue;
+      }
+      const auto t = tasks_.find(id);
+      if (t == tasks_.end()) continue;
+      Entry& e = *projects_.at(t->second.first);
+      const TaskSlot& slot = e.tasks.slot(t->second.second);
+      if (slot.state != TaskSlot::State::kLeased || slot.worker != worker) continue;
+      RequeueLocked(e, t->second.second, /*front=*/true);
+      ++released;
+    }
+    if (released > 0) ServeWaitersLocked(deferred);
+  }
+  RunDeferred(deferred);
+  return released;
+}
+
+// Results --------------------------------------------------------------------------------------
+
+SubmitSummary Scheduler::Submit(std::uint64_t worker, std::vector<TaskOutcome> results) {
+  SubmitSummary summary;
+  std::vector<std::shared_ptr<Entry>> complete;
+  Deferred deferred;
+  {
+    std::lock_guard lock(mutex_);
+    workers_.Seen(worker, Now());
+    for (TaskOutcome& outcome : results) {
+      const ReplayJobs::Taken replay =
+          replays_.Submit(outcome, worker, options_.max_attempts, deferred.replays);
+      if (replay == ReplayJobs::Taken::kRecorded) {
+        ++summary.accepted;
+      } else if (replay == ReplayJobs::Taken::kLost) {
+        ++summary.ignored;
+        ServeWaitersLocked(deferred);
+      } else if (replay == ReplayJobs::Taken::kRefused) {
+        ++summary.refused;
+        summary.refusals.push_back(
+            fmt::format("task {}: a replay never leased to worker {}", outcome.task_id, worker));
+      } else {
+        AcceptLocked(worker, outcome, summary, complete);
+      }
+    }
+    counters_.ignored += summary.ignored;
+    counters_.refused += summary.refused;
+    if (summary.refused > 0) ServeWaitersLocked(deferred);
+  }
+  RunDeferred(deferred);
+  FinishGenerations(std::move(complete));
+  return summary;
+}
+
+void Scheduler::AcceptLocked(std::uint64_t worker, TaskOutcome& outcome, SubmitSummary& summary,
+                             std::vector<std::shared_ptr<Entry>>& complete) {
+  const auto t = tasks_.find(outcome.task_id);
+  if (t == tasks_.end()) {
+    ++summary.ignored;
+    return;
+  }
+  const std::shared_ptr<Entry>& e = projects_.at(t->second.first);
+  const int index = t->second.second;
+  TaskSlot& slot = e->tasks.slot(index);
+  if (slot.state == TaskSlot::State::kDone) {
+    ++summary.ignored;
+    return;
+  }
+  if (!slot.HeldBy(worker)) {
+    ++summary.refused;
+    summary.refusals.push_back(
+        fmt::format("task {}: never leased to worker {}", outcome.task_id, worker));
+    return;
+  }
+  const std::string problem = ResultProblem(
+      outcome, e->project->GenomeOf(slot.task),
+      e->environment_options[static_cast<std::size_t>(slot.task.environment)],
+      Now() - slot.first_leased + 5.0);
+  if (problem.empty() && options_.verify &&
+      !SecondOpinionLocked(*e, index, worker, outcome.result, summary, complete)) {
+    ++summary.accepted;  // taken as an opinion; the task waits for another worker's
+    return;
+  }
+  if (!problem.empty() || !e->project->Record(slot.task, std::move(outcome.result))) {
+    // Not a result an evaluation gives: evaluated again, up to the attempts allowed.
+    ++summary.refused;
+    summary.refusals.push_back(
+        fmt::format("task {}: {}", outcome.task_id, problem.empty() ? "unusable" : problem));
+    if (slot.state == TaskSlot::State::kLeased && slot.worker == worker) {
+      RequeueLocked(*e, index, /*front=*/false);
+    }
+    if (LoseAttemptLocked(*e, index, "its results were refused: " + problem, worker)) {
+      MarkFinishingLocked(e, complete);
+    }
+    return;
+  }
+  TakeOffLocked(*e, index);
+  slot.state = TaskSlot::State::kDone;
+  ++summary.accepted;
+  ++e->progress.tasks_finished;
+  e->progress.simulating += std::max(0.0, outcome.wall_seconds);
+  e->tasks.AddWallTime(outcome.wall_seconds);
+  if (WorkerRecord* w = workers_.Find(worker)) ++w->done;
+  if (e->project->GenerationComplete()) MarkFinishingLocked(e, complete);
+}
+
+void Scheduler::TakeOffLocked(Entry& e, int index) {
+  const std::uint64_t holder = e.tasks.TakeOff(index);
+  if (holder != 0) workers_.Drop(holder, e.tasks.slot(index).id);
+}
+
+void Scheduler::RequeueLocked(Entry& e, int index, bool front) {
+  const std::uint64_t holder = e.tasks.Requeue(index, front);
+  if (holder != 0) workers_.Drop(holder, e.tasks.slot(index).id);
+}
+
+bool Scheduler::SecondOpinionLocked(Entry& e, int index, std::uint64_t worker,
+                                    const EvaluationResult& mine, SubmitSummary& summary,
+                                    std::vector<std::shared_ptr<Entry>>& complete) {
+  TaskSlot& slot = e.tasks.slot(index);
+  for (const auto& [other, theirs] : slot.opinions) {
+    if (other == worker) return false;  // (its own second word is no second opinion)
+    if (SameResult(theirs, mine)) return true;
+  }
+  if (!slot.opinions.empty()) {
+    ++counters_.disagreements;
+    summary.disagreements.push_back(fmt::format(
+        "task {}: worker {} and worker {} returned different results (fitness {} and {}): one "
+        "of them is faulty or hostile; another worker is asked",
+        slot.id, slot.opinions.back().first, worker, slot.opinions.back().second.fitness,
+        mine.fitness));
+  }
+  slot.opinions.emplace_back(worker, mine);
+  if (slot.state == TaskSlot::State::kLeased && slot.worker == worker) {
+    RequeueLocked(e, index, /*front=*/true);
+  }
+  // One more opinion than the attempts allowed, no two alike: given up.
+  if (options_.max_attempts > 0 &&
+      static_cast<int>(slot.opinions.size()) > options_.max_attempts &&
+      GiveUpLocked(e, index, fmt::format("given up: {} workers returned as many different results",
+                                         slot.opinions.size()))) {
+    MarkFinishingLocked(projects_.at(e.id), complete);
+  }
+  return false;
+}
+
+bool Scheduler::LoseAttemptLocked(Entry& e, int index, const std::string& why,
+                                  std::uint64_t worker) {
+  if (!e.tasks.LoseAttempt(index, worker, options_.max_attempts)) return false;
+  return GiveUpLocked(
+      e, index, fmt::format("given up after {} attempts: {}", e.tasks.slot(index).attempts, why));
+}
+
+bool Scheduler::GiveUpLocked(Entry& e, int index, const std::string& why) {
+  // A poison task: recorded as failed, with zero fitness, and the project goes on.
+  TaskSlot& slot = e.tasks.slot(index);
+  TakeOffLocked(e, index);
+  EvaluationResult failed;
+  failed.fitness = 0.0;
+  failed.stop_reason = StopReason::kFailed;
+  failed.stop_detail = why;
+  e.project->Record(slot.task, std::move(failed));
+  slot.state = TaskSlot::State::kDone;
+  ++e.progress.tasks_finished;
+  ++e.tasks.failed;
+  ++counters_.failed;
+  return e.project->GenerationComplete();
+}
+
+// Time -----------------------------------------------------------------------------------------
+
+void Scheduler::Tick() {
+  Deferred deferred;
+  std::vector<std::shared_ptr<Entry>> complete;
+  {
+    std::lock_guard lock(mutex_);
+    const double now = Now();
+    ExpireLeasesLocked(now, complete);
+    replays_.Expire(now, options_.lease_seconds, options_.task_timeout, options_.max_attempts,
+                    deferred.replays);
+    // Silent workers are forgotten (their leases run out on their own).
+    workers_.ForgetSilent(now, options_.worker_timeout);
+    ServeWaitersLocked(deferred);
+    // Long polls past their wait answer with nothing.
+    for (auto it = waiters_.begin(); it != waiters_.end();) {
+      if (it->deadline <= now) {
+        deferred.leases.emplace_back(std::move(it->done), std::vector<LeasedTask>{});
+        it = waiters_.erase(it);
+      } else {
+        ++it;
+      }
+    }
+    SampleActivityLocked(now);
+  }
+  RunDeferred(deferred);
+  FinishGenerations(std::move(complete));
+}
+
+void Scheduler::ExpireLeasesLocked(double now, std::vector<std::shared_ptr<Entry>>& complete) {
+  for (auto& [id, e] : projects_) {
+    for (int i = static_cast<int>(e->tasks.slots().size()) - 1; i >= 0; --i) {
+      const TaskSlot& slot = e->tasks.slot(i);
+      if (slot.state != TaskSlot::State::kLeased) continue;
+      const bool timed_out =
+          options_.task_timeout > 0.0 && now - slot.leased_at > options_.task_timeout;
+      if (slot.heard + options_.lease_seconds > now && !timed_out) continue;
+      const std::uint64_t holder = slot.worker;
+      RequeueLocked(*e, i, /*front=*/true);
+      ++counters_.expired;
+      const std::string why =
+          timed_out ? fmt::format("evaluation took over {:g} s", options_.task_timeout)
+                    : "its lease ran out (the worker crashed, hung or was cut off)";
+      if (LoseAttemptLocked(*e, i, why, holder)) MarkFinishingLocked(e, complete);
+    }
+  }
+}
+
+void Scheduler::SampleActivityLocked(double now) {
+  // Halved when it grows past 100 000 samples.
+  if (last_sample_ >= 0.0 && now - last_sample_ < 1.0) return;
+  last_sample_ = now;
+  for (auto& [id, e] : projects_) {
+    if (e->state != v1::PROJECT_RUNNING && e->state != v1::PROJECT_PAUSED) continue;
+    v1::ActivitySample sample;
+    sample.set_seconds(now - e->submitted);
+    sample.set_in_flight(static_cast<std::uint32_t>(e->tasks.in_flight()));
+    sample.set_queued(static_cast<std::uint32_t>(e->tasks.queue().size()));
+    std::vector<v1::ActivitySample>& activity = e->progress.activity;
+    activity.push_back(sample);
+    if (activity.size() > 100000) {
+      std::vector<v1::ActivitySample> half;
+      for (std::size_t i = 0; i < activity.size(); i += 2) half.push_back(activity[i]);
+      activity = std::move(half);
+    }
+  }
+}
+
+}  // namespace ero

@@ -1,0 +1,54 @@
+// The workers a scheduler knows (thesis 2.3): each one's name, declared threads, when it was last
+// heard of, how many tasks it finished, and the tasks it holds now. Workers that stay silent past
+// a timeout are forgotten (their leases run out on their own, in the task tables).
+//
+// Not thread-safe: the Scheduler holds its lock around every call.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "ero/v1/service.pb.h"
+
+namespace ero {
+
+struct WorkerRecord {
+  std::string name;
+  int threads = 1;
+  double registered = 0.0;
+  double last_seen = 0.0;
+  long done = 0;
+  std::set<std::uint64_t> tasks;  // leased now
+};
+
+class WorkerRegistry {
+ public:
+  // Ids from `first_id` on.
+  explicit WorkerRegistry(std::uint64_t first_id = 1) : next_(first_id) {}
+
+  // A new worker; `threads` is clamped to [1, 4096]. Returns its id (1, 2, ...).
+  std::uint64_t Register(const std::string& name, int threads, double now);
+  // The worker, or nullptr when unknown (never registered, or forgotten).
+  WorkerRecord* Find(std::uint64_t worker);
+  const WorkerRecord* Find(std::uint64_t worker) const;
+  // Heard from `worker` now; false when it is unknown.
+  bool Seen(std::uint64_t worker, double now);
+  // `task` is in (out of) `worker`'s hands; nothing for an unknown worker.
+  void Hold(std::uint64_t worker, std::uint64_t task);
+  void Drop(std::uint64_t worker, std::uint64_t task);
+  // Forgets every worker not heard of for more than `timeout` seconds.
+  void ForgetSilent(double now, double timeout);
+  // Every worker, for `ero workers`; `replays_held(id)` adds the replay tasks each holds.
+  std::vector<v1::WorkerInfo> Infos(double now,
+                                    const std::function<int(std::uint64_t)>& replays_held) const;
+
+ private:
+  std::map<std::uint64_t, WorkerRecord> workers_;
+  std::uint64_t next_;
+};
+
+}  // namespace ero

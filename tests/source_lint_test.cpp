@@ -1,0 +1,160 @@
+// House rules the compiler does not hold (docs/architecture.md, "Size and errors"): no status is
+// dropped unexplained, no source file over 500 lines, no function over 80 lines outside the
+// tests — except those docs/architecture.md lists, a list that may only shrink.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <regex>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "tests/test_files.h"
+
+namespace ero {
+namespace {
+
+namespace fs = std::filesystem;
+
+const char* const kLayers[] = {"common", "server", "worker", "client", "bench"};
+
+struct Source {
+  std::string path;  // from the root
+  std::vector<std::string> lines;
+};
+
+std::vector<Source> Sources(const fs::path& root) {
+  std::vector<Source> sources;
+  for (const char* layer : kLayers) {
+    if (!fs::is_directory(root / layer)) continue;
+    for (const auto& entry : fs::recursive_directory_iterator(root / layer)) {
+      const std::string ext = entry.path().extension().string();
+      if (!entry.is_regular_file() || (ext != ".h" && ext != ".cpp")) continue;
+      Source source{fs::relative(entry.path(), root).generic_string(), {}};
+      std::ifstream in(entry.path());
+      for (std::string line; std::getline(in, line);) source.lines.push_back(line);
+      sources.push_back(std::move(source));
+    }
+  }
+  return sources;
+}
+
+// `(void)` in front of a call drops what it returns; [[nodiscard]] Status makes that the only
+// way to drop one. Each must say why on the line before.
+std::vector<std::string> DroppedResults(const std::vector<Source>& sources) {
+  static const std::regex cast(R"(\(void\)\s*[A-Za-z_:]+[A-Za-z_:0-9>.-]*\()");
+  std::vector<std::string> found;
+  for (const Source& s : sources) {
+    for (std::size_t i = 0; i < s.lines.size(); ++i) {
+      if (!std::regex_search(s.lines[i], cast)) continue;
+      const bool said = i > 0 && s.lines[i - 1].find("//") != std::string::npos;
+      if (!said) found.push_back(s.path + ":" + std::to_string(i + 1) + ": " + s.lines[i]);
+    }
+  }
+  return found;
+}
+
+// Functions defined at namespace level (Google style: not indented), by their first line, with
+// their length in lines.
+std::map<std::string, int> LongFunctions(const std::vector<Source>& sources, int limit) {
+  static const std::regex declaration(R"(^[A-Za-z][^;]*\()");
+  static const std::regex not_function(R"(^(namespace|struct|class|enum|union|using|template|extern|static_assert)\b)");
+  std::map<std::string, int> found;
+  for (const Source& s : sources) {
+    int start = -1;
+    for (int i = 0; i < static_cast<int>(s.lines.size()); ++i) {
+      const std::string& line = s.lines[static_cast<std::size_t>(i)];
+      if (start < 0) {
+        if (!std::regex_search(line, declaration) || std::regex_search(line, not_function)) continue;
+        // The signature may go on over a few lines; a body opens at the end of one of them.
+        for (int j = i; j < static_cast<int>(s.lines.size()) && j < i + 6; ++j) {
+          const std::string& l = s.lines[static_cast<std::size_t>(j)];
+          if (l.ends_with(";")) break;
+          if (l.ends_with("{")) {
+            start = i;
+            break;
+          }
+        }
+      } else if (line.starts_with("}")) {
+        const int length = i - start + 1;
+        if (length > limit) {
+          found[s.path + ": " + s.lines[static_cast<std::size_t>(start)].substr(0, 60)] = length;
+        }
+        start = -1;
+      }
+    }
+  }
+  return found;
+}
+
+std::string Lines(const std::vector<std::string>& lines) {
+  std::string out;
+  for (const std::string& line : lines) out += line + "\n";
+  return out;
+}
+
+// The functions over 80 lines that docs/architecture.md lists (file: first line), from its
+// table, so that the list there is the list here.
+std::set<std::string> ListedLongFunctions() {
+  const std::string text = proc::Read(fs::path(ERO_SOURCE_DIR) / "docs" / "architecture.md");
+  const std::size_t table = text.find("| file | function");
+  const std::string doc = table == std::string::npos ? std::string() : text.substr(table);
+  std::set<std::string> listed;
+  static const std::regex row(R"(\n\| `([^`]+)` \| `([^`]+)` \|)");
+  for (auto it = std::sregex_iterator(doc.begin(), doc.end(), row); it != std::sregex_iterator(); ++it) {
+    listed.insert((*it)[1].str() + ": " + (*it)[2].str());
+  }
+  return listed;
+}
+
+TEST(SourceLintTest, NoResultIsDroppedUnexplained) {
+  const std::vector<Source> sources = Sources(ERO_SOURCE_DIR);
+  ASSERT_GT(sources.size(), 100u);
+  const std::vector<std::string> dropped = DroppedResults(sources);
+  EXPECT_TRUE(dropped.empty()) << Lines(dropped);
+}
+
+TEST(SourceLintTest, NoSourceFileIsOver500Lines) {
+  std::vector<std::string> long_files;
+  for (const Source& s : Sources(ERO_SOURCE_DIR)) {
+    if (s.lines.size() > 500) long_files.push_back(s.path + ": " + std::to_string(s.lines.size()));
+  }
+  EXPECT_TRUE(long_files.empty()) << Lines(long_files);
+}
+
+TEST(SourceLintTest, NoFunctionIsOver80LinesButThoseTheArchitectureDocLists) {
+  const std::set<std::string> listed = ListedLongFunctions();
+  std::vector<std::string> unlisted, gone;
+  const std::map<std::string, int> found = LongFunctions(Sources(ERO_SOURCE_DIR), 80);
+  for (const auto& [function, length] : found) {
+    if (!listed.contains(function)) unlisted.push_back(function + " (" + std::to_string(length) + " lines)");
+  }
+  for (const std::string& function : listed) {
+    if (!found.contains(function)) gone.push_back(function);
+  }
+  EXPECT_TRUE(unlisted.empty()) << "split these, or list them in docs/architecture.md:\n"
+                                << Lines(unlisted);
+  EXPECT_TRUE(gone.empty()) << "no longer over 80 lines: take them off docs/architecture.md's list:\n"
+                            << Lines(gone);
+}
+
+TEST(SourceLintTest, TheChecksFindWhatTheyLookFor) {
+  std::vector<Source> sources = {
+      {"common/a.cpp",
+       {"Status F() {", "  (void)Save();", "  // The file is gone either way.", "  (void)Remove();",
+        "  return Status::Ok();", "}"}},
+      {"server/b.cpp", {"int Long(int x,", "         int y) {"}},
+  };
+  for (int i = 0; i < 81; ++i) sources[1].lines.push_back("  ++x;");
+  sources[1].lines.push_back("}");
+  EXPECT_EQ(DroppedResults(sources), (std::vector<std::string>{"common/a.cpp:2:   (void)Save();"}));
+  const std::map<std::string, int> long_functions = LongFunctions(sources, 80);
+  ASSERT_EQ(long_functions.size(), 1u);
+  EXPECT_EQ(long_functions.begin()->first, "server/b.cpp: int Long(int x,");
+  EXPECT_EQ(long_functions.begin()->second, 84);
+}
+
+}  // namespace
+}  // namespace ero

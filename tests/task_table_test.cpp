@@ -1,0 +1,101 @@
+#include "server/scheduler/task_table.h"
+
+#include <gtest/gtest.h>
+
+#include "server/scheduler/worker_registry.h"
+
+namespace ero {
+namespace {
+
+std::vector<Task> Tasks(int n) {
+  std::vector<Task> tasks(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) tasks[static_cast<std::size_t>(i)].individual = i;
+  return tasks;
+}
+
+TEST(TaskTableTest, AGenerationIsQueuedInOrderWithFreshIds) {
+  TaskTable table;
+  std::uint64_t next = 100;
+  table.Reset(Tasks(3), next);
+  EXPECT_EQ(next, 103u);
+  ASSERT_EQ(table.slots().size(), 3u);
+  EXPECT_EQ(table.slot(2).id, 102u);
+  EXPECT_EQ(table.queue(), (std::deque<int>{0, 1, 2}));
+  EXPECT_EQ(table.in_flight(), 0);
+  EXPECT_LT(table.generation_start, 0.0);
+}
+
+TEST(TaskTableTest, LeasesRequeuesAndFinishesKeepTheCountsRight) {
+  TaskTable table;
+  std::uint64_t next = 1;
+  table.Reset(Tasks(3), next);
+  EXPECT_EQ(table.Lease(0, 7, 5.0), 0);
+  EXPECT_EQ(table.Lease(0, 8, 6.0), 1);
+  EXPECT_EQ(table.in_flight(), 2);
+  EXPECT_EQ(table.generation_start, 5.0);  // the first lease
+  EXPECT_EQ(table.Holders(), (std::set<std::uint64_t>{7, 8}));
+  EXPECT_EQ(table.Requeue(0, /*front=*/true), 7u);  // back first in line, out of 7's hands
+  EXPECT_EQ(table.queue(), (std::deque<int>{0, 2}));
+  EXPECT_EQ(table.in_flight(), 1);
+  EXPECT_EQ(table.Finish(1), 8u);
+  EXPECT_EQ(table.slot(1).state, TaskSlot::State::kDone);
+  EXPECT_EQ(table.Finish(2), 0u);  // a queued task done (a result saved at the last stop)
+  EXPECT_EQ(table.queue(), (std::deque<int>{0}));
+  EXPECT_EQ(table.in_flight(), 0);
+  EXPECT_TRUE(table.slot(0).HeldBy(7));
+  EXPECT_FALSE(table.slot(0).HeldBy(8));
+}
+
+TEST(TaskTableTest, OneWorkersLossesCountOnce) {
+  TaskTable table;
+  std::uint64_t next = 1;
+  table.Reset(Tasks(1), next);
+  EXPECT_FALSE(table.LoseAttempt(0, 5, 2));
+  EXPECT_FALSE(table.LoseAttempt(0, 5, 2));  // the same worker again: not counted
+  EXPECT_EQ(table.slot(0).attempts, 1);
+  EXPECT_TRUE(table.LoseAttempt(0, 6, 2));   // a second worker: given up
+  EXPECT_FALSE(table.LoseAttempt(0, 7, 0));  // 0: never gives up
+}
+
+TEST(TaskTableTest, VerifyingFindsTheFirstTaskAWorkerHasNoOpinionOn) {
+  TaskTable table;
+  std::uint64_t next = 1;
+  table.Reset(Tasks(2), next);
+  table.slot(0).opinions.emplace_back(4, EvaluationResult{});
+  EXPECT_EQ(table.QueuedFor(4), 1);
+  EXPECT_EQ(table.QueuedFor(5), 0);
+  table.slot(1).opinions.emplace_back(4, EvaluationResult{});
+  EXPECT_EQ(table.QueuedFor(4), -1);
+}
+
+TEST(TaskTableTest, TheMeanWallTimeIgnoresNegativeClocks) {
+  TaskTable table;
+  EXPECT_EQ(table.MeanWallTime(), 0.0);
+  table.AddWallTime(2.0);
+  table.AddWallTime(-1.0);  // a worker's clock gone backwards counts as 0
+  EXPECT_EQ(table.MeanWallTime(), 1.0);
+}
+
+TEST(WorkerRegistryTest, WorkersAreForgottenWhenSilentAndHoldTheirTasks) {
+  WorkerRegistry workers(1000);
+  const std::uint64_t a = workers.Register("a", 0, 0.0);       // threads clamped to 1
+  const std::uint64_t b = workers.Register("b", 100000, 0.0);  // and to 4096
+  EXPECT_EQ(a, 1000u);
+  EXPECT_EQ(workers.Find(a)->threads, 1);
+  EXPECT_EQ(workers.Find(b)->threads, 4096);
+  workers.Hold(a, 42);
+  workers.Hold(99, 42);  // unknown: nothing
+  EXPECT_EQ(workers.Find(a)->tasks.size(), 1u);
+  EXPECT_TRUE(workers.Seen(b, 50.0));
+  workers.ForgetSilent(60.0, 30.0);  // a last seen at 0, b at 50
+  EXPECT_EQ(workers.Find(a), nullptr);
+  ASSERT_NE(workers.Find(b), nullptr);
+  EXPECT_FALSE(workers.Seen(a, 61.0));
+  const auto infos = workers.Infos(60.0, [](std::uint64_t) { return 2; });
+  ASSERT_EQ(infos.size(), 1u);
+  EXPECT_EQ(infos[0].tasks_in_flight(), 2u);
+  EXPECT_EQ(infos[0].idle_seconds(), 10.0);
+}
+
+}  // namespace
+}  // namespace ero
