@@ -125,12 +125,24 @@ TEST(EvolutionTest, StagnantSpeciesAreDiscarded) {
   EvolutionConfig config = SmallConfig(Algorithm::kHierarchicalNeat, 60);
   config.neat.speciation.initial_threshold = 0.2;
   Evolution e(config, 12);
+  std::set<int> first;
+  for (const Species& s : e.species()) first.insert(s.id);
+  ASSERT_GT(first.size(), 2u);
+  int most = 0;
   for (int g = 0; g < 40; ++g) {
     e.Advance(std::vector<double>(e.population().size(), 1.0));
     int old = 0;
-    for (const Species& s : e.species()) old += s.stagnation >= 15;
+    for (const Species& s : e.species()) {
+      old += s.stagnation >= 15;
+      most = std::max(most, s.stagnation);
+    }
     EXPECT_LE(old, 1) << g;
   }
+  // Stagnation was counted up to the limit, and the first species went (but the champion's).
+  EXPECT_GE(most, 14);
+  int left = 0;
+  for (const Species& s : e.species()) left += first.contains(s.id);
+  EXPECT_LE(left, 1);
 }
 
 TEST(EvolutionTest, MutationOnlyAndInterspeciesShares) {

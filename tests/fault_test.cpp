@@ -40,11 +40,23 @@ int GenerationOf(const fs::path& dir, const std::string& server, const std::stri
 // Waits (at most a minute) until the project reaches `generation`; returns whether it did.
 bool WaitForGeneration(const fs::path& dir, const std::string& server, const std::string& id,
                        int generation) {
-  for (int i = 0; i < 600; ++i) {
-    if (GenerationOf(dir, server, id) >= generation) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
-  return false;
+  return WaitUntil(60.0, [&] { return GenerationOf(dir, server, id) >= generation; });
+}
+
+// Freezes `worker` (SIGSTOP) at a moment it holds a task of project `id`, within a minute;
+// returns whether it caught one. Between tries it runs for 20 ms.
+bool FreezeHoldingATask(Process& worker, const fs::path& dir, const std::string& server,
+                        const std::string& id) {
+  return WaitUntil(
+      60.0,
+      [&] {
+        worker.Signal(SIGSTOP);
+        const bool holding = Ero(dir, {"status", id, "--server", server}).text.find(" 1 in flight") !=
+                             std::string::npos;
+        if (!holding) worker.Signal(SIGCONT);
+        return holding;
+      },
+      std::chrono::milliseconds(20));
 }
 
 std::string Submit(const fs::path& dir, const std::string& server, const fs::path& spec) {
@@ -79,29 +91,18 @@ TEST(FaultTest, AStoppedWorkersLeasesExpireAndItsLateResultsAreIgnored) {
   const std::string& s = server.address();
   const std::string id = Submit(dir, s, spec);
   auto frozen = Worker(dir, "frozen", s);
-  bool holding = false;
-  for (int i = 0; i < 200 && !holding; ++i) {
-    frozen->Signal(SIGSTOP);
-    holding = Ero(dir, {"status", id, "--server", s}).text.find(" 1 in flight") != std::string::npos;
-    if (!holding) {
-      frozen->Signal(SIGCONT);
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
-  }
-  ASSERT_TRUE(holding) << "the worker never held a task";
+  ASSERT_TRUE(FreezeHoldingATask(*frozen, dir, s, id)) << "the worker never held a task";
   auto other = Worker(dir, "other", s);
   const Output watched = Ero(dir, {"watch", id, "--server", s});
   EXPECT_EQ(watched.code, 0) << watched.text;
   EXPECT_THAT(server.log(), HasSubstr("leases expired"));
   // Awake again, it finishes the task it held: the server takes it back or ignores it.
   frozen->Signal(SIGCONT);
-  bool dropped = false;
-  for (int i = 0; i < 100 && !dropped; ++i) {
+  const bool dropped = WaitUntil(30.0, [&] {
     const std::string log = Read(dir / "frozen.log");
-    dropped = log.find("taken back by the server") != std::string::npos ||
-              log.find("ignored by the server") != std::string::npos;
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
+    return log.find("taken back by the server") != std::string::npos ||
+           log.find("ignored by the server") != std::string::npos;
+  });
   EXPECT_TRUE(dropped) << Read(dir / "frozen.log");
   EXPECT_EQ(Folder(Download(dir, s, id, "got")), Folder(LocalRun(dir, spec)));
 }
@@ -161,15 +162,18 @@ TEST(FaultTest, AServerStoppedWithSigtermKeepsTheGenerationInProgress) {
   auto worker = Worker(dir, "worker", s);
   ASSERT_TRUE(WaitForGeneration(dir, s, id, 2));
   // Stopped when the generation in progress has some results and many tasks to go.
-  bool midway = false;
-  for (int i = 0; i < 3000 && !midway; ++i) {
-    const std::string text = Ero(dir, {"status", id, "--server", s}).text;
-    std::smatch m;
-    if (std::regex_search(text, m, std::regex(R"(([0-9]+) in flight, ([0-9]+) queued)"))) {
-      const int open = std::stoi(m[1]) + std::stoi(m[2]);
-      midway = std::stoi(m[2]) >= 15 && open <= 55;  // of 60
-    }
-  }
+  const bool midway = WaitUntil(
+      120.0,
+      [&] {
+        const std::string text = Ero(dir, {"status", id, "--server", s}).text;
+        std::smatch m;
+        if (!std::regex_search(text, m, std::regex(R"(([0-9]+) in flight, ([0-9]+) queued)"))) {
+          return false;
+        }
+        const int open = std::stoi(m[1]) + std::stoi(m[2]);
+        return std::stoi(m[2]) >= 15 && open <= 55;  // of 60
+      },
+      std::chrono::milliseconds(0));
   ASSERT_TRUE(midway);
   first->process().Signal(SIGTERM);
   EXPECT_EQ(first->process().Wait(), 0);
@@ -198,12 +202,13 @@ TEST(FaultTest, AStoppingWorkerGivesBackTheTasksItCannotFinish) {
   const std::string& s = server.address();
   const std::string id = Submit(dir, s, spec);
   auto stopping = Worker(dir, "stopping", s, {"--stop-grace", "0.2"});
-  bool holding = false;
-  for (int i = 0; i < 200 && !holding; ++i) {
-    holding = Ero(dir, {"status", id, "--server", s}).text.find(" 1 in flight") != std::string::npos;
-    if (!holding) std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  ASSERT_TRUE(holding);
+  ASSERT_TRUE(WaitUntil(
+      60.0,
+      [&] {
+        return Ero(dir, {"status", id, "--server", s}).text.find(" 1 in flight") !=
+               std::string::npos;
+      },
+      std::chrono::milliseconds(20)));
   stopping->Signal(SIGTERM);
   EXPECT_EQ(stopping->Wait(), 0);
   const std::string log = Read(dir / "stopping.log");
@@ -319,7 +324,7 @@ TEST(FaultTest, APoisonTaskThatCrashesItsWorkersIsFailedAfterThreeAttempts) {
   const fs::path spec = WriteSpec(dir, "spec", R"(name: "poison" population_size: 8
       generations: 3 initial_population: RANDOM evaluation { seconds: 4 })");
   Server server(dir, "server",
-                {"--lease-seconds", "1", "--heartbeat-seconds", "0.3", "--max-attempts", "3",
+                {"--lease-seconds", "3", "--heartbeat-seconds", "0.5", "--max-attempts", "3",
                  "--no-backups"});
   ASSERT_FALSE(server.address().empty()) << server.log();
   const std::string& s = server.address();

@@ -131,6 +131,21 @@ class Server {
   std::string address_;
 };
 
+// Polls `done` every `every` until it holds or `seconds` have passed: a deadline, not a count of
+// polls (each poll may start a process, whose time a loaded machine stretches). Returns whether
+// it held.
+template <typename Done>
+bool WaitUntil(double seconds, Done done,
+               std::chrono::milliseconds every = std::chrono::milliseconds(100)) {
+  const auto deadline = std::chrono::steady_clock::now() +
+                        std::chrono::milliseconds(static_cast<long>(seconds * 1000));
+  while (true) {
+    if (done()) return true;
+    if (std::chrono::steady_clock::now() >= deadline) return false;
+    std::this_thread::sleep_for(every);
+  }
+}
+
 inline std::unique_ptr<Process> Worker(const fs::path& dir, const std::string& name,
                                 const std::string& server,
                                 const std::vector<std::string>& extra = {},

@@ -211,15 +211,16 @@ TEST(SystemTest, AWorkerKilledMidRunLosesItsTasksToAnother) {
   ASSERT_EQ(Ero(dir, {"submit", spec.string(), "--server", s}).code, 0);
   // A worker frozen while it holds a task, then killed.
   auto doomed = Worker(dir, "doomed", s);
-  bool holding = false;
-  for (int i = 0; i < 100 && !holding; ++i) {
-    doomed->Signal(SIGSTOP);
-    holding = Ero(dir, {"status", "1", "--server", s}).text.find(" 1 in flight") != std::string::npos;
-    if (!holding) {
-      doomed->Signal(SIGCONT);
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
-  }
+  const bool holding = WaitUntil(
+      60.0,
+      [&] {
+        doomed->Signal(SIGSTOP);
+        const bool held = Ero(dir, {"status", "1", "--server", s}).text.find(" 1 in flight") !=
+                          std::string::npos;
+        if (!held) doomed->Signal(SIGCONT);
+        return held;
+      },
+      std::chrono::milliseconds(20));
   ASSERT_TRUE(holding) << "the worker never held a task";
   doomed->Signal(SIGKILL);
   doomed->Wait();

@@ -1,6 +1,6 @@
 // Settings of one simulated evaluation: physics (2.2.4), watchdog (2.2.4), environment (2.2.4,
 // 3.4) and fitness. Every field has the thesis value where the thesis gives one; the others
-// are the open points of DESIGN.md, chosen and justified in docs/physics.md.
+// are the open points the thesis leaves to us, chosen and justified in docs/physics.md.
 #pragma once
 
 #include <cstdint>

@@ -1,6 +1,6 @@
-// Ranges every genome must respect (thesis 2.2.1, 2.2.2, 3.4.1, and the open points of
-// DESIGN.md, chosen in docs/genome.md). Genetic operators keep genomes inside them; loading a
-// genome outside them is an error.
+// Ranges every genome must respect (thesis 2.2.1, 2.2.2, 3.4.1, and the open points the thesis
+// leaves to us, chosen in docs/genome.md). Genetic operators keep genomes inside them; loading
+// a genome outside them is an error.
 #pragma once
 
 #include <numbers>

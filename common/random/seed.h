@@ -1,5 +1,5 @@
 // Seed derivation: every random stream comes from the project seed and an identity, never from
-// time or threads (DESIGN.md, Determinism).
+// time or threads (docs/distributed.md, "Determinism").
 #pragma once
 
 #include <cstdint>

@@ -52,19 +52,20 @@ std::string_view OriginName(Origin origin) {
 }
 
 Evolution::Evolution(EvolutionConfig config, std::uint64_t seed)
-    : config_(std::move(config)), seed_(seed), threshold_(config_.neat.speciation.initial_threshold) {
+    : config_(std::move(config)), seed_(seed) {
+  state_.threshold = config_.neat.speciation.initial_threshold;
   Random rng(DeriveSeed(seed_, {kInitialStream}));
   // Every initial creature is numbered from the same markings, so that the structures random
   // generation builds in the same order correspond (docs/evolution.md).
-  const MarkingCounters start = markings_;
+  const MarkingCounters start = state_.markings;
   for (int i = 0; i < config_.population_size; ++i) {
-    population_.push_back(Offspring([&] {
+    state_.population.push_back(Offspring([&] {
       MarkingCounters own = start;
       Individual individual;
       individual.genome = config_.initial == InitialPopulation::kMinimal
                               ? MinimalCreature(own)
                               : RandomCreature(config_.neat, own, rng);
-      markings_.Merge(own);
+      state_.markings.Merge(own);
       return individual;
     }));
   }
@@ -72,46 +73,33 @@ Evolution::Evolution(EvolutionConfig config, std::uint64_t seed)
 }
 
 Evolution::Evolution(EvolutionConfig config, std::uint64_t seed, std::vector<Genome> genomes)
-    : config_(std::move(config)), seed_(seed), threshold_(config_.neat.speciation.initial_threshold) {
+    : config_(std::move(config)), seed_(seed) {
+  state_.threshold = config_.neat.speciation.initial_threshold;
   for (Genome& genome : genomes) {
     // The counters continue after every marking in use.
     for (const MorphNode& n : genome.nodes) {
-      markings_.node = std::max(markings_.node, n.marking);
+      state_.markings.node = std::max(state_.markings.node, n.marking);
       for (const Neuron& neuron : n.network.neurons) {
-        markings_.neuron = std::max(markings_.neuron, neuron.marking);
+        state_.markings.neuron = std::max(state_.markings.neuron, neuron.marking);
       }
     }
     for (const MorphConnection& c : genome.connections) {
-      markings_.connection = std::max(markings_.connection, c.marking);
+      state_.markings.connection = std::max(state_.markings.connection, c.marking);
     }
     for (const Neuron& neuron : genome.brain.neurons) {
-      markings_.neuron = std::max(markings_.neuron, neuron.marking);
+      state_.markings.neuron = std::max(state_.markings.neuron, neuron.marking);
     }
     Individual individual;
-    individual.id = next_id_++;
+    individual.id = state_.next_id++;
     individual.valid = TestValidity(genome, config_.validity).valid;
     individual.genome = std::move(genome);
-    population_.push_back(std::move(individual));
+    state_.population.push_back(std::move(individual));
   }
   SpeciateCurrent();
 }
 
 Evolution::Evolution(EvolutionConfig config, std::uint64_t seed, EvolutionState state)
-    : config_(std::move(config)),
-      seed_(seed),
-      generation_(state.generation),
-      next_id_(state.next_id),
-      next_species_id_(state.next_species_id),
-      threshold_(state.threshold),
-      split_threshold_(state.split_threshold),
-      markings_(state.markings),
-      population_(std::move(state.population)),
-      species_(std::move(state.species)) {}
-
-EvolutionState Evolution::State() const {
-  return EvolutionState{generation_, next_id_,  next_species_id_, threshold_,
-                        split_threshold_, markings_, population_, species_};
-}
+    : config_(std::move(config)), seed_(seed), state_(std::move(state)) {}
 
 template <typename Make>
 Individual Evolution::Offspring(Make make) {
@@ -124,7 +112,7 @@ Individual Evolution::Offspring(Make make) {
     individual = make();
     if (!ValidateGenome(individual.genome, config_.neat.limits).ok()) {
       assert(false && "genetic operators keep genomes valid");
-      MarkingCounters scratch = markings_;
+      MarkingCounters scratch = state_.markings;
       individual.genome = MinimalCreature(scratch);
       individual.valid = false;
       continue;
@@ -132,39 +120,39 @@ Individual Evolution::Offspring(Make make) {
     individual.valid = TestValidity(individual.genome, config_.validity).valid;
     if (individual.valid) break;
   }
-  individual.id = next_id_++;
+  individual.id = state_.next_id++;
   return individual;
 }
 
 void Evolution::SpeciateCurrent() {
   if (config_.algorithm == Algorithm::kStandardGa) {
     // One population, recorded as one species.
-    if (species_.empty()) species_.push_back(Species{next_species_id_++, 0, -1.0, 0, {}, {}});
-    species_[0].members.resize(population_.size());
-    std::iota(species_[0].members.begin(), species_[0].members.end(), 0);
-    for (Individual& individual : population_) individual.species = species_[0].id;
+    if (state_.species.empty()) state_.species.push_back(Species{state_.next_species_id++, 0, -1.0, 0, {}, {}});
+    state_.species[0].members.resize(state_.population.size());
+    std::iota(state_.species[0].members.begin(), state_.species[0].members.end(), 0);
+    for (Individual& individual : state_.population) individual.species = state_.species[0].id;
     return;
   }
-  split_threshold_ = threshold_;
+  state_.split_threshold = state_.threshold;
   std::vector<const Genome*> genomes;
-  for (const Individual& individual : population_) genomes.push_back(&individual.genome);
+  for (const Individual& individual : state_.population) genomes.push_back(&individual.genome);
   const std::vector<int> assignment =
-      AssignSpecies(genomes, species_, threshold_, config_.neat.distance, config_.neat.limits,
-                    next_species_id_);
-  for (std::size_t i = 0; i < population_.size(); ++i) {
-    population_[i].species = species_[assignment[i]].id;
+      AssignSpecies(genomes, state_.species, state_.threshold, config_.neat.distance, config_.neat.limits,
+                    state_.next_species_id);
+  for (std::size_t i = 0; i < state_.population.size(); ++i) {
+    state_.population[i].species = state_.species[assignment[i]].id;
   }
-  // Extinct species go; indices into species_ change, so members are rebuilt after.
-  std::erase_if(species_, [](const Species& s) { return s.members.empty(); });
-  threshold_ = AdjustThreshold(threshold_, static_cast<int>(species_.size()),
+  // Extinct species go; indices into state_.species change, so members are rebuilt after.
+  std::erase_if(state_.species, [](const Species& s) { return s.members.empty(); });
+  state_.threshold = AdjustThreshold(state_.threshold, static_cast<int>(state_.species.size()),
                                config_.neat.speciation);
 }
 
 std::vector<SpeciesReport> Evolution::Advance(std::span<const double> scores) {
-  Random rng(DeriveSeed(seed_, {static_cast<std::uint64_t>(generation_), kReproductionStream}));
+  Random rng(DeriveSeed(seed_, {static_cast<std::uint64_t>(state_.generation), kReproductionStream}));
   // Scores are fitnesses or novelties: a non-finite or negative one counts as zero. Random
   // search selects on random numbers instead (4.2).
-  std::vector<double> selection(population_.size(), 0.0);
+  std::vector<double> selection(state_.population.size(), 0.0);
   for (std::size_t i = 0; i < selection.size() && i < scores.size(); ++i) {
     selection[i] = std::isfinite(scores[i]) ? std::max(0.0, scores[i]) : 0.0;
   }
@@ -174,7 +162,7 @@ std::vector<SpeciesReport> Evolution::Advance(std::span<const double> scores) {
   std::vector<SpeciesReport> reports = config_.algorithm == Algorithm::kStandardGa
                                            ? AdvanceGa(selection, rng)
                                            : AdvanceNeat(selection, rng);
-  ++generation_;
+  ++state_.generation;
   SpeciateCurrent();
   return reports;
 }
@@ -187,9 +175,9 @@ std::vector<SpeciesReport> Evolution::AdvanceNeat(std::span<const double> scores
       std::max_element(scores.begin(), scores.end()) - scores.begin());
   int protected_species = -1;
   // Each species' best so far and its stagnation.
-  std::vector<std::vector<int>> ranked(species_.size());
-  for (std::size_t j = 0; j < species_.size(); ++j) {
-    Species& s = species_[j];
+  std::vector<std::vector<int>> ranked(state_.species.size());
+  for (std::size_t j = 0; j < state_.species.size(); ++j) {
+    Species& s = state_.species[j];
     ranked[j] = ByScore(s.members, scores);
     const double best = scores[ranked[j].front()];
     if (best > s.best_score) {
@@ -204,20 +192,20 @@ std::vector<SpeciesReport> Evolution::AdvanceNeat(std::span<const double> scores
   }
   // Eqs. 2.5-2.8 and 2.7: offspring per species; the superchampion takes one slot of its own.
   // Discarded (stagnant) species get none, even when every score is zero.
-  const std::vector<double> fitness = SpeciesFitness(species_, scores, sp, protected_species);
+  const std::vector<double> fitness = SpeciesFitness(state_.species, scores, sp, protected_species);
   std::vector<int> sizes;
   std::vector<int> shares;
   std::vector<bool> discarded;
-  for (std::size_t j = 0; j < species_.size(); ++j) {
-    sizes.push_back(static_cast<int>(species_[j].members.size()));
-    discarded.push_back(Stagnant(species_[j], static_cast<int>(j), sp, protected_species));
+  for (std::size_t j = 0; j < state_.species.size(); ++j) {
+    sizes.push_back(static_cast<int>(state_.species[j].members.size()));
+    discarded.push_back(Stagnant(state_.species[j], static_cast<int>(j), sp, protected_species));
     shares.push_back(discarded.back() ? 0 : sizes.back());
   }
   const std::vector<int> slots = AllocateOffspring(fitness, shares, n - 1);
 
   std::vector<SpeciesReport> reports;
-  for (std::size_t j = 0; j < species_.size(); ++j) {
-    const Species& s = species_[j];
+  for (std::size_t j = 0; j < state_.species.size(); ++j) {
+    const Species& s = state_.species[j];
     reports.push_back(SpeciesReport{s.id, sizes[j], s.age, s.stagnation, fitness[j], slots[j]});
   }
 
@@ -225,15 +213,15 @@ std::vector<SpeciesReport> Evolution::AdvanceNeat(std::span<const double> scores
   next.reserve(n);
   auto copy_of = [&](int index) {
     Individual elite;
-    elite.genome = population_[index].genome;
-    elite.parents[0] = population_[index].id;
+    elite.genome = state_.population[index].genome;
+    elite.parents[0] = state_.population[index].id;
     elite.origin = Origin::kElite;
-    elite.valid = population_[index].valid;
-    elite.id = next_id_++;
+    elite.valid = state_.population[index].valid;
+    elite.id = state_.next_id++;
     return elite;
   };
   next.push_back(copy_of(superchampion));
-  for (std::size_t j = 0; j < species_.size(); ++j) {
+  for (std::size_t j = 0; j < state_.species.size(); ++j) {
     if (slots[j] == 0) continue;
     // The species champion, then offspring of its elite until its slots are filled.
     next.push_back(copy_of(ranked[j].front()));
@@ -246,18 +234,18 @@ std::vector<SpeciesReport> Evolution::AdvanceNeat(std::span<const double> scores
         // 25 %: mutation only.
         next.push_back(Offspring([&] {
           Individual child;
-          child.genome = population_[first].genome;
-          child.parents[0] = population_[first].id;
+          child.genome = state_.population[first].genome;
+          child.parents[0] = state_.population[first].id;
           child.origin = Origin::kMutation;
-          MutateCreature(child.genome, config_.neat, markings_, rng);
+          MutateCreature(child.genome, config_.neat, state_.markings, rng);
           return child;
         }));
         continue;
       }
       // 75 %: recombination, with a partner from another species at 0.1 (2.4.2).
       int second = elite[rng.Index(elite.size())];
-      if (species_.size() > 1 && rng.Chance(sp.interspecies_probability)) {
-        int other = rng.Index(species_.size() - 1);
+      if (state_.species.size() > 1 && rng.Chance(sp.interspecies_probability)) {
+        int other = rng.Index(state_.species.size() - 1);
         if (other >= static_cast<int>(j)) ++other;
         const std::span<const int> their = Elite(ranked[other], sp.elite_fraction);
         second = their[rng.Index(their.size())];
@@ -269,12 +257,12 @@ std::vector<SpeciesReport> Evolution::AdvanceNeat(std::span<const double> scores
       next.push_back(Offspring([&] {
         Individual child;
         child.genome =
-            RecombineCreatures(population_[fitter].genome, population_[weaker].genome, rng);
-        child.parents[0] = population_[fitter].id;
-        child.parents[1] = population_[weaker].id;
+            RecombineCreatures(state_.population[fitter].genome, state_.population[weaker].genome, rng);
+        child.parents[0] = state_.population[fitter].id;
+        child.parents[1] = state_.population[weaker].id;
         child.origin = Origin::kRecombination;
         if (rng.Chance(sp.mutation_after_recombination)) {
-          MutateCreature(child.genome, config_.neat, markings_, rng);
+          MutateCreature(child.genome, config_.neat, state_.markings, rng);
         }
         return child;
       }));
@@ -283,15 +271,15 @@ std::vector<SpeciesReport> Evolution::AdvanceNeat(std::span<const double> scores
   // Discarded species are gone; the others take representatives from this generation (2.4.2)
   // and age by a generation.
   std::vector<Species> surviving;
-  for (std::size_t j = 0; j < species_.size(); ++j) {
+  for (std::size_t j = 0; j < state_.species.size(); ++j) {
     if (discarded[j]) continue;
-    Species& s = species_[j];
-    s.representative = population_[s.members[rng.Index(s.members.size())]].genome;
+    Species& s = state_.species[j];
+    s.representative = state_.population[s.members[rng.Index(s.members.size())]].genome;
     ++s.age;
     surviving.push_back(std::move(s));
   }
-  species_ = std::move(surviving);
-  population_ = std::move(next);
+  state_.species = std::move(surviving);
+  state_.population = std::move(next);
   return reports;
 }
 
@@ -300,7 +288,7 @@ std::vector<SpeciesReport> Evolution::AdvanceGa(std::span<const double> scores, 
   // their offspring, each parent drawn with probability proportional to its fitness.
   const StandardGaParameters& ga = config_.neat.standard_ga;
   const int n = config_.population_size;
-  std::vector<int> all(population_.size());
+  std::vector<int> all(state_.population.size());
   std::iota(all.begin(), all.end(), 0);
   const std::vector<int> ranked = ByScore(all, scores);
   const std::span<const int> survivors = Elite(ranked, ga.elite_fraction);
@@ -316,7 +304,7 @@ std::vector<SpeciesReport> Evolution::AdvanceGa(std::span<const double> scores, 
     return survivors.back();
   };
 
-  Species& s = species_[0];
+  Species& s = state_.species[0];
   const double best = scores[ranked.front()];
   if (best > s.best_score) {
     s.best_score = best;
@@ -327,7 +315,7 @@ std::vector<SpeciesReport> Evolution::AdvanceGa(std::span<const double> scores, 
   const double mean = std::accumulate(scores.begin(), scores.end(), 0.0) /
                       std::max<double>(1.0, static_cast<double>(scores.size()));
   std::vector<SpeciesReport> reports = {
-      SpeciesReport{s.id, static_cast<int>(population_.size()), s.age, s.stagnation, mean, n}};
+      SpeciesReport{s.id, static_cast<int>(state_.population.size()), s.age, s.stagnation, mean, n}};
   ++s.age;
 
   std::vector<Individual> next;
@@ -335,11 +323,11 @@ std::vector<SpeciesReport> Evolution::AdvanceGa(std::span<const double> scores, 
   for (int i : survivors) {
     if (static_cast<int>(next.size()) >= n) break;
     Individual survivor;
-    survivor.genome = population_[i].genome;
-    survivor.parents[0] = population_[i].id;
+    survivor.genome = state_.population[i].genome;
+    survivor.parents[0] = state_.population[i].id;
     survivor.origin = Origin::kElite;
-    survivor.valid = population_[i].valid;
-    survivor.id = next_id_++;
+    survivor.valid = state_.population[i].valid;
+    survivor.id = state_.next_id++;
     next.push_back(std::move(survivor));
   }
   while (static_cast<int>(next.size()) < n) {
@@ -349,30 +337,30 @@ std::vector<SpeciesReport> Evolution::AdvanceGa(std::span<const double> scores, 
     const int second = kind < ga.mutation_fraction ? first : draw_parent();
     next.push_back(Offspring([&] {
       Individual child;
-      child.parents[0] = population_[first].id;
+      child.parents[0] = state_.population[first].id;
       if (kind < ga.mutation_fraction) {
-        child.genome = population_[first].genome;
+        child.genome = state_.population[first].genome;
         child.origin = Origin::kMutation;
-        MutateCreature(child.genome, config_.neat, markings_, rng);
+        MutateCreature(child.genome, config_.neat, state_.markings, rng);
         return child;
       }
-      child.parents[1] = population_[second].id;
-      const Genome& a = population_[first].genome;
-      const Genome& b = population_[second].genome;
+      child.parents[1] = state_.population[second].id;
+      const Genome& a = state_.population[first].genome;
+      const Genome& b = state_.population[second].genome;
       if (kind < ga.mutation_fraction + ga.crossover_fraction) {
-        child.genome = SimsCrossover(a, b, config_.neat.limits, markings_, rng);
+        child.genome = SimsCrossover(a, b, config_.neat.limits, state_.markings, rng);
         child.origin = Origin::kCrossover;
       } else {
-        child.genome = SimsGrafting(a, b, config_.neat.limits, markings_, rng);
+        child.genome = SimsGrafting(a, b, config_.neat.limits, state_.markings, rng);
         child.origin = Origin::kGrafting;
       }
       if (rng.Chance(ga.mutation_after_mating)) {
-        MutateCreature(child.genome, config_.neat, markings_, rng);
+        MutateCreature(child.genome, config_.neat, state_.markings, rng);
       }
       return child;
     }));
   }
-  population_ = std::move(next);
+  state_.population = std::move(next);
   return reports;
 }
 

@@ -87,16 +87,17 @@ class Evolution {
   // what would have followed in the original.
   Evolution(EvolutionConfig config, std::uint64_t seed, EvolutionState state);
 
-  EvolutionState State() const;
+  // Everything that changes from one generation to the next (the evolution's only state).
+  const EvolutionState& State() const { return state_; }
 
-  int generation() const { return generation_; }
-  const std::vector<Individual>& population() const { return population_; }
-  const std::vector<Species>& species() const { return species_; }
+  int generation() const { return state_.generation; }
+  const std::vector<Individual>& population() const { return state_.population; }
+  const std::vector<Species>& species() const { return state_.species; }
   // The compatibility threshold the current population was split into species with, and the
   // one the next population will be split with (after the dynamic adjustment, 2.4.2).
-  double split_threshold() const { return split_threshold_; }
-  double threshold() const { return threshold_; }
-  const MarkingCounters& markings() const { return markings_; }
+  double split_threshold() const { return state_.split_threshold; }
+  double threshold() const { return state_.threshold; }
+  const MarkingCounters& markings() const { return state_.markings; }
   const EvolutionConfig& config() const { return config_; }
 
   // Replaces the current generation by the next one, selecting on `scores` (one per
@@ -114,14 +115,7 @@ class Evolution {
 
   EvolutionConfig config_;
   std::uint64_t seed_;
-  int generation_ = 0;
-  std::uint64_t next_id_ = 1;
-  int next_species_id_ = 1;
-  double threshold_;
-  double split_threshold_ = 0.0;
-  MarkingCounters markings_;
-  std::vector<Individual> population_;
-  std::vector<Species> species_;
+  EvolutionState state_;
 };
 
 }  // namespace ero

@@ -35,10 +35,10 @@ double FitnessOf(const EvaluationResult& r, const EvaluationOptions& options) {
 
 namespace {
 
-// One test of `seconds` with the given block sizes (the genome's when null).
-EvaluationResult Test(const Genome& genome, const std::vector<Eigen::Vector3d>* sizes,
-                      const EvaluationOptions& options, double seconds, std::uint64_t seed,
-                      StepObserver* observer) {
+// One trial: a test of `seconds` with the given block sizes (the genome's when null).
+EvaluationResult RunTrial(const Genome& genome, const std::vector<Eigen::Vector3d>* sizes,
+                          const EvaluationOptions& options, double seconds, std::uint64_t seed,
+                          StepObserver* observer) {
   EvaluationResult result;
   result.max_steps = static_cast<int>(std::llround(seconds * options.physics.steps_per_second));
 
@@ -119,7 +119,7 @@ std::vector<Eigen::Vector3d> AdjustSizes(const std::vector<Eigen::Vector3d>& siz
 EvaluationResult Evaluate(const Genome& genome, const EvaluationOptions& options,
                           EvaluationSeed seed, StepObserver* observer) {
   if (!options.learning.enabled || options.learning.steps == 0) {
-    return Test(genome, nullptr, options, options.seconds, seed.physics, observer);
+    return RunTrial(genome, nullptr, options, options.seconds, seed.physics, observer);
   }
   // Algorithm 3.2.1: hill climbing over the block sizes with short tests, from the genome's.
   std::vector<Eigen::Vector3d> best;
@@ -130,7 +130,7 @@ EvaluationResult Evaluate(const Genome& genome, const EvaluationOptions& options
   for (int step = 0; step < options.learning.steps; ++step) {
     std::vector<Eigen::Vector3d> current = AdjustSizes(best, options.learning, rng);
     const EvaluationResult trial =
-        Test(genome, &current, options, options.learning.step_seconds, seed.physics, nullptr);
+        RunTrial(genome, &current, options, options.learning.step_seconds, seed.physics, nullptr);
     simulated += trial.steps;
     if (trial.fitness > best_fitness) {
       best_fitness = trial.fitness;
@@ -138,7 +138,8 @@ EvaluationResult Evaluate(const Genome& genome, const EvaluationOptions& options
     }
   }
   // The final test with the best sizes found gives the fitness.
-  EvaluationResult result = Test(genome, &best, options, options.seconds, seed.physics, observer);
+  EvaluationResult result =
+      RunTrial(genome, &best, options, options.seconds, seed.physics, observer);
   result.simulated_steps = simulated + result.steps;
   result.learned_sizes = std::move(best);
   return result;
