@@ -149,9 +149,10 @@ void Bind(const Io<v1::NetworkMutationSpec>& io, NetworkMutationParameters& n) {
 
 }  // namespace
 
-StatusOr<ProjectOptions> ProjectFromSpec(const v1::ProjectSpec& spec) {
-  ProjectOptions o;
-  Status status;
+namespace {
+
+// The top-level fields: name, seed, sizes, algorithm, initial population, validity attempts.
+Status ReadTopLevel(const v1::ProjectSpec& spec, ProjectOptions& o) {
   if (!spec.name().empty()) o.name = spec.name();
   // The name becomes a folder name.
   const bool bad_char = std::any_of(o.name.begin(), o.name.end(), [](char c) {
@@ -212,22 +213,18 @@ StatusOr<ProjectOptions> ProjectFromSpec(const v1::ProjectSpec& spec) {
     }
     o.evolution.neat.validity_attempts = static_cast<int>(spec.validity_attempts());
   }
+  return Status::Ok();
+}
 
-  // Evaluation.
-  StatusOr<EvaluationPlan> evaluation = EvaluationFromSpec(spec.evaluation());
-  if (!evaluation.ok()) return evaluation.status();
-  o.evaluation = *std::move(evaluation);
-  o.evolution.validity = o.evaluation.base.validity;
-
-  // Search: fitness or novelty (4.1, 4.3.2).
-  const v1::SearchSpec& search = spec.search();
+// Search: fitness or novelty (4.1, 4.3.2).
+Status ReadSearch(const v1::SearchSpec& search, SearchOptions& s) {
   switch (search.objective()) {
     case v1::SearchSpec::OBJECTIVE_UNSPECIFIED:
     case v1::SearchSpec::FITNESS:
-      o.search.novelty = false;
+      s.novelty = false;
       break;
     case v1::SearchSpec::NOVELTY:
-      o.search.novelty = true;
+      s.novelty = true;
       break;
     default:
       return InvalidArgumentError(
@@ -238,46 +235,36 @@ StatusOr<ProjectOptions> ProjectFromSpec(const v1::ProjectSpec& spec) {
       return InvalidArgumentError(
           fmt::format("search.novelty_k: must be in [1, 1000], got {}", search.novelty_k()));
     }
-    o.search.k = search.novelty_k();
+    s.k = search.novelty_k();
   }
   if (search.has_novelty_threshold()) {
     if (!(search.novelty_threshold() >= 0.0 && search.novelty_threshold() <= 1e6)) {
       return InvalidArgumentError(fmt::format("search.novelty_threshold: must be in [0, 1e6], got {}",
                                               search.novelty_threshold()));
     }
-    o.search.threshold = search.novelty_threshold();
+    s.threshold = search.novelty_threshold();
   }
   if (search.has_archive_limit()) {
     if (search.archive_limit() < 0 || search.archive_limit() > 10000000) {
       return InvalidArgumentError(fmt::format(
           "search.archive_limit: must be in [0, 10000000], got {}", search.archive_limit()));
     }
-    o.search.archive_limit = search.archive_limit();
+    s.archive_limit = search.archive_limit();
   }
   if (search.has_switch_to_fitness_at()) {
     if (search.switch_to_fitness_at() < 0) {
       return InvalidArgumentError("search.switch_to_fitness_at: must be at least 0");
     }
-    if (!o.search.novelty) {
+    if (!s.novelty) {
       return InvalidArgumentError("search.switch_to_fitness_at: needs objective NOVELTY");
     }
-    o.search.switch_generation = search.switch_to_fitness_at();
+    s.switch_generation = search.switch_to_fitness_at();
   }
+  return Status::Ok();
+}
 
-  // Evolution.
-  NeatParameters& neat = o.evolution.neat;
-  Bind(Reading(spec.speciation(), "speciation", &status), neat.speciation);
-  Bind(Reading(spec.standard_ga(), "standard_ga", &status), neat.standard_ga);
-  Bind(Reading(spec.creature_generation(), "creature_generation", &status), neat.creature);
-  Bind(Reading(spec.network_generation(), "network_generation", &status), neat.network);
-  Bind(Reading(spec.morphology_mutation(), "morphology_mutation", &status),
-       neat.morphology_mutation);
-  Bind(Reading(spec.network_mutation(), "network_mutation", &status), neat.network_mutation);
-  Bind(Reading(spec.distance(), "distance", &status), neat.distance);
-  Bind(Reading(spec.limits(), "limits", &status), neat.limits);
-  ERO_RETURN_IF_ERROR(status);
-
-  // Values that must agree with each other.
+// The evolution's parameters that must agree with each other.
+Status CheckAgreement(const NeatParameters& neat) {
   const CreatureGenerationParameters& c = neat.creature;
   if (c.min_side > c.max_side) {
     return InvalidArgumentError("creature_generation.min_side: must not exceed max_side");
@@ -306,6 +293,38 @@ StatusOr<ProjectOptions> ProjectFromSpec(const v1::ProjectSpec& spec) {
     return InvalidArgumentError(
         "standard_ga.crossover_fraction: with mutation_fraction must not exceed 1");
   }
+  return Status::Ok();
+}
+
+}  // namespace
+
+StatusOr<ProjectOptions> ProjectFromSpec(const v1::ProjectSpec& spec) {
+  ProjectOptions o;
+  Status status;
+  ERO_RETURN_IF_ERROR(ReadTopLevel(spec, o));
+
+  // Evaluation.
+  StatusOr<EvaluationPlan> evaluation = EvaluationFromSpec(spec.evaluation());
+  if (!evaluation.ok()) return evaluation.status();
+  o.evaluation = *std::move(evaluation);
+  o.evolution.validity = o.evaluation.base.validity;
+
+  ERO_RETURN_IF_ERROR(ReadSearch(spec.search(), o.search));
+
+  // Evolution.
+  NeatParameters& neat = o.evolution.neat;
+  Bind(Reading(spec.speciation(), "speciation", &status), neat.speciation);
+  Bind(Reading(spec.standard_ga(), "standard_ga", &status), neat.standard_ga);
+  Bind(Reading(spec.creature_generation(), "creature_generation", &status), neat.creature);
+  Bind(Reading(spec.network_generation(), "network_generation", &status), neat.network);
+  Bind(Reading(spec.morphology_mutation(), "morphology_mutation", &status),
+       neat.morphology_mutation);
+  Bind(Reading(spec.network_mutation(), "network_mutation", &status), neat.network_mutation);
+  Bind(Reading(spec.distance(), "distance", &status), neat.distance);
+  Bind(Reading(spec.limits(), "limits", &status), neat.limits);
+  ERO_RETURN_IF_ERROR(status);
+
+  ERO_RETURN_IF_ERROR(CheckAgreement(neat));
   return o;
 }
 
