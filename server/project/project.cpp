@@ -26,24 +26,22 @@ EvaluationSeed TaskSeed(const EvaluationSeed& individual, std::size_t environmen
 Project::Project(ProjectOptions options)
     : options_(std::move(options)), evolution_(options_.evolution, options_.seed) {
   // The archive starts with the start itself: staying put is the first behaviour known.
-  if (options_.search.novelty) archive_.push_back(Eigen::Vector3d::Zero());
+  if (options_.search.novelty) search_.archive.push_back(Eigen::Vector3d::Zero());
   ResetResults();
 }
 
 Project::Project(ProjectOptions options, ProjectState state)
     : options_(std::move(options)),
       evolution_(options_.evolution, options_.seed, std::move(state.evolution)),
-      finished_(state.finished),
-      visited_(state.visited.begin(), state.visited.end()),
-      archive_(std::move(state.archive)),
-      best_so_far_(state.best_so_far) {
+      search_(std::move(static_cast<SearchState&>(state))) {
   ResetResults();
 }
 
 ProjectState Project::State() const {
-  return ProjectState{evolution_.State(), finished_, archive_,
-                      std::vector<std::array<long, 3>>(visited_.begin(), visited_.end()),
-                      best_so_far_};
+  ProjectState state;
+  static_cast<SearchState&>(state) = search_;
+  state.evolution = evolution_.State();
+  return state;
 }
 
 void Project::ResetResults() {
@@ -101,7 +99,7 @@ const Genome& Project::GenomeOf(const Task& task) const {
 }
 
 bool Project::Record(const Task& task, EvaluationResult result) {
-  if (finished_ || task.generation != evolution_.generation() || task.individual < 0 ||
+  if (search_.finished || task.generation != evolution_.generation() || task.individual < 0 ||
       task.individual >= static_cast<int>(results_.size()) || task.environment < 0 ||
       task.environment >= static_cast<int>(results_[task.individual].size()) ||
       !std::isfinite(result.fitness) || result.fitness < 0.0) {
@@ -147,13 +145,13 @@ GenerationRecord Project::FinishGeneration() {
     if (first.stop_reason == StopReason::kFinished) {
       r.behaviour = first.final_centre - first.start_centre;
     }
-    visited_.insert({std::lround(r.behaviour.x()), std::lround(r.behaviour.y()),
+    search_.visited.insert({std::lround(r.behaviour.x()), std::lround(r.behaviour.y()),
                      std::lround(r.behaviour.z())});
     fitness[i] = r.fitness;
     record.results.push_back(std::move(r));
     record.evaluations += static_cast<int>(record.results.back().evaluations.size());
   }
-  record.coverage = static_cast<int>(visited_.size());
+  record.coverage = static_cast<int>(search_.visited.size());
   // 4.1: novelty, individual by individual against the archive, which takes the novel ones
   // (Algorithm 4.1.1); selection uses it until the switch to fitness (4.3.2).
   const SearchOptions& search = options_.search;
@@ -163,19 +161,19 @@ GenerationRecord Project::FinishGeneration() {
   if (search.novelty) {
     for (std::size_t i = 0; i < n; ++i) {
       IndividualResult& r = record.results[i];
-      r.novelty = Novelty(r.behaviour, archive_, search.k);
+      r.novelty = Novelty(r.behaviour, search_.archive, search.k);
       if (r.novelty > search.threshold) {
-        archive_.push_back(r.behaviour);
+        search_.archive.push_back(r.behaviour);
         if (search.archive_limit > 0 &&
-            archive_.size() > static_cast<std::size_t>(search.archive_limit)) {
-          archive_.erase(archive_.begin());
+            search_.archive.size() > static_cast<std::size_t>(search.archive_limit)) {
+          search_.archive.erase(search_.archive.begin());
         }
       }
       if (record.novelty) scores[i] = r.novelty;
     }
   }
   for (std::size_t i = 0; i < n; ++i) record.results[i].score = scores[i];
-  record.archive_size = static_cast<int>(archive_.size());
+  record.archive_size = static_cast<int>(search_.archive.size());
   for (const IndividualResult& r : record.results) {
     const StopReason reason = WorstEvaluation(r).stop_reason;
     record.invalid += reason == StopReason::kInvalid;
@@ -184,8 +182,8 @@ GenerationRecord Project::FinishGeneration() {
   }
   record.best = static_cast<int>(std::max_element(fitness.begin(), fitness.end()) - fitness.begin());
   record.best_fitness = fitness[record.best];
-  best_so_far_ = std::max(best_so_far_, record.best_fitness);
-  record.best_so_far = best_so_far_;
+  search_.best_so_far = std::max(search_.best_so_far, record.best_fitness);
+  record.best_so_far = search_.best_so_far;
   for (double f : fitness) record.mean_fitness += f / static_cast<double>(n);
 
   const bool last = evolution_.generation() + 1 >= options_.generations;
@@ -196,7 +194,7 @@ GenerationRecord Project::FinishGeneration() {
       record.species.push_back(
           SpeciesReport{s.id, static_cast<int>(s.members.size()), s.age, s.stagnation, 0, 0});
     }
-    finished_ = true;
+    search_.finished = true;
   } else {
     record.species = evolution_.Advance(scores);
   }

@@ -80,13 +80,18 @@ struct GenerationRecord {
   int archive_size = 0;    // the novelty archive after this generation
 };
 
+// What a Project keeps from one generation to the next besides its evolution's state. It is
+// the Project's member itself, so a checkpoint (ProjectState) cannot miss a field of it.
+struct SearchState {
+  bool finished = false;                  // the last generation has been finished
+  std::vector<Eigen::Vector3d> archive;   // novelty search's past behaviours (4.1)
+  std::set<std::array<long, 3>> visited;  // cells of the behaviour space seen (4.3.1)
+  double best_so_far = 0.0;               // the best fitness of every generation finished so far
+};
+
 // Everything a Project holds between two generations besides its options (checkpoints).
-struct ProjectState {
+struct ProjectState : SearchState {
   EvolutionState evolution;
-  bool finished = false;
-  std::vector<Eigen::Vector3d> archive;
-  std::vector<std::array<long, 3>> visited;  // in order
-  double best_so_far = 0.0;  // the best fitness of every generation finished so far
 };
 
 class Project {
@@ -100,7 +105,7 @@ class Project {
   const ProjectOptions& options() const { return options_; }
   int generation() const { return evolution_.generation(); }
   // True once the last generation has been finished.
-  bool finished() const { return finished_; }
+  bool finished() const { return search_.finished; }
   const Evolution& evolution() const { return evolution_; }
 
   // Every task of the current generation, in a fixed order.
@@ -113,7 +118,7 @@ class Project {
   // individual's own (3.2: the thesis never resets it between evaluations). Neither depends on
   // the order or the place of evaluation.
   EvaluationSeed SeedOf(const Individual& individual) const;
-  const std::vector<Eigen::Vector3d>& archive() const { return archive_; }
+  const std::vector<Eigen::Vector3d>& archive() const { return search_.archive; }
 
   // Takes the result of one of Tasks(). A result for another generation, for a task that does
   // not exist, a second result for the same task, or a fitness that is not a finite number
@@ -138,10 +143,7 @@ class Project {
   // Per individual, per environment.
   std::vector<std::vector<std::optional<EvaluationResult>>> results_;
   int missing_ = 0;
-  bool finished_ = false;
-  std::set<std::array<long, 3>> visited_;  // cells of the behaviour space seen (4.3.1)
-  std::vector<Eigen::Vector3d> archive_;   // novelty search's past behaviours (4.1)
-  double best_so_far_ = 0.0;               // the best fitness of the generations finished
+  SearchState search_;
   void ResetResults();
 };
 

@@ -125,8 +125,8 @@ StatusOr<ProjectState> FromProto(const v1::SavedProject& proto, const GenomeLimi
   state.finished = proto.finished();
   for (const v1::Vec3& a : proto.archive()) state.archive.push_back(FromProto(a));
   for (const v1::Cell& c : proto.visited()) {
-    state.visited.push_back({static_cast<long>(c.x()), static_cast<long>(c.y()),
-                             static_cast<long>(c.z())});
+    state.visited.insert({static_cast<long>(c.x()), static_cast<long>(c.y()),
+                          static_cast<long>(c.z())});
   }
   if (!std::isfinite(proto.best_so_far()) || proto.best_so_far() < 0.0) {
     return DataLossError(fmt::format("best_so_far: {} is not a fitness", proto.best_so_far()));

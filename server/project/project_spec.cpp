@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <utility>
 
 #include <fmt/format.h>
 
@@ -151,6 +152,36 @@ void Bind(const Io<v1::NetworkMutationSpec>& io, NetworkMutationParameters& n) {
 
 namespace {
 
+// The spec's enums and the options' own, each pair written once for both directions.
+constexpr std::pair<v1::ProjectSpec::Algorithm, Algorithm> kAlgorithms[] = {
+    {v1::ProjectSpec::HIERARCHICAL_NEAT, Algorithm::kHierarchicalNeat},
+    {v1::ProjectSpec::STANDARD_GA, Algorithm::kStandardGa},
+    {v1::ProjectSpec::RANDOM_SEARCH, Algorithm::kRandomSearch},
+};
+constexpr std::pair<v1::ProjectSpec::InitialPopulation, InitialPopulation> kInitialPopulations[] = {
+    {v1::ProjectSpec::MINIMAL, InitialPopulation::kMinimal},
+    {v1::ProjectSpec::RANDOM, InitialPopulation::kRandom},
+};
+
+template <typename P, typename C, std::size_t N>
+bool FromSpecEnum(const std::pair<P, C> (&table)[N], P value, C& out) {
+  for (const auto& [spec, own] : table) {
+    if (spec == value) {
+      out = own;
+      return true;
+    }
+  }
+  return false;
+}
+
+template <typename P, typename C, std::size_t N>
+P ToSpecEnum(const std::pair<P, C> (&table)[N], C value) {
+  for (const auto& [spec, own] : table) {
+    if (own == value) return spec;
+  }
+  return table[0].first;
+}
+
 // The top-level fields: name, seed, sizes, algorithm, initial population, validity attempts.
 Status ReadTopLevel(const v1::ProjectSpec& spec, ProjectOptions& o) {
   if (!spec.name().empty()) o.name = spec.name();
@@ -179,32 +210,20 @@ Status ReadTopLevel(const v1::ProjectSpec& spec, ProjectOptions& o) {
     }
     o.generations = static_cast<int>(spec.generations());
   }
-  switch (spec.algorithm()) {
-    case v1::ProjectSpec::ALGORITHM_UNSPECIFIED:
-    case v1::ProjectSpec::HIERARCHICAL_NEAT:
-      o.evolution.algorithm = Algorithm::kHierarchicalNeat;
-      break;
-    case v1::ProjectSpec::STANDARD_GA:
-      o.evolution.algorithm = Algorithm::kStandardGa;
-      break;
-    case v1::ProjectSpec::RANDOM_SEARCH:
-      o.evolution.algorithm = Algorithm::kRandomSearch;
-      break;
-    default:
-      return InvalidArgumentError(fmt::format("algorithm: unknown value {}",
-                                              static_cast<int>(spec.algorithm())));
+  const v1::ProjectSpec::Algorithm algorithm =
+      spec.algorithm() == v1::ProjectSpec::ALGORITHM_UNSPECIFIED ? v1::ProjectSpec::HIERARCHICAL_NEAT
+                                                                 : spec.algorithm();
+  if (!FromSpecEnum(kAlgorithms, algorithm, o.evolution.algorithm)) {
+    return InvalidArgumentError(
+        fmt::format("algorithm: unknown value {}", static_cast<int>(spec.algorithm())));
   }
-  switch (spec.initial_population()) {
-    case v1::ProjectSpec::INITIAL_POPULATION_UNSPECIFIED:
-    case v1::ProjectSpec::MINIMAL:
-      o.evolution.initial = InitialPopulation::kMinimal;
-      break;
-    case v1::ProjectSpec::RANDOM:
-      o.evolution.initial = InitialPopulation::kRandom;
-      break;
-    default:
-      return InvalidArgumentError(fmt::format("initial_population: unknown value {}",
-                                              static_cast<int>(spec.initial_population())));
+  const v1::ProjectSpec::InitialPopulation initial =
+      spec.initial_population() == v1::ProjectSpec::INITIAL_POPULATION_UNSPECIFIED
+          ? v1::ProjectSpec::MINIMAL
+          : spec.initial_population();
+  if (!FromSpecEnum(kInitialPopulations, initial, o.evolution.initial)) {
+    return InvalidArgumentError(fmt::format("initial_population: unknown value {}",
+                                            static_cast<int>(spec.initial_population())));
   }
   if (spec.has_validity_attempts()) {
     if (spec.validity_attempts() < 1 || spec.validity_attempts() > 1000) {
@@ -336,12 +355,8 @@ v1::ProjectSpec SpecFromProject(const ProjectOptions& options) {
   spec.set_seed(o.seed);
   spec.set_population_size(static_cast<std::uint32_t>(o.evolution.population_size));
   spec.set_generations(static_cast<std::uint32_t>(o.generations));
-  spec.set_algorithm(o.evolution.algorithm == Algorithm::kStandardGa     ? v1::ProjectSpec::STANDARD_GA
-                     : o.evolution.algorithm == Algorithm::kRandomSearch ? v1::ProjectSpec::RANDOM_SEARCH
-                                                                         : v1::ProjectSpec::HIERARCHICAL_NEAT);
-  spec.set_initial_population(o.evolution.initial == InitialPopulation::kMinimal
-                                  ? v1::ProjectSpec::MINIMAL
-                                  : v1::ProjectSpec::RANDOM);
+  spec.set_algorithm(ToSpecEnum(kAlgorithms, o.evolution.algorithm));
+  spec.set_initial_population(ToSpecEnum(kInitialPopulations, o.evolution.initial));
   spec.set_validity_attempts(static_cast<std::uint32_t>(o.evolution.neat.validity_attempts));
 
   *spec.mutable_evaluation() = SpecFromEvaluation(o.evaluation);
