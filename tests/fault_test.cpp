@@ -332,16 +332,14 @@ TEST(FaultTest, APoisonTaskThatCrashesItsWorkersIsFailedAfterThreeAttempts) {
   // A supervisor: a crashed worker is started again, as systemd would.
   int crashes = 0;
   std::unique_ptr<Process> worker;
-  for (int i = 0; i < 600; ++i) {
+  WaitUntil(120.0, [&] {
     if (!worker || worker->Exited()) {
       if (worker) ++crashes;
       worker = Worker(dir, "worker" + std::to_string(crashes), s, {},
                       {"ERO_FAULT_CRASH_TASK=1:3"});
     }
-    const Output status = Ero(dir, {"status", id, "--server", s});
-    if (status.text.find("finished") != std::string::npos) break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
+    return Ero(dir, {"status", id, "--server", s}).text.find("finished") != std::string::npos;
+  });
   const Output final = Ero(dir, {"status", id, "--server", s});
   EXPECT_THAT(final.text, HasSubstr("finished"));
   // Giving up is said: in `ero status` and in the server's log.
@@ -625,11 +623,10 @@ TEST(FaultTest, AFullDiskPausesTheProjectAndResumeGoesOnOnceThereIsRoom) {
     while (filler.write(block.data(), static_cast<std::streamsize>(block.size()))) filler.flush();
   }
   Output status;
-  for (int i = 0; i < 300; ++i) {
+  WaitUntil(60.0, [&] {
     status = Ero(dir, {"status", id, "--server", s});
-    if (status.text.find("paused") != std::string::npos) break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
+    return status.text.find("paused") != std::string::npos;
+  });
   ASSERT_THAT(status.text, HasSubstr("paused")) << status.text << server.log();
   EXPECT_THAT(status.text, HasSubstr("could not be saved"));
   EXPECT_THAT(server.log(), HasSubstr("could not be saved"));

@@ -27,6 +27,21 @@ namespace ero::proc {
 
 namespace fs = std::filesystem;
 
+// Polls `done` every `every` until it holds or `seconds` have passed: a deadline, not a count of
+// polls (each poll may start a process, whose time a loaded machine stretches). Returns whether
+// it held.
+template <typename Done>
+bool WaitUntil(double seconds, Done done,
+               std::chrono::milliseconds every = std::chrono::milliseconds(100)) {
+  const auto deadline = std::chrono::steady_clock::now() +
+                        std::chrono::milliseconds(static_cast<long>(seconds * 1000));
+  while (true) {
+    if (done()) return true;
+    if (std::chrono::steady_clock::now() >= deadline) return false;
+    std::this_thread::sleep_for(every);
+  }
+}
+
 // A child process with its output in a log file.
 class Process {
  public:
@@ -114,12 +129,15 @@ class Server {
     argv.insert(argv.end(), extra.begin(), extra.end());
     process_ = std::make_unique<Process>(argv, log_);
     const std::regex listening(R"(listening on (127\.0\.0\.1:[0-9]+))");
-    for (int i = 0; i < 200 && address_.empty(); ++i) {
-      std::smatch m;
-      const std::string text = Read(log_);
-      if (std::regex_search(text, m, listening)) address_ = m[1];
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
+    WaitUntil(
+        30.0,
+        [&] {
+          std::smatch m;
+          const std::string text = Read(log_);
+          if (std::regex_search(text, m, listening)) address_ = m[1];
+          return !address_.empty();
+        },
+        std::chrono::milliseconds(50));
   }
   const std::string& address() const { return address_; }
   Process& process() { return *process_; }
@@ -130,21 +148,6 @@ class Server {
   std::unique_ptr<Process> process_;
   std::string address_;
 };
-
-// Polls `done` every `every` until it holds or `seconds` have passed: a deadline, not a count of
-// polls (each poll may start a process, whose time a loaded machine stretches). Returns whether
-// it held.
-template <typename Done>
-bool WaitUntil(double seconds, Done done,
-               std::chrono::milliseconds every = std::chrono::milliseconds(100)) {
-  const auto deadline = std::chrono::steady_clock::now() +
-                        std::chrono::milliseconds(static_cast<long>(seconds * 1000));
-  while (true) {
-    if (done()) return true;
-    if (std::chrono::steady_clock::now() >= deadline) return false;
-    std::this_thread::sleep_for(every);
-  }
-}
 
 inline std::unique_ptr<Process> Worker(const fs::path& dir, const std::string& name,
                                 const std::string& server,

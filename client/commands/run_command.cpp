@@ -12,6 +12,23 @@
 
 namespace ero {
 
+namespace {
+
+// The progress bar of a run on a terminal: the generation in progress, its evaluations done of
+// all, written over itself ("\r").
+std::string ProgressLine(const v1::ProjectStatus& s, int per_generation) {
+  const int open = static_cast<int>(s.tasks_in_flight() + s.tasks_queued());
+  const int done = std::clamp(per_generation - open, 0, per_generation);
+  const int width = 30;
+  const int full = per_generation > 0 ? done * width / per_generation : 0;
+  return fmt::format("\rgen {:4} [{}{}] {:>6}/{} evaluations", s.generation(),
+                     std::string(static_cast<std::size_t>(full), '#'),
+                     std::string(static_cast<std::size_t>(width - full), '.'), done,
+                     per_generation);
+}
+
+}  // namespace
+
 int RunProject(const RunArgs& args, std::ostream& out, std::ostream& err) {
   if (args.threads < 0 || args.threads > ThreadPool::kMaxThreads) {
     err << "error: --threads: must be in [1, " << ThreadPool::kMaxThreads << "], got "
@@ -56,15 +73,9 @@ int RunProject(const RunArgs& args, std::ostream& out, std::ostream& err) {
   if (args.tty && !args.quiet) {
     extras.status = [&](const v1::ProjectStatus& s) {
       if (s.state() != v1::PROJECT_RUNNING) return;
-      const int open = static_cast<int>(s.tasks_in_flight() + s.tasks_queued());
-      const int done = std::clamp(per_generation - open, 0, per_generation);
-      const int width = 30;
-      const int full = per_generation > 0 ? done * width / per_generation : 0;
+      const std::string line = ProgressLine(s, per_generation);
       std::lock_guard lock(mutex);
-      out << fmt::format("\rgen {:4} [{}{}] {:>6}/{} evaluations", s.generation(),
-                         std::string(static_cast<std::size_t>(full), '#'),
-                         std::string(static_cast<std::size_t>(width - full), '.'), done,
-                         per_generation);
+      out << line;
       out.flush();
       transient = true;
     };
