@@ -83,6 +83,28 @@ TEST(ProjectSpecTest, TextFormatAndJsonWithComments) {
   EXPECT_EQ(json.evaluation.environments[0].drag_factor, 0.5);
 }
 
+// Issue 13: the top level and the search are bound from one table like the nested messages, and
+// integer ranges print in full.
+TEST(ProjectSpecTest, TopLevelAndSearchRangesComeFromTheTable) {
+  EXPECT_EQ(Error("generations: 0"), "generations: must be in [1, 1000000], got 0");
+  EXPECT_EQ(Error("validity_attempts: 5000"), "validity_attempts: must be in [1, 1000], got 5000");
+  EXPECT_EQ(Error("search { objective: NOVELTY novelty_k: 0 }"),
+            "search.novelty_k: must be in [1, 1000], got 0");
+  EXPECT_EQ(Error("search { archive_limit: -1 }"),
+            "search.archive_limit: must be in [0, 10000000], got -1");
+  EXPECT_EQ(Error("speciation { max_stagnation: -1 }"),
+            "speciation.max_stagnation: must be in [0, 1000000], got -1");
+  // And written back from the same table.
+  v1::ProjectSpec spec = *ParseSpec("population_size: 7 generations: 9 validity_attempts: 3 "
+                                    "search { novelty_k: 4 archive_limit: 50 }");
+  const v1::ProjectSpec back = SpecFromProject(*ProjectFromSpec(spec));
+  EXPECT_EQ(back.population_size(), 7u);
+  EXPECT_EQ(back.generations(), 9u);
+  EXPECT_EQ(back.validity_attempts(), 3u);
+  EXPECT_EQ(back.search().novelty_k(), 4);
+  EXPECT_EQ(back.search().archive_limit(), 50);
+}
+
 TEST(ProjectSpecTest, ErrorsNameTheField) {
   EXPECT_THAT(Error("populaton_size: 3"), HasSubstr("populaton_size"));
   EXPECT_THAT(Error("population_size: 1"), HasSubstr("population_size: must be in [2, 100000]"));

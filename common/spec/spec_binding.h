@@ -22,7 +22,7 @@ template <typename P>
 struct Io {
   const P* in = nullptr;  // reading when set
   P* out = nullptr;       // writing when set
-  std::string path;       // "evaluation.physics"
+  std::string path;       // "evaluation.physics"; empty for the spec's top level
   Status* status = nullptr;
 
   template <typename T, typename V>
@@ -52,8 +52,14 @@ struct Io {
       }
     } else {
       if (!(static_cast<double>(v) >= lo && static_cast<double>(v) <= hi)) {
-        Fail(fmt::format("{}.{}: must be in [{:g}, {:g}], got {:g}", path, name, lo, hi,
-                         static_cast<double>(v)));
+        const std::string where = path.empty() ? std::string(name) : path + "." + name;
+        // Integers in full ("1000000", not "1e+06").
+        if constexpr (std::is_integral_v<V>) {
+          Fail(fmt::format("{}: must be in [{:.0f}, {:.0f}], got {}", where, lo, hi, v));
+        } else {
+          Fail(fmt::format("{}: must be in [{:g}, {:g}], got {:g}", where, lo, hi,
+                           static_cast<double>(v)));
+        }
         return;
       }
       value = static_cast<T>(v);

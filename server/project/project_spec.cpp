@@ -145,6 +145,22 @@ void Bind(const Io<v1::NetworkMutationSpec>& io, NetworkMutationParameters& n) {
   BindFunctions(io, n.functions);
 }
 
+// The spec's top-level numbers (the seed, unbounded, aside).
+void Bind(const Io<v1::ProjectSpec>& io, ProjectOptions& o) {
+  using P = v1::ProjectSpec;
+  ERO_FIELD(population_size, o.evolution.population_size, 2, 100000);
+  ERO_FIELD(generations, o.generations, 1, 1000000);
+  ERO_FIELD(validity_attempts, o.evolution.neat.validity_attempts, 1, 1000);  // 2.2.5
+}
+
+// Novelty search's numbers (4.2.3).
+void Bind(const Io<v1::SearchSpec>& io, SearchOptions& s) {
+  using P = v1::SearchSpec;
+  ERO_FIELD(novelty_k, s.k, 1, 1000);
+  ERO_FIELD(novelty_threshold, s.threshold, 0, 1e6);
+  ERO_FIELD(archive_limit, s.archive_limit, 0, 10000000);
+}
+
 #undef ERO_FIELD
 #undef ERO_FLAG
 
@@ -196,20 +212,9 @@ Status ReadTopLevel(const v1::ProjectSpec& spec, ProjectOptions& o) {
         o.name.substr(0, 200)));
   }
   if (spec.has_seed()) o.seed = spec.seed();
-  if (spec.has_population_size()) {
-    if (spec.population_size() < 2 || spec.population_size() > 100000) {
-      return InvalidArgumentError(
-          fmt::format("population_size: must be in [2, 100000], got {}", spec.population_size()));
-    }
-    o.evolution.population_size = static_cast<int>(spec.population_size());
-  }
-  if (spec.has_generations()) {
-    if (spec.generations() < 1 || spec.generations() > 1000000) {
-      return InvalidArgumentError(
-          fmt::format("generations: must be in [1, 1000000], got {}", spec.generations()));
-    }
-    o.generations = static_cast<int>(spec.generations());
-  }
+  Status status;
+  Bind(Reading(spec, "", &status), o);
+  ERO_RETURN_IF_ERROR(status);
   const v1::ProjectSpec::Algorithm algorithm =
       spec.algorithm() == v1::ProjectSpec::ALGORITHM_UNSPECIFIED ? v1::ProjectSpec::HIERARCHICAL_NEAT
                                                                  : spec.algorithm();
@@ -224,13 +229,6 @@ Status ReadTopLevel(const v1::ProjectSpec& spec, ProjectOptions& o) {
   if (!FromSpecEnum(kInitialPopulations, initial, o.evolution.initial)) {
     return InvalidArgumentError(fmt::format("initial_population: unknown value {}",
                                             static_cast<int>(spec.initial_population())));
-  }
-  if (spec.has_validity_attempts()) {
-    if (spec.validity_attempts() < 1 || spec.validity_attempts() > 1000) {
-      return InvalidArgumentError(fmt::format("validity_attempts: must be in [1, 1000], got {}",
-                                              spec.validity_attempts()));
-    }
-    o.evolution.neat.validity_attempts = static_cast<int>(spec.validity_attempts());
   }
   return Status::Ok();
 }
@@ -249,27 +247,9 @@ Status ReadSearch(const v1::SearchSpec& search, SearchOptions& s) {
       return InvalidArgumentError(
           fmt::format("search.objective: unknown value {}", static_cast<int>(search.objective())));
   }
-  if (search.has_novelty_k()) {
-    if (search.novelty_k() < 1 || search.novelty_k() > 1000) {
-      return InvalidArgumentError(
-          fmt::format("search.novelty_k: must be in [1, 1000], got {}", search.novelty_k()));
-    }
-    s.k = search.novelty_k();
-  }
-  if (search.has_novelty_threshold()) {
-    if (!(search.novelty_threshold() >= 0.0 && search.novelty_threshold() <= 1e6)) {
-      return InvalidArgumentError(fmt::format("search.novelty_threshold: must be in [0, 1e6], got {}",
-                                              search.novelty_threshold()));
-    }
-    s.threshold = search.novelty_threshold();
-  }
-  if (search.has_archive_limit()) {
-    if (search.archive_limit() < 0 || search.archive_limit() > 10000000) {
-      return InvalidArgumentError(fmt::format(
-          "search.archive_limit: must be in [0, 10000000], got {}", search.archive_limit()));
-    }
-    s.archive_limit = search.archive_limit();
-  }
+  Status status;
+  Bind(Reading(search, "search", &status), s);
+  ERO_RETURN_IF_ERROR(status);
   if (search.has_switch_to_fitness_at()) {
     if (search.switch_to_fitness_at() < 0) {
       return InvalidArgumentError("search.switch_to_fitness_at: must be at least 0");
@@ -353,19 +333,15 @@ v1::ProjectSpec SpecFromProject(const ProjectOptions& options) {
   v1::ProjectSpec spec;
   spec.set_name(o.name);
   spec.set_seed(o.seed);
-  spec.set_population_size(static_cast<std::uint32_t>(o.evolution.population_size));
-  spec.set_generations(static_cast<std::uint32_t>(o.generations));
+  Bind(Writing(&spec, "", &unused), o);
   spec.set_algorithm(ToSpecEnum(kAlgorithms, o.evolution.algorithm));
   spec.set_initial_population(ToSpecEnum(kInitialPopulations, o.evolution.initial));
-  spec.set_validity_attempts(static_cast<std::uint32_t>(o.evolution.neat.validity_attempts));
 
   *spec.mutable_evaluation() = SpecFromEvaluation(o.evaluation);
 
   v1::SearchSpec* search = spec.mutable_search();
   search->set_objective(o.search.novelty ? v1::SearchSpec::NOVELTY : v1::SearchSpec::FITNESS);
-  search->set_novelty_k(o.search.k);
-  search->set_novelty_threshold(o.search.threshold);
-  search->set_archive_limit(o.search.archive_limit);
+  Bind(Writing(search, "search", &unused), o.search);
   if (o.search.switch_generation >= 0) search->set_switch_to_fitness_at(o.search.switch_generation);
 
   NeatParameters& neat = o.evolution.neat;
