@@ -17,19 +17,18 @@
 namespace ero {
 
 StatusOr<Creature> LoadCreature(const std::string& path, const GenomeLimits& limits) {
-  StatusOr<std::string> text = ReadTextFile(path);
-  if (!text.ok()) return text.status();
+  ERO_ASSIGN_OR_RETURN(std::string text, ReadTextFile(path));
   Creature creature;
   creature.path = path;
   v1::IndividualRecord record;
-  if (ParseJson(*text, &record).ok() && record.has_genome()) {
+  if (ParseJson(text, &record).ok() && record.has_genome()) {
     StatusOr<Genome> genome = FromProto(record.genome(), limits);
     if (!genome.ok()) return genome.status().WithPrefix(fmt::format("{}: genome", path));
     creature.genome = *std::move(genome);
     creature.record = std::move(record);
     return creature;
   }
-  StatusOr<Genome> genome = ParseGenomeJson(*text, limits);
+  StatusOr<Genome> genome = ParseGenomeJson(text, limits);
   if (!genome.ok()) return genome.status().WithPrefix(path);
   creature.genome = *std::move(genome);
   return creature;

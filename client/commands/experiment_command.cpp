@@ -146,14 +146,15 @@ StatusOr<std::vector<Configuration>> Configurations(const ExperimentArgs& args) 
     const std::vector<std::string> algorithms =
         args.algorithms.empty() ? std::vector<std::string>{""} : args.algorithms;
     for (const std::string& algorithm : algorithms) {
-      StatusOr<v1::ProjectSpec> spec = LoadSpecWithOverrides(
-          path, SpecOverrides{args.generations, args.population, std::nullopt, algorithm});
-      if (!spec.ok()) return spec.status();
-      if (args.seconds) spec->mutable_evaluation()->set_seconds(*args.seconds);
+      ERO_ASSIGN_OR_RETURN(
+          v1::ProjectSpec spec,
+          LoadSpecWithOverrides(
+              path, SpecOverrides{args.generations, args.population, std::nullopt, algorithm}));
+      if (args.seconds) spec.mutable_evaluation()->set_seconds(*args.seconds);
       const std::string stem = std::filesystem::path(path).stem().string();
-      const std::string name = spec->name().empty() ? stem : spec->name();
+      const std::string name = spec.name().empty() ? stem : spec.name();
       configs.push_back(
-          {algorithm.empty() ? name : fmt::format("{}-{}", name, algorithm), *spec, {}, {}});
+          {algorithm.empty() ? name : fmt::format("{}-{}", name, algorithm), spec, {}, {}});
     }
   }
   for (const Configuration& c : configs) {

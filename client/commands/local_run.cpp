@@ -122,9 +122,8 @@ StatusOr<RunSummary> RunLocally(ProjectOptions options, const std::filesystem::p
   done = true;
   if (ticker.joinable()) ticker.join();
   if (served) served->Stop();
-  const StatusOr<v1::ProjectStatus> status = scheduler.Get(project);
-  if (!status.ok()) return status.status();
-  if (status->state() == v1::PROJECT_FAILED) return InternalError(status->error());
+  ERO_ASSIGN_OR_RETURN(const v1::ProjectStatus status, scheduler.Get(project));
+  if (status.state() == v1::PROJECT_FAILED) return InternalError(status.error());
   return summary;
 }
 

@@ -46,12 +46,10 @@ std::vector<int> ChooseGenerations(const std::vector<double>& best, int count) {
 StatusOr<std::string> FinalCompatibility(const fs::path& folder, const v1::ProjectSpec& spec,
                                          const GenomeLimits& limits) {
   const fs::path file = folder / "final_population.json";
-  const StatusOr<std::string> text = ReadTextFile(file);
-  if (!text.ok()) return text.status();
+  ERO_ASSIGN_OR_RETURN(const std::string text, ReadTextFile(file));
   v1::PopulationRecord population;
-  if (Status s = ParseJson(*text, &population); !s.ok()) return s.WithPrefix(file.string());
-  const StatusOr<ProjectOptions> options = ProjectFromSpec(spec);
-  if (!options.ok()) return options.status();
+  if (Status s = ParseJson(text, &population); !s.ok()) return s.WithPrefix(file.string());
+  ERO_ASSIGN_OR_RETURN(const ProjectOptions options, ProjectFromSpec(spec));
   std::vector<Genome> genomes;
   std::vector<int> species;
   for (int i = 0; i < population.individuals_size(); ++i) {
@@ -62,8 +60,8 @@ StatusOr<std::string> FinalCompatibility(const fs::path& folder, const v1::Proje
     genomes.push_back(*std::move(genome));
     species.push_back(population.individuals(i).species());
   }
-  const CompatibilityMap map = MapCompatibility(genomes, species, options->evolution.neat.distance,
-                                                options->evolution.neat.limits, 150);
+  const CompatibilityMap map = MapCompatibility(genomes, species, options.evolution.neat.distance,
+                                                options.evolution.neat.limits, 150);
   return web::CompatibilityJson(map.population, static_cast<int>(population.generation()),
                                 map.species, map.distance);
 }

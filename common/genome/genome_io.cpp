@@ -16,9 +16,8 @@ std::string GenomeToJson(const Genome& genome) { return ToJson(ToProto(genome), 
 
 StatusOr<Genome> LoadGenomeFile(const std::filesystem::path& path,
                                       const GenomeLimits& limits) {
-  StatusOr<std::string> text = ReadTextFile(path);
-  if (!text.ok()) return text.status();
-  StatusOr<Genome> genome = ParseGenomeJson(*text, limits);
+  ERO_ASSIGN_OR_RETURN(std::string text, ReadTextFile(path));
+  StatusOr<Genome> genome = ParseGenomeJson(text, limits);
   if (!genome.ok()) {
     return genome.status().WithPrefix(path.string());
   }

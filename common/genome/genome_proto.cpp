@@ -50,10 +50,10 @@ v1::NeuralNetwork ToProtoNetwork(const NeuralNetwork& network) {
 }
 
 StatusOr<Endpoint> FromProtoEndpoint(const v1::Endpoint& p, std::string_view path) {
-  StatusOr<EndpointKind> kind =
-      FromProtoEnum<EndpointKind>(p.kind(), kEndpointKindCount, fmt::format("{}.kind", path));
-  if (!kind.ok()) return kind.status();
-  return Endpoint{*kind, p.index()};
+  ERO_ASSIGN_OR_RETURN(
+      EndpointKind kind,
+      FromProtoEnum<EndpointKind>(p.kind(), kEndpointKindCount, fmt::format("{}.kind", path)));
+  return Endpoint{kind, p.index()};
 }
 
 StatusOr<NeuralNetwork> FromProtoNetwork(const v1::NeuralNetwork& p, std::string_view path) {
@@ -61,10 +61,11 @@ StatusOr<NeuralNetwork> FromProtoNetwork(const v1::NeuralNetwork& p, std::string
   out.neurons.reserve(p.neurons_size());
   for (int i = 0; i < p.neurons_size(); ++i) {
     const v1::Neuron& pn = p.neurons(i);
-    StatusOr<TransferFunction> function = FromProtoEnum<TransferFunction>(
-        pn.function(), kTransferFunctionCount, fmt::format("{}.neurons[{}].function", path, i));
-    if (!function.ok()) return function.status();
-    out.neurons.push_back(Neuron{pn.marking(), *function, pn.bias()});
+    ERO_ASSIGN_OR_RETURN(
+        TransferFunction function,
+        FromProtoEnum<TransferFunction>(pn.function(), kTransferFunctionCount,
+                                        fmt::format("{}.neurons[{}].function", path, i)));
+    out.neurons.push_back(Neuron{pn.marking(), function, pn.bias()});
   }
   out.connections.reserve(p.connections_size());
   for (int i = 0; i < p.connections_size(); ++i) {
@@ -72,14 +73,12 @@ StatusOr<NeuralNetwork> FromProtoNetwork(const v1::NeuralNetwork& p, std::string
     const std::string conn_path = fmt::format("{}.connections[{}]", path, i);
     if (!pc.has_source()) return Invalid(fmt::format("{}.source", conn_path), "not set");
     if (!pc.has_target()) return Invalid(fmt::format("{}.target", conn_path), "not set");
-    StatusOr<Endpoint> source =
-        FromProtoEndpoint(pc.source(), fmt::format("{}.source", conn_path));
-    if (!source.ok()) return source.status();
-    StatusOr<Endpoint> target =
-        FromProtoEndpoint(pc.target(), fmt::format("{}.target", conn_path));
-    if (!target.ok()) return target.status();
-    out.connections.push_back(NeuralConnection{*source, *target, pc.input(), pc.weight(),
-                                               !pc.disabled()});
+    ERO_ASSIGN_OR_RETURN(Endpoint source,
+                         FromProtoEndpoint(pc.source(), fmt::format("{}.source", conn_path)));
+    ERO_ASSIGN_OR_RETURN(Endpoint target,
+                         FromProtoEndpoint(pc.target(), fmt::format("{}.target", conn_path)));
+    out.connections.push_back(
+        NeuralConnection{source, target, pc.input(), pc.weight(), !pc.disabled()});
   }
   return out;
 }
@@ -138,10 +137,9 @@ StatusOr<Genome> FromProto(const v1::Genome& proto, const GenomeLimits& limits) 
     node.marking = p.marking();
     if (!p.has_size()) return Invalid(fmt::format("{}.size", path), "not set");
     node.size = FromProto(p.size());
-    StatusOr<JointType> joint =
-        FromProtoEnum<JointType>(p.joint(), kJointTypeCount, fmt::format("{}.joint", path));
-    if (!joint.ok()) return joint.status();
-    node.joint = *joint;
+    ERO_ASSIGN_OR_RETURN(JointType joint, FromProtoEnum<JointType>(p.joint(), kJointTypeCount,
+                                                                   fmt::format("{}.joint", path)));
+    node.joint = joint;
     // Out of any genome's range: named here with the value given (a narrowing cast would
     // change it before the validator could report it).
     const std::uint32_t limit = p.has_recursive_limit() ? p.recursive_limit() : 1u;
@@ -150,10 +148,9 @@ StatusOr<Genome> FromProto(const v1::Genome& proto, const GenomeLimits& limits) 
                                               path, limits.max_recursive_limit, limit));
     }
     node.recursive_limit = static_cast<int>(limit);
-    StatusOr<NeuralNetwork> network =
-        FromProtoNetwork(p.network(), fmt::format("{}.network", path));
-    if (!network.ok()) return network.status();
-    node.network = *std::move(network);
+    ERO_ASSIGN_OR_RETURN(NeuralNetwork network,
+                         FromProtoNetwork(p.network(), fmt::format("{}.network", path)));
+    node.network = std::move(network);
     genome.nodes.push_back(std::move(node));
   }
   genome.connections.reserve(proto.connections_size());
@@ -171,9 +168,8 @@ StatusOr<Genome> FromProto(const v1::Genome& proto, const GenomeLimits& limits) 
     c.reflect = {p.reflect_x(), p.reflect_y(), p.reflect_z()};
     genome.connections.push_back(c);
   }
-  StatusOr<NeuralNetwork> brain = FromProtoNetwork(proto.brain(), "brain");
-  if (!brain.ok()) return brain.status();
-  genome.brain = *std::move(brain);
+  ERO_ASSIGN_OR_RETURN(NeuralNetwork brain, FromProtoNetwork(proto.brain(), "brain"));
+  genome.brain = std::move(brain);
 
   if (Status s = ValidateGenome(genome, limits); !s.ok()) return s;
   return genome;

@@ -25,9 +25,8 @@ std::vector<std::string> SplitCells(std::string_view line) {
 }  // namespace
 
 StatusOr<CsvTable> CsvTable::Read(const std::filesystem::path& path, std::size_t max_bytes) {
-  StatusOr<std::string> text = ReadTextFile(path, max_bytes);
-  if (!text.ok()) return text.status();
-  return Parse(*text, path.string());
+  ERO_ASSIGN_OR_RETURN(std::string text, ReadTextFile(path, max_bytes));
+  return Parse(text, path.string());
 }
 
 StatusOr<CsvTable> CsvTable::Parse(std::string_view text, const std::string& name) {
@@ -73,12 +72,11 @@ StatusOr<int> CsvTable::Column(std::string_view column) const {
 }
 
 StatusOr<std::vector<double>> CsvTable::Numbers(std::string_view column) const {
-  StatusOr<int> index = Column(column);
-  if (!index.ok()) return index.status();
+  ERO_ASSIGN_OR_RETURN(int index, Column(column));
   std::vector<double> values;
   values.reserve(cells_.size());
   for (std::size_t r = 0; r < cells_.size(); ++r) {
-    const std::string& cell = cells_[r][*index];
+    const std::string& cell = cells_[r][index];
     double value = 0.0;
     const auto [end, error] = std::from_chars(cell.data(), cell.data() + cell.size(), value);
     if (error != std::errc() || end != cell.data() + cell.size() || cell.empty()) {

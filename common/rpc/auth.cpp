@@ -70,9 +70,8 @@ StatusOr<std::string> ReadToken(const std::string& file, const char* env) {
     const char* value = std::getenv(env);
     return value ? Trim(value) : std::string();
   }
-  StatusOr<std::string> text = ReadFile(file, "token file");
-  if (!text.ok()) return text.status();
-  std::string token = Trim(*std::move(text));
+  ERO_ASSIGN_OR_RETURN(std::string text, ReadFile(file, "token file"));
+  std::string token = Trim(std::move(text));
   if (token.empty()) return InvalidArgumentError(fmt::format("token file {}: empty", file));
   if (token.find_first_of(" \t\r\n") != std::string::npos) {
     return InvalidArgumentError(fmt::format("token file {}: one token, without spaces", file));
@@ -86,19 +85,16 @@ StatusOr<std::shared_ptr<grpc::ServerCredentials>> ServerCredentials(const TlsFi
   if (files.cert.empty() || files.key.empty()) {
     return InvalidArgumentError("TLS needs both --tls-cert and --tls-key (or --plaintext)");
   }
-  StatusOr<std::string> cert = ReadFile(files.cert, "--tls-cert");
-  if (!cert.ok()) return cert.status();
-  StatusOr<std::string> key = ReadFile(files.key, "--tls-key");
-  if (!key.ok()) return key.status();
+  ERO_ASSIGN_OR_RETURN(std::string cert, ReadFile(files.cert, "--tls-cert"));
+  ERO_ASSIGN_OR_RETURN(std::string key, ReadFile(files.key, "--tls-key"));
   grpc::SslServerCredentialsOptions options(
       files.ca.empty() ? GRPC_SSL_DONT_REQUEST_CLIENT_CERTIFICATE
                        : GRPC_SSL_REQUEST_AND_REQUIRE_CLIENT_CERTIFICATE_AND_VERIFY);
   if (!files.ca.empty()) {
-    StatusOr<std::string> ca = ReadFile(files.ca, "--tls-ca");
-    if (!ca.ok()) return ca.status();
-    options.pem_root_certs = *ca;
+    ERO_ASSIGN_OR_RETURN(std::string ca, ReadFile(files.ca, "--tls-ca"));
+    options.pem_root_certs = ca;
   }
-  options.pem_key_cert_pairs.push_back({*key, *cert});
+  options.pem_key_cert_pairs.push_back({key, cert});
   return grpc::SslServerCredentials(options);
 }
 
@@ -107,29 +103,25 @@ StatusOr<std::shared_ptr<grpc::ChannelCredentials>> ChannelCredentials(const Tls
   if (plaintext) return grpc::InsecureChannelCredentials();
   grpc::SslCredentialsOptions options;
   if (!files.ca.empty()) {
-    StatusOr<std::string> ca = ReadFile(files.ca, "--tls-ca");
-    if (!ca.ok()) return ca.status();
-    options.pem_root_certs = *ca;
+    ERO_ASSIGN_OR_RETURN(std::string ca, ReadFile(files.ca, "--tls-ca"));
+    options.pem_root_certs = ca;
   }
   if (!files.cert.empty() || !files.key.empty()) {
-    StatusOr<std::string> cert = ReadFile(files.cert, "--tls-cert");
-    if (!cert.ok()) return cert.status();
-    StatusOr<std::string> key = ReadFile(files.key, "--tls-key");
-    if (!key.ok()) return key.status();
-    options.pem_cert_chain = *cert;
-    options.pem_private_key = *key;
+    ERO_ASSIGN_OR_RETURN(std::string cert, ReadFile(files.cert, "--tls-cert"));
+    ERO_ASSIGN_OR_RETURN(std::string key, ReadFile(files.key, "--tls-key"));
+    options.pem_cert_chain = cert;
+    options.pem_private_key = key;
   }
   return grpc::SslCredentials(options);
 }
 
 StatusOr<Connection> ConnectionFrom(const std::string& token_file, const char* env,
                                     const TlsFiles& tls, bool use_tls) {
-  StatusOr<std::string> token = ReadToken(token_file, env);
-  if (!token.ok()) return token.status();
+  ERO_ASSIGN_OR_RETURN(std::string token, ReadToken(token_file, env));
   use_tls = use_tls || !tls.ca.empty() || !tls.cert.empty() || !tls.key.empty();
   StatusOr<std::shared_ptr<grpc::ChannelCredentials>> credentials = ChannelCredentials(tls, !use_tls);
   if (!credentials.ok()) return credentials.status();
-  return Connection{*std::move(token), *std::move(credentials)};
+  return Connection{std::move(token), *std::move(credentials)};
 }
 
 bool IsLoopback(const std::string& address) {

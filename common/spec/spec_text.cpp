@@ -79,9 +79,8 @@ StatusOr<v1::ProjectSpec> ParseSpec(std::string_view text) {
 }
 
 StatusOr<v1::ProjectSpec> LoadSpecFile(const std::filesystem::path& path) {
-  StatusOr<std::string> text = ReadTextFile(path, 1u << 20);
-  if (!text.ok()) return text.status();
-  StatusOr<v1::ProjectSpec> spec = ParseSpec(*text);
+  ERO_ASSIGN_OR_RETURN(std::string text, ReadTextFile(path, 1u << 20));
+  StatusOr<v1::ProjectSpec> spec = ParseSpec(text);
   if (!spec.ok()) return spec.status().WithPrefix(path.string());
   return spec;
 }

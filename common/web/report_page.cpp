@@ -33,9 +33,8 @@ StatusOr<std::string> Columns(const CsvTable& table, const std::vector<const cha
   bool first = true;
   for (const char* name : names) {
     if (optional && !table.Has(name)) continue;
-    StatusOr<std::vector<double>> values = table.Numbers(name);
-    if (!values.ok()) return values.status();
-    out += fmt::format("{}{}:{}", first ? "" : ",", JsonString(name), NumberArray(*values));
+    ERO_ASSIGN_OR_RETURN(std::vector<double> values, table.Numbers(name));
+    out += fmt::format("{}{}:{}", first ? "" : ",", JsonString(name), NumberArray(values));
     first = false;
   }
   return out + "}";
@@ -75,10 +74,10 @@ std::string FitnessName(const v1::ProjectSpec& spec) {
 StatusOr<RunData> MakeRunData(const v1::ProjectSpec& spec, const RunTables& tables) {
   RunData data;
   data.name = spec.name();
-  StatusOr<std::string> generations =
+  ERO_ASSIGN_OR_RETURN(
+      std::string generations,
       Columns(tables.generations, {std::begin(kGenerationColumns), std::end(kGenerationColumns)},
-              false);
-  if (!generations.ok()) return generations.status();
+              false));
   std::string selection = "[";
   if (tables.generations.Has("selection")) {
     const int column = *tables.generations.Column("selection");
@@ -87,18 +86,16 @@ StatusOr<RunData> MakeRunData(const v1::ProjectSpec& spec, const RunTables& tabl
     }
   }
   selection += "]";
-  StatusOr<std::string> species =
-      Columns(tables.species, {"generation", "species", "size"}, false);
-  if (!species.ok()) return species.status();
+  ERO_ASSIGN_OR_RETURN(std::string species,
+                       Columns(tables.species, {"generation", "species", "size"}, false));
 
   // Every individual: generation, fitness and final position, as packed floats.
   std::string individuals = fmt::format("{{\"count\":{}", tables.individuals.rows());
   for (auto [column, key] : {std::pair{"generation", "generation"}, std::pair{"fitness", "fitness"},
                              std::pair{"behaviour_x", "x"}, std::pair{"behaviour_y", "y"},
                              std::pair{"behaviour_z", "z"}}) {
-    StatusOr<std::vector<double>> values = tables.individuals.Numbers(column);
-    if (!values.ok()) return values.status();
-    individuals += fmt::format(",\"{}\":\"{}\"", key, PackedFloats(Floats(*values)));
+    ERO_ASSIGN_OR_RETURN(std::vector<double> values, tables.individuals.Numbers(column));
+    individuals += fmt::format(",\"{}\":\"{}\"", key, PackedFloats(Floats(values)));
   }
   individuals += "}";
 
@@ -156,8 +153,8 @@ StatusOr<RunData> MakeRunData(const v1::ProjectSpec& spec, const RunTables& tabl
       "\"compatibility\":{}}}",
       JsonString(spec.name()), facts_json, JsonString(spec_text),
       JsonString(spec.evaluation().fitness() == v1::EvaluationSpec::SPEED ? "m/s" : "m"),
-      novelty ? "true" : "false", *generations, selection, *species, individuals,
-      environments_json, tables.compatibility.empty() ? "null" : tables.compatibility);
+      novelty ? "true" : "false", generations, selection, species, individuals, environments_json,
+      tables.compatibility.empty() ? "null" : tables.compatibility);
   return data;
 }
 

@@ -60,11 +60,10 @@ class ResultsStore::Sink : public ProjectSink {
       if (!writer_) return FailedPreconditionError("the project's results folder is closed");
       // On disk before the checkpoint that records them.
       ERO_RETURN_IF_ERROR(writer_->Sync());
-      const StatusOr<ResultsWriter::Sizes> sizes = writer_->CurrentSizes();
-      if (!sizes.ok()) return sizes.status();
-      checkpoint.set_generations_bytes(sizes->generations);
-      checkpoint.set_individuals_bytes(sizes->individuals);
-      checkpoint.set_species_bytes(sizes->species);
+      ERO_ASSIGN_OR_RETURN(const ResultsWriter::Sizes sizes, writer_->CurrentSizes());
+      checkpoint.set_generations_bytes(sizes.generations);
+      checkpoint.set_individuals_bytes(sizes.individuals);
+      checkpoint.set_species_bytes(sizes.species);
     }
     // The generation just finished: the one before the project's current one, or its last.
     const int generation = project.finished() ? project.options().generations - 1
@@ -123,10 +122,10 @@ StatusOr<std::unique_ptr<ResultsStore>> ResultsStore::Open(const fs::path& data_
   }
   // Before anything is read: a second server on this data dir would resume the same projects
   // and hand out the same ids.
-  StatusOr<DirectoryLock> lock = DirectoryLock::Acquire(data_dir, "--data-dir " + data_dir.string());
-  if (!lock.ok()) return lock.status();
+  ERO_ASSIGN_OR_RETURN(DirectoryLock lock,
+                       DirectoryLock::Acquire(data_dir, "--data-dir " + data_dir.string()));
   std::unique_ptr<ResultsStore> store(new ResultsStore(root, state_root));
-  store->lock_ = *std::move(lock);
+  store->lock_ = std::move(lock);
   for (const fs::path& dir : {root, state_root}) {
     for (const fs::directory_entry& entry : fs::directory_iterator(dir, ec)) {
       const fs::path& path = entry.path();
@@ -360,9 +359,8 @@ StatusOr<std::vector<std::pair<std::string, std::string>>> ResultsStore::Snapsho
   std::error_code ec;
   for (const fs::directory_entry& entry : fs::recursive_directory_iterator(folder->path, ec)) {
     if (!entry.is_regular_file()) continue;
-    StatusOr<std::string> text = ReadTextFile(entry.path());
-    if (!text.ok()) return text.status();
-    files.emplace_back(fs::relative(entry.path(), folder->path).generic_string(), *std::move(text));
+    ERO_ASSIGN_OR_RETURN(std::string text, ReadTextFile(entry.path()));
+    files.emplace_back(fs::relative(entry.path(), folder->path).generic_string(), std::move(text));
   }
   if (ec) return InternalError(fmt::format("{}: {}", folder->path.string(), ec.message()));
   std::sort(files.begin(), files.end());

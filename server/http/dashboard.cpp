@@ -165,13 +165,12 @@ StatusOr<std::shared_future<StatusOr<std::string>>> Dashboard::Replay(std::uint6
   if (Status parsed = ParseJson(*text, &record); !parsed.ok()) return parsed.WithPrefix(file.string());
   StatusOr<Genome> genome = FromProto(record.genome(), WireLimits());
   if (!genome.ok()) return genome.status().WithPrefix(file.string() + ": genome");
-  const StatusOr<v1::ProjectStatus> status = scheduler_.Get(project);
-  if (!status.ok()) return status.status();
+  ERO_ASSIGN_OR_RETURN(const v1::ProjectStatus status, scheduler_.Get(project));
 
   auto promise = std::make_shared<std::promise<StatusOr<std::string>>>();
   std::shared_future<StatusOr<std::string>> future = promise->get_future().share();
-  const std::string title =
-      fmt::format("{}, generation {}: the best ({:.3f})", status->name(), generation, record.fitness());
+  const std::string title = fmt::format("{}, generation {}: the best ({:.3f})", status.name(),
+                                        generation, record.fitness());
   // The recorded fitness is the replayed test's own only with one environment (else their
   // minimum, 3.4).
   const bool comparable = record.evaluations_size() == 1;

@@ -95,9 +95,9 @@ StatusOr<ProjectState> FromProto(const v1::SavedProject& proto, const GenomeLimi
     individual.origin = static_cast<Origin>(p.origin());
     individual.valid = p.valid();
     individual.species = p.species();
-    StatusOr<Genome> genome = GenomeFrom(p.genome(), limits, fmt::format("population[{}].genome", i));
-    if (!genome.ok()) return genome.status();
-    individual.genome = *std::move(genome);
+    ERO_ASSIGN_OR_RETURN(Genome genome,
+                         GenomeFrom(p.genome(), limits, fmt::format("population[{}].genome", i)));
+    individual.genome = std::move(genome);
     if (individual.genome.nodes.empty()) {
       return DataLossError(fmt::format("population[{}].genome: no nodes", i));
     }
@@ -110,10 +110,10 @@ StatusOr<ProjectState> FromProto(const v1::SavedProject& proto, const GenomeLimi
     s.age = p.age();
     s.best_score = p.best_score();
     s.stagnation = p.stagnation();
-    StatusOr<Genome> representative =
-        GenomeFrom(p.representative(), limits, fmt::format("species[{}].representative", i));
-    if (!representative.ok()) return representative.status();
-    s.representative = *std::move(representative);
+    ERO_ASSIGN_OR_RETURN(
+        Genome representative,
+        GenomeFrom(p.representative(), limits, fmt::format("species[{}].representative", i)));
+    s.representative = std::move(representative);
     for (int m : p.members()) {
       if (m < 0 || m >= evolution.population_size()) {
         return DataLossError(fmt::format("species[{}].members: {} is out of range", i, m));

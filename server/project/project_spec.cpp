@@ -303,9 +303,8 @@ StatusOr<ProjectOptions> ProjectFromSpec(const v1::ProjectSpec& spec) {
   ERO_RETURN_IF_ERROR(ReadTopLevel(spec, o));
 
   // Evaluation.
-  StatusOr<EvaluationPlan> evaluation = EvaluationFromSpec(spec.evaluation());
-  if (!evaluation.ok()) return evaluation.status();
-  o.evaluation = *std::move(evaluation);
+  ERO_ASSIGN_OR_RETURN(EvaluationPlan evaluation, EvaluationFromSpec(spec.evaluation()));
+  o.evaluation = std::move(evaluation);
   o.evolution.validity = o.evaluation.base.validity;
 
   ERO_RETURN_IF_ERROR(ReadSearch(spec.search(), o.search));

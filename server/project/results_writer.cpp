@@ -144,12 +144,11 @@ void ResultsWriter::NoteWritten() {
 
 Status ResultsWriter::CheckUntouched() const {
   if (!written_) return Status::Ok();
-  StatusOr<Sizes> now = CurrentSizes();
-  if (!now.ok()) return now.status();
+  ERO_ASSIGN_OR_RETURN(Sizes now, CurrentSizes());
   const std::pair<const char*, std::pair<std::uint64_t, std::uint64_t>> files[] = {
-      {"generations.csv", {now->generations, written_->generations}},
-      {"individuals.csv", {now->individuals, written_->individuals}},
-      {"species.csv", {now->species, written_->species}}};
+      {"generations.csv", {now.generations, written_->generations}},
+      {"individuals.csv", {now.individuals, written_->individuals}},
+      {"species.csv", {now.species, written_->species}}};
   for (const auto& [name, sizes] : files) {
     if (sizes.first != sizes.second) {
       return DataLossError(fmt::format(

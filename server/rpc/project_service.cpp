@@ -252,10 +252,9 @@ grpc::ServerWriteReactor<v1::FileChunk>* ProjectServiceImpl::DownloadResults(
   const std::uint64_t id = request->project_id();
   StatusOr<std::vector<v1::FileChunk>> chunks = [&]() -> StatusOr<std::vector<v1::FileChunk>> {
     if (StatusOr<v1::ProjectStatus> s = scheduler_.Get(id); !s.ok()) return s.status();
-    StatusOr<std::vector<std::pair<std::string, std::string>>> files = core_.Snapshot(id);
-    if (!files.ok()) return files.status();
+    ERO_ASSIGN_OR_RETURN(auto files, core_.Snapshot(id));  // path, contents
     std::vector<v1::FileChunk> out;
-    for (const auto& [path, data] : *files) {
+    for (const auto& [path, data] : files) {
       std::size_t at = 0;
       do {
         v1::FileChunk chunk;
