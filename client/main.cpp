@@ -12,9 +12,11 @@
 #include "client/commands/simulate_command.h"
 #include "client/commands/view_command.h"
 #include "common/rpc/auth.h"
+#include "common/rpc/version.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"ero: evolve the bodies and brains of virtual creatures"};
+  app.set_version_flag("--version", ero::VersionLine("ero"), "Print the version and exit");
   app.require_subcommand(1);
 
   ero::RunArgs run;

@@ -8,10 +8,12 @@
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
+#include "common/rpc/version.h"
 #include "server/rpc/server_app.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"ero-server: runs projects and hands their evaluations to ero-worker processes"};
+  app.set_version_flag("--version", ero::VersionLine("ero-server"), "Print the version and exit");
   ero::ServerOptions options;
   std::string data_dir = options.data_dir.string();
   app.add_option("--listen", options.listen, "Address to listen on (host:port)")

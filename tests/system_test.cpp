@@ -343,5 +343,20 @@ TEST(SystemTest, ListFlagsBeforeTheSpecsLeaveTheSpecsAlone) {
   }
 }
 
+// Issue 14: every binary says its release and the protocol it speaks, and exits 0.
+TEST(SystemTest, EveryBinaryPrintsItsVersion) {
+  const fs::path dir = Scratch("version");
+  for (const std::string binary : {ERO_BIN, ERO_SERVER_BIN, ERO_WORKER_BIN}) {
+    const std::string name = fs::path(binary).filename().string();
+    const fs::path log = dir / (name + ".log");
+    Process p({binary, "--version"}, log);
+    EXPECT_EQ(p.Wait(), 0) << name;
+    const std::string text = Read(log);
+    EXPECT_TRUE(std::regex_match(
+        text, std::regex(name + R"( [0-9]+\.[0-9]+\.[0-9]+ \(protocol [0-9]+\)\n)")))
+        << text;
+  }
+}
+
 }  // namespace
 }  // namespace ero

@@ -11,10 +11,12 @@
 
 #include "common/concurrency/thread_pool.h"
 #include "common/rpc/auth.h"
+#include "common/rpc/version.h"
 #include "worker/remote/remote_worker.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"ero-worker: evaluates creatures for an ero-server"};
+  app.set_version_flag("--version", ero::VersionLine("ero-worker"), "Print the version and exit");
   ero::RemoteWorkerOptions options;
   options.threads = ero::ThreadPool::HardwareThreads();
   app.add_option("--server", options.server, "The server's address (host:port)")
