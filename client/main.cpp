@@ -162,7 +162,9 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // CLI11 prints the help, the version or what was wrong; a wrong or missing argument is a
+    // usage error, exit 1 (docs/distributed.md, "Exit codes"), whatever CLI11's own code.
+    return app.exit(e) == 0 ? 0 : 1;
   }
   if (run_cmd->parsed()) {
     run.tty = isatty(STDOUT_FILENO) != 0;

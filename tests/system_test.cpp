@@ -358,5 +358,26 @@ TEST(SystemTest, EveryBinaryPrintsItsVersion) {
   }
 }
 
+// Issue 14: a wrong or missing argument is a usage error, exit 1, for every binary (CLI11's own
+// codes, 105-109, do not leak), and says what was wrong.
+TEST(SystemTest, UsageErrorsExitWithOne) {
+  const fs::path dir = Scratch("usage");
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
+      {{ERO_BIN, "run", "x.txtpb", "--generation", "3"}, "--generation"},
+      {{ERO_BIN, "download", "1"}, "-o"},
+      {{ERO_BIN}, "subcommand"},
+      {{ERO_BIN, "run"}, "spec"},
+      {{ERO_SERVER_BIN, "--bogus"}, "--bogus"},
+      {{ERO_WORKER_BIN, "--bogus"}, "--bogus"},
+  };
+  int n = 0;
+  for (const auto& [argv, named] : cases) {
+    const fs::path log = dir / ("case" + std::to_string(n++) + ".log");
+    Process p(argv, log);
+    EXPECT_EQ(p.Wait(), 1) << argv[0] << " " << (argv.size() > 1 ? argv[1] : "") << "\n" << Read(log);
+    EXPECT_THAT(Read(log), HasSubstr(named));
+  }
+}
+
 }  // namespace
 }  // namespace ero

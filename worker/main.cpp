@@ -40,7 +40,9 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // CLI11 prints the help, the version or what was wrong; a wrong or missing argument is a
+    // usage error, exit 1 (docs/distributed.md, "Exit codes"), whatever CLI11's own code.
+    return app.exit(e) == 0 ? 0 : 1;
   }
   // Before gRPC starts any thread, so that every thread inherits the mask.
   sigset_t signals;
