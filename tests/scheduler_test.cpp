@@ -351,6 +351,38 @@ TEST(SchedulerTest, IdleWorkersRunCopiesOfStragglersAndTheFirstResultWins) {
   EXPECT_EQ(s.counters().expired, 0);
 }
 
+// A copy of a straggler is in its worker's hands as a leased task is: it counts against the
+// worker's threads and prefetch, shows in `ero workers`, and leaves its hands when the task ends.
+TEST(SchedulerTest, CopiesOfStragglersCountAgainstTheWorkersRoom) {
+  FakeClock clock;
+  Scheduler::Options options = Opts(clock);
+  options.prefetch = 0;
+  Scheduler s(options);
+  int generations = 0;
+  s.AddProject(Small(3, 1), std::make_unique<CountingSink>(&generations));
+  const std::uint64_t a = s.RegisterWorker("a", 64);
+  const std::uint64_t b = s.RegisterWorker("b", 1);
+  const std::vector<LeasedTask> held = Take(s, a, 3);
+  ASSERT_EQ(held.size(), 3u);
+  EXPECT_EQ(s.Submit(a, Evaluated({held[0]})).accepted, 1);  // two stragglers left
+  clock.now += 2.0;
+  const std::vector<LeasedTask> copy = Take(s, b, 1);
+  ASSERT_EQ(copy.size(), 1u);
+  EXPECT_TRUE(Take(s, b, 1).empty());  // its one thread is busy with the copy
+  const auto in_flight = [&](std::uint64_t w) {
+    for (const v1::WorkerInfo& info : s.Workers()) {
+      if (info.id() == w) return info.tasks_in_flight();
+    }
+    return 0u;
+  };
+  EXPECT_EQ(in_flight(b), 1u);
+  // The original's result ends the task: the copy leaves b's hands, and b may take the other.
+  EXPECT_EQ(s.Submit(a, Evaluated({copy[0]})).accepted, 1);
+  EXPECT_EQ(in_flight(b), 0u);
+  EXPECT_EQ(Take(s, b, 1).size(), 1u);
+  EXPECT_EQ(s.counters().backups, 2);
+}
+
 TEST(SchedulerTest, NoCopiesOfTasksWhoseHolderWentSilentOrThatFailedBefore) {
   FakeClock clock;
   Scheduler::Options options = Opts(clock);

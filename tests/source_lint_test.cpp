@@ -49,7 +49,8 @@ std::vector<std::string> DroppedResults(const std::vector<Source>& sources) {
   for (const Source& s : sources) {
     for (std::size_t i = 0; i < s.lines.size(); ++i) {
       if (!std::regex_search(s.lines[i], cast)) continue;
-      const bool said = i > 0 && s.lines[i - 1].find("//") != std::string::npos;
+      const std::size_t text = i > 0 ? s.lines[i - 1].find_first_not_of(' ') : std::string::npos;
+      const bool said = text != std::string::npos && s.lines[i - 1].compare(text, 2, "//") == 0;
       if (!said) found.push_back(s.path + ":" + std::to_string(i + 1) + ": " + s.lines[i]);
     }
   }
@@ -70,8 +71,11 @@ std::map<std::string, int> LongFunctions(const std::vector<Source>& sources, int
         if (!std::regex_search(line, declaration) || std::regex_search(line, not_function)) continue;
         // The signature may go on over a few lines; a body opens at the end of one of them.
         for (int j = i; j < static_cast<int>(s.lines.size()) && j < i + 6; ++j) {
-          const std::string& l = s.lines[static_cast<std::size_t>(j)];
-          if (l.ends_with(";")) break;
+          std::string l = s.lines[static_cast<std::size_t>(j)];
+          if (const std::size_t comment = l.find("//"); comment != std::string::npos) {
+            l = l.substr(0, l.find_last_not_of(' ', comment - 1) + 1);
+          }
+          if (l.ends_with(";") || l.ends_with("}")) break;  // a declaration, or a one-liner
           if (l.ends_with("{")) {
             start = i;
             break;
@@ -117,8 +121,10 @@ TEST(SourceLintTest, NoResultIsDroppedUnexplained) {
 }
 
 TEST(SourceLintTest, NoSourceFileIsOver500Lines) {
+  const std::vector<Source> sources = Sources(ERO_SOURCE_DIR);
+  ASSERT_GT(sources.size(), 100u);
   std::vector<std::string> long_files;
-  for (const Source& s : Sources(ERO_SOURCE_DIR)) {
+  for (const Source& s : sources) {
     if (s.lines.size() > 500) long_files.push_back(s.path + ": " + std::to_string(s.lines.size()));
   }
   EXPECT_TRUE(long_files.empty()) << Lines(long_files);
@@ -145,11 +151,16 @@ TEST(SourceLintTest, TheChecksFindWhatTheyLookFor) {
       {"common/a.cpp",
        {"Status F() {", "  (void)Save();", "  // The file is gone either way.", "  (void)Remove();",
         "  return Status::Ok();", "}"}},
-      {"server/b.cpp", {"int Long(int x,", "         int y) {"}},
+      {"server/b.cpp",
+       {"bool Short(int x) { return x > 0; }", "int Declared(int x);  // elsewhere",
+        "int Long(int x,", "         int y) {"}},
   };
   for (int i = 0; i < 81; ++i) sources[1].lines.push_back("  ++x;");
   sources[1].lines.push_back("}");
-  EXPECT_EQ(DroppedResults(sources), (std::vector<std::string>{"common/a.cpp:2:   (void)Save();"}));
+  sources[0].lines.insert(sources[0].lines.begin() + 4, "  x = 1;  // a trailing comment");
+  sources[0].lines.insert(sources[0].lines.begin() + 5, "  (void)Flush();");
+  EXPECT_EQ(DroppedResults(sources), (std::vector<std::string>{"common/a.cpp:2:   (void)Save();",
+                                                              "common/a.cpp:6:   (void)Flush();"}));
   const std::map<std::string, int> long_functions = LongFunctions(sources, 80);
   ASSERT_EQ(long_functions.size(), 1u);
   EXPECT_EQ(long_functions.begin()->first, "server/b.cpp: int Long(int x,");

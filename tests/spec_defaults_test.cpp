@@ -27,10 +27,11 @@ using google::protobuf::FieldDescriptor;
 using google::protobuf::Message;
 using google::protobuf::Reflection;
 
+// The spec an empty one means, every default filled in (empty when the defaults are refused).
 std::string CxxDefaults() {
   const StatusOr<ProjectOptions> options = ProjectFromSpec(v1::ProjectSpec{});
   EXPECT_TRUE(options.ok()) << options.status().message();
-  return SpecToText(SpecFromProject(*options));
+  return options.ok() ? SpecToText(SpecFromProject(*options)) : std::string();
 }
 
 TEST(SpecDefaultsTest, TheGoldenFileHoldsTheCxxDefaults) {
@@ -125,9 +126,9 @@ std::vector<Commented> CommentedDefaults() {
 }
 
 TEST(SpecDefaultsTest, TheProtoCommentsGiveTheCxxDefaults) {
-  v1::ProjectSpec defaults;
-  ASSERT_TRUE(ParseSpec(CxxDefaults()).ok());
-  defaults = *ParseSpec(CxxDefaults());
+  const StatusOr<v1::ProjectSpec> parsed = ParseSpec(CxxDefaults());
+  ASSERT_TRUE(parsed.ok()) << parsed.status().message();
+  const v1::ProjectSpec& defaults = *parsed;
   const std::vector<Commented> commented = CommentedDefaults();
   EXPECT_GT(commented.size(), 40u) << "the comments' defaults were not found";
   const google::protobuf::DescriptorPool* pool = google::protobuf::DescriptorPool::generated_pool();

@@ -375,10 +375,18 @@ int RunDownload(const RemoteArgs& remote, std::uint64_t project, const std::stri
   }
   fs::create_directories(fresh, ec);  // (a project without files yet)
   fs::remove_all(old, ec);
-  if (fs::exists(target_dir, ec)) fs::rename(target_dir, old, ec);
-  if (!ec) fs::rename(fresh, target_dir, ec);
+  const bool had = fs::exists(target_dir, ec);
+  if (had) fs::rename(target_dir, old, ec);
+  if (!ec) {
+    fs::rename(fresh, target_dir, ec);
+    if (ec && had) {
+      std::error_code back;
+      fs::rename(old, target_dir, back);  // the old folder as it was
+    }
+  }
   if (ec) {
     err << fmt::format("error: -o {}: {}\n", folder, ec.message());
+    fs::remove_all(fresh, ec);
     return 1;
   }
   fs::remove_all(old, ec);

@@ -175,6 +175,17 @@ StatusOr<std::shared_future<StatusOr<std::string>>> Dashboard::Replay(std::uint6
   // minimum, 3.4).
   const bool comparable = record.evaluations_size() == 1;
   const double fitness = record.fitness();
+  {
+    // In the cache before the task is asked for, so that viewers asking at once share it.
+    std::lock_guard lock(replays_mutex_);
+    const auto [it, added] = replays_.emplace(key, future);
+    if (!added) return it->second;
+    replay_order_.push_back(key);
+    while (static_cast<int>(replay_order_.size()) > std::max(1, options_.replay_cache)) {
+      replays_.erase(replay_order_.front());
+      replay_order_.pop_front();
+    }
+  }
   Status asked = scheduler_.RequestReplay(
       project, *genome, environment, EvaluationSeed(record.seed(), record.learning_seed()),
       /*steps_per_frame=*/2,
@@ -190,17 +201,17 @@ StatusOr<std::shared_future<StatusOr<std::string>>> Dashboard::Replay(std::uint6
         }
         promise->set_value(web::ReplayData(*replay));
       });
-  if (!asked.ok()) return asked;
-  std::lock_guard lock(replays_mutex_);
-  const auto [it, added] = replays_.emplace(key, future);
-  if (added) {
-    replay_order_.push_back(key);
-    while (static_cast<int>(replay_order_.size()) > std::max(1, options_.replay_cache)) {
-      replays_.erase(replay_order_.front());
-      replay_order_.pop_front();
-    }
+  if (!asked.ok()) {
+    // Not asked: a later request tries again. (A viewer that shared the entry meanwhile gets
+    // this error through the future.)
+    promise->set_value(asked);
+    std::lock_guard lock(replays_mutex_);
+    replays_.erase(key);
+    replay_order_.erase(std::remove(replay_order_.begin(), replay_order_.end(), key),
+                        replay_order_.end());
+    return asked;
   }
-  return it->second;
+  return future;
 }
 
 std::string Dashboard::CompatibilityOf(std::uint64_t project) {

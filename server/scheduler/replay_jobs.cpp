@@ -57,6 +57,8 @@ ReplayJobs::Taken ReplayJobs::Submit(TaskOutcome& outcome, std::uint64_t worker,
   const std::vector<std::uint64_t>& holders = it->second.holders;
   if (std::find(holders.begin(), holders.end(), worker) == holders.end()) return Taken::kRefused;
   if (!outcome.replay) {
+    // Only its holder now loses it; an earlier holder's late word changes nothing.
+    if (!it->second.leased || it->second.worker != worker) return Taken::kIgnored;
     Lose(it, max_attempts,
          "the worker returned a result without a recording (is it older than the server?)", due);
     return Taken::kLost;

@@ -34,14 +34,14 @@ class ReplayJobs {
   void Add(LeasedTask task, Callback done);
   // The next queued task, leased to `worker` now; none when none is queued.
   std::optional<LeasedTask> Take(std::uint64_t worker, double now);
-  bool Has(std::uint64_t task_id) const { return jobs_.count(task_id) > 0; }
   // Extends the lease when `worker` holds the task; false when the task is not a replay task
   // (any more).
   bool Heartbeat(std::uint64_t task_id, std::uint64_t worker, double now);
   // A result for a replay task from `worker`: with a recording, its callback is due and the job
   // is done; without one (a worker that cannot record), an attempt is lost; from a worker never
   // leased the task, refused.
-  enum class Taken { kNotReplay, kRecorded, kLost, kRefused };
+  // kIgnored: no recording from a worker that no longer holds it (counted, nothing changes).
+  enum class Taken { kNotReplay, kRecorded, kLost, kRefused, kIgnored };
   Taken Submit(TaskOutcome& outcome, std::uint64_t worker, int max_attempts, std::vector<Due>& due);
   // `worker` gives the task back unevaluated: first in line again. False when it did not hold it.
   bool Release(std::uint64_t task_id, std::uint64_t worker);

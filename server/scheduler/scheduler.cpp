@@ -129,8 +129,7 @@ void Scheduler::Restore(RestoredProject restored) {
               !entry->project->Record(slot.task, std::move(r.result))) {
             continue;
           }
-          TakeOffLocked(*entry, static_cast<int>(index));
-          slot.state = TaskSlot::State::kDone;
+          FinishLocked(*entry, static_cast<int>(index));
           ++entry->progress.tasks_finished;
         }
       }
@@ -313,7 +312,7 @@ StatusOr<v1::ProjectStatus> Scheduler::Remove(std::uint64_t project) {
     if (!e) return NoProject(project);
     for (const TaskSlot& slot : e->tasks.slots()) {
       tasks_.erase(slot.id);
-      if (slot.state == TaskSlot::State::kLeased) workers_.Drop(slot.worker, slot.id);
+      DropHoldersLocked(slot);
     }
     status = StatusLocked(*e);
     status.set_state(v1::PROJECT_REMOVED);

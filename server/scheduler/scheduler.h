@@ -35,7 +35,6 @@
 #include <mutex>
 #include <optional>
 #include <string>
-#include <string_view>
 #include <vector>
 
 #include "common/evaluation/evaluation_options.h"
@@ -52,7 +51,6 @@
 #include "server/scheduler/worker_registry.h"
 
 namespace ero {
-
 
 // A project's progress as the scheduler counts it (2.3.1): what a checkpoint keeps besides the
 // project itself.
@@ -201,7 +199,7 @@ class Scheduler {
   // Takes results; those of tasks no longer pending are ignored. A result is refused unless
   // `worker` was leased that task (its holder now, one before whose lease ran out, or a backup
   // copy's), and when it is not one an evaluation of the task can give (result_check.h); a
-  // refused result of the task's holder costs the task an attempt.
+  // refused result of a worker it was leased to costs the task an attempt (once per worker).
   SubmitSummary Submit(std::uint64_t worker, std::vector<TaskOutcome> results);
   // Takes back tasks `worker` holds and will not evaluate (it is stopping): queued again, first
   // in line, without counting as a lost attempt. Returns how many it held.
@@ -266,8 +264,9 @@ class Scheduler {
   std::optional<LeasedTask> TakeBackupLocked(std::uint64_t worker, double now);
   void ServeWaitersLocked(Deferred& deferred);
   LeasedTask LeasedTaskLocked(const Entry& e, const TaskSlot& slot) const;
-  // One result of Submit: recorded, ignored or refused (counted in `summary`).
-  void AcceptLocked(std::uint64_t worker, TaskOutcome& outcome, SubmitSummary& summary,
+  // One result of Submit: recorded, ignored or refused (counted in `summary`). Returns whether
+  // the task was queued again (refused, or waiting for another worker's opinion).
+  bool AcceptLocked(std::uint64_t worker, TaskOutcome& outcome, SubmitSummary& summary,
                     std::vector<std::shared_ptr<Entry>>& complete);
   // A lost attempt at a slot's task by `worker`: queued again, or failed after max_attempts
   // lost by as many different workers (one worker's losses count once). Returns whether that
@@ -276,10 +275,12 @@ class Scheduler {
   // Records slot `index`'s task as failed (fitness 0, `why`); returns whether that completed
   // the generation.
   bool GiveUpLocked(Entry& e, int index, const std::string& why);
-  // Slot `index` off the queue, or out of its holder's hands (in flight no more).
-  void TakeOffLocked(Entry& e, int index);
-  // ... and queued again, at the front or the back.
+  // The workers holding slot's task (its holder, a copy's) let go of it in the registry.
+  void DropHoldersLocked(const TaskSlot& slot);
+  // Slot `index` queued again, at the front or the back, out of its holders' hands.
   void RequeueLocked(Entry& e, int index, bool front);
+  // Slot `index` done, off the queue or out of its holders' hands.
+  void FinishLocked(Entry& e, int index);
   // With Options::verify, for slot `index`'s result `mine` from `worker` (checked, not yet
   // recorded): true when another worker's result is the same (record it); else it is kept as
   // an opinion and the task queued again for another worker (disagreements go to `summary`).

@@ -115,7 +115,6 @@ void Scheduler::GoOnLocked(const std::shared_ptr<Entry>& e, const Status& writte
   e->error.clear();
   for (const TaskSlot& slot : e->tasks.slots()) tasks_.erase(slot.id);
   e->progress.history.push_back(stats);
-  e->tasks.failed = 0;  // counted in the history now
   if (!written.ok() || last) e->ended = Now();
   if (!written.ok()) {
     e->state = v1::PROJECT_FAILED;

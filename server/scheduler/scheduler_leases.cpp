@@ -91,6 +91,7 @@ std::optional<LeasedTask> Scheduler::TakeBackupLocked(std::uint64_t worker, doub
   if (pick < 0) return std::nullopt;
   auto [owner, index] = slots[static_cast<std::size_t>(pick)];
   owner->tasks.LeaseBackup(index, worker);
+  workers_.Hold(worker, owner->tasks.slot(index).id);  // a copy counts against its room
   ++counters_.backups;
   return LeasedTaskLocked(*owner, owner->tasks.slot(index));
 }
@@ -202,50 +203,52 @@ SubmitSummary Scheduler::Submit(std::uint64_t worker, std::vector<TaskOutcome> r
   {
     std::lock_guard lock(mutex_);
     workers_.Seen(worker, Now());
+    bool requeued = false;
     for (TaskOutcome& outcome : results) {
       const ReplayJobs::Taken replay =
           replays_.Submit(outcome, worker, options_.max_attempts, deferred.replays);
       if (replay == ReplayJobs::Taken::kRecorded) {
         ++summary.accepted;
-      } else if (replay == ReplayJobs::Taken::kLost) {
+      } else if (replay == ReplayJobs::Taken::kLost || replay == ReplayJobs::Taken::kIgnored) {
         ++summary.ignored;
-        ServeWaitersLocked(deferred);
+        requeued |= replay == ReplayJobs::Taken::kLost;
       } else if (replay == ReplayJobs::Taken::kRefused) {
         ++summary.refused;
         summary.refusals.push_back(
             fmt::format("task {}: a replay never leased to worker {}", outcome.task_id, worker));
       } else {
-        AcceptLocked(worker, outcome, summary, complete);
+        requeued |= AcceptLocked(worker, outcome, summary, complete);
       }
     }
     counters_.ignored += summary.ignored;
     counters_.refused += summary.refused;
-    if (summary.refused > 0) ServeWaitersLocked(deferred);
+    // Tasks queued again (refused, or waiting for a second opinion) go to waiting workers now.
+    if (requeued) ServeWaitersLocked(deferred);
   }
   RunDeferred(deferred);
   FinishGenerations(std::move(complete));
   return summary;
 }
 
-void Scheduler::AcceptLocked(std::uint64_t worker, TaskOutcome& outcome, SubmitSummary& summary,
+bool Scheduler::AcceptLocked(std::uint64_t worker, TaskOutcome& outcome, SubmitSummary& summary,
                              std::vector<std::shared_ptr<Entry>>& complete) {
   const auto t = tasks_.find(outcome.task_id);
   if (t == tasks_.end()) {
     ++summary.ignored;
-    return;
+    return false;
   }
   const std::shared_ptr<Entry>& e = projects_.at(t->second.first);
   const int index = t->second.second;
   TaskSlot& slot = e->tasks.slot(index);
   if (slot.state == TaskSlot::State::kDone) {
     ++summary.ignored;
-    return;
+    return false;
   }
   if (!slot.HeldBy(worker)) {
     ++summary.refused;
     summary.refusals.push_back(
         fmt::format("task {}: never leased to worker {}", outcome.task_id, worker));
-    return;
+    return false;
   }
   const std::string problem = ResultProblem(
       outcome, e->project->GenomeOf(slot.task),
@@ -254,39 +257,44 @@ void Scheduler::AcceptLocked(std::uint64_t worker, TaskOutcome& outcome, SubmitS
   if (problem.empty() && options_.verify &&
       !SecondOpinionLocked(*e, index, worker, outcome.result, summary, complete)) {
     ++summary.accepted;  // taken as an opinion; the task waits for another worker's
-    return;
+    return true;
   }
   if (!problem.empty() || !e->project->Record(slot.task, std::move(outcome.result))) {
     // Not a result an evaluation gives: evaluated again, up to the attempts allowed.
+    const std::string why = problem.empty() ? "unusable" : problem;
     ++summary.refused;
-    summary.refusals.push_back(
-        fmt::format("task {}: {}", outcome.task_id, problem.empty() ? "unusable" : problem));
+    summary.refusals.push_back(fmt::format("task {}: {}", outcome.task_id, why));
     if (slot.state == TaskSlot::State::kLeased && slot.worker == worker) {
       RequeueLocked(*e, index, /*front=*/false);
     }
-    if (LoseAttemptLocked(*e, index, "its results were refused: " + problem, worker)) {
+    if (LoseAttemptLocked(*e, index, "its results were refused: " + why, worker)) {
       MarkFinishingLocked(e, complete);
     }
-    return;
+    return true;
   }
-  TakeOffLocked(*e, index);
-  slot.state = TaskSlot::State::kDone;
+  FinishLocked(*e, index);
   ++summary.accepted;
   ++e->progress.tasks_finished;
   e->progress.simulating += std::max(0.0, outcome.wall_seconds);
   e->tasks.AddWallTime(outcome.wall_seconds);
   if (WorkerRecord* w = workers_.Find(worker)) ++w->done;
   if (e->project->GenerationComplete()) MarkFinishingLocked(e, complete);
+  return false;
 }
 
-void Scheduler::TakeOffLocked(Entry& e, int index) {
-  const std::uint64_t holder = e.tasks.TakeOff(index);
-  if (holder != 0) workers_.Drop(holder, e.tasks.slot(index).id);
+void Scheduler::DropHoldersLocked(const TaskSlot& slot) {
+  if (slot.state == TaskSlot::State::kLeased) workers_.Drop(slot.worker, slot.id);
+  if (slot.backup != 0) workers_.Drop(slot.backup, slot.id);  // its copy is no longer wanted
 }
 
 void Scheduler::RequeueLocked(Entry& e, int index, bool front) {
-  const std::uint64_t holder = e.tasks.Requeue(index, front);
-  if (holder != 0) workers_.Drop(holder, e.tasks.slot(index).id);
+  DropHoldersLocked(e.tasks.slot(index));
+  e.tasks.Requeue(index, front);
+}
+
+void Scheduler::FinishLocked(Entry& e, int index) {
+  DropHoldersLocked(e.tasks.slot(index));
+  e.tasks.Finish(index);
 }
 
 bool Scheduler::SecondOpinionLocked(Entry& e, int index, std::uint64_t worker,
@@ -329,13 +337,12 @@ bool Scheduler::LoseAttemptLocked(Entry& e, int index, const std::string& why,
 bool Scheduler::GiveUpLocked(Entry& e, int index, const std::string& why) {
   // A poison task: recorded as failed, with zero fitness, and the project goes on.
   TaskSlot& slot = e.tasks.slot(index);
-  TakeOffLocked(e, index);
+  FinishLocked(e, index);
   EvaluationResult failed;
   failed.fitness = 0.0;
   failed.stop_reason = StopReason::kFailed;
   failed.stop_detail = why;
   e.project->Record(slot.task, std::move(failed));
-  slot.state = TaskSlot::State::kDone;
   ++e.progress.tasks_finished;
   ++e.tasks.failed;
   ++counters_.failed;

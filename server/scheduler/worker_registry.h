@@ -30,7 +30,7 @@ class WorkerRegistry {
   // Ids from `first_id` on.
   explicit WorkerRegistry(std::uint64_t first_id = 1) : next_(first_id) {}
 
-  // A new worker; `threads` is clamped to [1, 4096]. Returns its id (1, 2, ...).
+  // A new worker; `threads` is clamped to [1, 4096]. Returns its id (first_id, first_id + 1, ...).
   std::uint64_t Register(const std::string& name, int threads, double now);
   // The worker, or nullptr when unknown (never registered, or forgotten).
   WorkerRecord* Find(std::uint64_t worker);
