@@ -1,16 +1,17 @@
 // ero: the command-line client. Parses flags and hands them to the commands in commands/.
-#include <iostream>
-
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <iostream>
 
 #include "client/commands/experiment_command.h"
+#include "client/commands/interrupt.h"
 #include "client/commands/remote_commands.h"
 #include "client/commands/report_command.h"
 #include "client/commands/run_command.h"
 #include "client/commands/simulate_command.h"
 #include "client/commands/view_command.h"
+#include "common/cli/exit_codes.h"
 #include "common/rpc/auth.h"
 #include "common/rpc/version.h"
 
@@ -29,6 +30,8 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--algorithm", run.overrides.algorithm, "Override the algorithm: neat, ga (from random creatures, as Sims) or random");
   run_cmd->add_option("--out", run.out, "Results folder (default: results/<name>)");
   run_cmd->add_flag("--overwrite", run.overwrite, "Replace a run already in the results folder");
+  run_cmd->add_flag("--resume", run.resume,
+                    "Go on with the unfinished run in the results folder (also done without it)");
   run_cmd->add_flag("--quiet", run.quiet, "No progress lines");
   run_cmd->add_option("--http", run.http,
                       "Serve the live dashboard on host:port while it runs (docs/dashboard.md)");
@@ -163,18 +166,19 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     // CLI11 prints the help, the version or what was wrong; a wrong or missing argument is a
-    // usage error, exit 1 (docs/distributed.md, "Exit codes"), whatever CLI11's own code.
-    return app.exit(e) == 0 ? 0 : 1;
+    // usage error, exit 1 (README, "Exit codes"), whatever CLI11's own code.
+    return app.exit(e) == 0 ? ero::exit_code::kOk : ero::exit_code::kUsage;
   }
   if (run_cmd->parsed()) {
     run.tty = isatty(STDOUT_FILENO) != 0;
+    run.interrupted = ero::CatchInterrupts();
     return ero::RunProject(run, std::cout, std::cerr);
   }
   if (!sim->parsed() && !exp->parsed()) {  // a server command
     const auto connection = ero::ConnectionFrom(token_file, "ERO_TOKEN", tls, use_tls);
     if (!connection.ok()) {
       std::cerr << "error: " << connection.status().message() << "\n";
-      return 1;
+      return ero::exit_code::OfInput(connection.status());
     }
     remote.token = connection->token;
     remote.credentials = connection->credentials;
@@ -182,7 +186,10 @@ int main(int argc, char** argv) {
   if (report_cmd->parsed()) return ero::RunReport(report, std::cout, std::cerr);
   if (view_cmd->parsed()) return ero::RunView(view, std::cout, std::cerr);
   if (sim->parsed()) return ero::RunSimulate(simulate, std::cout, std::cerr);
-  if (exp->parsed()) return ero::RunExperiment(experiment, std::cout, std::cerr);
+  if (exp->parsed()) {
+    experiment.interrupted = ero::CatchInterrupts();
+    return ero::RunExperiment(experiment, std::cout, std::cerr);
+  }
   if (submit->parsed()) {
     return ero::RunSubmit(remote, spec_path, submit_overrides, std::cout, std::cerr);
   }
@@ -200,5 +207,5 @@ int main(int argc, char** argv) {
   }
   if (workers->parsed()) return ero::RunWorkers(remote, std::cout, std::cerr);
   if (stats->parsed()) return ero::RunStats(remote, project, std::cout, std::cerr);
-  return 1;
+  return ero::exit_code::kUsage;
 }

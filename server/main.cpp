@@ -1,13 +1,14 @@
 // ero-server [--listen ADDR] [--data-dir DIR] ...: the coordinating server (thesis 2.3).
 // docs/distributed.md, docs/reliability.md.
+#include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
 #include <csignal>
 #include <cstdio>
 #include <iostream>
 #include <thread>
 
-#include <CLI/CLI.hpp>
-#include <spdlog/spdlog.h>
-
+#include "common/cli/exit_codes.h"
 #include "common/rpc/version.h"
 #include "server/rpc/server_app.h"
 
@@ -60,8 +61,8 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     // CLI11 prints the help, the version or what was wrong; a wrong or missing argument is a
-    // usage error, exit 1 (docs/distributed.md, "Exit codes"), whatever CLI11's own code.
-    return app.exit(e) == 0 ? 0 : 1;
+    // usage error, exit 1 (README, "Exit codes"), whatever CLI11's own code.
+    return app.exit(e) == 0 ? ero::exit_code::kOk : ero::exit_code::kUsage;
   }
   options.data_dir = data_dir;
   options.scheduler.backups = !no_backups;
@@ -71,39 +72,39 @@ int main(int argc, char** argv) {
   for (const auto* token : {&client_token, &worker_token}) {
     if (!token->ok()) {
       std::cerr << "error: " << token->status().message() << "\n";
-      return 1;
+      return ero::exit_code::kBadInput;
     }
   }
   options.tokens = ero::Tokens{*client_token, *worker_token};
   if (!options.tokens.client.empty() && options.tokens.client == options.tokens.worker) {
     std::cerr << "error: the client and worker tokens must differ\n";
-    return 1;
+    return ero::exit_code::kUsage;
   }
   const bool tls = !options.tls.cert.empty() || !options.tls.key.empty();
   if (!tls && !options.tls.ca.empty()) {
     std::cerr << "error: --tls-ca (client certificates) needs --tls-cert and --tls-key\n";
-    return 1;
+    return ero::exit_code::kUsage;
   }
   if (tls && plaintext) {
     std::cerr << "error: --plaintext and --tls-cert/--tls-key exclude each other\n";
-    return 1;
+    return ero::exit_code::kUsage;
   }
   if (!tls && !plaintext && !ero::IsLoopback(options.listen)) {
     std::cerr << "error: --listen " << options.listen
               << " is reachable from other machines: give --tls-cert and --tls-key, or "
                  "--plaintext on a trusted network\n";
-    return 1;
+    return ero::exit_code::kUsage;
   }
   if (!options.http.empty() && !tls && !plaintext && !ero::IsLoopback(options.http)) {
     std::cerr << "error: --http " << options.http
               << " is reachable from other machines: give --tls-cert and --tls-key (the "
                  "dashboard is then HTTPS), or --plaintext on a trusted network\n";
-    return 1;
+    return ero::exit_code::kUsage;
   }
   options.plaintext = !tls;
   if (options.scheduler.heartbeat_seconds >= options.scheduler.lease_seconds) {
     std::cerr << "error: --heartbeat-seconds must be shorter than --lease-seconds\n";
-    return 1;
+    return ero::exit_code::kUsage;
   }
 
   // SIGINT and SIGTERM go to one thread that stops the server.
@@ -115,8 +116,12 @@ int main(int argc, char** argv) {
 
   ero::StatusOr<std::unique_ptr<ero::ServerApp>> server = ero::ServerApp::Start(options);
   if (!server.ok()) {
+    // A port or data dir in use, or one that cannot be made: cannot start; an unreadable TLS
+    // file: bad input.
     std::cerr << "error: " << server.status().message() << "\n";
-    return 1;
+    return server.status().code() == ero::StatusCode::kFailedPrecondition
+               ? ero::exit_code::kCannotStart
+               : ero::exit_code::OfInput(server.status());
   }
   spdlog::info("ero-server listening on {} ({}{}), data in {}", (*server)->address(),
                tls ? "TLS" : "plaintext",
@@ -137,5 +142,5 @@ int main(int argc, char** argv) {
   pthread_kill(stopper.native_handle(), SIGTERM);
   stopper.join();
   spdlog::info("ero-server stopped");
-  return 0;
+  return ero::exit_code::kOk;
 }

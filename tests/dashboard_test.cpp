@@ -375,11 +375,11 @@ TEST(EmbeddedDashboardTest, TheRunsThreadsRecordReplaysAndTheResultsDoNotChange)
     }
   };
   const StatusOr<RunSummary> watched =
-      RunLocally(*options, dir / "watched", false, pool, progress, &extras);
+      RunLocally(*options, dir / "watched", FolderPolicy{}, pool, progress, &extras);
   ASSERT_TRUE(watched.ok()) << watched.status().message();
   ASSERT_EQ(status, 200) << body;
   EXPECT_THAT(body, HasSubstr("\"title\":\"embedded, generation 0: the best"));
-  const StatusOr<RunSummary> alone = RunLocally(*options, dir / "alone", false, pool, {});
+  const StatusOr<RunSummary> alone = RunLocally(*options, dir / "alone", FolderPolicy{}, pool, {});
   ASSERT_TRUE(alone.ok());
   EXPECT_EQ(proc::Folder(dir / "watched"), proc::Folder(dir / "alone"));
 }

@@ -195,7 +195,7 @@ TEST(ExperimentCommandTest, FinishedRunsAreReadBackNotRunAgain) {
   EXPECT_THAT(again.str(), ::testing::Not(HasSubstr("s seed 2: finished in")));
   EXPECT_EQ(*ReadTextFile(dir / "out" / "summary.csv"), first);
 
-  // A damaged generations.csv is no finished run: the folder is refused by name, nothing crashes.
+  // A damaged generations.csv: the folder is refused, naming the file and the cell (exit 2).
   const fs::path csv = dir / "out" / "s" / "seed_1" / "generations.csv";
   const std::string good = *ReadTextFile(csv);
   std::string bad = good;  // the last row's best_fitness (second column) made unreadable
@@ -203,15 +203,18 @@ TEST(ExperimentCommandTest, FinishedRunsAreReadBackNotRunAgain) {
   bad.replace(cell, bad.find(',', cell) - cell, "x");
   ASSERT_TRUE(WriteTextFileAtomically(csv, bad).ok());
   std::ostringstream damaged, err4;
-  EXPECT_EQ(RunExperiment(args, damaged, err4), 1);
-  EXPECT_THAT(err4.str(), HasSubstr("seed_1 already holds a run"));
+  EXPECT_EQ(RunExperiment(args, damaged, err4), 2);
+  EXPECT_THAT(err4.str(), HasSubstr("seed_1 holds a finished run that cannot be read: "));
+  EXPECT_THAT(err4.str(), HasSubstr("generations.csv: row 3: column 'best_fitness' holds 'x'"));
   ASSERT_TRUE(WriteTextFileAtomically(csv, good).ok());
 
   // Another spec in the same folder: not the same run.
   args.generations = 2;
   std::ostringstream other, err3;
-  EXPECT_EQ(RunExperiment(args, other, err3), 1);
-  EXPECT_THAT(err3.str(), HasSubstr("already holds a run"));
+  EXPECT_EQ(RunExperiment(args, other, err3), 2);
+  EXPECT_THAT(
+      err3.str(),
+      HasSubstr("seed_1 already holds a finished run of another spec (generations: 3 → 2)"));
 }
 
 }  // namespace

@@ -377,20 +377,20 @@ TEST(FaultTest, CallsWithoutTheRightTokenAreRefusedAndTokensNeverLogged) {
   ASSERT_FALSE(server.address().empty()) << server.log();
   const std::string& s = server.address();
   const Output none = Ero(dir, {"submit", spec.string(), "--server", s});
-  EXPECT_EQ(none.code, 5);
+  EXPECT_EQ(none.code, 3);
   EXPECT_THAT(none.text, HasSubstr("needs a client token"));
   const Output wrong = Ero(dir, {"list", "--server", s, "--token-file", (dir / "wrong.token").string()});
-  EXPECT_EQ(wrong.code, 5);
+  EXPECT_EQ(wrong.code, 3);
   EXPECT_THAT(wrong.text, HasSubstr("wrong token"));
   const Output swapped = Ero(dir, {"list", "--server", s, "--token-file", (dir / "worker.token").string()});
-  EXPECT_EQ(swapped.code, 5);
+  EXPECT_EQ(swapped.code, 3);
   EXPECT_THAT(swapped.text, HasSubstr("a worker token cannot call client operations"));
   // A worker without a token, or with the client's, is refused and exits.
   auto tokenless = Worker(dir, "tokenless", s);
-  EXPECT_EQ(tokenless->Wait(), 1);
+  EXPECT_EQ(tokenless->Wait(), 3);
   EXPECT_THAT(Read(dir / "tokenless.log"), HasSubstr("needs a worker token"));
   auto clientish = Worker(dir, "clientish", s, {"--token-file", (dir / "client.token").string()});
-  EXPECT_EQ(clientish->Wait(), 1);
+  EXPECT_EQ(clientish->Wait(), 3);
   EXPECT_THAT(Read(dir / "clientish.log"), HasSubstr("a client token cannot call worker operations"));
   // With the right tokens (the client's from the environment) the project runs.
   const std::vector<std::string> env{"ERO_TOKEN=client-secret-4f1c"};

@@ -100,6 +100,14 @@ struct Output {
   std::string text;  // stdout and stderr
 };
 
+// Runs `argv` to its end, its output in `log`.
+inline Output RunToEnd(const std::vector<std::string>& argv, const fs::path& log) {
+  Process p(argv, log);
+  Output out;
+  out.code = p.Wait();
+  out.text = Read(log);
+  return out;
+}
 
 // Runs `ero ARGS...` to its end.
 inline Output Ero(const fs::path& dir, const std::vector<std::string>& args,

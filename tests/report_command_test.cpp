@@ -67,23 +67,24 @@ TEST(ReportCommandTest, BadInputGivesAClearError) {
   struct Case {
     ReportArgs args;
     std::string message;
+    int code;  // the exit code (common/cli/exit_codes.h)
   };
   std::vector<Case> cases;
   ReportArgs a;
   a.results_dir = (dir / "nothing").string();
-  cases.push_back({a, "not a results folder"});
+  cases.push_back({a, "not a results folder", 2});
   a.results_dir = run.string();
   a.generations = {7};
-  cases.push_back({a, "--generations: the run has generations 0 to 3, got 7"});
+  cases.push_back({a, "--generations: the run has generations 0 to 3, got 7", 1});
   a.generations.clear();
   a.steps_per_frame = 0;
-  cases.push_back({a, "--frame-steps"});
+  cases.push_back({a, "--frame-steps", 1});
   a.steps_per_frame = 4;
   a.output = "/nonexistent/dir/report.html";
-  cases.push_back({a, "-o:"});
+  cases.push_back({a, "-o:", 2});
   for (const Case& c : cases) {
     std::ostringstream out, err;
-    EXPECT_EQ(RunReport(c.args, out, err), 1) << c.message;
+    EXPECT_EQ(RunReport(c.args, out, err), c.code) << c.message;
     EXPECT_THAT(err.str(), HasSubstr(c.message));
   }
   // A damaged table is named, with its row and column, and nothing is written.
@@ -92,7 +93,7 @@ TEST(ReportCommandTest, BadInputGivesAClearError) {
   std::ofstream(run / "generations.csv") << csv;
   a.output = (dir / "damaged.html").string();
   std::ostringstream out, err;
-  EXPECT_EQ(RunReport(a, out, err), 1);
+  EXPECT_EQ(RunReport(a, out, err), 2);
   EXPECT_THAT(err.str(), HasSubstr("generations.csv: row 1"));
   EXPECT_FALSE(fs::exists(dir / "damaged.html"));
 }

@@ -175,7 +175,7 @@ TEST_F(RpcTest, AProjectRunsThroughTheServicesAndDownloadsAsEroRunWritesIt) {
   // The same folder as `ero run`.
   const fs::path local = data_ / "local";
   ThreadPool pool(2);
-  ASSERT_TRUE(RunLocally(*ProjectFromSpec(Spec(kSpec)), local, false, pool, nullptr).ok());
+  ASSERT_TRUE(RunLocally(*ProjectFromSpec(Spec(kSpec)), local, FolderPolicy{}, pool, nullptr).ok());
   EXPECT_EQ(files, Folder(local));
   EXPECT_TRUE(files.count("best/gen_0002.json"));
 

@@ -101,7 +101,7 @@ TEST(RunCommandTest, SimulateUsesTheProjectsGenomeLimits) {
   SimulateArgs sim;
   sim.genome_paths = {(dir / "run" / "best" / "gen_0001.json").string()};
   std::ostringstream without;
-  EXPECT_EQ(RunSimulate(sim, without, err), 1);  // default limits: sides above 1 m
+  EXPECT_EQ(RunSimulate(sim, without, err), 2);  // default limits: sides above 1 m
   EXPECT_THAT(err.str(), HasSubstr("size"));
   sim.project = (dir / "run").string();
   std::ostringstream with;
@@ -126,10 +126,17 @@ TEST(RunCommandTest, OverridesAndErrors) {
   EXPECT_THAT(as_run, HasSubstr("seed: 9"));
   EXPECT_THAT(as_run, HasSubstr("algorithm: STANDARD_GA"));
   EXPECT_THAT(as_run, HasSubstr("initial_population: RANDOM"));  // as Sims ran it
-  // The folder now holds a run: refused unless --overwrite.
+  // The folder now holds a finished run: refused unless --overwrite (exit 2, an unusable
+  // folder), and --resume finds nothing to go on with.
   std::ostringstream err2;
-  EXPECT_EQ(RunProject(args, out, err2), 1);
-  EXPECT_THAT(err2.str(), HasSubstr("already holds a run"));
+  EXPECT_EQ(RunProject(args, out, err2), 2);
+  EXPECT_THAT(err2.str(), HasSubstr("already holds a finished run"));
+  args.resume = true;
+  std::ostringstream err6;
+  EXPECT_EQ(RunProject(args, out, err6), 2);
+  EXPECT_THAT(err6.str(), HasSubstr("--resume: " + args.out +
+                                    " holds no unfinished run (its run is finished)"));
+  args.resume = false;
   args.overwrite = true;
   EXPECT_EQ(RunProject(args, out, err2), 0);
   // Bad input.
@@ -140,11 +147,11 @@ TEST(RunCommandTest, OverridesAndErrors) {
   args.overrides.algorithm.clear();
   args.spec_path = WriteSpec(dir, "spec", "population_size: 1").string();
   std::ostringstream err4;
-  EXPECT_EQ(RunProject(args, out, err4), 1);
+  EXPECT_EQ(RunProject(args, out, err4), 2);
   EXPECT_THAT(err4.str(), HasSubstr("population_size"));
   args.spec_path = (dir / "missing.txtpb").string();
   std::ostringstream err5;
-  EXPECT_EQ(RunProject(args, out, err5), 1);
+  EXPECT_EQ(RunProject(args, out, err5), 2);
   EXPECT_THAT(err5.str(), HasSubstr("missing.txtpb: no such file"));
 }
 
@@ -186,7 +193,7 @@ TEST(RunCommandTest, ARunIsNotWrittenIntoAFolderOfSomethingElseAndThreadsAreBoun
     args.spec_path = spec.string();
     args.out = out_dir.string();
     args.quiet = true;
-    EXPECT_EQ(RunProject(args, out, err), 1) << out_dir;
+    EXPECT_EQ(RunProject(args, out, err), 2) << out_dir;
     EXPECT_THAT(err.str(), HasSubstr(out_dir.string())) << err.str();
   }
   EXPECT_EQ(proc::Read(dir / "busy" / "thesis.tex"), "mine");
@@ -214,16 +221,18 @@ TEST(RunCommandTest, AResultsFileChangedUnderTheRunIsFoundAndNamed) {
   const Progress cut = [&](const GenerationRecord& record, double) {
     if (record.generation == 0) fs::resize_file(csv, fs::file_size(csv) - 5);
   };
-  const StatusOr<RunSummary> run = RunLocally(*options, dir / "run", false, pool, cut);
+  const StatusOr<RunSummary> run = RunLocally(*options, dir / "run", FolderPolicy{}, pool, cut);
   ASSERT_FALSE(run.ok());
   EXPECT_THAT(std::string(run.status().message()), HasSubstr("generations.csv"));
   EXPECT_THAT(std::string(run.status().message()), HasSubstr("changed by something else"));
+  EXPECT_EQ(RunExitCode(run.status()), 8);  // a run stopped on an error (README, "Exit codes")
   // And a best/ file removed under it.
   const fs::path best = dir / "again" / "best" / "gen_0000.json";
   const Progress remove = [&](const GenerationRecord& record, double) {
     if (record.generation == 0) fs::remove(best);
   };
-  const StatusOr<RunSummary> again = RunLocally(*options, dir / "again", false, pool, remove);
+  const StatusOr<RunSummary> again =
+      RunLocally(*options, dir / "again", FolderPolicy{}, pool, remove);
   ASSERT_FALSE(again.ok());
   EXPECT_THAT(std::string(again.status().message()), HasSubstr("gen_0000.json: removed"));
 }

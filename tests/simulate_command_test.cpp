@@ -93,33 +93,34 @@ TEST(SimulateCommandTest, BadInputGivesAClearError) {
   struct Case {
     SimulateArgs args;
     const char* message;
+    int code;  // the exit code (common/cli/exit_codes.h)
   };
   std::vector<Case> cases;
   SimulateArgs a;
   a.genome_paths = {"/nonexistent.json"};
-  cases.push_back({a, "/nonexistent.json: no such file"});
+  cases.push_back({a, "/nonexistent.json: no such file", 2});
   a.genome_paths = {kSnake};
   a.environment = "lava";
-  cases.push_back({a, "--env: unknown environment 'lava'"});
+  cases.push_back({a, "--env: unknown environment 'lava'", 1});
   a.environment = "water";
   a.seconds = -1;
-  cases.push_back({a, "--seconds"});
+  cases.push_back({a, "--seconds", 1});
   a.seconds = 0.001;  // not even one step
-  cases.push_back({a, "--seconds: must be in"});
+  cases.push_back({a, "--seconds: must be in", 1});
   a.seconds = 1;
   a.fitness = "beauty";
-  cases.push_back({a, "--fitness"});
+  cases.push_back({a, "--fitness", 1});
   a.fitness = "distance";
   a.trajectory_path = "/nonexistent/dir/t.csv";
-  cases.push_back({a, "--trajectory"});
+  cases.push_back({a, "--trajectory", 2});
   a.genome_paths = {kSnake, kSnake};
-  cases.push_back({a, "--trajectory: needs exactly one genome and one environment, got 2"});
+  cases.push_back({a, "--trajectory: needs exactly one genome and one environment, got 2", 1});
   a.trajectory_path.clear();
   a.genome_paths.clear();
-  cases.push_back({a, "no genome file given"});
+  cases.push_back({a, "no genome file given", 1});
   for (const Case& c : cases) {
     std::ostringstream out, err;
-    EXPECT_EQ(RunSimulate(c.args, out, err), 1);
+    EXPECT_EQ(RunSimulate(c.args, out, err), c.code) << c.message;
     EXPECT_THAT(err.str(), HasSubstr(c.message));
   }
 }

@@ -149,18 +149,18 @@ TEST(SystemTest, ClientErrorsSayWhatToDo) {
   EXPECT_NE(o.code, 0);
   EXPECT_THAT(o.text, HasSubstr(dir.string() + ": a folder, not a file"));
   o = Ero(dir, {"download", "1", "-o", (dir / "server.log").string(), "--server", server.address()});
-  EXPECT_EQ(o.code, 1);
+  EXPECT_EQ(o.code, 2);
   EXPECT_THAT(o.text, HasSubstr("server.log: a file, not a folder"));
   o = Ero(dir, {"list", "--server", "127.0.0.1:1"});
   EXPECT_EQ(o.code, 3);
   EXPECT_THAT(o.text, HasSubstr("cannot reach server at 127.0.0.1:1"));
   const fs::path bad = WriteSpec(dir, "bad", "population_size: 1");
   o = Ero(dir, {"submit", bad.string(), "--server", server.address()});
-  EXPECT_EQ(o.code, 1);
+  EXPECT_EQ(o.code, 2);
   EXPECT_THAT(o.text, HasSubstr("population_size: must be in [2, 100000], got 1"));
   const fs::path typo = WriteSpec(dir, "typo", "populaton_size: 10");
   o = Ero(dir, {"submit", typo.string(), "--server", server.address()});
-  EXPECT_EQ(o.code, 1);
+  EXPECT_EQ(o.code, 2);
   EXPECT_THAT(o.text, HasSubstr("populaton_size"));
   // A finished project cannot be paused.
   const fs::path tiny = WriteSpec(dir, "tiny", "population_size: 4 generations: 1 evaluation { seconds: 1 }");
@@ -175,12 +175,12 @@ TEST(SystemTest, ClientErrorsSayWhatToDo) {
   fs::create_directories(full);
   std::ofstream(full / "keep.txt") << "x";
   o = Ero(dir, {"download", "1", "-o", full.string(), "--server", server.address()});
-  EXPECT_EQ(o.code, 1);
+  EXPECT_EQ(o.code, 2);
   EXPECT_THAT(o.text, HasSubstr("is not empty"));
   EXPECT_TRUE(fs::exists(full / "keep.txt"));
   // Not even with --overwrite: it replaces results folders only.
   o = Ero(dir, {"download", "1", "-o", full.string(), "--overwrite", "--server", server.address()});
-  EXPECT_EQ(o.code, 1);
+  EXPECT_EQ(o.code, 2);
   EXPECT_THAT(o.text, HasSubstr("holds no run (no spec.txtpb)"));
   EXPECT_TRUE(fs::exists(full / "keep.txt"));
   // A results folder is replaced whole: a file the new download lacks does not stay (issue 12).
@@ -306,17 +306,14 @@ TEST(SystemTest, ASecondServerOnTheSameDataDirOrPortIsRefused) {
   Server first(dir, "first");
   ASSERT_FALSE(first.address().empty()) << first.log();
   auto start = [&](const std::string& listen, const fs::path& data, const std::string& name) {
-    Process p({ERO_SERVER_BIN, "--listen", listen, "--data-dir", data.string()}, dir / (name + ".log"));
-    Output out;
-    out.code = p.Wait();
-    out.text = Read(dir / (name + ".log"));
-    return out;
+    return proc::RunToEnd({ERO_SERVER_BIN, "--listen", listen, "--data-dir", data.string()},
+                          dir / (name + ".log"));
   };
   const Output same_dir = start("127.0.0.1:0", dir / "first-data", "same_dir");
-  EXPECT_EQ(same_dir.code, 1) << same_dir.text;
+  EXPECT_EQ(same_dir.code, 9) << same_dir.text;
   EXPECT_THAT(same_dir.text, HasSubstr("is in use by another process (pid "));
   const Output same_port = start(first.address(), dir / "other-data", "same_port");
-  EXPECT_EQ(same_port.code, 1) << same_port.text;
+  EXPECT_EQ(same_port.code, 9) << same_port.text;
   EXPECT_THAT(same_port.text, HasSubstr("cannot listen there (in use"));
   // The first goes on alone; once it is gone, the data dir is free again (even after kill -9).
   const Output listed = Ero(dir, {"list", "--server", first.address()});

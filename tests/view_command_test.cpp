@@ -120,34 +120,35 @@ TEST(ViewCommandTest, BadInputGivesAClearError) {
   struct Case {
     ViewArgs args;
     std::string message;
+    int code;  // the exit code (common/cli/exit_codes.h)
   };
   std::vector<Case> cases;
   ViewArgs a;
   a.genome_path = (dir / "missing.json").string();
-  cases.push_back({a, "missing.json"});
+  cases.push_back({a, "missing.json", 2});
   a.genome_path = kPaddler;
   a.evaluation.environment = "lava";
-  cases.push_back({a, "--env: unknown environment 'lava'"});
+  cases.push_back({a, "--env: unknown environment 'lava'", 1});
   a.evaluation.environment.reset();
   a.steps_per_frame = 0;
-  cases.push_back({a, "--frame-steps: must be at least 1"});
+  cases.push_back({a, "--frame-steps: must be at least 1", 1});
   a.steps_per_frame = 2;
   a.evaluation.seconds = 0.5;
   a.output = "/nonexistent/dir/page.html";
-  cases.push_back({a, "-o:"});
+  cases.push_back({a, "-o:", 2});
   a.output = (dir / "page.html").string();
   a.replay_path = "/nonexistent/dir/replay.json";
-  cases.push_back({a, "--replay:"});
+  cases.push_back({a, "--replay:", 2});
   a.replay_path.clear();
   a.evaluation.project = (dir / "no_such_run").string();
-  cases.push_back({a, "--project"});
+  cases.push_back({a, "--project", 2});
   std::ofstream(dir / "broken.json") << "{\"nodes\": [";
   a.evaluation.project.clear();
   a.genome_path = (dir / "broken.json").string();
-  cases.push_back({a, "broken.json"});
+  cases.push_back({a, "broken.json", 2});
   for (const Case& c : cases) {
     std::ostringstream out, err;
-    EXPECT_EQ(RunView(c.args, out, err), 1) << c.message;
+    EXPECT_EQ(RunView(c.args, out, err), c.code) << c.message;
     EXPECT_THAT(err.str(), HasSubstr(c.message));
   }
 }

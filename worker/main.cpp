@@ -1,14 +1,15 @@
 // ero-worker --server ADDR [--threads N]: evaluates tasks for an ero-server; keeps no state.
 // SIGTERM or SIGINT: no more leases; the tasks in hand are finished and sent; those still
 // running after 30 s are given back to the server.
+#include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
 #include <atomic>
 #include <csignal>
 #include <iostream>
 #include <thread>
 
-#include <CLI/CLI.hpp>
-#include <spdlog/spdlog.h>
-
+#include "common/cli/exit_codes.h"
 #include "common/concurrency/thread_pool.h"
 #include "common/rpc/auth.h"
 #include "common/rpc/version.h"
@@ -41,8 +42,8 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     // CLI11 prints the help, the version or what was wrong; a wrong or missing argument is a
-    // usage error, exit 1 (docs/distributed.md, "Exit codes"), whatever CLI11's own code.
-    return app.exit(e) == 0 ? 0 : 1;
+    // usage error, exit 1 (README, "Exit codes"), whatever CLI11's own code.
+    return app.exit(e) == 0 ? ero::exit_code::kOk : ero::exit_code::kUsage;
   }
   // Before gRPC starts any thread, so that every thread inherits the mask.
   sigset_t signals;
@@ -53,7 +54,7 @@ int main(int argc, char** argv) {
   const auto connection = ero::ConnectionFrom(token_file, "ERO_WORKER_TOKEN", tls, use_tls);
   if (!connection.ok()) {
     std::cerr << "error: " << connection.status().message() << "\n";
-    return 1;
+    return ero::exit_code::OfInput(connection.status());
   }
   options.token = connection->token;
   options.credentials = connection->credentials;

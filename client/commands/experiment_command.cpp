@@ -1,6 +1,6 @@
 #include "client/commands/experiment_command.h"
 
-#include "common/spec/spec_overrides.h"
+#include <fmt/format.h>
 
 #include <algorithm>
 #include <chrono>
@@ -11,13 +11,14 @@
 #include <ostream>
 #include <sstream>
 
-#include <fmt/format.h>
-
 #include "client/commands/local_run.h"
+#include "client/commands/run_command.h"
+#include "common/cli/exit_codes.h"
 #include "common/genome/genome_proto.h"
 #include "common/io/csv.h"
 #include "common/io/file.h"
 #include "common/io/proto_json.h"
+#include "common/spec/spec_overrides.h"
 #include "common/spec/spec_text.h"
 #include "common/stats/statistics.h"
 #include "ero/v1/results.pb.h"
@@ -95,49 +96,6 @@ StatusOr<std::vector<double>> CrossEvaluate(const RunSummary& run, const Evaluat
   return minimum;
 }
 
-// The summary of a finished run of `options` already in `folder`, read back from its files; none
-// when the folder holds no run, an unfinished one or one of another spec. So an experiment
-// stopped half-way goes on where it stopped, and a finished one summarises again without
-// running.
-std::optional<RunSummary> FinishedRun(const std::filesystem::path& folder,
-                                      const ProjectOptions& options) {
-  const StatusOr<std::string> spec = ReadTextFile(folder / "spec.txtpb");
-  if (!spec.ok() || *spec != SpecToText(SpecFromProject(options)) ||
-      !std::filesystem::exists(folder / "final_population.json")) {
-    return std::nullopt;
-  }
-  // A damaged file is no finished run (RunLocally then refuses the folder, naming it).
-  const StatusOr<CsvTable> csv = CsvTable::Read(folder / "generations.csv");
-  if (!csv.ok()) return std::nullopt;
-  RunSummary run;
-  const auto best_fitness = csv->Numbers("best_fitness");
-  const auto best_so_far = csv->Numbers("best_so_far");
-  const auto mean_fitness = csv->Numbers("mean_fitness");
-  const auto coverage = csv->Numbers("coverage");
-  const auto evaluations = csv->Numbers("evaluations");
-  for (const auto* column : {&best_fitness, &best_so_far, &mean_fitness, &coverage, &evaluations}) {
-    if (!column->ok()) return std::nullopt;
-  }
-  for (int row = 0; row < csv->rows(); ++row) {
-    run.best_fitness.push_back((*best_fitness)[row]);
-    run.best_so_far.push_back((*best_so_far)[row]);
-    run.mean_fitness.push_back((*mean_fitness)[row]);
-    run.coverage.push_back(static_cast<int>((*coverage)[row]));
-    run.evaluations += static_cast<long>((*evaluations)[row]);
-    // The generation's best, for --cross-environments.
-    const int g = static_cast<int>(run.best_fitness.size()) - 1;
-    const StatusOr<std::string> json = ReadTextFile(folder / "best" / BestFileName(g));
-    v1::IndividualRecord best;
-    if (!json.ok() || !ParseJson(*json, &best).ok()) return std::nullopt;
-    StatusOr<Genome> genome = FromProto(best.genome(), options.evolution.neat.limits);
-    if (!genome.ok()) return std::nullopt;
-    run.best_genomes.push_back(*std::move(genome));
-    run.best_seeds.push_back(EvaluationSeed(best.seed(), best.learning_seed()));
-  }
-  if (static_cast<int>(run.best_fitness.size()) != options.generations) return std::nullopt;
-  return run;
-}
-
 // The configurations: every spec, under every requested algorithm, with the overrides.
 StatusOr<std::vector<Configuration>> Configurations(const ExperimentArgs& args) {
   std::vector<Configuration> configs;
@@ -185,21 +143,21 @@ std::string MeanSd(const std::vector<double>& v) {
 int RunExperiment(const ExperimentArgs& args, std::ostream& out, std::ostream& err) {
   if (args.spec_paths.empty()) {
     err << "error: no spec given\n";
-    return 1;
+    return exit_code::kUsage;
   }
   if (args.seeds < 1 || args.seeds > 1000) {
     err << "error: --seeds: must be in [1, 1000], got " << args.seeds << "\n";
-    return 1;
+    return exit_code::kUsage;
   }
   StatusOr<std::vector<Configuration>> configs = Configurations(args);
   if (!configs.ok()) {
     err << "error: " << configs.status().message() << "\n";
-    return 1;
+    return exit_code::OfInput(configs.status());
   }
   if (args.threads < 0 || args.threads > ThreadPool::kMaxThreads) {
     err << "error: --threads: must be in [1, " << ThreadPool::kMaxThreads << "], got "
         << args.threads << "\n";
-    return 1;
+    return exit_code::kUsage;
   }
   const int threads = args.threads > 0 ? args.threads : ThreadPool::HardwareThreads();
   ThreadPool pool(threads);
@@ -216,7 +174,7 @@ int RunExperiment(const ExperimentArgs& args, std::ostream& out, std::ostream& e
                     : StatusOr<std::vector<Environment>>(plan.status());
       if (!named.ok()) {
         err << "error: " << named.status().message() << "\n";
-        return 1;
+        return exit_code::OfInput(named.status());
       }
       cross = *std::move(named);
     }
@@ -227,20 +185,30 @@ int RunExperiment(const ExperimentArgs& args, std::ostream& out, std::ostream& e
       StatusOr<ProjectOptions> options = ProjectFromSpec(spec);
       if (!options.ok()) {
         err << "error: " << c.label << ": " << options.status().message() << "\n";
-        return 1;
+        return exit_code::kBadInput;
       }
       const EvaluationOptions base = options->evaluation.base;
       const std::filesystem::path folder = root / c.label / fmt::format("seed_{}", seed);
       const auto start = std::chrono::steady_clock::now();
-      std::optional<RunSummary> finished =
-          args.overwrite ? std::nullopt : FinishedRun(folder, *options);
-      if (finished) out << fmt::format("{} seed {}: finished in {}, not run again\n", c.label, seed, folder.string());
+      LocalRunExtras extras;
+      extras.interrupted = args.interrupted;
+      extras.resumed = [&](int generation) {
+        if (generation > 0) {
+          out << fmt::format("{} seed {}: unfinished in {}, going on from generation {}\n", c.label,
+                             seed, folder.string(), generation);
+        }
+        out.flush();
+      };
       StatusOr<RunSummary> run =
-          finished ? StatusOr<RunSummary>(*std::move(finished))
-                   : RunLocally(*std::move(options), folder, args.overwrite, pool, nullptr);
+          RunLocally(*std::move(options), folder, FolderPolicy{args.overwrite, false, true}, pool,
+                     nullptr, &extras);
       if (!run.ok()) {
         err << "error: " << c.label << " seed " << seed << ": " << run.status().message() << "\n";
-        return 1;
+        return RunExitCode(run.status());
+      }
+      if (run->already_finished) {
+        out << fmt::format("{} seed {}: finished in {}, not run again\n", c.label, seed,
+                           folder.string());
       }
       std::string cross_note;
       if (!args.cross_environments.empty()) {
@@ -249,7 +217,7 @@ int RunExperiment(const ExperimentArgs& args, std::ostream& out, std::ostream& e
         if (!minimum.ok()) {
           err << "error: " << c.label << " seed " << seed << ": " << minimum.status().message()
               << "\n";
-          return 1;
+          return exit_code::kRunFailed;
         }
         cross_note = fmt::format(", minimum over the cross environments {:.3f}", minimum->back());
         c.cross.push_back(*std::move(minimum));
@@ -342,14 +310,14 @@ int RunExperiment(const ExperimentArgs& args, std::ostream& out, std::ostream& e
   }
   if (Status s = WriteTextFileAtomically(root / "summary.csv", csv); !s.ok()) {
     err << "error: " << s.message() << "\n";
-    return 1;
+    return exit_code::kBadInput;
   }
   if (Status s = WriteTextFileAtomically(root / "summary.md", md); !s.ok()) {
     err << "error: " << s.message() << "\n";
-    return 1;
+    return exit_code::kBadInput;
   }
   out << "\n" << md << "\nsummary in " << (root / "summary.md").string() << "\n";
-  return 0;
+  return exit_code::kOk;
 }
 
 }  // namespace ero

@@ -6,6 +6,7 @@
 // each of them (cross_environments.csv in the run's folder) and the minimum is compared.
 #pragma once
 
+#include <atomic>
 #include <iosfwd>
 #include <optional>
 #include <string>
@@ -27,9 +28,11 @@ struct ExperimentArgs {
   int threads = 0;                        // 0: one per hardware thread
   std::string out = "results/experiment";
   bool overwrite = false;
+  const std::atomic<bool>* interrupted = nullptr;  // set: stop, keeping the state (a signal)
 };
 
-// 0 on success, 1 when a spec or option is unusable or a run fails.
+// 0 on success; seeds already finished in `out` are read back, an unfinished one goes on where
+// it stopped. Exit codes as `ero run`'s (run_command.h).
 int RunExperiment(const ExperimentArgs& args, std::ostream& out, std::ostream& err);
 
 }  // namespace ero

@@ -1,14 +1,16 @@
 #include "client/commands/local_run.h"
 
-#include <atomic>
+#include <fmt/format.h>
+
 #include <chrono>
-#include <thread>
-
-#include "server/http/dashboard.h"
-
 #include <future>
+#include <thread>
 #include <utility>
 
+#include "common/io/dir_lock.h"
+#include "common/spec/spec_text.h"
+#include "server/core/stored_project.h"
+#include "server/http/dashboard.h"
 #include "server/project/results_writer.h"
 #include "server/scheduler/scheduler.h"
 #include "worker/sim/evaluation.h"
@@ -17,31 +19,33 @@
 namespace ero {
 namespace {
 
-// The results folder, the summary and the progress lines; stops the workers at the end.
+namespace fs = std::filesystem;
+
+// The run's folder and state (server/core/stored_project.h), the progress lines; stops the
+// workers when the project ends.
 class LocalSink : public ProjectSink {
  public:
-  LocalSink(std::unique_ptr<ResultsWriter> writer, RunSummary& summary, const Progress& progress,
-            Scheduler& scheduler)
-      : writer_(std::move(writer)), summary_(summary), progress_(progress),
-        scheduler_(scheduler) {}
+  LocalSink(std::unique_ptr<ProjectSink> stored, const Progress& progress, Scheduler& scheduler)
+      : stored_(std::move(stored)), progress_(progress), scheduler_(scheduler) {}
 
   Status OnGeneration(const GenerationRecord& record, bool last, double seconds) override {
-    const Status written = writer_->Write(record, last);
-    summary_.best_fitness.push_back(record.best_fitness);
-    summary_.best_so_far.push_back(record.best_so_far);
-    summary_.mean_fitness.push_back(record.mean_fitness);
-    summary_.coverage.push_back(record.coverage);
-    summary_.best_genomes.push_back(record.population[static_cast<std::size_t>(record.best)].genome);
-    summary_.best_seeds.push_back(record.results[static_cast<std::size_t>(record.best)].seed);
-    summary_.evaluations += record.evaluations;
+    ERO_RETURN_IF_ERROR(stored_->OnGeneration(record, last, seconds));
     if (progress_) progress_(record, seconds);
-    if (last || !written.ok()) scheduler_.Shutdown();
-    return written;
+    return Status::Ok();
+  }
+  Status OnCheckpoint(const Project& project, const ProjectProgress& progress) override {
+    return stored_->OnCheckpoint(project, progress);
+  }
+  void OnStateChange(v1::ProjectState state, const std::string& error) override {
+    stored_->OnStateChange(state, error);
+    if (state == v1::PROJECT_FINISHED || state == v1::PROJECT_FAILED) scheduler_.Shutdown();
+  }
+  void OnStop(int generation, const std::vector<Project::Recorded>& results) override {
+    stored_->OnStop(generation, results);
   }
 
  private:
-  std::unique_ptr<ResultsWriter> writer_;
-  RunSummary& summary_;
+  std::unique_ptr<ProjectSink> stored_;
   const Progress& progress_;
   Scheduler& scheduler_;
 };
@@ -57,50 +61,143 @@ StatusOr<std::vector<LeasedTask>> LeaseAndWait(Scheduler& scheduler, std::uint64
   return future.get();
 }
 
-}  // namespace
+// The run's folder made ready: locked, its project given to the scheduler (afresh, or from its
+// state), or found finished.
+struct Prepared {
+  DirectoryLock lock;
+  std::shared_ptr<StoredFolder> stored;
+  std::uint64_t project = 0;
+  int resumed_at = -1;
+  bool finished = false;  // nothing to run
+};
 
-StatusOr<RunSummary> RunLocally(ProjectOptions options, const std::filesystem::path& folder,
-                                bool overwrite, ThreadPool& pool, const Progress& progress,
-                                const LocalRunExtras* extras) {
-  StatusOr<std::unique_ptr<ResultsWriter>> writer =
-      ResultsWriter::Create(folder, SpecFromProject(options), overwrite);
-  if (!writer.ok()) return writer.status();
-  RunSummary summary;
-  // The server's scheduler with this process's threads as its one worker.
-  Scheduler scheduler(Scheduler::Options{});
-  const std::uint64_t worker = scheduler.RegisterWorker("local", pool.size());
-  const std::uint64_t project = scheduler.AddProject(
-      std::move(options),
-      std::make_unique<LocalSink>(*std::move(writer), summary, progress, scheduler));
-  // The dashboard reads the scheduler, whose activity samples (the efficiency graph) need
-  // time to pass: a ticker, as the server has, while it serves; the same thread reports the
-  // status.
-  std::unique_ptr<Dashboard> served;
-  std::thread ticker;
-  std::atomic<bool> done{false};
-  if (extras && !extras->http.empty()) {
-    DashboardOptions http;
-    http.listen = extras->http;
-    StatusOr<std::unique_ptr<Dashboard>> started = Dashboard::Start(
-        http, scheduler, [folder](std::uint64_t) { return folder; });
-    if (!started.ok()) {
-      scheduler.Shutdown();
-      return started.status();
+constexpr std::uint64_t kProject = 1;
+
+// Checks the stored spec of an unfinished run against `spec`; a run that failed last time
+// (a full disk) is marked running, to go on.
+Status CheckUnfinished(const fs::path& folder, const v1::ProjectSpec& spec) {
+  ERO_ASSIGN_OR_RETURN(std::unique_ptr<StateDb> db, StateDb::Open(RunStateDatabase(folder)));
+  if (const std::string difference = SpecDifference(db->spec(), spec); !difference.empty()) {
+    return FailedPreconditionError(fmt::format(
+        "{} holds an unfinished run of another spec ({}): run its own spec ({}) to go on, or "
+        "pass --overwrite to replace it",
+        folder.string(), difference, (folder / "spec.txtpb").string()));
+  }
+  if (db->state() == v1::PROJECT_FAILED) return db->SetState(v1::PROJECT_RUNNING);
+  return Status::Ok();
+}
+
+// Goes on with the unfinished run in `folder` from its state.
+Status ResumeFolder(Prepared& prepared, const v1::ProjectSpec& spec, Scheduler& scheduler,
+                    const Progress& progress) {
+  const fs::path& folder = prepared.stored->path;
+  ERO_RETURN_IF_ERROR(CheckUnfinished(folder, spec));
+  StoredRecovery found = RecoverStored(kProject, prepared.stored);
+  if (found.kind != StoredRecovery::Kind::kRestored) {
+    return DataLossError(
+        fmt::format("{}: its unfinished run cannot go on: {}; pass --overwrite to start it again",
+                    folder.string(),
+                    found.kind == StoredRecovery::Kind::kRemoved ? "it was removed" : found.error));
+  }
+  RestoredProject& restored = found.project;
+  if (restored.state && restored.state->finished) {
+    prepared.finished = true;  // stopped after its last checkpoint, before tidying up
+    return Status::Ok();
+  }
+  prepared.resumed_at = restored.state ? restored.state->evolution.generation : 0;
+  restored.project_state = v1::PROJECT_RUNNING;
+  restored.sink = std::make_unique<LocalSink>(std::move(restored.sink), progress, scheduler);
+  scheduler.Restore(std::move(restored));
+  prepared.project = kProject;
+  return Status::Ok();
+}
+
+// Refusals of what the folder holds, before anything is written into it.
+Status RefuseContents(FolderContents contents, const fs::path& folder, const FolderPolicy& policy) {
+  const std::string name = folder.string();
+  switch (contents) {
+    case FolderContents::kFile:
+      return FailedPreconditionError(fmt::format("{} is a file, not a folder", name));
+    case FolderContents::kOther:
+      return FailedPreconditionError(
+          fmt::format("{} is not empty and holds no run: choose a new or empty --out", name));
+    default:
+      break;
+  }
+  if (policy.overwrite) return Status::Ok();
+  if (policy.resume_only && contents != FolderContents::kUnfinished) {
+    return FailedPreconditionError(
+        fmt::format("--resume: {} holds no unfinished run{}", name,
+                    contents == FolderContents::kFinished ? " (its run is finished)" : ""));
+  }
+  if (contents == FolderContents::kFinished && !policy.read_back_finished) {
+    return FailedPreconditionError(fmt::format(
+        "{} already holds a finished run; choose another --out or pass --overwrite", name));
+  }
+  if (contents == FolderContents::kUnresumable) {
+    return FailedPreconditionError(fmt::format(
+        "{} already holds a run that did not finish and has no state to go on from (stopped "
+        "under ERO 0.1, or its {}/ removed); pass --overwrite to start it again",
+        name, kRunStateFolder));
+  }
+  return Status::Ok();
+}
+
+// What to do with the locked folder: go on, read back, or start afresh.
+Status Decide(Prepared& prepared, const ProjectOptions& options, const FolderPolicy& policy,
+              Scheduler& scheduler, const Progress& progress) {
+  const fs::path& folder = prepared.stored->path;
+  const v1::ProjectSpec spec = SpecFromProject(options);
+  // Again under the lock: another process may have been writing it.
+  const FolderContents contents = InspectFolder(folder);
+  ERO_RETURN_IF_ERROR(RefuseContents(contents, folder, policy));
+  if (contents == FolderContents::kFinished && !policy.overwrite) {
+    ERO_ASSIGN_OR_RETURN(const v1::ProjectSpec was, LoadSpecFile(folder / "spec.txtpb"));
+    if (const std::string difference = SpecDifference(was, spec); !difference.empty()) {
+      return FailedPreconditionError(fmt::format(
+          "{} already holds a finished run of another spec ({}); choose another --out or pass "
+          "--overwrite",
+          folder.string(), difference));
     }
-    served = *std::move(started);
-    if (extras->dashboard_started) extras->dashboard_started(served->url());
+    prepared.finished = true;
+    return Status::Ok();
   }
-  if (extras && (served || extras->status)) {
-    ticker = std::thread([&] {
-      for (int tick = 0; !done; ++tick) {
-        if (served) scheduler.Tick();
-        if (extras->status && tick % 2 == 0) {
-          if (StatusOr<v1::ProjectStatus> s = scheduler.Get(project); s.ok()) extras->status(*s);
-        }
-        std::this_thread::sleep_for(std::chrono::milliseconds(125));
-      }
-    });
+  if (contents == FolderContents::kUnfinished && !policy.overwrite) {
+    return ResumeFolder(prepared, spec, scheduler, progress);
   }
+  StateDb::Remove(prepared.stored->database);  // --overwrite: the old run's state goes too
+  ERO_ASSIGN_OR_RETURN(std::unique_ptr<ProjectSink> sink,
+                       CreateStored(prepared.stored, spec, /*submitted_unix=*/0.0));
+  prepared.project = scheduler.AddProject(
+      options, std::make_unique<LocalSink>(std::move(sink), progress, scheduler));
+  return Status::Ok();
+}
+
+StatusOr<Prepared> PrepareFolder(const ProjectOptions& options, const fs::path& folder,
+                                 const FolderPolicy& policy, Scheduler& scheduler,
+                                 const Progress& progress) {
+  // Nothing is written into a folder that is no run's.
+  ERO_RETURN_IF_ERROR(RefuseContents(InspectFolder(folder), folder, FolderPolicy{true}));
+  std::error_code ec;
+  fs::create_directories(RunStateFolder(folder), ec);
+  if (ec) return FailedPreconditionError(fmt::format("{}: {}", folder.string(), ec.message()));
+  Prepared prepared;
+  ERO_ASSIGN_OR_RETURN(prepared.lock,
+                       DirectoryLock::Acquire(RunStateFolder(folder), folder.string()));
+  prepared.stored = std::make_shared<StoredFolder>();
+  prepared.stored->path = folder;
+  prepared.stored->database = RunStateDatabase(folder);
+  prepared.stored->label = folder.string();
+  if (Status decided = Decide(prepared, options, policy, scheduler, progress); !decided.ok()) {
+    // The state folder made for nothing goes again (a refused folder is left as it was).
+    if (!fs::exists(prepared.stored->database, ec)) fs::remove_all(RunStateFolder(folder), ec);
+    return decided;
+  }
+  return prepared;
+}
+
+// Every thread of `pool` evaluates the scheduler's tasks until the run is over.
+void Work(Scheduler& scheduler, std::uint64_t worker, ThreadPool& pool) {
   pool.ParallelFor(static_cast<std::size_t>(pool.size()), [&](std::size_t) {
     for (;;) {
       StatusOr<std::vector<LeasedTask>> tasks = LeaseAndWait(scheduler, worker);
@@ -119,12 +216,92 @@ StatusOr<RunSummary> RunLocally(ProjectOptions options, const std::filesystem::p
       scheduler.Submit(worker, std::move(outcomes));
     }
   });
-  done = true;
-  if (ticker.joinable()) ticker.join();
-  if (served) served->Stop();
-  ERO_ASSIGN_OR_RETURN(const v1::ProjectStatus status, scheduler.Get(project));
-  if (status.state() == v1::PROJECT_FAILED) return InternalError(status.error());
+}
+
+// The run's dashboard, when asked for.
+StatusOr<std::unique_ptr<Dashboard>> ServeDashboard(Scheduler& scheduler, const fs::path& folder,
+                                                    const LocalRunExtras* extras) {
+  if (!extras || extras->http.empty()) return std::unique_ptr<Dashboard>();
+  DashboardOptions http;
+  http.listen = extras->http;
+  ERO_ASSIGN_OR_RETURN(
+      std::unique_ptr<Dashboard> served,
+      Dashboard::Start(http, scheduler, [folder](std::uint64_t) { return folder; }));
+  if (extras->dashboard_started) extras->dashboard_started(served->url());
+  return served;
+}
+
+// The end of a run that finished: its state removed (the folder is now what an undisturbed run
+// writes), its summary read back.
+StatusOr<RunSummary> Finish(Prepared& prepared, const ProjectOptions& options) {
+  {
+    std::lock_guard lock(prepared.stored->db_mutex);
+    prepared.stored->db.reset();
+  }
+  const fs::path& folder = prepared.stored->path;
+  RemoveRunState(folder);
+  ERO_ASSIGN_OR_RETURN(RunSummary summary, ReadRunSummary(folder, options));
+  summary.resumed_at = prepared.resumed_at;
   return summary;
+}
+
+}  // namespace
+
+StatusOr<RunSummary> RunLocally(ProjectOptions options, const fs::path& folder,
+                                const FolderPolicy& policy, ThreadPool& pool,
+                                const Progress& progress, const LocalRunExtras* extras) {
+  // The server's scheduler with this process's threads as its one worker.
+  Scheduler scheduler(Scheduler::Options{});
+  const std::uint64_t worker = scheduler.RegisterWorker("local", pool.size());
+  ERO_ASSIGN_OR_RETURN(Prepared prepared,
+                       PrepareFolder(options, folder, policy, scheduler, progress));
+  if (prepared.finished) {
+    StatusOr<RunSummary> summary = Finish(prepared, options);
+    if (!summary.ok()) {
+      return FailedPreconditionError(fmt::format("{} holds a finished run that cannot be read: {}",
+                                                 folder.string(), summary.status().message()));
+    }
+    summary->already_finished = true;
+    return summary;
+  }
+  if (prepared.resumed_at >= 0 && extras && extras->resumed) extras->resumed(prepared.resumed_at);
+  StatusOr<std::unique_ptr<Dashboard>> served = ServeDashboard(scheduler, folder, extras);
+  if (!served.ok()) {
+    scheduler.Shutdown();
+    return served.status();
+  }
+  // A ticker, as the server has: the dashboard's activity samples need time to pass; it
+  // reports the status and stops the run when interrupted.
+  std::atomic<bool> done{false};
+  std::atomic<bool> stopped{false};
+  std::thread ticker([&] {
+    for (int tick = 0; !done; ++tick) {
+      if (*served) scheduler.Tick();
+      if (extras && extras->interrupted && *extras->interrupted && !stopped.exchange(true)) {
+        scheduler.Shutdown();
+      }
+      if (extras && extras->status && tick % 2 == 0) {
+        if (StatusOr<v1::ProjectStatus> s = scheduler.Get(prepared.project); s.ok()) {
+          extras->status(*s);
+        }
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(125));
+    }
+  });
+  Work(scheduler, worker, pool);
+  done = true;
+  ticker.join();
+  if (*served) (*served)->Stop();
+  ERO_ASSIGN_OR_RETURN(const v1::ProjectStatus status, scheduler.Get(prepared.project));
+  if (status.state() == v1::PROJECT_FAILED) return InternalError(status.error());
+  if (status.state() != v1::PROJECT_FINISHED) {
+    scheduler.SaveProgress();  // the generation in progress: its results so far
+    return CancelledError(fmt::format(
+        "interrupted in generation {}; {} keeps the run's state: the same command goes on from "
+        "there",
+        status.generation(), folder.string()));
+  }
+  return Finish(prepared, options);
 }
 
 }  // namespace ero

@@ -1,12 +1,17 @@
 // A project run to its end in this process: the embedded server (Project) with local workers
-// (a ThreadPool evaluating tasks) writing a results folder. `ero run` and `ero experiment` use it.
+// (a ThreadPool evaluating tasks) writing a results folder and checkpointing it after every
+// generation (run_folder.h), so that a run stopped at any moment (Ctrl-C, kill -9, a crash)
+// goes on from its last finished generation to the folder an undisturbed run writes.
+// `ero run` and `ero experiment` use it.
 #pragma once
 
+#include <atomic>
 #include <filesystem>
 #include <functional>
 #include <string>
 #include <vector>
 
+#include "client/commands/run_folder.h"
 #include "common/concurrency/thread_pool.h"
 #include "common/status/status.h"
 #include "ero/v1/service.pb.h"
@@ -15,35 +20,37 @@
 
 namespace ero {
 
-// What a run leaves besides its folder, for summaries.
-struct RunSummary {
-  std::vector<double> best_fitness;  // per generation
-  std::vector<double> best_so_far;   // per generation: the best of it and all before (4.3)
-  std::vector<double> mean_fitness;  // per generation
-  std::vector<int> coverage;         // per generation, cumulative (4.3.1)
-  // The fittest individual of every generation and its evaluation seeds (before TaskSeed).
-  std::vector<Genome> best_genomes;
-  std::vector<EvaluationSeed> best_seeds;
-  long evaluations = 0;
-};
-
 // Called after every generation with its record and the seconds its evaluation took.
 using Progress = std::function<void(const GenerationRecord&, double seconds)>;
 
 // What a run may do besides running: serve its live dashboard (server/http/dashboard.h) on
-// `http` while it lasts (`dashboard_started` is told its URL once it serves), and tell
-// `status` the project's status every quarter second (a progress bar within generations).
+// `http` while it lasts (`dashboard_started` is told its URL once it serves), tell `status`
+// the project's status every quarter second (a progress bar within generations), and stop
+// when `interrupted` becomes true (a signal): the results of the generation in progress are
+// kept with the state, and the run returns Cancelled.
 struct LocalRunExtras {
   std::string http;  // empty: no dashboard
   std::function<void(const std::string& url)> dashboard_started;
   std::function<void(const v1::ProjectStatus&)> status;
+  const std::atomic<bool>* interrupted = nullptr;
+  // Told the generation a resumed run goes on from, before it does.
+  std::function<void(int generation)> resumed;
 };
 
-// Runs `options` on `pool`, writing the results folder `folder` (see ResultsWriter::Create for
-// `overwrite`), with `extras` when given (a dashboard address that cannot be served stops the
-// run before it starts).
+// What to do with what the results folder holds already (run_folder.h).
+struct FolderPolicy {
+  bool overwrite = false;           // replace any run in it, finished or not
+  bool resume_only = false;         // --resume: it must hold an unfinished run
+  bool read_back_finished = false;  // a finished run of the same spec is read back, not refused
+};
+
+// Runs `options` on `pool` into `folder`: from its seed into a new or empty folder; from the
+// last finished generation of an unfinished run of the same spec; refusing (FailedPrecondition
+// naming the folder and what to do) a folder of another spec, a finished run (unless
+// `read_back_finished`) and files that are no run's. `extras` when given (a dashboard address
+// that cannot be served stops the run before it starts).
 StatusOr<RunSummary> RunLocally(ProjectOptions options, const std::filesystem::path& folder,
-                                bool overwrite, ThreadPool& pool, const Progress& progress,
-                                const LocalRunExtras* extras = nullptr);
+                                const FolderPolicy& policy, ThreadPool& pool,
+                                const Progress& progress, const LocalRunExtras* extras = nullptr);
 
 }  // namespace ero

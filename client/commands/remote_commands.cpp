@@ -1,16 +1,17 @@
 #include "client/commands/remote_commands.h"
 
-#include <algorithm>
-#include <atomic>
-#include <chrono>
-#include <mutex>
-#include <thread>
-#include <filesystem>
-#include <ostream>
-
 #include <fmt/format.h>
 #include <grpcpp/grpcpp.h>
 
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <filesystem>
+#include <mutex>
+#include <ostream>
+#include <thread>
+
+#include "common/cli/exit_codes.h"
 #include "common/io/file.h"
 #include "common/io/proto_json.h"
 #include "common/rpc/auth.h"
@@ -47,26 +48,29 @@ void Prepare(grpc::ClientContext& context, const RemoteArgs& remote) {
   Prepare(context, remote, remote.timeout);
 }
 
-// The message and exit code of a failed call.
+// The message and exit code of a failed call (common/cli/exit_codes.h).
 int Fail(const RemoteArgs& remote, const grpc::Status& status, std::ostream& err) {
   switch (status.error_code()) {
     case grpc::StatusCode::UNAVAILABLE:
     case grpc::StatusCode::DEADLINE_EXCEEDED:
       err << fmt::format("error: cannot reach server at {}: {}\n", remote.server,
                          status.error_message());
-      return 3;
-    case grpc::StatusCode::NOT_FOUND:
-      err << "error: " << status.error_message() << "\n";
-      return 4;
-    case grpc::StatusCode::INVALID_ARGUMENT:
-    case grpc::StatusCode::FAILED_PRECONDITION:
+      return exit_code::kUnreachable;
     case grpc::StatusCode::PERMISSION_DENIED:
     case grpc::StatusCode::UNAUTHENTICATED:
+      err << fmt::format("error: server at {} refused this client: {}\n", remote.server,
+                         status.error_message());
+      return exit_code::kUnreachable;
+    case grpc::StatusCode::NOT_FOUND:
       err << "error: " << status.error_message() << "\n";
-      return 5;
+      return exit_code::kNoProject;
+    case grpc::StatusCode::INVALID_ARGUMENT:
+    case grpc::StatusCode::FAILED_PRECONDITION:
+      err << "error: " << status.error_message() << "\n";
+      return exit_code::kRefused;
     default:
       err << fmt::format("error: server at {}: {}\n", remote.server, status.error_message());
-      return 6;
+      return exit_code::kServerError;
   }
 }
 
@@ -114,12 +118,12 @@ int RunSubmit(const RemoteArgs& remote, const std::string& spec_path,
   StatusOr<v1::ProjectSpec> spec = LoadSpecWithOverrides(spec_path, overrides);
   if (!spec.ok()) {
     err << "error: " << spec.status().message() << "\n";
-    return 1;
+    return exit_code::OfInput(spec.status());
   }
   // Checked here too, so that a mistake is named before anything is sent.
   if (StatusOr<ProjectOptions> options = ProjectFromSpec(*spec); !options.ok()) {
     err << "error: " << spec_path << ": " << options.status().message() << "\n";
-    return 1;
+    return exit_code::kBadInput;
   }
   v1::SubmitProjectRequest request;
   *request.mutable_spec() = *std::move(spec);
@@ -288,7 +292,7 @@ int RunWatch(const RemoteArgs& remote, std::uint64_t project, std::ostream& out,
     if (transient) out << "\r" << std::string(79, ' ') << "\r";
     out.flush();
   }
-  return state == v1::PROJECT_FINISHED ? 0 : 6;
+  return state == v1::PROJECT_FINISHED ? exit_code::kOk : exit_code::kServerError;
 }
 
 int RunProjectAction(const RemoteArgs& remote, const std::string& action, std::uint64_t project,
@@ -308,7 +312,7 @@ int RunProjectAction(const RemoteArgs& remote, const std::string& action, std::u
     status = stub->RemoveProject(&context, request, &response);
   } else {
     err << "error: unknown action '" << action << "'\n";
-    return 1;
+    return exit_code::kUsage;
   }
   if (!status.ok()) return Fail(remote, status, err);
   out << fmt::format("project {}: {}\n", project, ProjectStateName(response.state()));
@@ -320,18 +324,18 @@ int RunDownload(const RemoteArgs& remote, std::uint64_t project, const std::stri
   std::error_code ec;
   if (fs::exists(folder, ec) && !fs::is_directory(folder, ec)) {
     err << fmt::format("error: -o {}: a file, not a folder\n", folder);
-    return 1;
+    return exit_code::kBadInput;
   }
   const bool occupied = fs::exists(folder, ec) && !fs::is_empty(folder, ec);
   if (occupied && !overwrite) {
     err << fmt::format("error: {} is not empty (--overwrite replaces it)\n", folder);
-    return 1;
+    return exit_code::kBadInput;
   }
   // --overwrite replaces the whole folder, so it must be a results folder: never a home.
   if (occupied && !fs::exists(fs::path(folder) / "spec.txtpb", ec)) {
     err << fmt::format("error: {} holds no run (no spec.txtpb): --overwrite replaces results "
                        "folders only\n", folder);
-    return 1;
+    return exit_code::kBadInput;
   }
   v1::ProjectRequest request;
   request.set_project_id(project);
@@ -350,7 +354,7 @@ int RunDownload(const RemoteArgs& remote, std::uint64_t project, const std::stri
       err << fmt::format("error: the server sent a file outside the folder: '{}'\n", chunk.path());
       context.TryCancel();
       reader->Finish();
-      return 6;
+      return exit_code::kServerError;
     }
     files[chunk.path()] += chunk.data();
     bytes += static_cast<long>(chunk.data().size());
@@ -370,7 +374,7 @@ int RunDownload(const RemoteArgs& remote, std::uint64_t project, const std::stri
     if (Status s = WriteTextFileAtomically(target, data); !s.ok()) {
       err << "error: " << s.message() << "\n";
       fs::remove_all(fresh, ec);
-      return 1;
+      return exit_code::kBadInput;
     }
   }
   fs::create_directories(fresh, ec);  // (a project without files yet)
@@ -387,7 +391,7 @@ int RunDownload(const RemoteArgs& remote, std::uint64_t project, const std::stri
   if (ec) {
     err << fmt::format("error: -o {}: {}\n", folder, ec.message());
     fs::remove_all(fresh, ec);
-    return 1;
+    return exit_code::kBadInput;
   }
   fs::remove_all(old, ec);
   out << fmt::format("{} files, {:.1f} MB in {}\n", files.size(), static_cast<double>(bytes) / 1e6, folder);

@@ -1,14 +1,15 @@
 #include "client/commands/report_command.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <ostream>
 #include <set>
 
-#include <fmt/format.h>
-
 #include "client/commands/creature_input.h"
+#include "common/cli/exit_codes.h"
 #include "common/genome/genome_proto.h"
 #include "common/io/csv.h"
 #include "common/io/file.h"
@@ -72,27 +73,27 @@ int RunReport(const ReportArgs& args, std::ostream& out, std::ostream& err) {
   const fs::path folder = args.results_dir;
   if (args.steps_per_frame < 1) {
     err << "error: --frame-steps: must be at least 1, got " << args.steps_per_frame << "\n";
-    return 1;
+    return exit_code::kUsage;
   }
   if (args.replays < 0) {
     err << "error: --replays: must be at least 0, got " << args.replays << "\n";
-    return 1;
+    return exit_code::kUsage;
   }
   if (!fs::is_directory(folder) || !fs::exists(folder / "spec.txtpb")) {
     err << "error: " << folder.string() << ": not a results folder (no spec.txtpb)\n";
-    return 1;
+    return exit_code::kBadInput;
   }
   // The run's settings, as `ero view --project` uses them.
   GenomeLimits limits;
   const StatusOr<EvaluationPlan> plan = MakeEvaluationPlan({folder.string(), {}, {}, {}}, &limits);
   if (!plan.ok()) {
     err << "error: " << plan.status().message() << "\n";
-    return 1;
+    return exit_code::kBadInput;
   }
   const StatusOr<v1::ProjectSpec> spec = LoadSpecFile(folder / "spec.txtpb");
   if (!spec.ok()) {
     err << "error: " << spec.status().message() << "\n";
-    return 1;
+    return exit_code::kBadInput;
   }
 
   web::RunTables tables;
@@ -102,7 +103,7 @@ int RunReport(const ReportArgs& args, std::ostream& out, std::ostream& err) {
     StatusOr<CsvTable> csv = CsvTable::Read(folder / name);
     if (!csv.ok()) {
       err << "error: " << csv.status().message() << "\n";
-      return 1;
+      return exit_code::kBadInput;
     }
     *table = *std::move(csv);
   }
@@ -111,19 +112,19 @@ int RunReport(const ReportArgs& args, std::ostream& out, std::ostream& err) {
     StatusOr<std::string> compatibility = FinalCompatibility(folder, *spec, limits);
     if (!compatibility.ok()) {
       err << "error: " << compatibility.status().message() << "\n";
-      return 1;
+      return exit_code::kBadInput;
     }
     tables.compatibility = *std::move(compatibility);
   }
   StatusOr<web::RunData> data = web::MakeRunData(*spec, tables);
   if (!data.ok()) {
     err << "error: " << data.status().message() << "\n";
-    return 1;
+    return exit_code::kBadInput;
   }
   const int generations = tables.generations.rows();
   if (generations == 0) {
     err << "error: " << (folder / "generations.csv").string() << ": no generation yet\n";
-    return 1;
+    return exit_code::kBadInput;
   }
 
   // The replays: each generation's best, evaluated as the run did (its first environment).
@@ -132,7 +133,7 @@ int RunReport(const ReportArgs& args, std::ostream& out, std::ostream& err) {
     if (g < 0 || g >= generations) {
       err << fmt::format("error: --generations: the run has generations 0 to {}, got {}\n",
                          generations - 1, g);
-      return 1;
+      return exit_code::kUsage;
     }
   }
   if (chosen.empty()) {
@@ -145,7 +146,7 @@ int RunReport(const ReportArgs& args, std::ostream& out, std::ostream& err) {
       err << "error: " << (creature.ok() ? best.string() + ": not a recorded individual"
                                          : creature.status().message())
           << "\n";
-      return 1;
+      return exit_code::kBadInput;
     }
     const EvaluationSeed seed(creature->record->seed(), creature->record->learning_seed());
     data->replays.push_back({g, RecordReplay(*creature, *plan, 0, seed, args.steps_per_frame,
@@ -157,7 +158,7 @@ int RunReport(const ReportArgs& args, std::ostream& out, std::ostream& err) {
   const std::string page = web::ReportPage(*data);
   if (Status s = WriteTextFileAtomically(output, page); !s.ok()) {
     err << "error: -o: " << s.message() << "\n";
-    return 1;
+    return exit_code::kBadInput;
   }
   std::string list;
   for (int g : chosen) list += (list.empty() ? "" : ", ") + std::to_string(g);
@@ -165,7 +166,7 @@ int RunReport(const ReportArgs& args, std::ostream& out, std::ostream& err) {
                      "of generation{} {}\n",
                      output, static_cast<double>(page.size()) / 1e6, generations,
                      tables.individuals.rows(), chosen.size() == 1 ? "" : "s", list);
-  return 0;
+  return exit_code::kOk;
 }
 
 }  // namespace ero

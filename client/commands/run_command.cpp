@@ -1,12 +1,13 @@
 #include "client/commands/run_command.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <mutex>
 #include <ostream>
 
-#include <fmt/format.h>
-
 #include "client/commands/local_run.h"
+#include "common/cli/exit_codes.h"
 #include "common/spec/spec_overrides.h"
 #include "server/project/project_spec.h"
 
@@ -27,24 +28,58 @@ std::string ProgressLine(const v1::ProjectStatus& s, int per_generation) {
                      per_generation);
 }
 
+// The line of a finished generation.
+std::string GenerationLine(const GenerationRecord& record, double seconds) {
+  return fmt::format(
+      "gen {:4}  best {:9.3f}  mean {:8.3f}  species {:3}  threshold {:.3f}  evals/s {:7.1f}\n",
+      record.generation, record.best_fitness, record.mean_fitness, record.species.size(),
+      record.threshold, seconds > 0 ? record.evaluations / seconds : 0.0);
+}
+
+// The spec with the overrides, as the project to run; the problem said on `err` otherwise
+// (InvalidArgument: a usage error; any other code: the spec).
+StatusOr<ProjectOptions> LoadProject(const RunArgs& args, std::ostream& err) {
+  if (const Status usage = CheckOverrides(args.overrides); !usage.ok()) {
+    err << "error: " << usage.message() << "\n";
+    return usage;
+  }
+  const StatusOr<v1::ProjectSpec> spec = LoadSpecWithOverrides(args.spec_path, args.overrides);
+  if (!spec.ok()) {
+    err << "error: " << spec.status().message() << "\n";
+    return DataLossError(spec.status().message());
+  }
+  StatusOr<ProjectOptions> options = ProjectFromSpec(*spec);
+  if (!options.ok()) {
+    err << "error: " << args.spec_path << ": " << options.status().message() << "\n";
+    return DataLossError(options.status().message());
+  }
+  return options;
+}
+
 }  // namespace
+
+int RunExitCode(const Status& status) {
+  switch (status.code()) {
+    case StatusCode::kCancelled:
+      return exit_code::kInterrupted;
+    case StatusCode::kFailedPrecondition:  // the folder cannot be used
+    case StatusCode::kInvalidArgument:
+      return exit_code::kBadInput;
+    default:
+      return exit_code::kRunFailed;
+  }
+}
 
 int RunProject(const RunArgs& args, std::ostream& out, std::ostream& err) {
   if (args.threads < 0 || args.threads > ThreadPool::kMaxThreads) {
     err << "error: --threads: must be in [1, " << ThreadPool::kMaxThreads << "], got "
         << args.threads << "\n";
-    return 1;
+    return exit_code::kUsage;
   }
-  const StatusOr<v1::ProjectSpec> spec = LoadSpecWithOverrides(args.spec_path, args.overrides);
-  if (!spec.ok()) {
-    err << "error: " << spec.status().message() << "\n";
-    return 1;
-  }
-  StatusOr<ProjectOptions> options = ProjectFromSpec(*spec);
-  if (!options.ok()) {
-    err << "error: " << args.spec_path << ": " << options.status().message() << "\n";
-    return 1;
-  }
+  StatusOr<ProjectOptions> options = LoadProject(args, err);
+  if (!options.ok())
+    return options.status().code() == StatusCode::kInvalidArgument ? exit_code::kUsage
+                                                                   : exit_code::kBadInput;
   const std::string folder = args.out.empty() ? "results/" + options->name : args.out;
   const int threads = args.threads > 0 ? args.threads : ThreadPool::HardwareThreads();
   ThreadPool pool(threads);
@@ -65,6 +100,18 @@ int RunProject(const RunArgs& args, std::ostream& out, std::ostream& err) {
       options->evolution.population_size * static_cast<int>(options->evaluation.environments.size());
   LocalRunExtras extras;
   extras.http = args.http;
+  extras.interrupted = args.interrupted;
+  extras.resumed = [&](int generation) {
+    std::lock_guard lock(mutex);
+    out << (generation > 0
+                ? fmt::format("{} holds this run unfinished: going on from generation {} "
+                              "(generations 0-{} kept)\n",
+                              folder, generation, generation - 1)
+                : fmt::format("{} holds this run unfinished before its first generation: "
+                              "starting again from generation 0\n",
+                              folder));
+    out.flush();
+  };
   extras.dashboard_started = [&](const std::string& url) {
     std::lock_guard lock(mutex);
     out << "dashboard at " << url << "\n";
@@ -81,15 +128,12 @@ int RunProject(const RunArgs& args, std::ostream& out, std::ostream& err) {
     };
   }
   const StatusOr<RunSummary> summary = RunLocally(
-      *std::move(options), folder, args.overwrite, pool,
+      *std::move(options), folder, FolderPolicy{args.overwrite, args.resume, false}, pool,
       [&](const GenerationRecord& record, double seconds) {
         if (args.quiet) return;
         std::lock_guard lock(mutex);
         clear();
-        out << fmt::format(
-            "gen {:4}  best {:9.3f}  mean {:8.3f}  species {:3}  threshold {:.3f}  evals/s {:7.1f}\n",
-            record.generation, record.best_fitness, record.mean_fitness, record.species.size(),
-            record.threshold, seconds > 0 ? record.evaluations / seconds : 0.0);
+        out << GenerationLine(record, seconds);
         out.flush();
       },
       &extras);
@@ -99,10 +143,10 @@ int RunProject(const RunArgs& args, std::ostream& out, std::ostream& err) {
   }
   if (!summary.ok()) {
     err << "error: " << summary.status().message() << "\n";
-    return 1;
+    return RunExitCode(summary.status());
   }
   if (!args.quiet) out << "results in " << folder << "\n";
-  return 0;
+  return exit_code::kOk;
 }
 
 }  // namespace ero

@@ -1,13 +1,14 @@
 #include "client/commands/simulate_command.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <filesystem>
 #include <ostream>
 
-#include <fmt/format.h>
-
 #include "client/commands/creature_input.h"
 #include "client/commands/trajectory_writer.h"
+#include "common/cli/exit_codes.h"
 #include "common/evaluation/evaluation_result.h"
 #include "common/genome/genome_io.h"
 #include "common/genome/genome_proto.h"
@@ -49,17 +50,17 @@ int RunSimulate(const SimulateArgs& args, std::ostream& out, std::ostream& err) 
       {args.project, args.environment, args.seconds, args.fitness}, &limits);
   if (!plan.ok()) {
     err << "error: " << plan.status().message() << "\n";
-    return 1;
+    return exit_code::OfInput(plan.status());
   }
   if (args.genome_paths.empty()) {
     err << "error: no genome file given\n";
-    return 1;
+    return exit_code::kUsage;
   }
   if (!args.trajectory_path.empty() &&
       (args.genome_paths.size() != 1 || plan->environments.size() != 1)) {
     err << "error: --trajectory: needs exactly one genome and one environment, got "
         << args.genome_paths.size() << " and " << plan->environments.size() << "\n";
-    return 1;
+    return exit_code::kUsage;
   }
   // Load everything first, so a bad file stops the command before any simulation.
   std::vector<Creature> creatures;
@@ -67,7 +68,7 @@ int RunSimulate(const SimulateArgs& args, std::ostream& out, std::ostream& err) 
     StatusOr<Creature> creature = LoadCreature(path, limits);
     if (!creature.ok()) {
       err << "error: " << creature.status().message() << "\n";
-      return 1;
+      return exit_code::kBadInput;
     }
     creatures.push_back(*std::move(creature));
   }
@@ -76,7 +77,7 @@ int RunSimulate(const SimulateArgs& args, std::ostream& out, std::ostream& err) 
     trajectory = std::make_unique<TrajectoryWriter>(args.trajectory_path);
     if (const Status s = trajectory->status(); !s.ok()) {
       err << "error: --trajectory: " << s.message() << "\n";
-      return 1;
+      return exit_code::kBadInput;
     }
   }
 
@@ -130,10 +131,10 @@ int RunSimulate(const SimulateArgs& args, std::ostream& out, std::ostream& err) 
   if (trajectory) {
     if (const Status s = trajectory->status(); !s.ok()) {
       err << "error: --trajectory: " << s.message() << "\n";
-      return 1;
+      return exit_code::kBadInput;
     }
   }
-  return all_reproduced ? 0 : 3;
+  return all_reproduced ? exit_code::kOk : exit_code::kNotReproduced;
 }
 
 }  // namespace ero

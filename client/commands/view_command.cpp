@@ -1,10 +1,11 @@
 #include "client/commands/view_command.h"
 
+#include <fmt/format.h>
+
 #include <filesystem>
 #include <ostream>
 
-#include <fmt/format.h>
-
+#include "common/cli/exit_codes.h"
 #include "common/evaluation/evaluation_result.h"
 #include "common/io/file.h"
 #include "common/io/proto_json.h"
@@ -43,7 +44,7 @@ std::string DefaultOutput(const std::string& genome_path) {
 int RunView(const ViewArgs& args, std::ostream& out, std::ostream& err) {
   if (args.steps_per_frame < 1) {
     err << "error: --frame-steps: must be at least 1, got " << args.steps_per_frame << "\n";
-    return 1;
+    return exit_code::kUsage;
   }
   // A project's environment is chosen among its own, keeping the run's seeds; --env naming
   // another replaces them, as in `ero simulate`.
@@ -53,7 +54,7 @@ int RunView(const ViewArgs& args, std::ostream& out, std::ostream& err) {
       {flags.project, std::nullopt, flags.seconds, flags.fitness}, &limits);
   if (!plan.ok()) {
     err << "error: " << plan.status().message() << "\n";
-    return 1;
+    return exit_code::OfInput(plan.status());
   }
   bool in_project = false;
   if (flags.environment) {
@@ -64,7 +65,7 @@ int RunView(const ViewArgs& args, std::ostream& out, std::ostream& err) {
       plan = MakeEvaluationPlan(flags, &limits);
       if (!plan.ok()) {
         err << "error: " << plan.status().message() << "\n";
-        return 1;
+        return exit_code::OfInput(plan.status());
       }
     }
   }
@@ -74,7 +75,7 @@ int RunView(const ViewArgs& args, std::ostream& out, std::ostream& err) {
   StatusOr<Creature> creature = LoadCreature(args.genome_path, limits);
   if (!creature.ok()) {
     err << "error: " << creature.status().message() << "\n";
-    return 1;
+    return exit_code::kBadInput;
   }
   const std::string output = args.output.empty() ? DefaultOutput(args.genome_path) : args.output;
 
@@ -99,13 +100,13 @@ int RunView(const ViewArgs& args, std::ostream& out, std::ostream& err) {
     const std::string bytes = json ? ToJson(replay, false) + "\n" : replay.SerializeAsString();
     if (Status s = WriteTextFileAtomically(args.replay_path, bytes); !s.ok()) {
       err << "error: --replay: " << s.message() << "\n";
-      return 1;
+      return exit_code::kBadInput;
     }
   }
   const std::string page = web::ReplayPage(replay);
   if (Status s = WriteTextFileAtomically(output, page); !s.ok()) {
     err << "error: -o: " << s.message() << "\n";
-    return 1;
+    return exit_code::kBadInput;
   }
 
   if (!note.empty()) out << note << "\n";
@@ -124,7 +125,7 @@ int RunView(const ViewArgs& args, std::ostream& out, std::ostream& err) {
       out << fmt::format("recorded {:.9g} in generation {}: not reproduced{}\n", recorded,
                          creature->record->generation(),
                          flags.project.empty() ? " (pass --project with the run's folder)" : "");
-      return 3;
+      return exit_code::kNotReproduced;
     }
     out << fmt::format("recorded {:.9g} in generation {}: reproduced exactly\n", recorded,
                        creature->record->generation());

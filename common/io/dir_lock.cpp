@@ -29,7 +29,7 @@ StatusOr<DirectoryLock> DirectoryLock::Acquire(const std::filesystem::path& dir,
       std::string holder(buffer, n > 0 ? static_cast<std::size_t>(n) : 0);
       while (!holder.empty() && (holder.back() == '\n' || holder.back() == ' ')) holder.pop_back();
       return FailedPreconditionError(fmt::format(
-          "{} is in use by another process{}: one directory serves one server at a time", what,
+          "{} is in use by another process{}: one directory serves one process at a time", what,
           holder.empty() ? "" : " (pid " + holder + ")"));
     }
     return FailedPreconditionError(

@@ -6,10 +6,7 @@
 
 namespace ero {
 
-StatusOr<v1::ProjectSpec> LoadSpecWithOverrides(const std::string& path,
-                                                const SpecOverrides& overrides) {
-  StatusOr<v1::ProjectSpec> spec = LoadSpecFile(path);
-  if (!spec.ok()) return spec;
+Status ApplyOverrides(const SpecOverrides& overrides, v1::ProjectSpec* spec) {
   if (overrides.generations) {
     if (*overrides.generations < 1) return InvalidArgumentError("--generations: must be at least 1");
     spec->set_generations(static_cast<std::uint32_t>(*overrides.generations));
@@ -33,6 +30,19 @@ StatusOr<v1::ProjectSpec> LoadSpecWithOverrides(const std::string& path,
           "--algorithm: unknown algorithm '{}' (choose neat, ga or random)", overrides.algorithm));
     }
   }
+  return Status::Ok();
+}
+
+Status CheckOverrides(const SpecOverrides& overrides) {
+  v1::ProjectSpec spec;
+  return ApplyOverrides(overrides, &spec);
+}
+
+StatusOr<v1::ProjectSpec> LoadSpecWithOverrides(const std::string& path,
+                                                const SpecOverrides& overrides) {
+  ERO_RETURN_IF_ERROR(CheckOverrides(overrides));
+  ERO_ASSIGN_OR_RETURN(v1::ProjectSpec spec, LoadSpecFile(path));
+  ERO_RETURN_IF_ERROR(ApplyOverrides(overrides, &spec));
   return spec;
 }
 

@@ -18,7 +18,12 @@ struct SpecOverrides {
   std::string algorithm;  // neat, ga (which also starts from random creatures) or random; empty: the spec's
 };
 
-// Reads the spec and applies the overrides; errors name the file or the flag.
+// InvalidArgument naming the flag when an override is out of range or unknown: a usage error.
+Status CheckOverrides(const SpecOverrides& overrides);
+// Applies them to `spec`.
+Status ApplyOverrides(const SpecOverrides& overrides, v1::ProjectSpec* spec);
+
+// Reads the spec and applies the overrides (checked first); errors name the file or the flag.
 StatusOr<v1::ProjectSpec> LoadSpecWithOverrides(const std::string& path,
                                                 const SpecOverrides& overrides);
 

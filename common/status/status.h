@@ -55,6 +55,9 @@ class [[nodiscard]] Status {
   std::string message_;
 };
 
+inline Status CancelledError(std::string message) {
+  return {StatusCode::kCancelled, std::move(message)};
+}
 inline Status InvalidArgumentError(std::string message) {
   return {StatusCode::kInvalidArgument, std::move(message)};
 }

@@ -18,6 +18,7 @@
 #include "common/io/dir_lock.h"
 #include "common/status/status.h"
 #include "ero/v1/spec.pb.h"
+#include "server/core/stored_project.h"
 #include "server/scheduler/scheduler.h"
 
 namespace ero {
@@ -60,8 +61,8 @@ class ResultsStore {
   std::filesystem::path DatabaseOf(std::uint64_t project) const;
 
  private:
-  struct Folder;
-  class Sink;
+  // A project's folder and database, not yet opened.
+  std::shared_ptr<StoredFolder> NewFolder(std::uint64_t project) const;
   // Recover's parts: results folders without a state database, one project's database, and a
   // project listed as failed with its files kept.
   void RecoverOrphans(const std::vector<std::uint64_t>& ids, Recovery& recovery);
@@ -76,7 +77,7 @@ class ResultsStore {
   std::uint64_t last_id_ = 0;
   DirectoryLock lock_;  // the data dir is this server's alone (io/dir_lock.h)
   std::mutex mutex_;
-  std::map<std::uint64_t, std::shared_ptr<Folder>> folders_;
+  std::map<std::uint64_t, std::shared_ptr<StoredFolder>> folders_;
 };
 
 }  // namespace ero

@@ -18,7 +18,34 @@ namespace {
 constexpr const char* kFiles[] = {"spec.txtpb", "generations.csv", "individuals.csv",
                                   "species.csv", "final_population.json"};
 
+// Removes the files of a run (and those it was writing when stopped) from `folder`.
+void RemoveRunFiles(const std::filesystem::path& folder) {
+  std::error_code ec;
+  for (const char* file : kFiles) {
+    std::filesystem::remove(folder / file, ec);
+    std::filesystem::remove(folder / (std::string(file) + ".tmp"), ec);
+  }
+  std::filesystem::remove_all(folder / "best", ec);
+}
+
 }  // namespace
+
+bool IsRunEntry(const std::string& name) {
+  if (name == kRunStateFolder || name == "best") return true;
+  for (const char* file : kFiles) {
+    if (name == file || name == std::string(file) + ".tmp") return true;
+  }
+  return false;
+}
+
+bool HoldsOnlyRunEntries(const std::filesystem::path& folder) {
+  std::error_code ec;
+  for (const std::filesystem::directory_entry& entry :
+       std::filesystem::directory_iterator(folder, ec)) {
+    if (!IsRunEntry(entry.path().filename().string())) return false;
+  }
+  return !ec;
+}
 
 std::string BestFileName(int generation) { return fmt::format("gen_{:04}.json", generation); }
 
@@ -51,14 +78,15 @@ StatusOr<std::unique_ptr<ResultsWriter>> ResultsWriter::Create(
       return FailedPreconditionError(fmt::format(
           "{} already holds a run; choose another --out or pass --overwrite", folder.string()));
     }
-    for (const char* file : kFiles) std::filesystem::remove(folder / file, ec);
-    std::filesystem::remove_all(folder / "best", ec);
-  } else if (std::filesystem::is_directory(folder, ec) &&
-             !std::filesystem::is_empty(folder, ec)) {
+    RemoveRunFiles(folder);
+  } else if (std::filesystem::is_directory(folder, ec)) {
     // Not a results folder: a run written into it would mix with what is there (issue 12: `--out
-    // /` wrote a run into the root).
-    return FailedPreconditionError(fmt::format(
-        "{} is not empty and holds no run: choose a new or empty --out", folder.string()));
+    // /` wrote a run into the root). What a run stopped before writing its spec left goes.
+    if (!HoldsOnlyRunEntries(folder)) {
+      return FailedPreconditionError(fmt::format(
+          "{} is not empty and holds no run: choose a new or empty --out", folder.string()));
+    }
+    RemoveRunFiles(folder);
   } else if (std::filesystem::exists(folder, ec) && !std::filesystem::is_directory(folder, ec)) {
     return FailedPreconditionError(fmt::format("{} is a file, not a folder", folder.string()));
   }
@@ -118,6 +146,12 @@ StatusOr<std::unique_ptr<ResultsWriter>> ResultsWriter::Resume(
   }
   std::error_code ec;
   fs::remove(folder / "final_population.json", ec);
+  // A file being written when the process was stopped (WriteTextFileAtomically's NAME.tmp).
+  for (const fs::path& dir : {folder, folder / "best"}) {
+    for (const fs::directory_entry& entry : fs::directory_iterator(dir, ec)) {
+      if (entry.path().extension() == ".tmp") fs::remove(entry.path(), ec);
+    }
+  }
   for (const fs::directory_entry& entry : fs::directory_iterator(folder / "best", ec)) {
     const std::string name = entry.path().filename().string();
     int g = -1;

@@ -5,6 +5,8 @@
 //   species.csv           one row per species and generation
 //   best/gen_NNNN.json    the fittest individual of each generation (ero.v1.IndividualRecord)
 //   final_population.json the last generation, evaluated (ero.v1.PopulationRecord)
+//   .ero/                 `ero run`'s state while the run is unfinished (client/commands/
+//                         run_folder.h); gone once it finishes
 // Everything in it follows from the spec and seed: no timings, no host names.
 #pragma once
 
@@ -23,10 +25,19 @@
 
 namespace ero {
 
+// The folder inside a results folder where `ero run` keeps the run's state until it finishes.
+inline constexpr const char kRunStateFolder[] = ".ero";
+
+// Whether `name` is one of a results folder's entries (above), or a file of one being written.
+bool IsRunEntry(const std::string& name);
+// Whether `folder` holds nothing but such entries.
+bool HoldsOnlyRunEntries(const std::filesystem::path& folder);
+
 class ResultsWriter {
  public:
   // Creates `folder` and writes the spec. A folder that already holds a run is refused unless
-  // `overwrite`, in which case its run files are removed first.
+  // `overwrite`, in which case its run files are removed first. A folder holding only a run's
+  // entries but no spec (a run stopped as it began) counts as empty.
   static StatusOr<std::unique_ptr<ResultsWriter>> Create(const std::filesystem::path& folder,
                                                         const v1::ProjectSpec& spec_as_run,
                                                         bool overwrite);

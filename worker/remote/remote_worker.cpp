@@ -1,23 +1,23 @@
 #include "worker/remote/remote_worker.h"
 
+#include <fmt/format.h>
+#include <grpcpp/grpcpp.h>
+#include <spdlog/spdlog.h>
 #include <unistd.h>
 
 #include <algorithm>
-#include <cstdio>
-#include <cstdlib>
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
+#include <cstdio>
+#include <cstdlib>
 #include <mutex>
 #include <optional>
 #include <set>
 #include <thread>
 #include <vector>
 
-#include <fmt/format.h>
-#include <grpcpp/grpcpp.h>
-#include <spdlog/spdlog.h>
-
+#include "common/cli/exit_codes.h"
 #include "common/evaluation/evaluation_result.h"
 #include "common/rpc/auth.h"
 #include "common/rpc/grpc_status.h"
@@ -87,7 +87,7 @@ class RemoteWorker {
     }
     wake_.notify_all();
     heartbeat.join();
-    return refused_ ? 1 : 0;
+    return refused_ ? exit_code::kUnreachable : exit_code::kOk;
   }
 
  private:

@@ -1,0 +1,214 @@
+#include "server/core/stored_project.h"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <utility>
+
+#include "common/evaluation/evaluation_result.h"
+#include "common/rpc/project_state.h"
+#include "server/core/checkpoint_codec.h"
+#include "server/project/project_checkpoint.h"
+#include "server/project/project_spec.h"
+#include "server/project/results_writer.h"
+
+namespace ero {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+class StoredSink : public ProjectSink {
+ public:
+  StoredSink(std::shared_ptr<StoredFolder> folder, std::unique_ptr<ResultsWriter> writer)
+      : folder_(std::move(folder)), writer_(std::move(writer)) {}
+
+  Status OnGeneration(const GenerationRecord& record, bool last, double) override {
+    std::lock_guard lock(folder_->mutex);
+    if (!writer_) return FailedPreconditionError("the project's results folder is closed");
+    return writer_->Write(record, last);
+  }
+
+  Status OnCheckpoint(const Project& project, const ProjectProgress& progress) override {
+    v1::ProjectCheckpoint checkpoint = CheckpointOf(project.State(), progress);
+    {
+      std::lock_guard lock(folder_->mutex);
+      if (!writer_) return FailedPreconditionError("the project's results folder is closed");
+      // On disk before the checkpoint that records them.
+      ERO_RETURN_IF_ERROR(writer_->Sync());
+      ERO_ASSIGN_OR_RETURN(const ResultsWriter::Sizes sizes, writer_->CurrentSizes());
+      checkpoint.set_generations_bytes(sizes.generations);
+      checkpoint.set_individuals_bytes(sizes.individuals);
+      checkpoint.set_species_bytes(sizes.species);
+    }
+    // The generation just finished: the one before the project's current one, or its last.
+    const int generation =
+        project.finished() ? project.options().generations - 1 : project.generation() - 1;
+    std::lock_guard lock(folder_->db_mutex);
+    if (!folder_->db) return Status::Ok();  // removed meanwhile
+    return folder_->db->SaveCheckpoint(generation, checkpoint);
+  }
+
+  void OnStop(int generation, const std::vector<Project::Recorded>& results) override {
+    v1::PartialGeneration partial;
+    partial.set_generation(static_cast<std::uint32_t>(generation));
+    for (const Project::Recorded& r : results) {
+      v1::PartialGeneration::Result& out = *partial.add_results();
+      out.set_individual(static_cast<std::uint32_t>(r.individual));
+      out.set_environment(static_cast<std::uint32_t>(r.environment));
+      *out.mutable_result() = ToProto(r.result);
+    }
+    std::lock_guard lock(folder_->db_mutex);
+    if (!folder_->db) return;
+    if (const Status saved = folder_->db->SavePartial(partial); !saved.ok()) {
+      // Lost only the results of the generation in progress: they are evaluated again.
+      spdlog::error("{}: the results of generation {} so far could not be saved: {}",
+                    folder_->label, generation, saved.message());
+    }
+  }
+
+  void OnStateChange(v1::ProjectState state, const std::string& error) override {
+    if (!error.empty()) spdlog::error("{}: {}", folder_->label, error);
+    std::lock_guard lock(folder_->db_mutex);
+    if (!folder_->db) return;
+    if (const Status saved = folder_->db->SetState(state, error); !saved.ok()) {
+      // The state in memory holds; after a restart the project is in the state last saved.
+      spdlog::error("{}: its state ({}) could not be saved: {}", folder_->label,
+                    ProjectStateName(state), saved.message());
+    }
+  }
+
+ private:
+  std::shared_ptr<StoredFolder> folder_;
+  std::unique_ptr<ResultsWriter> writer_;  // none for a project that is done
+};
+
+// Where a project goes on from: the newest checkpoint that the project and its results folder
+// can go on from, or an older one when the newest does not fit (a results file shorter than it
+// recorded, after a crash of the machine).
+struct Resumption {
+  bool from_checkpoint = false;
+  std::unique_ptr<ResultsWriter> writer;  // none for a project that is done
+  std::vector<std::string> unusable;      // checkpoints skipped, and why
+};
+
+Resumption ResumeFromNewest(const StateDb::Usable& usable, const ProjectOptions& options,
+                            const v1::ProjectSpec& spec, const fs::path& folder,
+                            RestoredProject& restored) {
+  Resumption r;
+  for (const auto& [generation, c] : usable.checkpoints) {
+    StatusOr<ProjectState> state = FromProto(c.project(), options.evolution.neat.limits);
+    if (!state.ok()) {
+      r.unusable.push_back(
+          fmt::format("checkpoint of generation {}: {}", generation, state.status().message()));
+      continue;
+    }
+    const bool done = state->finished || restored.project_state == v1::PROJECT_FAILED ||
+                      restored.project_state == v1::PROJECT_FINISHED;
+    if (!done) {
+      StatusOr<std::unique_ptr<ResultsWriter>> resumed = ResultsWriter::Resume(
+          folder, spec,
+          ResultsWriter::Sizes{c.generations_bytes(), c.individuals_bytes(), c.species_bytes()},
+          generation + 1);
+      if (!resumed.ok()) {
+        r.unusable.push_back(
+            fmt::format("checkpoint of generation {}: {}", generation, resumed.status().message()));
+        continue;
+      }
+      r.writer = *std::move(resumed);
+    }
+    restored.state = *std::move(state);
+    restored.progress = ProgressOf(c);
+    r.from_checkpoint = true;
+    break;
+  }
+  return r;
+}
+
+std::string JoinAll(const std::vector<std::string>& parts) {
+  std::string all;
+  for (const std::string& p : parts) all += (all.empty() ? "" : "; ") + p;
+  return all;
+}
+
+}  // namespace
+
+StatusOr<std::unique_ptr<ProjectSink>> CreateStored(const std::shared_ptr<StoredFolder>& folder,
+                                                    const v1::ProjectSpec& spec_as_run,
+                                                    double submitted_unix) {
+  ERO_ASSIGN_OR_RETURN(folder->db, StateDb::Create(folder->database, spec_as_run, submitted_unix));
+  StatusOr<std::unique_ptr<ResultsWriter>> writer =
+      ResultsWriter::Create(folder->path, spec_as_run, /*overwrite=*/true);
+  if (!writer.ok()) {
+    // Refused: nothing of it may come back at the next start.
+    folder->db.reset();
+    StateDb::Remove(folder->database);
+    return writer.status();
+  }
+  return std::unique_ptr<ProjectSink>(new StoredSink(folder, *std::move(writer)));
+}
+
+StoredRecovery RecoverStored(std::uint64_t id, const std::shared_ptr<StoredFolder>& folder) {
+  StoredRecovery out;
+  StatusOr<std::unique_ptr<StateDb>> db = StateDb::Open(folder->database);
+  if (!db.ok()) {
+    out.error = fmt::format("state database damaged: {}", db.status().message());
+    return out;
+  }
+  const v1::ProjectSpec spec = (*db)->spec();
+  out.name = spec.name();
+  out.submitted_unix = (*db)->submitted_unix();
+  if ((*db)->state() == v1::PROJECT_REMOVED) {
+    out.kind = StoredRecovery::Kind::kRemoved;
+    return out;
+  }
+  StatusOr<ProjectOptions> options = ProjectFromSpec(spec);
+  if (!options.ok()) {
+    out.error = fmt::format("the stored spec is no longer valid: {}", options.status().message());
+    return out;
+  }
+  StatusOr<StateDb::Usable> usable = (*db)->UsableCheckpoints();
+  if (!usable.ok()) {
+    out.error = std::string(usable.status().message());
+    return out;
+  }
+  for (const std::string& d : usable->damage) out.warnings.push_back(d + " (skipped)");
+  RestoredProject& restored = out.project;
+  restored.id = id;
+  restored.project_state = (*db)->state();
+  restored.error = (*db)->error();
+  restored.submitted_unix = out.submitted_unix;
+  Resumption resumption = ResumeFromNewest(*usable, *options, spec, folder->path, restored);
+  if (!resumption.from_checkpoint && !resumption.unusable.empty()) {
+    out.error = "no checkpoint fits: " + JoinAll(resumption.unusable);
+    return out;
+  }
+  for (const std::string& u : resumption.unusable) out.warnings.push_back(u + " (skipped)");
+  if (!resumption.from_checkpoint && restored.project_state != v1::PROJECT_FAILED) {
+    // No generation had finished: it starts again from its seed.
+    StatusOr<std::unique_ptr<ResultsWriter>> fresh =
+        ResultsWriter::Create(folder->path, spec, /*overwrite=*/true);
+    if (!fresh.ok()) {
+      out.error = std::string(fresh.status().message());
+      return out;
+    }
+    resumption.writer = *std::move(fresh);
+  }
+  std::string partial_damage;
+  if (const auto partial = (*db)->LoadPartial(&partial_damage)) {
+    restored.partial_generation = static_cast<int>(partial->generation());
+    for (const v1::PartialGeneration::Result& r : partial->results()) {
+      restored.partial.push_back({static_cast<int>(r.individual()),
+                                  static_cast<int>(r.environment()), FromProto(r.result())});
+    }
+  }
+  if (!partial_damage.empty()) out.warnings.push_back(partial_damage);
+  folder->db = *std::move(db);
+  restored.options = *std::move(options);
+  restored.sink =
+      std::unique_ptr<ProjectSink>(new StoredSink(folder, std::move(resumption.writer)));
+  out.kind = StoredRecovery::Kind::kRestored;
+  return out;
+}
+
+}  // namespace ero
