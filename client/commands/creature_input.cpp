@@ -1,13 +1,14 @@
 #include "client/commands/creature_input.h"
 
-#include <filesystem>
-
 #include <fmt/format.h>
+
+#include <filesystem>
 
 #include "common/genome/genome_io.h"
 #include "common/genome/genome_proto.h"
 #include "common/io/file.h"
 #include "common/io/proto_json.h"
+#include "common/spec/spec_names.h"
 #include "common/spec/spec_text.h"
 #include "server/project/project.h"
 #include "server/project/project_spec.h"
@@ -50,23 +51,25 @@ StatusOr<EvaluationPlan> MakeEvaluationPlan(const EvaluationFlags& args, GenomeL
   if (args.environment) {
     const auto environment = Environment::Named(*args.environment);
     if (!environment) {
-      return InvalidArgumentError(fmt::format(
-          "--env: unknown environment '{}' (choose water, sea-floor, low-viscosity or barrier)",
-          *args.environment));
+      return InvalidArgumentError("--env: " + Environment::Unknown(*args.environment));
     }
     plan.environments = {*environment};
   }
   if (args.seconds) plan.base.seconds = *args.seconds;
   if (args.fitness) {
-    if (*args.fitness == "distance") {
-      plan.base.fitness = FitnessMeasure::kDistance;
-    } else if (*args.fitness == "speed") {
-      plan.base.fitness = FitnessMeasure::kSpeed;
-    } else if (*args.fitness == "target") {
-      plan.base.fitness = FitnessMeasure::kTarget;
-    } else {
-      return InvalidArgumentError(fmt::format(
-          "--fitness: unknown measure '{}' (choose distance, speed or target)", *args.fitness));
+    // The spec's names (spec_names.h): distance, SPEED, ...
+    StatusOr<int> measure =
+        EnumByName(*v1::EvaluationSpec::Fitness_descriptor(), *args.fitness, "measure");
+    if (!measure.ok()) return measure.status().WithPrefix("--fitness");
+    switch (static_cast<v1::EvaluationSpec::Fitness>(*measure)) {
+      case v1::EvaluationSpec::SPEED:
+        plan.base.fitness = FitnessMeasure::kSpeed;
+        break;
+      case v1::EvaluationSpec::TARGET:
+        plan.base.fitness = FitnessMeasure::kTarget;
+        break;
+      default:
+        plan.base.fitness = FitnessMeasure::kDistance;
     }
   }
   for (std::size_t e = 0; e < plan.environments.size(); ++e) {

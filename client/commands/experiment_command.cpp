@@ -51,10 +51,7 @@ StatusOr<std::vector<Environment>> CrossEnvironments(const std::vector<std::stri
     }
     std::optional<Environment> preset = Environment::Named(name);
     if (!preset) {
-      return InvalidArgumentError(fmt::format(
-          "--cross-environments: unknown environment '{}' (choose water, sea-floor, "
-          "low-viscosity or barrier)",
-          name));
+      return InvalidArgumentError("--cross-environments: " + Environment::Unknown(name));
     }
     environments.push_back(*preset);
   }

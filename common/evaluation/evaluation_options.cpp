@@ -1,9 +1,11 @@
 #include "common/evaluation/evaluation_options.h"
 
+#include <fmt/format.h>
+
 #include <cmath>
 #include <limits>
 
-#include <fmt/format.h>
+#include "common/spec/spec_names.h"
 
 namespace ero {
 
@@ -28,6 +30,16 @@ std::optional<Environment> Environment::Named(std::string_view name) {
     return env;
   }
   return std::nullopt;
+}
+
+const std::vector<std::string>& Environment::Names() {
+  static const std::vector<std::string> names{"water", "sea-floor", "low-viscosity", "barrier"};
+  return names;
+}
+
+std::string Environment::Unknown(std::string_view name) {
+  return fmt::format("unknown environment '{}' (choose {}{})", name, OrList(Names()),
+                     DidYouMean(name, Names()));
 }
 
 std::vector<OrientedBox> EnvironmentBoxes(const Environment& environment) {

@@ -80,6 +80,10 @@ struct Environment {
 
   // The named environments: "water", "sea-floor", "low-viscosity", "barrier".
   static std::optional<Environment> Named(std::string_view name);
+  // The presets' names, and the error for a name that is none of them ("unknown environment
+  // 'lava' (choose water, sea-floor, low-viscosity or barrier)", with a "did you mean").
+  static const std::vector<std::string>& Names();
+  static std::string Unknown(std::string_view name);
 };
 
 // The fixed boxes of an environment: the container's six walls and the cup's five.

@@ -114,9 +114,8 @@ StatusOr<EvaluationPlan> EvaluationFromSpec(const v1::EvaluationSpec& e, const s
     const std::string where = fmt::format("{}.environments[{}]", path, i);
     std::optional<Environment> named = Environment::Named(env.name());
     if (!named) {
-      return InvalidArgumentError(fmt::format(
-          "{}.name: unknown environment '{}' (water, sea-floor, low-viscosity or barrier)", where,
-          env.name()));
+      return InvalidArgumentError(
+          fmt::format("{}.name: {}", where, Environment::Unknown(env.name())));
     }
     if (env.has_gravity()) named->gravity = env.gravity();
     if (env.has_drag_factor()) named->drag_factor = env.drag_factor();

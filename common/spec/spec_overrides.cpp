@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include "common/spec/spec_names.h"
 #include "common/spec/spec_text.h"
 
 namespace ero {
@@ -17,17 +18,14 @@ Status ApplyOverrides(const SpecOverrides& overrides, v1::ProjectSpec* spec) {
   }
   if (overrides.seed) spec->set_seed(*overrides.seed);
   if (!overrides.algorithm.empty()) {
-    if (overrides.algorithm == "neat") {
-      spec->set_algorithm(v1::ProjectSpec::HIERARCHICAL_NEAT);
-    } else if (overrides.algorithm == "ga") {
+    // The spec's names (spec_names.h): neat, ga, random, HIERARCHICAL_NEAT, ...
+    const StatusOr<int> algorithm =
+        EnumByName(*v1::ProjectSpec::Algorithm_descriptor(), overrides.algorithm, "algorithm");
+    if (!algorithm.ok()) return algorithm.status().WithPrefix("--algorithm");
+    spec->set_algorithm(static_cast<v1::ProjectSpec::Algorithm>(*algorithm));
+    if (*algorithm == v1::ProjectSpec::STANDARD_GA) {
       // The standard GA as Sims ran it: from random creatures (A.1.1), not from single boxes.
-      spec->set_algorithm(v1::ProjectSpec::STANDARD_GA);
       spec->set_initial_population(v1::ProjectSpec::RANDOM);
-    } else if (overrides.algorithm == "random") {
-      spec->set_algorithm(v1::ProjectSpec::RANDOM_SEARCH);
-    } else {
-      return InvalidArgumentError(fmt::format(
-          "--algorithm: unknown algorithm '{}' (choose neat, ga or random)", overrides.algorithm));
     }
   }
   return Status::Ok();

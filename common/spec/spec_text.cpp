@@ -4,8 +4,11 @@
 #include <google/protobuf/io/tokenizer.h>
 #include <google/protobuf/text_format.h>
 
+#include <regex>
+
 #include "common/io/file.h"
 #include "common/io/proto_json.h"
+#include "common/spec/spec_names.h"
 
 namespace ero {
 namespace {
@@ -54,6 +57,38 @@ class FirstError : public google::protobuf::io::ErrorCollector {
   std::string text;
 };
 
+// A parser's "no field named" error with the nearest field of that message suggested, and the
+// fields listed when there are few.
+std::string WithSuggestion(const std::string& error) {
+  static const std::regex text_format(R"re(Message type "([\w.]+)" has no field named "(\w+)")re");
+  static const std::regex json(R"re(^(\w+): Cannot find field)re");
+  std::smatch m;
+  std::string stripped = error;
+  while (!stripped.empty() && (stripped.back() == '.' || stripped.back() == ' '))
+    stripped.pop_back();
+  std::vector<std::string> fields;
+  std::string name;
+  if (std::regex_search(error, m, text_format)) {
+    const google::protobuf::Descriptor* message =
+        google::protobuf::DescriptorPool::generated_pool()->FindMessageTypeByName(m[1]);
+    if (!message) return error;
+    for (int i = 0; i < message->field_count(); ++i) fields.push_back(message->field(i)->name());
+    name = m[2];
+  } else if (std::regex_search(error, m, json)) {
+    // JSON does not say in which message: every field's name, as JSON writes it.
+    fields = SpecFieldNames(/*json=*/true);
+    name = m[1];
+  } else {
+    return error;
+  }
+  const std::string nearest = DidYouMean(name, fields);
+  if (!nearest.empty()) return stripped + nearest;
+  // A message of few fields: all of them.
+  return m.size() == 3 && fields.size() <= 10
+             ? fmt::format("{} (it has {})", stripped, OrList(fields))
+             : error;
+}
+
 }  // namespace
 
 StatusOr<v1::ProjectSpec> ParseSpec(std::string_view text) {
@@ -64,16 +99,21 @@ StatusOr<v1::ProjectSpec> ParseSpec(std::string_view text) {
                     (text[first] == '{' || text.substr(first, 2) == "//" ||
                      text.substr(first, 2) == "/*");
   if (json) {
-    if (Status s = ParseJson(StripJsonComments(text), &spec); !s.ok()) {
-      return s.WithPrefix("spec JSON");
+    StatusOr<std::string> canonical = CanonicalEnumNames(StripJsonComments(text), true);
+    if (!canonical.ok()) return canonical.status().WithPrefix("spec JSON");
+    if (Status s = ParseJson(*canonical, &spec); !s.ok()) {
+      return InvalidArgumentError(WithSuggestion(std::string(s.message()))).WithPrefix("spec JSON");
     }
     return spec;
   }
+  StatusOr<std::string> canonical = CanonicalEnumNames(text, false);
+  if (!canonical.ok()) return canonical.status().WithPrefix("spec");
   google::protobuf::TextFormat::Parser parser;
   FirstError errors;
   parser.RecordErrorsTo(&errors);
-  if (!parser.ParseFromString(std::string(text), &spec)) {
-    return InvalidArgumentError(fmt::format("spec: {}", errors.text.empty() ? "malformed" : errors.text));
+  if (!parser.ParseFromString(*canonical, &spec)) {
+    return InvalidArgumentError(
+        fmt::format("spec: {}", errors.text.empty() ? "malformed" : WithSuggestion(errors.text)));
   }
   return spec;
 }
