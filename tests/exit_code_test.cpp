@@ -118,6 +118,10 @@ TEST(ExitCodeTest, EveryBinaryExitsWithTheDocumentedCode) {
   EXPECT_EQ(o.code, 4) << o.text;
   // 5: refused: a finished project paused.
   ASSERT_EQ(with_token({"submit", spec.string()}).code, 0);
+  // (--json before any generation: every field there, numbers as numbers; ProtoJsonTest.)
+  o = with_token({"status", "1", "--json"});
+  EXPECT_THAT(o.text, HasSubstr("\"generation\": 0,"));
+  EXPECT_THAT(o.text, HasSubstr("\"id\": 1,"));
   auto worker = proc::Worker(dir, "worker", s, {"--token-file", (dir / "worker.token").string()});
   ASSERT_EQ(with_token({"watch", "1"}).code, 0);
   o = with_token({"pause", "1"});

@@ -291,7 +291,7 @@ TEST(SystemTest, TheDashboardsReplayIsRecordedByAWorkerAndEndsWhereSimulateSays)
   std::smatch f;
   ASSERT_TRUE(std::regex_search(
       simulated.text, f,
-      std::regex(R"x("final_centre":\{"x":([-0-9.e]+),"y":([-0-9.e]+),"z":([-0-9.e]+)\})x")))
+      std::regex(R"x("final_centre": ?\{"x": ?([-0-9.e]+), ?"y": ?([-0-9.e]+), ?"z": ?([-0-9.e]+)\})x")))
       << simulated.text;
   EXPECT_NEAR(last[0], std::stod(f[1]), 1e-4);
   EXPECT_NEAR(last[1], std::stod(f[2]), 1e-4);

@@ -92,11 +92,20 @@ std::string StatusText(const v1::ProjectStatus& s) {
                         s.last().best_fitness(), s.last().generation(), s.last().mean_fitness(),
                         s.last().species());
   }
+  // What "workers 0" means depends on the state.
+  std::string workers = fmt::format("{}", s.workers());
+  if (s.workers() == 0 && s.state() == v1::PROJECT_PAUSED) {
+    workers += fmt::format(" (paused: no task is handed out until `ero resume {}`)", s.id());
+  } else if (s.workers() == 0 && s.state() == v1::PROJECT_RUNNING) {
+    workers += " (no worker holds a task of it now: are any connected? `ero workers`)";
+  } else if (s.state() != v1::PROJECT_RUNNING && s.state() != v1::PROJECT_PAUSED) {
+    workers += " (the project has ended)";
+  }
   text += fmt::format(
       "tasks       {} done, {} in flight, {} queued ({} made)\n"
       "workers     {}\n"
       "runtime     {}\n",
-      s.tasks_finished(), s.tasks_in_flight(), s.tasks_queued(), s.tasks_generated(), s.workers(),
+      s.tasks_finished(), s.tasks_in_flight(), s.tasks_queued(), s.tasks_generated(), workers,
       Duration(s.runtime_seconds()));
   if (s.tasks_failed() > 0) {
     text += fmt::format("given up    {} tasks: every attempt was lost; recorded as failed, fitness 0\n",
@@ -144,14 +153,20 @@ int RunList(const RemoteArgs& remote, std::ostream& out, std::ostream& err) {
       Connect(remote)->ListProjects(&context, v1::ListProjectsRequest(), &response);
   if (!status.ok()) return Fail(remote, status, err);
   if (remote.json) {
-    out << ToJson(response, /*pretty=*/true);
+    out << ToScriptJson(response);
     return 0;
   }
-  out << fmt::format("{:>4}  {:<24} {:<9} {:>11} {:>10} {:>10}\n", "id", "name", "state",
-                     "generation", "best", "runtime");
+  // Columns as wide as their widest cell: ids of any length stay aligned.
+  std::size_t id = 2, name = 4;
   for (const v1::ProjectStatus& s : response.projects()) {
-    out << fmt::format("{:>4}  {:<24} {:<9} {:>5}/{:<5} {:>10} {:>10}\n", s.id(),
-                       s.name().substr(0, 24), ProjectStateName(s.state()), s.generation(),
+    id = std::max(id, std::to_string(s.id()).size());
+    name = std::max(name, std::min<std::size_t>(s.name().size(), 40));
+  }
+  out << fmt::format("{:>{}}  {:<{}}  {:<9} {:>11} {:>10} {:>10}\n", "id", id, "name", name,
+                     "state", "generation", "best", "runtime");
+  for (const v1::ProjectStatus& s : response.projects()) {
+    out << fmt::format("{:>{}}  {:<{}}  {:<9} {:>5}/{:<5} {:>10} {:>10}\n", s.id(), id,
+                       s.name().substr(0, 40), name, ProjectStateName(s.state()), s.generation(),
                        s.generations(),
                        s.has_last() ? fmt::format("{:.3f}", s.last().best_fitness()) : "-",
                        Duration(s.runtime_seconds()));
@@ -175,7 +190,7 @@ int RunStatus(const RemoteArgs& remote, std::uint64_t project, std::ostream& out
   Prepare(workers_context, remote);
   stub->ListWorkers(&workers_context, v1::ListWorkersRequest(), &workers).ok();
   if (remote.json) {
-    out << ToJson(response, /*pretty=*/true);
+    out << ToScriptJson(response);
     return 0;
   }
   out << StatusText(response);
@@ -406,15 +421,21 @@ int RunWorkers(const RemoteArgs& remote, std::ostream& out, std::ostream& err) {
       Connect(remote)->ListWorkers(&context, v1::ListWorkersRequest(), &response);
   if (!status.ok()) return Fail(remote, status, err);
   if (remote.json) {
-    out << ToJson(response, /*pretty=*/true);
+    out << ToScriptJson(response);
     return 0;
   }
-  out << fmt::format("{:>4}  {:<28} {:>7} {:>9} {:>10} {:>10} {:>8}\n", "id", "name", "threads",
-                     "in flight", "done", "connected", "idle");
+  // Columns as wide as their widest cell: ids of 12 digits, long host names stay aligned.
+  std::size_t id = 2, name = 4;
   for (const v1::WorkerInfo& w : response.workers()) {
-    out << fmt::format("{:>4}  {:<28} {:>7} {:>9} {:>10} {:>10} {:>7.1f}s\n", w.id(),
-                       w.name().substr(0, 28), w.threads(), w.tasks_in_flight(), w.tasks_done(),
-                       Duration(w.connected_seconds()), w.idle_seconds());
+    id = std::max(id, std::to_string(w.id()).size());
+    name = std::max(name, std::min<std::size_t>(w.name().size(), 48));
+  }
+  out << fmt::format("{:>{}}  {:<{}}  {:>7} {:>9} {:>10} {:>10} {:>8}\n", "id", id, "name", name,
+                     "threads", "in flight", "done", "connected", "idle");
+  for (const v1::WorkerInfo& w : response.workers()) {
+    out << fmt::format("{:>{}}  {:<{}}  {:>7} {:>9} {:>10} {:>10} {:>7.1f}s\n", w.id(), id,
+                       w.name().substr(0, 48), name, w.threads(), w.tasks_in_flight(),
+                       w.tasks_done(), Duration(w.connected_seconds()), w.idle_seconds());
   }
   return 0;
 }
@@ -429,7 +450,7 @@ int RunStats(const RemoteArgs& remote, std::uint64_t project, std::ostream& out,
   const grpc::Status status = Connect(remote)->GetStatistics(&context, request, &response);
   if (!status.ok()) return Fail(remote, status, err);
   if (remote.json) {
-    out << ToJson(response, /*pretty=*/true);
+    out << ToScriptJson(response);
     return 0;
   }
   out << "seconds,in_flight,queued\n";

@@ -101,7 +101,7 @@ int RunSimulate(const SimulateArgs& args, std::ostream& out, std::ostream& err) 
     const double fitness = worst->fitness;
     for (std::size_t e = 0; e < results.size(); ++e) {
       if (args.json) {
-        out << ToJson(ToProto(results[e]), false, true) << "\n";
+        out << ToScriptJson(ToProto(results[e]), /*pretty=*/false);
       } else if (!table) {
         PrintReport(creature, plan->For(e), results[e], out);
       }

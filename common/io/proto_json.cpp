@@ -1,8 +1,104 @@
 #include "common/io/proto_json.h"
 
+#include <cmath>
+
+#include <fmt/format.h>
+#include <google/protobuf/descriptor.h>
 #include <google/protobuf/util/json_util.h>
 
 namespace ero {
+namespace {
+
+namespace pb = google::protobuf;
+
+std::string Quoted(const std::string& text) {
+  std::string out = "\"";
+  for (const char c : text) {
+    switch (c) {
+      case '"': out += "\\\""; break;
+      case '\\': out += "\\\\"; break;
+      case '\n': out += "\\n"; break;
+      case '\t': out += "\\t"; break;
+      case '\r': out += "\\r"; break;
+      default:
+        if (static_cast<unsigned char>(c) < 0x20) {
+          out += fmt::format("\\u{:04x}", static_cast<unsigned char>(c));
+        } else {
+          out += c;
+        }
+    }
+  }
+  return out + "\"";
+}
+
+std::string Number(double v) { return std::isfinite(v) ? fmt::format("{}", v) : "null"; }
+
+void Write(const pb::Message& message, int indent, std::string& out);
+
+// One value of `field` (the index-th when repeated).
+std::string Value(const pb::Message& m, const pb::FieldDescriptor& f, int index, int indent) {
+  const pb::Reflection& r = *m.GetReflection();
+  const bool rep = f.is_repeated();
+  switch (f.cpp_type()) {
+    case pb::FieldDescriptor::CPPTYPE_INT32:
+      return fmt::format("{}", rep ? r.GetRepeatedInt32(m, &f, index) : r.GetInt32(m, &f));
+    case pb::FieldDescriptor::CPPTYPE_INT64:
+      return fmt::format("{}", rep ? r.GetRepeatedInt64(m, &f, index) : r.GetInt64(m, &f));
+    case pb::FieldDescriptor::CPPTYPE_UINT32:
+      return fmt::format("{}", rep ? r.GetRepeatedUInt32(m, &f, index) : r.GetUInt32(m, &f));
+    case pb::FieldDescriptor::CPPTYPE_UINT64:
+      return fmt::format("{}", rep ? r.GetRepeatedUInt64(m, &f, index) : r.GetUInt64(m, &f));
+    case pb::FieldDescriptor::CPPTYPE_DOUBLE:
+      return Number(rep ? r.GetRepeatedDouble(m, &f, index) : r.GetDouble(m, &f));
+    case pb::FieldDescriptor::CPPTYPE_FLOAT:
+      return Number(rep ? r.GetRepeatedFloat(m, &f, index) : r.GetFloat(m, &f));
+    case pb::FieldDescriptor::CPPTYPE_BOOL:
+      return (rep ? r.GetRepeatedBool(m, &f, index) : r.GetBool(m, &f)) ? "true" : "false";
+    case pb::FieldDescriptor::CPPTYPE_ENUM:
+      return Quoted((rep ? r.GetRepeatedEnum(m, &f, index) : r.GetEnum(m, &f))->name());
+    case pb::FieldDescriptor::CPPTYPE_STRING:
+      return Quoted(rep ? r.GetRepeatedString(m, &f, index) : r.GetString(m, &f));
+    case pb::FieldDescriptor::CPPTYPE_MESSAGE: {
+      if (!rep && !r.HasField(m, &f)) return "null";
+      std::string inner;
+      Write(rep ? r.GetRepeatedMessage(m, &f, index) : r.GetMessage(m, &f), indent, inner);
+      return inner;
+    }
+  }
+  return "null";
+}
+
+// `indent` < 0: all on one line.
+void Write(const pb::Message& message, int indent, std::string& out) {
+  const pb::Descriptor& d = *message.GetDescriptor();
+  const bool pretty = indent >= 0;
+  const std::string pad = pretty ? "\n" + std::string(static_cast<std::size_t>(indent + 2), ' ') : "";
+  out += "{";
+  for (int i = 0; i < d.field_count(); ++i) {
+    const pb::FieldDescriptor& f = *d.field(i);
+    out += (i == 0 ? "" : pretty ? "," : ", ") + pad + Quoted(f.name()) + ": ";
+    if (!f.is_repeated()) {
+      out += Value(message, f, 0, pretty ? indent + 2 : -1);
+      continue;
+    }
+    const int n = message.GetReflection()->FieldSize(message, &f);
+    out += "[";
+    for (int k = 0; k < n; ++k) {
+      out += (k == 0 ? "" : ", ") + Value(message, f, k, pretty ? indent + 2 : -1);
+    }
+    out += "]";
+  }
+  if (pretty && d.field_count() > 0) out += "\n" + std::string(static_cast<std::size_t>(indent), ' ');
+  out += "}";
+}
+
+}  // namespace
+
+std::string ToScriptJson(const pb::Message& message, bool pretty) {
+  std::string out;
+  Write(message, pretty ? 0 : -1, out);
+  return out + "\n";
+}
 
 std::string ToJson(const google::protobuf::Message& message, bool pretty, bool all_fields) {
   google::protobuf::util::JsonPrintOptions options;

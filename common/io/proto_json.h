@@ -15,6 +15,12 @@ namespace ero {
 // that hold their default value too.
 std::string ToJson(const google::protobuf::Message& message, bool pretty, bool all_fields = false);
 
+// `message` as JSON a script can rely on (the commands' --json): every field present, at its
+// default when unset (a message not set is null), 64-bit integers as numbers (not the strings
+// of protobuf's JSON mapping), enumerations by name, non-finite numbers as null; proto field
+// names; indented, or on one line (JSON lines) unless `pretty`. Ends with a newline.
+std::string ToScriptJson(const google::protobuf::Message& message, bool pretty = true);
+
 // Parses JSON into `message`; InvalidArgument with the parser's description (which names the
 // field) for malformed text, an unknown field or a wrong type.
 Status ParseJson(std::string_view json, google::protobuf::Message* message);
