@@ -413,6 +413,24 @@ int RunDownload(const RemoteArgs& remote, std::uint64_t project, const std::stri
   return 0;
 }
 
+std::string WorkersTable(const v1::ListWorkersResponse& response) {
+  std::string out;
+  // Columns as wide as their widest cell: ids of 12 digits, long host names stay aligned.
+  std::size_t id = 2, name = 4;
+  for (const v1::WorkerInfo& w : response.workers()) {
+    id = std::max(id, std::to_string(w.id()).size());
+    name = std::max(name, std::min<std::size_t>(w.name().size(), 48));
+  }
+  out += fmt::format("{:>{}}  {:<{}}  {:>7} {:>9} {:>10} {:>10} {:>8}\n", "id", id, "name", name,
+                     "threads", "in flight", "done", "connected", "idle");
+  for (const v1::WorkerInfo& w : response.workers()) {
+    out += fmt::format("{:>{}}  {:<{}}  {:>7} {:>9} {:>10} {:>10} {:>7.1f}s\n", w.id(), id,
+                       w.name().substr(0, 48), name, w.threads(), w.tasks_in_flight(),
+                       w.tasks_done(), Duration(w.connected_seconds()), w.idle_seconds());
+  }
+  return out;
+}
+
 int RunWorkers(const RemoteArgs& remote, std::ostream& out, std::ostream& err) {
   v1::ListWorkersResponse response;
   grpc::ClientContext context;
@@ -424,19 +442,7 @@ int RunWorkers(const RemoteArgs& remote, std::ostream& out, std::ostream& err) {
     out << ToScriptJson(response);
     return 0;
   }
-  // Columns as wide as their widest cell: ids of 12 digits, long host names stay aligned.
-  std::size_t id = 2, name = 4;
-  for (const v1::WorkerInfo& w : response.workers()) {
-    id = std::max(id, std::to_string(w.id()).size());
-    name = std::max(name, std::min<std::size_t>(w.name().size(), 48));
-  }
-  out << fmt::format("{:>{}}  {:<{}}  {:>7} {:>9} {:>10} {:>10} {:>8}\n", "id", id, "name", name,
-                     "threads", "in flight", "done", "connected", "idle");
-  for (const v1::WorkerInfo& w : response.workers()) {
-    out << fmt::format("{:>{}}  {:<{}}  {:>7} {:>9} {:>10} {:>10} {:>7.1f}s\n", w.id(), id,
-                       w.name().substr(0, 48), name, w.threads(), w.tasks_in_flight(),
-                       w.tasks_done(), Duration(w.connected_seconds()), w.idle_seconds());
-  }
+  out << WorkersTable(response);
   return 0;
 }
 

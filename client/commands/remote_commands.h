@@ -16,6 +16,7 @@
 #include <grpcpp/security/credentials.h>
 
 #include "common/spec/spec_overrides.h"
+#include "ero/v1/service.pb.h"
 
 namespace ero {
 
@@ -46,6 +47,8 @@ int RunProjectAction(const RemoteArgs& remote, const std::string& action, std::u
 int RunDownload(const RemoteArgs& remote, std::uint64_t project, const std::string& folder,
                 bool overwrite, std::ostream& out, std::ostream& err);
 int RunWorkers(const RemoteArgs& remote, std::ostream& out, std::ostream& err);
+// `ero workers`' table: its columns as wide as their widest cell.
+std::string WorkersTable(const v1::ListWorkersResponse& response);
 // The project's activity over time (Fig. 2.15) and generation times, as CSV.
 int RunStats(const RemoteArgs& remote, std::uint64_t project, std::ostream& out,
              std::ostream& err);
