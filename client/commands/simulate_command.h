@@ -26,9 +26,10 @@ struct SimulateArgs {
   std::string trajectory_path;            // one genome, one environment: every pose as CSV
 };
 
-// Runs the command; prints results to `out` and problems to `err`. Returns the exit code:
-// 0 on success, 1 when a genome or an option is unusable (nothing is simulated then), 3 when
-// a recorded individual's fitness was not reproduced.
+// Runs the command; prints results to `out` and problems to `err`. Returns the exit code
+// (common/cli/exit_codes.h): 0 on success, 1 for an unusable option, 2 for an unusable genome
+// or file (nothing is simulated then), 7 when a recorded individual's fitness was not
+// reproduced.
 int RunSimulate(const SimulateArgs& args, std::ostream& out, std::ostream& err);
 
 }  // namespace ero
