@@ -82,7 +82,7 @@ TEST(SimulateCommandTest, WritesTheTrajectory) {
   std::ifstream in(path);
   std::string line;
   std::getline(in, line);
-  EXPECT_EQ(line, "step,time,part,x,y,z,qw,qx,qy,qz");
+  EXPECT_EQ(line, "step,time_s,part,x_m,y_m,z_m,qw,qx,qy,qz");
   int rows = 0;
   while (std::getline(in, line)) ++rows;
   EXPECT_EQ(rows, 61 * 6);  // the start and 60 steps, six parts each

@@ -9,7 +9,7 @@ namespace ero {
 
 TrajectoryWriter::TrajectoryWriter(const std::filesystem::path& path)
     : path_(path), out_(path, std::ios::trunc) {
-  if (out_) out_ << "step,time,part,x,y,z,qw,qx,qy,qz\n";
+  if (out_) out_ << "step,time_s,part,x_m,y_m,z_m,qw,qx,qy,qz\n";
 }
 
 void TrajectoryWriter::OnStep(const Simulation& simulation) {

@@ -1,4 +1,4 @@
-// Writes every part's pose at every step as CSV (step,time,part,x,y,z,qw,qx,qy,qz), one row per
+// Writes every part's pose at every step as CSV (step,time_s,part,x_m,y_m,z_m,qw,qx,qy,qz), one row per
 // part and step, for viewers and plots.
 #pragma once
 
