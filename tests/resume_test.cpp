@@ -156,6 +156,11 @@ TEST(ResumeTest, CtrlCStopsWithTheStateKeptAndTheSameCommandGoesOn) {
       {"simulate", (folder / "best" / "gen_0001.json").string(), "--project", folder.string()});
   EXPECT_EQ(simulated.code, 0) << simulated.text;
   EXPECT_THAT(simulated.text, HasSubstr("reproduced exactly"));
+  const proc::Output reported = proc::Ero(
+      dir, {"report", folder.string(), "-o", (dir / "report.html").string(), "--replays", "0"});
+  EXPECT_EQ(reported.code, 0) << reported.text;
+  EXPECT_THAT(reported.text, HasSubstr(folder.string() + " holds an unfinished run ("));
+  EXPECT_THAT(reported.text, HasSubstr(" of 40 generations)"));
 
   // Another spec on it is refused, naming the difference; the same spec goes on.
   const proc::Output other =

@@ -9,6 +9,7 @@
 #include <set>
 
 #include "client/commands/creature_input.h"
+#include "client/commands/run_folder.h"
 #include "common/cli/exit_codes.h"
 #include "common/genome/genome_proto.h"
 #include "common/io/csv.h"
@@ -122,6 +123,12 @@ int RunReport(const ReportArgs& args, std::ostream& out, std::ostream& err) {
     return exit_code::kBadInput;
   }
   const int generations = tables.generations.rows();
+  if (InspectFolder(folder) == FolderContents::kUnfinished) {
+    // A run stopped before its end (run_folder.h): reported as far as it went.
+    out << fmt::format("note: {} holds an unfinished run ({} of {} generations); the report shows "
+                       "those, and `ero run` on its spec goes on\n",
+                       folder.string(), generations, spec->generations());
+  }
   if (generations == 0) {
     err << "error: " << (folder / "generations.csv").string() << ": no generation yet\n";
     return exit_code::kBadInput;
