@@ -11,28 +11,6 @@ namespace {
 
 namespace pb = google::protobuf;
 
-std::string Quoted(const std::string& text) {
-  std::string out = "\"";
-  for (const char c : text) {
-    switch (c) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\n': out += "\\n"; break;
-      case '\t': out += "\\t"; break;
-      case '\r': out += "\\r"; break;
-      default:
-        if (static_cast<unsigned char>(c) < 0x20) {
-          out += fmt::format("\\u{:04x}", static_cast<unsigned char>(c));
-        } else {
-          out += c;
-        }
-    }
-  }
-  return out + "\"";
-}
-
-std::string Number(double v) { return std::isfinite(v) ? fmt::format("{}", v) : "null"; }
-
 void Write(const pb::Message& message, int indent, std::string& out);
 
 // One value of `field` (the index-th when repeated).
@@ -49,15 +27,15 @@ std::string Value(const pb::Message& m, const pb::FieldDescriptor& f, int index,
     case pb::FieldDescriptor::CPPTYPE_UINT64:
       return fmt::format("{}", rep ? r.GetRepeatedUInt64(m, &f, index) : r.GetUInt64(m, &f));
     case pb::FieldDescriptor::CPPTYPE_DOUBLE:
-      return Number(rep ? r.GetRepeatedDouble(m, &f, index) : r.GetDouble(m, &f));
+      return JsonNumber(rep ? r.GetRepeatedDouble(m, &f, index) : r.GetDouble(m, &f));
     case pb::FieldDescriptor::CPPTYPE_FLOAT:
-      return Number(rep ? r.GetRepeatedFloat(m, &f, index) : r.GetFloat(m, &f));
+      return JsonNumber(rep ? r.GetRepeatedFloat(m, &f, index) : r.GetFloat(m, &f));
     case pb::FieldDescriptor::CPPTYPE_BOOL:
       return (rep ? r.GetRepeatedBool(m, &f, index) : r.GetBool(m, &f)) ? "true" : "false";
     case pb::FieldDescriptor::CPPTYPE_ENUM:
-      return Quoted((rep ? r.GetRepeatedEnum(m, &f, index) : r.GetEnum(m, &f))->name());
+      return JsonString((rep ? r.GetRepeatedEnum(m, &f, index) : r.GetEnum(m, &f))->name());
     case pb::FieldDescriptor::CPPTYPE_STRING:
-      return Quoted(rep ? r.GetRepeatedString(m, &f, index) : r.GetString(m, &f));
+      return JsonString(rep ? r.GetRepeatedString(m, &f, index) : r.GetString(m, &f));
     case pb::FieldDescriptor::CPPTYPE_MESSAGE: {
       if (!rep && !r.HasField(m, &f)) return "null";
       std::string inner;
@@ -76,7 +54,7 @@ void Write(const pb::Message& message, int indent, std::string& out) {
   out += "{";
   for (int i = 0; i < d.field_count(); ++i) {
     const pb::FieldDescriptor& f = *d.field(i);
-    out += (i == 0 ? "" : pretty ? "," : ", ") + pad + Quoted(f.name()) + ": ";
+    out += (i == 0 ? "" : pretty ? "," : ", ") + pad + JsonString(f.name()) + ": ";
     if (!f.is_repeated()) {
       out += Value(message, f, 0, pretty ? indent + 2 : -1);
       continue;
@@ -93,6 +71,30 @@ void Write(const pb::Message& message, int indent, std::string& out) {
 }
 
 }  // namespace
+
+std::string JsonNumber(double value) {
+  return std::isfinite(value) ? fmt::format("{}", value) : "null";
+}
+
+std::string JsonString(std::string_view text) {
+  std::string out = "\"";
+  for (char c : text) {
+    switch (c) {
+      case '"': out += "\\\""; break;
+      case '\\': out += "\\\\"; break;
+      case '\n': out += "\\n"; break;
+      case '\r': out += "\\r"; break;
+      case '\t': out += "\\t"; break;
+      default:
+        if (static_cast<unsigned char>(c) < 0x20) {
+          out += fmt::format("\\u{:04x}", static_cast<int>(c));
+        } else {
+          out += c;
+        }
+    }
+  }
+  return out + "\"";
+}
 
 std::string ToScriptJson(const pb::Message& message, bool pretty) {
   std::string out;

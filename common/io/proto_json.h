@@ -15,6 +15,11 @@ namespace ero {
 // that hold their default value too.
 std::string ToJson(const google::protobuf::Message& message, bool pretty, bool all_fields = false);
 
+// A number as JSON: the shortest text that reads back as the same double; null when not finite.
+std::string JsonNumber(double value);
+// A string as a JSON string literal.
+std::string JsonString(std::string_view text);
+
 // `message` as JSON a script can rely on (the commands' --json): every field present, at its
 // default when unset (a message not set is null), 64-bit integers as numbers (not the strings
 // of protobuf's JSON mapping), enumerations by name, non-finite numbers as null; proto field

@@ -8,6 +8,8 @@
 
 #include <google/protobuf/repeated_field.h>
 
+#include "common/io/proto_json.h"
+
 namespace ero::web {
 
 // `text` made safe inside an HTML <script> element (no "</" can close it).
@@ -23,11 +25,9 @@ std::string Base64(const void* data, std::size_t size);
 std::string PackedFloats(const google::protobuf::RepeatedField<float>& values);
 std::string PackedFloats(const std::vector<float>& values);
 
-// A number as JSON: the shortest text that reads back as the same double; null when not finite.
-std::string JsonNumber(double value);
-
-// A string as a JSON string literal.
-std::string JsonString(std::string_view text);
+// JSON numbers and strings, as every ERO file writes them (common/io/proto_json.h).
+using ::ero::JsonNumber;
+using ::ero::JsonString;
 
 // The first script of a page: it keeps every error and console.error in window.eroErrors.
 std::string_view ErrorCollectorScript();
