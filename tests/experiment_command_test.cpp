@@ -91,7 +91,7 @@ TEST(ExperimentCommandTest, CrossEnvironmentsTestEveryGenerationsBest) {
   const std::size_t fitness = Column(individuals[0], "fitness");
   const std::size_t water = Column(individuals[0], "fitness_water");
   const std::size_t floor = Column(individuals[0], "fitness_sea-floor");
-  Column(individuals[0], "volume_sea-floor");
+  Column(individuals[0], "volume_m3_sea-floor");
   ASSERT_EQ(individuals.size(), 1u + 12u * 3u);
   int different = 0;
   for (std::size_t i = 1; i < individuals.size(); ++i) {

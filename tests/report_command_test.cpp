@@ -61,6 +61,30 @@ TEST(ReportCommandTest, WritesOneFileWithTheDataAndTheChosenReplays) {
   EXPECT_THAT(out1.str(), HasSubstr("replays of the best of generation 1\n"));
 }
 
+// A folder written before the units went into the column names (behaviour_x, volume) still
+// makes its report.
+TEST(ReportCommandTest, AFolderWithTheOldColumnNamesStillReports) {
+  const fs::path dir = Scratch("report_old_names");
+  const fs::path run = NoveltyRun(dir);
+  std::string csv = Read(run / "individuals.csv");
+  const std::string header = csv.substr(0, csv.find('\n'));
+  std::string old = header;
+  for (const char* unit : {"_m,", "_m3,"}) {
+    for (std::size_t at; (at = old.find(unit)) != std::string::npos;) {
+      old.erase(at, std::string(unit).size() - 1);
+    }
+  }
+  ASSERT_NE(old, header);
+  ASSERT_EQ(old.find("behaviour_x,"), header.find("behaviour_x_m,"));
+  csv.replace(0, header.size(), old);
+  std::ofstream(run / "individuals.csv") << csv;
+  ReportArgs args;
+  args.results_dir = run.string();
+  args.replays = 0;
+  std::ostringstream out, err;
+  EXPECT_EQ(RunReport(args, out, err), 0) << err.str();
+}
+
 TEST(ReportCommandTest, BadInputGivesAClearError) {
   const fs::path dir = Scratch("report_bad");
   const fs::path run = NoveltyRun(dir);

@@ -92,9 +92,14 @@ StatusOr<RunData> MakeRunData(const v1::ProjectSpec& spec, const RunTables& tabl
   // Every individual: generation, fitness and final position, as packed floats.
   std::string individuals = fmt::format("{{\"count\":{}", tables.individuals.rows());
   for (auto [column, key] : {std::pair{"generation", "generation"}, std::pair{"fitness", "fitness"},
-                             std::pair{"behaviour_x", "x"}, std::pair{"behaviour_y", "y"},
-                             std::pair{"behaviour_z", "z"}}) {
-    ERO_ASSIGN_OR_RETURN(std::vector<double> values, tables.individuals.Numbers(column));
+                             std::pair{"behaviour_x_m", "x"}, std::pair{"behaviour_y_m", "y"},
+                             std::pair{"behaviour_z_m", "z"}}) {
+    // Folders written before the units were in the names: behaviour_x.
+    std::string name = column;
+    if (!tables.individuals.Has(name) && name.size() > 2 && name.compare(name.size() - 2, 2, "_m") == 0) {
+      name.resize(name.size() - 2);
+    }
+    ERO_ASSIGN_OR_RETURN(std::vector<double> values, tables.individuals.Numbers(name));
     individuals += fmt::format(",\"{}\":\"{}\"", key, PackedFloats(Floats(values)));
   }
   individuals += "}";

@@ -105,13 +105,13 @@ StatusOr<std::unique_ptr<ResultsWriter>> ResultsWriter::Create(
                           "threshold,evaluations,invalid,watchdog_stops,coverage,selection,"
                           "archive\n";
   writer->individuals_ << "generation,id,parent1,parent2,origin,species,fitness,novelty,"
-                          "stop_reason,behaviour_x,behaviour_y,behaviour_z,parts,volume,seed";
+                          "stop_reason,behaviour_x_m,behaviour_y_m,behaviour_z_m,parts,volume_m3,seed";
   // With several environments (3.4), each one's fitness and phenotype volume (learning may
   // give each environment its own sizes).
   if (spec_as_run.evaluation().environments_size() > 1) {
     writer->environments_ = spec_as_run.evaluation().environments_size();
     for (const v1::EnvironmentSpec& e : spec_as_run.evaluation().environments()) {
-      writer->individuals_ << ",fitness_" << e.name() << ",volume_" << e.name();
+      writer->individuals_ << ",fitness_" << e.name() << ",volume_m3_" << e.name();
     }
   }
   writer->individuals_ << "\n";
