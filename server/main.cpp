@@ -119,9 +119,10 @@ int main(int argc, char** argv) {
     // A port or data dir in use, or one that cannot be made: cannot start; an unreadable TLS
     // file: bad input.
     std::cerr << "error: " << server.status().message() << "\n";
-    return server.status().code() == ero::StatusCode::kFailedPrecondition
-               ? ero::exit_code::kCannotStart
-               : ero::exit_code::OfInput(server.status());
+    const std::string m = server.status().message();
+    const bool in_use = m.rfind("--data-dir", 0) == 0 || m.rfind("--listen", 0) == 0 ||
+                        m.rfind("--http: cannot listen", 0) == 0;
+    return in_use ? ero::exit_code::kCannotStart : ero::exit_code::OfInput(server.status());
   }
   spdlog::info("ero-server listening on {} ({}{}), data in {}", (*server)->address(),
                tls ? "TLS" : "plaintext",

@@ -126,11 +126,23 @@ TEST(RunCommandTest, OverridesAndErrors) {
   EXPECT_THAT(as_run, HasSubstr("seed: 9"));
   EXPECT_THAT(as_run, HasSubstr("algorithm: STANDARD_GA"));
   EXPECT_THAT(as_run, HasSubstr("initial_population: RANDOM"));  // as Sims ran it
-  // The folder now holds a finished run: refused unless --overwrite (exit 2, an unusable
-  // folder), and --resume finds nothing to go on with.
-  std::ostringstream err2;
+  // The folder now holds this run finished: nothing to run, and nothing changes; another spec
+  // is refused unless --overwrite (exit 2, an unusable folder); --resume finds nothing to go on
+  // with, and excludes --overwrite.
+  const auto before = Folder(dir / "run");
+  std::ostringstream again, err2;
+  EXPECT_EQ(RunProject(args, again, err2), 0) << err2.str();
+  EXPECT_THAT(again.str(), HasSubstr(args.out + " already holds this run, finished: nothing to run"));
+  EXPECT_EQ(Folder(dir / "run"), before);
+  args.overrides.seed = 10;
   EXPECT_EQ(RunProject(args, out, err2), 2);
-  EXPECT_THAT(err2.str(), HasSubstr("already holds a finished run"));
+  EXPECT_THAT(err2.str(), HasSubstr("already holds a finished run of another spec (seed: 9 → 10)"));
+  args.overrides.seed = 9;
+  args.resume = args.overwrite = true;
+  std::ostringstream err7;
+  EXPECT_EQ(RunProject(args, out, err7), 1);
+  EXPECT_THAT(err7.str(), HasSubstr("--resume and --overwrite exclude each other"));
+  args.overwrite = false;
   args.resume = true;
   std::ostringstream err6;
   EXPECT_EQ(RunProject(args, out, err6), 2);
@@ -187,7 +199,10 @@ TEST(RunCommandTest, ARunIsNotWrittenIntoAFolderOfSomethingElseAndThreadsAreBoun
   fs::create_directories(dir / "busy");
   std::ofstream(dir / "busy" / "thesis.tex") << "mine";
   std::ofstream(dir / "file") << "a file";
-  for (const fs::path& out_dir : {dir / "busy", dir / "file"}) {
+  // Only a best/ folder, but of someone's own files (not what a run leaves before its spec).
+  fs::create_directories(dir / "bests" / "best");
+  std::ofstream(dir / "bests" / "best" / "notes.txt") << "mine";
+  for (const fs::path& out_dir : {dir / "busy", dir / "file", dir / "bests"}) {
     std::ostringstream out, err;
     RunArgs args;
     args.spec_path = spec.string();
@@ -197,7 +212,20 @@ TEST(RunCommandTest, ARunIsNotWrittenIntoAFolderOfSomethingElseAndThreadsAreBoun
     EXPECT_THAT(err.str(), HasSubstr(out_dir.string())) << err.str();
   }
   EXPECT_EQ(proc::Read(dir / "busy" / "thesis.tex"), "mine");
+  EXPECT_EQ(proc::Read(dir / "bests" / "best" / "notes.txt"), "mine");
   EXPECT_FALSE(fs::exists(dir / "busy" / "spec.txtpb"));
+  EXPECT_FALSE(fs::exists(dir / "busy" / ".ero"));
+  {
+    // A dashboard address that cannot be served stops the run before its folder is made.
+    std::ostringstream out, err;
+    RunArgs args;
+    args.spec_path = spec.string();
+    args.out = (dir / "never").string();
+    args.http = "not-an-address";
+    EXPECT_EQ(RunProject(args, out, err), 1) << err.str();
+    EXPECT_THAT(err.str(), HasSubstr("--http"));
+    EXPECT_FALSE(fs::exists(dir / "never"));
+  }
   std::ostringstream out, err;
   RunArgs args;
   args.spec_path = spec.string();

@@ -185,6 +185,15 @@ TEST(SpecNamesTest, NoFieldNameIsAnEnumerationInOneMessageAndSomethingElseInAnot
         queue.push_back(inner);
     }
   }
+  // Numbers and JSON's null are the parser's, in a list too.
+  StatusOr<v1::ProjectSpec> numbers =
+      ParseSpec("network_generation { functions: [1, osc-saw] } algorithm: 2");
+  ASSERT_TRUE(numbers.ok()) << numbers.status().message();
+  EXPECT_EQ(numbers->algorithm(), v1::ProjectSpec::STANDARD_GA);
+  EXPECT_EQ(numbers->network_generation().functions_size(), 2);
+  numbers = ParseSpec(R"({"algorithm": null, "initialPopulation": "random"})");
+  ASSERT_TRUE(numbers.ok()) << numbers.status().message();
+  EXPECT_EQ(numbers->initial_population(), v1::ProjectSpec::RANDOM);
   // Comments and strings are left alone.
   const StatusOr<v1::ProjectSpec> spec =
       ParseSpec("name: \"algorithm: bogus\"  # algorithm: bogus\nalgorithm: ga");

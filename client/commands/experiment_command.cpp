@@ -197,7 +197,7 @@ int RunExperiment(const ExperimentArgs& args, std::ostream& out, std::ostream& e
         out.flush();
       };
       StatusOr<RunSummary> run =
-          RunLocally(*std::move(options), folder, FolderPolicy{args.overwrite, false, true}, pool,
+          RunLocally(*std::move(options), folder, FolderPolicy{args.overwrite, false}, pool,
                      nullptr, &extras);
       if (!run.ok()) {
         err << "error: " << c.label << " seed " << seed << ": " << run.status().message() << "\n";

@@ -76,7 +76,13 @@ constexpr std::uint64_t kProject = 1;
 // Checks the stored spec of an unfinished run against `spec`; a run that failed last time
 // (a full disk) is marked running, to go on.
 Status CheckUnfinished(const fs::path& folder, const v1::ProjectSpec& spec) {
-  ERO_ASSIGN_OR_RETURN(std::unique_ptr<StateDb> db, StateDb::Open(RunStateDatabase(folder)));
+  StatusOr<std::unique_ptr<StateDb>> opened = StateDb::Open(RunStateDatabase(folder));
+  if (!opened.ok()) {
+    return FailedPreconditionError(fmt::format(
+        "{}: its unfinished run cannot go on: {}; pass --overwrite to start it again",
+        folder.string(), opened.status().message()));
+  }
+  std::unique_ptr<StateDb> db = *std::move(opened);
   if (const std::string difference = SpecDifference(db->spec(), spec); !difference.empty()) {
     return FailedPreconditionError(fmt::format(
         "{} holds an unfinished run of another spec ({}): run its own spec ({}) to go on, or "
@@ -94,7 +100,7 @@ Status ResumeFolder(Prepared& prepared, const v1::ProjectSpec& spec, Scheduler& 
   ERO_RETURN_IF_ERROR(CheckUnfinished(folder, spec));
   StoredRecovery found = RecoverStored(kProject, prepared.stored);
   if (found.kind != StoredRecovery::Kind::kRestored) {
-    return DataLossError(
+    return FailedPreconditionError(
         fmt::format("{}: its unfinished run cannot go on: {}; pass --overwrite to start it again",
                     folder.string(),
                     found.kind == StoredRecovery::Kind::kRemoved ? "it was removed" : found.error));
@@ -124,16 +130,12 @@ Status RefuseContents(FolderContents contents, const fs::path& folder, const Fol
     default:
       break;
   }
-  if (policy.overwrite) return Status::Ok();
   if (policy.resume_only && contents != FolderContents::kUnfinished) {
     return FailedPreconditionError(
         fmt::format("--resume: {} holds no unfinished run{}", name,
                     contents == FolderContents::kFinished ? " (its run is finished)" : ""));
   }
-  if (contents == FolderContents::kFinished && !policy.read_back_finished) {
-    return FailedPreconditionError(fmt::format(
-        "{} already holds a finished run; choose another --out or pass --overwrite", name));
-  }
+  if (policy.overwrite) return Status::Ok();
   if (contents == FolderContents::kUnresumable) {
     return FailedPreconditionError(fmt::format(
         "{} already holds a run that did not finish and has no state to go on from (stopped "
@@ -162,9 +164,13 @@ Status Decide(Prepared& prepared, const ProjectOptions& options, const FolderPol
     prepared.finished = true;
     return Status::Ok();
   }
-  if (contents == FolderContents::kUnfinished && !policy.overwrite) {
+  std::error_code ec;
+  if (contents == FolderContents::kUnfinished && !policy.overwrite &&
+      fs::exists(folder / "spec.txtpb", ec)) {
     return ResumeFolder(prepared, spec, scheduler, progress);
   }
+  // (Unfinished without a spec: stopped while its state database was being made, before
+  // anything else was written; it starts afresh.)
   StateDb::Remove(prepared.stored->database);  // --overwrite: the old run's state goes too
   ERO_ASSIGN_OR_RETURN(std::unique_ptr<ProjectSink> sink,
                        CreateStored(prepared.stored, spec, /*submitted_unix=*/0.0));
@@ -177,7 +183,8 @@ StatusOr<Prepared> PrepareFolder(const ProjectOptions& options, const fs::path& 
                                  const FolderPolicy& policy, Scheduler& scheduler,
                                  const Progress& progress) {
   // Nothing is written into a folder that is no run's.
-  ERO_RETURN_IF_ERROR(RefuseContents(InspectFolder(folder), folder, FolderPolicy{true}));
+  ERO_RETURN_IF_ERROR(
+      RefuseContents(InspectFolder(folder), folder, FolderPolicy{true, policy.resume_only}));
   std::error_code ec;
   fs::create_directories(RunStateFolder(folder), ec);
   if (ec) return FailedPreconditionError(fmt::format("{}: {}", folder.string(), ec.message()));
@@ -239,9 +246,12 @@ StatusOr<RunSummary> Finish(Prepared& prepared, const ProjectOptions& options) {
     prepared.stored->db.reset();
   }
   const fs::path& folder = prepared.stored->path;
-  RemoveRunState(folder);
-  ERO_ASSIGN_OR_RETURN(RunSummary summary, ReadRunSummary(folder, options));
-  summary.resumed_at = prepared.resumed_at;
+  // Read before the state goes: a run stopped in between is a finished run of the same spec,
+  // which the same command reads back.
+  StatusOr<RunSummary> summary = ReadRunSummary(folder, options);
+  std::error_code ec;
+  if (summary.ok() || !fs::exists(prepared.stored->database, ec)) RemoveRunState(folder);
+  if (summary.ok()) summary->resumed_at = prepared.resumed_at;
   return summary;
 }
 
@@ -253,8 +263,19 @@ StatusOr<RunSummary> RunLocally(ProjectOptions options, const fs::path& folder,
   // The server's scheduler with this process's threads as its one worker.
   Scheduler scheduler(Scheduler::Options{});
   const std::uint64_t worker = scheduler.RegisterWorker("local", pool.size());
-  ERO_ASSIGN_OR_RETURN(Prepared prepared,
-                       PrepareFolder(options, folder, policy, scheduler, progress));
+  // The dashboard's address first: a bad one stops the run before the folder is touched.
+  StatusOr<std::unique_ptr<Dashboard>> served = ServeDashboard(scheduler, folder, extras);
+  if (!served.ok()) {
+    scheduler.Shutdown();
+    return served.status();
+  }
+  StatusOr<Prepared> prepared_or = PrepareFolder(options, folder, policy, scheduler, progress);
+  if (!prepared_or.ok() || prepared_or->finished) {
+    if (*served) (*served)->Stop();
+    scheduler.Shutdown();
+  }
+  if (!prepared_or.ok()) return prepared_or.status();
+  Prepared prepared = *std::move(prepared_or);
   if (prepared.finished) {
     StatusOr<RunSummary> summary = Finish(prepared, options);
     if (!summary.ok()) {
@@ -265,11 +286,6 @@ StatusOr<RunSummary> RunLocally(ProjectOptions options, const fs::path& folder,
     return summary;
   }
   if (prepared.resumed_at >= 0 && extras && extras->resumed) extras->resumed(prepared.resumed_at);
-  StatusOr<std::unique_ptr<Dashboard>> served = ServeDashboard(scheduler, folder, extras);
-  if (!served.ok()) {
-    scheduler.Shutdown();
-    return served.status();
-  }
   // A ticker, as the server has: the dashboard's activity samples need time to pass; it
   // reports the status and stops the run when interrupted.
   std::atomic<bool> done{false};

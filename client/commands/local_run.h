@@ -41,13 +41,13 @@ struct LocalRunExtras {
 struct FolderPolicy {
   bool overwrite = false;           // replace any run in it, finished or not
   bool resume_only = false;         // --resume: it must hold an unfinished run
-  bool read_back_finished = false;  // a finished run of the same spec is read back, not refused
 };
 
 // Runs `options` on `pool` into `folder`: from its seed into a new or empty folder; from the
-// last finished generation of an unfinished run of the same spec; refusing (FailedPrecondition
-// naming the folder and what to do) a folder of another spec, a finished run (unless
-// `read_back_finished`) and files that are no run's. `extras` when given (a dashboard address
+// last finished generation of an unfinished run of the same spec; a finished run of the same
+// spec is read back, not run again (RunSummary::already_finished); refusing (FailedPrecondition
+// naming the folder and what to do) a run of another spec and files that are no run's. `extras`
+// when given (a dashboard address
 // that cannot be served stops the run before it starts).
 StatusOr<RunSummary> RunLocally(ProjectOptions options, const std::filesystem::path& folder,
                                 const FolderPolicy& policy, ThreadPool& pool,

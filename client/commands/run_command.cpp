@@ -63,14 +63,19 @@ int RunExitCode(const Status& status) {
     case StatusCode::kCancelled:
       return exit_code::kInterrupted;
     case StatusCode::kFailedPrecondition:  // the folder cannot be used
-    case StatusCode::kInvalidArgument:
       return exit_code::kBadInput;
+    case StatusCode::kInvalidArgument:  // --http's address, or a file
+      return exit_code::OfInput(status);
     default:
       return exit_code::kRunFailed;
   }
 }
 
 int RunProject(const RunArgs& args, std::ostream& out, std::ostream& err) {
+  if (args.resume && args.overwrite) {
+    err << "error: --resume and --overwrite exclude each other\n";
+    return exit_code::kUsage;
+  }
   if (args.threads < 0 || args.threads > ThreadPool::kMaxThreads) {
     err << "error: --threads: must be in [1, " << ThreadPool::kMaxThreads << "], got "
         << args.threads << "\n";
@@ -128,7 +133,7 @@ int RunProject(const RunArgs& args, std::ostream& out, std::ostream& err) {
     };
   }
   const StatusOr<RunSummary> summary = RunLocally(
-      *std::move(options), folder, FolderPolicy{args.overwrite, args.resume, false}, pool,
+      *std::move(options), folder, FolderPolicy{args.overwrite, args.resume}, pool,
       [&](const GenerationRecord& record, double seconds) {
         if (args.quiet) return;
         std::lock_guard lock(mutex);
@@ -144,6 +149,12 @@ int RunProject(const RunArgs& args, std::ostream& out, std::ostream& err) {
   if (!summary.ok()) {
     err << "error: " << summary.status().message() << "\n";
     return RunExitCode(summary.status());
+  }
+  if (summary->already_finished) {
+    out << fmt::format("{} already holds this run, finished: nothing to run (--overwrite runs it "
+                       "again)\n",
+                       folder);
+    return exit_code::kOk;
   }
   if (!args.quiet) out << "results in " << folder << "\n";
   return exit_code::kOk;

@@ -31,7 +31,7 @@ FolderContents InspectFolder(const fs::path& folder) {
                                                             : FolderContents::kUnresumable;
   }
   // What a run stopped before writing its spec leaves is nothing yet.
-  return HoldsOnlyRunEntries(folder) ? FolderContents::kNothing : FolderContents::kOther;
+  return HoldsOnlyRunLeftovers(folder) ? FolderContents::kNothing : FolderContents::kOther;
 }
 
 void RemoveRunState(const fs::path& folder) {

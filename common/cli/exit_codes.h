@@ -29,9 +29,10 @@ inline constexpr int kInterrupted = 130;  // SIGINT/SIGTERM: the state is kept, 
 inline int OfInput(const Status& status) {
   const std::string& m = status.message();
   if (m.rfind("--", 0) != 0) return kBadInput;
+  if (m.rfind("--tls-cert and --tls-key:", 0) == 0) return kUsage;  // one given without the other
   for (const char* file_flag :
        {"--project", "--trajectory", "--replay", "--out", "--token-file", "--tls-",
-        "--client-token-file", "--worker-token-file", "--data-dir"}) {
+        "--client-token-file", "--worker-token-file", "--data-dir", "--http: cannot use the TLS"}) {
     if (m.rfind(file_flag, 0) == 0) return kBadInput;
   }
   return kUsage;

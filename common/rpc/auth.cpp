@@ -83,7 +83,7 @@ StatusOr<std::shared_ptr<grpc::ServerCredentials>> ServerCredentials(const TlsFi
                                                                      bool plaintext) {
   if (plaintext) return grpc::InsecureServerCredentials();
   if (files.cert.empty() || files.key.empty()) {
-    return InvalidArgumentError("TLS needs both --tls-cert and --tls-key (or --plaintext)");
+    return InvalidArgumentError("--tls-cert and --tls-key: TLS needs both (or --plaintext)");
   }
   ERO_ASSIGN_OR_RETURN(std::string cert, ReadFile(files.cert, "--tls-cert"));
   ERO_ASSIGN_OR_RETURN(std::string key, ReadFile(files.key, "--tls-key"));

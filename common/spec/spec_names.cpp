@@ -190,8 +190,10 @@ class EnumScanner {
     }
     const std::string name(text_.substr(start + (quoted ? 1 : 0), end - start - (quoted ? 1 : 0)));
     if (quoted && (end >= text_.size() || text_[end] != '"')) return Status::Ok();
-    if (name.empty() || std::isdigit(static_cast<unsigned char>(name[0])) || name[0] == '-') {
-      return Status::Ok();  // a number: the parser's
+    if (name.empty() || std::isdigit(static_cast<unsigned char>(name[0])) || name[0] == '-' ||
+        (json_ && !quoted && name == "null")) {
+      while (i_ < end) Copy();  // a number, or JSON's null: the parser's
+      return Status::Ok();
     }
     StatusOr<int> value = EnumByName(type, name);
     if (!value.ok()) {

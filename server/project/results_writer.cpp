@@ -30,19 +30,18 @@ void RemoveRunFiles(const std::filesystem::path& folder) {
 
 }  // namespace
 
-bool IsRunEntry(const std::string& name) {
-  if (name == kRunStateFolder || name == "best") return true;
-  for (const char* file : kFiles) {
-    if (name == file || name == std::string(file) + ".tmp") return true;
-  }
-  return false;
-}
-
-bool HoldsOnlyRunEntries(const std::filesystem::path& folder) {
+bool HoldsOnlyRunLeftovers(const std::filesystem::path& folder) {
+  // What Create leaves before the spec is in place: `ero run`'s state, an empty best/, the spec
+  // being written. Anything else may be someone's (issue 12).
   std::error_code ec;
   for (const std::filesystem::directory_entry& entry :
        std::filesystem::directory_iterator(folder, ec)) {
-    if (!IsRunEntry(entry.path().filename().string())) return false;
+    const std::string name = entry.path().filename().string();
+    if (name == kRunStateFolder || name == "spec.txtpb.tmp") continue;
+    if (name == "best" && entry.is_directory(ec) && std::filesystem::is_empty(entry.path(), ec)) {
+      continue;
+    }
+    return false;
   }
   return !ec;
 }
@@ -82,7 +81,7 @@ StatusOr<std::unique_ptr<ResultsWriter>> ResultsWriter::Create(
   } else if (std::filesystem::is_directory(folder, ec)) {
     // Not a results folder: a run written into it would mix with what is there (issue 12: `--out
     // /` wrote a run into the root). What a run stopped before writing its spec left goes.
-    if (!HoldsOnlyRunEntries(folder)) {
+    if (!HoldsOnlyRunLeftovers(folder)) {
       return FailedPreconditionError(fmt::format(
           "{} is not empty and holds no run: choose a new or empty --out", folder.string()));
     }

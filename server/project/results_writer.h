@@ -28,16 +28,15 @@ namespace ero {
 // The folder inside a results folder where `ero run` keeps the run's state until it finishes.
 inline constexpr const char kRunStateFolder[] = ".ero";
 
-// Whether `name` is one of a results folder's entries (above), or a file of one being written.
-bool IsRunEntry(const std::string& name);
-// Whether `folder` holds nothing but such entries.
-bool HoldsOnlyRunEntries(const std::filesystem::path& folder);
+// Whether `folder` holds nothing but what a run stopped before writing its spec leaves: `ero
+// run`'s state, an empty best/, spec.txtpb.tmp.
+bool HoldsOnlyRunLeftovers(const std::filesystem::path& folder);
 
 class ResultsWriter {
  public:
   // Creates `folder` and writes the spec. A folder that already holds a run is refused unless
   // `overwrite`, in which case its run files are removed first. A folder holding only a run's
-  // entries but no spec (a run stopped as it began) counts as empty.
+  // leftovers but no spec (a run stopped as it began) counts as empty.
   static StatusOr<std::unique_ptr<ResultsWriter>> Create(const std::filesystem::path& folder,
                                                         const v1::ProjectSpec& spec_as_run,
                                                         bool overwrite);
