@@ -36,9 +36,29 @@ std::string GenerationLine(const GenerationRecord& record, double seconds) {
       record.threshold, seconds > 0 ? record.evaluations / seconds : 0.0);
 }
 
-// The spec with the overrides, as the project to run; the problem said on `err` otherwise
+// What a run going on from its state says first.
+std::string ResumedLine(const std::string& folder, int generation) {
+  return generation > 0
+             ? fmt::format("{} holds this run unfinished: going on from generation {} "
+                           "(generations 0-{} kept)\n",
+                           folder, generation, generation - 1)
+             : fmt::format("{} holds this run unfinished before its first generation: "
+                           "starting again from generation 0\n",
+                           folder);
+}
+
+// The options, then the spec with the overrides, as the project to run; the problem said on `err` otherwise
 // (InvalidArgument: a usage error; any other code: the spec).
 StatusOr<ProjectOptions> LoadProject(const RunArgs& args, std::ostream& err) {
+  if (args.resume && args.overwrite) {
+    err << "error: --resume and --overwrite exclude each other\n";
+    return InvalidArgumentError("--resume");
+  }
+  if (args.threads < 0 || args.threads > ThreadPool::kMaxThreads) {
+    err << "error: --threads: must be in [1, " << ThreadPool::kMaxThreads << "], got "
+        << args.threads << "\n";
+    return InvalidArgumentError("--threads");
+  }
   if (const Status usage = CheckOverrides(args.overrides); !usage.ok()) {
     err << "error: " << usage.message() << "\n";
     return usage;
@@ -72,15 +92,6 @@ int RunExitCode(const Status& status) {
 }
 
 int RunProject(const RunArgs& args, std::ostream& out, std::ostream& err) {
-  if (args.resume && args.overwrite) {
-    err << "error: --resume and --overwrite exclude each other\n";
-    return exit_code::kUsage;
-  }
-  if (args.threads < 0 || args.threads > ThreadPool::kMaxThreads) {
-    err << "error: --threads: must be in [1, " << ThreadPool::kMaxThreads << "], got "
-        << args.threads << "\n";
-    return exit_code::kUsage;
-  }
   StatusOr<ProjectOptions> options = LoadProject(args, err);
   if (!options.ok())
     return options.status().code() == StatusCode::kInvalidArgument ? exit_code::kUsage
@@ -108,13 +119,7 @@ int RunProject(const RunArgs& args, std::ostream& out, std::ostream& err) {
   extras.interrupted = args.interrupted;
   extras.resumed = [&](int generation) {
     std::lock_guard lock(mutex);
-    out << (generation > 0
-                ? fmt::format("{} holds this run unfinished: going on from generation {} "
-                              "(generations 0-{} kept)\n",
-                              folder, generation, generation - 1)
-                : fmt::format("{} holds this run unfinished before its first generation: "
-                              "starting again from generation 0\n",
-                              folder));
+    out << ResumedLine(folder, generation);
     out.flush();
   };
   extras.dashboard_started = [&](const std::string& url) {
