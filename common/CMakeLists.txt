@@ -1,4 +1,5 @@
 add_subdirectory(status)
+add_subdirectory(cli)
 add_subdirectory(concurrency)
 add_subdirectory(io)
 add_subdirectory(math)

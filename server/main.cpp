@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "common/cli/exit_codes.h"
+#include "common/cli/logging.h"
 #include "common/rpc/version.h"
 #include "server/rpc/server_app.h"
 
@@ -57,12 +58,22 @@ int main(int argc, char** argv) {
   bool plaintext = false;
   app.add_flag("--plaintext", plaintext,
                "Serve without TLS on an address other than loopback (a trusted network only)");
+  std::string log_format = "text";
+  std::string log_level = "info";
+  app.add_option("--log-format", log_format, "Log lines as text or json (one object per line)");
+  app.add_option("--log-level", log_level,
+                 "Least severe log level shown: trace, debug, info, warn, error, critical, off");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     // CLI11 prints the help, the version or what was wrong; a wrong or missing argument is a
     // usage error, exit 1 (README, "Exit codes"), whatever CLI11's own code.
     return app.exit(e) == 0 ? ero::exit_code::kOk : ero::exit_code::kUsage;
+  }
+  if (const ero::Status logging = ero::ConfigureLogging("ero-server", log_format, log_level);
+      !logging.ok()) {
+    std::cerr << "error: " << logging.message() << "\n";
+    return ero::exit_code::kUsage;
   }
   options.data_dir = data_dir;
   options.scheduler.backups = !no_backups;

@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "common/cli/exit_codes.h"
+#include "common/cli/logging.h"
 #include "common/concurrency/thread_pool.h"
 #include "common/rpc/auth.h"
 #include "common/rpc/version.h"
@@ -38,12 +39,22 @@ int main(int argc, char** argv) {
   app.add_option("--tls-ca", tls.ca, "Connect with TLS, trusting this CA (PEM)");
   app.add_option("--tls-cert", tls.cert, "Worker certificate for mutual TLS (PEM)");
   app.add_option("--tls-key", tls.key, "Worker key for mutual TLS (PEM)");
+  std::string log_format = "text";
+  std::string log_level = "info";
+  app.add_option("--log-format", log_format, "Log lines as text or json (one object per line)");
+  app.add_option("--log-level", log_level,
+                 "Least severe log level shown: trace, debug, info, warn, error, critical, off");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     // CLI11 prints the help, the version or what was wrong; a wrong or missing argument is a
     // usage error, exit 1 (README, "Exit codes"), whatever CLI11's own code.
     return app.exit(e) == 0 ? ero::exit_code::kOk : ero::exit_code::kUsage;
+  }
+  if (const ero::Status logging = ero::ConfigureLogging("ero-worker", log_format, log_level);
+      !logging.ok()) {
+    std::cerr << "error: " << logging.message() << "\n";
+    return ero::exit_code::kUsage;
   }
   // Before gRPC starts any thread, so that every thread inherits the mask.
   sigset_t signals;
