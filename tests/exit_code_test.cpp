@@ -23,11 +23,6 @@ using proc::Scratch;
 using proc::Server;
 using proc::WriteSpec;
 
-Output RunBinary(const fs::path& dir, const std::vector<std::string>& argv,
-                 const std::string& name) {
-  return proc::RunToEnd(argv, dir / (name + ".log"));
-}
-
 // The codes a table lists: its rows "| N | ...".
 std::set<int> TableCodes(const std::string& text, const std::string& heading) {
   std::set<int> codes;
@@ -89,7 +84,7 @@ TEST(ExitCodeTest, EveryBinaryExitsWithTheDocumentedCode) {
       {{ERO_BIN, "list", "--server", "127.0.0.1:1"}, 3, "cannot reach server"},
   };
   for (std::size_t i = 0; i < cases.size(); ++i) {
-    const Output o = RunBinary(dir, cases[i].argv, "case_" + std::to_string(i));
+    const Output o = proc::RunToEnd(cases[i].argv, dir / ("case_" + std::to_string(i) + ".log"));
     EXPECT_EQ(o.code, cases[i].code) << cases[i].argv[1] << ": " << o.text;
     EXPECT_THAT(o.text, HasSubstr(cases[i].says)) << cases[i].argv[1];
   }
@@ -132,10 +127,9 @@ TEST(ExitCodeTest, EveryBinaryExitsWithTheDocumentedCode) {
   o = with_token({"download", "1", "-o", (dir / "got").string()});
   EXPECT_EQ(o.code, 6) << o.text;
   // 9: a second server on the same data dir.
-  o = RunBinary(
-      dir,
+  o = proc::RunToEnd(
       {ERO_SERVER_BIN, "--listen", "127.0.0.1:0", "--data-dir", (dir / "server-data").string()},
-      "second");
+      dir / "second.log");
   EXPECT_EQ(o.code, 9) << o.text;
   EXPECT_THAT(o.text, HasSubstr("in use by another process"));
 
