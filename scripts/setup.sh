@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Installs the Debian packages ERO builds with, and nothing when all of them are there; with
-# --test also what the tests need beyond the build (Chromium, for the browser tests).
+# --test also what the tests need beyond the build (Chromium, Slurm, YAML tools).
 # Idempotent: safe to run before every build. Needs root (or sudo) only when something is missing.
 set -euo pipefail
 
@@ -10,10 +10,12 @@ packages=(
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
   libspdlog-dev libfmt-dev libcli11-dev libsqlite3-dev openssl
   libgtest-dev libgmock-dev
-  libjs-three libjs-chart.js libcpp-httplib-dev libssl-dev
+  libjs-three libjs-chart.js libcpp-httplib-dev libssl-dev prometheus-cpp-dev
 )
 if [ "${1:-}" = "--test" ]; then
-  packages+=(chromium)
+  # Chromium for the browser tests; a one-node Slurm cluster (SlurmTest); Python's YAML and
+  # docker-compose to check the Kubernetes manifests and the compose file (DeployTest).
+  packages+=(chromium slurm-wlm munge python3 python3-yaml docker-compose)
 fi
 
 missing=()

@@ -71,4 +71,10 @@ add_test(NAME NetnsTest.ServerAndTwoWorkersOnSeparateHosts
 set_tests_properties(NetnsTest.ServerAndTwoWorkersOnSeparateHosts PROPERTIES
   SKIP_RETURN_CODE 77 TIMEOUT 180)
 
+# deploy/slurm/ on a real one-node Slurm cluster started by the test (root; never skipped).
+add_test(NAME SlurmTest.WorkerArrayScancelAndLateWorker
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm_test.sh $<TARGET_FILE:ero> $<TARGET_FILE:ero-server>
+          $<TARGET_FILE:ero-worker>)
+set_tests_properties(SlurmTest.WorkerArrayScancelAndLateWorker PROPERTIES TIMEOUT 400)
+
 add_subdirectory(fuzz)

@@ -340,18 +340,27 @@ TEST(SystemTest, ListFlagsBeforeTheSpecsLeaveTheSpecsAlone) {
   }
 }
 
-// Issue 14: every binary says its release and the protocol it speaks, and exits 0.
+// Issue 14: every binary says its release, its commit and the protocol it speaks, and exits 0.
 TEST(SystemTest, EveryBinaryPrintsItsVersion) {
   const fs::path dir = Scratch("version");
+  const proc::Output git = proc::RunToEnd(
+      {"/usr/bin/git", "-C", ERO_SOURCE_DIR, "rev-parse", "--short=12", "HEAD"}, dir / "git.log");
+  std::string head = git.code == 0 ? git.text : "unknown";
+  if (!head.empty() && head.back() == '\n') head.pop_back();
   for (const std::string binary : {ERO_BIN, ERO_SERVER_BIN, ERO_WORKER_BIN}) {
     const std::string name = fs::path(binary).filename().string();
     const fs::path log = dir / (name + ".log");
     Process p({binary, "--version"}, log);
     EXPECT_EQ(p.Wait(), 0) << name;
     const std::string text = Read(log);
-    EXPECT_TRUE(std::regex_match(
-        text, std::regex(name + R"( [0-9]+\.[0-9]+\.[0-9]+ \(protocol [0-9]+\)\n)")))
+    std::smatch match;
+    ASSERT_TRUE(std::regex_match(
+        text, match,
+        std::regex(name + R"( [0-9]+\.[0-9]+\.[0-9]+ \(commit ([0-9a-f]{12}|unknown)(-modified)?, )"
+                          R"(protocol [0-9]+\)\n)")))
         << text;
+    // Issue 15: the commit is the source tree's (the build ran in this checkout).
+    EXPECT_EQ(match[1].str(), head) << text;
   }
 }
 

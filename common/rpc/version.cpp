@@ -3,11 +3,13 @@
 #include <fmt/format.h>
 
 #include "common/rpc/task_codec.h"
+#include "git_commit.h"  // generated at every build: cmake/git_commit.cmake
 
 namespace ero {
 
 std::string VersionLine(std::string_view program) {
-  return fmt::format("{} {} (protocol {})", program, ERO_VERSION, kProtocolVersion);
+  return fmt::format("{} {} (commit {}, protocol {})", program, ERO_VERSION, ERO_GIT_COMMIT,
+                     kProtocolVersion);
 }
 
 }  // namespace ero
