@@ -7,12 +7,14 @@ add_library(ero_proto
   ero/v1/results.proto
   ero/v1/service.proto
   ero/v1/checkpoint.proto
-  ero/v1/replay.proto)
+  ero/v1/replay.proto
+  grpc/health/v1/health.proto)
 protobuf_generate(TARGET ero_proto LANGUAGE cpp
   IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR}
   PROTOC_OUT_DIR ${CMAKE_CURRENT_BINARY_DIR})
 protobuf_generate(TARGET ero_proto LANGUAGE grpc
   PROTOS ${CMAKE_CURRENT_SOURCE_DIR}/ero/v1/service.proto
+         ${CMAKE_CURRENT_SOURCE_DIR}/grpc/health/v1/health.proto
   GENERATE_EXTENSIONS .grpc.pb.h .grpc.pb.cc
   PLUGIN "protoc-gen-grpc=$<TARGET_FILE:gRPC::grpc_cpp_plugin>"
   IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR}

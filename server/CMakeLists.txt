@@ -3,6 +3,7 @@ add_subdirectory(project)
 add_subdirectory(scheduler)
 add_subdirectory(state)
 add_subdirectory(core)
+add_subdirectory(metrics)
 add_subdirectory(rpc)
 add_subdirectory(http)
 

@@ -55,6 +55,14 @@ int main(int argc, char** argv) {
   app.add_option("--tls-ca", options.tls.ca, "CA of client certificates; makes them required");
   app.add_option("--http", options.http,
                  "Serve the live dashboard on host:port (loopback unless named; docs/dashboard.md)");
+  app.add_option("--metrics", options.metrics,
+                 "Serve Prometheus metrics at http://host:port/metrics (no token: bind it to an "
+                 "address only the monitoring reaches; docs/deploy.md)");
+  app.add_option("--drain-seconds", options.drain_seconds,
+                 "Seconds between SIGTERM and the port closing, the health service answering "
+                 "NOT_SERVING meanwhile")
+      ->check(CLI::Range(0.0, 600.0))
+      ->capture_default_str();
   bool plaintext = false;
   app.add_flag("--plaintext", plaintext,
                "Serve without TLS on an address other than loopback (a trusted network only)");
@@ -132,7 +140,7 @@ int main(int argc, char** argv) {
     std::cerr << "error: " << server.status().message() << "\n";
     const std::string m = server.status().message();
     const bool in_use = m.rfind("--data-dir", 0) == 0 || m.rfind("--listen", 0) == 0 ||
-                        m.rfind("--http: cannot listen", 0) == 0;
+                        m.rfind("--http: cannot listen", 0) == 0 || m.rfind("--metrics", 0) == 0;
     return in_use ? ero::exit_code::kCannotStart : ero::exit_code::OfInput(server.status());
   }
   spdlog::info("ero-server listening on {} ({}{}), data in {}", (*server)->address(),
@@ -142,6 +150,9 @@ int main(int argc, char** argv) {
                data_dir);
   if (!(*server)->dashboard_url().empty()) {
     spdlog::info("dashboard at {}", (*server)->dashboard_url());
+  }
+  if (!(*server)->metrics_url().empty()) {
+    spdlog::info("metrics at {}", (*server)->metrics_url());
   }
   std::thread stopper([&] {
     int signal = 0;

@@ -52,7 +52,8 @@ add_executable(ero_tests
   tables_test.cpp
   data_dictionary_test.cpp
   readme_test.cpp
-  logging_test.cpp)
+  logging_test.cpp
+  cluster_test.cpp)
 target_include_directories(ero_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(ero_tests PRIVATE
   ero_commands ero_dashboard PkgConfig::HTTPLIB ero_server_rpc ero_state ero_rpc ero_scheduler ero_stats ero_project ero_neat ero_sim ero_control ero_phenotype ero_genome ero_io ero_status ero_math ero_random

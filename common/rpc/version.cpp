@@ -8,8 +8,11 @@
 namespace ero {
 
 std::string VersionLine(std::string_view program) {
-  return fmt::format("{} {} (commit {}, protocol {})", program, ERO_VERSION, ERO_GIT_COMMIT,
+  return fmt::format("{} {} (commit {}, protocol {})", program, ReleaseVersion(), GitCommit(),
                      kProtocolVersion);
 }
+
+std::string_view ReleaseVersion() { return ERO_VERSION; }
+std::string_view GitCommit() { return ERO_GIT_COMMIT; }
 
 }  // namespace ero

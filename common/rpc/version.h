@@ -9,5 +9,8 @@
 namespace ero {
 
 std::string VersionLine(std::string_view program);
+// Its parts: "0.1.0", and "853bf46a1c2e" (or "…-modified", or "unknown").
+std::string_view ReleaseVersion();
+std::string_view GitCommit();
 
 }  // namespace ero

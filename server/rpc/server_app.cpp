@@ -66,6 +66,16 @@ StatusOr<std::unique_ptr<ServerApp>> ServerApp::Start(ServerOptions options) {
     }
     app->dashboard_ = *std::move(started);
   }
+  if (!options.metrics.empty()) {
+    StatusOr<std::unique_ptr<MetricsExporter>> metrics =
+        MetricsExporter::Start(options.metrics, app->core_->scheduler());
+    if (!metrics.ok()) {
+      if (app->dashboard_) app->dashboard_->Stop();
+      app->server_->Shutdown();
+      return metrics.status();
+    }
+    app->metrics_ = *std::move(metrics);
+  }
   app->options_ = std::move(options);
   app->ticker_ = std::thread([raw = app.get()] { raw->TickLoop(); });
   return app;
@@ -109,16 +119,29 @@ void ServerApp::Shutdown(double grace_seconds) {
   {
     std::lock_guard lock(mutex_);
     if (stopped_) return;
-    stopped_ = stopping_ = true;
+    stopped_ = true;
   }
-  stop_.notify_all();
-  if (ticker_.joinable()) ticker_.join();
-  if (dashboard_) dashboard_->Stop();
-  if (core_) core_->scheduler().Shutdown();
+  // First of all, the health service says the server is going; through the drain it serves on
+  // as before, ticks included.
   if (server_) {
     if (grpc::HealthCheckServiceInterface* health = server_->GetHealthCheckService()) {
       health->SetServingStatus(false);
     }
+  }
+  if (options_.drain_seconds > 0) {
+    spdlog::info("health NOT_SERVING; stopping in {:g} s", options_.drain_seconds);
+    std::this_thread::sleep_for(std::chrono::duration<double>(options_.drain_seconds));
+  }
+  {
+    std::lock_guard lock(mutex_);
+    stopping_ = true;
+  }
+  stop_.notify_all();
+  if (ticker_.joinable()) ticker_.join();
+  if (dashboard_) dashboard_->Stop();
+  metrics_.reset();
+  if (core_) core_->scheduler().Shutdown();
+  if (server_) {
     server_->Shutdown(std::chrono::system_clock::now() +
                       std::chrono::milliseconds(static_cast<long>(grace_seconds * 1000)));
   }

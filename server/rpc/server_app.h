@@ -3,6 +3,8 @@
 // time pass for the scheduler. `ero-server`'s main and the tests start it the same way.
 #pragma once
 
+#include <grpcpp/grpcpp.h>
+
 #include <condition_variable>
 #include <filesystem>
 #include <memory>
@@ -10,14 +12,13 @@
 #include <string>
 #include <thread>
 
-#include <grpcpp/grpcpp.h>
-
 #include "common/rpc/auth.h"
 #include "common/rpc/task_codec.h"
 #include "common/status/status.h"
-#include "server/http/dashboard.h"
-#include "server/rpc/project_service.h"
 #include "server/core/server_core.h"
+#include "server/http/dashboard.h"
+#include "server/metrics/metrics.h"
+#include "server/rpc/project_service.h"
 #include "server/rpc/worker_service.h"
 #include "server/scheduler/scheduler.h"
 
@@ -35,6 +36,11 @@ struct ServerOptions {
   // The live dashboard's host:port (http/dashboard.h); empty: none. It takes the client token
   // and the TLS certificate and key of the gRPC side.
   std::string http;
+  // Seconds between the start of a shutdown and the port closing: the health service answers
+  // NOT_SERVING from the start, so probes and load balancers see the server going (docs/deploy.md).
+  double drain_seconds = 0.0;
+  // Prometheus metrics at http://METRICS/metrics (metrics/metrics.h); empty: none.
+  std::string metrics;
 };
 
 class ServerApp {
@@ -51,8 +57,11 @@ class ServerApp {
   // The dashboard's address (http(s)://host:port/), empty without --http.
   std::string dashboard_url() const;
   Dashboard* dashboard() { return dashboard_.get(); }
+  // http://host:port/metrics, empty without --metrics.
+  std::string metrics_url() const { return metrics_ ? metrics_->url() : ""; }
 
-  // Answers waiting long polls, ends streams, stops within `grace_seconds`.
+  // Health NOT_SERVING at once, serving on for the options' drain_seconds; then answers waiting
+  // long polls, ends streams, stops within `grace_seconds`.
   void Shutdown(double grace_seconds = 5.0);
   // Blocks until Shutdown() (from another thread or a signal handler's helper thread).
   void Wait();
@@ -65,6 +74,7 @@ class ServerApp {
   std::unique_ptr<ServerCore> core_;
   std::unique_ptr<ProjectServiceImpl> project_service_;
   std::unique_ptr<Dashboard> dashboard_;
+  std::unique_ptr<MetricsExporter> metrics_;  // reads core_'s scheduler: declared after it
   std::unique_ptr<WorkerServiceImpl> worker_service_;
   std::unique_ptr<grpc::Server> server_;
   int port_ = 0;

@@ -219,14 +219,16 @@ std::vector<v1::ProjectStatus> Scheduler::List() const {
   return list;
 }
 
-StatusOr<v1::ProjectStatistics> Scheduler::Statistics(std::uint64_t project) const {
+StatusOr<v1::ProjectStatistics> Scheduler::Statistics(std::uint64_t project, bool activity) const {
   std::lock_guard lock(mutex_);
   const Entry* e = Find(project);
   if (!e) return NoProject(project);
   v1::ProjectStatistics s;
   *s.mutable_status() = StatusLocked(*e);
   for (const v1::GenerationStats& g : e->progress.history) *s.add_generations() = g;
-  for (const v1::ActivitySample& a : e->progress.activity) *s.add_activity() = a;
+  if (activity) {
+    for (const v1::ActivitySample& a : e->progress.activity) *s.add_activity() = a;
+  }
   s.set_simulating_seconds(e->progress.simulating);
   return s;
 }

@@ -168,7 +168,9 @@ class Scheduler {
                  double submitted_unix);
   StatusOr<v1::ProjectStatus> Get(std::uint64_t project) const;
   std::vector<v1::ProjectStatus> List() const;
-  StatusOr<v1::ProjectStatistics> Statistics(std::uint64_t project) const;
+  // Without `activity`, the activity samples are left out (the metrics scrape has no use for
+  // them).
+  StatusOr<v1::ProjectStatistics> Statistics(std::uint64_t project, bool activity = true) const;
   // The compatibility map (Fig. 2.16) of the project's population now (the generation in
   // progress, or the last one), at most `max_individuals` rows; computed outside the lock.
   // FailedPrecondition while a generation is being finished (ask again) and for a project that
@@ -228,9 +230,10 @@ class Scheduler {
   // after Shutdown(), once no result can arrive any more.
   void SaveProgress();
 
-  // Counters over all projects, for tests and logs.
+  // Counters over all projects, for tests, logs and metrics.
   struct Counters {
     long leased = 0;          // tasks handed out, retries included
+    long accepted = 0;        // results applied
     long expired = 0;         // leases that ran out
     long ignored = 0;         // results not applied
     long failed = 0;          // tasks given up after max_attempts

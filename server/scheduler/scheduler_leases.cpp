@@ -220,6 +220,7 @@ SubmitSummary Scheduler::Submit(std::uint64_t worker, std::vector<TaskOutcome> r
         requeued |= AcceptLocked(worker, outcome, summary, complete);
       }
     }
+    counters_.accepted += summary.accepted;
     counters_.ignored += summary.ignored;
     counters_.refused += summary.refused;
     // Tasks queued again (refused, or waiting for a second opinion) go to waiting workers now.

@@ -1,0 +1,232 @@
+// What cluster engines need from the binaries (issue 15): the standard gRPC health service
+// (SERVING, then NOT_SERVING on SIGTERM), Prometheus metrics that move during a run, and workers
+// that come and go as a scheduler makes them (SIGTERM, SIGKILL after a grace, a late start)
+// without changing the results.
+#include <signal.h>
+
+#include <chrono>
+#include <map>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <thread>
+
+#include <grpcpp/grpcpp.h>
+#include <httplib.h>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "grpc/health/v1/health.grpc.pb.h"
+#include "tests/process_helpers.h"
+
+namespace ero {
+namespace {
+
+using namespace ero::proc;  // NOLINT: the helpers are this file's vocabulary
+using grpc::health::v1::HealthCheckRequest;
+using grpc::health::v1::HealthCheckResponse;
+using ::testing::HasSubstr;
+
+// The health service's answer for the whole server, or UNKNOWN where the call failed.
+HealthCheckResponse::ServingStatus Health(const std::string& address) {
+  auto stub = grpc::health::v1::Health::NewStub(
+      grpc::CreateChannel(address, grpc::InsecureChannelCredentials()));
+  grpc::ClientContext context;
+  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(2));
+  HealthCheckResponse response;
+  if (!stub->Check(&context, HealthCheckRequest(), &response).ok()) {
+    return HealthCheckResponse::UNKNOWN;
+  }
+  return response.status();
+}
+
+TEST(HealthTest, ServingWhileRunningThenNotServingOnSigterm) {
+  const fs::path dir = Scratch("health");
+  Server server(dir, "server", {"--drain-seconds", "3"});
+  ASSERT_FALSE(server.address().empty()) << server.log();
+  EXPECT_EQ(Health(server.address()), HealthCheckResponse::SERVING);
+  server.process().Signal(SIGTERM);
+  // Through the drain the server answers, and says it is going.
+  EXPECT_TRUE(WaitUntil(
+      2.0, [&] { return Health(server.address()) == HealthCheckResponse::NOT_SERVING; },
+      std::chrono::milliseconds(20)))
+      << server.log();
+  EXPECT_EQ(server.process().Wait(), 0) << server.log();
+  EXPECT_THAT(server.log(), HasSubstr("health NOT_SERVING; stopping in 3 s"));
+  EXPECT_THAT(server.log(), HasSubstr("ero-server stopped"));
+  // Gone: no answer at all.
+  EXPECT_EQ(Health(server.address()), HealthCheckResponse::UNKNOWN);
+}
+
+// One scrape, as Prometheus reads it: "name{labels}" -> value, comments left out.
+std::map<std::string, double> Scrape(const std::string& url) {
+  const std::regex parts(R"(http://([^:/]+):([0-9]+)(/.*))");
+  std::smatch m;
+  EXPECT_TRUE(std::regex_match(url, m, parts)) << url;
+  httplib::Client client(m[1].str(), std::stoi(m[2].str()));
+  const auto response = client.Get(m[3].str());
+  std::map<std::string, double> values;
+  if (!response || response->status != 200) {
+    ADD_FAILURE() << "scrape of " << url << " failed";
+    return values;
+  }
+  EXPECT_THAT(response->get_header_value("Content-Type"), HasSubstr("text/plain"));
+  std::istringstream lines(response->body);
+  std::string line;
+  while (std::getline(lines, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    const std::size_t space = line.rfind(' ');
+    values[line.substr(0, space)] = std::stod(line.substr(space + 1));
+  }
+  return values;
+}
+
+TEST(MetricsTest, ScrapesSeeTheCountersMoveDuringARun) {
+  const fs::path dir = Scratch("metrics");
+  Server server(dir, "server", {"--metrics", "127.0.0.1:0"});
+  ASSERT_FALSE(server.address().empty()) << server.log();
+  std::smatch m;
+  const std::string log = server.log();
+  ASSERT_TRUE(std::regex_search(log, m, std::regex(R"(metrics at (http://\S+/metrics))"))) << log;
+  const std::string url = m[1];
+
+  std::map<std::string, double> before = Scrape(url);
+  EXPECT_EQ(before["ero_workers_connected"], 0);
+  EXPECT_EQ(before["ero_tasks_leased_total"], 0);
+  EXPECT_EQ(before["ero_results_accepted_total"], 0);
+  // The build, as --version says it.
+  const Output version = RunToEnd({ERO_SERVER_BIN, "--version"}, dir / "version.log");
+  std::smatch v;
+  ASSERT_TRUE(std::regex_search(version.text, v,
+                                std::regex(R"(ero-server (\S+) \(commit (\S+), protocol (\d+)\))")))
+      << version.text;
+  EXPECT_EQ(before["ero_build_info{version=\"" + v[1].str() + "\",commit=\"" + v[2].str() +
+                   "\",protocol=\"" + v[3].str() + "\"}"],
+            1);
+
+  Process worker({ERO_WORKER_BIN, "--server", server.address(), "--threads", "2", "--name", "w"},
+                 dir / "w.log");
+  ASSERT_TRUE(WaitUntil(20.0, [&] { return Scrape(url)["ero_workers_connected"] == 1; }));
+  EXPECT_EQ(Scrape(url)["ero_worker_threads"], 2);
+
+  const fs::path spec = WriteSpec(dir, "spec", R"(name: "metrics" population_size: 20
+      generations: 12 initial_population: RANDOM evaluation { seconds: 20 })");
+  const Output submitted = Ero(dir, {"submit", spec.string(), "--server", server.address()});
+  ASSERT_EQ(submitted.code, 0) << submitted.text;
+  const std::string labels = R"({project="1",name="metrics"})";
+  // During the run: tasks leased and finished, the project at some generation between.
+  std::map<std::string, double> during;
+  ASSERT_TRUE(WaitUntil(30.0, [&] {
+    during = Scrape(url);
+    return during["ero_project_generation" + labels] >= 2;
+  }));
+  EXPECT_GT(during["ero_tasks_leased_total"], before["ero_tasks_leased_total"]);
+  EXPECT_GT(during["ero_results_accepted_total"], 0);
+  EXPECT_GT(during["ero_project_tasks_finished_total" + labels], 0);
+  EXPECT_GE(during["ero_project_generation_seconds_count" + labels], 2);
+
+  const Output watched = Ero(dir, {"--server", server.address(), "watch", "1"});
+  ASSERT_EQ(watched.code, 0) << watched.text;
+  std::map<std::string, double> after = Scrape(url);
+  EXPECT_EQ(after["ero_project_state{project=\"1\",name=\"metrics\",state=\"finished\"}"], 1);
+  EXPECT_EQ(after["ero_project_generation" + labels], 12);
+  EXPECT_EQ(after["ero_project_tasks_finished_total" + labels], 20 * 12);
+  EXPECT_EQ(after["ero_results_accepted_total"], 20 * 12);
+  EXPECT_GE(after["ero_tasks_leased_total"], 20 * 12);
+  EXPECT_EQ(after["ero_project_tasks_queued" + labels], 0);
+  EXPECT_EQ(after["ero_project_tasks_in_flight" + labels], 0);
+  EXPECT_GT(after["ero_project_task_seconds_total" + labels],
+            during["ero_project_task_seconds_total" + labels]);
+  // One histogram observation per generation, the buckets cumulative up to +Inf.
+  EXPECT_EQ(after["ero_project_generation_seconds_count" + labels], 12);
+  EXPECT_EQ(after[R"(ero_project_generation_seconds_bucket{project="1",name="metrics",le="+Inf"})"],
+            12);
+  EXPECT_LE(after[R"(ero_project_generation_seconds_bucket{project="1",name="metrics",le="0.1"})"],
+            after[R"(ero_project_generation_seconds_bucket{project="1",name="metrics",le="3600"})"]);
+  EXPECT_GT(after["ero_project_generation_seconds_sum" + labels], 0);
+  bool worker_done = false;
+  for (const auto& [name, value] : after) {
+    if (name.rfind("ero_worker_tasks_done_total{", 0) == 0 && name.find("name=\"w\"") != std::string::npos) {
+      EXPECT_EQ(value, 20 * 12) << name;
+      worker_done = true;
+    }
+  }
+  EXPECT_TRUE(worker_done);
+}
+
+TEST(MetricsTest, AnAddressInUseStopsTheServerNamingTheFlag) {
+  const fs::path dir = Scratch("metrics_in_use");
+  Server first(dir, "first", {"--metrics", "127.0.0.1:0"});
+  ASSERT_FALSE(first.address().empty()) << first.log();
+  std::smatch m;
+  const std::string log = first.log();
+  ASSERT_TRUE(std::regex_search(log, m, std::regex(R"(metrics at http://(\S+)/metrics)"))) << log;
+  const Output second = RunToEnd({ERO_SERVER_BIN, "--listen", "127.0.0.1:0", "--data-dir",
+                                  (dir / "second-data").string(), "--metrics", m[1].str()},
+                                 dir / "second.log");
+  EXPECT_EQ(second.code, 9) << second.text;
+  EXPECT_THAT(second.text, HasSubstr("--metrics " + m[1].str() + ": cannot listen there"));
+}
+
+// A worker stopped the way Slurm and Kubernetes stop one whose grace is too short (SIGTERM,
+// SIGKILL 100 ms later, mid-task) and another started late: the results are ero run's.
+TEST(WorkerChurnTest, KilledAfterAGraceAndStartedLateLosesNothing) {
+  const fs::path dir = Scratch("churn");
+  const fs::path spec = WriteSpec(dir, "spec", R"(name: "churn" population_size: 16
+      generations: 10 initial_population: RANDOM evaluation { seconds: 20 })");
+  const Output local = Ero(dir, {"run", spec.string(), "--out", (dir / "local").string(), "--quiet"});
+  ASSERT_EQ(local.code, 0) << local.text;
+
+  // No backups: the dead worker's tasks come back by their leases running out.
+  Server server(dir, "server",
+                {"--lease-seconds", "2", "--heartbeat-seconds", "0.5", "--no-backups"});
+  ASSERT_FALSE(server.address().empty()) << server.log();
+  auto doomed = Worker(dir, "doomed", server.address(), {"--stop-grace", "30"});
+  auto steady = Worker(dir, "steady", server.address());
+  const Output submitted = Ero(dir, {"submit", spec.string(), "--server", server.address()});
+  ASSERT_EQ(submitted.code, 0) << submitted.text;
+  ASSERT_TRUE(WaitUntil(30.0, [&] {
+    const Output status = Ero(dir, {"status", "1", "--json", "--server", server.address()});
+    std::smatch g;
+    return std::regex_search(status.text, g, std::regex(R"("generation": ([0-9]+))")) &&
+           std::stoi(g[1]) >= 2;
+  }));
+  // Stopped while it holds a task (as a node too loaded to act on SIGTERM in time), then
+  // SIGTERM and, 100 ms later, SIGKILL: it dies holding its leases.
+  const std::regex doomed_row(R"(\s+doomed\s+\d+\s+(\d+))");
+  bool held = false;
+  for (int attempt = 0; attempt < 100 && !held; ++attempt) {
+    doomed->Signal(SIGSTOP);
+    const Output workers = Ero(dir, {"workers", "--server", server.address()});
+    std::smatch row;
+    held = std::regex_search(workers.text, row, doomed_row) && std::stoi(row[1]) > 0;
+    if (!held) {
+      doomed->Signal(SIGCONT);
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+  }
+  ASSERT_TRUE(held) << "the doomed worker never held a task";
+  doomed->Signal(SIGTERM);
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  doomed->Signal(SIGKILL);
+  EXPECT_EQ(doomed->Wait(), 128 + SIGKILL);
+  auto late = Worker(dir, "late", server.address());
+  const Output watched = Ero(dir, {"--server", server.address(), "watch", "1"});
+  ASSERT_EQ(watched.code, 0) << watched.text;
+  const Output workers = Ero(dir, {"workers", "--server", server.address()});
+  std::smatch done;
+  ASSERT_TRUE(std::regex_search(workers.text, done, std::regex(R"(\s+late\s+\d+\s+\d+\s+(\d+))")))
+      << workers.text;
+  EXPECT_GT(std::stoi(done[1]), 0) << "the late worker joined no generation:\n" << workers.text;
+  const fs::path got = dir / "got";
+  const Output downloaded = Ero(dir, {"download", "1", "-o", got.string(), "--server",
+                                      server.address()});
+  ASSERT_EQ(downloaded.code, 0) << downloaded.text;
+  EXPECT_EQ(Folder(got), Folder(dir / "local"));
+  // Its tasks came back when their leases ran out.
+  EXPECT_THAT(server.log(), HasSubstr("leases expired: their tasks are queued again"));
+}
+
+}  // namespace
+}  // namespace ero
