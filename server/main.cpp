@@ -58,6 +58,9 @@ int main(int argc, char** argv) {
   app.add_option("--metrics", options.metrics,
                  "Serve Prometheus metrics at http://host:port/metrics (no token: bind it to an "
                  "address only the monitoring reaches; docs/deploy.md)");
+  app.add_option("--health-listen", options.health_listen,
+                 "Also serve the gRPC health service alone, in plaintext, on host:port (for "
+                 "probes that cannot speak TLS, such as Kubernetes')");
   app.add_option("--drain-seconds", options.drain_seconds,
                  "Seconds between SIGTERM and the port closing, the health service answering "
                  "NOT_SERVING meanwhile")
@@ -140,7 +143,8 @@ int main(int argc, char** argv) {
     std::cerr << "error: " << server.status().message() << "\n";
     const std::string m = server.status().message();
     const bool in_use = m.rfind("--data-dir", 0) == 0 || m.rfind("--listen", 0) == 0 ||
-                        m.rfind("--http: cannot listen", 0) == 0 || m.rfind("--metrics", 0) == 0;
+                        m.rfind("--http: cannot listen", 0) == 0 || m.rfind("--metrics", 0) == 0 ||
+                        m.rfind("--health-listen", 0) == 0;
     return in_use ? ero::exit_code::kCannotStart : ero::exit_code::OfInput(server.status());
   }
   spdlog::info("ero-server listening on {} ({}{}), data in {}", (*server)->address(),
@@ -150,6 +154,9 @@ int main(int argc, char** argv) {
                data_dir);
   if (!(*server)->dashboard_url().empty()) {
     spdlog::info("dashboard at {}", (*server)->dashboard_url());
+  }
+  if ((*server)->health_port() != 0) {
+    spdlog::info("health service alone on port {} (plaintext)", (*server)->health_port());
   }
   if (!(*server)->metrics_url().empty()) {
     spdlog::info("metrics at {}", (*server)->metrics_url());

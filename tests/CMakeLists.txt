@@ -78,4 +78,11 @@ add_test(NAME SlurmTest.WorkerArrayScancelAndLateWorker
           $<TARGET_FILE:ero-worker>)
 set_tests_properties(SlurmTest.WorkerArrayScancelAndLateWorker PROPERTIES TIMEOUT 400)
 
+# docker/ and deploy/kubernetes/ checked without an engine or a cluster (tests/deploy_test.py).
+foreach(suite DockerfileTest ComposeTest KubernetesTest SlurmScriptsTest)
+  add_test(NAME DeployTest.${suite}
+    COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/deploy_test.py $<TARGET_FILE:ero>
+            $<TARGET_FILE:ero-server> $<TARGET_FILE:ero-worker> ${suite})
+endforeach()
+
 add_subdirectory(fuzz)

@@ -17,6 +17,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "common/concurrency/thread_pool.h"
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "tests/process_helpers.h"
 
@@ -41,22 +42,60 @@ HealthCheckResponse::ServingStatus Health(const std::string& address) {
   return response.status();
 }
 
+grpc::Status CheckService(const std::string& address, const std::string& service) {
+  auto stub = grpc::health::v1::Health::NewStub(
+      grpc::CreateChannel(address, grpc::InsecureChannelCredentials()));
+  grpc::ClientContext context;
+  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(2));
+  HealthCheckRequest request;
+  request.set_service(service);
+  HealthCheckResponse response;
+  return stub->Check(&context, request, &response);
+}
+
 TEST(HealthTest, ServingWhileRunningThenNotServingOnSigterm) {
   const fs::path dir = Scratch("health");
-  Server server(dir, "server", {"--drain-seconds", "3"});
+  Server server(dir, "server", {"--drain-seconds", "3", "--health-listen", "127.0.0.1:0"});
   ASSERT_FALSE(server.address().empty()) << server.log();
+  std::smatch m;
+  const std::string log = server.log();
+  ASSERT_TRUE(std::regex_search(log, m, std::regex(R"(health service alone on port ([0-9]+))")))
+      << log;
+  const std::string health_port = "127.0.0.1:" + m[1].str();
   EXPECT_EQ(Health(server.address()), HealthCheckResponse::SERVING);
+  EXPECT_EQ(Health(health_port), HealthCheckResponse::SERVING);
+  EXPECT_TRUE(CheckService(health_port, "ero.v1.WorkerService").ok());
+  EXPECT_EQ(CheckService(health_port, "no.such.Service").error_code(), grpc::StatusCode::NOT_FOUND);
+  // The health port serves nothing else: no project passes through it.
+  const Output list = Ero(dir, {"list", "--server", health_port});
+  EXPECT_NE(list.code, 0) << list.text;
+
+  // A watcher of the health port sees the change as it happens.
+  auto stub = grpc::health::v1::Health::NewStub(
+      grpc::CreateChannel(health_port, grpc::InsecureChannelCredentials()));
+  grpc::ClientContext watch_context;
+  watch_context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(20));
+  auto watch = stub->Watch(&watch_context, HealthCheckRequest());
+  HealthCheckResponse first;
+  ASSERT_TRUE(watch->Read(&first));
+  EXPECT_EQ(first.status(), HealthCheckResponse::SERVING);
+
   server.process().Signal(SIGTERM);
-  // Through the drain the server answers, and says it is going.
+  HealthCheckResponse next;
+  ASSERT_TRUE(watch->Read(&next));
+  EXPECT_EQ(next.status(), HealthCheckResponse::NOT_SERVING);
+  // Through the drain the server answers on both ports, and says it is going.
   EXPECT_TRUE(WaitUntil(
       2.0, [&] { return Health(server.address()) == HealthCheckResponse::NOT_SERVING; },
       std::chrono::milliseconds(20)))
       << server.log();
+  EXPECT_EQ(Health(health_port), HealthCheckResponse::NOT_SERVING);
   EXPECT_EQ(server.process().Wait(), 0) << server.log();
   EXPECT_THAT(server.log(), HasSubstr("health NOT_SERVING; stopping in 3 s"));
   EXPECT_THAT(server.log(), HasSubstr("ero-server stopped"));
   // Gone: no answer at all.
   EXPECT_EQ(Health(server.address()), HealthCheckResponse::UNKNOWN);
+  EXPECT_EQ(Health(health_port), HealthCheckResponse::UNKNOWN);
 }
 
 // One scrape, as Prometheus reads it: "name{labels}" -> value, comments left out.
@@ -226,6 +265,40 @@ TEST(WorkerChurnTest, KilledAfterAGraceAndStartedLateLosesNothing) {
   EXPECT_EQ(Folder(got), Folder(dir / "local"));
   // Its tasks came back when their leases ran out.
   EXPECT_THAT(server.log(), HasSubstr("leases expired: their tasks are queued again"));
+}
+
+}  // namespace
+}  // namespace ero
+
+namespace ero {
+namespace {
+
+// Threads by default = the cores a worker may use: a container's CPU limit (cgroup quota) and a
+// Slurm job's or taskset's CPU set.
+TEST(CpuLimitTest, TheCgroupQuotaRoundsUpToThreads) {
+  EXPECT_EQ(ThreadPool::ThreadsOfCpuMax("max 100000"), 0);
+  EXPECT_EQ(ThreadPool::ThreadsOfCpuMax("100000 100000"), 1);
+  EXPECT_EQ(ThreadPool::ThreadsOfCpuMax("150000 100000"), 2);
+  EXPECT_EQ(ThreadPool::ThreadsOfCpuMax("50000 100000"), 1);
+  EXPECT_EQ(ThreadPool::ThreadsOfCpuMax("1600000 100000"), 16);
+  EXPECT_EQ(ThreadPool::ThreadsOfCpuMax("-1 100000"), 0);  // cgroup v1's "no limit"
+  EXPECT_EQ(ThreadPool::ThreadsOfCpuMax(""), 0);
+  EXPECT_EQ(ThreadPool::ThreadsOfCpuMax("lots of cores"), 0);
+  EXPECT_GE(ThreadPool::HardwareThreads(), 1);
+}
+
+TEST(CpuLimitTest, AWorkerOnOneCpuOfTheSetRunsOneThread) {
+  const fs::path dir = Scratch("cpu_set");
+  Server server(dir, "server");
+  ASSERT_FALSE(server.address().empty()) << server.log();
+  Process pinned({"/usr/bin/taskset", "-c", "0", ERO_WORKER_BIN, "--server", server.address(),
+                  "--name", "pinned"},
+                 dir / "pinned.log");
+  EXPECT_TRUE(WaitUntil(20.0, [&] {
+    return server.log().find("'pinned' registered") != std::string::npos;
+  })) << Read(dir / "pinned.log");
+  EXPECT_THAT(server.log(), HasSubstr("'pinned' registered from"));
+  EXPECT_THAT(server.log(), HasSubstr("with 1 threads"));
 }
 
 }  // namespace

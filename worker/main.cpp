@@ -24,7 +24,10 @@ int main(int argc, char** argv) {
   app.add_option("--server", options.server, "The server's address (host:port)")
       ->envname("ERO_SERVER")
       ->capture_default_str();
-  app.add_option("--threads", options.threads, "Simulation threads (default: one per core)")
+  app.add_option("--threads", options.threads,
+                 "Simulation threads (or ERO_THREADS; default: one per core this process may "
+                 "use: its CPU set and its container's CPU limit)")
+      ->envname("ERO_THREADS")
       ->check(CLI::Range(1, 4096));
   app.add_option("--name", options.name, "Name shown by `ero workers`");
   app.add_option("--stop-grace", options.stop_grace_seconds,

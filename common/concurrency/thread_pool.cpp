@@ -1,6 +1,11 @@
 #include "common/concurrency/thread_pool.h"
 
+#include <sched.h>
+
 #include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <sstream>
 
 namespace ero {
 
@@ -17,8 +22,43 @@ ThreadPool::~ThreadPool() {
   for (std::thread& t : threads_) t.join();
 }
 
+namespace {
+
+std::string FirstLine(const char* path) {
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);
+  return line;
+}
+
+}  // namespace
+
+int ThreadPool::ThreadsOfCpuMax(const std::string& cpu_max) {
+  std::istringstream in(cpu_max);
+  std::string quota;
+  double period = 0;
+  if (!(in >> quota >> period) || quota == "max" || period <= 0) return 0;
+  try {
+    const double q = std::stod(quota);
+    return q > 0 ? static_cast<int>(std::ceil(q / period - 1e-9)) : 0;
+  } catch (const std::exception&) {
+    return 0;
+  }
+}
+
 int ThreadPool::HardwareThreads() {
-  return std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  int threads = static_cast<int>(std::thread::hardware_concurrency());
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  if (sched_getaffinity(0, sizeof set, &set) == 0) threads = CPU_COUNT(&set);
+  int quota = ThreadsOfCpuMax(FirstLine("/sys/fs/cgroup/cpu.max"));
+  if (quota == 0) {
+    // cgroup v1: the quota and the period in two files; -1: no limit.
+    quota = ThreadsOfCpuMax(FirstLine("/sys/fs/cgroup/cpu/cpu.cfs_quota_us") + " " +
+                            FirstLine("/sys/fs/cgroup/cpu/cpu.cfs_period_us"));
+  }
+  if (quota > 0) threads = std::min(threads, quota);
+  return std::max(1, threads);
 }
 
 void ThreadPool::ParallelFor(std::size_t n, const std::function<void(std::size_t)>& body) {

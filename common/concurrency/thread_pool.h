@@ -8,6 +8,7 @@
 #include <cstddef>
 #include <functional>
 #include <mutex>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -27,8 +28,13 @@ class ThreadPool {
   // Which thread runs which i is unspecified; `body` must not depend on it.
   void ParallelFor(std::size_t n, const std::function<void(std::size_t)>& body);
 
-  // The number of hardware threads, at least 1.
+  // The cores this process may use, at least 1: the CPUs it may run on (sched_getaffinity:
+  // Slurm's and taskset's CPU sets), and no more than its cgroup's CPU quota rounded up (a
+  // container's or Kubernetes pod's CPU limit: cgroup v2 cpu.max, or v1 cpu.cfs_quota_us).
   static int HardwareThreads();
+  // The threads a cgroup CPU quota allows, from cpu.max's text ("150000 100000" -> 2); 0 for
+  // "max ..." (no limit) or text that is not a quota.
+  static int ThreadsOfCpuMax(const std::string& cpu_max);
   // The most threads a command asks for (ero-worker's --threads has the same bound).
   static constexpr int kMaxThreads = 4096;
 

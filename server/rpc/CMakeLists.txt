@@ -1,5 +1,6 @@
 # ero-server's gRPC side: the two services over the server's core (server/core), the server.
 add_library(ero_server_rpc
+  health_port.cpp
   project_service.cpp
   server_app.cpp
   worker_service.cpp)

@@ -66,10 +66,21 @@ StatusOr<std::unique_ptr<ServerApp>> ServerApp::Start(ServerOptions options) {
     }
     app->dashboard_ = *std::move(started);
   }
+  if (!options.health_listen.empty()) {
+    StatusOr<std::unique_ptr<HealthPort>> health = HealthPort::Start(options.health_listen);
+    if (!health.ok()) {
+      if (app->dashboard_) app->dashboard_->Stop();
+      app->server_->Shutdown();
+      return health.status();
+    }
+    app->health_ = *std::move(health);
+    app->health_->SetServing(true);
+  }
   if (!options.metrics.empty()) {
     StatusOr<std::unique_ptr<MetricsExporter>> metrics =
         MetricsExporter::Start(options.metrics, app->core_->scheduler());
     if (!metrics.ok()) {
+      if (app->health_) app->health_->Shutdown();
       if (app->dashboard_) app->dashboard_->Stop();
       app->server_->Shutdown();
       return metrics.status();
@@ -128,6 +139,7 @@ void ServerApp::Shutdown(double grace_seconds) {
       health->SetServingStatus(false);
     }
   }
+  if (health_) health_->SetServing(false);
   if (options_.drain_seconds > 0) {
     spdlog::info("health NOT_SERVING; stopping in {:g} s", options_.drain_seconds);
     std::this_thread::sleep_for(std::chrono::duration<double>(options_.drain_seconds));
@@ -147,6 +159,7 @@ void ServerApp::Shutdown(double grace_seconds) {
   }
   // No result can come in any more: what the generations in progress have goes to disk.
   if (core_) core_->scheduler().SaveProgress();
+  if (health_) health_->Shutdown();
   stop_.notify_all();
 }
 

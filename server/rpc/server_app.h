@@ -17,6 +17,7 @@
 #include "common/status/status.h"
 #include "server/core/server_core.h"
 #include "server/http/dashboard.h"
+#include "server/rpc/health_port.h"
 #include "server/metrics/metrics.h"
 #include "server/rpc/project_service.h"
 #include "server/rpc/worker_service.h"
@@ -41,6 +42,8 @@ struct ServerOptions {
   double drain_seconds = 0.0;
   // Prometheus metrics at http://METRICS/metrics (metrics/metrics.h); empty: none.
   std::string metrics;
+  // A plaintext port with nothing but the health service (health_port.h); empty: none.
+  std::string health_listen;
 };
 
 class ServerApp {
@@ -59,6 +62,8 @@ class ServerApp {
   Dashboard* dashboard() { return dashboard_.get(); }
   // http://host:port/metrics, empty without --metrics.
   std::string metrics_url() const { return metrics_ ? metrics_->url() : ""; }
+  // The health port's port, 0 without --health-listen.
+  int health_port() const { return health_ ? health_->port() : 0; }
 
   // Health NOT_SERVING at once, serving on for the options' drain_seconds; then answers waiting
   // long polls, ends streams, stops within `grace_seconds`.
@@ -77,6 +82,7 @@ class ServerApp {
   std::unique_ptr<MetricsExporter> metrics_;  // reads core_'s scheduler: declared after it
   std::unique_ptr<WorkerServiceImpl> worker_service_;
   std::unique_ptr<grpc::Server> server_;
+  std::unique_ptr<HealthPort> health_;
   int port_ = 0;
   std::thread ticker_;
   std::mutex mutex_;
