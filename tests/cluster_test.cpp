@@ -2,20 +2,20 @@
 // (SERVING, then NOT_SERVING on SIGTERM), Prometheus metrics that move during a run, and workers
 // that come and go as a scheduler makes them (SIGTERM, SIGKILL after a grace, a late start)
 // without changing the results.
+#include <gmock/gmock.h>
+#include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
+#include <httplib.h>
+#include <sched.h>
 #include <signal.h>
 
 #include <chrono>
+#include <cmath>
 #include <map>
 #include <regex>
 #include <sstream>
 #include <string>
 #include <thread>
-
-#include <grpcpp/grpcpp.h>
-#include <httplib.h>
-
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
 
 #include "common/concurrency/thread_pool.h"
 #include "grpc/health/v1/health.grpc.pb.h"
@@ -64,8 +64,12 @@ TEST(HealthTest, ServingWhileRunningThenNotServingOnSigterm) {
   const std::string health_port = "127.0.0.1:" + m[1].str();
   EXPECT_EQ(Health(server.address()), HealthCheckResponse::SERVING);
   EXPECT_EQ(Health(health_port), HealthCheckResponse::SERVING);
-  EXPECT_TRUE(CheckService(health_port, "ero.v1.WorkerService").ok());
-  EXPECT_EQ(CheckService(health_port, "no.such.Service").error_code(), grpc::StatusCode::NOT_FOUND);
+  for (const std::string& address : {server.address(), health_port}) {
+    EXPECT_TRUE(CheckService(address, "ero.v1.WorkerService").ok()) << address;
+    EXPECT_TRUE(CheckService(address, "ero.v1.ProjectService").ok()) << address;
+    EXPECT_EQ(CheckService(address, "no.such.Service").error_code(), grpc::StatusCode::NOT_FOUND)
+        << address;
+  }
   // The health port serves nothing else: no project passes through it.
   const Output list = Ero(dir, {"list", "--server", health_port});
   EXPECT_NE(list.code, 0) << list.text;
@@ -98,17 +102,31 @@ TEST(HealthTest, ServingWhileRunningThenNotServingOnSigterm) {
   EXPECT_EQ(Health(health_port), HealthCheckResponse::UNKNOWN);
 }
 
-// One scrape, as Prometheus reads it: "name{labels}" -> value, comments left out.
-std::map<std::string, double> Scrape(const std::string& url) {
+// One scrape, as Prometheus reads it: "name{labels}" -> value, comments left out. A series
+// asked for and absent fails the test (and reads NaN, which no comparison passes).
+struct Scraped {
+  std::map<std::string, double> values;
+  double operator[](const std::string& series) const {
+    const auto it = values.find(series);
+    if (it == values.end()) {
+      ADD_FAILURE() << "no series " << series;
+      return std::nan("");
+    }
+    return it->second;
+  }
+};
+
+Scraped Scrape(const std::string& url) {
   const std::regex parts(R"(http://([^:/]+):([0-9]+)(/.*))");
   std::smatch m;
   EXPECT_TRUE(std::regex_match(url, m, parts)) << url;
   httplib::Client client(m[1].str(), std::stoi(m[2].str()));
   const auto response = client.Get(m[3].str());
-  std::map<std::string, double> values;
+  Scraped scraped;
+  std::map<std::string, double>& values = scraped.values;
   if (!response || response->status != 200) {
     ADD_FAILURE() << "scrape of " << url << " failed";
-    return values;
+    return scraped;
   }
   EXPECT_THAT(response->get_header_value("Content-Type"), HasSubstr("text/plain"));
   std::istringstream lines(response->body);
@@ -118,7 +136,7 @@ std::map<std::string, double> Scrape(const std::string& url) {
     const std::size_t space = line.rfind(' ');
     values[line.substr(0, space)] = std::stod(line.substr(space + 1));
   }
-  return values;
+  return scraped;
 }
 
 TEST(MetricsTest, ScrapesSeeTheCountersMoveDuringARun) {
@@ -130,7 +148,7 @@ TEST(MetricsTest, ScrapesSeeTheCountersMoveDuringARun) {
   ASSERT_TRUE(std::regex_search(log, m, std::regex(R"(metrics at (http://\S+/metrics))"))) << log;
   const std::string url = m[1];
 
-  std::map<std::string, double> before = Scrape(url);
+  const Scraped before = Scrape(url);
   EXPECT_EQ(before["ero_workers_connected"], 0);
   EXPECT_EQ(before["ero_tasks_leased_total"], 0);
   EXPECT_EQ(before["ero_results_accepted_total"], 0);
@@ -155,7 +173,7 @@ TEST(MetricsTest, ScrapesSeeTheCountersMoveDuringARun) {
   ASSERT_EQ(submitted.code, 0) << submitted.text;
   const std::string labels = R"({project="1",name="metrics"})";
   // During the run: tasks leased and finished, the project at some generation between.
-  std::map<std::string, double> during;
+  Scraped during;
   ASSERT_TRUE(WaitUntil(30.0, [&] {
     during = Scrape(url);
     return during["ero_project_generation" + labels] >= 2;
@@ -167,7 +185,7 @@ TEST(MetricsTest, ScrapesSeeTheCountersMoveDuringARun) {
 
   const Output watched = Ero(dir, {"--server", server.address(), "watch", "1"});
   ASSERT_EQ(watched.code, 0) << watched.text;
-  std::map<std::string, double> after = Scrape(url);
+  const Scraped after = Scrape(url);
   EXPECT_EQ(after["ero_project_state{project=\"1\",name=\"metrics\",state=\"finished\"}"], 1);
   EXPECT_EQ(after["ero_project_generation" + labels], 12);
   EXPECT_EQ(after["ero_project_tasks_finished_total" + labels], 20 * 12);
@@ -185,7 +203,7 @@ TEST(MetricsTest, ScrapesSeeTheCountersMoveDuringARun) {
             after[R"(ero_project_generation_seconds_bucket{project="1",name="metrics",le="3600"})"]);
   EXPECT_GT(after["ero_project_generation_seconds_sum" + labels], 0);
   bool worker_done = false;
-  for (const auto& [name, value] : after) {
+  for (const auto& [name, value] : after.values) {
     if (name.rfind("ero_worker_tasks_done_total{", 0) == 0 && name.find("name=\"w\"") != std::string::npos) {
       EXPECT_EQ(value, 20 * 12) << name;
       worker_done = true;
@@ -219,7 +237,8 @@ TEST(WorkerChurnTest, KilledAfterAGraceAndStartedLateLosesNothing) {
 
   // No backups: the dead worker's tasks come back by their leases running out.
   Server server(dir, "server",
-                {"--lease-seconds", "2", "--heartbeat-seconds", "0.5", "--no-backups"});
+                {"--lease-seconds", "2", "--heartbeat-seconds", "0.5", "--no-backups", "--metrics",
+                 "127.0.0.1:0"});
   ASSERT_FALSE(server.address().empty()) << server.log();
   auto doomed = Worker(dir, "doomed", server.address(), {"--stop-grace", "30"});
   auto steady = Worker(dir, "steady", server.address());
@@ -263,8 +282,16 @@ TEST(WorkerChurnTest, KilledAfterAGraceAndStartedLateLosesNothing) {
                                       server.address()});
   ASSERT_EQ(downloaded.code, 0) << downloaded.text;
   EXPECT_EQ(Folder(got), Folder(dir / "local"));
-  // Its tasks came back when their leases ran out.
+  // Its tasks came back when their leases ran out, as the log and the metrics say.
   EXPECT_THAT(server.log(), HasSubstr("leases expired: their tasks are queued again"));
+  std::smatch url;
+  const std::string log = server.log();
+  ASSERT_TRUE(std::regex_search(log, url, std::regex(R"(metrics at (http://\S+/metrics))")));
+  const Scraped metrics = Scrape(url[1]);
+  EXPECT_GE(metrics["ero_tasks_expired_total"], 1);
+  EXPECT_EQ(metrics["ero_tasks_duplicated_total"], 0);  // --no-backups
+  EXPECT_EQ(metrics["ero_tasks_failed_total"], 0);
+  EXPECT_EQ(metrics["ero_results_accepted_total"], 16 * 10);
 }
 
 }  // namespace
@@ -291,8 +318,13 @@ TEST(CpuLimitTest, AWorkerOnOneCpuOfTheSetRunsOneThread) {
   const fs::path dir = Scratch("cpu_set");
   Server server(dir, "server");
   ASSERT_FALSE(server.address().empty()) << server.log();
-  Process pinned({"/usr/bin/taskset", "-c", "0", ERO_WORKER_BIN, "--server", server.address(),
-                  "--name", "pinned"},
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  ASSERT_EQ(sched_getaffinity(0, sizeof set, &set), 0);
+  int cpu = 0;
+  while (!CPU_ISSET(cpu, &set)) ++cpu;  // the first CPU this test may use
+  Process pinned({"/usr/bin/taskset", "-c", std::to_string(cpu), ERO_WORKER_BIN, "--server",
+                  server.address(), "--name", "pinned"},
                  dir / "pinned.log");
   EXPECT_TRUE(WaitUntil(20.0, [&] {
     return server.log().find("'pinned' registered") != std::string::npos;

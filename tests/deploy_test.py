@@ -90,10 +90,10 @@ class DockerfileTest(unittest.TestCase):
         self.assertEqual(flag_value(args, "--data-dir"), "/var/lib/ero/data")
         self.assertIn("VOLUME /var/lib/ero/data", self.stages["ero-server"])
 
-    def test_the_build_context_leaves_out_builds_and_results(self):
+    def test_the_build_context_leaves_out_builds_results_and_secrets(self):
         with open(os.path.join(SOURCE, ".dockerignore")) as f:
             ignored = f.read().split()
-        for path in ["build", "results", ".git"]:
+        for path in ["build", "results", ".git", "**/secrets"]:
             self.assertIn(path, ignored)
 
 
@@ -250,7 +250,10 @@ class SlurmScriptsTest(unittest.TestCase):
             subprocess.run(["bash", "-n", path], check=True)
             with open(path) as f:
                 text = f.read()
-            used = set(re.findall(r"(?<![A-Za-z-])(--[a-z][a-z0-9-]*)", text.split("set -euo pipefail")[1]))
+            # The binary's arguments: what goes into args=(...) and args+=(...).
+            calls = re.findall(r"args\+?=\(([^)]*)\)", text)
+            self.assertTrue(calls, script)
+            used = set(re.findall(r"(?<![A-Za-z-])(--[a-z][a-z0-9-]*)", " ".join(calls)))
             self.assertLessEqual(used, flags_of(binary), script)
             self.assertTrue(os.access(path, os.X_OK), f"{script} is not executable")
 

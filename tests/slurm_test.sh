@@ -113,7 +113,8 @@ server_job=$(ERO_LISTEN=127.0.0.1:$port ERO_DATA_DIR=$dir/data \
   || fail "sbatch ero-server.sbatch"
 for _ in $(seq 100); do [ -s "$dir/address" ] && break; sleep 0.2; done
 [ -s "$dir/address" ] || fail "ero-server.sbatch wrote no address"
-address=$(cat "$dir/address")
+address=$(head -n 1 "$dir/address")
+[ "$(sed -n 2p "$dir/address")" = "$server_job" ] || fail "the address file does not name job $server_job"
 [ "$address" = "127.0.0.1:$port" ] || fail "address file says '$address', not 127.0.0.1:$port"
 grep -q "ero-server address: 127.0.0.1:$port" "$dir"/server-*.out || fail "the job's output names no address"
 client() { "$ERO" --server "$address" --token-file "$dir/client.token" "$@"; }
@@ -174,7 +175,7 @@ if ! diff -r "$dir/local" "$dir/got" >/dev/null; then
 fi
 # The server's job ends on scancel: SIGTERM, and it stops by itself.
 scancel "$server_job"
-for _ in $(seq 50); do
+for _ in $(seq 150); do
   squeue --noheader --format=%i | grep -q "^$server_job$" || break
   sleep 0.2
 done

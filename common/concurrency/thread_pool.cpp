@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -51,7 +52,20 @@ int ThreadPool::HardwareThreads() {
   cpu_set_t set;
   CPU_ZERO(&set);
   if (sched_getaffinity(0, sizeof set, &set) == 0) threads = CPU_COUNT(&set);
-  int quota = ThreadsOfCpuMax(FirstLine("/sys/fs/cgroup/cpu.max"));
+  // cgroup v2: this process's cgroup (/proc/self/cgroup's "0::/PATH") and every one above it;
+  // the tightest quota holds.
+  int quota = 0;
+  std::ifstream cgroups("/proc/self/cgroup");
+  for (std::string line; std::getline(cgroups, line);) {
+    if (line.rfind("0::", 0) != 0) continue;
+    const std::filesystem::path root = "/sys/fs/cgroup";
+    std::filesystem::path dir = (root / line.substr(3).erase(0, 1)).lexically_normal();
+    for (;; dir = dir.parent_path()) {
+      const int here = ThreadsOfCpuMax(FirstLine((dir / "cpu.max").c_str()));
+      if (here > 0) quota = quota == 0 ? here : std::min(quota, here);
+      if (dir.string().size() <= root.string().size()) break;
+    }
+  }
   if (quota == 0) {
     // cgroup v1: the quota and the period in two files; -1: no limit.
     quota = ThreadsOfCpuMax(FirstLine("/sys/fs/cgroup/cpu/cpu.cfs_quota_us") + " " +

@@ -30,7 +30,8 @@ class ThreadPool {
 
   // The cores this process may use, at least 1: the CPUs it may run on (sched_getaffinity:
   // Slurm's and taskset's CPU sets), and no more than its cgroup's CPU quota rounded up (a
-  // container's or Kubernetes pod's CPU limit: cgroup v2 cpu.max, or v1 cpu.cfs_quota_us).
+  // container's or Kubernetes pod's CPU limit: cgroup v2 cpu.max of its cgroup and those above,
+  // or v1 cpu.cfs_quota_us).
   static int HardwareThreads();
   // The threads a cgroup CPU quota allows, from cpu.max's text ("150000 100000" -> 2); 0 for
   // "max ..." (no limit) or text that is not a quota.

@@ -1,7 +1,7 @@
 #!/bin/bash
 # ero-server as a Slurm job of its own: one task, one CPU (the server evaluates nothing), for as
-# long as the partition allows. It writes its address (host:port) to ERO_ADDRESS_FILE and to the
-# job's output; the workers' job (ero-workers.sbatch) reads it from there. docs/deploy.md.
+# long as the partition allows. It writes its address (host:port, then its job id) to
+# ERO_ADDRESS_FILE and to the job's output; the workers' job (ero-workers.sbatch) reads it from there. docs/deploy.md.
 #
 #   sbatch deploy/slurm/ero-server.sbatch [ero-server options...]
 #
@@ -44,8 +44,9 @@ fi
 [ -n "${ERO_WORKER_TOKEN_FILE:-}" ] && args+=(--worker-token-file "$ERO_WORKER_TOKEN_FILE")
 
 mkdir -p "$data_dir"
-# Written before the server listens: workers retry until it does.
-echo "$host:${listen##*:}" >"$address_file.tmp"
+# Written before the server listens (workers retry until it does): the address, then this job's
+# id, by which workers tell this server's file from one a finished job left.
+printf '%s\n%s\n' "$host:${listen##*:}" "${SLURM_JOB_ID:-}" >"$address_file.tmp"
 mv "$address_file.tmp" "$address_file"
 echo "ero-server address: $host:${listen##*:} (job ${SLURM_JOB_ID:-none}, written to $address_file)"
 exec "$bin" "${args[@]}" "$@"

@@ -10,7 +10,8 @@
 #   ERO_BIN_DIR            folder with ero-worker (default: PATH)
 #   ERO_SERVER             the server's host:port; default: read from ERO_ADDRESS_FILE
 #   ERO_ADDRESS_FILE       written by ero-server.sbatch (default $HOME/.ero-server.address);
-#                          waited for up to ERO_WAIT_SECONDS (default 600)
+#                          waited for, until the server job it names runs, up to
+#                          ERO_WAIT_SECONDS (default 600)
 #   ERO_WORKER_TOKEN_FILE  the server's worker token (or ERO_WORKER_TOKEN itself)
 #   ERO_TLS_CA             the CA that signed the server's certificate (PEM): connect with TLS
 #   ERO_TLS=1              connect with TLS, trusting the system's CAs
@@ -25,13 +26,22 @@ set -euo pipefail
 bin=${ERO_BIN_DIR:+$ERO_BIN_DIR/}ero-worker
 address_file=${ERO_ADDRESS_FILE:-$HOME/.ero-server.address}
 server=${ERO_SERVER:-}
+# The address file is current when the job it names is running (a file a finished server job
+# left names a job that is not).
+current() {
+  [ -s "$address_file" ] || return 1
+  local job
+  job=$(sed -n 2p "$address_file")
+  [ -n "$job" ] && command -v squeue >/dev/null || return 0
+  [ "$(squeue --noheader --jobs="$job" --format=%T 2>/dev/null)" = RUNNING ]
+}
 if [ -z "$server" ]; then
   for _ in $(seq "${ERO_WAIT_SECONDS:-600}"); do
-    [ -s "$address_file" ] && break
+    current && break
     sleep 1
   done
-  [ -s "$address_file" ] || { echo "error: no server address in $address_file" >&2; exit 2; }
-  server=$(cat "$address_file")
+  current || { echo "error: no running server's address in $address_file" >&2; exit 2; }
+  server=$(head -n 1 "$address_file")
 fi
 threads=${SLURM_CPUS_PER_TASK:-1}
 # JOB_TASK@host for an array's task, JOB@host for a job of one worker.

@@ -69,11 +69,16 @@ std::vector<MetricFamily> Collect(const Scheduler& scheduler) {
   // The scheduler's counters, over all projects since the server started.
   const Scheduler::Counters c = scheduler.counters();
   const std::pair<const char*, std::pair<long, const char*>> counters[] = {
-      {"ero_tasks_leased_total", {c.leased, "Tasks handed to workers, retries and backups included"}},
+      {"ero_tasks_leased_total",
+       {c.leased,
+        "Tasks handed to workers, retries included (backup copies: "
+        "ero_tasks_duplicated_total)"}},
       {"ero_results_accepted_total",
-       {c.accepted, "Results taken from workers (tasks completed; replays and second opinions "
-                    "included)"}},
-      {"ero_tasks_expired_total", {c.expired, "Leases that ran out: their tasks were queued again"}},
+       {c.accepted,
+        "Results taken from workers (tasks completed; replays and second opinions "
+        "included)"}},
+      {"ero_tasks_expired_total",
+       {c.expired, "Leases that ran out: their tasks were queued again"}},
       {"ero_tasks_failed_total",
        {c.failed, "Tasks given up after every attempt was lost (recorded with fitness 0)"}},
       {"ero_tasks_duplicated_total",

@@ -1,8 +1,9 @@
 #include "server/rpc/health_port.h"
 
-#include <chrono>
-
 #include <fmt/format.h>
+#include <grpcpp/ext/health_check_service_server_builder_option.h>
+
+#include <chrono>
 
 namespace ero {
 namespace {
@@ -22,6 +23,8 @@ StatusOr<std::unique_ptr<HealthPort>> HealthPort::Start(const std::string& liste
   grpc::ServerBuilder builder;
   builder.AddListeningPort(listen, grpc::InsecureServerCredentials(), &health->port_);
   builder.RegisterService(health.get());
+  // Not gRPC's default health service as well (enabled process-wide for the main port).
+  builder.SetOption(std::make_unique<grpc::HealthCheckServiceServerBuilderOption>(nullptr));
   builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
   health->server_ = builder.BuildAndStart();
   if (!health->server_ || health->port_ == 0) {

@@ -40,12 +40,12 @@ class HealthPort : public grpc::health::v1::Health::Service {
  private:
   HealthPort() = default;
 
-  std::unique_ptr<grpc::Server> server_;
   int port_ = 0;
   std::mutex mutex_;
   std::condition_variable changed_;
   bool serving_ = false;
   bool closing_ = false;
+  std::unique_ptr<grpc::Server> server_;  // last: its handlers use the members above
 };
 
 }  // namespace ero

@@ -7,6 +7,12 @@
 #include <spdlog/spdlog.h>
 
 namespace ero {
+namespace {
+
+// The services the health service names besides the server as a whole ("").
+constexpr const char* kHealthServices[] = {"ero.v1.ProjectService", "ero.v1.WorkerService"};
+
+}  // namespace
 
 StatusOr<std::unique_ptr<ServerApp>> ServerApp::Start(ServerOptions options) {
   std::unique_ptr<ServerApp> app(new ServerApp());
@@ -50,6 +56,7 @@ StatusOr<std::unique_ptr<ServerApp>> ServerApp::Start(ServerOptions options) {
   }
   if (grpc::HealthCheckServiceInterface* health = app->server_->GetHealthCheckService()) {
     health->SetServingStatus(true);
+    for (const char* service : kHealthServices) health->SetServingStatus(service, true);
   }
   if (!options.http.empty()) {
     DashboardOptions dashboard;
@@ -128,8 +135,14 @@ void ServerApp::TickLoop() {
 
 void ServerApp::Shutdown(double grace_seconds) {
   {
-    std::lock_guard lock(mutex_);
-    if (stopped_) return;
+    std::unique_lock lock(mutex_);
+    if (stopped_) {
+      // Another caller is stopping the server: cut its drain short and wait for it to end.
+      cut_drain_ = true;
+      stop_.notify_all();
+      stop_.wait(lock, [this] { return done_; });
+      return;
+    }
     stopped_ = true;
   }
   // First of all, the health service says the server is going; through the drain it serves on
@@ -137,12 +150,15 @@ void ServerApp::Shutdown(double grace_seconds) {
   if (server_) {
     if (grpc::HealthCheckServiceInterface* health = server_->GetHealthCheckService()) {
       health->SetServingStatus(false);
+      for (const char* service : kHealthServices) health->SetServingStatus(service, false);
     }
   }
   if (health_) health_->SetServing(false);
   if (options_.drain_seconds > 0) {
     spdlog::info("health NOT_SERVING; stopping in {:g} s", options_.drain_seconds);
-    std::this_thread::sleep_for(std::chrono::duration<double>(options_.drain_seconds));
+    std::unique_lock lock(mutex_);
+    stop_.wait_for(lock, std::chrono::duration<double>(options_.drain_seconds),
+                   [this] { return cut_drain_; });
   }
   {
     std::lock_guard lock(mutex_);
@@ -160,6 +176,10 @@ void ServerApp::Shutdown(double grace_seconds) {
   // No result can come in any more: what the generations in progress have goes to disk.
   if (core_) core_->scheduler().SaveProgress();
   if (health_) health_->Shutdown();
+  {
+    std::lock_guard lock(mutex_);
+    done_ = true;
+  }
   stop_.notify_all();
 }
 

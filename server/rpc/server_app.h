@@ -66,7 +66,8 @@ class ServerApp {
   int health_port() const { return health_ ? health_->port() : 0; }
 
   // Health NOT_SERVING at once, serving on for the options' drain_seconds; then answers waiting
-  // long polls, ends streams, stops within `grace_seconds`.
+  // long polls, ends streams, stops within `grace_seconds`. A second call cuts the drain short
+  // and returns once the first has ended.
   void Shutdown(double grace_seconds = 5.0);
   // Blocks until Shutdown() (from another thread or a signal handler's helper thread).
   void Wait();
@@ -88,7 +89,9 @@ class ServerApp {
   std::mutex mutex_;
   std::condition_variable stop_;
   bool stopping_ = false;
-  bool stopped_ = false;
+  bool stopped_ = false;    // a Shutdown() has begun
+  bool cut_drain_ = false;  // a second Shutdown() came during the drain
+  bool done_ = false;       // the first Shutdown() has ended
 };
 
 }  // namespace ero
