@@ -18,9 +18,10 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// The layer a path in the tree belongs to: its first folder ("ero/v1/…" is the generated proto).
+// The layer a path in the tree belongs to: its first folder ("ero/v1/…" and "grpc/health/v1/…"
+// are the generated proto).
 std::string LayerOf(const std::string& path) {
-  if (path.rfind("ero/v1/", 0) == 0) return "proto";
+  if (path.rfind("ero/v1/", 0) == 0 || path.rfind("grpc/health/v1/", 0) == 0) return "proto";
   const std::size_t slash = path.find('/');
   return slash == std::string::npos ? std::string() : path.substr(0, slash);
 }

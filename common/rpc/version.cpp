@@ -3,7 +3,6 @@
 #include <fmt/format.h>
 
 #include "common/rpc/task_codec.h"
-#include "git_commit.h"  // generated at every build: cmake/git_commit.cmake
 
 namespace ero {
 
@@ -13,6 +12,6 @@ std::string VersionLine(std::string_view program) {
 }
 
 std::string_view ReleaseVersion() { return ERO_VERSION; }
-std::string_view GitCommit() { return ERO_GIT_COMMIT; }
+// GitCommit(): generated at every build (cmake/git_commit.cmake).
 
 }  // namespace ero

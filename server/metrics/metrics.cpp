@@ -51,22 +51,29 @@ Labels ProjectLabels(const v1::ProjectStatus& p) {
   return {{"project", std::to_string(p.id())}, {"name", p.name()}};
 }
 
-std::vector<MetricFamily> Collect(const Scheduler& scheduler) {
-  std::deque<MetricFamily> out;  // push_back keeps references to the families already made
-  auto family = [&](std::string name, std::string help, MetricType type) -> MetricFamily& {
-    out.push_back(Family(std::move(name), std::move(help), type));
-    return out.back();
-  };
-  {
-    MetricFamily& f = family("ero_build_info", "The server's release, git commit and protocol",
-                             MetricType::Gauge);
-    Add(f, 1,
-        {{"version", std::string(ReleaseVersion())},
-         {"commit", std::string(GitCommit())},
-         {"protocol", std::to_string(kProtocolVersion)}});
+// The families of one scrape; push_back keeps references to those already made.
+class Families {
+ public:
+  MetricFamily& Make(std::string name, std::string help, MetricType type) {
+    out_.push_back(Family(std::move(name), std::move(help), type));
+    return out_.back();
+  }
+  std::vector<MetricFamily> Take() {
+    return {std::make_move_iterator(out_.begin()), std::make_move_iterator(out_.end())};
   }
 
-  // The scheduler's counters, over all projects since the server started.
+ private:
+  std::deque<MetricFamily> out_;
+};
+
+// The build and the scheduler's counters, over all projects since the server started.
+void CollectCounters(const Scheduler& scheduler, Families& families) {
+  Add(families.Make("ero_build_info", "The server's release, git commit and protocol",
+                    MetricType::Gauge),
+      1,
+      {{"version", std::string(ReleaseVersion())},
+       {"commit", std::string(GitCommit())},
+       {"protocol", std::to_string(kProtocolVersion)}});
   const Scheduler::Counters c = scheduler.counters();
   const std::pair<const char*, std::pair<long, const char*>> counters[] = {
       {"ero_tasks_leased_total",
@@ -91,62 +98,79 @@ std::vector<MetricFamily> Collect(const Scheduler& scheduler) {
        {c.disagreements, "With --verify-results: results that differed from another worker's"}},
   };
   for (const auto& [name, value] : counters) {
-    Add(family(name, value.second, MetricType::Counter), static_cast<double>(value.first));
+    Add(families.Make(name, value.second, MetricType::Counter), static_cast<double>(value.first));
   }
+}
 
-  // Workers.
+void CollectWorkers(const Scheduler& scheduler, Families& families) {
   const std::vector<v1::WorkerInfo> workers = scheduler.Workers();
-  {
-    Add(family("ero_workers_connected", "Workers registered and heard from recently",
-               MetricType::Gauge),
-        static_cast<double>(workers.size()));
-    double threads = 0;
-    for (const v1::WorkerInfo& w : workers) threads += w.threads();
-    Add(family("ero_worker_threads", "Simulation threads of the workers connected, together",
-               MetricType::Gauge),
-        threads);
-    MetricFamily& done = family("ero_worker_tasks_done_total", "Tasks a worker has evaluated",
-                                MetricType::Counter);
-    MetricFamily& held = family("ero_worker_tasks_in_flight", "Tasks a worker holds now",
-                                MetricType::Gauge);
-    MetricFamily& idle = family("ero_worker_idle_seconds", "Seconds since a worker's last call",
-                                MetricType::Gauge);
-    for (const v1::WorkerInfo& w : workers) {
-      const Labels labels = {{"worker", std::to_string(w.id())}, {"name", w.name()}};
-      Add(done, static_cast<double>(w.tasks_done()), labels);
-      Add(held, w.tasks_in_flight(), labels);
-      Add(idle, w.idle_seconds(), labels);
+  Add(families.Make("ero_workers_connected", "Workers registered and heard from recently",
+                    MetricType::Gauge),
+      static_cast<double>(workers.size()));
+  double threads = 0;
+  for (const v1::WorkerInfo& w : workers) threads += w.threads();
+  Add(families.Make("ero_worker_threads", "Simulation threads of the workers connected, together",
+                    MetricType::Gauge),
+      threads);
+  MetricFamily& done = families.Make("ero_worker_tasks_done_total", "Tasks a worker has evaluated",
+                                     MetricType::Counter);
+  MetricFamily& held =
+      families.Make("ero_worker_tasks_in_flight", "Tasks a worker holds now", MetricType::Gauge);
+  MetricFamily& idle = families.Make("ero_worker_idle_seconds",
+                                     "Seconds since a worker's last call", MetricType::Gauge);
+  for (const v1::WorkerInfo& w : workers) {
+    const Labels labels = {{"worker", std::to_string(w.id())}, {"name", w.name()}};
+    Add(done, static_cast<double>(w.tasks_done()), labels);
+    Add(held, w.tasks_in_flight(), labels);
+    Add(idle, w.idle_seconds(), labels);
+  }
+}
+
+// One histogram sample per finished generation, its wall time; the buckets cumulative.
+ClientMetric GenerationDurations(const v1::ProjectStatistics& stats, Labels labels) {
+  ClientMetric m;
+  m.label = std::move(labels);
+  for (const double bound : kGenerationBuckets) m.histogram.bucket.push_back({0, bound});
+  m.histogram.bucket.push_back({0, std::numeric_limits<double>::infinity()});
+  for (const v1::GenerationStats& g : stats.generations()) {
+    ++m.histogram.sample_count;
+    m.histogram.sample_sum += g.seconds();
+    for (ClientMetric::Bucket& b : m.histogram.bucket) {
+      if (g.seconds() <= b.upper_bound) ++b.cumulative_count;
     }
   }
+  return m;
+}
 
-  // Projects.
-  MetricFamily& state = family("ero_project_state", "1 for the project's state (label state)",
-                               MetricType::Gauge);
-  MetricFamily& generation = family(
+void CollectProjects(const Scheduler& scheduler, Families& families) {
+  MetricFamily& state = families.Make("ero_project_state",
+                                      "1 for the project's state (label state)", MetricType::Gauge);
+  MetricFamily& generation = families.Make(
       "ero_project_generation", "The generation being evaluated (= generations when finished)",
       MetricType::Gauge);
-  MetricFamily& queued = family("ero_project_tasks_queued",
-                                "Tasks waiting for a worker (the queue depth)", MetricType::Gauge);
-  MetricFamily& in_flight = family("ero_project_tasks_in_flight", "Tasks leased to workers now",
-                                   MetricType::Gauge);
-  MetricFamily& finished = family("ero_project_tasks_finished_total",
-                                  "Tasks finished since submission", MetricType::Counter);
-  MetricFamily& failed = family("ero_project_tasks_failed_total",
-                                "Tasks given up since submission", MetricType::Counter);
+  MetricFamily& queued =
+      families.Make("ero_project_tasks_queued", "Tasks waiting for a worker (the queue depth)",
+                    MetricType::Gauge);
+  MetricFamily& in_flight = families.Make("ero_project_tasks_in_flight",
+                                          "Tasks leased to workers now", MetricType::Gauge);
+  MetricFamily& finished = families.Make("ero_project_tasks_finished_total",
+                                         "Tasks finished since submission", MetricType::Counter);
+  MetricFamily& failed = families.Make("ero_project_tasks_failed_total",
+                                       "Tasks given up since submission", MetricType::Counter);
   MetricFamily& task_seconds =
-      family("ero_project_task_seconds_total",
-             "Worker seconds spent evaluating the project's tasks", MetricType::Counter);
-  MetricFamily& best = family("ero_project_best_fitness",
-                              "The best fitness found so far (4.3's maximum fitness)",
-                              MetricType::Gauge);
-  MetricFamily& durations = family("ero_project_generation_seconds",
-                                   "Wall time of each finished generation, first lease to end",
-                                   MetricType::Histogram);
+      families.Make("ero_project_task_seconds_total",
+                    "Worker seconds spent evaluating the project's tasks", MetricType::Counter);
+  MetricFamily& best =
+      families.Make("ero_project_best_fitness",
+                    "The best fitness found so far (4.3's maximum fitness)", MetricType::Gauge);
+  MetricFamily& durations = families.Make(
+      "ero_project_generation_seconds", "Wall time of each finished generation, first lease to end",
+      MetricType::Histogram);
   for (const v1::ProjectStatus& listed : scheduler.List()) {
     const StatusOr<v1::ProjectStatistics> stats = scheduler.Statistics(listed.id(), false);
     if (!stats.ok()) continue;  // removed since List()
     const v1::ProjectStatus& p = stats->status();
-    Labels labels = ProjectLabels(p);
+    const Labels labels = ProjectLabels(p);
     Labels with_state = labels;
     with_state.push_back({"state", std::string(ProjectStateName(p.state()))});
     Add(state, 1, with_state);
@@ -157,20 +181,16 @@ std::vector<MetricFamily> Collect(const Scheduler& scheduler) {
     Add(failed, static_cast<double>(p.tasks_failed()), labels);
     Add(task_seconds, stats->simulating_seconds(), labels);
     if (p.has_last()) Add(best, p.last().best_so_far(), labels);
-    ClientMetric m;
-    m.label = labels;
-    for (const double bound : kGenerationBuckets) m.histogram.bucket.push_back({0, bound});
-    m.histogram.bucket.push_back({0, std::numeric_limits<double>::infinity()});
-    for (const v1::GenerationStats& g : stats->generations()) {
-      ++m.histogram.sample_count;
-      m.histogram.sample_sum += g.seconds();
-      for (ClientMetric::Bucket& b : m.histogram.bucket) {
-        if (g.seconds() <= b.upper_bound) ++b.cumulative_count;
-      }
-    }
-    durations.metric.push_back(std::move(m));
+    durations.metric.push_back(GenerationDurations(*stats, labels));
   }
-  return {std::make_move_iterator(out.begin()), std::make_move_iterator(out.end())};
+}
+
+std::vector<MetricFamily> Collect(const Scheduler& scheduler) {
+  Families families;
+  CollectCounters(scheduler, families);
+  CollectWorkers(scheduler, families);
+  CollectProjects(scheduler, families);
+  return families.Take();
 }
 
 }  // namespace

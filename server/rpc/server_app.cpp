@@ -58,45 +58,48 @@ StatusOr<std::unique_ptr<ServerApp>> ServerApp::Start(ServerOptions options) {
     health->SetServingStatus(true);
     for (const char* service : kHealthServices) health->SetServingStatus(service, true);
   }
+  if (Status started = app->StartSidePorts(options); !started.ok()) {
+    app->server_->Shutdown();
+    return started;
+  }
+  app->options_ = std::move(options);
+  app->ticker_ = std::thread([raw = app.get()] { raw->TickLoop(); });
+  return app;
+}
+
+Status ServerApp::StartSidePorts(const ServerOptions& options) {
   if (!options.http.empty()) {
     DashboardOptions dashboard;
     dashboard.listen = options.http;
     dashboard.token = options.tokens.client;
     dashboard.tls = {options.tls.cert, options.tls.key, ""};
-    ResultsStore* results = &app->core_->store();
+    ResultsStore* results = &core_->store();
     StatusOr<std::unique_ptr<Dashboard>> started =
-        Dashboard::Start(dashboard, app->core_->scheduler(),
+        Dashboard::Start(dashboard, core_->scheduler(),
                          [results](std::uint64_t id) { return results->FolderOf(id); });
-    if (!started.ok()) {
-      app->server_->Shutdown();
-      return started.status();
-    }
-    app->dashboard_ = *std::move(started);
+    if (!started.ok()) return started.status();
+    dashboard_ = *std::move(started);
   }
   if (!options.health_listen.empty()) {
     StatusOr<std::unique_ptr<HealthPort>> health = HealthPort::Start(options.health_listen);
     if (!health.ok()) {
-      if (app->dashboard_) app->dashboard_->Stop();
-      app->server_->Shutdown();
+      if (dashboard_) dashboard_->Stop();
       return health.status();
     }
-    app->health_ = *std::move(health);
-    app->health_->SetServing(true);
+    health_ = *std::move(health);
+    health_->SetServing(true);
   }
   if (!options.metrics.empty()) {
     StatusOr<std::unique_ptr<MetricsExporter>> metrics =
-        MetricsExporter::Start(options.metrics, app->core_->scheduler());
+        MetricsExporter::Start(options.metrics, core_->scheduler());
     if (!metrics.ok()) {
-      if (app->health_) app->health_->Shutdown();
-      if (app->dashboard_) app->dashboard_->Stop();
-      app->server_->Shutdown();
+      if (health_) health_->Shutdown();
+      if (dashboard_) dashboard_->Stop();
       return metrics.status();
     }
-    app->metrics_ = *std::move(metrics);
+    metrics_ = *std::move(metrics);
   }
-  app->options_ = std::move(options);
-  app->ticker_ = std::thread([raw = app.get()] { raw->TickLoop(); });
-  return app;
+  return Status::Ok();
 }
 
 ServerApp::~ServerApp() { Shutdown(); }

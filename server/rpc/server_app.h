@@ -74,6 +74,9 @@ class ServerApp {
 
  private:
   ServerApp() = default;
+  // The dashboard, the health port and the metrics, those the options ask for; on an error,
+  // those started are stopped again.
+  Status StartSidePorts(const ServerOptions& options);
   void TickLoop();
 
   ServerOptions options_;
