@@ -139,14 +139,20 @@ Scraped Scrape(const std::string& url) {
   return scraped;
 }
 
+// The metrics URL a server started with --metrics logs ("" when it logged none).
+std::string MetricsUrl(const Server& server) {
+  std::smatch m;
+  const std::string log = server.log();
+  return std::regex_search(log, m, std::regex(R"(metrics at (http://\S+/metrics))")) ? m[1].str()
+                                                                                     : "";
+}
+
 TEST(MetricsTest, ScrapesSeeTheCountersMoveDuringARun) {
   const fs::path dir = Scratch("metrics");
   Server server(dir, "server", {"--metrics", "127.0.0.1:0"});
   ASSERT_FALSE(server.address().empty()) << server.log();
-  std::smatch m;
-  const std::string log = server.log();
-  ASSERT_TRUE(std::regex_search(log, m, std::regex(R"(metrics at (http://\S+/metrics))"))) << log;
-  const std::string url = m[1];
+  const std::string url = MetricsUrl(server);
+  ASSERT_FALSE(url.empty()) << server.log();
 
   const Scraped before = Scrape(url);
   EXPECT_EQ(before["ero_workers_connected"], 0);
@@ -217,8 +223,8 @@ TEST(MetricsTest, AnAddressInUseStopsTheServerNamingTheFlag) {
   Server first(dir, "first", {"--metrics", "127.0.0.1:0"});
   ASSERT_FALSE(first.address().empty()) << first.log();
   std::smatch m;
-  const std::string log = first.log();
-  ASSERT_TRUE(std::regex_search(log, m, std::regex(R"(metrics at http://(\S+)/metrics)"))) << log;
+  const std::string url = MetricsUrl(first);
+  ASSERT_TRUE(std::regex_match(url, m, std::regex(R"(http://(\S+)/metrics)"))) << first.log();
   const Output second = RunToEnd({ERO_SERVER_BIN, "--listen", "127.0.0.1:0", "--data-dir",
                                   (dir / "second-data").string(), "--metrics", m[1].str()},
                                  dir / "second.log");
@@ -284,10 +290,9 @@ TEST(WorkerChurnTest, KilledAfterAGraceAndStartedLateLosesNothing) {
   EXPECT_EQ(Folder(got), Folder(dir / "local"));
   // Its tasks came back when their leases ran out, as the log and the metrics say.
   EXPECT_THAT(server.log(), HasSubstr("leases expired: their tasks are queued again"));
-  std::smatch url;
-  const std::string log = server.log();
-  ASSERT_TRUE(std::regex_search(log, url, std::regex(R"(metrics at (http://\S+/metrics))")));
-  const Scraped metrics = Scrape(url[1]);
+  const std::string url = MetricsUrl(server);
+  ASSERT_FALSE(url.empty()) << server.log();
+  const Scraped metrics = Scrape(url);
   EXPECT_GE(metrics["ero_tasks_expired_total"], 1);
   EXPECT_EQ(metrics["ero_tasks_duplicated_total"], 0);  // --no-backups
   EXPECT_EQ(metrics["ero_tasks_failed_total"], 0);
