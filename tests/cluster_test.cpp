@@ -197,6 +197,10 @@ TEST(MetricsTest, ScrapesSeeTheCountersMoveDuringARun) {
   EXPECT_EQ(after["ero_project_tasks_finished_total" + labels], 20 * 12);
   EXPECT_EQ(after["ero_results_accepted_total"], 20 * 12);
   EXPECT_GE(after["ero_tasks_leased_total"], 20 * 12);
+  // Calls carry one task or result or more (or none: a long poll that timed out).
+  EXPECT_GE(after["ero_lease_calls_total"], 1);
+  EXPECT_GE(after["ero_submit_calls_total"], 1);
+  EXPECT_LE(after["ero_submit_calls_total"], after["ero_results_accepted_total"]);
   EXPECT_EQ(after["ero_project_tasks_queued" + labels], 0);
   EXPECT_EQ(after["ero_project_tasks_in_flight" + labels], 0);
   EXPECT_GT(after["ero_project_task_seconds_total" + labels],

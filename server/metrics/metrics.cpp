@@ -84,6 +84,10 @@ void CollectCounters(const Scheduler& scheduler, Families& families) {
        {c.accepted,
         "Results taken from workers (tasks completed; replays and second opinions "
         "included)"}},
+      {"ero_lease_calls_total",
+       {c.lease_calls, "Lease calls of workers (each may carry several tasks)"}},
+      {"ero_submit_calls_total",
+       {c.submit_calls, "Result submissions of workers (each may carry several results)"}},
       {"ero_tasks_expired_total",
        {c.expired, "Leases that ran out: their tasks were queued again"}},
       {"ero_tasks_failed_total",

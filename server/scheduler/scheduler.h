@@ -234,6 +234,8 @@ class Scheduler {
   struct Counters {
     long leased = 0;          // tasks handed out, retries included
     long accepted = 0;        // results applied
+    long lease_calls = 0;     // Lease calls of registered workers (batches: fewer than leased)
+    long submit_calls = 0;    // Submit calls (batches: fewer than results)
     long expired = 0;         // leases that ran out
     long ignored = 0;         // results not applied
     long failed = 0;          // tasks given up after max_attempts

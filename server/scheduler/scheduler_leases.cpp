@@ -131,6 +131,7 @@ void Scheduler::Lease(std::uint64_t worker, int max_tasks, double wait_seconds,
     } else if (!workers_.Seen(worker, Now())) {
       deferred.leases.emplace_back(std::move(done), NoWorker(worker));
     } else {
+      ++counters_.lease_calls;
       const int max = std::clamp(max_tasks, 1, options_.max_tasks_per_lease);
       std::vector<LeasedTask> tasks = TakeLocked(worker, max);
       if (!tasks.empty() || !(wait_seconds > 0.0)) {
@@ -203,6 +204,7 @@ SubmitSummary Scheduler::Submit(std::uint64_t worker, std::vector<TaskOutcome> r
   {
     std::lock_guard lock(mutex_);
     workers_.Seen(worker, Now());
+    ++counters_.submit_calls;
     bool requeued = false;
     for (TaskOutcome& outcome : results) {
       const ReplayJobs::Taken replay =
