@@ -16,3 +16,6 @@ target_link_libraries(dispatch_bench PRIVATE ero_server_rpc ero_rpc ero_project 
 
 add_executable(efficiency_bench efficiency_bench.cpp)
 target_link_libraries(efficiency_bench PRIVATE ero_project ero_sim ero_neat ero_io ero_proto ero_warnings)
+
+add_executable(wire_bench wire_bench.cpp)
+target_link_libraries(wire_bench PRIVATE ero_project ero_sim ero_rpc ero_spec ero_io ero_proto ero_warnings)

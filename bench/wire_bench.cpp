@@ -1,0 +1,143 @@
+// Bytes on the wire per task and per result (issue 16, goal 6): every genome of a real population
+// encoded as the server leases it (the real task codec: genome, the project's complete evaluation
+// settings, ids and seeds), and evaluated once for a real result, then the protobuf sizes of a
+// LeaseResponse and a SubmitResultsRequest with one and with eight of them. From those, what a
+// pool of --cores cores, each evaluation taking --task-ms, costs the server's network.
+//
+//   wire_bench --from FINAL_POPULATION.json [--spec SPEC] [--cores 10000] [--task-ms 20]
+//
+// gRPC adds to each message a 5-byte length prefix and HTTP/2 a 9-byte DATA frame header; each
+// call also has HEADERS frames (HPACK-compressed after a connection's first call), not counted.
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <numeric>
+#include <string>
+#include <vector>
+
+#include "bench/population_file.h"
+#include "common/evaluation/evaluation_result.h"
+#include "common/rpc/task_codec.h"
+#include "common/spec/spec_text.h"
+#include "ero/v1/service.pb.h"
+#include "server/project/project_spec.h"
+#include "worker/sim/evaluation.h"
+
+namespace {
+
+struct Stats {
+  double mean = 0, median = 0, max = 0;
+};
+
+Stats Of(std::vector<double> v) {
+  Stats s;
+  if (v.empty()) return s;
+  std::sort(v.begin(), v.end());
+  s.mean = std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
+  s.median = v[v.size() / 2];
+  s.max = v.back();
+  return s;
+}
+
+void Row(const char* what, const Stats& s) {
+  std::printf("| %-48s | %8.0f | %8.0f | %8.0f |\n", what, s.mean, s.median, s.max);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string from;
+  std::string spec_path = "examples/swimming.txtpb";
+  double cores = 10000;
+  double task_ms = 20;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string flag = argv[i];
+    if (flag == "--from") from = argv[i + 1];
+    if (flag == "--spec") spec_path = argv[i + 1];
+    if (flag == "--cores") cores = std::atof(argv[i + 1]);
+    if (flag == "--task-ms") task_ms = std::atof(argv[i + 1]);
+  }
+  const std::vector<ero::Genome> genomes = ero::bench::LoadPopulationGenomes(from);
+  if (genomes.empty() || cores <= 0 || task_ms <= 0) {
+    std::fprintf(stderr, "usage: wire_bench --from FINAL_POPULATION.json [--spec SPEC] "
+                         "[--cores 10000] [--task-ms 20]\n");
+    return 1;
+  }
+  const auto spec = ero::LoadSpecFile(spec_path);
+  const auto project = spec.ok() ? ero::ProjectFromSpec(*spec)
+                                 : ero::StatusOr<ero::ProjectOptions>(spec.status());
+  if (!project.ok()) {
+    std::fprintf(stderr, "%s\n", project.status().ToString().c_str());
+    return 1;
+  }
+  const ero::EvaluationOptions& options = project->evaluation.For(0);
+
+  std::vector<double> task, genome, settings, lease1, lease8, result, submit1, submit8, nodes,
+      neurons;
+  ero::v1::LeaseResponse batch;
+  ero::v1::SubmitResultsRequest results;
+  results.set_worker_id(123456789012);
+  for (std::size_t i = 0; i < genomes.size(); ++i) {
+    const ero::EvaluationSeed seed(project->seed, i + 1);
+    const ero::v1::Task t = ero::EncodeTask(1000000 + i, 1, 150, static_cast<int>(i), 0,
+                                            genomes[i], options, seed);
+    task.push_back(static_cast<double>(t.ByteSizeLong()));
+    genome.push_back(static_cast<double>(t.genome().ByteSizeLong()));
+    settings.push_back(static_cast<double>(t.evaluation().ByteSizeLong()));
+    nodes.push_back(static_cast<double>(genomes[i].nodes.size()));
+    std::size_t n = genomes[i].brain.neurons.size();
+    for (const auto& node : genomes[i].nodes) n += node.network.neurons.size();
+    neurons.push_back(static_cast<double>(n));
+    ero::v1::LeaseResponse one;
+    *one.add_tasks() = t;
+    lease1.push_back(static_cast<double>(one.ByteSizeLong()));
+    *batch.add_tasks() = t;
+
+    ero::v1::TaskResult r;
+    r.set_task_id(t.task_id());
+    *r.mutable_result() = ero::ToProto(ero::Evaluate(genomes[i], options, seed));
+    r.set_wall_seconds(0.0213);
+    result.push_back(static_cast<double>(r.ByteSizeLong()));
+    ero::v1::SubmitResultsRequest single;
+    single.set_worker_id(123456789012);
+    *single.add_results() = r;
+    submit1.push_back(static_cast<double>(single.ByteSizeLong()));
+    *results.add_results() = r;
+    if (batch.tasks_size() == 8) {
+      lease8.push_back(static_cast<double>(batch.ByteSizeLong()) / 8.0);
+      submit8.push_back(static_cast<double>(results.ByteSizeLong()) / 8.0);
+      batch.Clear();
+      results.clear_results();
+    }
+  }
+
+  std::printf("%zu genomes of %s (nodes: mean %.1f, max %.0f; neurons: mean %.1f, max %.0f), "
+              "evaluated with %s\n\n",
+              genomes.size(), from.c_str(), Of(nodes).mean, Of(nodes).max, Of(neurons).mean,
+              Of(neurons).max, spec_path.c_str());
+  std::printf("| %-48s | %8s | %8s | %8s |\n", "bytes (protobuf)", "mean", "median", "max");
+  std::printf("|%s|---:|---:|---:|\n", std::string(50, '-').c_str());
+  Row("task", Of(task));
+  Row("  of which the genome", Of(genome));
+  Row("  of which the evaluation settings", Of(settings));
+  Row("LeaseResponse with 1 task", Of(lease1));
+  Row("LeaseResponse with 8 tasks, per task", Of(lease8));
+  Row("result (TaskResult)", Of(result));
+  Row("SubmitResultsRequest with 1 result", Of(submit1));
+  Row("SubmitResultsRequest with 8 results, per result", Of(submit8));
+
+  const double rate = cores / (task_ms / 1000.0);
+  const double framing = 5 + 9;  // gRPC length prefix + HTTP/2 DATA frame header, per message
+  const double out = rate * (Of(lease1).mean + framing);
+  const double in = rate * (Of(submit1).mean + framing);
+  const double out8 = rate * (Of(lease8).mean + framing / 8);
+  const double in8 = rate * (Of(submit8).mean + framing / 8);
+  std::printf("\n%.0f cores at %.0f ms per evaluation: %.0f tasks/s\n", cores, task_ms, rate);
+  std::printf("| %-26s | %14s | %14s |\n", "server network", "out (tasks)", "in (results)");
+  std::printf("|%s|---:|---:|\n", std::string(28, '-').c_str());
+  std::printf("| %-26s | %9.1f MB/s | %9.1f MB/s |\n", "one task per call", out / 1e6, in / 1e6);
+  std::printf("| %-26s | %9.1f MB/s | %9.1f MB/s |\n", "batches of 8", out8 / 1e6, in8 / 1e6);
+  std::printf("| %-26s | %9.2f Gb/s | %9.2f Gb/s |\n", "one task per call (bits)", out * 8 / 1e9,
+              in * 8 / 1e9);
+  return 0;
+}
