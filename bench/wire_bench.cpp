@@ -43,6 +43,54 @@ void Row(const char* what, const Stats& s) {
   std::printf("| %-48s | %8.0f | %8.0f | %8.0f |\n", what, s.mean, s.median, s.max);
 }
 
+// The sizes of every genome's task, result and the messages carrying them.
+struct Sizes {
+  std::vector<double> task, genome, settings, lease1, lease8, result, submit1, submit8, nodes,
+      neurons;
+};
+
+Sizes Measure(const std::vector<ero::Genome>& genomes, const ero::EvaluationOptions& options,
+              std::uint64_t project_seed) {
+  Sizes z;
+  ero::v1::LeaseResponse batch;
+  ero::v1::SubmitResultsRequest results;
+  results.set_worker_id(123456789012);
+  for (std::size_t i = 0; i < genomes.size(); ++i) {
+    const ero::EvaluationSeed seed(project_seed, i + 1);
+    const ero::v1::Task t =
+        ero::EncodeTask(1000000 + i, 1, 150, static_cast<int>(i), 0, genomes[i], options, seed);
+    z.task.push_back(static_cast<double>(t.ByteSizeLong()));
+    z.genome.push_back(static_cast<double>(t.genome().ByteSizeLong()));
+    z.settings.push_back(static_cast<double>(t.evaluation().ByteSizeLong()));
+    z.nodes.push_back(static_cast<double>(genomes[i].nodes.size()));
+    std::size_t n = genomes[i].brain.neurons.size();
+    for (const auto& node : genomes[i].nodes) n += node.network.neurons.size();
+    z.neurons.push_back(static_cast<double>(n));
+    ero::v1::LeaseResponse one;
+    *one.add_tasks() = t;
+    z.lease1.push_back(static_cast<double>(one.ByteSizeLong()));
+    *batch.add_tasks() = t;
+
+    ero::v1::TaskResult r;
+    r.set_task_id(t.task_id());
+    *r.mutable_result() = ero::ToProto(ero::Evaluate(genomes[i], options, seed));
+    r.set_wall_seconds(0.0213);
+    z.result.push_back(static_cast<double>(r.ByteSizeLong()));
+    ero::v1::SubmitResultsRequest single;
+    single.set_worker_id(123456789012);
+    *single.add_results() = r;
+    z.submit1.push_back(static_cast<double>(single.ByteSizeLong()));
+    *results.add_results() = r;
+    if (batch.tasks_size() == 8) {
+      z.lease8.push_back(static_cast<double>(batch.ByteSizeLong()) / 8.0);
+      z.submit8.push_back(static_cast<double>(results.ByteSizeLong()) / 8.0);
+      batch.Clear();
+      results.clear_results();
+    }
+  }
+  return z;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -72,66 +120,29 @@ int main(int argc, char** argv) {
   }
   const ero::EvaluationOptions& options = project->evaluation.For(0);
 
-  std::vector<double> task, genome, settings, lease1, lease8, result, submit1, submit8, nodes,
-      neurons;
-  ero::v1::LeaseResponse batch;
-  ero::v1::SubmitResultsRequest results;
-  results.set_worker_id(123456789012);
-  for (std::size_t i = 0; i < genomes.size(); ++i) {
-    const ero::EvaluationSeed seed(project->seed, i + 1);
-    const ero::v1::Task t = ero::EncodeTask(1000000 + i, 1, 150, static_cast<int>(i), 0,
-                                            genomes[i], options, seed);
-    task.push_back(static_cast<double>(t.ByteSizeLong()));
-    genome.push_back(static_cast<double>(t.genome().ByteSizeLong()));
-    settings.push_back(static_cast<double>(t.evaluation().ByteSizeLong()));
-    nodes.push_back(static_cast<double>(genomes[i].nodes.size()));
-    std::size_t n = genomes[i].brain.neurons.size();
-    for (const auto& node : genomes[i].nodes) n += node.network.neurons.size();
-    neurons.push_back(static_cast<double>(n));
-    ero::v1::LeaseResponse one;
-    *one.add_tasks() = t;
-    lease1.push_back(static_cast<double>(one.ByteSizeLong()));
-    *batch.add_tasks() = t;
-
-    ero::v1::TaskResult r;
-    r.set_task_id(t.task_id());
-    *r.mutable_result() = ero::ToProto(ero::Evaluate(genomes[i], options, seed));
-    r.set_wall_seconds(0.0213);
-    result.push_back(static_cast<double>(r.ByteSizeLong()));
-    ero::v1::SubmitResultsRequest single;
-    single.set_worker_id(123456789012);
-    *single.add_results() = r;
-    submit1.push_back(static_cast<double>(single.ByteSizeLong()));
-    *results.add_results() = r;
-    if (batch.tasks_size() == 8) {
-      lease8.push_back(static_cast<double>(batch.ByteSizeLong()) / 8.0);
-      submit8.push_back(static_cast<double>(results.ByteSizeLong()) / 8.0);
-      batch.Clear();
-      results.clear_results();
-    }
-  }
-
-  std::printf("%zu genomes of %s (nodes: mean %.1f, max %.0f; neurons: mean %.1f, max %.0f), "
-              "evaluated with %s\n\n",
-              genomes.size(), from.c_str(), Of(nodes).mean, Of(nodes).max, Of(neurons).mean,
-              Of(neurons).max, spec_path.c_str());
+  const Sizes z = Measure(genomes, options, project->seed);
+  std::printf(
+      "%zu genomes of %s (nodes: mean %.1f, max %.0f; neurons: mean %.1f, max %.0f), "
+      "evaluated with %s\n\n",
+      genomes.size(), from.c_str(), Of(z.nodes).mean, Of(z.nodes).max, Of(z.neurons).mean,
+      Of(z.neurons).max, spec_path.c_str());
   std::printf("| %-48s | %8s | %8s | %8s |\n", "bytes (protobuf)", "mean", "median", "max");
   std::printf("|%s|---:|---:|---:|\n", std::string(50, '-').c_str());
-  Row("task", Of(task));
-  Row("  of which the genome", Of(genome));
-  Row("  of which the evaluation settings", Of(settings));
-  Row("LeaseResponse with 1 task", Of(lease1));
-  Row("LeaseResponse with 8 tasks, per task", Of(lease8));
-  Row("result (TaskResult)", Of(result));
-  Row("SubmitResultsRequest with 1 result", Of(submit1));
-  Row("SubmitResultsRequest with 8 results, per result", Of(submit8));
+  Row("task", Of(z.task));
+  Row("  of which the genome", Of(z.genome));
+  Row("  of which the evaluation settings", Of(z.settings));
+  Row("LeaseResponse with 1 task", Of(z.lease1));
+  Row("LeaseResponse with 8 tasks, per task", Of(z.lease8));
+  Row("result (TaskResult)", Of(z.result));
+  Row("SubmitResultsRequest with 1 result", Of(z.submit1));
+  Row("SubmitResultsRequest with 8 results, per result", Of(z.submit8));
 
   const double rate = cores / (task_ms / 1000.0);
   const double framing = 5 + 9;  // gRPC length prefix + HTTP/2 DATA frame header, per message
-  const double out = rate * (Of(lease1).mean + framing);
-  const double in = rate * (Of(submit1).mean + framing);
-  const double out8 = rate * (Of(lease8).mean + framing / 8);
-  const double in8 = rate * (Of(submit8).mean + framing / 8);
+  const double out = rate * (Of(z.lease1).mean + framing);
+  const double in = rate * (Of(z.submit1).mean + framing);
+  const double out8 = rate * (Of(z.lease8).mean + framing / 8);
+  const double in8 = rate * (Of(z.submit8).mean + framing / 8);
   std::printf("\n%.0f cores at %.0f ms per evaluation: %.0f tasks/s\n", cores, task_ms, rate);
   std::printf("| %-26s | %14s | %14s |\n", "server network", "out (tasks)", "in (results)");
   std::printf("|%s|---:|---:|\n", std::string(28, '-').c_str());
