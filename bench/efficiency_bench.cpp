@@ -32,6 +32,7 @@
 #include <vector>
 
 #include "bench/population_file.h"
+#include "bench/spec_file.h"
 #include "common/genome/genome_proto.h"
 #include "common/io/file.h"
 #include "common/io/proto_json.h"
@@ -89,9 +90,7 @@ int main(int argc, char** argv) {
                          "[--latency-ms L] [--workers 2,20,260]\n");
     return 1;
   }
-  const auto spec = ero::LoadSpecFile(spec_path);
-  const auto project = spec.ok() ? ero::ProjectFromSpec(*spec)
-                                 : ero::StatusOr<ero::ProjectOptions>(spec.status());
+  const auto project = ero::bench::LoadProject(spec_path);
   if (!project.ok()) {
     std::fprintf(stderr, "%s\n", project.status().ToString().c_str());
     return 1;

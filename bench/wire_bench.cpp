@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "bench/population_file.h"
+#include "bench/spec_file.h"
 #include "common/evaluation/evaluation_result.h"
 #include "common/rpc/task_codec.h"
 #include "common/spec/spec_text.h"
@@ -111,9 +112,7 @@ int main(int argc, char** argv) {
                          "[--cores 10000] [--task-ms 20]\n");
     return 1;
   }
-  const auto spec = ero::LoadSpecFile(spec_path);
-  const auto project = spec.ok() ? ero::ProjectFromSpec(*spec)
-                                 : ero::StatusOr<ero::ProjectOptions>(spec.status());
+  const auto project = ero::bench::LoadProject(spec_path);
   if (!project.ok()) {
     std::fprintf(stderr, "%s\n", project.status().ToString().c_str());
     return 1;
