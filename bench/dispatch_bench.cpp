@@ -8,9 +8,14 @@
 //
 // The project is a population of single boxes (no simulation is done), so what is measured is
 // the scheduler, the services and gRPC — and the generation boundaries: every `population`
-// tasks the server finishes a generation (speciation, reproduction, results files).
+// tasks the server finishes a generation (speciation, reproduction, validity tests). The
+// boundaries' share is measured apart, after the run: the generations the server finished,
+// finished again on one thread from the same seed with the same results (every result is the
+// same, so the genomes are the server's own, grown as they grew there), without server or
+// workers ("of which boundaries"); the rest is the dispatch's ("dispatch").
 #include <sys/resource.h>
 #include <sys/wait.h>
+#include <time.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -26,8 +31,10 @@
 #include <grpcpp/grpcpp.h>
 #include <spdlog/spdlog.h>
 
+#include "common/evaluation/evaluation_result.h"
 #include "common/rpc/task_codec.h"
 #include "ero/v1/service.grpc.pb.h"
+#include "server/project/project.h"
 #include "server/project/project_spec.h"
 #include "server/rpc/server_app.h"
 
@@ -38,6 +45,40 @@ double CpuSeconds() {
   getrusage(RUSAGE_SELF, &usage);
   return static_cast<double>(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) +
          static_cast<double>(usage.ru_utime.tv_usec + usage.ru_stime.tv_usec) / 1e6;
+}
+
+double ThreadCpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + static_cast<double>(t.tv_nsec) / 1e9;
+}
+
+ero::v1::ProjectSpec Spec(int population) {
+  ero::v1::ProjectSpec spec;
+  spec.set_name("dispatch");
+  spec.set_population_size(population);
+  spec.set_generations(100000);
+  spec.mutable_evaluation()->set_seconds(1);
+  return spec;
+}
+
+// The CPU seconds of the generation boundaries alone: `generations` generations of the
+// benchmark's project, every task given the workers' result (an invalid creature), finished on
+// this thread.
+double BoundaryCpu(int population, int generations) {
+  auto options = ero::ProjectFromSpec(Spec(population));
+  if (!options.ok()) std::exit(1);
+  ero::Project project(*std::move(options));
+  ero::EvaluationResult invalid;
+  invalid.stop_reason = ero::StopReason::kInvalid;
+  double cpu = 0.0;
+  for (int g = 0; g < generations; ++g) {
+    const double start = ThreadCpuSeconds();
+    for (const ero::Task& task : project.Tasks()) project.Record(task, invalid);
+    project.FinishGeneration();
+    cpu += ThreadCpuSeconds() - start;
+  }
+  return cpu;
 }
 
 // The child: `workers` threads until `seconds` pass; writes the number of results accepted.
@@ -102,11 +143,14 @@ int Workers(const std::string& address, int workers, double seconds, int batch, 
   return 0;
 }
 
+constexpr int kPopulation = 5000;
+
 struct Row {
   int workers = 0;
   double per_second = 0.0;
   double rpcs_per_second = 0.0;
   double cpu_us = 0.0;
+  double boundary_us = 0.0;  // of which the generation boundaries
 };
 
 Row Measure(int workers, double seconds, int batch, int per_channel) {
@@ -134,13 +178,8 @@ Row Measure(int workers, double seconds, int batch, int per_channel) {
     std::fprintf(stderr, "%s\n", std::string(server.status().message()).c_str());
     std::exit(1);
   }
-  ero::v1::ProjectSpec spec;
-  spec.set_name("dispatch");
-  spec.set_population_size(5000);
-  spec.set_generations(100000);
-  spec.mutable_evaluation()->set_seconds(1);
-  auto project = ero::ProjectFromSpec(spec);
-  (*server)->scheduler().AddProject(*project, nullptr);
+  auto project = ero::ProjectFromSpec(Spec(kPopulation));
+  const std::uint64_t id = (*server)->scheduler().AddProject(*project, nullptr);
 
   const double cpu_before = CpuSeconds();
   const std::string address = (*server)->address();
@@ -152,6 +191,8 @@ Row Measure(int workers, double seconds, int batch, int per_channel) {
   const double cpu = CpuSeconds() - cpu_before;
   int status = 0;
   waitpid(child, &status, 0);
+  const auto finished = (*server)->scheduler().Get(id);
+  const int generations = finished.ok() ? static_cast<int>(finished->generation()) : 0;
   (*server)->Shutdown(1.0);
   long accepted = 0, rpcs = 0;
   std::istringstream(reply) >> accepted >> rpcs;
@@ -160,6 +201,9 @@ Row Measure(int workers, double seconds, int batch, int per_channel) {
   row.per_second = static_cast<double>(accepted) / seconds;
   row.rpcs_per_second = static_cast<double>(rpcs) / seconds;
   row.cpu_us = accepted > 0 ? cpu / static_cast<double>(accepted) * 1e6 : 0.0;
+  row.boundary_us =
+      accepted > 0 ? BoundaryCpu(kPopulation, generations) / static_cast<double>(accepted) * 1e6
+                   : 0.0;
   return row;
 }
 
@@ -186,14 +230,16 @@ int main(int argc, char** argv) {
   }
   if (one > 0) {
     const Row row = Measure(one, seconds, batch, per_channel);
-    std::printf("%8d %14.0f %10.0f %19.1f us\n", row.workers, row.per_second, row.rpcs_per_second,
-                row.cpu_us);
+    std::printf("%8d %14.0f %10.0f %19.1f us %18.1f us %10.1f us\n", row.workers,
+                row.per_second, row.rpcs_per_second, row.cpu_us, row.boundary_us,
+                row.cpu_us - row.boundary_us);
     return 0;
   }
   std::printf("task round trips over loopback, %.0f s each, %d task(s) per lease, %d workers per "
               "connection, %u hardware threads\n",
               seconds, batch, per_channel, std::thread::hardware_concurrency());
-  std::printf("%8s %14s %10s %22s\n", "workers", "round trips/s", "RPCs/s", "server CPU/round trip");
+  std::printf("%8s %14s %10s %22s %21s %13s\n", "workers", "round trips/s", "RPCs/s",
+              "server CPU/round trip", "of which boundaries", "dispatch");
   std::fflush(stdout);
   // Each count in a fresh process: a child forked after gRPC has started would not work.
   for (int workers : counts) {

@@ -236,6 +236,35 @@ TEST(MetricsTest, AnAddressInUseStopsTheServerNamingTheFlag) {
   EXPECT_THAT(second.text, HasSubstr("--metrics " + m[1].str() + ": cannot listen there"));
 }
 
+// Issue 16: one lease call fills all of a worker's threads and its prefetch (fewer calls than
+// tasks), results go back in batches, and the results are those of `ero run`.
+TEST(BatchTest, AWorkerLeasesForAllItsThreadsInOneCall) {
+  const fs::path dir = Scratch("batch");
+  const fs::path spec = WriteSpec(dir, "spec", R"(name: "batch" population_size: 24
+      generations: 6 initial_population: RANDOM evaluation { seconds: 20 })");
+  const Output local =
+      Ero(dir, {"run", spec.string(), "--out", (dir / "local").string(), "--quiet"});
+  ASSERT_EQ(local.code, 0) << local.text;
+  Server server(dir, "server", {"--no-backups", "--metrics", "127.0.0.1:0"});
+  ASSERT_FALSE(server.address().empty()) << server.log();
+  Process worker({ERO_WORKER_BIN, "--server", server.address(), "--threads", "4", "--name", "w"},
+                 dir / "w.log");
+  const Output submitted = Ero(dir, {"submit", spec.string(), "--server", server.address()});
+  ASSERT_EQ(submitted.code, 0) << submitted.text;
+  const Output watched = Ero(dir, {"--server", server.address(), "watch", "1"});
+  ASSERT_EQ(watched.code, 0) << watched.text;
+  const Scraped metrics = Scrape(MetricsUrl(server));
+  EXPECT_EQ(metrics["ero_tasks_leased_total"], 24 * 6);
+  // One task per call would make them equal; the first call of each generation carries 6.
+  EXPECT_LT(metrics["ero_lease_calls_total"], metrics["ero_tasks_leased_total"]);
+  EXPECT_LE(metrics["ero_submit_calls_total"], metrics["ero_results_accepted_total"]);
+  const fs::path got = dir / "got";
+  const Output downloaded =
+      Ero(dir, {"download", "1", "-o", got.string(), "--server", server.address()});
+  ASSERT_EQ(downloaded.code, 0) << downloaded.text;
+  EXPECT_EQ(Folder(got), Folder(dir / "local"));
+}
+
 // A worker stopped the way Slurm and Kubernetes stop one whose grace is too short (SIGTERM,
 // SIGKILL 100 ms later, mid-task) and another started late: the results are ero run's.
 TEST(WorkerChurnTest, KilledAfterAGraceAndStartedLateLosesNothing) {

@@ -345,7 +345,15 @@ TEST(FaultTest, APoisonTaskThatCrashesItsWorkersIsFailedAfterThreeAttempts) {
   // Giving up is said: in `ero status` and in the server's log.
   EXPECT_THAT(final.text, HasSubstr("given up    1 tasks"));
   EXPECT_THAT(server.log(), HasSubstr("1 tasks given up: every attempt was lost"));
-  EXPECT_EQ(crashes, 3);
+  // Three charged attempts. A worker holds its next tasks ready beside the one it runs, so the
+  // first crash usually loses the poison task in company: then nobody is charged, and the
+  // poison task, evaluated alone from then on, costs three more crashes.
+  EXPECT_GE(crashes, 3);
+  EXPECT_LE(crashes, 4);
+  if (crashes == 4) {
+    EXPECT_THAT(server.log(), HasSubstr("lost together by workers"));
+  }
+  // The tasks held with it were not given up with it (below: one failed individual).
   EXPECT_THAT(Read(dir / "worker0.log"), HasSubstr("ERO_FAULT_CRASH_TASK"));
   // Generation 1's fourth individual is recorded as failed, and nobody else.
   const std::string csv = Read(Download(dir, s, id, "got") / "individuals.csv");

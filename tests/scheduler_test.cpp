@@ -74,7 +74,7 @@ std::vector<LeasedTask> Take(Scheduler& s, std::uint64_t worker, int max) {
 std::vector<TaskOutcome> Evaluated(const std::vector<LeasedTask>& tasks) {
   std::vector<TaskOutcome> out;
   for (const LeasedTask& t : tasks) {
-    out.push_back({t.task_id, Evaluate(t.genome, t.options, t.task.seed), 0.01, nullptr});
+    out.push_back({t.task_id, Evaluate(t.genome, *t.options, t.task.seed), 0.01, nullptr});
   }
   return out;
 }
@@ -164,19 +164,70 @@ TEST(SchedulerTest, ExpiredLeasesGoToAnotherWorkerAndTheFirstResultWins) {
   clock.now += 11.0;
   s.Tick();
   EXPECT_EQ(s.counters().expired, 4);
-  const std::vector<LeasedTask> retried = Take(s, b, 4);
-  ASSERT_EQ(retried.size(), 4u);
-  EXPECT_EQ(retried[0].task_id, held[0].task_id);
-  // b finishes two; a's late results for those are ignored, for the other two accepted.
-  std::vector<TaskOutcome> from_b = Evaluated({retried[0], retried[1]});
-  EXPECT_EQ(s.Submit(b, from_b).accepted, 2);
-  EXPECT_EQ(*s.Heartbeat(a, ids), (std::vector<std::uint64_t>{ids[0], ids[1]}));
+  // Lost together: none is charged an attempt, and each goes alone to a worker that holds
+  // nothing else, first in line.
+  EXPECT_EQ(s.counters().suspects, 4);
+  std::vector<LeasedTask> retried;
+  for (int i = 0; i < 2; ++i) {
+    const std::vector<LeasedTask> one = Take(s, b, 4);
+    ASSERT_EQ(one.size(), 1u) << i;
+    EXPECT_EQ(one[0].task_id, held[static_cast<std::size_t>(i)].task_id);
+    EXPECT_TRUE(Take(s, b, 4).empty()) << "b holds a suspect: the others wait";
+    // b finishes it; a's late result for it is ignored below.
+    EXPECT_EQ(s.Submit(b, Evaluated(one)).accepted, 1);
+    retried.push_back(one[0]);
+  }
+  EXPECT_EQ(s.Get(id)->tasks_queued(), 2u);
   const SubmitSummary late = s.Submit(a, Evaluated(held));
   EXPECT_EQ(late.accepted, 2);
   EXPECT_EQ(late.ignored, 2);
   EXPECT_EQ(s.Get(id)->state(), v1::PROJECT_FINISHED);
-  // b's results for tasks a finished are ignored.
-  EXPECT_EQ(s.Submit(b, Evaluated({retried[2], retried[3]})).ignored, 2);
+  EXPECT_EQ(s.counters().failed, 0);
+}
+
+// A task lost alone is charged an attempt; lost with others, not: the worker may not have started
+// them (a poison task among prefetched ones, docs/reliability.md row 5).
+TEST(SchedulerTest, TasksLostTogetherAreNotChargedAndThenGoAlone) {
+  FakeClock clock;
+  Scheduler::Options options = Opts(clock);
+  options.backups = false;
+  options.max_attempts = 1;  // a charged loss fails the task
+  Scheduler s(options);
+  int generations = 0;
+  const std::uint64_t id = s.AddProject(Small(4, 1), std::make_unique<CountingSink>(&generations));
+  const std::uint64_t a = s.RegisterWorker("a", 1);
+  ASSERT_EQ(Take(s, a, 8).size(), 3u);  // one thread and a prefetch of 2
+  clock.now += 11.0;
+  s.Tick();
+  EXPECT_EQ(s.counters().suspects, 3);
+  EXPECT_EQ(s.counters().failed, 0);
+  // A suspect goes only to a worker with empty hands, and then alone.
+  const std::uint64_t b = s.RegisterWorker("b", 4);
+  const std::vector<LeasedTask> for_b = Take(s, b, 8);
+  ASSERT_EQ(for_b.size(), 1u);
+  // With a suspect in hand b takes the task that is not one, and nothing else.
+  const std::vector<LeasedTask> more = Take(s, b, 8);
+  ASSERT_EQ(more.size(), 1u);
+  EXPECT_EQ(s.Get(id)->tasks_queued(), 2u);
+  // b dies holding two: not charged again.
+  clock.now += 11.0;
+  s.Tick();
+  EXPECT_EQ(s.counters().failed, 0);
+  // c evaluates a suspect alone and dies: that one is charged (and with max_attempts 1, failed).
+  const std::uint64_t c = s.RegisterWorker("c", 4);
+  const std::vector<LeasedTask> for_c = Take(s, c, 8);
+  ASSERT_EQ(for_c.size(), 1u);
+  clock.now += 11.0;
+  s.Tick();
+  EXPECT_EQ(s.counters().failed, 1);
+  // An honest worker finishes the rest.
+  const std::uint64_t honest = s.RegisterWorker("honest", 8);
+  while (s.Get(id)->state() == v1::PROJECT_RUNNING) {
+    const std::vector<LeasedTask> tasks = Take(s, honest, 8);
+    ASSERT_FALSE(tasks.empty());
+    s.Submit(honest, Evaluated(tasks));
+  }
+  EXPECT_EQ(s.Get(id)->tasks_failed(), 1u);
 }
 
 TEST(SchedulerTest, LongPollsAreServedWhenTasksAppearAndAnswerEmptyWhenTheWaitEnds) {
@@ -435,6 +486,36 @@ TEST(SchedulerTest, ReleasedTasksAreQueuedAgainWithoutLosingAnAttempt) {
   EXPECT_EQ(s.Get(id)->state(), v1::PROJECT_FINISHED);
 }
 
+// A stopping worker holds one task running and one ready, with a long poll open for more. It
+// gives the ready one back: that ends its own poll (with nothing), and the task goes to the next
+// worker instead of back to the one that is stopping (a lease into a poll nobody reads any more
+// would be lost until it ran out).
+TEST(SchedulerTest, ReleasingEndsTheWorkersOwnLongPoll) {
+  FakeClock clock;
+  Scheduler s(Opts(clock));
+  int generations = 0;
+  s.AddProject(Small(2, 1), std::make_unique<CountingSink>(&generations));
+  const std::uint64_t stopping = s.RegisterWorker("stopping", 1);
+  const std::vector<LeasedTask> held = Take(s, stopping, 3);
+  ASSERT_EQ(held.size(), 2u);
+  std::optional<StatusOr<std::vector<LeasedTask>>> poll;
+  s.Lease(stopping, 1, 5.0, [&](StatusOr<std::vector<LeasedTask>> r) { poll = std::move(r); });
+  ASSERT_FALSE(poll.has_value());
+  EXPECT_EQ(s.Release(stopping, {held[1].task_id}), 1);
+  ASSERT_TRUE(poll.has_value());
+  ASSERT_TRUE(poll->ok());
+  EXPECT_TRUE((*poll)->empty());
+  const std::vector<LeasedTask> next = Take(s, s.RegisterWorker("next", 1), 3);
+  ASSERT_EQ(next.size(), 1u);
+  EXPECT_EQ(next[0].task_id, held[1].task_id);
+  // An empty release only ends the wait.
+  poll.reset();
+  s.Lease(stopping, 1, 5.0, [&](StatusOr<std::vector<LeasedTask>> r) { poll = std::move(r); });
+  EXPECT_EQ(s.Release(stopping, {}), 0);
+  ASSERT_TRUE(poll.has_value());
+  EXPECT_TRUE((*poll)->empty());
+}
+
 TEST(SchedulerTest, TaskIdsDifferFromOneStartToTheNext) {
   FakeClock clock;
   Scheduler one(Opts(clock)), two(Opts(clock));
@@ -488,7 +569,9 @@ TEST(SchedulerTest, OneWorkerCannotFailAProjectByLettingItsLeasesRunOut) {
   const std::uint64_t id = s.AddProject(Small(8, 1), std::make_unique<CountingSink>(&generations));
   const std::uint64_t rogue = s.RegisterWorker("rogue", 1);
   for (int round = 0; round < 10; ++round) {
-    EXPECT_EQ(Take(s, rogue, 256).size(), 3u) << "one thread, prefetch 2";
+    // One thread and a prefetch of 2; after the first round, what it lost together goes to it
+    // only alone.
+    EXPECT_EQ(Take(s, rogue, 256).size(), round == 0 ? 3u : 1u) << "round " << round;
     clock.now += 11.0;
     s.Tick();
     ASSERT_TRUE(s.Heartbeat(rogue, {}).ok());  // it stays registered
@@ -726,7 +809,7 @@ TEST(SchedulerTest, ReplayTasksGoFirstAndReturnTheirRecording) {
 
   TaskOutcome outcome{task.task_id, {}, 0.0, nullptr};
   outcome.replay = std::make_shared<const v1::Replay>(
-      RecordTest(task.genome, task.options, task.task.seed, task.replay_steps_per_frame, "", &outcome.result));
+      RecordTest(task.genome, *task.options, task.task.seed, task.replay_steps_per_frame, "", &outcome.result));
   const long leased = s.counters().leased;
   EXPECT_EQ(s.Submit(w, {outcome}).accepted, 1);
   ASSERT_TRUE(got.has_value() && got->ok()) << got->status().message();

@@ -10,9 +10,24 @@
 
 namespace ero {
 
+v1::EvaluationSpec EncodeEvaluation(const EvaluationOptions& options) {
+  EvaluationPlan plan;
+  plan.base = options;
+  plan.environments = {options.environment};
+  return SpecFromEvaluation(plan);
+}
+
 v1::Task EncodeTask(std::uint64_t task_id, std::uint64_t project_id, int generation,
                     int individual, int environment, const Genome& genome,
                     const EvaluationOptions& options, EvaluationSeed seed,
+                    int replay_steps_per_frame) {
+  return EncodeTask(task_id, project_id, generation, individual, environment, genome,
+                    EncodeEvaluation(options), seed, replay_steps_per_frame);
+}
+
+v1::Task EncodeTask(std::uint64_t task_id, std::uint64_t project_id, int generation,
+                    int individual, int environment, const Genome& genome,
+                    const v1::EvaluationSpec& evaluation, EvaluationSeed seed,
                     int replay_steps_per_frame) {
   v1::Task t;
   t.set_task_id(task_id);
@@ -21,10 +36,7 @@ v1::Task EncodeTask(std::uint64_t task_id, std::uint64_t project_id, int generat
   t.set_individual(static_cast<std::uint32_t>(individual));
   t.set_environment(static_cast<std::uint32_t>(environment));
   *t.mutable_genome() = ToProto(genome);
-  EvaluationPlan plan;
-  plan.base = options;
-  plan.environments = {options.environment};
-  *t.mutable_evaluation() = SpecFromEvaluation(plan);
+  *t.mutable_evaluation() = evaluation;
   t.set_physics_seed(seed.physics);
   t.set_learning_seed(seed.learning);
   t.set_replay_steps_per_frame(static_cast<std::uint32_t>(replay_steps_per_frame));

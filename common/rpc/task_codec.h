@@ -29,6 +29,14 @@ struct DecodedTask {
   int replay_steps_per_frame = 0;  // > 0: a replay task (record the test, a frame every so many steps)
 };
 
+// A task's evaluation settings as it carries them: the complete spec with its one environment.
+// The server encodes them once per project and environment (EncodeTask copies the message).
+v1::EvaluationSpec EncodeEvaluation(const EvaluationOptions& options);
+
+v1::Task EncodeTask(std::uint64_t task_id, std::uint64_t project_id, int generation,
+                    int individual, int environment, const Genome& genome,
+                    const v1::EvaluationSpec& evaluation, EvaluationSeed seed,
+                    int replay_steps_per_frame = 0);
 v1::Task EncodeTask(std::uint64_t task_id, std::uint64_t project_id, int generation,
                     int individual, int environment, const Genome& genome,
                     const EvaluationOptions& options, EvaluationSeed seed,

@@ -90,6 +90,10 @@ void CollectCounters(const Scheduler& scheduler, Families& families) {
        {c.submit_calls, "Result submissions of workers (each may carry several results)"}},
       {"ero_tasks_expired_total",
        {c.expired, "Leases that ran out: their tasks were queued again"}},
+      {"ero_tasks_suspected_total",
+       {c.suspects,
+        "Tasks lost together with others of one worker: not charged an attempt, "
+        "evaluated alone from then on"}},
       {"ero_tasks_failed_total",
        {c.failed, "Tasks given up after every attempt was lost (recorded with fitness 0)"}},
       {"ero_tasks_duplicated_total",

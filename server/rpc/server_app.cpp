@@ -115,6 +115,7 @@ std::string ServerApp::dashboard_url() const { return dashboard_ ? dashboard_->u
 void ServerApp::TickLoop() {
   long expired = 0;
   long failed = 0;
+  long suspects = 0;
   std::unique_lock lock(mutex_);
   while (!stopping_) {
     stop_.wait_for(lock, std::chrono::duration<double>(options_.tick_seconds));
@@ -125,6 +126,13 @@ void ServerApp::TickLoop() {
     if (counters.expired > expired) {
       spdlog::warn("{} leases expired: their tasks are queued again", counters.expired - expired);
       expired = counters.expired;
+    }
+    if (counters.suspects > suspects) {
+      spdlog::info(
+          "{} tasks were lost together by workers that held several: none is charged an "
+          "attempt; each is evaluated alone from now on",
+          counters.suspects - suspects);
+      suspects = counters.suspects;
     }
     if (counters.failed > failed) {
       spdlog::error("{} tasks given up: every attempt was lost (recorded as failed with fitness "

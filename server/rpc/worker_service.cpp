@@ -77,7 +77,7 @@ grpc::ServerUnaryReactor* WorkerServiceImpl::LeaseTasks(grpc::CallbackServerCont
                          *response->add_tasks() =
                              EncodeTask(t.task_id, t.project_id, t.task.generation,
                                         t.task.individual, t.task.environment, t.genome,
-                                        t.options, t.task.seed, t.replay_steps_per_frame);
+                                        *t.evaluation, t.task.seed, t.replay_steps_per_frame);
                        }
                      }
                      reactor->Finish(ToGrpc(tasks.status()));

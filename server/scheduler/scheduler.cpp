@@ -10,7 +10,9 @@
 
 #include <fmt/format.h>
 
+#include "common/evaluation/evaluation_spec.h"
 #include "common/rpc/project_state.h"
+#include "common/rpc/task_codec.h"
 #include "server/scheduler/scheduler_entry.h"
 
 namespace ero {
@@ -21,6 +23,15 @@ Status NoProject(std::uint64_t project) {
 
 Status NoWorker(std::uint64_t worker) {
   return NotFoundError(fmt::format("unknown worker {}: register again", worker));
+}
+
+void Scheduler::Entry::SetEvaluation(const EvaluationPlan& plan) {
+  for (std::size_t e = 0; e < plan.environments.size(); ++e) {
+    auto options = std::make_shared<const EvaluationOptions>(plan.For(e));
+    environment_wire.push_back(
+        std::make_shared<const v1::EvaluationSpec>(EncodeEvaluation(*options)));
+    environment_options.push_back(std::move(options));
+  }
 }
 
 Scheduler::Scheduler(Options options)
@@ -66,9 +77,7 @@ std::uint64_t Scheduler::AddProject(ProjectOptions options, std::unique_ptr<Proj
                                     double unix_now, std::uint64_t id) {
   // The initial population is made outside the lock.
   auto entry = std::make_shared<Entry>();
-  for (std::size_t e = 0; e < options.evaluation.environments.size(); ++e) {
-    entry->environment_options.push_back(options.evaluation.For(e));
-  }
+  entry->SetEvaluation(options.evaluation);
   entry->project = std::make_unique<Project>(std::move(options));
   entry->sink = std::move(sink);
   entry->submitted_unix = unix_now;
@@ -88,9 +97,7 @@ std::uint64_t Scheduler::AddProject(ProjectOptions options, std::unique_ptr<Proj
 
 void Scheduler::Restore(RestoredProject restored) {
   auto entry = std::make_shared<Entry>();
-  for (std::size_t e = 0; e < restored.options.evaluation.environments.size(); ++e) {
-    entry->environment_options.push_back(restored.options.evaluation.For(e));
-  }
+  entry->SetEvaluation(restored.options.evaluation);
   entry->project = restored.state
                        ? std::make_unique<Project>(std::move(restored.options), *std::move(restored.state))
                        : std::make_unique<Project>(std::move(restored.options));
@@ -403,6 +410,7 @@ Status Scheduler::RequestReplay(std::uint64_t project, const Genome& genome, int
     task.task.seed = TaskSeed(seed, static_cast<std::size_t>(environment));
     task.genome = genome;
     task.options = e->environment_options[static_cast<std::size_t>(environment)];
+    task.evaluation = e->environment_wire[static_cast<std::size_t>(environment)];
     task.replay_steps_per_frame = steps_per_frame;
     replays_.Add(std::move(task), std::move(done));
     ServeWaitersLocked(deferred);

@@ -204,7 +204,8 @@ class Scheduler {
   // refused result of a worker it was leased to costs the task an attempt (once per worker).
   SubmitSummary Submit(std::uint64_t worker, std::vector<TaskOutcome> results);
   // Takes back tasks `worker` holds and will not evaluate (it is stopping): queued again, first
-  // in line, without counting as a lost attempt. Returns how many it held.
+  // in line, without counting as a lost attempt. Returns how many it held. Ends the worker's
+  // waiting lease first (answered with no tasks), so that a stopping worker is leased no more.
   int Release(std::uint64_t worker, const std::vector<std::uint64_t>& tasks);
   std::vector<v1::WorkerInfo> Workers() const;
 
@@ -240,6 +241,7 @@ class Scheduler {
     long ignored = 0;         // results not applied
     long failed = 0;          // tasks given up after max_attempts
     long backups = 0;         // copies of straggling tasks handed out
+    long suspects = 0;        // tasks lost together with others of one worker: not charged
     long refused = 0;         // results refused (Submit)
     long disagreements = 0;   // with verify: results that differed from another worker's
   };
@@ -264,7 +266,12 @@ class Scheduler {
   // Leases (scheduler_leases.cpp).
   std::vector<LeasedTask> TakeLocked(std::uint64_t worker, int max_tasks);
   // One queued task for `worker` from the project the lease policy picks, or none.
-  std::optional<LeasedTask> TakeQueuedLocked(std::uint64_t worker, double now);
+  // `alone`: the worker holds nothing and this lease has nothing yet, so a suspect task
+  // (task_table.h) may be taken; `suspect` is set when one was.
+  std::optional<LeasedTask> TakeQueuedLocked(std::uint64_t worker, double now, bool alone,
+                                             bool* suspect);
+  // The queue position of the first task of `e` that `worker` may take, or -1.
+  int QueuedIndexLocked(const Entry& e, std::uint64_t worker, bool alone) const;
   // A copy of the straggler the lease policy picks, or none.
   std::optional<LeasedTask> TakeBackupLocked(std::uint64_t worker, double now);
   void ServeWaitersLocked(Deferred& deferred);

@@ -11,6 +11,7 @@
 #include <utility>
 #include <vector>
 
+#include "common/evaluation/evaluation_spec.h"
 #include "server/scheduler/scheduler.h"
 #include "server/scheduler/task_table.h"
 
@@ -29,7 +30,11 @@ struct Scheduler::Entry {
   std::uint64_t id = 0;
   std::unique_ptr<Project> project;
   std::unique_ptr<ProjectSink> sink;
-  std::vector<EvaluationOptions> environment_options;  // per environment
+  // Per environment, and encoded for the wire once (not per task).
+  std::vector<std::shared_ptr<const EvaluationOptions>> environment_options;
+  std::vector<std::shared_ptr<const v1::EvaluationSpec>> environment_wire;
+  // Both of the above from `plan`.
+  void SetEvaluation(const EvaluationPlan& plan);
   v1::ProjectState state = v1::PROJECT_RUNNING;
   std::string error;
   std::string error_name;  // a broken project's name

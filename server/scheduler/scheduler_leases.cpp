@@ -3,6 +3,7 @@
 #include "server/scheduler/scheduler.h"
 
 #include <algorithm>
+#include <map>
 #include <optional>
 #include <utility>
 
@@ -40,9 +41,12 @@ std::vector<LeasedTask> Scheduler::TakeLocked(std::uint64_t worker, int max_task
     leased.push_back(*std::move(replay));
   }
   while (static_cast<int>(leased.size()) < max_tasks) {
-    std::optional<LeasedTask> task = TakeQueuedLocked(worker, now);
+    const bool alone = leased.empty() && w.tasks.empty() && replays_.HeldBy(worker) == 0;
+    bool suspect = false;
+    std::optional<LeasedTask> task = TakeQueuedLocked(worker, now, alone, &suspect);
     if (!task) break;
     leased.push_back(*std::move(task));
+    if (suspect) break;  // a suspect goes alone
   }
   if (leased.empty() && room > 0 && options_.backups && !options_.verify) {
     // Nothing queued anywhere: a copy of the straggler that has run longest past its due.
@@ -52,21 +56,40 @@ std::vector<LeasedTask> Scheduler::TakeLocked(std::uint64_t worker, int max_task
   return leased;
 }
 
-std::optional<LeasedTask> Scheduler::TakeQueuedLocked(std::uint64_t worker, double now) {
+int Scheduler::QueuedIndexLocked(const Entry& e, std::uint64_t worker, bool alone) const {
+  const std::deque<int>& queue = e.tasks.queue();
+  for (std::size_t i = 0; i < queue.size(); ++i) {
+    const TaskSlot& s = e.tasks.slots()[static_cast<std::size_t>(queue[i])];
+    if (s.suspect && !alone) continue;
+    if (options_.verify && std::any_of(s.opinions.begin(), s.opinions.end(),
+                                       [&](const auto& o) { return o.first == worker; })) {
+      continue;
+    }
+    return static_cast<int>(i);
+  }
+  return -1;
+}
+
+std::optional<LeasedTask> Scheduler::TakeQueuedLocked(std::uint64_t worker, double now, bool alone,
+                                                      bool* suspect) {
   std::vector<Entry*> candidates;
+  std::vector<int> positions;
   std::vector<ProjectLoad> loads;
   for (const auto& [id, e] : projects_) {
     if (e->state != v1::PROJECT_RUNNING || e->finishing || e->tasks.queue().empty()) continue;
-    if (options_.verify && e->tasks.QueuedFor(worker) < 0) continue;
+    const int at = QueuedIndexLocked(*e, worker, alone);
+    if (at < 0) continue;
     candidates.push_back(e.get());
+    positions.push_back(at);
     loads.push_back(ProjectLoad{e->tasks.in_flight(), e->last_served});
   }
   const int pick = FairPick(loads);
   if (pick < 0) return std::nullopt;
   Entry& e = *candidates[static_cast<std::size_t>(pick)];
   e.last_served = ++lease_sequence_;
-  const int at = options_.verify ? e.tasks.QueuedFor(worker) : 0;
-  const TaskSlot& slot = e.tasks.slot(e.tasks.Lease(at, worker, now));
+  const TaskSlot& slot =
+      e.tasks.slot(e.tasks.Lease(positions[static_cast<std::size_t>(pick)], worker, now));
+  *suspect = slot.suspect;
   workers_.Hold(worker, slot.id);
   ++counters_.leased;
   return LeasedTaskLocked(e, slot);
@@ -103,6 +126,7 @@ LeasedTask Scheduler::LeasedTaskLocked(const Entry& e, const TaskSlot& slot) con
   t.task = slot.task;
   t.genome = e.project->GenomeOf(slot.task);
   t.options = e.environment_options[static_cast<std::size_t>(slot.task.environment)];
+  t.evaluation = e.environment_wire[static_cast<std::size_t>(slot.task.environment)];
   return t;
 }
 
@@ -176,6 +200,14 @@ int Scheduler::Release(std::uint64_t worker, const std::vector<std::uint64_t>& t
   int released = 0;
   {
     std::lock_guard lock(mutex_);
+    for (auto it = waiters_.begin(); it != waiters_.end();) {
+      if (it->worker == worker) {
+        deferred.leases.emplace_back(std::move(it->done), std::vector<LeasedTask>{});
+        it = waiters_.erase(it);
+      } else {
+        ++it;
+      }
+    }
     for (const std::uint64_t id : tasks) {
       if (replays_.Release(id, worker)) {
         ++released;
@@ -255,7 +287,7 @@ bool Scheduler::AcceptLocked(std::uint64_t worker, TaskOutcome& outcome, SubmitS
   }
   const std::string problem = ResultProblem(
       outcome, e->project->GenomeOf(slot.task),
-      e->environment_options[static_cast<std::size_t>(slot.task.environment)],
+      *e->environment_options[static_cast<std::size_t>(slot.task.environment)],
       Now() - slot.first_leased + 5.0);
   if (problem.empty() && options_.verify &&
       !SecondOpinionLocked(*e, index, worker, outcome.result, summary, complete)) {
@@ -382,6 +414,15 @@ void Scheduler::Tick() {
 }
 
 void Scheduler::ExpireLeasesLocked(double now, std::vector<std::shared_ptr<Entry>>& complete) {
+  // The leases that ran out now, and how many each holder lost.
+  struct Lost {
+    std::shared_ptr<Entry> e;
+    int index;
+    std::uint64_t holder;
+    bool timed_out;
+  };
+  std::vector<Lost> lost;
+  std::map<std::uint64_t, int> lost_by;
   for (auto& [id, e] : projects_) {
     for (int i = static_cast<int>(e->tasks.slots().size()) - 1; i >= 0; --i) {
       const TaskSlot& slot = e->tasks.slot(i);
@@ -389,14 +430,24 @@ void Scheduler::ExpireLeasesLocked(double now, std::vector<std::shared_ptr<Entry
       const bool timed_out =
           options_.task_timeout > 0.0 && now - slot.leased_at > options_.task_timeout;
       if (slot.heard + options_.lease_seconds > now && !timed_out) continue;
-      const std::uint64_t holder = slot.worker;
-      RequeueLocked(*e, i, /*front=*/true);
-      ++counters_.expired;
-      const std::string why =
-          timed_out ? fmt::format("evaluation took over {:g} s", options_.task_timeout)
-                    : "its lease ran out (the worker crashed, hung or was cut off)";
-      if (LoseAttemptLocked(*e, i, why, holder)) MarkFinishingLocked(e, complete);
+      lost.push_back(Lost{e, i, slot.worker, timed_out});
+      if (!timed_out) ++lost_by[slot.worker];
     }
+  }
+  for (const Lost& l : lost) {
+    RequeueLocked(*l.e, l.index, /*front=*/true);
+    ++counters_.expired;
+    if (!l.timed_out && lost_by[l.holder] > 1) {
+      // A worker gone with several tasks in hand, some perhaps never started: none is
+      // charged; each is evaluated alone from now on, where losing it is its own doing.
+      l.e->tasks.slot(l.index).suspect = true;
+      ++counters_.suspects;
+      continue;
+    }
+    const std::string why = l.timed_out
+                                ? fmt::format("evaluation took over {:g} s", options_.task_timeout)
+                                : "its lease ran out (the worker crashed, hung or was cut off)";
+    if (LoseAttemptLocked(*l.e, l.index, why, l.holder)) MarkFinishingLocked(l.e, complete);
   }
 }
 

@@ -32,6 +32,10 @@ struct TaskSlot {
   std::vector<std::uint64_t> losers;   // the workers that lost an attempt at it
   // Verifying: the results so far, each from another worker, none agreeing yet.
   std::vector<std::pair<std::uint64_t, EvaluationResult>> opinions;
+  // Lost together with other tasks of one worker (it died holding several): not charged an
+  // attempt then, and from then on leased only alone, to a worker holding nothing else, so that
+  // losing it again is its own doing (docs/reliability.md, row 5).
+  bool suspect = false;
   double first_leased = -1.0;
   double heard = 0.0;  // while leased: the lease or the holder's last heartbeat; the lease runs
                        // out lease_seconds after it

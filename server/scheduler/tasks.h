@@ -8,6 +8,7 @@
 #include "common/evaluation/evaluation_result.h"
 #include "common/genome/genome.h"
 #include "ero/v1/replay.pb.h"
+#include "ero/v1/spec.pb.h"
 #include "server/project/project.h"
 
 namespace ero {
@@ -18,7 +19,10 @@ struct LeasedTask {
   std::uint64_t project_id = 0;
   Task task;                   // generation, individual, environment, seeds
   Genome genome;
-  EvaluationOptions options;   // with the task's environment
+  // With the task's environment; shared by every task of its project and environment, as is
+  // `evaluation`, the same settings encoded once for the wire (task_codec.h).
+  std::shared_ptr<const EvaluationOptions> options;
+  std::shared_ptr<const v1::EvaluationSpec> evaluation;
   // A replay task (replay_jobs.h) when > 0: record the test, a frame every this many steps.
   int replay_steps_per_frame = 0;
 };

@@ -11,6 +11,8 @@
 #include <condition_variable>
 #include <cstdio>
 #include <cstdlib>
+#include <deque>
+#include <map>
 #include <mutex>
 #include <optional>
 #include <set>
@@ -78,9 +80,17 @@ class RemoteWorker {
 
   int Run() {
     std::thread heartbeat([this] { HeartbeatLoop(); });
+    std::thread sender([this] { SendLoop(); });
     std::vector<std::thread> threads;
-    for (int i = 0; i < options_.threads; ++i) threads.emplace_back([this] { WorkLoop(); });
+    for (int i = 0; i < options_.threads; ++i) threads.emplace_back([this] { EvaluateLoop(); });
+    FetchLoop();  // until the stop
     for (std::thread& t : threads) t.join();
+    {
+      std::lock_guard lock(mutex_);
+      evaluating_done_ = true;
+    }
+    wake_.notify_all();
+    sender.join();  // every result sent (or given up on)
     {
       std::lock_guard lock(mutex_);
       done_ = true;
@@ -168,7 +178,13 @@ class RemoteWorker {
     if (worker_id_ == id) worker_id_ = 0;
   }
 
-  void WorkLoop() {
+  // The tasks this worker holds at most: one per thread and `prefetch` more ready, so that a
+  // thread that finishes finds its next task here instead of waiting on the network (the
+  // server allows its threads plus 2).
+  int Target() const { return options_.threads + options_.prefetch; }
+
+  // One thread leases for all: as many tasks as there is room for, in one call.
+  void FetchLoop() {
     int failures = 0;
     while (!Stopping()) {
       const std::uint64_t id = EnsureRegistered();
@@ -176,9 +192,19 @@ class RemoteWorker {
         Sleep(Backoff(failures++));
         continue;
       }
+      int want = 0;
+      {
+        std::unique_lock lock(mutex_);
+        // (A stop is a flag set elsewhere: looked at again every 250 ms.)
+        while (!Stopping() && static_cast<int>(in_flight_.size()) >= Target()) {
+          wake_.wait_for(lock, std::chrono::milliseconds(250));
+        }
+        if (Stopping()) break;
+        want = Target() - static_cast<int>(in_flight_.size());
+      }
       v1::LeaseRequest request;
       request.set_worker_id(id);
-      request.set_max_tasks(1);
+      request.set_max_tasks(static_cast<std::uint32_t>(want));
       request.set_wait_seconds(options_.wait_seconds);
       v1::LeaseResponse response;
       grpc::ClientContext context;
@@ -201,17 +227,71 @@ class RemoteWorker {
         std::vector<std::uint64_t> ids;
         for (const v1::Task& task : response.tasks()) ids.push_back(task.task_id());
         Release(id, ids);
-        continue;
+        break;
       }
-      for (const v1::Task& task : response.tasks()) Evaluate(id, task);
+      {
+        std::lock_guard lock(mutex_);
+        for (v1::Task& task : *response.mutable_tasks()) {
+          in_flight_.insert(task.task_id());
+          ready_.push_back(Held{id, std::move(task)});
+        }
+      }
+      wake_.notify_all();
+    }
+    GiveBackReady(/*end_wait=*/false);
+  }
+
+  // Stopping: the tasks not started go back at once. With `end_wait` the call is made even when
+  // there are none: it also ends the long poll of FetchLoop on the server's side, which answers it
+  // with no tasks (a lease that came meanwhile is given back by FetchLoop).
+  void GiveBackReady(bool end_wait) {
+    std::vector<std::uint64_t> unstarted;
+    std::uint64_t id = 0;
+    {
+      std::lock_guard lock(mutex_);
+      for (const Held& held : ready_) {
+        unstarted.push_back(held.task.task_id());
+        in_flight_.erase(held.task.task_id());
+      }
+      ready_.clear();
+      id = worker_id_;
+    }
+    wake_.notify_all();
+    if (end_wait || !unstarted.empty()) Release(id, unstarted);
+  }
+
+  // A simulation thread: the next ready task, evaluated; its result queued for the sender.
+  void EvaluateLoop() {
+    for (;;) {
+      Held held;
+      {
+        std::unique_lock lock(mutex_);
+        while (!Stopping() && ready_.empty()) wake_.wait_for(lock, std::chrono::milliseconds(250));
+        if (Stopping()) return;  // the fetcher gives the ready tasks back
+        held = std::move(ready_.front());
+        ready_.pop_front();
+        if (cancelled_.erase(held.task.task_id()) > 0) {
+          // Taken back by the server before it started: not evaluated.
+          in_flight_.erase(held.task.task_id());
+          continue;
+        }
+      }
+      v1::TaskResult result = Evaluate(held.task);
+      {
+        std::lock_guard lock(mutex_);
+        in_flight_.erase(held.task.task_id());
+        if (cancelled_.erase(held.task.task_id()) > 0) {
+          spdlog::info("task {} was taken back by the server; its result is dropped",
+                       held.task.task_id());
+        } else {
+          results_.push_back(Finished{held.worker, std::move(result)});
+        }
+      }
+      wake_.notify_all();
     }
   }
 
-  void Evaluate(std::uint64_t id, const v1::Task& task) {
-    {
-      std::lock_guard lock(mutex_);
-      in_flight_.insert(task.task_id());
-    }
+  v1::TaskResult Evaluate(const v1::Task& task) {
     CrashIfPoison(task);
     const auto start = Clock::now();
     EvaluationResult result;
@@ -228,25 +308,37 @@ class RemoteWorker {
       result.stop_reason = StopReason::kInvalid;
       result.stop_detail = std::string(decoded.status().message());
     }
-    const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
-    bool cancelled = false;
-    {
-      std::lock_guard lock(mutex_);
-      in_flight_.erase(task.task_id());
-      cancelled = cancelled_.erase(task.task_id()) > 0;
+    v1::TaskResult r;
+    r.set_task_id(task.task_id());
+    *r.mutable_result() = ToProto(result);
+    r.set_wall_seconds(std::chrono::duration<double>(Clock::now() - start).count());
+    if (replay) *r.mutable_replay() = *std::move(replay);
+    return r;
+  }
+
+  // One thread sends results: all those finished since its last call, in one call per
+  // registration they were leased under; the threads go on evaluating meanwhile.
+  void SendLoop() {
+    for (;;) {
+      std::vector<Finished> batch;
+      {
+        std::unique_lock lock(mutex_);
+        wake_.wait(lock, [this] { return !results_.empty() || evaluating_done_; });
+        if (results_.empty()) return;
+        batch.swap(results_);
+      }
+      std::map<std::uint64_t, v1::SubmitResultsRequest> requests;
+      for (Finished& f : batch) {
+        v1::SubmitResultsRequest& request = requests[f.worker];
+        request.set_worker_id(f.worker);
+        *request.add_results() = std::move(f.result);
+      }
+      for (const auto& [worker, request] : requests) Send(request);
     }
-    if (cancelled) {
-      spdlog::info("task {} was taken back by the server; its result is dropped", task.task_id());
-      return;
-    }
-    v1::SubmitResultsRequest request;
-    request.set_worker_id(id);
-    v1::TaskResult* r = request.add_results();
-    r->set_task_id(task.task_id());
-    *r->mutable_result() = ToProto(result);
-    r->set_wall_seconds(seconds);
-    if (replay) *r->mutable_replay() = *std::move(replay);
-    // A few tries; after that the lease runs out and another worker evaluates the task again.
+  }
+
+  void Send(const v1::SubmitResultsRequest& request) {
+    // A few tries; after that the leases run out and other workers evaluate the tasks again.
     for (int attempt = 0; attempt < 4; ++attempt) {
       v1::SubmitResultsResponse response;
       grpc::ClientContext context;
@@ -254,17 +346,17 @@ class RemoteWorker {
       const grpc::Status status = stub_->SubmitResults(&context, request, &response);
       if (status.ok()) {
         if (response.refused() > 0) {
-          spdlog::error("result of task {} refused by the server (see its log for why)",
-                        task.task_id());
+          spdlog::error("{} of {} results refused by the server (see its log for why)",
+                        response.refused(), request.results_size());
         } else if (response.ignored() > 0) {
-          spdlog::info("result of task {} ignored by the server (late, duplicated or cancelled)",
-                       task.task_id());
+          spdlog::info("{} of {} results ignored by the server (late, duplicated or cancelled)",
+                       response.ignored(), request.results_size());
         }
         return;
       }
       if (status.error_code() != grpc::StatusCode::UNAVAILABLE &&
           status.error_code() != grpc::StatusCode::DEADLINE_EXCEEDED) {
-        spdlog::error("result of task {} refused: {}", task.task_id(), status.error_message());
+        spdlog::error("{} results refused: {}", request.results_size(), status.error_message());
         return;
       }
       Lost(status);
@@ -275,7 +367,7 @@ class RemoteWorker {
 
   // Gives tasks back to the server without evaluating them (it queues them again at once).
   void Release(std::uint64_t id, const std::vector<std::uint64_t>& tasks) {
-    if (!id || tasks.empty()) return;
+    if (!id) return;
     v1::ReleaseTasksRequest request;
     request.set_worker_id(id);
     for (std::uint64_t t : tasks) request.add_task_ids(t);
@@ -284,7 +376,7 @@ class RemoteWorker {
     Prepare(context, 5.0);
     const grpc::Status status = stub_->ReleaseTasks(&context, request, &response);
     if (status.ok()) {
-      spdlog::info("gave {} tasks back to the server", response.released());
+      if (!tasks.empty()) spdlog::info("gave {} tasks back to the server", response.released());
     } else {
       spdlog::warn("could not give tasks back ({}); their leases will run out",
                    status.error_message());
@@ -304,7 +396,10 @@ class RemoteWorker {
         wake_.wait_for(lock, std::chrono::duration<double>(wait), [this] { return done_; });
         if (done_) return;
       }
-      if (Stopping() && !stopped) stopped = Clock::now();
+      if (Stopping() && !stopped) {
+        stopped = Clock::now();
+        GiveBackReady(/*end_wait=*/true);
+      }
       if (stopped && std::chrono::duration<double>(Clock::now() - *stopped).count() >
                          options_.stop_grace_seconds) {
         std::vector<std::uint64_t> running;
@@ -357,7 +452,19 @@ class RemoteWorker {
   std::condition_variable wake_;
   std::uint64_t worker_id_ = 0;
   double heartbeat_seconds_ = 10.0;
-  std::set<std::uint64_t> in_flight_;
+  // A task leased under a registration (its worker id), and a result to send under it.
+  struct Held {
+    std::uint64_t worker = 0;
+    v1::Task task;
+  };
+  struct Finished {
+    std::uint64_t worker = 0;
+    v1::TaskResult result;
+  };
+  std::deque<Held> ready_;                        // leased, not started
+  std::vector<Finished> results_;                 // evaluated, not sent
+  bool evaluating_done_ = false;                  // every simulation thread has ended
+  std::set<std::uint64_t> in_flight_;             // leased and not finished: ready or running
   std::set<std::uint64_t> cancelled_;
   bool lost_ = false;
   bool done_ = false;

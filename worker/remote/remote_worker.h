@@ -1,6 +1,8 @@
-// ero-worker's work: register with a server, then on every thread lease a task, evaluate it,
-// send the result; heartbeats keep the leases and say which tasks to drop. Stateless between
-// tasks. When the server is away it retries with back-off (0.5 s doubling to 30 s) and
+// ero-worker's work: register with a server; one thread leases, in one call, as many tasks as
+// keep the simulation threads busy with `prefetch` more ready (a thread that finishes finds its
+// next task in hand, not on the network); the threads evaluate; one thread sends the results
+// finished meanwhile in one call; heartbeats keep the leases and say which tasks to drop. Stateless
+// between tasks. When the server is away it retries with back-off (0.5 s doubling to 30 s) and
 // registers again when the server no longer knows it (after a restart).
 #pragma once
 
@@ -15,6 +17,7 @@ namespace ero {
 struct RemoteWorkerOptions {
   std::string server = "127.0.0.1:50051";
   int threads = 1;             // simulation threads
+  int prefetch = 2;            // tasks held ready beyond one per thread (the server allows 2)
   std::string name;            // shown by `ero workers`; default: host name and process id
   double wait_seconds = 5.0;   // long poll per lease
   double max_backoff = 30.0;   // longest wait between attempts to reach the server
