@@ -15,7 +15,7 @@ add_executable(dispatch_bench dispatch_bench.cpp)
 target_link_libraries(dispatch_bench PRIVATE ero_server_rpc ero_rpc ero_project ero_proto gRPC::grpc++ spdlog::spdlog ero_warnings)
 
 add_executable(efficiency_bench efficiency_bench.cpp)
-target_link_libraries(efficiency_bench PRIVATE ero_project ero_sim ero_neat ero_io ero_proto ero_warnings)
+target_link_libraries(efficiency_bench PRIVATE ero_scheduler ero_project ero_sim ero_neat ero_io ero_proto ero_warnings)
 
 add_executable(wire_bench wire_bench.cpp)
 target_link_libraries(wire_bench PRIVATE ero_project ero_sim ero_rpc ero_spec ero_io ero_proto ero_warnings)

@@ -4,31 +4,37 @@
 // evaluated once on one thread with the spec's evaluation (--spec, default
 // examples/swimming.txtpb), and its time is kept. The serial part of a generation is the median
 // of five Evolution::Advance calls on that population. Then one generation is replayed for W
-// workers: the server hands out the tasks in queue order to whichever worker is free, each task
-// costs its measured time plus --latency-ms of dispatch (one lease and one submit round trip),
-// and the generation ends when the last result is in; the serial part follows, during which
-// every worker waits. Printed for every W of --workers:
+// one-thread workers (Makespan below: leases of --latency-ms per call, tasks run in the order
+// they came), and the generation ends when the last result is in; the serial part follows,
+// during which every worker waits. Printed for every W of --workers, the efficiency (worker
+// time spent simulating / (W x (generation + serial part))) of:
 //
-//   generation     the seconds one generation takes
-//   efficiency     worker time spent simulating / (W x generation)
-//   tail wait      the share of worker time spent idle at the end of the generation, waiting
-//                  for the slowest evaluations
-//   serial wait    the share spent waiting for the server's selection and reproduction
-//   dispatch       the share spent on round trips
-//   longest first  the efficiency if the queue were sorted by each task's (known) time, the
-//                  best order a scheduler that predicts evaluation times could reach
+//   1 per call     one task per lease, in queue order (the population's): ero-worker before
+//                  issue 16
+//   prefetch 2     each worker holding 2 tasks ready beside the one it runs, queue order
+//   +predicted     ... the queue sorted longest predicted first (task_order.h: phenotype parts)
+//   +ready back    ... and a worker that holds nothing gets its ready tasks from the back of
+//                  the queue: the server now (scheduler_leases.cpp)
+//   known order    the same with the queue sorted by the measured times, the best a
+//                  prediction could reach
+//
+// and "generation", the seconds one generation takes the server now; "serial wait", its share
+// of the serial part.
 //
 //   efficiency_bench --from FINAL_POPULATION.json [--spec SPEC] [--latency-ms L]
 //                    [--workers 2,20,260]
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <deque>
 #include <functional>
 #include <numeric>
 #include <queue>
 #include <sstream>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "bench/population_file.h"
@@ -41,6 +47,7 @@
 #include "ero/v1/results.pb.h"
 #include "server/neat/evolution.h"
 #include "server/project/project_spec.h"
+#include "server/scheduler/task_order.h"
 #include "worker/sim/evaluation.h"
 
 namespace {
@@ -51,23 +58,85 @@ double Seconds(Clock::time_point since) {
   return std::chrono::duration<double>(Clock::now() - since).count();
 }
 
-struct Replay {
-  double makespan = 0.0;  // first task leased to last result in
+double Correlation(const std::vector<double>& a, const std::vector<double>& b) {
+  const double n = static_cast<double>(a.size());
+  const double ma = std::accumulate(a.begin(), a.end(), 0.0) / n;
+  const double mb = std::accumulate(b.begin(), b.end(), 0.0) / n;
+  double ab = 0.0, aa = 0.0, bb = 0.0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    ab += (a[i] - ma) * (b[i] - mb);
+    aa += (a[i] - ma) * (a[i] - ma);
+    bb += (b[i] - mb) * (b[i] - mb);
+  }
+  return aa > 0.0 && bb > 0.0 ? ab / std::sqrt(aa * bb) : 0.0;
+}
+
+// How the server hands out a generation's tasks in the model.
+struct Policy {
+  int prefetch = 0;  // tasks a one-thread worker holds ready beside the one it runs
+  // A worker that holds nothing (at a generation's start) gets its ready tasks from the back
+  // of the queue, the shortest predicted, so that the longest go to as many workers as possible.
+  bool ready_from_back = false;
 };
 
-// Greedy list scheduling: each task, in order, goes to the worker that is free first.
-Replay Schedule(const std::vector<double>& tasks, int workers, double latency) {
-  std::priority_queue<double, std::vector<double>, std::greater<>> free_at;
-  for (int w = 0; w < workers; ++w) free_at.push(0.0);
-  Replay replay;
-  for (double t : tasks) {
-    const double start = free_at.top();
-    free_at.pop();
-    const double end = start + t + latency;
-    replay.makespan = std::max(replay.makespan, end);
-    free_at.push(end);
+// The seconds from the first lease to the last result of one generation whose tasks, in queue
+// order, take `tasks` seconds each, on `workers` one-thread workers: each worker leases as
+// many tasks as its thread and its prefetch have room for, in one call that takes `latency`
+// seconds, whenever it has room and no call under way; its thread runs the tasks in the order
+// they came. Without prefetch this is greedy list scheduling with a round trip per task.
+double Makespan(const std::vector<double>& tasks, int workers, double latency, Policy policy) {
+  std::deque<double> queue(tasks.begin(), tasks.end());
+  struct Worker {
+    std::deque<double> ready;
+    double busy_until = -1.0;  // < 0: idle
+    bool calling = false;
+  };
+  std::vector<Worker> pool(static_cast<std::size_t>(workers));
+  // Events: (time, worker, 0 = a task ends, 1 = a lease arrives with the tasks in `arriving`).
+  using Event = std::tuple<double, int, int>;
+  std::priority_queue<Event, std::vector<Event>, std::greater<>> events;
+  std::vector<std::vector<double>> arriving(pool.size());
+  double makespan = 0.0;
+  auto call = [&](int w, double now) {
+    Worker& k = pool[static_cast<std::size_t>(w)];
+    const int held = static_cast<int>(k.ready.size()) + (k.busy_until >= 0.0 ? 1 : 0);
+    const int room = 1 + policy.prefetch - held;
+    if (k.calling || room <= 0 || queue.empty()) return;
+    // The server takes the tasks when the call arrives; modelled at its start.
+    std::vector<double>& got = arriving[static_cast<std::size_t>(w)];
+    for (int i = 0; i < room && !queue.empty(); ++i) {
+      const bool back = policy.ready_from_back && held == 0 && i >= 1;
+      got.push_back(back ? queue.back() : queue.front());
+      back ? queue.pop_back() : queue.pop_front();
+    }
+    k.calling = true;
+    events.emplace(now + latency, w, 1);
+  };
+  auto start_next = [&](int w, double now) {
+    Worker& k = pool[static_cast<std::size_t>(w)];
+    if (k.busy_until >= 0.0 || k.ready.empty()) return;
+    k.busy_until = now + k.ready.front();
+    k.ready.pop_front();
+    events.emplace(k.busy_until, w, 0);
+  };
+  for (int w = 0; w < workers; ++w) call(w, 0.0);
+  while (!events.empty()) {
+    const auto [now, w, kind] = events.top();
+    events.pop();
+    Worker& k = pool[static_cast<std::size_t>(w)];
+    if (kind == 1) {
+      k.calling = false;
+      for (double t : arriving[static_cast<std::size_t>(w)]) k.ready.push_back(t);
+      arriving[static_cast<std::size_t>(w)].clear();
+    } else {
+      k.busy_until = -1.0;
+      makespan = std::max(makespan, now);
+    }
+    start_next(w, now);
+    call(w, now);
+    // Idle workers whose calls found the queue empty: nothing more to do for them.
   }
-  return replay;
+  return makespan;
 }
 
 }  // namespace
@@ -109,9 +178,11 @@ int main(int argc, char** argv) {
   // One task per genome and environment, each timed alone on this thread.
   const ero::EvaluationPlan& plan = project->evaluation;
   std::vector<double> tasks;
+  std::vector<double> costs;  // predicted, as the server predicts them
   std::vector<double> scores(genomes.size(), 0.0);
   for (std::size_t i = 0; i < genomes.size(); ++i) {
     for (std::size_t e = 0; e < plan.environments.size(); ++e) {
+      costs.push_back(ero::PredictedCost(genomes[i], plan.base.validity.max_parts));
       const auto start = Clock::now();
       const ero::EvaluationResult r =
           ero::Evaluate(genomes[i], plan.For(e), ero::EvaluationSeed(project->seed, i + 1));
@@ -138,26 +209,31 @@ int main(int argc, char** argv) {
 
   std::vector<double> sorted = tasks;
   std::sort(sorted.begin(), sorted.end(), std::greater<>());
+  // The server's order: by predicted cost (task_order.h), ties in queue order.
+  std::vector<double> predicted;
+  for (int i : ero::LongestFirst(costs)) predicted.push_back(tasks[static_cast<std::size_t>(i)]);
   std::printf("%zu tasks from %s (%s), evaluated on one thread\n", tasks.size(), from.c_str(),
               spec_path.c_str());
   std::printf("task time: mean %.1f ms, median %.1f ms, longest %.1f ms; serial part %.1f ms; "
-              "dispatch %.1f ms per task\n",
+              "round trip %.1f ms; predicted cost (phenotype parts) vs time: correlation %.2f\n",
               1000.0 * simulating / static_cast<double>(tasks.size()),
               1000.0 * sorted[sorted.size() / 2], 1000.0 * sorted.front(), 1000.0 * serial,
-              1000.0 * latency);
-  std::printf("%8s %12s %11s %10s %12s %9s %14s\n", "workers", "generation", "efficiency",
-              "tail wait", "serial wait", "dispatch", "longest first");
+              1000.0 * latency, Correlation(costs, tasks));
+  std::printf("efficiency = time simulating / (workers x (generation + serial part)); one-thread "
+              "workers\n");
+  std::printf("%8s %12s %12s %12s %12s %12s %12s %12s\n", "workers", "generation", "1 per call",
+              "prefetch 2", "+predicted", "+ready back", "known order", "serial wait");
+  const Policy single{0, false}, ahead{2, false}, back{2, true};
   for (int w : workers) {
-    const double makespan = Schedule(tasks, w, latency).makespan;
-    const double generation = makespan + serial;
-    const double total = static_cast<double>(w) * generation;
-    const double dispatch = latency * static_cast<double>(tasks.size());
-    const double tail = total - simulating - dispatch - static_cast<double>(w) * serial;
-    const double best = Schedule(sorted, w, latency).makespan + serial;
-    std::printf("%8d %10.3f s %10.1f%% %9.1f%% %11.1f%% %8.1f%% %13.1f%%\n", w, generation,
-                100.0 * simulating / total, 100.0 * tail / total,
-                100.0 * static_cast<double>(w) * serial / total, 100.0 * dispatch / total,
-                100.0 * simulating / (static_cast<double>(w) * best));
+    auto efficiency = [&](const std::vector<double>& order, Policy policy) {
+      const double generation = Makespan(order, w, latency, policy) + serial;
+      return 100.0 * simulating / (static_cast<double>(w) * generation);
+    };
+    const double generation = Makespan(predicted, w, latency, back) + serial;
+    std::printf("%8d %10.3f s %11.1f%% %11.1f%% %11.1f%% %11.1f%% %11.1f%% %11.1f%%\n", w,
+                generation, efficiency(tasks, single), efficiency(tasks, ahead),
+                efficiency(predicted, ahead), efficiency(predicted, back),
+                efficiency(sorted, back), 100.0 * serial / generation);
   }
   return 0;
 }

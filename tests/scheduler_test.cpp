@@ -1,5 +1,6 @@
 #include "server/scheduler/scheduler.h"
 
+#include <algorithm>
 #include <functional>
 #include <map>
 #include <optional>
@@ -9,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include "server/project/project_spec.h"
+#include "server/scheduler/task_order.h"
 #include "tests/test_genomes.h"
 #include "worker/sim/evaluation.h"
 #include "worker/sim/replay_recorder.h"
@@ -514,6 +516,92 @@ TEST(SchedulerTest, ReleasingEndsTheWorkersOwnLongPoll) {
   EXPECT_EQ(s.Release(stopping, {}), 0);
   ASSERT_TRUE(poll.has_value());
   EXPECT_TRUE((*poll)->empty());
+}
+
+// Keeps the fitness of every individual of every generation.
+class FitnessSink : public ProjectSink {
+ public:
+  explicit FitnessSink(std::vector<std::vector<double>>* out) : out_(out) {}
+  Status OnGeneration(const GenerationRecord& record, bool, double) override {
+    std::vector<double>& g = out_->emplace_back();
+    for (const IndividualResult& r : record.results) g.push_back(r.fitness);
+    return Status::Ok();
+  }
+
+ private:
+  std::vector<std::vector<double>>* out_;
+};
+
+// Issue 16, goal 2: a generation's tasks are leased largest phenotype first, and the order
+// changes no result: the same project run with and without it gives the same fitness to every
+// individual of every generation.
+TEST(SchedulerTest, TasksGoLongestPredictedFirstAndTheOrderChangesNoResult) {
+  ProjectOptions project = Small(16, 3);
+  project.evolution.initial = InitialPopulation::kRandom;
+  project.evaluation.base.seconds = 2.0;
+  std::vector<std::vector<double>> fitness[2];
+  std::vector<int> order[2];  // individuals in the order they were leased
+  for (int longest = 0; longest < 2; ++longest) {
+    FakeClock clock;
+    Scheduler::Options options = Opts(clock);
+    options.longest_first = longest == 1;
+    Scheduler s(options);
+    const std::uint64_t id =
+        s.AddProject(project, std::make_unique<FitnessSink>(&fitness[longest]));
+    const std::uint64_t w = s.RegisterWorker("w", 1);
+    while (s.Get(id)->state() == v1::PROJECT_RUNNING) {
+      double last_parts = 1e9;
+      for (;;) {  // one generation, one task at a time
+        const std::vector<LeasedTask> one = Take(s, w, 1);
+        if (one.empty()) break;
+        ASSERT_EQ(one.size(), 1u);
+        order[longest].push_back(one[0].task.individual);
+        const double parts = PredictedCost(one[0].genome, 40);
+        if (longest == 1) EXPECT_LE(parts, last_parts) << "generation " << one[0].task.generation;
+        last_parts = parts;
+        const bool last_of_generation = s.Get(id)->tasks_queued() == 0;
+        s.Submit(w, Evaluated(one));
+        if (last_of_generation) break;
+      }
+    }
+    EXPECT_EQ(s.Get(id)->state(), v1::PROJECT_FINISHED);
+  }
+  ASSERT_EQ(fitness[0].size(), 3u);
+  EXPECT_EQ(fitness[0], fitness[1]);
+  EXPECT_NE(order[0], order[1]) << "random creatures of different sizes, yet the same order";
+}
+
+// A one-thread worker that holds nothing asks for its thread and 2 ready: it runs the longest
+// predicted task now, and holds the two shortest, so that the next-longest start at once on
+// the next workers. Once it holds tasks, what it leases comes from the front again.
+TEST(SchedulerTest, AWorkerHoldingNothingGetsItsReadyTasksFromTheBack) {
+  FakeClock clock;
+  Scheduler s(Opts(clock));
+  ProjectOptions project = Small(16, 1);
+  project.evolution.initial = InitialPopulation::kRandom;
+  int generations = 0;
+  s.AddProject(project, std::make_unique<CountingSink>(&generations));
+  std::vector<double> all;  // every task's predicted cost, from a worker that takes them one by one
+  {
+    FakeClock other_clock;
+    Scheduler one(Opts(other_clock));
+    one.AddProject(project, std::make_unique<CountingSink>(&generations));
+    const std::uint64_t w = one.RegisterWorker("w", 64);
+    for (const LeasedTask& t : Take(one, w, 64)) all.push_back(PredictedCost(t.genome, 40));
+  }
+  ASSERT_EQ(all.size(), 16u);
+  ASSERT_TRUE(std::is_sorted(all.rbegin(), all.rend())) << "a 64-thread worker: all from the front";
+  ASSERT_LT(all.back(), all.front()) << "random creatures of different sizes";
+  const std::uint64_t a = s.RegisterWorker("a", 1);
+  const std::vector<LeasedTask> first = Take(s, a, 3);
+  ASSERT_EQ(first.size(), 3u);
+  EXPECT_EQ(PredictedCost(first[0].genome, 40), all[0]);
+  EXPECT_EQ(PredictedCost(first[1].genome, 40), all[15]);
+  EXPECT_EQ(PredictedCost(first[2].genome, 40), all[14]);
+  s.Submit(a, Evaluated({first[0]}));
+  const std::vector<LeasedTask> next = Take(s, a, 1);  // holding two: from the front
+  ASSERT_EQ(next.size(), 1u);
+  EXPECT_EQ(PredictedCost(next[0].genome, 40), all[1]);
 }
 
 TEST(SchedulerTest, TaskIdsDifferFromOneStartToTheNext) {

@@ -7,7 +7,8 @@ add_library(ero_scheduler
   worker_registry.cpp
   lease_policy.cpp
   replay_jobs.cpp
-  result_check.cpp)
+  result_check.cpp
+  task_order.cpp)
 target_include_directories(ero_scheduler PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(ero_scheduler
   PUBLIC ero_project ero_proto ero_status

@@ -79,6 +79,7 @@ std::uint64_t Scheduler::AddProject(ProjectOptions options, std::unique_ptr<Proj
   auto entry = std::make_shared<Entry>();
   entry->SetEvaluation(options.evaluation);
   entry->project = std::make_unique<Project>(std::move(options));
+  entry->next_costs = PredictCosts(*entry->project);
   entry->sink = std::move(sink);
   entry->submitted_unix = unix_now;
   Deferred deferred;
@@ -101,6 +102,7 @@ void Scheduler::Restore(RestoredProject restored) {
   entry->project = restored.state
                        ? std::make_unique<Project>(std::move(restored.options), *std::move(restored.state))
                        : std::make_unique<Project>(std::move(restored.options));
+  if (!entry->project->finished()) entry->next_costs = PredictCosts(*entry->project);
   entry->sink = std::move(restored.sink);
   entry->submitted_unix = restored.submitted_unix;
   entry->state = restored.project_state;

@@ -137,6 +137,10 @@ class Scheduler {
     // the project with the reason, and Resume saves it again before going on (the server);
     // false: it fails the project (`ero run`, which stops with the error).
     bool pause_on_save_error = false;
+    // A generation's tasks are queued longest predicted first (task_order.h: by phenotype
+    // parts), so that it does not end waiting on a slow evaluation started last; false: in the
+    // project's order (individual, environment). Either gives the same results.
+    bool longest_first = true;
     double backup_factor = 3.0;
     double backup_min_seconds = 1.0;
     std::uint64_t first_project_id = 1;  // the server continues after its data dir's last
@@ -267,11 +271,12 @@ class Scheduler {
   std::vector<LeasedTask> TakeLocked(std::uint64_t worker, int max_tasks);
   // One queued task for `worker` from the project the lease policy picks, or none.
   // `alone`: the worker holds nothing and this lease has nothing yet, so a suspect task
-  // (task_table.h) may be taken; `suspect` is set when one was.
+  // (task_table.h) may be taken; `suspect` is set when one was. `from_back`: the last task of
+  // the queue the worker may take rather than the first.
   std::optional<LeasedTask> TakeQueuedLocked(std::uint64_t worker, double now, bool alone,
-                                             bool* suspect);
-  // The queue position of the first task of `e` that `worker` may take, or -1.
-  int QueuedIndexLocked(const Entry& e, std::uint64_t worker, bool alone) const;
+                                             bool from_back, bool* suspect);
+  // The queue position of the first (or last) task of `e` that `worker` may take, or -1.
+  int QueuedIndexLocked(const Entry& e, std::uint64_t worker, bool alone, bool from_back) const;
   // A copy of the straggler the lease policy picks, or none.
   std::optional<LeasedTask> TakeBackupLocked(std::uint64_t worker, double now);
   void ServeWaitersLocked(Deferred& deferred);
@@ -308,6 +313,8 @@ class Scheduler {
   // Generations (scheduler_generations.cpp).
   // The project's current generation as tasks, all queued.
   void QueueGenerationLocked(Entry& e);
+  // Entry::next_costs for `project`'s current generation (empty without longest_first).
+  std::vector<double> PredictCosts(const Project& project) const;
   // Marks `e`'s generation as being finished; FinishGenerations(complete) does it.
   void MarkFinishingLocked(const std::shared_ptr<Entry>& e,
                            std::vector<std::shared_ptr<Entry>>& complete);

@@ -44,6 +44,9 @@ struct Scheduler::Entry {
                              // Project while a generation is being finished outside the lock
   std::mutex sink_state;     // orders the sink's state changes (taken before mutex_, never after)
   TaskTable tasks;           // the current generation's
+  // The predicted cost of each task of the generation queued next (task_order.h), computed
+  // outside the lock: when the project is added or restored, and after each generation.
+  std::vector<double> next_costs;
   std::uint64_t last_served = 0;  // lease_sequence_ when it last had a task leased
   // A generation its sink could not save (Options::pause_on_save_error): Resume saves it.
   std::unique_ptr<Unsaved> unsaved;

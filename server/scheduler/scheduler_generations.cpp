@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include "server/scheduler/scheduler_entry.h"
+#include "server/scheduler/task_order.h"
 
 namespace ero {
 namespace {
@@ -34,9 +35,28 @@ v1::GenerationStats StatsOf(const GenerationRecord& record, double seconds) {
 
 }  // namespace
 
+std::vector<double> Scheduler::PredictCosts(const Project& project) const {
+  if (!options_.longest_first) return {};
+  const int max_parts = project.options().evaluation.base.validity.max_parts;
+  std::vector<double> costs;
+  int individual = -1;
+  double cost = 0.0;
+  for (const Task& task : project.Tasks()) {
+    if (task.individual != individual) {  // (an individual's environments are in a row)
+      individual = task.individual;
+      cost = PredictedCost(project.GenomeOf(task), max_parts);
+    }
+    costs.push_back(cost);
+  }
+  return costs;
+}
+
 void Scheduler::QueueGenerationLocked(Entry& e) {
   e.generation = e.project->generation();
-  e.tasks.Reset(e.project->Tasks(), next_task_);
+  const std::vector<Task> tasks = e.project->Tasks();
+  e.tasks.Reset(tasks, next_task_,
+                e.next_costs.size() == tasks.size() ? LongestFirst(e.next_costs)
+                                                    : std::vector<int>{});
   for (int i = 0; i < static_cast<int>(e.tasks.slots().size()); ++i) {
     tasks_[e.tasks.slot(i).id] = {e.id, i};
   }
@@ -62,6 +82,7 @@ void Scheduler::FinishGenerations(std::vector<std::shared_ptr<Entry>> entries) {
     Unsaved unsaved;
     unsaved.record = e->project->FinishGeneration();
     unsaved.last = e->project->finished();
+    if (!unsaved.last) e->next_costs = PredictCosts(*e->project);
     unsaved.seconds = start >= 0.0 ? Now() - start : 0.0;
     unsaved.stats = StatsOf(unsaved.record, unsaved.seconds);
     SaveGeneration(e, std::move(unsaved));

@@ -40,10 +40,16 @@ std::vector<LeasedTask> Scheduler::TakeLocked(std::uint64_t worker, int max_task
     if (!replay) break;
     leased.push_back(*std::move(replay));
   }
+  const bool holds_nothing = w.tasks.empty() && replays_.HeldBy(worker) == 0;
   while (static_cast<int>(leased.size()) < max_tasks) {
-    const bool alone = leased.empty() && w.tasks.empty() && replays_.HeldBy(worker) == 0;
+    const bool alone = leased.empty() && holds_nothing;
+    // A worker that holds nothing (at a generation's start) runs one task per thread now and
+    // the rest later: those it holds ready come from the back of the queue, the shortest
+    // predicted (task_order.h), so that the longest start at once on as many workers as there
+    // are (docs/performance.md, "Generation boundaries").
+    const bool from_back = holds_nothing && static_cast<int>(leased.size()) >= w.threads;
     bool suspect = false;
-    std::optional<LeasedTask> task = TakeQueuedLocked(worker, now, alone, &suspect);
+    std::optional<LeasedTask> task = TakeQueuedLocked(worker, now, alone, from_back, &suspect);
     if (!task) break;
     leased.push_back(*std::move(task));
     if (suspect) break;  // a suspect goes alone
@@ -56,9 +62,11 @@ std::vector<LeasedTask> Scheduler::TakeLocked(std::uint64_t worker, int max_task
   return leased;
 }
 
-int Scheduler::QueuedIndexLocked(const Entry& e, std::uint64_t worker, bool alone) const {
+int Scheduler::QueuedIndexLocked(const Entry& e, std::uint64_t worker, bool alone,
+                                 bool from_back) const {
   const std::deque<int>& queue = e.tasks.queue();
-  for (std::size_t i = 0; i < queue.size(); ++i) {
+  for (std::size_t k = 0; k < queue.size(); ++k) {
+    const std::size_t i = from_back ? queue.size() - 1 - k : k;
     const TaskSlot& s = e.tasks.slots()[static_cast<std::size_t>(queue[i])];
     if (s.suspect && !alone) continue;
     if (options_.verify && std::any_of(s.opinions.begin(), s.opinions.end(),
@@ -71,13 +79,13 @@ int Scheduler::QueuedIndexLocked(const Entry& e, std::uint64_t worker, bool alon
 }
 
 std::optional<LeasedTask> Scheduler::TakeQueuedLocked(std::uint64_t worker, double now, bool alone,
-                                                      bool* suspect) {
+                                                      bool from_back, bool* suspect) {
   std::vector<Entry*> candidates;
   std::vector<int> positions;
   std::vector<ProjectLoad> loads;
   for (const auto& [id, e] : projects_) {
     if (e->state != v1::PROJECT_RUNNING || e->finishing || e->tasks.queue().empty()) continue;
-    const int at = QueuedIndexLocked(*e, worker, alone);
+    const int at = QueuedIndexLocked(*e, worker, alone, from_back);
     if (at < 0) continue;
     candidates.push_back(e.get());
     positions.push_back(at);

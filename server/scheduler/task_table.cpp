@@ -8,15 +8,17 @@ bool TaskSlot::HeldBy(std::uint64_t w) const {
   return std::find(holders.begin(), holders.end(), w) != holders.end();
 }
 
-void TaskTable::Reset(const std::vector<Task>& tasks, std::uint64_t& next_id) {
+void TaskTable::Reset(const std::vector<Task>& tasks, std::uint64_t& next_id,
+                      const std::vector<int>& order) {
   Clear();
   for (const Task& task : tasks) {
     TaskSlot slot;
     slot.id = next_id++;
     slot.task = task;
-    queue_.push_back(static_cast<int>(slots_.size()));
+    if (order.size() != tasks.size()) queue_.push_back(static_cast<int>(slots_.size()));
     slots_.push_back(std::move(slot));
   }
+  if (order.size() == tasks.size()) queue_.assign(order.begin(), order.end());
 }
 
 void TaskTable::Clear() {

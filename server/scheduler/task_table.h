@@ -46,8 +46,10 @@ struct TaskSlot {
 class TaskTable {
  public:
   // A new generation: one queued slot per task, in order, with ids next_id, next_id + 1, ...
-  // (next_id is advanced).
-  void Reset(const std::vector<Task>& tasks, std::uint64_t& next_id);
+  // (next_id is advanced). The queue holds them in `order` (slot indices, a permutation of
+  // 0..n-1) when it is given, else in their own order.
+  void Reset(const std::vector<Task>& tasks, std::uint64_t& next_id,
+             const std::vector<int>& order = {});
   // No tasks (the project finished or failed).
   void Clear();
 

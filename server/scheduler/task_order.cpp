@@ -1,0 +1,23 @@
+#include "server/scheduler/task_order.h"
+
+#include <algorithm>
+#include <numeric>
+
+#include "common/phenotype/phenotype.h"
+
+namespace ero {
+
+double PredictedCost(const Genome& genome, int max_parts) {
+  return static_cast<double>(BuildPhenotype(genome, max_parts).parts.size());
+}
+
+std::vector<int> LongestFirst(const std::vector<double>& costs) {
+  std::vector<int> order(costs.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+    return costs[static_cast<std::size_t>(a)] > costs[static_cast<std::size_t>(b)];
+  });
+  return order;
+}
+
+}  // namespace ero
