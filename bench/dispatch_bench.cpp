@@ -5,6 +5,16 @@
 // Also the server process's own CPU time per round trip.
 //
 //   dispatch_bench [--workers 10,100,1000] [--seconds 5] [--batch 1] [--per-channel 10]
+//   dispatch_bench --soak 600 --workers 1000 --batch 8
+//
+// --soak S (issue 16, goal 5): one run of S seconds with the first worker count; every S/10
+// seconds the server's resident memory, its tasks/s and its leases in hand are printed, and at
+// the end whether every task is accounted for: no task left in flight once the workers have
+// stopped, every task handed out answered (accepted, ignored or refused) or expired, and the
+// project's tasks made = finished + queued. Then, to tell a leak from the genomes' growth (every
+// result is the same, so selection is blind and genomes grow with mutation), the same
+// generations are made again without server or workers in a fresh process (--replay G1,G2,..):
+// its resident memory and the genomes' mean size at the generations the soak reported.
 //
 // The project is a population of single boxes (no simulation is done), so what is measured is
 // the scheduler, the services and gRPC — and the generation boundaries: every `population`
@@ -13,6 +23,7 @@
 // finished again on one thread from the same seed with the same results (every result is the
 // same, so the genomes are the server's own, grown as they grew there), without server or
 // workers ("of which boundaries"); the rest is the dispatch's ("dispatch").
+#include <poll.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <time.h>
@@ -31,6 +42,7 @@
 #include <grpcpp/grpcpp.h>
 #include <spdlog/spdlog.h>
 
+#include "bench/resident_memory.h"
 #include "common/evaluation/evaluation_result.h"
 #include "common/rpc/task_codec.h"
 #include "ero/v1/service.grpc.pb.h"
@@ -153,7 +165,96 @@ struct Row {
   double boundary_us = 0.0;  // of which the generation boundaries
 };
 
-Row Measure(int workers, double seconds, int batch, int per_channel) {
+double ResidentMegabytes() { return ero::bench::ResidentBytes() / 1e6; }
+
+// The benchmark's project made again up to each generation of `marks` (ascending), without
+// server or workers: the resident memory and the genomes' mean size there.
+void Replay(const std::vector<int>& marks) {
+  auto options = ero::ProjectFromSpec(Spec(kPopulation));
+  if (!options.ok()) std::exit(1);
+  ero::Project project(*std::move(options));
+  ero::EvaluationResult invalid;
+  invalid.stop_reason = ero::StopReason::kInvalid;
+  std::printf("%12s %12s %12s %12s\n", "generation", "resident MB", "mean nodes", "neurons");
+  for (int mark : marks) {
+    while (project.generation() < mark) {
+      for (const ero::Task& task : project.Tasks()) project.Record(task, invalid);
+      project.FinishGeneration();
+    }
+    double nodes = 0.0, neurons = 0.0;
+    for (const ero::Individual& i : project.evolution().population()) {
+      nodes += static_cast<double>(i.genome.nodes.size());
+      for (const ero::MorphNode& n : i.genome.nodes) {
+        neurons += static_cast<double>(n.network.neurons.size());
+      }
+    }
+    const double n = static_cast<double>(project.evolution().population().size());
+    std::printf("%12d %12.1f %12.2f %12.2f\n", mark, ResidentMegabytes(), nodes / n, neurons / n);
+    std::fflush(stdout);
+  }
+}
+
+// While the workers run: every tenth of the run, the server's memory and throughput. Returns
+// the generations it saw.
+std::vector<int> SoakReport(ero::ServerApp& server, std::uint64_t id, int from_child,
+                            double seconds) {
+  std::vector<int> marks;
+  std::printf("%8s %12s %10s %10s %12s\n", "seconds", "resident MB", "tasks/s", "in flight",
+              "generation");
+  const auto start = std::chrono::steady_clock::now();
+  long accepted_before = 0;
+  for (int tenth = 0; tenth <= 10; ++tenth) {
+    if (tenth > 0) {
+      // Sleeps until the next tenth, or until the child is done (its pipe becomes readable).
+      pollfd wait{from_child, POLLIN, 0};
+      const auto due = start + std::chrono::duration<double>(seconds * tenth / 10.0);
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+          due - std::chrono::steady_clock::now());
+      if (poll(&wait, 1, static_cast<int>(std::max<long>(0, left.count()))) > 0) break;
+    }
+    const long accepted = server.scheduler().counters().accepted;
+    const auto status = server.scheduler().Get(id);
+    const double elapsed =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (status.ok() && status->generation() > 0) marks.push_back(static_cast<int>(status->generation()));
+    std::printf("%8.0f %12.1f %10.0f %10u %12u\n", elapsed, ResidentMegabytes(),
+                tenth == 0 ? 0.0 : static_cast<double>(accepted - accepted_before) / (seconds / 10.0),
+                status.ok() ? status->tasks_in_flight() : 0u, status.ok() ? status->generation() : 0u);
+    std::fflush(stdout);
+    accepted_before = accepted;
+  }
+  return marks;
+}
+
+// After the workers: is every task accounted for?
+void SoakAccounts(ero::ServerApp& server, std::uint64_t id, long child_accepted) {
+  const ero::Scheduler::Counters c = server.scheduler().counters();
+  const auto status = server.scheduler().Get(id);
+  if (!status.ok()) return;
+  const long handed = c.leased + c.backups;
+  const long answered = c.accepted + c.ignored + c.refused;
+  const bool in_hand_none = status->tasks_in_flight() == 0;
+  const bool all_answered = handed == answered + c.expired;
+  const bool made = status->tasks_generated() ==
+                    status->tasks_finished() + status->tasks_queued() + status->tasks_failed();
+  const bool workers_agree = child_accepted == c.accepted;
+  std::printf("tasks handed out %ld (leased %ld, straggler copies %ld); answered %ld (accepted "
+              "%ld, ignored %ld, refused %ld); leases expired %ld\n",
+              handed, c.leased, c.backups, answered, c.accepted, c.ignored, c.refused, c.expired);
+  std::printf("made %lu = finished %lu + queued %u + failed %lu: %s; in flight after the workers "
+              "stopped: %u; every task handed out answered or expired: %s; accepted by the "
+              "server %ld, by the workers' count %ld: %s\n",
+              static_cast<unsigned long>(status->tasks_generated()),
+              static_cast<unsigned long>(status->tasks_finished()), status->tasks_queued(),
+              static_cast<unsigned long>(status->tasks_failed()), made ? "yes" : "NO",
+              status->tasks_in_flight(), all_answered ? "yes" : "NO", c.accepted, child_accepted,
+              workers_agree ? "the same" : "DIFFERENT");
+  std::printf("%s\n", in_hand_none && all_answered && made && workers_agree
+                          ? "every task accounted for"
+                          : "NOT every task accounted for");
+}
+
+Row Measure(int workers, double seconds, int batch, int per_channel, bool soak = false) {
   // The child is forked before any gRPC object exists in this process.
   int to_child[2], from_child[2];
   if (pipe(to_child) != 0 || pipe(from_child) != 0) std::exit(1);
@@ -187,12 +288,24 @@ Row Measure(int workers, double seconds, int batch, int per_channel) {
   close(to_child[1]);
   std::string reply;
   char buffer[128];
+  std::vector<int> marks;
+  if (soak) marks = SoakReport(**server, id, from_child[0], seconds);
   for (ssize_t n; (n = read(from_child[0], buffer, sizeof buffer)) > 0;) reply.append(buffer, static_cast<std::size_t>(n));
   const double cpu = CpuSeconds() - cpu_before;
   int status = 0;
   waitpid(child, &status, 0);
   const auto finished = (*server)->scheduler().Get(id);
   const int generations = finished.ok() ? static_cast<int>(finished->generation()) : 0;
+  if (soak) {
+    SoakAccounts(**server, id, std::atol(reply.c_str()));
+    std::string list;
+    for (int m : marks) list += (list.empty() ? "" : ",") + std::to_string(m);
+    std::printf("the same generations made again in a fresh process, without server or workers:\n");
+    std::fflush(stdout);
+    const std::string command =
+        std::filesystem::read_symlink("/proc/self/exe").string() + " --replay " + list;
+    if (!list.empty() && std::system(command.c_str()) != 0) std::fprintf(stderr, "replay failed\n");
+  }
   (*server)->Shutdown(1.0);
   long accepted = 0, rpcs = 0;
   std::istringstream(reply) >> accepted >> rpcs;
@@ -202,7 +315,7 @@ Row Measure(int workers, double seconds, int batch, int per_channel) {
   row.rpcs_per_second = static_cast<double>(rpcs) / seconds;
   row.cpu_us = accepted > 0 ? cpu / static_cast<double>(accepted) * 1e6 : 0.0;
   row.boundary_us =
-      accepted > 0 ? BoundaryCpu(kPopulation, generations) / static_cast<double>(accepted) * 1e6
+      accepted > 0 && !soak ? BoundaryCpu(kPopulation, generations) / static_cast<double>(accepted) * 1e6
                    : 0.0;
   return row;
 }
@@ -213,6 +326,7 @@ int main(int argc, char** argv) {
   spdlog::set_level(spdlog::level::warn);
   std::vector<int> counts{10, 100, 1000};
   int one = 0;  // measure this many workers and print one line (a fresh process per count)
+  double soak = 0.0;
   double seconds = 5.0;
   int batch = 1;
   int per_channel = 10;
@@ -227,6 +341,22 @@ int main(int argc, char** argv) {
     if (flag == "--batch") batch = std::atoi(argv[i + 1]);
     if (flag == "--per-channel") per_channel = std::max(1, std::atoi(argv[i + 1]));
     if (flag == "--one") one = std::atoi(argv[i + 1]);
+    if (flag == "--soak") soak = std::atof(argv[i + 1]);
+    if (flag == "--replay") {
+      std::vector<int> marks;
+      std::stringstream list(argv[i + 1]);
+      for (std::string item; std::getline(list, item, ',');) marks.push_back(std::atoi(item.c_str()));
+      Replay(marks);
+      return 0;
+    }
+  }
+  if (soak > 0.0) {
+    std::printf("soak: %d workers for %.0f s, %d task(s) per lease, %u hardware threads\n",
+                counts.front(), soak, batch, std::thread::hardware_concurrency());
+    const Row row = Measure(counts.front(), soak, batch, per_channel, /*soak=*/true);
+    std::printf("%.0f round trips/s, %.1f us of server CPU per round trip\n", row.per_second,
+                row.cpu_us);
+    return 0;
   }
   if (one > 0) {
     const Row row = Measure(one, seconds, batch, per_channel);

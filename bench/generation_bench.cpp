@@ -15,8 +15,6 @@
 //
 //   generation_bench [--from FINAL_POPULATION.json] [--population N] [--warmup G]
 //                    [--grow NODES:NEURONS] [--generations G]
-#include <unistd.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -26,6 +24,7 @@
 #include <vector>
 
 #include "bench/population_file.h"
+#include "bench/resident_memory.h"
 #include "common/genome/genome_proto.h"
 #include "common/io/file.h"
 #include "common/io/proto_json.h"
@@ -106,15 +105,7 @@ std::unique_ptr<ero::Evolution> MakeEvolution(int population, const std::string&
   return std::make_unique<ero::Evolution>(config, 1, std::move(genomes));
 }
 
-// The process's resident memory, bytes.
-double ResidentBytes() {
-  long pages = 0, resident = 0;
-  if (std::FILE* f = std::fopen("/proc/self/statm", "r")) {
-    if (std::fscanf(f, "%ld %ld", &pages, &resident) != 2) resident = 0;
-    std::fclose(f);
-  }
-  return static_cast<double>(resident) * static_cast<double>(sysconf(_SC_PAGESIZE));
-}
+using ero::bench::ResidentBytes;
 
 }  // namespace
 

@@ -86,14 +86,17 @@ Status CheckAcyclic(const NeuralNetwork& network, const NeuronIndex& index,
                     std::string_view path) {
   const std::size_t n = network.neurons.size();
   std::vector<int> indegree(n, 0);
-  std::vector<std::vector<int>> out(n);
+  // The neuron-to-neuron edges by source, in one array (first[s] .. first[s + 1]).
+  std::vector<std::pair<int, int>> edges;
   for (const auto& c : network.connections) {
     if (c.source.kind != EndpointKind::kNeuron || c.target.kind != EndpointKind::kNeuron) continue;
-    const int s = index.Find(c.source.index);
-    const int t = index.Find(c.target.index);
-    out[s].push_back(t);
-    ++indegree[t];
+    edges.emplace_back(index.Find(c.source.index), index.Find(c.target.index));
+    ++indegree[static_cast<std::size_t>(edges.back().second)];
   }
+  std::sort(edges.begin(), edges.end());
+  std::vector<std::size_t> first(n + 1, 0);
+  for (const auto& [s, t] : edges) ++first[static_cast<std::size_t>(s) + 1];
+  for (std::size_t i = 0; i < n; ++i) first[i + 1] += first[i];
   std::vector<int> ready;
   for (std::size_t i = 0; i < n; ++i) {
     if (indegree[i] == 0) ready.push_back(static_cast<int>(i));
@@ -103,8 +106,10 @@ Status CheckAcyclic(const NeuralNetwork& network, const NeuronIndex& index,
     const int i = ready.back();
     ready.pop_back();
     ++visited;
-    for (int t : out[i]) {
-      if (--indegree[t] == 0) ready.push_back(t);
+    const std::size_t from = static_cast<std::size_t>(i);
+    for (std::size_t k = first[from]; k < first[from + 1]; ++k) {
+      const int t = edges[k].second;
+      if (--indegree[static_cast<std::size_t>(t)] == 0) ready.push_back(t);
     }
   }
   if (visited == n) return Status::Ok();

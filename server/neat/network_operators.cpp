@@ -2,10 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
-#include <map>
 #include <set>
 #include <span>
 #include <tuple>
+#include <utility>
+#include <vector>
 
 namespace ero {
 namespace {
@@ -274,13 +275,20 @@ NeuralNetwork RecombineNetworks(const NeuralNetwork& fitter, const NeuralNetwork
     }
   }
   // Matching connections: weight and disabled flag of either parent, independently.
-  std::map<ConnectionKey, const NeuralConnection*> theirs;
-  for (const NeuralConnection& c : other.connections) theirs[KeyOf(c)] = &c;
+  // (A sorted vector, not a map: this runs for every network of every offspring. A key twice
+  // in `other` — never in a valid network — matches its last connection, as a map would.)
+  std::vector<std::pair<ConnectionKey, const NeuralConnection*>> theirs;
+  theirs.reserve(other.connections.size());
+  for (const NeuralConnection& c : other.connections) theirs.emplace_back(KeyOf(c), &c);
+  const auto by_key = [](const auto& a, const auto& b) { return a.first < b.first; };
+  std::stable_sort(theirs.begin(), theirs.end(), by_key);
   for (NeuralConnection& c : child.connections) {
-    const auto it = theirs.find(KeyOf(c));
-    if (it == theirs.end()) continue;
-    if (rng.Chance(0.5)) c.weight = it->second->weight;
-    if (rng.Chance(0.5)) c.enabled = it->second->enabled;
+    const std::pair<ConnectionKey, const NeuralConnection*> key{KeyOf(c), nullptr};
+    const auto end = std::upper_bound(theirs.begin(), theirs.end(), key, by_key);
+    if (end == theirs.begin() || (end - 1)->first != key.first) continue;
+    const NeuralConnection& match = *(end - 1)->second;
+    if (rng.Chance(0.5)) c.weight = match.weight;
+    if (rng.Chance(0.5)) c.enabled = match.enabled;
   }
   // 2.4.3: a neuron left without an enabled connection in (or out) gets back the first one that
   // the fitter parent has enabled; it always has one (2.2.2).
