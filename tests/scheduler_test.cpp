@@ -203,22 +203,19 @@ TEST(SchedulerTest, TasksLostTogetherAreNotChargedAndThenGoAlone) {
   s.Tick();
   EXPECT_EQ(s.counters().suspects, 3);
   EXPECT_EQ(s.counters().failed, 0);
-  // A suspect goes only to a worker with empty hands, and then alone.
+  // A suspect goes only to a worker with empty hands, and then alone: while b holds it, b is
+  // given nothing else (so that losing it is b's suspect's doing, never in company again).
   const std::uint64_t b = s.RegisterWorker("b", 4);
   const std::vector<LeasedTask> for_b = Take(s, b, 8);
   ASSERT_EQ(for_b.size(), 1u);
-  // With a suspect in hand b takes the task that is not one, and nothing else.
-  const std::vector<LeasedTask> more = Take(s, b, 8);
-  ASSERT_EQ(more.size(), 1u);
-  EXPECT_EQ(s.Get(id)->tasks_queued(), 2u);
-  // b dies holding two: not charged again.
-  clock.now += 11.0;
-  s.Tick();
-  EXPECT_EQ(s.counters().failed, 0);
-  // c evaluates a suspect alone and dies: that one is charged (and with max_attempts 1, failed).
-  const std::uint64_t c = s.RegisterWorker("c", 4);
-  const std::vector<LeasedTask> for_c = Take(s, c, 8);
-  ASSERT_EQ(for_c.size(), 1u);
+  EXPECT_TRUE(Take(s, b, 8).empty());
+  EXPECT_EQ(s.Get(id)->tasks_queued(), 3u);
+  // b finishes it, then takes the next suspect, alone again, and dies with it: that one is
+  // charged (and with max_attempts 1, failed).
+  s.Submit(b, Evaluated(for_b));
+  const std::vector<LeasedTask> next = Take(s, b, 8);
+  ASSERT_EQ(next.size(), 1u);
+  EXPECT_TRUE(Take(s, b, 8).empty());
   clock.now += 11.0;
   s.Tick();
   EXPECT_EQ(s.counters().failed, 1);
@@ -230,6 +227,52 @@ TEST(SchedulerTest, TasksLostTogetherAreNotChargedAndThenGoAlone) {
     s.Submit(honest, Evaluated(tasks));
   }
   EXPECT_EQ(s.Get(id)->tasks_failed(), 1u);
+}
+
+// A worker's leases run out together: one leased after its last heartbeat is due later than
+// the others, yet it is lost with them (in company, so none is charged), not alone afterwards.
+TEST(SchedulerTest, AGoneWorkersLeasesRunOutTogether) {
+  FakeClock clock;
+  Scheduler::Options options = Opts(clock);
+  options.backups = false;
+  options.max_attempts = 1;  // a charged loss fails the task
+  Scheduler s(options);
+  int generations = 0;
+  s.AddProject(Small(4, 1), std::make_unique<CountingSink>(&generations));
+  const std::uint64_t a = s.RegisterWorker("a", 1);
+  const std::vector<LeasedTask> first = Take(s, a, 1);
+  ASSERT_EQ(first.size(), 1u);
+  clock.now += 5.0;
+  ASSERT_TRUE(s.Heartbeat(a, {first[0].task_id}).ok());
+  clock.now += 3.0;
+  ASSERT_EQ(Take(s, a, 2).size(), 2u);  // heard 3 s after the heartbeat
+  clock.now += 7.5;                     // the first is due, the other two not yet
+  s.Tick();
+  EXPECT_EQ(s.counters().expired, 3);
+  EXPECT_EQ(s.counters().suspects, 3);
+  EXPECT_EQ(s.counters().failed, 0);
+}
+
+// A long poll that cannot be served (its worker's hands are full) does not hold up the ones
+// behind it when tasks appear.
+TEST(SchedulerTest, AWaiterWithoutRoomDoesNotHoldUpTheOthers) {
+  FakeClock clock;
+  Scheduler s(Opts(clock));
+  int generations = 0;
+  s.AddProject(Small(3, 1), std::make_unique<CountingSink>(&generations));
+  const std::uint64_t full = s.RegisterWorker("full", 1);
+  ASSERT_EQ(Take(s, full, 3).size(), 3u);  // one thread and 2 ready: no room
+  std::optional<StatusOr<std::vector<LeasedTask>>> for_full, for_idle;
+  s.Lease(full, 1, 5.0, [&](StatusOr<std::vector<LeasedTask>> r) { for_full = std::move(r); });
+  const std::uint64_t idle = s.RegisterWorker("idle", 1);
+  s.Lease(idle, 1, 5.0, [&](StatusOr<std::vector<LeasedTask>> r) { for_idle = std::move(r); });
+  EXPECT_FALSE(for_full.has_value());
+  EXPECT_FALSE(for_idle.has_value());
+  s.AddProject(Small(2, 1), std::make_unique<CountingSink>(&generations));
+  EXPECT_FALSE(for_full.has_value());
+  ASSERT_TRUE(for_idle.has_value());
+  ASSERT_TRUE(for_idle->ok());
+  EXPECT_EQ((*for_idle)->size(), 1u);
 }
 
 TEST(SchedulerTest, LongPollsAreServedWhenTasksAppearAndAnswerEmptyWhenTheWaitEnds) {

@@ -18,6 +18,8 @@ namespace ero {
 
 // Bumped whenever a message changes incompatibly; a worker of another version is refused.
 inline constexpr std::uint32_t kProtocolVersion = 1;
+// The most tasks one lease call may ask for (a worker with more threads asks for this many).
+inline constexpr int kMaxTasksPerLease = 256;
 // The largest message server, workers and clients send or accept.
 inline constexpr int kMaxMessageBytes = 64 << 20;
 

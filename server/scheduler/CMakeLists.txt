@@ -3,6 +3,7 @@ add_library(ero_scheduler
   scheduler.cpp
   scheduler_leases.cpp
   scheduler_generations.cpp
+  scheduler_time.cpp
   task_table.cpp
   worker_registry.cpp
   lease_policy.cpp

@@ -113,7 +113,7 @@ class Scheduler {
     double heartbeat_seconds = 10.0;  // what workers are told to keep to
     double worker_timeout = 180.0;    // a worker silent this long is forgotten
     double max_wait_seconds = 30.0;   // longest long poll
-    int max_tasks_per_lease = 256;
+    int max_tasks_per_lease = 256;  // kMaxTasksPerLease (task_codec.h), what workers ask at most
     // A worker holds at most its declared threads plus this many tasks at once (issue 12: one
     // worker leasing everything and letting it expire failed a whole project).
     int prefetch = 2;
@@ -275,6 +275,10 @@ class Scheduler {
   // the queue the worker may take rather than the first.
   std::optional<LeasedTask> TakeQueuedLocked(std::uint64_t worker, double now, bool alone,
                                              bool from_back, bool* suspect);
+  // Whether `w` holds a suspect task now.
+  bool HoldsSuspectLocked(const WorkerRecord& w) const;
+  // Whether any running project has a task queued.
+  bool AnyQueuedLocked() const;
   // The queue position of the first (or last) task of `e` that `worker` may take, or -1.
   int QueuedIndexLocked(const Entry& e, std::uint64_t worker, bool alone, bool from_back) const;
   // A copy of the straggler the lease policy picks, or none.

@@ -1,6 +1,7 @@
-// The Scheduler's own records (scheduler.h), shared by its three source files: scheduler.cpp
-// (projects, statuses, watchers), scheduler_leases.cpp (workers, leases, results, time) and
-// scheduler_generations.cpp (a generation queued, finished and saved). Not for other users.
+// The Scheduler's own records (scheduler.h), shared by its four source files: scheduler.cpp
+// (projects, statuses, watchers), scheduler_leases.cpp (workers, leases, results),
+// scheduler_time.cpp (expiry, long polls' ends, activity) and scheduler_generations.cpp (a
+// generation queued, finished and saved). Not for other users.
 #pragma once
 
 #include <atomic>

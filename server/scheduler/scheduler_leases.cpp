@@ -1,9 +1,9 @@
 // The Scheduler's side that faces workers: registration, leases (by the lease policy), heartbeats,
-// results and their checks, releases, and time (expiry, silent workers, long polls, activity).
+// results and their checks, releases. Time (expiry, silent workers, long polls, activity) is in
+// scheduler_time.cpp.
 #include "server/scheduler/scheduler.h"
 
 #include <algorithm>
-#include <map>
 #include <optional>
 #include <utility>
 
@@ -34,6 +34,9 @@ std::vector<LeasedTask> Scheduler::TakeLocked(std::uint64_t worker, int max_task
   const int room = w.threads + options_.prefetch - static_cast<int>(w.tasks.size()) -
                    replays_.HeldBy(worker);
   max_tasks = std::min(max_tasks, std::max(0, room));
+  // A worker evaluating a suspect (task_table.h) gets nothing more until it is done with it:
+  // losing the suspect must be its own doing, not lost in company again.
+  if (HoldsSuspectLocked(w)) max_tasks = 0;
   // Replays first: someone is waiting for each.
   while (static_cast<int>(leased.size()) < max_tasks) {
     std::optional<LeasedTask> replay = replays_.Take(worker, now);
@@ -60,6 +63,15 @@ std::vector<LeasedTask> Scheduler::TakeLocked(std::uint64_t worker, int max_task
     if (copy) leased.push_back(*std::move(copy));
   }
   return leased;
+}
+
+bool Scheduler::HoldsSuspectLocked(const WorkerRecord& w) const {
+  for (const std::uint64_t id : w.tasks) {
+    const auto t = tasks_.find(id);
+    if (t == tasks_.end()) continue;
+    if (projects_.at(t->second.first)->tasks.slot(t->second.second).suspect) return true;
+  }
+  return false;
 }
 
 int Scheduler::QueuedIndexLocked(const Entry& e, std::uint64_t worker, bool alone,
@@ -139,18 +151,28 @@ LeasedTask Scheduler::LeasedTaskLocked(const Entry& e, const TaskSlot& slot) con
 }
 
 void Scheduler::ServeWaitersLocked(Deferred& deferred) {
-  while (!waiters_.empty()) {
-    Waiter& w = waiters_.front();
-    if (!workers_.Find(w.worker)) {
-      deferred.leases.emplace_back(std::move(w.done), NoWorker(w.worker));
-      waiters_.pop_front();
+  for (auto it = waiters_.begin(); it != waiters_.end();) {
+    if (!workers_.Find(it->worker)) {
+      deferred.leases.emplace_back(std::move(it->done), NoWorker(it->worker));
+      it = waiters_.erase(it);
       continue;
     }
-    std::vector<LeasedTask> tasks = TakeLocked(w.worker, w.max_tasks);
-    if (tasks.empty()) return;  // nothing queued anywhere
-    deferred.leases.emplace_back(std::move(w.done), std::move(tasks));
-    waiters_.pop_front();
+    std::vector<LeasedTask> tasks = TakeLocked(it->worker, it->max_tasks);
+    if (tasks.empty()) {
+      if (!AnyQueuedLocked()) return;  // nothing for anyone
+      ++it;  // nothing for this one (no room, or only suspects it may not take): the next
+      continue;
+    }
+    deferred.leases.emplace_back(std::move(it->done), std::move(tasks));
+    it = waiters_.erase(it);
   }
+}
+
+bool Scheduler::AnyQueuedLocked() const {
+  for (const auto& [id, e] : projects_) {
+    if (e->state == v1::PROJECT_RUNNING && !e->finishing && !e->tasks.queue().empty()) return true;
+  }
+  return false;
 }
 
 void Scheduler::Lease(std::uint64_t worker, int max_tasks, double wait_seconds,
@@ -390,93 +412,6 @@ bool Scheduler::GiveUpLocked(Entry& e, int index, const std::string& why) {
   ++e.tasks.failed;
   ++counters_.failed;
   return e.project->GenerationComplete();
-}
-
-// Time -----------------------------------------------------------------------------------------
-
-void Scheduler::Tick() {
-  Deferred deferred;
-  std::vector<std::shared_ptr<Entry>> complete;
-  {
-    std::lock_guard lock(mutex_);
-    const double now = Now();
-    ExpireLeasesLocked(now, complete);
-    replays_.Expire(now, options_.lease_seconds, options_.task_timeout, options_.max_attempts,
-                    deferred.replays);
-    // Silent workers are forgotten (their leases run out on their own).
-    workers_.ForgetSilent(now, options_.worker_timeout);
-    ServeWaitersLocked(deferred);
-    // Long polls past their wait answer with nothing.
-    for (auto it = waiters_.begin(); it != waiters_.end();) {
-      if (it->deadline <= now) {
-        deferred.leases.emplace_back(std::move(it->done), std::vector<LeasedTask>{});
-        it = waiters_.erase(it);
-      } else {
-        ++it;
-      }
-    }
-    SampleActivityLocked(now);
-  }
-  RunDeferred(deferred);
-  FinishGenerations(std::move(complete));
-}
-
-void Scheduler::ExpireLeasesLocked(double now, std::vector<std::shared_ptr<Entry>>& complete) {
-  // The leases that ran out now, and how many each holder lost.
-  struct Lost {
-    std::shared_ptr<Entry> e;
-    int index;
-    std::uint64_t holder;
-    bool timed_out;
-  };
-  std::vector<Lost> lost;
-  std::map<std::uint64_t, int> lost_by;
-  for (auto& [id, e] : projects_) {
-    for (int i = static_cast<int>(e->tasks.slots().size()) - 1; i >= 0; --i) {
-      const TaskSlot& slot = e->tasks.slot(i);
-      if (slot.state != TaskSlot::State::kLeased) continue;
-      const bool timed_out =
-          options_.task_timeout > 0.0 && now - slot.leased_at > options_.task_timeout;
-      if (slot.heard + options_.lease_seconds > now && !timed_out) continue;
-      lost.push_back(Lost{e, i, slot.worker, timed_out});
-      if (!timed_out) ++lost_by[slot.worker];
-    }
-  }
-  for (const Lost& l : lost) {
-    RequeueLocked(*l.e, l.index, /*front=*/true);
-    ++counters_.expired;
-    if (!l.timed_out && lost_by[l.holder] > 1) {
-      // A worker gone with several tasks in hand, some perhaps never started: none is
-      // charged; each is evaluated alone from now on, where losing it is its own doing.
-      l.e->tasks.slot(l.index).suspect = true;
-      ++counters_.suspects;
-      continue;
-    }
-    const std::string why = l.timed_out
-                                ? fmt::format("evaluation took over {:g} s", options_.task_timeout)
-                                : "its lease ran out (the worker crashed, hung or was cut off)";
-    if (LoseAttemptLocked(*l.e, l.index, why, l.holder)) MarkFinishingLocked(l.e, complete);
-  }
-}
-
-void Scheduler::SampleActivityLocked(double now) {
-  // Halved when it grows past 100 000 samples.
-  if (last_sample_ >= 0.0 && now - last_sample_ < 1.0) return;
-  last_sample_ = now;
-  for (auto& [id, e] : projects_) {
-    if (e->state != v1::PROJECT_RUNNING && e->state != v1::PROJECT_PAUSED) continue;
-    v1::ActivitySample sample;
-    sample.set_seconds(now - e->submitted);
-    sample.set_in_flight(static_cast<std::uint32_t>(e->tasks.in_flight()));
-    sample.set_queued(static_cast<std::uint32_t>(e->tasks.queue().size()));
-    std::vector<v1::ActivitySample>& activity = e->progress.activity;
-    activity.push_back(sample);
-    if (activity.size() > 100000) {
-      std::vector<v1::ActivitySample> half;
-      for (std::size_t i = 0; i < activity.size(); i += 2) half.push_back(activity[i]);
-      activity = std::move(half);
-    }
-  }
 }
 
 }  // namespace ero

@@ -200,7 +200,7 @@ class RemoteWorker {
           wake_.wait_for(lock, std::chrono::milliseconds(250));
         }
         if (Stopping()) break;
-        want = Target() - static_cast<int>(in_flight_.size());
+        want = std::min(kMaxTasksPerLease, Target() - static_cast<int>(in_flight_.size()));
       }
       v1::LeaseRequest request;
       request.set_worker_id(id);
@@ -404,13 +404,19 @@ class RemoteWorker {
                          options_.stop_grace_seconds) {
         std::vector<std::uint64_t> running;
         std::uint64_t id = 0;
+        std::size_t still_running = 0;
         {
           std::lock_guard lock(mutex_);
           running.assign(in_flight_.begin(), in_flight_.end());
+          still_running = running.size();
+          // Finished but not sent yet: given back too (evaluated again elsewhere) rather than
+          // lost with the process, where their leases would run out.
+          for (const Finished& f : results_) running.push_back(f.result.task_id());
+          results_.clear();
           id = worker_id_;
         }
-        spdlog::warn("{} tasks still running {:g} s after the stop: giving them back", running.size(),
-                     options_.stop_grace_seconds);
+        spdlog::warn("{} tasks still running {:g} s after the stop: giving them back",
+                     still_running, options_.stop_grace_seconds);
         Release(id, running);
         spdlog::default_logger()->flush();
         std::_Exit(0);
