@@ -28,8 +28,7 @@ StatusOr<Domain> FromProtoEnum(int value, int count, std::string_view path) {
 
 constexpr int kEndpointKindCount = static_cast<int>(EndpointKind::kToParts) + 1;
 
-v1::NeuralNetwork ToProtoNetwork(const NeuralNetwork& network) {
-  v1::NeuralNetwork out;
+void ToProtoNetwork(const NeuralNetwork& network, v1::NeuralNetwork& out) {
   for (const Neuron& n : network.neurons) {
     v1::Neuron* p = out.add_neurons();
     p->set_marking(n.marking);
@@ -46,7 +45,6 @@ v1::NeuralNetwork ToProtoNetwork(const NeuralNetwork& network) {
     p->set_weight(c.weight);
     p->set_disabled(!c.enabled);
   }
-  return out;
 }
 
 StatusOr<Endpoint> FromProtoEndpoint(const v1::Endpoint& p, std::string_view path) {
@@ -97,6 +95,11 @@ Eigen::Vector3d FromProto(const v1::Vec3& v) { return {v.x(), v.y(), v.z()}; }
 
 v1::Genome ToProto(const Genome& genome) {
   v1::Genome out;
+  ToProto(genome, out);
+  return out;
+}
+
+void ToProto(const Genome& genome, v1::Genome& out) {
   out.set_root(genome.root);
   for (const MorphNode& node : genome.nodes) {
     v1::MorphNode* p = out.add_nodes();
@@ -104,7 +107,7 @@ v1::Genome ToProto(const Genome& genome) {
     *p->mutable_size() = ToProto(node.size);
     p->set_joint(ToProtoEnum<JointType, v1::MorphNode::JointType>(node.joint));
     p->set_recursive_limit(static_cast<std::uint32_t>(node.recursive_limit));
-    *p->mutable_network() = ToProtoNetwork(node.network);
+    ToProtoNetwork(node.network, *p->mutable_network());
   }
   for (const MorphConnection& c : genome.connections) {
     v1::MorphConnection* p = out.add_connections();
@@ -122,8 +125,7 @@ v1::Genome ToProto(const Genome& genome) {
     p->set_reflect_y(c.reflect[1]);
     p->set_reflect_z(c.reflect[2]);
   }
-  *out.mutable_brain() = ToProtoNetwork(genome.brain);
-  return out;
+  ToProtoNetwork(genome.brain, *out.mutable_brain());
 }
 
 StatusOr<Genome> FromProto(const v1::Genome& proto, const GenomeLimits& limits) {

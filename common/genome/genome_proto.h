@@ -14,6 +14,8 @@ Eigen::Vector3d FromProto(const v1::Vec3& v);
 
 // The proto form of `genome`. Never fails.
 v1::Genome ToProto(const Genome& genome);
+// ... written into `out` (empty), which may live on an arena (the server's lease responses).
+void ToProto(const Genome& genome, v1::Genome& out);
 
 // The domain form of `proto`, validated against `limits`; InvalidArgument naming the field
 // otherwise (an unset enum, an out-of-range value, a dangling reference, ...).

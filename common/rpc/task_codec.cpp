@@ -30,17 +30,25 @@ v1::Task EncodeTask(std::uint64_t task_id, std::uint64_t project_id, int generat
                     const v1::EvaluationSpec& evaluation, EvaluationSeed seed,
                     int replay_steps_per_frame) {
   v1::Task t;
+  EncodeTask(t, task_id, project_id, generation, individual, environment, genome, evaluation, seed,
+             replay_steps_per_frame);
+  return t;
+}
+
+void EncodeTask(v1::Task& t, std::uint64_t task_id, std::uint64_t project_id, int generation,
+                int individual, int environment, const Genome& genome,
+                const v1::EvaluationSpec& evaluation, EvaluationSeed seed,
+                int replay_steps_per_frame) {
   t.set_task_id(task_id);
   t.set_project_id(project_id);
   t.set_generation(static_cast<std::uint32_t>(generation));
   t.set_individual(static_cast<std::uint32_t>(individual));
   t.set_environment(static_cast<std::uint32_t>(environment));
-  *t.mutable_genome() = ToProto(genome);
+  ToProto(genome, *t.mutable_genome());
   *t.mutable_evaluation() = evaluation;
   t.set_physics_seed(seed.physics);
   t.set_learning_seed(seed.learning);
   t.set_replay_steps_per_frame(static_cast<std::uint32_t>(replay_steps_per_frame));
-  return t;
 }
 
 GenomeLimits WireLimits() { return WidestGenomeLimits(); }

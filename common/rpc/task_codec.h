@@ -39,6 +39,11 @@ v1::Task EncodeTask(std::uint64_t task_id, std::uint64_t project_id, int generat
                     int individual, int environment, const Genome& genome,
                     const v1::EvaluationSpec& evaluation, EvaluationSeed seed,
                     int replay_steps_per_frame = 0);
+// ... written into `t` (empty), which may live on an arena (the server's lease responses).
+void EncodeTask(v1::Task& t, std::uint64_t task_id, std::uint64_t project_id, int generation,
+                int individual, int environment, const Genome& genome,
+                const v1::EvaluationSpec& evaluation, EvaluationSeed seed,
+                int replay_steps_per_frame = 0);
 v1::Task EncodeTask(std::uint64_t task_id, std::uint64_t project_id, int generation,
                     int individual, int environment, const Genome& genome,
                     const EvaluationOptions& options, EvaluationSeed seed,

@@ -16,9 +16,32 @@ constexpr int kMaxHeartbeatTasks = 4096;
 
 }  // namespace
 
+namespace {
+
+class ArenaHolder final : public grpc::MessageHolder<v1::LeaseRequest, v1::LeaseResponse> {
+ public:
+  ArenaHolder() {
+    set_request(google::protobuf::Arena::CreateMessage<v1::LeaseRequest>(&arena_));
+    set_response(google::protobuf::Arena::CreateMessage<v1::LeaseResponse>(&arena_));
+  }
+  void Release() override { delete this; }
+
+ private:
+  google::protobuf::Arena arena_;  // owns the messages
+};
+
+}  // namespace
+
+grpc::MessageHolder<v1::LeaseRequest, v1::LeaseResponse>*
+WorkerServiceImpl::ArenaAllocator::AllocateMessages() {
+  return new ArenaHolder();
+}
+
 WorkerServiceImpl::WorkerServiceImpl(Scheduler& scheduler, Scheduler::Options options,
                                      Tokens tokens)
-    : scheduler_(scheduler), options_(std::move(options)), tokens_(std::move(tokens)) {}
+    : scheduler_(scheduler), options_(std::move(options)), tokens_(std::move(tokens)) {
+  SetMessageAllocatorFor_LeaseTasks(&lease_allocator_);
+}
 
 Status WorkerServiceImpl::Allowed(grpc::CallbackServerContext* context) const {
   return Authorize(context, tokens_, Role::kWorker);
@@ -74,10 +97,11 @@ grpc::ServerUnaryReactor* WorkerServiceImpl::LeaseTasks(grpc::CallbackServerCont
                    [reactor, response](StatusOr<std::vector<LeasedTask>> tasks) {
                      if (tasks.ok()) {
                        for (const LeasedTask& t : *tasks) {
-                         *response->add_tasks() =
-                             EncodeTask(t.task_id, t.project_id, t.task.generation,
-                                        t.task.individual, t.task.environment, t.genome,
-                                        *t.evaluation, t.task.seed, t.replay_steps_per_frame);
+                         // Written in place, on the response's arena.
+                         EncodeTask(*response->add_tasks(), t.task_id, t.project_id,
+                                    t.task.generation, t.task.individual, t.task.environment,
+                                    t.genome, *t.evaluation, t.task.seed,
+                                    t.replay_steps_per_frame);
                        }
                      }
                      reactor->Finish(ToGrpc(tasks.status()));

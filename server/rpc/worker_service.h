@@ -2,6 +2,8 @@
 // protocol check, leases with long polls, heartbeats, results. Callback API.
 #pragma once
 
+#include <grpcpp/support/message_allocator.h>
+
 #include "common/rpc/auth.h"
 #include "ero/v1/service.grpc.pb.h"
 #include "server/scheduler/scheduler.h"
@@ -32,6 +34,16 @@ class WorkerServiceImpl final : public v1::WorkerService::CallbackService {
  private:
   Status Allowed(grpc::CallbackServerContext* context) const;
 
+  // Each LeaseTasks call's request and response on a protobuf arena of its own: a response
+  // holds hundreds of small messages (every task's genome), made without a malloc each and
+  // freed at once when the call ends (docs/performance.md).
+  class ArenaAllocator final
+      : public grpc::MessageAllocator<v1::LeaseRequest, v1::LeaseResponse> {
+   public:
+    grpc::MessageHolder<v1::LeaseRequest, v1::LeaseResponse>* AllocateMessages() override;
+  };
+
+  ArenaAllocator lease_allocator_;
   Scheduler& scheduler_;
   Scheduler::Options options_;
   Tokens tokens_;
