@@ -187,14 +187,19 @@ TEST(SchedulerTest, ExpiredLeasesGoToAnotherWorkerAndTheFirstResultWins) {
   EXPECT_EQ(s.counters().failed, 0);
 }
 
+// No straggler copies, and a single charged loss fails the task.
+Scheduler::Options Unforgiving(FakeClock& clock) {
+  Scheduler::Options options = Opts(clock);
+  options.backups = false;
+  options.max_attempts = 1;
+  return options;
+}
+
 // A task lost alone is charged an attempt; lost with others, not: the worker may not have started
 // them (a poison task among prefetched ones, docs/reliability.md row 5).
 TEST(SchedulerTest, TasksLostTogetherAreNotChargedAndThenGoAlone) {
   FakeClock clock;
-  Scheduler::Options options = Opts(clock);
-  options.backups = false;
-  options.max_attempts = 1;  // a charged loss fails the task
-  Scheduler s(options);
+  Scheduler s(Unforgiving(clock));
   int generations = 0;
   const std::uint64_t id = s.AddProject(Small(4, 1), std::make_unique<CountingSink>(&generations));
   const std::uint64_t a = s.RegisterWorker("a", 1);
@@ -233,10 +238,7 @@ TEST(SchedulerTest, TasksLostTogetherAreNotChargedAndThenGoAlone) {
 // the others, yet it is lost with them (in company, so none is charged), not alone afterwards.
 TEST(SchedulerTest, AGoneWorkersLeasesRunOutTogether) {
   FakeClock clock;
-  Scheduler::Options options = Opts(clock);
-  options.backups = false;
-  options.max_attempts = 1;  // a charged loss fails the task
-  Scheduler s(options);
+  Scheduler s(Unforgiving(clock));
   int generations = 0;
   s.AddProject(Small(4, 1), std::make_unique<CountingSink>(&generations));
   const std::uint64_t a = s.RegisterWorker("a", 1);
