@@ -17,11 +17,11 @@
 //                                             one point, with peak speeds and the widest joint gap
 //
 // OPTIONS: --seconds S, --drags a,b,..., --torques a,b,..., --threads T, --seed S (of the random
-// creatures), --neurons K (neurons per random network, Table A.3's 0 by default; with K > 0 they
+// creatures; with --at, the evaluation's physics seed, 1 by default), --neurons K (neurons per random network, Table A.3's 0 by default; with K > 0 they
 // are drawn from all three transfer functions), --count N (of --from), and --set FIELD=VALUE for
 // density, joint_limit, max_angular_speed, max_linear_speed, max_separation, effector_window,
 // substeps,
-// cfm, steps_per_second.
+// cfm, erp, solver_iterations, steps_per_second.
 //
 // A summary cell is "valid creatures / share that moved >= 1 m / median / 90th percentile / best /
 // share stopped by the watchdog / share whose joints a varying signal drives / their median",
@@ -235,6 +235,8 @@ bool SetField(ero::EvaluationOptions& o, const std::string& assignment) {
   else if (name == "joint_limit") o.physics.joint_limit = value;
   else if (name == "effector_window") o.physics.effector_window = static_cast<int>(value);
   else if (name == "cfm") o.physics.cfm = value;
+  else if (name == "erp") o.physics.erp = value;
+  else if (name == "solver_iterations") o.physics.solver_iterations = static_cast<int>(value);
   else if (name == "substeps") o.physics.substeps = static_cast<int>(value);
   else if (name == "torque_per_mass") o.physics.torque_per_mass = value;
   else if (name == "steps_per_second") o.physics.steps_per_second = static_cast<int>(value);
@@ -394,7 +396,7 @@ int main(int argc, char** argv) {
     }
     if (at_drag > 0.0) {
       Peaks peaks;
-      const ero::EvaluationResult r = ero::Evaluate(*genome, options_at(at_drag, at_torque), 1, &peaks);
+      const ero::EvaluationResult r = ero::Evaluate(*genome, options_at(at_drag, at_torque), seed, &peaks);
       std::printf("%s: %.3f m, %s %s; peak part speed %.2f m/s, spin %.2f rad/s, gap %.3f m\n",
                   file.c_str(), Moved(r), std::string(ero::StopReasonName(r.stop_reason)).c_str(),
                   r.stop_detail.c_str(), peaks.speed, peaks.spin, peaks.gap);

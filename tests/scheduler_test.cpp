@@ -1,9 +1,13 @@
 #include "server/scheduler/scheduler.h"
 
 #include <algorithm>
+#include <chrono>
 #include <functional>
+#include <future>
 #include <map>
+#include <mutex>
 #include <optional>
+#include <thread>
 
 #include <fmt/format.h>
 #include <gmock/gmock.h>
@@ -1130,6 +1134,133 @@ TEST(SchedulerTest, AGenerationThatCannotBeSavedPausesTheProjectAndResumeSavesIt
   ASSERT_EQ(errors.size(), 1u);
   EXPECT_THAT(errors[0], HasSubstr("database or disk is full"));
   EXPECT_EQ(rows, (std::map<int, int>{{0, 1}, {1, 1}, {2, 1}, {3, 1}}));
+}
+
+// Issue 16, goal 3: a sink that makes its checkpoint when the generation is done and writes it
+// when the scheduler says (PrepareCheckpoint), with `write` standing in for the disk.
+class WritingSink : public ProjectSink {
+ public:
+  struct Log {
+    std::mutex mutex;
+    std::vector<std::pair<int, std::string>> generations;  // as RecordingSink's
+    std::vector<int> written;                               // checkpoints written, in order
+  };
+  WritingSink(Log* log, std::function<Status(int)> write) : log_(log), write_(std::move(write)) {}
+  Status OnGeneration(const GenerationRecord& record, bool, double) override {
+    std::lock_guard lock(log_->mutex);
+    log_->generations.emplace_back(
+        record.generation, fmt::format("{:.17g} {}", record.best_fitness,
+                                       record.population[record.best].id));
+    return Status::Ok();
+  }
+  StatusOr<CheckpointWrite> PrepareCheckpoint(const Project& project,
+                                              const ProjectProgress&) override {
+    const int generation =
+        project.finished() ? project.options().generations - 1 : project.generation() - 1;
+    return CheckpointWrite([this, generation]() -> Status {
+      ERO_RETURN_IF_ERROR(write_(generation));
+      std::lock_guard lock(log_->mutex);
+      log_->written.push_back(generation);
+      return Status::Ok();
+    });
+  }
+
+ private:
+  Log* log_;
+  std::function<Status(int)> write_;
+};
+
+std::vector<std::pair<int, std::string>> UndisturbedRun(int population, int generations) {
+  FakeClock clock;
+  Scheduler s(Opts(clock));
+  RecordingSink::Log log;
+  const std::uint64_t id =
+      s.AddProject(Small(population, generations), std::make_unique<RecordingSink>(&log));
+  RunToEnd(s, s.RegisterWorker("w", 8), id, generations);
+  return log.generations;
+}
+
+TEST(SchedulerTest, ACheckpointIsWrittenWhileTheNextGenerationIsEvaluated) {
+  FakeClock clock;
+  Scheduler s(Opts(clock));
+  std::promise<void> writing, release;
+  std::shared_future<void> released = release.get_future().share();
+  WritingSink::Log log;
+  const std::uint64_t id = s.AddProject(
+      Small(6, 3), std::make_unique<WritingSink>(&log, [&](int generation) {
+        if (generation == 0) {
+          writing.set_value();
+          released.wait();
+        }
+        return Status::Ok();
+      }));
+  const std::uint64_t w = s.RegisterWorker("w", 8);
+  const std::vector<LeasedTask> first = Take(s, w, 8);
+  ASSERT_EQ(first.size(), 6u);
+  // The last result of generation 0 finishes it; its checkpoint's writing then holds this thread.
+  std::thread finisher([&] { s.Submit(w, Evaluated(first)); });
+  if (writing.get_future().wait_for(std::chrono::seconds(60)) != std::future_status::ready) {
+    release.set_value();
+    finisher.join();
+    FAIL() << "generation 0's checkpoint was not written after its last result";
+  }
+  // Meanwhile generation 1 is queued, goes out and its results are taken...
+  const std::vector<LeasedTask> next = Take(s, w, 8);
+  ASSERT_EQ(next.size(), 6u);
+  EXPECT_EQ(next.front().task.generation, 1);
+  EXPECT_EQ(s.Submit(w, Evaluated(next)).accepted, 6);
+  // ...but it is not finished before generation 0's checkpoint is written.
+  EXPECT_EQ(s.Get(id)->generation(), 1u);
+  EXPECT_TRUE(Take(s, w, 8).empty());
+  {
+    std::lock_guard lock(log.mutex);
+    EXPECT_TRUE(log.written.empty());
+    EXPECT_EQ(log.generations.size(), 1u);
+  }
+  release.set_value();
+  finisher.join();  // it finished generation 1 as well, and wrote its checkpoint
+  EXPECT_EQ(s.Get(id)->generation(), 2u);
+  EXPECT_EQ(log.written, (std::vector<int>{0, 1}));
+  RunToEnd(s, w, id, 1);
+  EXPECT_EQ(s.Get(id)->state(), v1::PROJECT_FINISHED);
+  EXPECT_EQ(log.written, (std::vector<int>{0, 1, 2}));
+  // The run is the one whose checkpoints are written before the next generation goes out.
+  EXPECT_EQ(log.generations, UndisturbedRun(6, 3));
+}
+
+TEST(SchedulerTest, ACheckpointThatCannotBeWrittenPausesTheProjectAndResumeWritesIt) {
+  FakeClock clock;
+  Scheduler::Options options = Opts(clock);
+  options.pause_on_save_error = true;
+  Scheduler s(options);
+  int failures = 1;
+  WritingSink::Log log;
+  const std::uint64_t id = s.AddProject(
+      Small(6, 4), std::make_unique<WritingSink>(&log, [&](int generation) {
+        if (generation == 1 && failures > 0) {
+          --failures;
+          return DataLossError("state/1.db: database or disk is full");
+        }
+        return Status::Ok();
+      }));
+  const std::uint64_t w = s.RegisterWorker("w", 8);
+  s.Submit(w, Evaluated(Take(s, w, 8)));
+  const std::vector<LeasedTask> second = Take(s, w, 8);
+  s.Submit(w, Evaluated(second));
+  // Generation 1's checkpoint failed after generation 2 was queued.
+  EXPECT_EQ(s.Get(id)->state(), v1::PROJECT_PAUSED);
+  EXPECT_THAT(s.Get(id)->error(), HasSubstr("the checkpoint of generation 1 could not be written"));
+  EXPECT_THAT(s.Get(id)->error(), HasSubstr("database or disk is full"));
+  EXPECT_EQ(s.Get(id)->generation(), 2u);
+  EXPECT_TRUE(Take(s, w, 8).empty()) << "a paused project leases nothing";
+  ASSERT_TRUE(s.Resume(id).ok());
+  EXPECT_EQ(s.Get(id)->state(), v1::PROJECT_RUNNING);
+  EXPECT_EQ(s.Get(id)->error(), "");
+  EXPECT_EQ(log.written, (std::vector<int>{0, 1}));
+  RunToEnd(s, w, id, 2);
+  EXPECT_EQ(s.Get(id)->state(), v1::PROJECT_FINISHED);
+  EXPECT_EQ(log.written, (std::vector<int>{0, 1, 2, 3}));
+  EXPECT_EQ(log.generations, UndisturbedRun(6, 4));
 }
 
 }  // namespace

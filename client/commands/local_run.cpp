@@ -36,6 +36,10 @@ class LocalSink : public ProjectSink {
   Status OnCheckpoint(const Project& project, const ProjectProgress& progress) override {
     return stored_->OnCheckpoint(project, progress);
   }
+  StatusOr<CheckpointWrite> PrepareCheckpoint(const Project& project,
+                                              const ProjectProgress& progress) override {
+    return stored_->PrepareCheckpoint(project, progress);
+  }
   void OnStateChange(v1::ProjectState state, const std::string& error) override {
     stored_->OnStateChange(state, error);
     if (state == v1::PROJECT_FINISHED || state == v1::PROJECT_FAILED) scheduler_.Shutdown();

@@ -30,23 +30,20 @@ class StoredSink : public ProjectSink {
   }
 
   Status OnCheckpoint(const Project& project, const ProjectProgress& progress) override {
-    v1::ProjectCheckpoint checkpoint = CheckpointOf(project.State(), progress);
-    {
-      std::lock_guard lock(folder_->mutex);
-      if (!writer_) return FailedPreconditionError("the project's results folder is closed");
-      // On disk before the checkpoint that records them.
-      ERO_RETURN_IF_ERROR(writer_->Sync());
-      ERO_ASSIGN_OR_RETURN(const ResultsWriter::Sizes sizes, writer_->CurrentSizes());
-      checkpoint.set_generations_bytes(sizes.generations);
-      checkpoint.set_individuals_bytes(sizes.individuals);
-      checkpoint.set_species_bytes(sizes.species);
-    }
+    ERO_ASSIGN_OR_RETURN(CheckpointWrite write, PrepareCheckpoint(project, progress));
+    return write();
+  }
+
+  // The checkpoint made now; written (the rows synced, then the database) when the scheduler
+  // says, while the next generation is evaluated.
+  StatusOr<CheckpointWrite> PrepareCheckpoint(const Project& project,
+                                              const ProjectProgress& progress) override {
+    auto checkpoint =
+        std::make_shared<v1::ProjectCheckpoint>(CheckpointOf(project.State(), progress));
     // The generation just finished: the one before the project's current one, or its last.
     const int generation =
         project.finished() ? project.options().generations - 1 : project.generation() - 1;
-    std::lock_guard lock(folder_->db_mutex);
-    if (!folder_->db) return Status::Ok();  // removed meanwhile
-    return folder_->db->SaveCheckpoint(generation, checkpoint);
+    return CheckpointWrite([this, checkpoint, generation] { return Write(*checkpoint, generation); });
   }
 
   void OnStop(int generation, const std::vector<Project::Recorded>& results) override {
@@ -79,6 +76,23 @@ class StoredSink : public ProjectSink {
   }
 
  private:
+  // Called again with the same checkpoint after a failure, it writes the same.
+  Status Write(v1::ProjectCheckpoint& checkpoint, int generation) {
+    {
+      std::lock_guard lock(folder_->mutex);
+      if (!writer_) return FailedPreconditionError("the project's results folder is closed");
+      // On disk before the checkpoint that records them.
+      ERO_RETURN_IF_ERROR(writer_->Sync());
+      ERO_ASSIGN_OR_RETURN(const ResultsWriter::Sizes sizes, writer_->CurrentSizes());
+      checkpoint.set_generations_bytes(sizes.generations);
+      checkpoint.set_individuals_bytes(sizes.individuals);
+      checkpoint.set_species_bytes(sizes.species);
+    }
+    std::lock_guard lock(folder_->db_mutex);
+    if (!folder_->db) return Status::Ok();  // removed meanwhile
+    return folder_->db->SaveCheckpoint(generation, checkpoint);
+  }
+
   std::shared_ptr<StoredFolder> folder_;
   std::unique_ptr<ResultsWriter> writer_;  // none for a project that is done
 };

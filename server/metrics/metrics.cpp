@@ -108,6 +108,19 @@ void CollectCounters(const Scheduler& scheduler, Families& families) {
   for (const auto& [name, value] : counters) {
     Add(families.Make(name, value.second, MetricType::Counter), static_cast<double>(value.first));
   }
+  Add(families.Make("ero_generation_boundaries_total",
+                    "Generations followed by another: the boundaries timed below",
+                    MetricType::Counter),
+      static_cast<double>(c.boundaries));
+  Add(families.Make("ero_generation_boundary_seconds_total",
+                    "From a generation's last result to the next generation queued (speciation, "
+                    "reproduction, saving the rows): what the workers wait for",
+                    MetricType::Counter),
+      c.boundary_seconds);
+  Add(families.Make("ero_checkpoint_write_seconds_total",
+                    "Writing checkpoints, while the next generation is evaluated",
+                    MetricType::Counter),
+      c.checkpoint_write_seconds);
 }
 
 void CollectWorkers(const Scheduler& scheduler, Families& families) {

@@ -280,12 +280,24 @@ StatusOr<v1::ProjectStatus> Scheduler::SetPaused(std::uint64_t project, bool pau
   Deferred deferred;
   v1::ProjectStatus status;
   std::unique_ptr<Unsaved> retry;
+  std::unique_ptr<FailedWrite> rewrite;
   std::shared_ptr<Entry> retried;
   {
     std::lock_guard lock(mutex_);
     Entry* e = Find(project);
     if (!e) return NoProject(project);
-    if (!paused && e->state == v1::PROJECT_PAUSED && e->unsaved && !e->finishing) {
+    if (!paused && e->state == v1::PROJECT_PAUSED && e->failed_write && !e->writing) {
+      // Paused because its last checkpoint could not be written, with the next generation
+      // queued: running again once it is written (below; a second failure pauses it again).
+      retried = projects_.at(project);
+      rewrite = std::move(e->failed_write);
+      e->state = v1::PROJECT_RUNNING;
+      e->error.clear();
+      e->writing = true;
+      NotifyLocked(*e, deferred, {});
+      StateChangedLocked(retried, deferred);
+      ServeWaitersLocked(deferred);
+    } else if (!paused && e->state == v1::PROJECT_PAUSED && e->unsaved && !e->finishing) {
       // Paused because its last generation could not be saved: running again once it is
       // saved (below, outside the lock; a second failure pauses it again).
       retried = projects_.at(project);
@@ -308,8 +320,13 @@ StatusOr<v1::ProjectStatus> Scheduler::SetPaused(std::uint64_t project, bool pau
     status = StatusLocked(*e);
   }
   RunDeferred(deferred);
-  if (!retry) return status;
-  SaveGeneration(retried, std::move(*retry));
+  if (rewrite) {
+    FinishGenerations(WriteCheckpoint(retried, std::move(rewrite->write), rewrite->generation));
+  } else if (retry) {
+    FinishGenerations(SaveGeneration(retried, std::move(*retry)));
+  } else {
+    return status;
+  }
   StatusOr<v1::ProjectStatus> after = Get(project);
   return after.ok() ? after : status;  // (removed meanwhile: as it was)
 }

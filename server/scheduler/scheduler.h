@@ -74,6 +74,18 @@ class ProjectSink {
   // After OnGeneration: the project as it goes on (the next generation made, or finished) and
   // its progress. A server checkpoints here. An error fails the project.
   virtual Status OnCheckpoint(const Project&, const ProjectProgress&) { return Status::Ok(); }
+  // OnCheckpoint in two halves, so that the writing overlaps the next generation's evaluation
+  // (docs/performance.md, goal 3): called where OnCheckpoint is, it takes what it needs of the
+  // project (which does not stay at rest) and returns the writing, which the scheduler runs
+  // after queuing the next generation and before finishing it; a failing writing pauses or
+  // fails the project as a failing OnCheckpoint does, and Resume runs it again. The last
+  // generation's is written before the project finishes. By default OnCheckpoint, at once.
+  using CheckpointWrite = std::function<Status()>;
+  virtual StatusOr<CheckpointWrite> PrepareCheckpoint(const Project& project,
+                                                      const ProjectProgress& progress) {
+    ERO_RETURN_IF_ERROR(OnCheckpoint(project, progress));
+    return CheckpointWrite([] { return Status::Ok(); });
+  }
   // The project was paused, resumed, finished or failed (`error` says why).
   virtual void OnStateChange(v1::ProjectState, const std::string& /*error*/) {}
   // The server is stopping: the current generation's results so far, to take back at the
@@ -248,12 +260,19 @@ class Scheduler {
     long suspects = 0;        // tasks lost together with others of one worker: not charged
     long refused = 0;         // results refused (Submit)
     long disagreements = 0;   // with verify: results that differed from another worker's
+    // Generation boundaries: from a generation's last result to the next generation queued
+    // (speciation, reproduction, the rows and the checkpoint's making), what the workers wait
+    // for; and the checkpoints' writing, which the next generation's evaluation overlaps.
+    long boundaries = 0;
+    double boundary_seconds = 0.0;
+    double checkpoint_write_seconds = 0.0;
   };
   Counters counters() const;
 
  private:
   struct Entry;
   struct Unsaved;
+  struct FailedWrite;
   struct Waiter;
   struct Deferred;  // callbacks to run once the lock is released
 
@@ -327,8 +346,15 @@ class Scheduler {
   void FinishGenerations(std::vector<std::shared_ptr<Entry>> entries);
   // Hands a finished generation to the project's sink (what of it was not handed before) and
   // goes on: the next generation queued, the project finished, or (the sink failing) paused or
-  // failed as Options::pause_on_save_error says. Outside the lock, with `finishing` set.
-  void SaveGeneration(const std::shared_ptr<Entry>& e, Unsaved unsaved);
+  // failed as Options::pause_on_save_error says; then writes the checkpoint (WriteCheckpoint).
+  // Outside the lock, with `finishing` set. Returns the projects to finish next.
+  std::vector<std::shared_ptr<Entry>> SaveGeneration(const std::shared_ptr<Entry>& e,
+                                                     Unsaved unsaved);
+  // A checkpoint's writing, while the next generation is evaluated, then that generation
+  // returned if it was complete meanwhile. Outside the lock, with `writing` set.
+  std::vector<std::shared_ptr<Entry>> WriteCheckpoint(const std::shared_ptr<Entry>& e,
+                                                      ProjectSink::CheckpointWrite write,
+                                                      int generation);
   // After SaveGeneration's writing: the generation in the history, and the next queued (or the
   // project ended by `written`'s error or its last generation).
   void GoOnLocked(const std::shared_ptr<Entry>& e, const Status& written, bool last,

@@ -25,6 +25,13 @@ struct Scheduler::Unsaved {
   double seconds = 0.0;
   v1::GenerationStats stats;
   bool written = false;  // OnGeneration succeeded; only the checkpoint is left
+  double boundary_start = -1.0;  // when its last result came (none for a retry)
+};
+
+// A checkpoint whose writing failed after the next generation was queued: Resume writes it.
+struct Scheduler::FailedWrite {
+  ProjectSink::CheckpointWrite write;
+  int generation = 0;
 };
 
 struct Scheduler::Entry {
@@ -40,6 +47,8 @@ struct Scheduler::Entry {
   std::string error;
   std::string error_name;  // a broken project's name
   bool finishing = false;  // a generation is being finished outside the lock
+  bool writing = false;    // the last generation's checkpoint is being written outside it
+  bool finish_after_write = false;  // and the generation after was complete meanwhile
   std::atomic<bool> removed{false};
   int generation = 0;        // the project's, kept here so that status never reads the
                              // Project while a generation is being finished outside the lock
@@ -51,6 +60,7 @@ struct Scheduler::Entry {
   std::uint64_t last_served = 0;  // lease_sequence_ when it last had a task leased
   // A generation its sink could not save (Options::pause_on_save_error): Resume saves it.
   std::unique_ptr<Unsaved> unsaved;
+  std::unique_ptr<FailedWrite> failed_write;  // (the same, after the next generation was queued)
   // Statistics (2.3.1).
   double submitted = 0.0;       // on the scheduler's clock
   double submitted_unix = 0.0;

@@ -66,31 +66,42 @@ void Scheduler::QueueGenerationLocked(Entry& e) {
 void Scheduler::MarkFinishingLocked(const std::shared_ptr<Entry>& e,
                                     std::vector<std::shared_ptr<Entry>>& complete) {
   if (e->finishing) return;
+  if (e->writing || e->failed_write) {  // the last generation's checkpoint first
+    e->finish_after_write = true;
+    return;
+  }
   e->finishing = true;
   complete.push_back(e);
 }
 
 void Scheduler::FinishGenerations(std::vector<std::shared_ptr<Entry>> entries) {
-  for (const std::shared_ptr<Entry>& e : entries) {
+  // (A checkpoint's writing may find the next generation complete: it is finished here too.)
+  while (!entries.empty()) {
+    const std::shared_ptr<Entry> e = entries.back();
+    entries.pop_back();
     double start = 0.0;
+    Unsaved unsaved;
+    unsaved.boundary_start = Now();
     {
       std::lock_guard lock(mutex_);
       start = e->tasks.generation_start;
     }
     // Speciation, reproduction and the results folder, outside the lock: nothing else touches
     // this project's Project while `finishing` is set.
-    Unsaved unsaved;
     unsaved.record = e->project->FinishGeneration();
     unsaved.last = e->project->finished();
     if (!unsaved.last) e->next_costs = PredictCosts(*e->project);
     unsaved.seconds = start >= 0.0 ? Now() - start : 0.0;
     unsaved.stats = StatsOf(unsaved.record, unsaved.seconds);
-    SaveGeneration(e, std::move(unsaved));
+    for (std::shared_ptr<Entry>& next : SaveGeneration(e, std::move(unsaved))) {
+      entries.push_back(std::move(next));
+    }
   }
 }
 
-void Scheduler::SaveGeneration(const std::shared_ptr<Entry>& e, Unsaved unsaved) {
-  // The results folder, then the checkpoint (outside the lock).
+std::vector<std::shared_ptr<Scheduler::Entry>> Scheduler::SaveGeneration(
+    const std::shared_ptr<Entry>& e, Unsaved unsaved) {
+  // The results folder, then the checkpoint's making (outside the lock).
   Status written = Status::Ok();
   if (e->sink && !unsaved.written) {
     written = e->sink->OnGeneration(unsaved.record, unsaved.last, unsaved.seconds);
@@ -98,6 +109,7 @@ void Scheduler::SaveGeneration(const std::shared_ptr<Entry>& e, Unsaved unsaved)
   }
   const v1::GenerationStats stats = unsaved.stats;
   const bool last = unsaved.last;
+  ProjectSink::CheckpointWrite write;
   if (written.ok() && e->sink) {
     ProjectProgress progress;
     {
@@ -106,13 +118,22 @@ void Scheduler::SaveGeneration(const std::shared_ptr<Entry>& e, Unsaved unsaved)
       progress.runtime = Now() - e->submitted;
       progress.history.push_back(stats);
     }
-    written = e->sink->OnCheckpoint(*e->project, progress);
+    StatusOr<ProjectSink::CheckpointWrite> prepared = e->sink->PrepareCheckpoint(*e->project, progress);
+    if (prepared.ok()) {
+      write = *std::move(prepared);
+    } else {
+      written = prepared.status();
+    }
+  }
+  if (write && last) {  // written before the project finishes
+    written = write();
+    write = nullptr;
   }
   Deferred deferred;
   {
     std::lock_guard lock(mutex_);
     e->finishing = false;
-    if (e->removed) return;
+    if (e->removed) return {};
     if (!written.ok() && options_.pause_on_save_error) {
       // Paused, not failed: nothing is lost but the writing, which Resume does again.
       e->state = v1::PROJECT_PAUSED;
@@ -120,14 +141,63 @@ void Scheduler::SaveGeneration(const std::shared_ptr<Entry>& e, Unsaved unsaved)
           "generation {} could not be saved: {}; paused: `ero resume` saves it and goes on "
           "once the cause is fixed",
           unsaved.record.generation, written.message());
+      unsaved.boundary_start = -1.0;
       e->unsaved = std::make_unique<Unsaved>(std::move(unsaved));
       StateChangedLocked(e, deferred);
       NotifyLocked(*e, deferred, {});
     } else {
       GoOnLocked(e, written, last, stats, deferred);
+      if (unsaved.boundary_start >= 0.0 && e->state == v1::PROJECT_RUNNING && !last) {
+        ++counters_.boundaries;
+        counters_.boundary_seconds += Now() - unsaved.boundary_start;
+      }
+      // The checkpoint is written while the next generation is evaluated (it is not finished
+      // before: MarkFinishingLocked).
+      e->writing = static_cast<bool>(write);
     }
   }
   RunDeferred(deferred);
+  if (!write) return {};
+  return WriteCheckpoint(e, std::move(write), unsaved.record.generation);
+}
+
+std::vector<std::shared_ptr<Scheduler::Entry>> Scheduler::WriteCheckpoint(
+    const std::shared_ptr<Entry>& e, ProjectSink::CheckpointWrite write, int generation) {
+  const double start = Now();
+  const Status written = write();
+  Deferred deferred;
+  std::vector<std::shared_ptr<Entry>> complete;
+  {
+    std::lock_guard lock(mutex_);
+    counters_.checkpoint_write_seconds += Now() - start;
+    e->writing = false;
+    if (e->removed) return {};
+    if (!written.ok() && options_.pause_on_save_error) {
+      // The next generation stays queued, and its results are taken; Resume writes this again
+      // and then finishes the generation if it is complete.
+      e->state = v1::PROJECT_PAUSED;
+      e->error = fmt::format(
+          "the checkpoint of generation {} could not be written: {}; paused: `ero resume` "
+          "writes it and goes on once the cause is fixed",
+          generation, written.message());
+      e->failed_write = std::make_unique<FailedWrite>(FailedWrite{std::move(write), generation});
+      StateChangedLocked(e, deferred);
+      NotifyLocked(*e, deferred, {});
+    } else if (!written.ok()) {
+      for (const TaskSlot& slot : e->tasks.slots()) tasks_.erase(slot.id);
+      e->state = v1::PROJECT_FAILED;
+      e->error = std::string(written.message());
+      e->tasks.Clear();
+      e->ended = Now();
+      StateChangedLocked(e, deferred);
+      NotifyLocked(*e, deferred, {});
+    } else if (e->finish_after_write) {
+      e->finish_after_write = false;
+      MarkFinishingLocked(e, complete);
+    }
+  }
+  RunDeferred(deferred);
+  return complete;
 }
 
 void Scheduler::GoOnLocked(const std::shared_ptr<Entry>& e, const Status& written, bool last,

@@ -121,9 +121,15 @@ std::optional<LeasedTask> Scheduler::TakeBackupLocked(std::uint64_t worker, doub
   for (const auto& [id, e] : projects_) {
     if (e->state != v1::PROJECT_RUNNING || e->finishing || !e->tasks.queue().empty()) continue;
     const double mean = e->tasks.MeanWallTime();
+    const double due = std::max(options_.backup_min_seconds, options_.backup_factor * mean);
     for (int i = 0; i < static_cast<int>(e->tasks.slots().size()); ++i) {
       const TaskSlot& s = e->tasks.slot(i);
-      if (s.state != TaskSlot::State::kLeased) continue;
+      // Only tasks StragglerPick could choose (the rest would be passed over there): at a
+      // generation's end every lease call scans the whole generation.
+      if (s.state != TaskSlot::State::kLeased || s.backup != 0 || s.attempts > 0 ||
+          now - s.leased_at <= due) {
+        continue;
+      }
       slots.emplace_back(e.get(), i);
       views.push_back(LeasedTaskView{s.leased_at, s.heard, s.worker, s.backup != 0, s.attempts, mean});
     }
