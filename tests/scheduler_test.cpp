@@ -1180,6 +1180,20 @@ std::vector<std::pair<int, std::string>> UndisturbedRun(int population, int gene
   return log.generations;
 }
 
+// Runs `finish` (a Submit whose checkpoint's writing blocks) on a thread, waits until the writing
+// has begun, runs `meanwhile`, then lets the writing end and joins.
+void WhileWriting(std::function<void()> finish, std::future<void> writing,
+                  std::promise<void>& release, const std::function<void()>& meanwhile) {
+  std::thread finisher(std::move(finish));
+  if (writing.wait_for(std::chrono::seconds(60)) == std::future_status::ready) {
+    meanwhile();
+  } else {
+    ADD_FAILURE() << "the checkpoint was not written after the generation's last result";
+  }
+  release.set_value();
+  finisher.join();
+}
+
 TEST(SchedulerTest, ACheckpointIsWrittenWhileTheNextGenerationIsEvaluated) {
   FakeClock clock;
   Scheduler s(Opts(clock));
@@ -1197,34 +1211,67 @@ TEST(SchedulerTest, ACheckpointIsWrittenWhileTheNextGenerationIsEvaluated) {
   const std::uint64_t w = s.RegisterWorker("w", 8);
   const std::vector<LeasedTask> first = Take(s, w, 8);
   ASSERT_EQ(first.size(), 6u);
-  // The last result of generation 0 finishes it; its checkpoint's writing then holds this thread.
-  std::thread finisher([&] { s.Submit(w, Evaluated(first)); });
-  if (writing.get_future().wait_for(std::chrono::seconds(60)) != std::future_status::ready) {
-    release.set_value();
-    finisher.join();
-    FAIL() << "generation 0's checkpoint was not written after its last result";
-  }
-  // Meanwhile generation 1 is queued, goes out and its results are taken...
-  const std::vector<LeasedTask> next = Take(s, w, 8);
-  ASSERT_EQ(next.size(), 6u);
-  EXPECT_EQ(next.front().task.generation, 1);
-  EXPECT_EQ(s.Submit(w, Evaluated(next)).accepted, 6);
-  // ...but it is not finished before generation 0's checkpoint is written.
-  EXPECT_EQ(s.Get(id)->generation(), 1u);
-  EXPECT_TRUE(Take(s, w, 8).empty());
-  {
+  // The last result of generation 0 finishes it; its checkpoint's writing then holds that thread.
+  WhileWriting([&] { s.Submit(w, Evaluated(first)); }, writing.get_future(), release, [&] {
+    // Meanwhile generation 1 is queued, goes out and its results are taken...
+    const std::vector<LeasedTask> next = Take(s, w, 8);
+    EXPECT_EQ(next.size(), 6u);
+    EXPECT_TRUE(!next.empty() && next.front().task.generation == 1);
+    EXPECT_EQ(s.Submit(w, Evaluated(next)).accepted, 6);
+    // ...but it is not finished before generation 0's checkpoint is written.
+    EXPECT_EQ(s.Get(id)->generation(), 1u);
+    EXPECT_TRUE(Take(s, w, 8).empty());
     std::lock_guard lock(log.mutex);
     EXPECT_TRUE(log.written.empty());
     EXPECT_EQ(log.generations.size(), 1u);
-  }
-  release.set_value();
-  finisher.join();  // it finished generation 1 as well, and wrote its checkpoint
+  });
+  // The writing thread finished generation 1 as well, and wrote its checkpoint.
   EXPECT_EQ(s.Get(id)->generation(), 2u);
   EXPECT_EQ(log.written, (std::vector<int>{0, 1}));
   RunToEnd(s, w, id, 1);
   EXPECT_EQ(s.Get(id)->state(), v1::PROJECT_FINISHED);
   EXPECT_EQ(log.written, (std::vector<int>{0, 1, 2}));
   // The run is the one whose checkpoints are written before the next generation goes out.
+  EXPECT_EQ(log.generations, UndisturbedRun(6, 3));
+}
+
+// The next generation completes while the checkpoint's writing fails: paused, and finished
+// once Resume has written the checkpoint.
+TEST(SchedulerTest, AGenerationCompleteDuringAFailedCheckpointIsFinishedAfterResumeWritesIt) {
+  FakeClock clock;
+  Scheduler::Options options = Opts(clock);
+  options.pause_on_save_error = true;
+  Scheduler s(options);
+  std::promise<void> writing, release;
+  std::shared_future<void> released = release.get_future().share();
+  bool failed = false;
+  WritingSink::Log log;
+  const std::uint64_t id = s.AddProject(
+      Small(6, 3), std::make_unique<WritingSink>(&log, [&](int generation) -> Status {
+        if (generation == 0 && !failed) {
+          failed = true;
+          writing.set_value();
+          released.wait();
+          return DataLossError("state/1.db: database or disk is full");
+        }
+        return Status::Ok();
+      }));
+  const std::uint64_t w = s.RegisterWorker("w", 8);
+  const std::vector<LeasedTask> first = Take(s, w, 8);
+  ASSERT_EQ(first.size(), 6u);
+  WhileWriting([&] { s.Submit(w, Evaluated(first)); }, writing.get_future(), release, [&] {
+    EXPECT_EQ(s.Submit(w, Evaluated(Take(s, w, 8))).accepted, 6);  // all of generation 1
+  });
+  EXPECT_EQ(s.Get(id)->state(), v1::PROJECT_PAUSED);
+  EXPECT_THAT(s.Get(id)->error(), HasSubstr("the checkpoint of generation 0 could not be written"));
+  EXPECT_EQ(s.Get(id)->generation(), 1u) << "generation 1 waits for generation 0's checkpoint";
+  EXPECT_TRUE(log.written.empty());
+  ASSERT_TRUE(s.Resume(id).ok());
+  EXPECT_EQ(log.written, (std::vector<int>{0, 1}));
+  EXPECT_EQ(s.Get(id)->generation(), 2u);
+  EXPECT_EQ(s.Get(id)->state(), v1::PROJECT_RUNNING);
+  RunToEnd(s, w, id, 1);
+  EXPECT_EQ(s.Get(id)->state(), v1::PROJECT_FINISHED);
   EXPECT_EQ(log.generations, UndisturbedRun(6, 3));
 }
 

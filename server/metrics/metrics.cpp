@@ -118,7 +118,8 @@ void CollectCounters(const Scheduler& scheduler, Families& families) {
                     MetricType::Counter),
       c.boundary_seconds);
   Add(families.Make("ero_checkpoint_write_seconds_total",
-                    "Writing checkpoints, while the next generation is evaluated",
+                    "Writing checkpoints, while the next generation is evaluated (not the "
+                    "last generation's, written before its project finishes)",
                     MetricType::Counter),
       c.checkpoint_write_seconds);
 }

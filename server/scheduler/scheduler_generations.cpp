@@ -184,7 +184,10 @@ std::vector<std::shared_ptr<Scheduler::Entry>> Scheduler::WriteCheckpoint(
       StateChangedLocked(e, deferred);
       NotifyLocked(*e, deferred, {});
     } else if (!written.ok()) {
-      for (const TaskSlot& slot : e->tasks.slots()) tasks_.erase(slot.id);
+      for (const TaskSlot& slot : e->tasks.slots()) {  // (the next generation's, leased or not)
+        tasks_.erase(slot.id);
+        DropHoldersLocked(slot);
+      }
       e->state = v1::PROJECT_FAILED;
       e->error = std::string(written.message());
       e->tasks.Clear();
@@ -230,7 +233,8 @@ void Scheduler::SaveProgress() {
   {
     std::lock_guard lock(mutex_);
     for (const auto& [id, e] : projects_) {
-      if (!e->project || !e->sink || e->finishing || e->project->finished() ||
+      // (Not while a checkpoint is written: its transaction drops the partial results saved.)
+      if (!e->project || !e->sink || e->finishing || e->writing || e->project->finished() ||
           (e->state != v1::PROJECT_RUNNING && e->state != v1::PROJECT_PAUSED)) {
         continue;
       }
