@@ -1264,50 +1264,18 @@ TEST(SchedulerTest, AGenerationCompleteDuringAFailedCheckpointIsFinishedAfterRes
   });
   EXPECT_EQ(s.Get(id)->state(), v1::PROJECT_PAUSED);
   EXPECT_THAT(s.Get(id)->error(), HasSubstr("the checkpoint of generation 0 could not be written"));
+  EXPECT_THAT(s.Get(id)->error(), HasSubstr("database or disk is full"));
   EXPECT_EQ(s.Get(id)->generation(), 1u) << "generation 1 waits for generation 0's checkpoint";
   EXPECT_TRUE(log.written.empty());
+  EXPECT_TRUE(Take(s, w, 8).empty()) << "a paused project leases nothing";
   ASSERT_TRUE(s.Resume(id).ok());
+  EXPECT_EQ(s.Get(id)->error(), "");
   EXPECT_EQ(log.written, (std::vector<int>{0, 1}));
   EXPECT_EQ(s.Get(id)->generation(), 2u);
   EXPECT_EQ(s.Get(id)->state(), v1::PROJECT_RUNNING);
   RunToEnd(s, w, id, 1);
   EXPECT_EQ(s.Get(id)->state(), v1::PROJECT_FINISHED);
   EXPECT_EQ(log.generations, UndisturbedRun(6, 3));
-}
-
-TEST(SchedulerTest, ACheckpointThatCannotBeWrittenPausesTheProjectAndResumeWritesIt) {
-  FakeClock clock;
-  Scheduler::Options options = Opts(clock);
-  options.pause_on_save_error = true;
-  Scheduler s(options);
-  int failures = 1;
-  WritingSink::Log log;
-  const std::uint64_t id = s.AddProject(
-      Small(6, 4), std::make_unique<WritingSink>(&log, [&](int generation) {
-        if (generation == 1 && failures > 0) {
-          --failures;
-          return DataLossError("state/1.db: database or disk is full");
-        }
-        return Status::Ok();
-      }));
-  const std::uint64_t w = s.RegisterWorker("w", 8);
-  s.Submit(w, Evaluated(Take(s, w, 8)));
-  const std::vector<LeasedTask> second = Take(s, w, 8);
-  s.Submit(w, Evaluated(second));
-  // Generation 1's checkpoint failed after generation 2 was queued.
-  EXPECT_EQ(s.Get(id)->state(), v1::PROJECT_PAUSED);
-  EXPECT_THAT(s.Get(id)->error(), HasSubstr("the checkpoint of generation 1 could not be written"));
-  EXPECT_THAT(s.Get(id)->error(), HasSubstr("database or disk is full"));
-  EXPECT_EQ(s.Get(id)->generation(), 2u);
-  EXPECT_TRUE(Take(s, w, 8).empty()) << "a paused project leases nothing";
-  ASSERT_TRUE(s.Resume(id).ok());
-  EXPECT_EQ(s.Get(id)->state(), v1::PROJECT_RUNNING);
-  EXPECT_EQ(s.Get(id)->error(), "");
-  EXPECT_EQ(log.written, (std::vector<int>{0, 1}));
-  RunToEnd(s, w, id, 2);
-  EXPECT_EQ(s.Get(id)->state(), v1::PROJECT_FINISHED);
-  EXPECT_EQ(log.written, (std::vector<int>{0, 1, 2, 3}));
-  EXPECT_EQ(log.generations, UndisturbedRun(6, 4));
 }
 
 }  // namespace

@@ -355,6 +355,9 @@ class Scheduler {
   std::vector<std::shared_ptr<Entry>> WriteCheckpoint(const std::shared_ptr<Entry>& e,
                                                       ProjectSink::CheckpointWrite write,
                                                       int generation);
+  // A project paused because what it finished could not be saved (`error` says what and how to
+  // go on); the caller keeps what Resume is to save.
+  void PauseUnsavedLocked(const std::shared_ptr<Entry>& e, std::string error, Deferred& deferred);
   // After SaveGeneration's writing: the generation in the history, and the next queued (or the
   // project ended by `written`'s error or its last generation).
   void GoOnLocked(const std::shared_ptr<Entry>& e, const Status& written, bool last,

@@ -136,15 +136,12 @@ std::vector<std::shared_ptr<Scheduler::Entry>> Scheduler::SaveGeneration(
     if (e->removed) return {};
     if (!written.ok() && options_.pause_on_save_error) {
       // Paused, not failed: nothing is lost but the writing, which Resume does again.
-      e->state = v1::PROJECT_PAUSED;
-      e->error = fmt::format(
-          "generation {} could not be saved: {}; paused: `ero resume` saves it and goes on "
-          "once the cause is fixed",
-          unsaved.record.generation, written.message());
+      PauseUnsavedLocked(e, fmt::format("generation {} could not be saved: {}; paused: `ero "
+                                        "resume` saves it and goes on once the cause is fixed",
+                                        unsaved.record.generation, written.message()),
+                         deferred);
       unsaved.boundary_start = -1.0;
       e->unsaved = std::make_unique<Unsaved>(std::move(unsaved));
-      StateChangedLocked(e, deferred);
-      NotifyLocked(*e, deferred, {});
     } else {
       GoOnLocked(e, written, last, stats, deferred);
       if (unsaved.boundary_start >= 0.0 && e->state == v1::PROJECT_RUNNING && !last) {
@@ -175,14 +172,12 @@ std::vector<std::shared_ptr<Scheduler::Entry>> Scheduler::WriteCheckpoint(
     if (!written.ok() && options_.pause_on_save_error) {
       // The next generation stays queued, and its results are taken; Resume writes this again
       // and then finishes the generation if it is complete.
-      e->state = v1::PROJECT_PAUSED;
-      e->error = fmt::format(
-          "the checkpoint of generation {} could not be written: {}; paused: `ero resume` "
-          "writes it and goes on once the cause is fixed",
-          generation, written.message());
+      PauseUnsavedLocked(e, fmt::format("the checkpoint of generation {} could not be written: "
+                                        "{}; paused: `ero resume` writes it and goes on once the "
+                                        "cause is fixed",
+                                        generation, written.message()),
+                         deferred);
       e->failed_write = std::make_unique<FailedWrite>(FailedWrite{std::move(write), generation});
-      StateChangedLocked(e, deferred);
-      NotifyLocked(*e, deferred, {});
     } else if (!written.ok()) {
       for (const TaskSlot& slot : e->tasks.slots()) {  // (the next generation's, leased or not)
         tasks_.erase(slot.id);
@@ -201,6 +196,14 @@ std::vector<std::shared_ptr<Scheduler::Entry>> Scheduler::WriteCheckpoint(
   }
   RunDeferred(deferred);
   return complete;
+}
+
+void Scheduler::PauseUnsavedLocked(const std::shared_ptr<Entry>& e, std::string error,
+                                   Deferred& deferred) {
+  e->state = v1::PROJECT_PAUSED;
+  e->error = std::move(error);
+  StateChangedLocked(e, deferred);
+  NotifyLocked(*e, deferred, {});
 }
 
 void Scheduler::GoOnLocked(const std::shared_ptr<Entry>& e, const Status& written, bool last,
