@@ -88,6 +88,10 @@ int main(int argc, char** argv) {
   ero::EvaluationOptions options;
   // A long test so the watchdog never ends a measurement.
   options.seconds = 1e6;
+  // The chain's oscillators drive every joint at full strength: at the default torque (8) its
+  // joints open past the watchdog's 0.05 m within seconds, so the benchmark keeps the torque it
+  // was first measured with, and its rates stay comparable across the change of default.
+  options.physics.torque_per_mass = 4.0;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     if (arg == "--seconds" && i + 1 < argc) {

@@ -242,8 +242,8 @@ TEST(EvaluationTest, ExampleCreaturesSwim) {
     double at_least;  // metres in 20 s
   };
   const Example examples[] = {
-      {"snake.json", 8.0}, {"squid.json", 1.5}, {"eel_with_brain.json", 3.5},
-      {"paddler.json", 10.0}};
+      {"snake.json", 8.0}, {"squid.json", 0.7}, {"eel_with_brain.json", 5.0},
+      {"paddler.json", 14.0}};
   EvaluationOptions options;
   options.seconds = 20.0;
   for (const Example& e : examples) {

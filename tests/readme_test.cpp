@@ -77,18 +77,20 @@ TEST(ReadmeTest, RunShsSampleAgreesWithItsSpecAndWithItself) {
     }
   }
   EXPECT_EQ(last, 49);
-  // The re-evaluation of generation 49's best reproduces the fitness its line shows.
+  // The re-evaluation of generation 49's best reproduces the fitness its line shows: to the gen
+  // line's 3 decimals (0.0005), plus the rounding of the other line (6 significant digits).
+  const double rounding = 0.0005 + 0.0001;
   const std::regex fitness(R"(^fitness +([0-9.]+) m$)");
   const std::regex recorded(R"(^recorded +([0-9.]+) in generation 49: reproduced exactly$)");
   bool found_fitness = false, found_recorded = false;
   for (const std::string& line : sample) {
     if (std::regex_search(line, m, fitness)) {
       found_fitness = true;
-      EXPECT_NEAR(std::stod(m[1]), std::stod(last_best), 0.0005) << line;
+      EXPECT_NEAR(std::stod(m[1]), std::stod(last_best), rounding) << line;
     }
     if (std::regex_search(line, m, recorded)) {
       found_recorded = true;
-      EXPECT_NEAR(std::stod(m[1]), std::stod(last_best), 0.0005) << line;
+      EXPECT_NEAR(std::stod(m[1]), std::stod(last_best), rounding) << line;
     }
   }
   EXPECT_TRUE(found_fitness);

@@ -66,6 +66,7 @@ TEST(SimulationTest, EffectorTorqueIsClippedAveragedAndScaledByTheLighterMass) {
         Wire(In(EndpointKind::kConstant), Out(EndpointKind::kEffector, 1), 2.0)};
     const Phenotype p = BuildPhenotype(g, 10);
     EvaluationOptions options;
+    options.physics.torque_per_mass = 4.0;  // full torque on the small cube stays under the spin limit
     Simulation sim(g, p, options, 1);
     const double lighter = std::min(sim.mass(0), sim.mass(1));
     EXPECT_DOUBLE_EQ(lighter, std::pow(std::min(0.6, child_side), 3) * options.physics.density);
@@ -122,6 +123,7 @@ TEST(SimulationTest, JointsTurnFreelyUnlessAStopIsSet) {
   for (const double limit : {0.0, 1.0}) {
     EvaluationOptions options;
     options.physics.joint_limit = limit;
+    options.physics.torque_per_mass = 4.0;  // a constant full torque that keeps the joint closed
     Simulation sim(g, p, options, 1);
     double turned = 0.0;  // accumulated rotation of the hinge
     double last = 0.0;

@@ -33,7 +33,7 @@ struct PhysicsOptions {
   // Open points, calibrated against the thesis's results (docs/physics.md).
   double density = 1.0;          // kg/m^3 of every box
   double drag = 0.3;             // viscous force per m^2 of face and m/s of normal speed, N s/m^3
-  double torque_per_mass = 4.0;  // effector torque at value 1 per kg of the lighter part, N m/kg
+  double torque_per_mass = 8.0;  // effector torque at value 1 per kg of the lighter part, N m/kg
   double joint_limit = 0.0;      // stop on every rotational axis, +- radians; 0: none (Table 2.1)
   double friction = 0.5;         // Coulomb friction coefficient of every contact
   int effector_window = 10;      // 2.2.2: effector values averaged over this many steps (1..32)
