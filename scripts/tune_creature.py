@@ -14,6 +14,7 @@ Prints the best score after each round; OUT.json holds the best genome found.
 import argparse
 import copy
 import json
+import math
 import os
 import random
 import subprocess
@@ -61,7 +62,7 @@ def perturb(genome, strength, rng):
                 old = dict(v)
                 for axis in "xyz":
                     if rng.random() < 0.3:  # sides at most 1 m
-                        v[axis] = round(max(0.02, min(1.0, v[axis] * (2.718 ** rng.gauss(0, 0.1 * strength)))), 4)
+                        v[axis] = round(max(0.02, min(1.0, v[axis] * math.exp(rng.gauss(0, 0.1 * strength)))), 4)
                 if v["x"] * v["y"] * v["z"] < 0.0081:  # the smallest box volume, 0.008 m^3
                     v.update(old)
             else:
@@ -69,6 +70,12 @@ def perturb(genome, strength, rng):
 
     visit(g)
     return g
+
+
+def save(genome, path):
+    with open(path, "w") as f:
+        json.dump(genome, f, indent=2)
+        f.write("\n")
 
 
 def main():
@@ -93,10 +100,9 @@ def main():
             i = max(range(len(scores)), key=lambda j: scores[j])
             if scores[i] > best_score:
                 best, best_score = candidates[i], scores[i]
-                with open(a.out, "w") as f:
-                    json.dump(best, f, indent=2)
-                    f.write("\n")
+                save(best, a.out)
             print(r, round(best_score, 2), flush=True)
+        save(best, a.out)  # also when no round improved on the start
 
 
 if __name__ == "__main__":
