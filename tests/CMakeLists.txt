@@ -38,6 +38,7 @@ add_executable(ero_tests
   state_db_test.cpp
   auth_test.cpp
   rpc_test.cpp
+  task_codec_test.cpp
   system_test.cpp
   fault_test.cpp
   include_layers_test.cpp

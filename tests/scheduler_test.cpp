@@ -80,7 +80,7 @@ std::vector<LeasedTask> Take(Scheduler& s, std::uint64_t worker, int max) {
 std::vector<TaskOutcome> Evaluated(const std::vector<LeasedTask>& tasks) {
   std::vector<TaskOutcome> out;
   for (const LeasedTask& t : tasks) {
-    out.push_back({t.task_id, Evaluate(t.genome, *t.options, t.task.seed), 0.01, nullptr});
+    out.push_back({t.task_id, Evaluate(t.genome(), *t.options, t.task.seed), 0.01, nullptr});
   }
   return out;
 }
@@ -605,8 +605,10 @@ TEST(SchedulerTest, TasksGoLongestPredictedFirstAndTheOrderChangesNoResult) {
         if (one.empty()) break;
         ASSERT_EQ(one.size(), 1u);
         order[longest].push_back(one[0].task.individual);
-        const double parts = PredictedCost(one[0].genome, 40);
-        if (longest == 1) EXPECT_LE(parts, last_parts) << "generation " << one[0].task.generation;
+        const double parts = PredictedCost(one[0].genome(), 40);
+        if (longest == 1) {
+          EXPECT_LE(parts, last_parts) << "generation " << one[0].task.generation;
+        }
         last_parts = parts;
         const bool last_of_generation = s.Get(id)->tasks_queued() == 0;
         s.Submit(w, Evaluated(one));
@@ -636,7 +638,7 @@ TEST(SchedulerTest, AWorkerHoldingNothingGetsItsReadyTasksFromTheBack) {
     Scheduler one(Opts(other_clock));
     one.AddProject(project, std::make_unique<CountingSink>(&generations));
     const std::uint64_t w = one.RegisterWorker("w", 64);
-    for (const LeasedTask& t : Take(one, w, 64)) all.push_back(PredictedCost(t.genome, 40));
+    for (const LeasedTask& t : Take(one, w, 64)) all.push_back(PredictedCost(t.genome(), 40));
   }
   ASSERT_EQ(all.size(), 16u);
   ASSERT_TRUE(std::is_sorted(all.rbegin(), all.rend())) << "a 64-thread worker: all from the front";
@@ -644,13 +646,13 @@ TEST(SchedulerTest, AWorkerHoldingNothingGetsItsReadyTasksFromTheBack) {
   const std::uint64_t a = s.RegisterWorker("a", 1);
   const std::vector<LeasedTask> first = Take(s, a, 3);
   ASSERT_EQ(first.size(), 3u);
-  EXPECT_EQ(PredictedCost(first[0].genome, 40), all[0]);
-  EXPECT_EQ(PredictedCost(first[1].genome, 40), all[15]);
-  EXPECT_EQ(PredictedCost(first[2].genome, 40), all[14]);
+  EXPECT_EQ(PredictedCost(first[0].genome(), 40), all[0]);
+  EXPECT_EQ(PredictedCost(first[1].genome(), 40), all[15]);
+  EXPECT_EQ(PredictedCost(first[2].genome(), 40), all[14]);
   s.Submit(a, Evaluated({first[0]}));
   const std::vector<LeasedTask> next = Take(s, a, 1);  // holding two: from the front
   ASSERT_EQ(next.size(), 1u);
-  EXPECT_EQ(PredictedCost(next[0].genome, 40), all[1]);
+  EXPECT_EQ(PredictedCost(next[0].genome(), 40), all[1]);
 }
 
 TEST(SchedulerTest, TaskIdsDifferFromOneStartToTheNext) {
@@ -946,7 +948,7 @@ TEST(SchedulerTest, ReplayTasksGoFirstAndReturnTheirRecording) {
 
   TaskOutcome outcome{task.task_id, {}, 0.0, nullptr};
   outcome.replay = std::make_shared<const v1::Replay>(
-      RecordTest(task.genome, *task.options, task.task.seed, task.replay_steps_per_frame, "", &outcome.result));
+      RecordTest(task.genome(), *task.options, task.task.seed, task.replay_steps_per_frame, "", &outcome.result));
   const long leased = s.counters().leased;
   EXPECT_EQ(s.Submit(w, {outcome}).accepted, 1);
   ASSERT_TRUE(got.has_value() && got->ok()) << got->status().message();
@@ -1276,6 +1278,40 @@ TEST(SchedulerTest, AGenerationCompleteDuringAFailedCheckpointIsFinishedAfterRes
   RunToEnd(s, w, id, 1);
   EXPECT_EQ(s.Get(id)->state(), v1::PROJECT_FINISHED);
   EXPECT_EQ(log.generations, UndisturbedRun(6, 3));
+}
+
+// A lease copies no genome: an individual's tasks (here its two environments) share one copy,
+// made when the generation is queued, and one still held (by a lease response being sent)
+// outlives its generation unchanged.
+TEST(SchedulerTest, AnIndividualsTasksShareOneCopyOfItsGenome) {
+  FakeClock clock;
+  Scheduler s(Opts(clock));
+  ProjectOptions project = Small(4, 2);
+  project.evolution.initial = InitialPopulation::kRandom;
+  project.evaluation.environments = {Environment{}, Environment{}};
+  int generations = 0;
+  s.AddProject(project, std::make_unique<CountingSink>(&generations));
+  const Project same(project);  // the same seed: the same generation 0
+  const std::uint64_t w = s.RegisterWorker("w", 64);
+  const std::vector<LeasedTask> first = Take(s, w, 64);
+  ASSERT_EQ(first.size(), 8u);
+  std::map<int, const Genome*> shared;
+  for (const LeasedTask& t : first) {
+    const auto [it, inserted] = shared.emplace(t.task.individual, t.shared_genome.get());
+    EXPECT_EQ(it->second, t.shared_genome.get()) << "individual " << t.task.individual;
+    EXPECT_EQ(t.genome(), same.GenomeOf(t.task)) << "individual " << t.task.individual;
+  }
+  EXPECT_EQ(shared.size(), 4u);
+
+  s.Submit(w, Evaluated(first));
+  ASSERT_EQ(generations, 1);
+  const std::vector<LeasedTask> second = Take(s, w, 64);
+  ASSERT_EQ(second.size(), 8u);
+  for (const LeasedTask& t : second) {
+    EXPECT_EQ(t.task.generation, 1);
+    for (const auto& [individual, genome] : shared) EXPECT_NE(t.shared_genome.get(), genome);
+  }
+  for (const LeasedTask& t : first) EXPECT_EQ(t.genome(), same.GenomeOf(t.task));
 }
 
 }  // namespace

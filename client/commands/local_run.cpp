@@ -218,10 +218,10 @@ void Work(Scheduler& scheduler, std::uint64_t worker, ThreadPool& pool) {
         if (t.replay_steps_per_frame > 0) {  // someone watching the dashboard asked for it
           TaskOutcome outcome{t.task_id, {}, 0.0, nullptr};
           outcome.replay = std::make_shared<const v1::Replay>(RecordTest(
-              t.genome, *t.options, t.task.seed, t.replay_steps_per_frame, "", &outcome.result));
+              t.genome(), *t.options, t.task.seed, t.replay_steps_per_frame, "", &outcome.result));
           outcomes.push_back(std::move(outcome));
         } else {
-          outcomes.push_back({t.task_id, Evaluate(t.genome, *t.options, t.task.seed), 0.0, nullptr});
+          outcomes.push_back({t.task_id, Evaluate(t.genome(), *t.options, t.task.seed), 0.0, nullptr});
         }
       }
       scheduler.Submit(worker, std::move(outcomes));

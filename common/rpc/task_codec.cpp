@@ -35,20 +35,48 @@ v1::Task EncodeTask(std::uint64_t task_id, std::uint64_t project_id, int generat
   return t;
 }
 
-void EncodeTask(v1::Task& t, std::uint64_t task_id, std::uint64_t project_id, int generation,
-                int individual, int environment, const Genome& genome,
-                const v1::EvaluationSpec& evaluation, EvaluationSeed seed,
-                int replay_steps_per_frame) {
+namespace {
+
+// Everything but the genome and the settings.
+void EncodeTaskFields(v1::Task& t, std::uint64_t task_id, std::uint64_t project_id,
+                      int generation, int individual, int environment, EvaluationSeed seed,
+                      int replay_steps_per_frame) {
   t.set_task_id(task_id);
   t.set_project_id(project_id);
   t.set_generation(static_cast<std::uint32_t>(generation));
   t.set_individual(static_cast<std::uint32_t>(individual));
   t.set_environment(static_cast<std::uint32_t>(environment));
-  ToProto(genome, *t.mutable_genome());
-  *t.mutable_evaluation() = evaluation;
   t.set_physics_seed(seed.physics);
   t.set_learning_seed(seed.learning);
   t.set_replay_steps_per_frame(static_cast<std::uint32_t>(replay_steps_per_frame));
+}
+
+}  // namespace
+
+void EncodeTask(v1::Task& t, std::uint64_t task_id, std::uint64_t project_id, int generation,
+                int individual, int environment, const Genome& genome,
+                const v1::EvaluationSpec& evaluation, EvaluationSeed seed,
+                int replay_steps_per_frame) {
+  EncodeTaskFields(t, task_id, project_id, generation, individual, environment, seed,
+                   replay_steps_per_frame);
+  ToProto(genome, *t.mutable_genome());
+  *t.mutable_evaluation() = evaluation;
+}
+
+void EncodeTaskBorrowing(v1::Task& t, std::uint64_t task_id, std::uint64_t project_id,
+                         int generation, int individual, int environment, const Genome& genome,
+                         const v1::EvaluationSpec& evaluation, EvaluationSeed seed,
+                         int replay_steps_per_frame) {
+  EncodeTaskFields(t, task_id, project_id, generation, individual, environment, seed,
+                   replay_steps_per_frame);
+  ToProto(genome, *t.mutable_genome());
+  if (t.GetArena() == nullptr) {  // a message off an arena would delete what it was given
+    *t.mutable_evaluation() = evaluation;
+    return;
+  }
+  // On an arena no message is destroyed: `t` only points at the settings (protobuf's documented
+  // use of unsafe_arena_set_allocated), and never writes to them.
+  t.unsafe_arena_set_allocated_evaluation(const_cast<v1::EvaluationSpec*>(&evaluation));
 }
 
 GenomeLimits WireLimits() { return WidestGenomeLimits(); }

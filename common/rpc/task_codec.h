@@ -32,7 +32,8 @@ struct DecodedTask {
 };
 
 // A task's evaluation settings as it carries them: the complete spec with its one environment.
-// The server encodes them once per project and environment (EncodeTask copies the message).
+// The server encodes them once per project and environment (EncodeTask copies the message,
+// EncodeTaskBorrowing points at it).
 v1::EvaluationSpec EncodeEvaluation(const EvaluationOptions& options);
 
 v1::Task EncodeTask(std::uint64_t task_id, std::uint64_t project_id, int generation,
@@ -44,6 +45,13 @@ void EncodeTask(v1::Task& t, std::uint64_t task_id, std::uint64_t project_id, in
                 int individual, int environment, const Genome& genome,
                 const v1::EvaluationSpec& evaluation, EvaluationSeed seed,
                 int replay_steps_per_frame = 0);
+// ... the same with the settings borrowed, not copied, when `t` lives on an arena: `evaluation`
+// must then outlive the arena (the server's lease responses keep it alive on it). Without an
+// arena it is copied. The bytes on the wire are the same either way.
+void EncodeTaskBorrowing(v1::Task& t, std::uint64_t task_id, std::uint64_t project_id,
+                         int generation, int individual, int environment, const Genome& genome,
+                         const v1::EvaluationSpec& evaluation, EvaluationSeed seed,
+                         int replay_steps_per_frame = 0);
 v1::Task EncodeTask(std::uint64_t task_id, std::uint64_t project_id, int generation,
                     int individual, int environment, const Genome& genome,
                     const EvaluationOptions& options, EvaluationSeed seed,

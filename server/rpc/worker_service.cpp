@@ -18,11 +18,12 @@ constexpr int kMaxHeartbeatTasks = 4096;
 
 namespace {
 
-class ArenaHolder final : public grpc::MessageHolder<v1::LeaseRequest, v1::LeaseResponse> {
+template <class Request, class Response>
+class ArenaHolder final : public grpc::MessageHolder<Request, Response> {
  public:
   ArenaHolder() {
-    set_request(google::protobuf::Arena::CreateMessage<v1::LeaseRequest>(&arena_));
-    set_response(google::protobuf::Arena::CreateMessage<v1::LeaseResponse>(&arena_));
+    this->set_request(google::protobuf::Arena::CreateMessage<Request>(&arena_));
+    this->set_response(google::protobuf::Arena::CreateMessage<Response>(&arena_));
   }
   void Release() override { delete this; }
 
@@ -30,17 +31,35 @@ class ArenaHolder final : public grpc::MessageHolder<v1::LeaseRequest, v1::Lease
   google::protobuf::Arena arena_;  // owns the messages
 };
 
+// Written in place on the response's arena, each task pointing at its settings as the
+// scheduler encoded them once per project and environment (EncodeTaskBorrowing): the arena
+// keeps them alive until the call has ended and the response is freed.
+void Encode(const std::vector<LeasedTask>& tasks, v1::LeaseResponse& response) {
+  using KeptAlive = std::vector<std::shared_ptr<const v1::EvaluationSpec>>;
+  KeptAlive* kept = response.GetArena() != nullptr
+                        ? google::protobuf::Arena::Create<KeptAlive>(response.GetArena())
+                        : nullptr;
+  for (const LeasedTask& t : tasks) {
+    EncodeTaskBorrowing(*response.add_tasks(), t.task_id, t.project_id, t.task.generation,
+                        t.task.individual, t.task.environment, t.genome(), *t.evaluation,
+                        t.task.seed, t.replay_steps_per_frame);
+    if (kept && (kept->empty() || kept->back() != t.evaluation)) kept->push_back(t.evaluation);
+  }
+}
+
 }  // namespace
 
-grpc::MessageHolder<v1::LeaseRequest, v1::LeaseResponse>*
-WorkerServiceImpl::ArenaAllocator::AllocateMessages() {
-  return new ArenaHolder();
+template <class Request, class Response>
+grpc::MessageHolder<Request, Response>*
+WorkerServiceImpl::ArenaAllocator<Request, Response>::AllocateMessages() {
+  return new ArenaHolder<Request, Response>();
 }
 
 WorkerServiceImpl::WorkerServiceImpl(Scheduler& scheduler, Scheduler::Options options,
                                      Tokens tokens)
     : scheduler_(scheduler), options_(std::move(options)), tokens_(std::move(tokens)) {
   SetMessageAllocatorFor_LeaseTasks(&lease_allocator_);
+  SetMessageAllocatorFor_SubmitResults(&submit_allocator_);
 }
 
 Status WorkerServiceImpl::Allowed(grpc::CallbackServerContext* context) const {
@@ -95,15 +114,7 @@ grpc::ServerUnaryReactor* WorkerServiceImpl::LeaseTasks(grpc::CallbackServerCont
   scheduler_.Lease(request->worker_id(), static_cast<int>(request->max_tasks()),
                    request->wait_seconds(),
                    [reactor, response](StatusOr<std::vector<LeasedTask>> tasks) {
-                     if (tasks.ok()) {
-                       for (const LeasedTask& t : *tasks) {
-                         // Written in place, on the response's arena.
-                         EncodeTask(*response->add_tasks(), t.task_id, t.project_id,
-                                    t.task.generation, t.task.individual, t.task.environment,
-                                    t.genome, *t.evaluation, t.task.seed,
-                                    t.replay_steps_per_frame);
-                       }
-                     }
+                     if (tasks.ok()) Encode(*tasks, *response);
                      reactor->Finish(ToGrpc(tasks.status()));
                    });
   return reactor;

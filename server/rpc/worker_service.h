@@ -34,16 +34,18 @@ class WorkerServiceImpl final : public v1::WorkerService::CallbackService {
  private:
   Status Allowed(grpc::CallbackServerContext* context) const;
 
-  // Each LeaseTasks call's request and response on a protobuf arena of its own: a response
-  // holds hundreds of small messages (every task's genome), made without a malloc each and
-  // freed at once when the call ends (docs/performance.md).
-  class ArenaAllocator final
-      : public grpc::MessageAllocator<v1::LeaseRequest, v1::LeaseResponse> {
+  // Each LeaseTasks and SubmitResults call's request and response on a protobuf arena of its
+  // own: a lease response holds hundreds of small messages (every task's genome), a submit
+  // request one result each, made without a malloc each and freed at once when the call ends
+  // (docs/performance.md).
+  template <class Request, class Response>
+  class ArenaAllocator final : public grpc::MessageAllocator<Request, Response> {
    public:
-    grpc::MessageHolder<v1::LeaseRequest, v1::LeaseResponse>* AllocateMessages() override;
+    grpc::MessageHolder<Request, Response>* AllocateMessages() override;
   };
 
-  ArenaAllocator lease_allocator_;
+  ArenaAllocator<v1::LeaseRequest, v1::LeaseResponse> lease_allocator_;
+  ArenaAllocator<v1::SubmitResultsRequest, v1::SubmitResultsResponse> submit_allocator_;
   Scheduler& scheduler_;
   Scheduler::Options options_;
   Tokens tokens_;

@@ -79,7 +79,7 @@ std::uint64_t Scheduler::AddProject(ProjectOptions options, std::unique_ptr<Proj
   auto entry = std::make_shared<Entry>();
   entry->SetEvaluation(options.evaluation);
   entry->project = std::make_unique<Project>(std::move(options));
-  entry->next_costs = PredictCosts(*entry->project);
+  entry->next = PrepareGeneration(*entry->project);
   entry->sink = std::move(sink);
   entry->submitted_unix = unix_now;
   Deferred deferred;
@@ -102,7 +102,7 @@ void Scheduler::Restore(RestoredProject restored) {
   entry->project = restored.state
                        ? std::make_unique<Project>(std::move(restored.options), *std::move(restored.state))
                        : std::make_unique<Project>(std::move(restored.options));
-  if (!entry->project->finished()) entry->next_costs = PredictCosts(*entry->project);
+  if (!entry->project->finished()) entry->next = PrepareGeneration(*entry->project);
   entry->sink = std::move(restored.sink);
   entry->submitted_unix = restored.submitted_unix;
   entry->state = restored.project_state;
@@ -427,7 +427,7 @@ Status Scheduler::RequestReplay(std::uint64_t project, const Genome& genome, int
     task.project_id = project;
     task.task.environment = environment;
     task.task.seed = TaskSeed(seed, static_cast<std::size_t>(environment));
-    task.genome = genome;
+    task.shared_genome = std::make_shared<const Genome>(genome);
     task.options = e->environment_options[static_cast<std::size_t>(environment)];
     task.evaluation = e->environment_wire[static_cast<std::size_t>(environment)];
     task.replay_steps_per_frame = steps_per_frame;

@@ -271,6 +271,7 @@ class Scheduler {
 
  private:
   struct Entry;
+  struct NextGeneration;
   struct Unsaved;
   struct FailedWrite;
   struct Waiter;
@@ -336,8 +337,8 @@ class Scheduler {
   // Generations (scheduler_generations.cpp).
   // The project's current generation as tasks, all queued.
   void QueueGenerationLocked(Entry& e);
-  // Entry::next_costs for `project`'s current generation (empty without longest_first).
-  std::vector<double> PredictCosts(const Project& project) const;
+  // Entry::next for `project`'s current generation (its costs empty without longest_first).
+  NextGeneration PrepareGeneration(const Project& project) const;
   // Marks `e`'s generation as being finished; FinishGenerations(complete) does it.
   void MarkFinishingLocked(const std::shared_ptr<Entry>& e,
                            std::vector<std::shared_ptr<Entry>>& complete);

@@ -34,6 +34,12 @@ struct Scheduler::FailedWrite {
   int generation = 0;
 };
 
+struct Scheduler::NextGeneration {
+  int generation = -1;        // the project's generation it was made for
+  std::vector<double> costs;  // each task's predicted cost (task_order.h); empty: queue order
+  std::vector<std::shared_ptr<const Genome>> genomes;  // each individual's
+};
+
 struct Scheduler::Entry {
   std::uint64_t id = 0;
   std::unique_ptr<Project> project;
@@ -54,9 +60,11 @@ struct Scheduler::Entry {
                              // Project while a generation is being finished outside the lock
   std::mutex sink_state;     // orders the sink's state changes (taken before mutex_, never after)
   TaskTable tasks;           // the current generation's
-  // The predicted cost of each task of the generation queued next (task_order.h), computed
-  // outside the lock: when the project is added or restored, and after each generation.
-  std::vector<double> next_costs;
+  // The generation queued next as PrepareGeneration made it outside the lock (when the project
+  // is added or restored, and after each generation), and the current one's genomes, one per
+  // individual.
+  NextGeneration next;
+  std::vector<std::shared_ptr<const Genome>> genomes;
   std::uint64_t last_served = 0;  // lease_sequence_ when it last had a task leased
   // A generation its sink could not save (Options::pause_on_save_error): Resume saves it.
   std::unique_ptr<Unsaved> unsaved;
@@ -81,6 +89,8 @@ struct Scheduler::Deferred {
   std::vector<std::pair<WatchCallback, v1::WatchEvent>> events;
   std::vector<std::function<void()>> calls;  // sinks' state changes
   std::vector<ReplayJobs::Due> replays;
+  // Finished generations' genomes (Entry::genomes), freed once the lock is released.
+  std::vector<std::vector<std::shared_ptr<const Genome>>> released;
 };
 
 Status NoProject(std::uint64_t project);

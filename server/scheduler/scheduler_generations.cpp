@@ -35,28 +35,32 @@ v1::GenerationStats StatsOf(const GenerationRecord& record, double seconds) {
 
 }  // namespace
 
-std::vector<double> Scheduler::PredictCosts(const Project& project) const {
-  if (!options_.longest_first) return {};
+Scheduler::NextGeneration Scheduler::PrepareGeneration(const Project& project) const {
+  NextGeneration next;
+  next.generation = project.generation();
   const int max_parts = project.options().evaluation.base.validity.max_parts;
-  std::vector<double> costs;
   int individual = -1;
   double cost = 0.0;
   for (const Task& task : project.Tasks()) {
     if (task.individual != individual) {  // (an individual's environments are in a row)
       individual = task.individual;
-      cost = PredictedCost(project.GenomeOf(task), max_parts);
+      next.genomes.push_back(std::make_shared<const Genome>(project.GenomeOf(task)));
+      if (options_.longest_first) cost = PredictedCost(*next.genomes.back(), max_parts);
     }
-    costs.push_back(cost);
+    if (options_.longest_first) next.costs.push_back(cost);
   }
-  return costs;
+  return next;
 }
 
 void Scheduler::QueueGenerationLocked(Entry& e) {
   e.generation = e.project->generation();
   const std::vector<Task> tasks = e.project->Tasks();
+  if (e.next.generation != e.generation) e.next = PrepareGeneration(*e.project);  // (not made)
+  e.genomes = std::move(e.next.genomes);
   e.tasks.Reset(tasks, next_task_,
-                e.next_costs.size() == tasks.size() ? LongestFirst(e.next_costs)
+                e.next.costs.size() == tasks.size() ? LongestFirst(e.next.costs)
                                                     : std::vector<int>{});
+  e.next = {};
   for (int i = 0; i < static_cast<int>(e.tasks.slots().size()); ++i) {
     tasks_[e.tasks.slot(i).id] = {e.id, i};
   }
@@ -90,7 +94,7 @@ void Scheduler::FinishGenerations(std::vector<std::shared_ptr<Entry>> entries) {
     // this project's Project while `finishing` is set.
     unsaved.record = e->project->FinishGeneration();
     unsaved.last = e->project->finished();
-    if (!unsaved.last) e->next_costs = PredictCosts(*e->project);
+    if (!unsaved.last) e->next = PrepareGeneration(*e->project);
     unsaved.seconds = start >= 0.0 ? Now() - start : 0.0;
     unsaved.stats = StatsOf(unsaved.record, unsaved.seconds);
     for (std::shared_ptr<Entry>& next : SaveGeneration(e, std::move(unsaved))) {
@@ -221,6 +225,7 @@ void Scheduler::GoOnLocked(const std::shared_ptr<Entry>& e, const Status& writte
     e->state = v1::PROJECT_FINISHED;
     e->tasks.Clear();
   } else {
+    deferred.released.push_back(std::move(e->genomes));
     QueueGenerationLocked(*e);
   }
   if (e->state != v1::PROJECT_RUNNING && e->state != v1::PROJECT_PAUSED) {

@@ -150,7 +150,7 @@ LeasedTask Scheduler::LeasedTaskLocked(const Entry& e, const TaskSlot& slot) con
   t.task_id = slot.id;
   t.project_id = e.id;
   t.task = slot.task;
-  t.genome = e.project->GenomeOf(slot.task);
+  t.shared_genome = e.genomes[static_cast<std::size_t>(slot.task.individual)];
   t.options = e.environment_options[static_cast<std::size_t>(slot.task.environment)];
   t.evaluation = e.environment_wire[static_cast<std::size_t>(slot.task.environment)];
   return t;
@@ -322,7 +322,7 @@ bool Scheduler::AcceptLocked(std::uint64_t worker, TaskOutcome& outcome, SubmitS
     return false;
   }
   const std::string problem = ResultProblem(
-      outcome, e->project->GenomeOf(slot.task),
+      outcome, *e->genomes[static_cast<std::size_t>(slot.task.individual)],
       *e->environment_options[static_cast<std::size_t>(slot.task.environment)],
       Now() - slot.first_leased + 5.0);
   if (problem.empty() && options_.verify &&

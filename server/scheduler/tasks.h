@@ -18,7 +18,11 @@ struct LeasedTask {
   std::uint64_t task_id = 0;
   std::uint64_t project_id = 0;
   Task task;                   // generation, individual, environment, seeds
-  Genome genome;
+  // The individual's genome, copied once per generation outside the scheduler's lock and shared
+  // by all its tasks (its environments, straggler copies), so that a lease copies none under the
+  // lock (docs/performance.md, "Dispatch").
+  std::shared_ptr<const Genome> shared_genome;
+  const Genome& genome() const { return *shared_genome; }
   // With the task's environment; shared by every task of its project and environment, as is
   // `evaluation`, the same settings encoded once for the wire (task_codec.h).
   std::shared_ptr<const EvaluationOptions> options;
