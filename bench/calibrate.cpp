@@ -17,7 +17,9 @@
 //                                             one point, with peak speeds and the widest joint gap
 //
 // OPTIONS: --seconds S, --drags a,b,..., --torques a,b,..., --threads T, --seed S (of the random
-// creatures; with --at, the evaluation's physics seed, 1 by default), --neurons K (neurons per random network, Table A.3's 0 by default; with K > 0 they
+// creatures; with --at, the evaluation's physics seed, 1 by default), --individual-seed S (with
+// --at: the physics seed a run gives the first environment's task of an individual whose
+// recorded `seed` is S, so that one ODE step per step reproduces the run), --neurons K (neurons per random network, Table A.3's 0 by default; with K > 0 they
 // are drawn from all three transfer functions), --count N (of --from), and --set FIELD=VALUE for
 // density, joint_limit, max_angular_speed, max_linear_speed, max_separation, effector_window,
 // substeps,
@@ -294,6 +296,8 @@ int main(int argc, char** argv) {
       neurons = std::atoi(argv[++i]);
     } else if (a == "--seed" && has_value) {
       seed = std::strtoull(argv[++i], nullptr, 10);
+    } else if (a == "--individual-seed" && has_value) {  // as a run splits it (TaskSeed)
+      seed = ero::DeriveSeed(std::strtoull(argv[++i], nullptr, 10), {0});
     } else if (a == "--from" && has_value) {
       from = argv[++i];
     } else if (a == "--count" && has_value) {
