@@ -29,9 +29,9 @@ v1::Task EncodeTask(std::uint64_t task_id, std::uint64_t project_id, int generat
                     int individual, int environment, const Genome& genome,
                     const v1::EvaluationSpec& evaluation, EvaluationSeed seed,
                     int replay_steps_per_frame) {
-  v1::Task t;
-  EncodeTask(t, task_id, project_id, generation, individual, environment, genome, evaluation, seed,
-             replay_steps_per_frame);
+  v1::Task t;  // (off an arena: the settings are copied)
+  EncodeTaskBorrowing(t, task_id, project_id, generation, individual, environment, genome,
+                      evaluation, seed, replay_steps_per_frame);
   return t;
 }
 
@@ -52,16 +52,6 @@ void EncodeTaskFields(v1::Task& t, std::uint64_t task_id, std::uint64_t project_
 }
 
 }  // namespace
-
-void EncodeTask(v1::Task& t, std::uint64_t task_id, std::uint64_t project_id, int generation,
-                int individual, int environment, const Genome& genome,
-                const v1::EvaluationSpec& evaluation, EvaluationSeed seed,
-                int replay_steps_per_frame) {
-  EncodeTaskFields(t, task_id, project_id, generation, individual, environment, seed,
-                   replay_steps_per_frame);
-  ToProto(genome, *t.mutable_genome());
-  *t.mutable_evaluation() = evaluation;
-}
 
 void EncodeTaskBorrowing(v1::Task& t, std::uint64_t task_id, std::uint64_t project_id,
                          int generation, int individual, int environment, const Genome& genome,

@@ -40,14 +40,10 @@ v1::Task EncodeTask(std::uint64_t task_id, std::uint64_t project_id, int generat
                     int individual, int environment, const Genome& genome,
                     const v1::EvaluationSpec& evaluation, EvaluationSeed seed,
                     int replay_steps_per_frame = 0);
-// ... written into `t` (empty), which may live on an arena (the server's lease responses).
-void EncodeTask(v1::Task& t, std::uint64_t task_id, std::uint64_t project_id, int generation,
-                int individual, int environment, const Genome& genome,
-                const v1::EvaluationSpec& evaluation, EvaluationSeed seed,
-                int replay_steps_per_frame = 0);
-// ... the same with the settings borrowed, not copied, when `t` lives on an arena: `evaluation`
-// must then outlive the arena (the server's lease responses keep it alive on it). Without an
-// arena it is copied. The bytes on the wire are the same either way.
+// ... written into `t` (empty), with the settings borrowed, not copied, when `t` lives on an
+// arena (the server's lease responses): `evaluation` must then outlive the arena (the lease
+// responses keep it alive on it). Without an arena it is copied. The bytes on the wire are the
+// same either way.
 void EncodeTaskBorrowing(v1::Task& t, std::uint64_t task_id, std::uint64_t project_id,
                          int generation, int individual, int environment, const Genome& genome,
                          const v1::EvaluationSpec& evaluation, EvaluationSeed seed,

@@ -39,15 +39,13 @@ Scheduler::NextGeneration Scheduler::PrepareGeneration(const Project& project) c
   NextGeneration next;
   next.generation = project.generation();
   const int max_parts = project.options().evaluation.base.validity.max_parts;
-  int individual = -1;
-  double cost = 0.0;
-  for (const Task& task : project.Tasks()) {
-    if (task.individual != individual) {  // (an individual's environments are in a row)
-      individual = task.individual;
-      next.genomes.push_back(std::make_shared<const Genome>(project.GenomeOf(task)));
-      if (options_.longest_first) cost = PredictedCost(*next.genomes.back(), max_parts);
+  const std::size_t environments = project.options().evaluation.environments.size();
+  for (const Individual& individual : project.evolution().population()) {
+    next.genomes.push_back(std::make_shared<const Genome>(individual.genome));
+    if (options_.longest_first) {  // one cost per task: an individual's environments in a row
+      next.costs.insert(next.costs.end(), environments,
+                        PredictedCost(individual.genome, max_parts));
     }
-    if (options_.longest_first) next.costs.push_back(cost);
   }
   return next;
 }
