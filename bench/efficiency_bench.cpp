@@ -2,19 +2,25 @@
 //
 // Every genome of a real population (--from, e.g. results/swimming/final_population.json) is
 // evaluated once on one thread with the spec's evaluation (--spec, default
-// examples/swimming.txtpb), and its time is kept. The serial part of a generation is the median
-// of five Evolution::Advance calls on that population. Then one generation is replayed for W
-// one-thread workers (Makespan below: leases of --latency-ms per call, tasks run in the order
-// they came), and the generation ends when the last result is in; the serial part follows,
-// during which every worker waits. Printed for every W of --workers, the efficiency (worker
-// time spent simulating / (W x (generation + serial part))) of:
+// examples/swimming.txtpb), and its time is kept. Then the next generation is made from those
+// results (Evolution::Advance, as the server would) and evaluated the same way: that generation
+// is the one modelled, since the server orders a generation before any of it has run. The serial
+// part of a generation is the median of five Evolution::Advance calls (the first on the measured
+// scores). The offspring generation is replayed for W one-thread workers (Makespan below: leases
+// of --latency-ms per call, tasks run in the order they came), and the generation ends when the
+// last result is in; the serial part follows, during which every worker waits. Printed for
+// every W of --workers, the efficiency (worker time spent simulating / (W x (generation +
+// serial part))) of:
 //
 //   1 per call     one task per lease, in queue order (the population's): ero-worker before
 //                  issue 16
 //   prefetch 2     each worker holding 2 tasks ready beside the one it runs, queue order
-//   +predicted     ... the queue sorted longest predicted first (task_order.h: phenotype parts)
+//   +parts         ... the queue sorted longest predicted first (task_order.h: phenotype parts)
 //   +ready back    ... and a worker that holds nothing gets its ready tasks from the back of
 //                  the queue: the server now (scheduler_leases.cpp)
+//   parent time    the same, with each task's cost predicted from its first parent's measured
+//                  time instead, scaled by their parts (the issue's other predictor; the server
+//                  does not use it)
 //   known order    the same with the queue sorted by the measured times, the best a
 //                  prediction could reach
 //
@@ -35,6 +41,7 @@
 #include <sstream>
 #include <string>
 #include <tuple>
+#include <unordered_map>
 #include <vector>
 
 #include "bench/population_file.h"
@@ -77,6 +84,9 @@ struct Policy {
   // A worker that holds nothing (at a generation's start) gets its ready tasks from the back
   // of the queue, the shortest predicted, so that the longest go to as many workers as possible.
   bool ready_from_back = false;
+  // Ready tasks are given only while the queue holds more than this many tasks per worker; after
+  // that a worker gets one task when its thread is free (0: always).
+  int taper = 0;
 };
 
 // The seconds from the first lease to the last result of one generation whose tasks, in queue
@@ -100,7 +110,9 @@ double Makespan(const std::vector<double>& tasks, int workers, double latency, P
   auto call = [&](int w, double now) {
     Worker& k = pool[static_cast<std::size_t>(w)];
     const int held = static_cast<int>(k.ready.size()) + (k.busy_until >= 0.0 ? 1 : 0);
-    const int room = 1 + policy.prefetch - held;
+    const bool tapered =
+        policy.taper > 0 && queue.size() <= static_cast<std::size_t>(policy.taper * workers);
+    const int room = (tapered ? 1 : 1 + policy.prefetch) - held;
     if (k.calling || room <= 0 || queue.empty()) return;
     // The server takes the tasks when the call arrives; modelled at its start.
     std::vector<double>& got = arriving[static_cast<std::size_t>(w)];
@@ -139,101 +151,178 @@ double Makespan(const std::vector<double>& tasks, int workers, double latency, P
   return makespan;
 }
 
-}  // namespace
+// One generation's tasks (one per genome and environment, in population order), each timed alone
+// on this thread, with the costs the server predicts for them.
+struct Measured {
+  std::vector<double> tasks;   // seconds
+  std::vector<double> parts;   // predicted by phenotype parts (task_order.h)
+  std::vector<double> scores;  // per genome: its fitness (the lowest over environments)
+};
 
-int main(int argc, char** argv) {
+Measured Measure(const std::vector<ero::Genome>& genomes, const ero::ProjectOptions& project) {
+  const ero::EvaluationPlan& plan = project.evaluation;
+  Measured m;
+  m.scores.assign(genomes.size(), 0.0);
+  for (std::size_t i = 0; i < genomes.size(); ++i) {
+    for (std::size_t e = 0; e < plan.environments.size(); ++e) {
+      m.parts.push_back(ero::PredictedCost(genomes[i], plan.base.validity.max_parts));
+      const auto start = Clock::now();
+      const ero::EvaluationResult r =
+          ero::Evaluate(genomes[i], plan.For(e), ero::EvaluationSeed(project.seed, i + 1));
+      m.tasks.push_back(Seconds(start));
+      m.scores[i] = e == 0 ? r.fitness : std::min(m.scores[i], r.fitness);
+    }
+  }
+  return m;
+}
+
+// Each offspring task's cost predicted from its first parent's measured time on the same
+// environment, scaled by the parts of the offspring against the parent's; an offspring without
+// a measured parent gets its parts times the mean seconds per part of the parents.
+std::vector<double> FromParents(const std::vector<ero::Individual>& parents, const Measured& was,
+                                const std::vector<ero::Individual>& offspring,
+                                const Measured& now, std::size_t environments) {
+  std::unordered_map<std::uint64_t, std::size_t> index;
+  for (std::size_t i = 0; i < parents.size(); ++i) index[parents[i].id] = i;
+  const double per_part = std::accumulate(was.tasks.begin(), was.tasks.end(), 0.0) /
+                          std::accumulate(was.parts.begin(), was.parts.end(), 0.0);
+  std::vector<double> costs;
+  for (std::size_t i = 0; i < offspring.size(); ++i) {
+    const auto parent = index.find(offspring[i].parents[0]);
+    for (std::size_t e = 0; e < environments; ++e) {
+      const double parts = now.parts[i * environments + e];
+      if (parent == index.end()) {
+        costs.push_back(parts * per_part);
+        continue;
+      }
+      const std::size_t task = parent->second * environments + e;
+      costs.push_back(was.tasks[task] * parts / was.parts[task]);
+    }
+  }
+  return costs;
+}
+
+// The tasks in the order of decreasing `costs`, ties in queue order.
+std::vector<double> Ordered(const std::vector<double>& tasks, const std::vector<double>& costs) {
+  std::vector<double> order;
+  for (int i : ero::LongestFirst(costs)) order.push_back(tasks[static_cast<std::size_t>(i)]);
+  return order;
+}
+
+// The median of five Advance() calls on a copy of `evolution`, the first on `scores`, the others
+// on random scores; `offspring`: the population the first call made.
+double SerialPart(const ero::Evolution& evolution, const std::vector<double>& scores,
+                  std::vector<ero::Individual>* offspring) {
+  ero::Random rng(7);
+  std::vector<double> times;
+  ero::Evolution copy = evolution;
+  std::vector<double> s = scores;
+  for (int g = 0; g < 5; ++g) {
+    const auto start = Clock::now();
+    copy.Advance(s);
+    times.push_back(Seconds(start));
+    if (g == 0) *offspring = copy.population();
+    for (double& x : s) x = rng.Uniform(0.0, 10.0);
+  }
+  std::sort(times.begin(), times.end());
+  return times[times.size() / 2];
+}
+
+struct Args {
   std::string from;
   std::string spec_path = "examples/swimming.txtpb";
-  std::string worker_list = "2,20,260";
+  std::vector<int> workers = {2, 20, 260};
   double latency = 0.001;
+};
+
+bool ParseArgs(int argc, char** argv, Args* args) {
+  std::string worker_list;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string flag = argv[i];
-    if (flag == "--from") from = argv[i + 1];
-    if (flag == "--spec") spec_path = argv[i + 1];
+    if (flag == "--from") args->from = argv[i + 1];
+    if (flag == "--spec") args->spec_path = argv[i + 1];
     if (flag == "--workers") worker_list = argv[i + 1];
-    if (flag == "--latency-ms") latency = std::atof(argv[i + 1]) / 1000.0;
+    if (flag == "--latency-ms") args->latency = std::atof(argv[i + 1]) / 1000.0;
   }
-  const std::vector<ero::Genome> genomes = ero::bench::LoadPopulationGenomes(from);
-  if (genomes.empty()) {
-    std::fprintf(stderr, "usage: efficiency_bench --from FINAL_POPULATION.json [--spec SPEC] "
-                         "[--latency-ms L] [--workers 2,20,260]\n");
-    return 1;
-  }
-  const auto project = ero::bench::LoadProject(spec_path);
-  if (!project.ok()) {
-    std::fprintf(stderr, "%s\n", project.status().ToString().c_str());
-    return 1;
-  }
-  std::vector<int> workers;
+  if (worker_list.empty()) return true;
+  args->workers.clear();
   std::stringstream list(worker_list);
   for (std::string item; std::getline(list, item, ',');) {
     const int w = std::atoi(item.c_str());
     if (w < 1) {
       std::fprintf(stderr, "--workers: '%s' is not a worker count\n", item.c_str());
-      return 1;
+      return false;
     }
-    workers.push_back(w);
+    args->workers.push_back(w);
   }
+  return true;
+}
 
-  // One task per genome and environment, each timed alone on this thread.
-  const ero::EvaluationPlan& plan = project->evaluation;
-  std::vector<double> tasks;
-  std::vector<double> costs;  // predicted, as the server predicts them
-  std::vector<double> scores(genomes.size(), 0.0);
-  for (std::size_t i = 0; i < genomes.size(); ++i) {
-    for (std::size_t e = 0; e < plan.environments.size(); ++e) {
-      costs.push_back(ero::PredictedCost(genomes[i], plan.base.validity.max_parts));
-      const auto start = Clock::now();
-      const ero::EvaluationResult r =
-          ero::Evaluate(genomes[i], plan.For(e), ero::EvaluationSeed(project->seed, i + 1));
-      tasks.push_back(Seconds(start));
-      scores[i] = e == 0 ? r.fitness : std::min(scores[i], r.fitness);
-    }
+}  // namespace
+
+int main(int argc, char** argv) {
+  Args args;
+  if (!ParseArgs(argc, argv, &args)) return 1;
+  const std::vector<ero::Genome> genomes = ero::bench::LoadPopulationGenomes(args.from);
+  if (genomes.empty()) {
+    std::fprintf(stderr, "usage: efficiency_bench --from FINAL_POPULATION.json [--spec SPEC] "
+                         "[--latency-ms L] [--workers 2,20,260]\n");
+    return 1;
   }
-  const double simulating = std::accumulate(tasks.begin(), tasks.end(), 0.0);
-
-  // The serial part: what the server does between the last result and the first new task.
+  const auto project = ero::bench::LoadProject(args.spec_path);
+  if (!project.ok()) {
+    std::fprintf(stderr, "%s\n", project.status().ToString().c_str());
+    return 1;
+  }
+  // The file's population is measured; the generation modelled is its offspring, which the
+  // server orders before any of them has run.
+  const Measured parents = Measure(genomes, *project);
   ero::EvolutionConfig config = project->evolution;
   config.population_size = static_cast<int>(genomes.size());
   ero::Evolution evolution(config, project->seed, genomes);
-  ero::Random rng(7);
-  std::vector<double> serial_times;
-  for (int g = 0; g < 5; ++g) {
-    const auto start = Clock::now();
-    evolution.Advance(scores);
-    serial_times.push_back(Seconds(start));
-    for (double& s : scores) s = rng.Uniform(0.0, 10.0);
-  }
-  std::sort(serial_times.begin(), serial_times.end());
-  const double serial = serial_times[serial_times.size() / 2];
+  std::vector<ero::Individual> offspring;
+  const double serial = SerialPart(evolution, parents.scores, &offspring);
+  std::vector<ero::Genome> children;
+  for (const ero::Individual& i : offspring) children.push_back(i.genome);
+  const Measured m = Measure(children, *project);
+  const std::vector<double> from_parents = FromParents(
+      evolution.population(), parents, offspring, m, project->evaluation.environments.size());
 
+  const std::vector<double>& tasks = m.tasks;
+  const double simulating = std::accumulate(tasks.begin(), tasks.end(), 0.0);
   std::vector<double> sorted = tasks;
   std::sort(sorted.begin(), sorted.end(), std::greater<>());
-  // The server's order: by predicted cost (task_order.h), ties in queue order.
-  std::vector<double> predicted;
-  for (int i : ero::LongestFirst(costs)) predicted.push_back(tasks[static_cast<std::size_t>(i)]);
-  std::printf("%zu tasks from %s (%s), evaluated on one thread\n", tasks.size(), from.c_str(),
-              spec_path.c_str());
+  const std::vector<double> predicted = Ordered(tasks, m.parts);
+  const std::vector<double> by_parents = Ordered(tasks, from_parents);
+  std::printf("%zu tasks: the offspring of %s (%s), evaluated on one thread\n", tasks.size(),
+              args.from.c_str(), args.spec_path.c_str());
   std::printf("task time: mean %.1f ms, median %.1f ms, longest %.1f ms; serial part %.1f ms; "
-              "round trip %.1f ms; predicted cost (phenotype parts) vs time: correlation %.2f\n",
+              "round trip %.1f ms\ncorrelation with the time: phenotype parts %.2f, the parent's "
+              "time scaled by parts %.2f\n",
               1000.0 * simulating / static_cast<double>(tasks.size()),
               1000.0 * sorted[sorted.size() / 2], 1000.0 * sorted.front(), 1000.0 * serial,
-              1000.0 * latency, Correlation(costs, tasks));
+              1000.0 * args.latency, Correlation(m.parts, tasks), Correlation(from_parents, tasks));
   std::printf("efficiency = time simulating / (workers x (generation + serial part)); one-thread "
               "workers\n");
-  std::printf("%8s %12s %12s %12s %12s %12s %12s %12s\n", "workers", "generation", "1 per call",
-              "prefetch 2", "+predicted", "+ready back", "known order", "serial wait");
+  std::printf("%8s %12s %11s %11s %11s %11s %11s %11s %11s\n", "workers", "generation",
+              "1 per call", "prefetch 2", "+parts", "+ready back", "parent time", "known order",
+              "serial wait");
   const Policy single{0, false}, ahead{2, false}, back{2, true};
-  for (int w : workers) {
+  for (int w : args.workers) {
     auto efficiency = [&](const std::vector<double>& order, Policy policy) {
-      const double generation = Makespan(order, w, latency, policy) + serial;
+      const double generation = Makespan(order, w, args.latency, policy) + serial;
       return 100.0 * simulating / (static_cast<double>(w) * generation);
     };
-    const double generation = Makespan(predicted, w, latency, back) + serial;
-    std::printf("%8d %10.3f s %11.1f%% %11.1f%% %11.1f%% %11.1f%% %11.1f%% %11.1f%%\n", w,
+    const double generation = Makespan(by_parents, w, args.latency, back) + serial;
+    std::printf("%8d %10.3f s %10.1f%% %10.1f%% %10.1f%% %10.1f%% %10.1f%% %10.1f%% %10.1f%%\n", w,
                 generation, efficiency(tasks, single), efficiency(tasks, ahead),
                 efficiency(predicted, ahead), efficiency(predicted, back),
-                efficiency(sorted, back), 100.0 * serial / generation);
+                efficiency(by_parents, back), efficiency(sorted, back), 100.0 * serial / generation);
+    for (int t : {1, 2, 3, 5}) {
+      Policy tb = back; tb.taper = t;
+      Policy ta = ahead; ta.taper = t;
+      std::printf("   taper %d: parts+back %.1f%%  parts %.1f%%  known+back %.1f%%\n", t, efficiency(predicted, tb), efficiency(predicted, ta), efficiency(sorted, tb));
+    }
   }
   return 0;
 }

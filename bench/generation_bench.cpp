@@ -11,12 +11,14 @@
 // evolved run's size. The timed generations have random scores, so sizes drift but do not grow.
 // Every Advance() is timed on one thread; the median and the 90th percentile are printed with
 // the genome sizes they were measured on, and the process's resident memory per individual.
-// Evolution::Advance is the whole serial part: it is pure and needs no simulation.
+// Evolution::Advance is the whole serial part: it is pure and needs no simulation. The checksum
+// of the last population printed tells whether a change to the operators changed the evolution.
 //
 //   generation_bench [--from FINAL_POPULATION.json] [--population N] [--warmup G]
 //                    [--grow NODES:NEURONS] [--generations G]
 #include <algorithm>
 #include <chrono>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <memory>
@@ -105,6 +107,26 @@ std::unique_ptr<ero::Evolution> MakeEvolution(int population, const std::string&
   return std::make_unique<ero::Evolution>(config, 1, std::move(genomes));
 }
 
+// FNV-1a over every individual's genome (its encoding), id, parents, origin, validity and
+// species: two builds that print the same checksum for the same flags made the same evolution.
+std::uint64_t Checksum(const ero::Evolution& evolution) {
+  std::uint64_t h = 1469598103934665603ULL;
+  auto mix = [&h](const void* data, std::size_t size) {
+    const auto* bytes = static_cast<const unsigned char*>(data);
+    for (std::size_t i = 0; i < size; ++i) h = (h ^ bytes[i]) * 1099511628211ULL;
+  };
+  for (const ero::Individual& i : evolution.population()) {
+    const std::string genome = ero::ToProto(i.genome).SerializeAsString();
+    const std::int64_t fields[] = {static_cast<std::int64_t>(i.id),
+                                   static_cast<std::int64_t>(i.parents[0]),
+                                   static_cast<std::int64_t>(i.parents[1]),
+                                   static_cast<std::int64_t>(i.origin), i.valid ? 1 : 0, i.species};
+    mix(genome.data(), genome.size());
+    mix(fields, sizeof fields);
+  }
+  return h;
+}
+
 using ero::bench::ResidentBytes;
 
 }  // namespace
@@ -167,6 +189,8 @@ int main(int argc, char** argv) {
               nodes / count, connections / count, neurons / count, evolution.species().size());
   std::printf("serial part per generation: median %.2f ms, 90th percentile %.2f ms, max %.2f ms\n",
               ms[ms.size() / 2], ms[ms.size() * 9 / 10], ms.back());
+  std::printf("population checksum: %016llx\n",
+              static_cast<unsigned long long>(Checksum(evolution)));
   const double resident = ResidentBytes();
   std::printf("resident memory: %.1f MB, %.1f kB per individual (%.1f MB at the start)\n",
               resident / 1e6, (resident - resident_at_start) / population / 1e3,

@@ -131,5 +131,42 @@ TEST(NetworkOperatorsTest, RecombinationRepairsNeuronsLeftWithoutInput) {
   EXPECT_EQ(RecombineNetworks(fitter, fitter, rng), fitter);
 }
 
+TEST(NetworkOperatorsTest, AMatchingConnectionTakesTheOtherParentsLastOfItsKey) {
+  // A key twice in `other` (never in a valid network) matches its last connection, in a small
+  // network (searched from the back) and in a large one (sorted first) alike, and the in-place
+  // form gives what the copying form does.
+  for (const int n : {3, 12}) {
+    NeuralNetwork fitter;
+    NeuralNetwork other;
+    for (int k = 1; k <= n; ++k) {
+      fitter.connections.push_back(Wire(NeuronRef(k), Out(EndpointKind::kEffector), 0.0));
+      other.connections.push_back(Wire(NeuronRef(k), Out(EndpointKind::kEffector), -1.0));
+    }
+    other.connections.push_back(Wire(NeuronRef(2), Out(EndpointKind::kEffector), 1.0));
+    other.connections.push_back(Wire(NeuronRef(99), Out(EndpointKind::kEffector), 0.5));
+    int took_last = 0;
+    int took_theirs = 0;
+    for (std::uint64_t seed = 0; seed < 64; ++seed) {
+      Random rng(seed);
+      Random same(seed);
+      const NeuralNetwork child = RecombineNetworks(fitter, other, rng);
+      NeuralNetwork in_place = fitter;
+      RecombineNetworkInto(in_place, fitter, other, same);
+      EXPECT_EQ(in_place, child) << n << " connections, seed " << seed;
+      ASSERT_EQ(child.connections.size(), static_cast<std::size_t>(n));
+      EXPECT_TRUE(child.connections[1].weight == 0.0 || child.connections[1].weight == 1.0)
+          << "connection 2 matches the last of its key in the other parent";
+      took_last += child.connections[1].weight == 1.0;
+      for (int k = 0; k < n; ++k) {
+        if (k == 1) continue;
+        EXPECT_TRUE(child.connections[k].weight == 0.0 || child.connections[k].weight == -1.0);
+        took_theirs += child.connections[k].weight == -1.0;
+      }
+    }
+    EXPECT_GT(took_last, 0) << n << " connections";
+    EXPECT_GT(took_theirs, 0) << n << " connections";
+  }
+}
+
 }  // namespace
 }  // namespace ero

@@ -567,6 +567,35 @@ TEST(SchedulerTest, ReleasingEndsTheWorkersOwnLongPoll) {
   EXPECT_TRUE((*poll)->empty());
 }
 
+// Issue 16: ero-worker asks for more as soon as a task ends and sends the result meanwhile, so
+// its lease call often comes first and finds its hands full. Its result then answers that long
+// poll at once; it used to wait for the next tick (up to 0.1 s, while the worker's threads ran
+// out of work: one ero-worker of 2 threads was busy 32 % of the time, docs/performance.md).
+TEST(SchedulerTest, AWorkersResultAnswersItsOwnLongPollThatFoundNoRoom) {
+  FakeClock clock;
+  Scheduler s(Opts(clock));
+  int generations = 0;
+  s.AddProject(Small(8, 1), std::make_unique<CountingSink>(&generations));
+  const std::uint64_t w = s.RegisterWorker("w", 1);
+  const std::vector<LeasedTask> held = Take(s, w, 8);
+  ASSERT_EQ(held.size(), 3u);  // one thread and a prefetch of 2: no room left
+  std::optional<StatusOr<std::vector<LeasedTask>>> poll;
+  s.Lease(w, 1, 5.0, [&](StatusOr<std::vector<LeasedTask>> r) { poll = std::move(r); });
+  ASSERT_FALSE(poll.has_value()) << "no room: the call waits";
+  // Another worker's result makes no room in w's hands: w's poll still waits.
+  const std::uint64_t other = s.RegisterWorker("other", 1);
+  const std::vector<LeasedTask> theirs = Take(s, other, 1);
+  ASSERT_EQ(theirs.size(), 1u);
+  EXPECT_EQ(s.Submit(other, Evaluated(theirs)).accepted, 1);
+  EXPECT_FALSE(poll.has_value());
+  // w's own result does, and the poll is answered then, with no tick.
+  EXPECT_EQ(s.Submit(w, Evaluated({held[0]})).accepted, 1);
+  ASSERT_TRUE(poll.has_value()) << "answered by the worker's own result";
+  ASSERT_TRUE(poll->ok());
+  ASSERT_EQ((*poll)->size(), 1u);
+  for (const LeasedTask& t : held) EXPECT_NE((*poll)->front().task_id, t.task_id);
+}
+
 // Keeps the fitness of every individual of every generation.
 class FitnessSink : public ProjectSink {
  public:

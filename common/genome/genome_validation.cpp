@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <map>
 #include <string>
 #include <tuple>
@@ -28,10 +29,22 @@ std::string EndpointText(const Endpoint& e) {
   return fmt::format("{}[{}]", EndpointKindName(e.kind), e.index);
 }
 
-// Neuron index by marking, sorted for lookup.
+// The vectors one network's validation needs, kept from one network to the next: a genome's
+// networks are validated with one set, so that validating every new genotype allocates little.
+struct Scratch {
+  std::vector<std::pair<std::uint32_t, int>> neurons;  // (marking, index), sorted
+  std::vector<std::pair<std::tuple<Endpoint, Endpoint, std::uint32_t>, std::size_t>> keys;
+  std::vector<int> enabled_in, enabled_out, indegree, ready;
+  std::vector<std::pair<int, int>> edges;
+  std::vector<std::size_t> first;
+};
+
+// Neuron index by marking, sorted for lookup (in the scratch's storage).
 class NeuronIndex {
  public:
-  explicit NeuronIndex(const NeuralNetwork& network) {
+  NeuronIndex(const NeuralNetwork& network, std::vector<std::pair<std::uint32_t, int>>& storage)
+      : entries_(storage) {
+    entries_.clear();
     for (std::size_t i = 0; i < network.neurons.size(); ++i) {
       entries_.emplace_back(network.neurons[i].marking, static_cast<int>(i));
     }
@@ -54,8 +67,12 @@ class NeuronIndex {
   }
 
  private:
-  std::vector<std::pair<std::uint32_t, int>> entries_;
+  std::vector<std::pair<std::uint32_t, int>>& entries_;
 };
+
+// A network's path in the genome, made only when a rule is broken (a lambda of one index fits
+// std::function's own storage: no allocation either).
+using PathOf = std::function<std::string()>;
 
 // The problem with one end of a connection, or an empty string: a port valid for this
 // network, or an existing neuron.
@@ -82,22 +99,26 @@ std::string EndpointProblem(const NeuronIndex& neurons, const Endpoint& e, bool 
 }
 
 // Feed-forward check (2.2.2): Kahn's algorithm over the neuron-to-neuron connections.
-Status CheckAcyclic(const NeuralNetwork& network, const NeuronIndex& index,
-                    std::string_view path) {
+Status CheckAcyclic(const NeuralNetwork& network, const NeuronIndex& index, const PathOf& path,
+                    Scratch& scratch) {
   const std::size_t n = network.neurons.size();
-  std::vector<int> indegree(n, 0);
+  std::vector<int>& indegree = scratch.indegree;
+  indegree.assign(n, 0);
   // The neuron-to-neuron edges by source, in one array (first[s] .. first[s + 1]).
-  std::vector<std::pair<int, int>> edges;
+  std::vector<std::pair<int, int>>& edges = scratch.edges;
+  edges.clear();
   for (const auto& c : network.connections) {
     if (c.source.kind != EndpointKind::kNeuron || c.target.kind != EndpointKind::kNeuron) continue;
     edges.emplace_back(index.Find(c.source.index), index.Find(c.target.index));
     ++indegree[static_cast<std::size_t>(edges.back().second)];
   }
   std::sort(edges.begin(), edges.end());
-  std::vector<std::size_t> first(n + 1, 0);
+  std::vector<std::size_t>& first = scratch.first;
+  first.assign(n + 1, 0);
   for (const auto& [s, t] : edges) ++first[static_cast<std::size_t>(s) + 1];
   for (std::size_t i = 0; i < n; ++i) first[i + 1] += first[i];
-  std::vector<int> ready;
+  std::vector<int>& ready = scratch.ready;
+  ready.clear();
   for (std::size_t i = 0; i < n; ++i) {
     if (indegree[i] == 0) ready.push_back(static_cast<int>(i));
   }
@@ -115,7 +136,7 @@ Status CheckAcyclic(const NeuralNetwork& network, const NeuronIndex& index,
   if (visited == n) return Status::Ok();
   for (std::size_t i = 0; i < n; ++i) {
     if (indegree[i] > 0) {
-      return Invalid(path, fmt::format("neuron {} is on a cycle; only feed-forward networks are "
+      return Invalid(path(), fmt::format("neuron {} is on a cycle; only feed-forward networks are "
                                        "allowed",
                                        network.neurons[i].marking));
     }
@@ -123,45 +144,45 @@ Status CheckAcyclic(const NeuralNetwork& network, const NeuronIndex& index,
   return Status::Ok();
 }
 
-}  // namespace
-
-Status ValidateNetwork(const NeuralNetwork& network, bool brain, const GenomeLimits& limits,
-                       std::string_view path) {
+Status CheckNetwork(const NeuralNetwork& network, bool brain, const GenomeLimits& limits,
+                    const PathOf& path, Scratch& scratch) {
   if (network.neurons.size() > static_cast<std::size_t>(limits.max_neurons)) {
-    return Invalid(fmt::format("{}.neurons", path), fmt::format("at most {} neurons, got {}",
+    return Invalid(fmt::format("{}.neurons", path()), fmt::format("at most {} neurons, got {}",
                                                                 limits.max_neurons,
                                                                 network.neurons.size()));
   }
   if (network.connections.size() > static_cast<std::size_t>(limits.max_neural_connections)) {
-    return Invalid(fmt::format("{}.connections", path),
+    return Invalid(fmt::format("{}.connections", path()),
                    fmt::format("at most {} connections, got {}", limits.max_neural_connections,
                                network.connections.size()));
   }
 
   // Neurons: unique markings, biases in range.
-  const NeuronIndex index(network);
+  const NeuronIndex index(network, scratch.neurons);
   if (const auto* dup = index.Duplicate()) {
-    return Invalid(fmt::format("{}.neurons[{}].marking", path, dup->second),
+    return Invalid(fmt::format("{}.neurons[{}].marking", path(), dup->second),
                    fmt::format("marking {} is used twice in this network", dup->first));
   }
   for (std::size_t i = 0; i < network.neurons.size(); ++i) {
     const double bias = network.neurons[i].bias;
     if (!InRange(bias, -limits.max_bias, limits.max_bias)) {
-      return Invalid(fmt::format("{}.neurons[{}].bias", path, i),
+      return Invalid(fmt::format("{}.neurons[{}].bias", path(), i),
                      RangeError(-limits.max_bias, limits.max_bias, bias));
     }
   }
 
   // Connections: valid ends, one input per function, weights in range, no duplicates.
   using Key = std::tuple<Endpoint, Endpoint, std::uint32_t>;
-  std::vector<std::pair<Key, std::size_t>> keys;
-  keys.reserve(network.connections.size());
-  std::vector<int> enabled_in(network.neurons.size(), 0);
-  std::vector<int> enabled_out(network.neurons.size(), 0);
+  auto& keys = scratch.keys;
+  keys.clear();
+  std::vector<int>& enabled_in = scratch.enabled_in;
+  std::vector<int>& enabled_out = scratch.enabled_out;
+  enabled_in.assign(network.neurons.size(), 0);
+  enabled_out.assign(network.neurons.size(), 0);
   for (std::size_t i = 0; i < network.connections.size(); ++i) {
     const NeuralConnection& c = network.connections[i];
     auto at = [&](std::string_view field) {
-      return fmt::format("{}.connections[{}]{}", path, i, field);
+      return fmt::format("{}.connections[{}]{}", path(), i, field);
     };
     bool index_field = false;
     std::string problem = EndpointProblem(index, c.source, true, brain, &index_field);
@@ -190,27 +211,35 @@ Status ValidateNetwork(const NeuralNetwork& network, bool brain, const GenomeLim
     if (keys[k].first == keys[k - 1].first) {
       const std::size_t i = std::max(keys[k].second, keys[k - 1].second);
       const NeuralConnection& c = network.connections[i];
-      return Invalid(fmt::format("{}.connections[{}]", path, i),
+      return Invalid(fmt::format("{}.connections[{}]", path(), i),
                      fmt::format("a second connection from {} to {}", EndpointText(c.source),
                                  EndpointText(c.target)));
     }
   }
 
-  ERO_RETURN_IF_ERROR(CheckAcyclic(network, index, path));
+  ERO_RETURN_IF_ERROR(CheckAcyclic(network, index, path, scratch));
 
   // Every neuron keeps the signal flowing: one enabled connection in and one out (2.2.2).
   for (std::size_t i = 0; i < network.neurons.size(); ++i) {
     const std::uint32_t m = network.neurons[i].marking;
     if (enabled_in[i] == 0) {
-      return Invalid(fmt::format("{}.neurons[{}]", path, i),
+      return Invalid(fmt::format("{}.neurons[{}]", path(), i),
                      fmt::format("neuron {} has no enabled incoming connection", m));
     }
     if (enabled_out[i] == 0) {
-      return Invalid(fmt::format("{}.neurons[{}]", path, i),
+      return Invalid(fmt::format("{}.neurons[{}]", path(), i),
                      fmt::format("neuron {} has no enabled outgoing connection", m));
     }
   }
   return Status::Ok();
+}
+
+}  // namespace
+
+Status ValidateNetwork(const NeuralNetwork& network, bool brain, const GenomeLimits& limits,
+                       std::string_view path) {
+  Scratch scratch;
+  return CheckNetwork(network, brain, limits, [path] { return std::string(path); }, scratch);
 }
 
 Status ValidateGenome(const Genome& genome, const GenomeLimits& limits) {
@@ -254,9 +283,10 @@ Status ValidateGenome(const Genome& genome, const GenomeLimits& limits) {
                                  node.recursive_limit));
     }
   }
+  Scratch scratch;
   for (std::size_t i = 0; i < genome.nodes.size(); ++i) {
-    ERO_RETURN_IF_ERROR(
-        ValidateNetwork(genome.nodes[i].network, false, limits, fmt::format("nodes[{}].network", i)));
+    ERO_RETURN_IF_ERROR(CheckNetwork(genome.nodes[i].network, false, limits,
+                                     [i] { return fmt::format("nodes[{}].network", i); }, scratch));
   }
   if (genome.FindNode(genome.root) < 0) {
     return Invalid("root", fmt::format("no node has marking {}", genome.root));
@@ -301,7 +331,7 @@ Status ValidateGenome(const Genome& genome, const GenomeLimits& limits) {
     }
   }
 
-  return ValidateNetwork(genome.brain, true, limits, "brain");
+  return CheckNetwork(genome.brain, true, limits, [] { return std::string("brain"); }, scratch);
 }
 
 }  // namespace ero

@@ -250,14 +250,15 @@ void MutateCreature(Genome& genome, const NeatParameters& params, MarkingCounter
 Genome RecombineCreatures(const Genome& fitter, const Genome& other, Random& rng) {
   Genome child = fitter;
   // Matching nodes: joint type, shape and recursive limit from either parent; networks mixed.
-  for (MorphNode& node : child.nodes) {
+  for (std::size_t k = 0; k < child.nodes.size(); ++k) {
+    MorphNode& node = child.nodes[k];
     const int match = other.FindNode(node.marking);
     if (match < 0) continue;
     const MorphNode& theirs = other.nodes[match];
     if (rng.Chance(0.5)) node.joint = theirs.joint;
     if (rng.Chance(0.5)) node.size = theirs.size;
     if (rng.Chance(0.5)) node.recursive_limit = theirs.recursive_limit;
-    node.network = RecombineNetworks(node.network, theirs.network, rng);
+    RecombineNetworkInto(node.network, fitter.nodes[k].network, theirs.network, rng);
   }
   // Matching connections: terminal flag, anchors, scale, reflection flags, rotation.
   for (MorphConnection& c : child.connections) {
@@ -271,7 +272,7 @@ Genome RecombineCreatures(const Genome& fitter, const Genome& other, Random& rng
     if (rng.Chance(0.5)) c.reflect = theirs.reflect;
     if (rng.Chance(0.5)) c.rotation = theirs.rotation;
   }
-  child.brain = RecombineNetworks(fitter.brain, other.brain, rng);
+  RecombineNetworkInto(child.brain, fitter.brain, other.brain, rng);
   return child;
 }
 

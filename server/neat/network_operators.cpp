@@ -11,9 +11,21 @@
 namespace ero {
 namespace {
 
-using ConnectionKey = std::tuple<Endpoint, Endpoint, std::uint32_t>;
+// A connection's (source, target, input), each end packed into one word (its kind above its
+// index): equal when the connections' ends and inputs are, and ordered as the tuple would be.
+struct ConnectionKey {
+  std::uint64_t source = 0, target = 0;
+  std::uint32_t input = 0;
+  friend auto operator<=>(const ConnectionKey&, const ConnectionKey&) = default;
+};
 
-ConnectionKey KeyOf(const NeuralConnection& c) { return {c.source, c.target, c.input}; }
+std::uint64_t Packed(const Endpoint& e) {
+  return (std::uint64_t{static_cast<std::uint8_t>(e.kind)} << 32) | e.index;
+}
+
+ConnectionKey KeyOf(const NeuralConnection& c) {
+  return {Packed(c.source), Packed(c.target), c.input};
+}
 
 bool HasConnection(const NeuralNetwork& network, const Endpoint& source, const Endpoint& target) {
   for (const NeuralConnection& c : network.connections) {
@@ -263,9 +275,8 @@ void MutateNetwork(NeuralNetwork& network, const NetworkMutationParameters& para
   }
 }
 
-NeuralNetwork RecombineNetworks(const NeuralNetwork& fitter, const NeuralNetwork& other,
-                                Random& rng) {
-  NeuralNetwork child = fitter;
+void RecombineNetworkInto(NeuralNetwork& child, const NeuralNetwork& fitter,
+                          const NeuralNetwork& other, Random& rng) {
   // Matching neurons: the transfer function (with its bias) of either parent.
   for (Neuron& neuron : child.neurons) {
     const int match = other.FindNeuron(neuron.marking);
@@ -274,21 +285,37 @@ NeuralNetwork RecombineNetworks(const NeuralNetwork& fitter, const NeuralNetwork
       neuron.bias = other.neurons[match].bias;
     }
   }
-  // Matching connections: weight and disabled flag of either parent, independently.
-  // (A sorted vector, not a map: this runs for every network of every offspring. A key twice
-  // in `other` — never in a valid network — matches its last connection, as a map would.)
-  std::vector<std::pair<ConnectionKey, const NeuralConnection*>> theirs;
-  theirs.reserve(other.connections.size());
-  for (const NeuralConnection& c : other.connections) theirs.emplace_back(KeyOf(c), &c);
+  // Matching connections: weight and disabled flag of either parent, independently. A key twice
+  // in `other` (never in a valid network) matches its last connection, as a map would. Most
+  // networks have a handful of connections: theirs are searched from the back; a large one's
+  // are sorted first (this runs for every network of every offspring).
+  constexpr std::size_t kScanned = 8;
+  std::vector<std::pair<ConnectionKey, std::size_t>> theirs;
+  if (other.connections.size() > kScanned) {
+    theirs.reserve(other.connections.size());
+    for (std::size_t i = 0; i < other.connections.size(); ++i) {
+      theirs.emplace_back(KeyOf(other.connections[i]), i);
+    }
+    std::sort(theirs.begin(), theirs.end());  // equal keys by index: the last is the last
+  }
   const auto by_key = [](const auto& a, const auto& b) { return a.first < b.first; };
-  std::stable_sort(theirs.begin(), theirs.end(), by_key);
+  auto find = [&](const NeuralConnection& c) -> const NeuralConnection* {
+    const ConnectionKey key = KeyOf(c);
+    if (theirs.empty()) {
+      for (std::size_t i = other.connections.size(); i-- > 0;) {
+        if (KeyOf(other.connections[i]) == key) return &other.connections[i];
+      }
+      return nullptr;
+    }
+    const auto end = std::upper_bound(theirs.begin(), theirs.end(), std::pair{key, 0}, by_key);
+    if (end == theirs.begin() || (end - 1)->first != key) return nullptr;
+    return &other.connections[(end - 1)->second];
+  };
   for (NeuralConnection& c : child.connections) {
-    const std::pair<ConnectionKey, const NeuralConnection*> key{KeyOf(c), nullptr};
-    const auto end = std::upper_bound(theirs.begin(), theirs.end(), key, by_key);
-    if (end == theirs.begin() || (end - 1)->first != key.first) continue;
-    const NeuralConnection& match = *(end - 1)->second;
-    if (rng.Chance(0.5)) c.weight = match.weight;
-    if (rng.Chance(0.5)) c.enabled = match.enabled;
+    const NeuralConnection* match = find(c);
+    if (match == nullptr) continue;
+    if (rng.Chance(0.5)) c.weight = match->weight;
+    if (rng.Chance(0.5)) c.enabled = match->enabled;
   }
   // 2.4.3: a neuron left without an enabled connection in (or out) gets back the first one that
   // the fitter parent has enabled; it always has one (2.2.2).
@@ -305,6 +332,12 @@ NeuralNetwork RecombineNetworks(const NeuralNetwork& fitter, const NeuralNetwork
       }
     }
   }
+}
+
+NeuralNetwork RecombineNetworks(const NeuralNetwork& fitter, const NeuralNetwork& other,
+                                Random& rng) {
+  NeuralNetwork child = fitter;
+  RecombineNetworkInto(child, fitter, other, rng);
   return child;
 }
 

@@ -43,5 +43,9 @@ void MutateNetwork(NeuralNetwork& network, const NetworkMutationParameters& para
 // connection in or out gets back one that is enabled in `fitter`.
 NeuralNetwork RecombineNetworks(const NeuralNetwork& fitter, const NeuralNetwork& other,
                                 Random& rng);
+// The same in place: `child` is a copy of `fitter` on entry (a recombined genome's own network)
+// and becomes what RecombineNetworks(fitter, other, rng) returns, without a second copy.
+void RecombineNetworkInto(NeuralNetwork& child, const NeuralNetwork& fitter,
+                          const NeuralNetwork& other, Random& rng);
 
 }  // namespace ero

@@ -303,7 +303,9 @@ class Scheduler {
   int QueuedIndexLocked(const Entry& e, std::uint64_t worker, bool alone, bool from_back) const;
   // A copy of the straggler the lease policy picks, or none.
   std::optional<LeasedTask> TakeBackupLocked(std::uint64_t worker, double now);
-  void ServeWaitersLocked(Deferred& deferred);
+  // Answers the long polls that can be served now, in the order they came; with `only`, that
+  // worker's alone (its own results just made room in its hands).
+  void ServeWaitersLocked(Deferred& deferred, std::optional<std::uint64_t> only = std::nullopt);
   LeasedTask LeasedTaskLocked(const Entry& e, const TaskSlot& slot) const;
   // One result of Submit: recorded, ignored or refused (counted in `summary`). Returns whether
   // the task was queued again (refused, or waiting for another worker's opinion).

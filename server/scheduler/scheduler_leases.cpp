@@ -156,8 +156,12 @@ LeasedTask Scheduler::LeasedTaskLocked(const Entry& e, const TaskSlot& slot) con
   return t;
 }
 
-void Scheduler::ServeWaitersLocked(Deferred& deferred) {
+void Scheduler::ServeWaitersLocked(Deferred& deferred, std::optional<std::uint64_t> only) {
   for (auto it = waiters_.begin(); it != waiters_.end();) {
+    if (only && it->worker != *only) {
+      ++it;
+      continue;
+    }
     if (!workers_.Find(it->worker)) {
       deferred.leases.emplace_back(std::move(it->done), NoWorker(it->worker));
       it = waiters_.erase(it);
@@ -294,7 +298,15 @@ SubmitSummary Scheduler::Submit(std::uint64_t worker, std::vector<TaskOutcome> r
     counters_.ignored += summary.ignored;
     counters_.refused += summary.refused;
     // Tasks queued again (refused, or waiting for a second opinion) go to waiting workers now.
-    if (requeued) ServeWaitersLocked(deferred);
+    // Otherwise the worker's own long poll, if it has one: a worker asks for more as soon as a
+    // task ends and sends the result meanwhile, so its lease call often comes first and finds
+    // no room; it is answered here, now that the result has made room, not at the next tick
+    // (up to 0.1 s later, while the worker's threads run out of work).
+    if (requeued) {
+      ServeWaitersLocked(deferred);
+    } else {
+      ServeWaitersLocked(deferred, worker);
+    }
   }
   RunDeferred(deferred);
   FinishGenerations(std::move(complete));

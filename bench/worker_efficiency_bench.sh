@@ -1,0 +1,49 @@
+#!/bin/bash
+# Goal 2 of issue 16 measured with real workers (docs/performance.md, "Generation boundaries"):
+# an ero-server and WORKERS ero-worker processes of THREADS threads each on this machine, one
+# project of 300 random creatures with 20 s tests for GENERATIONS generations. Efficiency =
+# the workers' time evaluating (the server's ero_project_task_seconds_total, each task's wall
+# time as its worker measured it) / (WORKERS x THREADS x the project's wall time, submit to
+# finish). The server shares the machine's cores with the workers.
+#
+#   bench/worker_efficiency_bench.sh [BUILD_DIR]     (WORKERS=1 THREADS=2 GENERATIONS=10)
+set -euo pipefail
+B=$(cd "${1:-build}" && pwd)
+WORKERS=${WORKERS:-1}
+THREADS=${THREADS:-2}
+GENERATIONS=${GENERATIONS:-10}
+PORT=${PORT:-50471}
+METRICS=${METRICS:-9471}
+D=$(mktemp -d /tmp/ero_worker_efficiency.XXXXXX)
+trap 'kill $(jobs -p) 2>/dev/null || true; rm -rf "$D"' EXIT
+cat > "$D/spec.txtpb" <<SPEC
+name: "worker_efficiency"
+seed: 1
+population_size: 300
+generations: $GENERATIONS
+initial_population: RANDOM
+evaluation { seconds: 20 environments { name: "water" } }
+SPEC
+"$B/server/ero-server" --listen 127.0.0.1:$PORT --data-dir "$D/data" \
+    --metrics 127.0.0.1:$METRICS --log-level warn &
+sleep 1
+for w in $(seq "$WORKERS"); do
+  "$B/worker/ero-worker" --server 127.0.0.1:$PORT --threads "$THREADS" --name "w$w" \
+      --log-level warn &
+done
+sleep 1
+start=$(date +%s.%N)
+"$B/client/ero" submit "$D/spec.txtpb" --server 127.0.0.1:$PORT > /dev/null
+"$B/client/ero" --server 127.0.0.1:$PORT watch 1 > /dev/null
+end=$(date +%s.%N)
+curl -s 127.0.0.1:$METRICS/metrics |
+  awk -v cores=$((WORKERS * THREADS)) -v start="$start" -v end="$end" '
+    BEGIN { wall = end - start }
+    /^ero_project_task_seconds_total/ { busy = $2 }
+    /^ero_tasks_leased_total/ { leased = $2 }
+    /^ero_lease_calls_total/ { leases = $2 }
+    /^ero_submit_calls_total/ { submits = $2 }
+    END { printf "%d worker threads: %.2f s of evaluation in %.2f s: efficiency %.1f %%; " \
+                 "%d tasks, %.2f lease and %.2f submit calls per task\n",
+                 cores, busy, wall, 100 * busy / (cores * wall), leased, leases / leased,
+                 submits / leased }'
