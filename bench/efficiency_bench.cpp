@@ -84,9 +84,6 @@ struct Policy {
   // A worker that holds nothing (at a generation's start) gets its ready tasks from the back
   // of the queue, the shortest predicted, so that the longest go to as many workers as possible.
   bool ready_from_back = false;
-  // Ready tasks are given only while the queue holds more than this many tasks per worker; after
-  // that a worker gets one task when its thread is free (0: always).
-  int taper = 0;
 };
 
 // The seconds from the first lease to the last result of one generation whose tasks, in queue
@@ -110,9 +107,7 @@ double Makespan(const std::vector<double>& tasks, int workers, double latency, P
   auto call = [&](int w, double now) {
     Worker& k = pool[static_cast<std::size_t>(w)];
     const int held = static_cast<int>(k.ready.size()) + (k.busy_until >= 0.0 ? 1 : 0);
-    const bool tapered =
-        policy.taper > 0 && queue.size() <= static_cast<std::size_t>(policy.taper * workers);
-    const int room = (tapered ? 1 : 1 + policy.prefetch) - held;
+    const int room = 1 + policy.prefetch - held;
     if (k.calling || room <= 0 || queue.empty()) return;
     // The server takes the tasks when the call arrives; modelled at its start.
     std::vector<double>& got = arriving[static_cast<std::size_t>(w)];
@@ -313,16 +308,11 @@ int main(int argc, char** argv) {
       const double generation = Makespan(order, w, args.latency, policy) + serial;
       return 100.0 * simulating / (static_cast<double>(w) * generation);
     };
-    const double generation = Makespan(by_parents, w, args.latency, back) + serial;
+    const double generation = Makespan(predicted, w, args.latency, back) + serial;
     std::printf("%8d %10.3f s %10.1f%% %10.1f%% %10.1f%% %10.1f%% %10.1f%% %10.1f%% %10.1f%%\n", w,
                 generation, efficiency(tasks, single), efficiency(tasks, ahead),
                 efficiency(predicted, ahead), efficiency(predicted, back),
                 efficiency(by_parents, back), efficiency(sorted, back), 100.0 * serial / generation);
-    for (int t : {1, 2, 3, 5}) {
-      Policy tb = back; tb.taper = t;
-      Policy ta = ahead; ta.taper = t;
-      std::printf("   taper %d: parts+back %.1f%%  parts %.1f%%  known+back %.1f%%\n", t, efficiency(predicted, tb), efficiency(predicted, ta), efficiency(sorted, tb));
-    }
   }
   return 0;
 }
