@@ -133,8 +133,8 @@ TEST(NetworkOperatorsTest, RecombinationRepairsNeuronsLeftWithoutInput) {
 
 TEST(NetworkOperatorsTest, AMatchingConnectionTakesTheOtherParentsLastOfItsKey) {
   // A key twice in `other` (never in a valid network) matches its last connection, in a small
-  // network (searched from the back) and in a large one (sorted first) alike, and the in-place
-  // form gives what the copying form does.
+  // network (searched from the back) and in a large one (sorted first) alike; the in-place form,
+  // which RecombineCreatures uses, on a copy of the fitter.
   for (const int n : {3, 12}) {
     NeuralNetwork fitter;
     NeuralNetwork other;
@@ -148,11 +148,8 @@ TEST(NetworkOperatorsTest, AMatchingConnectionTakesTheOtherParentsLastOfItsKey) 
     int took_theirs = 0;
     for (std::uint64_t seed = 0; seed < 64; ++seed) {
       Random rng(seed);
-      Random same(seed);
-      const NeuralNetwork child = RecombineNetworks(fitter, other, rng);
-      NeuralNetwork in_place = fitter;
-      RecombineNetworkInto(in_place, fitter, other, same);
-      EXPECT_EQ(in_place, child) << n << " connections, seed " << seed;
+      NeuralNetwork child = fitter;
+      RecombineNetworkInto(child, fitter, other, rng);
       ASSERT_EQ(child.connections.size(), static_cast<std::size_t>(n));
       EXPECT_TRUE(child.connections[1].weight == 0.0 || child.connections[1].weight == 1.0)
           << "connection 2 matches the last of its key in the other parent";

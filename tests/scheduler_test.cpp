@@ -570,7 +570,7 @@ TEST(SchedulerTest, ReleasingEndsTheWorkersOwnLongPoll) {
 // Issue 16: ero-worker asks for more as soon as a task ends and sends the result meanwhile, so
 // its lease call often comes first and finds its hands full. Its result then answers that long
 // poll at once; it used to wait for the next tick (up to 0.1 s, while the worker's threads ran
-// out of work: one ero-worker of 2 threads was busy 32 % of the time, docs/performance.md).
+// out of work: one ero-worker of 2 threads was busy 25–29 % of the time, docs/performance.md).
 TEST(SchedulerTest, AWorkersResultAnswersItsOwnLongPollThatFoundNoRoom) {
   FakeClock clock;
   Scheduler s(Opts(clock));
