@@ -31,9 +31,12 @@ std::string EndpointText(const Endpoint& e) {
 
 // The vectors one network's validation needs, kept from one network to the next: a genome's
 // networks are validated with one set, so that validating every new genotype allocates little.
+// A connection's (source, target, input): two connections with the same are one too many.
+using ConnectionKey = std::tuple<Endpoint, Endpoint, std::uint32_t>;
+
 struct Scratch {
   std::vector<std::pair<std::uint32_t, int>> neurons;  // (marking, index), sorted
-  std::vector<std::pair<std::tuple<Endpoint, Endpoint, std::uint32_t>, std::size_t>> keys;
+  std::vector<std::pair<ConnectionKey, std::size_t>> keys;  // with the connection's index
   std::vector<int> enabled_in, enabled_out, indegree, ready;
   std::vector<std::pair<int, int>> edges;
   std::vector<std::size_t> first;
@@ -172,7 +175,6 @@ Status CheckNetwork(const NeuralNetwork& network, bool brain, const GenomeLimits
   }
 
   // Connections: valid ends, one input per function, weights in range, no duplicates.
-  using Key = std::tuple<Endpoint, Endpoint, std::uint32_t>;
   auto& keys = scratch.keys;
   keys.clear();
   std::vector<int>& enabled_in = scratch.enabled_in;
@@ -200,7 +202,7 @@ Status CheckNetwork(const NeuralNetwork& network, bool brain, const GenomeLimits
     if (!InRange(c.weight, -limits.max_weight, limits.max_weight)) {
       return Invalid(at(".weight"), RangeError(-limits.max_weight, limits.max_weight, c.weight));
     }
-    keys.emplace_back(Key{c.source, c.target, c.input}, i);
+    keys.emplace_back(ConnectionKey{c.source, c.target, c.input}, i);
     if (c.enabled) {
       if (c.source.kind == EndpointKind::kNeuron) ++enabled_out[index.Find(c.source.index)];
       if (c.target.kind == EndpointKind::kNeuron) ++enabled_in[index.Find(c.target.index)];
