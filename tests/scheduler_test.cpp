@@ -1087,7 +1087,8 @@ TEST(SchedulerTest, VerifiedTasksNeedTwoWorkersThatAgreeAndALiarIsOutvoted) {
 // Issue 12: a generation that cannot be saved (a full disk) pauses the server's project with
 // the reason; once there is room, Resume saves it (only what was not saved: a checkpoint that
 // failed after the rows were written does not write them twice) and the run ends as it would
-// have without the fault.
+// have without the fault. The rows and the checkpoint are written after the next generation is
+// queued (but for the last generation's), the rows first.
 class FlakySink : public ProjectSink {
  public:
   FlakySink(int fail_rows_at, int fail_checkpoint_at, std::map<int, int>* rows)
@@ -1098,22 +1099,26 @@ class FlakySink : public ProjectSink {
       return DataLossError("generations.csv: writing failed (is the disk full?)");
     }
     ++(*rows_)[record.generation];
-    last_ = record.generation;
     return Status::Ok();
   }
-  Status OnCheckpoint(const Project&, const ProjectProgress&) override {
-    if (last_ == fail_checkpoint_at_ && !failed_checkpoint_) {
-      failed_checkpoint_ = true;
-      return DataLossError("state/1.db: database or disk is full");
-    }
-    return Status::Ok();
+  StatusOr<CheckpointWrite> PrepareCheckpoint(const Project& project,
+                                              const ProjectProgress&) override {
+    const int generation =
+        project.finished() ? project.options().generations - 1 : project.generation() - 1;
+    return CheckpointWrite([this, generation]() -> Status {
+      EXPECT_EQ(rows_->count(generation), 1u) << "the rows are written before the checkpoint";
+      if (generation == fail_checkpoint_at_ && !failed_checkpoint_) {
+        failed_checkpoint_ = true;
+        return DataLossError("state/1.db: database or disk is full");
+      }
+      return Status::Ok();
+    });
   }
 
  private:
   int fail_rows_at_, fail_checkpoint_at_;
   std::map<int, int>* rows_;
   bool failed_rows_ = false, failed_checkpoint_ = false;
-  int last_ = -1;
 };
 
 TEST(SchedulerTest, AGenerationThatCannotBeSavedPausesTheProjectAndResumeSavesIt) {
@@ -1163,7 +1168,14 @@ TEST(SchedulerTest, AGenerationThatCannotBeSavedPausesTheProjectAndResumeSavesIt
   errors.clear();
   EXPECT_EQ(run(-1, 2, &rows, &errors), undisturbed);
   ASSERT_EQ(errors.size(), 1u);
-  EXPECT_THAT(errors[0], HasSubstr("database or disk is full"));
+  EXPECT_THAT(errors[0], HasSubstr("generation 2 could not be saved: state/1.db: database"));
+  EXPECT_EQ(rows, (std::map<int, int>{{0, 1}, {1, 1}, {2, 1}, {3, 1}}));
+  // The last generation's rows, written before the project finishes, cannot be written once.
+  rows.clear();
+  errors.clear();
+  EXPECT_EQ(run(3, -1, &rows, &errors), undisturbed);
+  ASSERT_EQ(errors.size(), 1u);
+  EXPECT_THAT(errors[0], HasSubstr("generation 3 could not be saved: generations.csv"));
   EXPECT_EQ(rows, (std::map<int, int>{{0, 1}, {1, 1}, {2, 1}, {3, 1}}));
 }
 
@@ -1176,8 +1188,12 @@ class WritingSink : public ProjectSink {
     std::vector<std::pair<int, std::string>> generations;  // as RecordingSink's
     std::vector<int> written;                               // checkpoints written, in order
   };
-  WritingSink(Log* log, std::function<Status(int)> write) : log_(log), write_(std::move(write)) {}
+  // `rows` stands in for the rows' writing.
+  WritingSink(Log* log, std::function<Status(int)> write,
+              std::function<void(int)> rows = [](int) {})
+      : log_(log), write_(std::move(write)), rows_(std::move(rows)) {}
   Status OnGeneration(const GenerationRecord& record, bool, double) override {
+    rows_(record.generation);
     std::lock_guard lock(log_->mutex);
     log_->generations.emplace_back(
         record.generation, fmt::format("{:.17g} {}", record.best_fitness,
@@ -1199,6 +1215,7 @@ class WritingSink : public ProjectSink {
  private:
   Log* log_;
   std::function<Status(int)> write_;
+  std::function<void(int)> rows_;
 };
 
 std::vector<std::pair<int, std::string>> UndisturbedRun(int population, int generations) {
@@ -1266,6 +1283,52 @@ TEST(SchedulerTest, ACheckpointIsWrittenWhileTheNextGenerationIsEvaluated) {
   EXPECT_EQ(log.generations, UndisturbedRun(6, 3));
 }
 
+// The generation's rows are written with its checkpoint, first, while the next generation is
+// evaluated: the workers do not wait for the results folder either.
+TEST(SchedulerTest, AGenerationsRowsAreWrittenWhileTheNextGenerationIsEvaluated) {
+  FakeClock clock;
+  Scheduler s(Opts(clock));
+  std::promise<void> writing, release;
+  std::shared_future<void> released = release.get_future().share();
+  WritingSink::Log log;
+  const std::uint64_t id = s.AddProject(
+      Small(6, 3),
+      std::make_unique<WritingSink>(
+          &log,
+          [&](int generation) {
+            std::lock_guard lock(log.mutex);
+            EXPECT_EQ(log.generations.size(), static_cast<std::size_t>(generation) + 1)
+                << "the rows before the checkpoint";
+            return Status::Ok();
+          },
+          [&](int generation) {
+            if (generation == 0) {
+              writing.set_value();
+              released.wait();
+            }
+          }));
+  const std::uint64_t w = s.RegisterWorker("w", 8);
+  const std::vector<LeasedTask> first = Take(s, w, 8);
+  ASSERT_EQ(first.size(), 6u);
+  WhileWriting([&] { s.Submit(w, Evaluated(first)); }, writing.get_future(), release, [&] {
+    // Generation 0's rows are being written: generation 1 is out already.
+    const std::vector<LeasedTask> next = Take(s, w, 8);
+    ASSERT_EQ(next.size(), 6u);
+    EXPECT_EQ(next.front().task.generation, 1);
+    EXPECT_EQ(s.Submit(w, Evaluated(next)).accepted, 6);
+    EXPECT_EQ(s.Get(id)->generation(), 1u);
+    std::lock_guard lock(log.mutex);
+    EXPECT_TRUE(log.generations.empty());
+    EXPECT_TRUE(log.written.empty());
+  });
+  EXPECT_EQ(s.Get(id)->generation(), 2u);
+  EXPECT_EQ(log.written, (std::vector<int>{0, 1}));
+  RunToEnd(s, w, id, 1);
+  EXPECT_EQ(s.Get(id)->state(), v1::PROJECT_FINISHED);
+  EXPECT_EQ(log.written, (std::vector<int>{0, 1, 2}));
+  EXPECT_EQ(log.generations, UndisturbedRun(6, 3));
+}
+
 // The next generation completes while the checkpoint's writing fails: paused, and finished
 // once Resume has written the checkpoint.
 TEST(SchedulerTest, AGenerationCompleteDuringAFailedCheckpointIsFinishedAfterResumeWritesIt) {
@@ -1294,7 +1357,7 @@ TEST(SchedulerTest, AGenerationCompleteDuringAFailedCheckpointIsFinishedAfterRes
     EXPECT_EQ(s.Submit(w, Evaluated(Take(s, w, 8))).accepted, 6);  // all of generation 1
   });
   EXPECT_EQ(s.Get(id)->state(), v1::PROJECT_PAUSED);
-  EXPECT_THAT(s.Get(id)->error(), HasSubstr("the checkpoint of generation 0 could not be written"));
+  EXPECT_THAT(s.Get(id)->error(), HasSubstr("generation 0 could not be saved"));
   EXPECT_THAT(s.Get(id)->error(), HasSubstr("database or disk is full"));
   EXPECT_EQ(s.Get(id)->generation(), 1u) << "generation 1 waits for generation 0's checkpoint";
   EXPECT_TRUE(log.written.empty());

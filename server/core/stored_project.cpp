@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <optional>
 #include <utility>
 
 #include "common/evaluation/evaluation_result.h"
@@ -34,16 +35,26 @@ class StoredSink : public ProjectSink {
     return write();
   }
 
-  // The checkpoint made now; written (the rows synced, then the database) when the scheduler
-  // says, while the next generation is evaluated.
+  // The checkpoint's state copied now; encoded and written (the rows synced, then the database)
+  // when the scheduler says, while the next generation is evaluated.
   StatusOr<CheckpointWrite> PrepareCheckpoint(const Project& project,
                                               const ProjectProgress& progress) override {
-    auto checkpoint =
-        std::make_shared<v1::ProjectCheckpoint>(CheckpointOf(project.State(), progress));
+    struct Made {
+      ProjectState state;
+      ProjectProgress progress;
+      std::optional<v1::ProjectCheckpoint> checkpoint;  // encoded at the first writing
+    };
+    auto made = std::make_shared<Made>(Made{project.State(), progress, std::nullopt});
     // The generation just finished: the one before the project's current one, or its last.
     const int generation =
         project.finished() ? project.options().generations - 1 : project.generation() - 1;
-    return CheckpointWrite([this, checkpoint, generation] { return Write(*checkpoint, generation); });
+    return CheckpointWrite([this, made, generation] {
+      if (!made->checkpoint) {
+        made->checkpoint = CheckpointOf(made->state, made->progress);
+        made->state = {};  // (kept encoded for a writing again)
+      }
+      return Write(*made->checkpoint, generation);
+    });
   }
 
   void OnStop(int generation, const std::vector<Project::Recorded>& results) override {

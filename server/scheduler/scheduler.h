@@ -68,18 +68,23 @@ struct ProjectProgress {
 class ProjectSink {
  public:
   virtual ~ProjectSink() = default;
-  // `seconds`: wall time from the generation's first lease to its last result. An error fails
-  // the project.
+  // A finished generation's rows. `seconds`: wall time from the generation's first lease to its
+  // last result. Called at the start of the checkpoint's writing, while the next generation is
+  // evaluated (docs/performance.md, goal 3), or for the last generation before
+  // PrepareCheckpoint. An error pauses the project (Options::pause_on_save_error; Resume calls
+  // it again) or fails it.
   virtual Status OnGeneration(const GenerationRecord& record, bool last, double seconds) = 0;
-  // After OnGeneration: the project as it goes on (the next generation made, or finished) and
-  // its progress. A server checkpoints here. An error fails the project.
+  // When a generation is finished: the project as it goes on (the next generation made, or
+  // finished) and its progress. A server checkpoints here. An error pauses or fails the project
+  // as OnGeneration's does.
   virtual Status OnCheckpoint(const Project&, const ProjectProgress&) { return Status::Ok(); }
   // OnCheckpoint in two halves, so that the writing overlaps the next generation's evaluation
-  // (docs/performance.md, goal 3): called where OnCheckpoint is, it takes what it needs of the
-  // project (which does not stay at rest) and returns the writing, which the scheduler runs
-  // after queuing the next generation and before finishing it; a failing writing pauses or
-  // fails the project as a failing OnCheckpoint does, and Resume runs it again. The last
-  // generation's is written before the project finishes. By default OnCheckpoint, at once.
+  // (goal 3): called where OnCheckpoint is, it takes what it needs of the project (which does
+  // not stay at rest) and returns the writing, which the scheduler runs, after the generation's
+  // OnGeneration, once the next generation is queued and before it is finished; a failing
+  // writing pauses or fails the project as a failing OnCheckpoint does, and Resume runs it
+  // again (OnGeneration only if it failed). The last generation's is written before the
+  // project finishes. By default OnCheckpoint, at once.
   using CheckpointWrite = std::function<Status()>;
   virtual StatusOr<CheckpointWrite> PrepareCheckpoint(const Project& project,
                                                       const ProjectProgress& progress) {
@@ -349,12 +354,20 @@ class Scheduler {
   void FinishGenerations(std::vector<std::shared_ptr<Entry>> entries);
   // Hands a finished generation to the project's sink (what of it was not handed before) and
   // goes on: the next generation queued, the project finished, or (the sink failing) paused or
-  // failed as Options::pause_on_save_error says; then writes the checkpoint (WriteCheckpoint).
+  // failed as Options::pause_on_save_error says; then writes its rows and the checkpoint
+  // (WriteCheckpoint).
   // Outside the lock, with `finishing` set. Returns the projects to finish next.
   std::vector<std::shared_ptr<Entry>> SaveGeneration(const std::shared_ptr<Entry>& e,
                                                      Unsaved unsaved);
-  // A checkpoint's writing, while the next generation is evaluated, then that generation
-  // returned if it was complete meanwhile. Outside the lock, with `writing` set.
+  // `checkpoint` preceded by the rows of a generation other than the last (OnGeneration), which
+  // a run again after a failure writes only if they were not written.
+  static ProjectSink::CheckpointWrite RowsFirst(ProjectSink& sink, GenerationRecord record,
+                                                double seconds,
+                                                ProjectSink::CheckpointWrite checkpoint);
+  // Why a project is paused whose generation could not be saved.
+  static std::string SaveError(int generation, const Status& status);
+  // A checkpoint's writing (the rows first), while the next generation is evaluated, then that
+  // generation returned if it was complete meanwhile. Outside the lock, with `writing` set.
   std::vector<std::shared_ptr<Entry>> WriteCheckpoint(const std::shared_ptr<Entry>& e,
                                                       ProjectSink::CheckpointWrite write,
                                                       int generation);

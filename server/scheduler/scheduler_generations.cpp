@@ -103,14 +103,17 @@ void Scheduler::FinishGenerations(std::vector<std::shared_ptr<Entry>> entries) {
 
 std::vector<std::shared_ptr<Scheduler::Entry>> Scheduler::SaveGeneration(
     const std::shared_ptr<Entry>& e, Unsaved unsaved) {
-  // The results folder, then the checkpoint's making (outside the lock).
+  // The checkpoint is made now (outside the lock), and written with the generation's rows (the
+  // results folder) first while the next generation is evaluated; the last generation's rows
+  // and checkpoint are written before the project finishes.
+  const bool last = unsaved.last;
+  const int generation = unsaved.record.generation;
   Status written = Status::Ok();
-  if (e->sink && !unsaved.written) {
-    written = e->sink->OnGeneration(unsaved.record, unsaved.last, unsaved.seconds);
+  if (e->sink && last && !unsaved.written) {
+    written = e->sink->OnGeneration(unsaved.record, last, unsaved.seconds);
     unsaved.written = written.ok();
   }
   const v1::GenerationStats stats = unsaved.stats;
-  const bool last = unsaved.last;
   ProjectSink::CheckpointWrite write;
   if (written.ok() && e->sink) {
     ProjectProgress progress;
@@ -127,6 +130,9 @@ std::vector<std::shared_ptr<Scheduler::Entry>> Scheduler::SaveGeneration(
       written = prepared.status();
     }
   }
+  if (write && !unsaved.written) {
+    write = RowsFirst(*e->sink, std::move(unsaved.record), unsaved.seconds, std::move(write));
+  }
   if (write && last) {  // written before the project finishes
     written = write();
     write = nullptr;
@@ -138,10 +144,7 @@ std::vector<std::shared_ptr<Scheduler::Entry>> Scheduler::SaveGeneration(
     if (e->removed) return {};
     if (!written.ok() && options_.pause_on_save_error) {
       // Paused, not failed: nothing is lost but the writing, which Resume does again.
-      PauseUnsavedLocked(e, fmt::format("generation {} could not be saved: {}; paused: `ero "
-                                        "resume` saves it and goes on once the cause is fixed",
-                                        unsaved.record.generation, written.message()),
-                         deferred);
+      PauseUnsavedLocked(e, SaveError(generation, written), deferred);
       unsaved.boundary_start = -1.0;
       e->unsaved = std::make_unique<Unsaved>(std::move(unsaved));
     } else {
@@ -150,14 +153,38 @@ std::vector<std::shared_ptr<Scheduler::Entry>> Scheduler::SaveGeneration(
         ++counters_.boundaries;
         counters_.boundary_seconds += Now() - unsaved.boundary_start;
       }
-      // The checkpoint is written while the next generation is evaluated (it is not finished
-      // before: MarkFinishingLocked).
+      // The rows and the checkpoint are written while the next generation is evaluated (it is
+      // not finished before: MarkFinishingLocked).
       e->writing = static_cast<bool>(write);
     }
   }
   RunDeferred(deferred);
   if (!write) return {};
-  return WriteCheckpoint(e, std::move(write), unsaved.record.generation);
+  return WriteCheckpoint(e, std::move(write), generation);
+}
+
+ProjectSink::CheckpointWrite Scheduler::RowsFirst(ProjectSink& sink, GenerationRecord record,
+                                                  double seconds,
+                                                  ProjectSink::CheckpointWrite checkpoint) {
+  struct Rows {
+    GenerationRecord record;
+    double seconds = 0.0;
+    bool written = false;
+  };
+  auto rows = std::make_shared<Rows>(Rows{std::move(record), seconds, false});
+  return [&sink, rows, checkpoint = std::move(checkpoint)]() -> Status {
+    if (!rows->written) {  // (run again after a failure)
+      ERO_RETURN_IF_ERROR(sink.OnGeneration(rows->record, false, rows->seconds));
+      rows->written = true;
+    }
+    return checkpoint();
+  };
+}
+
+std::string Scheduler::SaveError(int generation, const Status& status) {
+  return fmt::format("generation {} could not be saved: {}; paused: `ero resume` saves it and "
+                     "goes on once the cause is fixed",
+                     generation, status.message());
 }
 
 std::vector<std::shared_ptr<Scheduler::Entry>> Scheduler::WriteCheckpoint(
@@ -174,11 +201,7 @@ std::vector<std::shared_ptr<Scheduler::Entry>> Scheduler::WriteCheckpoint(
     if (!written.ok() && options_.pause_on_save_error) {
       // The next generation stays queued, and its results are taken; Resume writes this again
       // and then finishes the generation if it is complete.
-      PauseUnsavedLocked(e, fmt::format("the checkpoint of generation {} could not be written: "
-                                        "{}; paused: `ero resume` writes it and goes on once the "
-                                        "cause is fixed",
-                                        generation, written.message()),
-                         deferred);
+      PauseUnsavedLocked(e, SaveError(generation, written), deferred);
       e->failed_write = std::make_unique<FailedWrite>(FailedWrite{std::move(write), generation});
     } else if (!written.ok()) {
       for (const TaskSlot& slot : e->tasks.slots()) {  // (the next generation's, leased or not)
