@@ -6,7 +6,7 @@
 // results (Evolution::Advance, as the server would) and evaluated the same way: that generation
 // is the one modelled, since the server orders a generation before any of it has run. The serial
 // part of a generation is the median of five Evolution::Advance calls (the first on the measured
-// scores). The offspring generation is replayed for W one-thread workers (Makespan below: leases
+// scores), each with the next generation's tasks prepared as the server does. The offspring generation is replayed for W one-thread workers (Makespan below: leases
 // of --latency-ms per call, tasks run in the order they came), and the generation ends when the
 // last result is in; the serial part follows, during which every worker waits. Printed for
 // every W of --workers, the efficiency (worker time spent simulating / (W x (generation +
@@ -36,6 +36,7 @@
 #include <cstdlib>
 #include <deque>
 #include <functional>
+#include <memory>
 #include <numeric>
 #include <queue>
 #include <sstream>
@@ -204,10 +205,12 @@ std::vector<double> Ordered(const std::vector<double>& tasks, const std::vector<
   return order;
 }
 
-// The median of five Advance() calls on a copy of `evolution`, the first on `scores`, the others
-// on random scores; `offspring`: the population the first call made.
+// The median of five serial parts on a copy of `evolution`, the first on `scores`, the others on
+// random scores: each an Advance() and the next generation's tasks prepared as the server does
+// (Scheduler::PrepareGeneration: a copy of each genome and its predicted cost); `offspring`: the
+// population the first call made.
 double SerialPart(const ero::Evolution& evolution, const std::vector<double>& scores,
-                  std::vector<ero::Individual>* offspring) {
+                  int max_parts, std::vector<ero::Individual>* offspring) {
   ero::Random rng(7);
   std::vector<double> times;
   ero::Evolution copy = evolution;
@@ -215,6 +218,12 @@ double SerialPart(const ero::Evolution& evolution, const std::vector<double>& sc
   for (int g = 0; g < 5; ++g) {
     const auto start = Clock::now();
     copy.Advance(s);
+    std::vector<std::shared_ptr<const ero::Genome>> genomes;
+    std::vector<double> costs;
+    for (const ero::Individual& individual : copy.population()) {
+      genomes.push_back(std::make_shared<const ero::Genome>(individual.genome));
+      costs.push_back(ero::PredictedCost(individual.genome, max_parts));
+    }
     times.push_back(Seconds(start));
     if (g == 0) *offspring = copy.population();
     for (double& x : s) x = rng.Uniform(0.0, 10.0);
@@ -276,7 +285,8 @@ int main(int argc, char** argv) {
   config.population_size = static_cast<int>(genomes.size());
   ero::Evolution evolution(config, project->seed, genomes);
   std::vector<ero::Individual> offspring;
-  const double serial = SerialPart(evolution, parents.scores, &offspring);
+  const double serial = SerialPart(evolution, parents.scores,
+                                   project->evaluation.base.validity.max_parts, &offspring);
   std::vector<ero::Genome> children;
   for (const ero::Individual& i : offspring) children.push_back(i.genome);
   const Measured m = Measure(children, *project);

@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
+#include "server/neat/creature_operators.h"
 #include "tests/test_genomes.h"
 
 namespace ero {
@@ -191,6 +192,32 @@ TEST(PhenotypeTest, StopsAtThePartLimit) {
   const Phenotype p = BuildPhenotype(g, 40);
   EXPECT_TRUE(p.truncated);
   EXPECT_EQ(p.parts.size(), 40u);
+}
+
+// The server's predicted cost of a task (task_order.h) counts the parts without placing them:
+// the same count as building them, on random creatures grown by mutation and at part limits
+// that cut them short.
+TEST(PhenotypeTest, APartCountIsTheBuiltPhenotypesSize) {
+  NeatParameters params;
+  params.morphology_mutation.add_node_probability = 0.5;
+  MarkingCounters markings;
+  Random rng(11);
+  int truncated = 0;
+  for (int i = 0; i < 200; ++i) {
+    Genome g = RandomCreature(params, markings, rng);
+    for (int m = 0; m < i % 20; ++m) MutateCreature(g, params, markings, rng);
+    for (const int max_parts : {1, 5, 20, 200}) {
+      const Phenotype built = BuildPhenotype(g, max_parts);
+      truncated += built.truncated;
+      ASSERT_EQ(PartCount(g, max_parts), static_cast<int>(built.parts.size()))
+          << "creature " << i << " at " << max_parts << " parts";
+    }
+  }
+  EXPECT_GT(truncated, 200) << "the limits cut some creatures short";
+  Genome reflected = Figure211(5);
+  reflected.connections[0].reflect = {true, true, true};
+  EXPECT_EQ(PartCount(reflected, 100), 41);
+  EXPECT_EQ(PartCount(reflected, 40), 40);
 }
 
 TEST(PhenotypeTest, NodeSizesOverrideTheGenome) {

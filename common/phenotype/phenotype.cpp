@@ -44,8 +44,10 @@ namespace {
 
 class Builder {
  public:
-  Builder(const Genome& genome, int max_parts, const std::vector<Eigen::Vector3d>* node_sizes)
-      : genome_(genome), max_parts_(max_parts), node_sizes_(node_sizes),
+  // `place`: false leaves every part but the root unplaced (its node alone), for a count.
+  Builder(const Genome& genome, int max_parts, const std::vector<Eigen::Vector3d>* node_sizes,
+          bool place = true)
+      : genome_(genome), max_parts_(max_parts), node_sizes_(node_sizes), place_(place),
         outgoing_(genome.nodes.size()), node_index_(genome.connections.size()),
         counts_(genome.nodes.size(), 0), on_cycle_(genome.nodes.size(), false) {
     // Outgoing connections of every node in genome order, so construction is deterministic.
@@ -116,9 +118,13 @@ class Builder {
           phenotype_.truncated = true;
           return;
         }
-        Eigen::Vector3d mirror;
-        for (int axis = 0; axis < 3; ++axis) mirror[axis] = (mask >> axis & 1) ? -1.0 : 1.0;
-        phenotype_.parts.push_back(Place(index, c, target, mirror));
+        if (place_) {
+          Eigen::Vector3d mirror;
+          for (int axis = 0; axis < 3; ++axis) mirror[axis] = (mask >> axis & 1) ? -1.0 : 1.0;
+          phenotype_.parts.push_back(Place(index, c, target, mirror));
+        } else {
+          phenotype_.parts.emplace_back().node = target;
+        }
         const int child = static_cast<int>(phenotype_.parts.size()) - 1;
         ++counts_[target];
         Expand(child);
@@ -165,6 +171,7 @@ class Builder {
   const Genome& genome_;
   const int max_parts_;
   const std::vector<Eigen::Vector3d>* node_sizes_;
+  const bool place_;
   std::vector<std::vector<int>> outgoing_;  // per node: connection indices
   std::vector<int> node_index_;             // per connection: target node index
   std::vector<int> counts_;                 // per node: copies on the current path
@@ -178,6 +185,10 @@ Phenotype BuildPhenotype(const Genome& genome, int max_parts,
                          const std::vector<Eigen::Vector3d>* node_sizes) {
   assert(!node_sizes || node_sizes->size() == genome.nodes.size());
   return Builder(genome, max_parts, node_sizes).Build();
+}
+
+int PartCount(const Genome& genome, int max_parts) {
+  return static_cast<int>(Builder(genome, max_parts, nullptr, false).Build().parts.size());
 }
 
 }  // namespace ero

@@ -58,6 +58,9 @@ struct Phenotype {
 Phenotype BuildPhenotype(const Genome& genome, int max_parts,
                          const std::vector<Eigen::Vector3d>* node_sizes = nullptr);
 
+// BuildPhenotype(genome, max_parts).parts.size(), without placing the parts.
+int PartCount(const Genome& genome, int max_parts);
+
 // The rotation about the anchor axes n, u, v (in that order) of a connection's angles.
 Eigen::Matrix3d ConnectionRotation(const Eigen::Vector3d& angles);
 

@@ -4,6 +4,7 @@
 #include <cassert>
 #include <cmath>
 #include <numeric>
+#include <utility>
 
 #include "common/genome/genome_validation.h"
 #include "common/random/random.h"
@@ -148,7 +149,8 @@ void Evolution::SpeciateCurrent() {
                                config_.neat.speciation);
 }
 
-std::vector<SpeciesReport> Evolution::Advance(std::span<const double> scores) {
+std::vector<SpeciesReport> Evolution::Advance(std::span<const double> scores,
+                                              std::vector<Individual>* replaced) {
   Random rng(DeriveSeed(seed_, {static_cast<std::uint64_t>(state_.generation), kReproductionStream}));
   // Scores are fitnesses or novelties: a non-finite or negative one counts as zero. Random
   // search selects on random numbers instead (4.2).
@@ -159,15 +161,18 @@ std::vector<SpeciesReport> Evolution::Advance(std::span<const double> scores) {
   if (config_.algorithm == Algorithm::kRandomSearch) {
     for (double& s : selection) s = rng.Uniform();
   }
+  std::vector<Individual> previous;
   std::vector<SpeciesReport> reports = config_.algorithm == Algorithm::kStandardGa
-                                           ? AdvanceGa(selection, rng)
-                                           : AdvanceNeat(selection, rng);
+                                           ? AdvanceGa(selection, rng, previous)
+                                           : AdvanceNeat(selection, rng, previous);
+  if (replaced) *replaced = std::move(previous);
   ++state_.generation;
   SpeciateCurrent();
   return reports;
 }
 
-std::vector<SpeciesReport> Evolution::AdvanceNeat(std::span<const double> scores, Random& rng) {
+std::vector<SpeciesReport> Evolution::AdvanceNeat(std::span<const double> scores, Random& rng,
+                                                  std::vector<Individual>& replaced) {
   const SpeciationParameters& sp = config_.neat.speciation;
   const int n = config_.population_size;
   // The superchampion (Algorithm 2.4.1, line 4), and the species it belongs to.
@@ -279,11 +284,12 @@ std::vector<SpeciesReport> Evolution::AdvanceNeat(std::span<const double> scores
     surviving.push_back(std::move(s));
   }
   state_.species = std::move(surviving);
-  state_.population = std::move(next);
+  replaced = std::exchange(state_.population, std::move(next));
   return reports;
 }
 
-std::vector<SpeciesReport> Evolution::AdvanceGa(std::span<const double> scores, Random& rng) {
+std::vector<SpeciesReport> Evolution::AdvanceGa(std::span<const double> scores, Random& rng,
+                                                std::vector<Individual>& replaced) {
   // After Sims (1994): the best fifth survive unchanged; the rest of the next generation are
   // their offspring, each parent drawn with probability proportional to its fitness.
   const StandardGaParameters& ga = config_.neat.standard_ga;
@@ -360,7 +366,7 @@ std::vector<SpeciesReport> Evolution::AdvanceGa(std::span<const double> scores, 
       return child;
     }));
   }
-  state_.population = std::move(next);
+  replaced = std::exchange(state_.population, std::move(next));
   return reports;
 }
 

@@ -102,13 +102,18 @@ class Evolution {
 
   // Replaces the current generation by the next one, selecting on `scores` (one per
   // individual, >= 0: the fitness, or novelty in novelty search; random search ignores them).
-  // Returns the species as they stood, with their allocation.
-  std::vector<SpeciesReport> Advance(std::span<const double> scores);
+  // Returns the species as they stood, with their allocation; `replaced`, when given, receives
+  // the generation replaced, as it stood (instead of a copy taken before).
+  std::vector<SpeciesReport> Advance(std::span<const double> scores,
+                                     std::vector<Individual>* replaced = nullptr);
 
  private:
   void SpeciateCurrent();
-  std::vector<SpeciesReport> AdvanceNeat(std::span<const double> scores, Random& rng);
-  std::vector<SpeciesReport> AdvanceGa(std::span<const double> scores, Random& rng);
+  // The next generation made from the current one, which goes to `replaced`.
+  std::vector<SpeciesReport> AdvanceNeat(std::span<const double> scores, Random& rng,
+                                         std::vector<Individual>& replaced);
+  std::vector<SpeciesReport> AdvanceGa(std::span<const double> scores, Random& rng,
+                                       std::vector<Individual>& replaced);
   // Makes a new genotype by `make` until it passes the validity test or the attempts run out.
   template <typename Make>
   Individual Offspring(Make make);

@@ -128,13 +128,14 @@ GenerationRecord Project::FinishGeneration() {
   assert(GenerationComplete());
   GenerationRecord record;
   record.generation = evolution_.generation();
-  record.population = evolution_.population();
+  // (The population goes into the record when the next one replaces it, or as a copy.)
+  const std::vector<Individual>& population = evolution_.population();
   record.threshold = evolution_.split_threshold();
-  const std::size_t n = record.population.size();
+  const std::size_t n = population.size();
   std::vector<double> fitness(n);
   for (std::size_t i = 0; i < n; ++i) {
     IndividualResult r;
-    r.seed = SeedOf(record.population[i]);
+    r.seed = SeedOf(population[i]);
     for (auto& e : results_[i]) r.evaluations.push_back(std::move(*e));
     // 3.4: an individual must do well in every environment: the minimum counts. The behaviour
     // (4.1) is the displacement in the first environment; a creature the watchdog stopped or
@@ -195,8 +196,9 @@ GenerationRecord Project::FinishGeneration() {
           SpeciesReport{s.id, static_cast<int>(s.members.size()), s.age, s.stagnation, 0, 0});
     }
     search_.finished = true;
+    record.population = population;
   } else {
-    record.species = evolution_.Advance(scores);
+    record.species = evolution_.Advance(scores, &record.population);
   }
   ResetResults();
   return record;

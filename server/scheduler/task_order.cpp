@@ -8,7 +8,7 @@
 namespace ero {
 
 double PredictedCost(const Genome& genome, int max_parts) {
-  return static_cast<double>(BuildPhenotype(genome, max_parts).parts.size());
+  return static_cast<double>(PartCount(genome, max_parts));
 }
 
 std::vector<int> LongestFirst(const std::vector<double>& costs) {
