@@ -135,7 +135,7 @@ TEST(NetworkOperatorsTest, AMatchingConnectionTakesTheOtherParentsLastOfItsKey) 
   // A key twice in `other` (never in a valid network) matches its last connection, in a small
   // network (searched from the back) and in a large one (sorted first) alike; the in-place form,
   // which RecombineCreatures uses, on a copy of the fitter.
-  for (const int n : {3, 12}) {
+  for (const int n : {3, 40}) {
     NeuralNetwork fitter;
     NeuralNetwork other;
     for (int k = 1; k <= n; ++k) {

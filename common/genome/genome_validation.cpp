@@ -208,8 +208,15 @@ Status CheckNetwork(const NeuralNetwork& network, bool brain, const GenomeLimits
       if (c.target.kind == EndpointKind::kNeuron) ++enabled_in[index.Find(c.target.index)];
     }
   }
-  std::sort(keys.begin(), keys.end());
-  for (std::size_t k = 1; k < keys.size(); ++k) {
+  // Most networks have a few connections: compared pairwise, they are sorted (for the error's
+  // choice of connection) only when two are the same.
+  constexpr std::size_t kPairwise = 32;
+  bool twice = keys.size() > kPairwise;
+  for (std::size_t k = 1; k < keys.size() && !twice; ++k) {
+    for (std::size_t j = 0; j < k && !twice; ++j) twice = keys[j].first == keys[k].first;
+  }
+  if (twice) std::sort(keys.begin(), keys.end());
+  for (std::size_t k = 1; twice && k < keys.size(); ++k) {
     if (keys[k].first == keys[k - 1].first) {
       const std::size_t i = std::max(keys[k].second, keys[k - 1].second);
       const NeuralConnection& c = network.connections[i];

@@ -58,9 +58,11 @@ class Builder {
     }
     // A node lies on a cycle when it can reach itself along connections.
     const std::size_t n = genome.nodes.size();
+    std::vector<bool> seen;
+    std::vector<int> stack;
     for (std::size_t start = 0; start < n; ++start) {
-      std::vector<bool> seen(n, false);
-      std::vector<int> stack = {static_cast<int>(start)};
+      seen.assign(n, false);
+      stack.assign(1, static_cast<int>(start));
       while (!stack.empty() && !on_cycle_[start]) {
         const int node = stack.back();
         stack.pop_back();

@@ -36,28 +36,50 @@ double AngleDifference(double a, double b) {
   return std::min(d, 2.0 * kPi - d);
 }
 
-}  // namespace
-
-NetworkSignature::NetworkSignature(const NeuralNetwork& network) {
-  neurons.reserve(network.neurons.size());
+// Appends `network`'s neurons and connections, each range sorted.
+CreatureSignature::Range AppendNetwork(const NeuralNetwork& network,
+                                       std::vector<NetworkSignature::Neuron>& neurons,
+                                       std::vector<NetworkSignature::Connection>& connections) {
+  CreatureSignature::Range range;
+  range.neuron_begin = static_cast<std::uint32_t>(neurons.size());
   for (const Neuron& n : network.neurons) neurons.emplace_back(n.marking, n.function);
-  std::sort(neurons.begin(), neurons.end());
-  connections.reserve(network.connections.size());
+  range.neuron_end = static_cast<std::uint32_t>(neurons.size());
+  std::sort(neurons.begin() + range.neuron_begin, neurons.end());
+  range.connection_begin = static_cast<std::uint32_t>(connections.size());
   for (const NeuralConnection& c : network.connections) {
-    connections.push_back(
-        Connection{{Pack(c.source), Pack(c.target) | (static_cast<std::uint64_t>(c.input) << 40)},
-                   c.weight,
-                   c.enabled});
+    connections.push_back(NetworkSignature::Connection{
+        {Pack(c.source), Pack(c.target) | (static_cast<std::uint64_t>(c.input) << 40)},
+        c.weight,
+        c.enabled});
   }
-  std::sort(connections.begin(), connections.end(),
-            [](const Connection& x, const Connection& y) { return x.key < y.key; });
+  range.connection_end = static_cast<std::uint32_t>(connections.size());
+  std::sort(connections.begin() + range.connection_begin, connections.end(),
+            [](const auto& x, const auto& y) { return x.key < y.key; });
+  return range;
 }
 
-CreatureSignature::CreatureSignature(const Genome& genome) : brain(genome.brain) {
+}  // namespace
+
+OwnNetworkSignature::OwnNetworkSignature(const NeuralNetwork& network) {
+  neurons_.reserve(network.neurons.size());
+  connections_.reserve(network.connections.size());
+  AppendNetwork(network, neurons_, connections_);
+}
+
+CreatureSignature::CreatureSignature(const Genome& genome) {
+  std::size_t neuron_count = genome.brain.neurons.size();
+  std::size_t connection_count = genome.brain.connections.size();
+  for (const MorphNode& n : genome.nodes) {
+    neuron_count += n.network.neurons.size();
+    connection_count += n.network.connections.size();
+  }
+  neurons.reserve(neuron_count);
+  neural_connections.reserve(connection_count);
+  brain = AppendNetwork(genome.brain, neurons, neural_connections);
   nodes.reserve(genome.nodes.size());
   for (const MorphNode& n : genome.nodes) {
     nodes.push_back(Node{n.marking, n.size.prod(), n.joint, n.recursive_limit,
-                         NetworkSignature(n.network)});
+                         AppendNetwork(n.network, neurons, neural_connections)});
   }
   std::sort(nodes.begin(), nodes.end(),
             [](const Node& x, const Node& y) { return x.marking < y.marking; });
@@ -69,6 +91,12 @@ CreatureSignature::CreatureSignature(const Genome& genome) : brain(genome.brain)
   std::sort(connections.begin(), connections.end(), [](const Connection& x, const Connection& y) {
     return x.connection.marking < y.connection.marking;
   });
+}
+
+NetworkSignature CreatureSignature::Network(const Range& range) const {
+  return {std::span(neurons).subspan(range.neuron_begin, range.neuron_end - range.neuron_begin),
+          std::span(neural_connections)
+              .subspan(range.connection_begin, range.connection_end - range.connection_begin)};
 }
 
 double NetworkDistance(const NetworkSignature& a, const NetworkSignature& b,
@@ -106,7 +134,8 @@ double NetworkDistance(const NetworkSignature& a, const NetworkSignature& b,
 
 double NetworkDistance(const NeuralNetwork& a, const NeuralNetwork& b,
                        const DistanceParameters& params, double max_weight) {
-  return NetworkDistance(NetworkSignature(a), NetworkSignature(b), params, max_weight);
+  return NetworkDistance(OwnNetworkSignature(a).view(), OwnNetworkSignature(b).view(), params,
+                         max_weight);
 }
 
 double CreatureDistance(const CreatureSignature& a, const CreatureSignature& b,
@@ -116,7 +145,7 @@ double CreatureDistance(const CreatureSignature& a, const CreatureSignature& b,
   const double scale_range = std::max(1e-12, limits.max_scale - limits.min_scale);
 
   // delta_n of matched nodes; the brains are one more matched pair, by their networks alone.
-  double node_sum = NetworkDistance(a.brain, b.brain, params, max_weight);
+  double node_sum = NetworkDistance(a.Network(a.brain), b.Network(b.brain), params, max_weight);
   int nodes = 1;
   Walk(
       a.nodes, b.nodes, [](const auto& n) { return n.marking; },
@@ -125,7 +154,8 @@ double CreatureDistance(const CreatureSignature& a, const CreatureSignature& b,
         const double shape = std::abs(x.volume - y.volume) / std::max(x.volume, y.volume);
         const double joint = x.joint == y.joint ? 0.0 : 1.0;
         const double structure = std::abs(x.recursive_limit - y.recursive_limit) / r_max;
-        const double controller = NetworkDistance(x.network, y.network, params, max_weight);
+        const double controller =
+            NetworkDistance(a.Network(x.network), b.Network(y.network), params, max_weight);
         node_sum += (params.w_p * structure + params.w_m * shape + params.w_m * joint +
                      params.w_c * controller) /
                     (params.w_p + 2.0 * params.w_m + params.w_c);

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstdint>
+#include <span>
 #include <utility>
 #include <vector>
 
@@ -15,27 +16,42 @@
 
 namespace ero {
 
-// A network's neurons and connections sorted by identity.
+// A network's neurons and connections sorted by identity, in storage of its own or of the
+// creature signature it is part of.
 struct NetworkSignature {
   struct Connection {
     std::pair<std::uint64_t, std::uint64_t> key;  // (source, target and input), packed
     double weight;
     bool enabled;
   };
-  std::vector<std::pair<std::uint32_t, TransferFunction>> neurons;  // by marking
-  std::vector<Connection> connections;                               // by key
-
-  explicit NetworkSignature(const NeuralNetwork& network);
+  using Neuron = std::pair<std::uint32_t, TransferFunction>;
+  std::span<const Neuron> neurons;          // by marking
+  std::span<const Connection> connections;  // by key
 };
 
-// A creature's nodes and connections sorted by marking, with what the distance needs.
+// A network's signature with its own storage.
+class OwnNetworkSignature {
+ public:
+  explicit OwnNetworkSignature(const NeuralNetwork& network);
+  NetworkSignature view() const { return {neurons_, connections_}; }
+
+ private:
+  std::vector<NetworkSignature::Neuron> neurons_;
+  std::vector<NetworkSignature::Connection> connections_;
+};
+
+// A creature's nodes and connections sorted by marking, with what the distance needs; its
+// networks' signatures in two arrays (one allocation each, not two per network).
 struct CreatureSignature {
+  struct Range {  // a network's entries in `neurons` and `neural_connections`
+    std::uint32_t neuron_begin, neuron_end, connection_begin, connection_end;
+  };
   struct Node {
     std::uint32_t marking;
     double volume;
     JointType joint;
     int recursive_limit;
-    NetworkSignature network;
+    Range network;
   };
   struct Connection {
     MorphConnection connection;
@@ -43,9 +59,12 @@ struct CreatureSignature {
   };
   std::vector<Node> nodes;
   std::vector<Connection> connections;
-  NetworkSignature brain;
+  Range brain;
+  std::vector<NetworkSignature::Neuron> neurons;
+  std::vector<NetworkSignature::Connection> neural_connections;
 
   explicit CreatureSignature(const Genome& genome);
+  NetworkSignature Network(const Range& range) const;
 };
 
 // 2.4.3: (t D_n + (1 - t) D_c) / (t max(N, N_max) + (1 - t) max(C, C_max)).

@@ -161,10 +161,11 @@ std::vector<SpeciesReport> Evolution::Advance(std::span<const double> scores,
   if (config_.algorithm == Algorithm::kRandomSearch) {
     for (double& s : selection) s = rng.Uniform();
   }
-  std::vector<Individual> previous;
+  std::vector<Individual> next;
   std::vector<SpeciesReport> reports = config_.algorithm == Algorithm::kStandardGa
-                                           ? AdvanceGa(selection, rng, previous)
-                                           : AdvanceNeat(selection, rng, previous);
+                                           ? AdvanceGa(selection, rng, next)
+                                           : AdvanceNeat(selection, rng, next);
+  std::vector<Individual> previous = std::exchange(state_.population, std::move(next));
   if (replaced) *replaced = std::move(previous);
   ++state_.generation;
   SpeciateCurrent();
@@ -172,7 +173,7 @@ std::vector<SpeciesReport> Evolution::Advance(std::span<const double> scores,
 }
 
 std::vector<SpeciesReport> Evolution::AdvanceNeat(std::span<const double> scores, Random& rng,
-                                                  std::vector<Individual>& replaced) {
+                                                  std::vector<Individual>& next) {
   const SpeciationParameters& sp = config_.neat.speciation;
   const int n = config_.population_size;
   // The superchampion (Algorithm 2.4.1, line 4), and the species it belongs to.
@@ -214,7 +215,6 @@ std::vector<SpeciesReport> Evolution::AdvanceNeat(std::span<const double> scores
     reports.push_back(SpeciesReport{s.id, sizes[j], s.age, s.stagnation, fitness[j], slots[j]});
   }
 
-  std::vector<Individual> next;
   next.reserve(n);
   auto copy_of = [&](int index) {
     Individual elite;
@@ -284,12 +284,11 @@ std::vector<SpeciesReport> Evolution::AdvanceNeat(std::span<const double> scores
     surviving.push_back(std::move(s));
   }
   state_.species = std::move(surviving);
-  replaced = std::exchange(state_.population, std::move(next));
   return reports;
 }
 
 std::vector<SpeciesReport> Evolution::AdvanceGa(std::span<const double> scores, Random& rng,
-                                                std::vector<Individual>& replaced) {
+                                                std::vector<Individual>& next) {
   // After Sims (1994): the best fifth survive unchanged; the rest of the next generation are
   // their offspring, each parent drawn with probability proportional to its fitness.
   const StandardGaParameters& ga = config_.neat.standard_ga;
@@ -324,7 +323,6 @@ std::vector<SpeciesReport> Evolution::AdvanceGa(std::span<const double> scores, 
       SpeciesReport{s.id, static_cast<int>(state_.population.size()), s.age, s.stagnation, mean, n}};
   ++s.age;
 
-  std::vector<Individual> next;
   next.reserve(n);
   for (int i : survivors) {
     if (static_cast<int>(next.size()) >= n) break;
@@ -366,7 +364,6 @@ std::vector<SpeciesReport> Evolution::AdvanceGa(std::span<const double> scores, 
       return child;
     }));
   }
-  replaced = std::exchange(state_.population, std::move(next));
   return reports;
 }
 

@@ -109,11 +109,11 @@ class Evolution {
 
  private:
   void SpeciateCurrent();
-  // The next generation made from the current one, which goes to `replaced`.
+  // The next generation, made from the current one into `next` (empty); the species updated.
   std::vector<SpeciesReport> AdvanceNeat(std::span<const double> scores, Random& rng,
-                                         std::vector<Individual>& replaced);
+                                         std::vector<Individual>& next);
   std::vector<SpeciesReport> AdvanceGa(std::span<const double> scores, Random& rng,
-                                       std::vector<Individual>& replaced);
+                                       std::vector<Individual>& next);
   // Makes a new genotype by `make` until it passes the validity test or the attempts run out.
   template <typename Make>
   Individual Offspring(Make make);

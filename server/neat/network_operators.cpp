@@ -286,10 +286,11 @@ void RecombineNetworkInto(NeuralNetwork& child, const NeuralNetwork& fitter,
     }
   }
   // Matching connections: weight and disabled flag of either parent, independently. A key twice
-  // in `other` (never in a valid network) matches its last connection, as a map would. Most
-  // networks have a handful of connections: theirs are searched from the back; a large one's
-  // are sorted first (this runs for every network of every offspring).
-  constexpr std::size_t kScanned = 8;
+  // in `other` (never in a valid network) matches its last connection, as a map would. This
+  // runs for every network of every offspring, and evolved networks have 5-20 connections: up to
+  // 32, theirs are searched from the back (predictable compares beat sorting and halving); a
+  // larger network's are sorted first.
+  constexpr std::size_t kScanned = 32;
   std::vector<std::pair<ConnectionKey, std::size_t>> theirs;
   if (other.connections.size() > kScanned) {
     theirs.reserve(other.connections.size());
