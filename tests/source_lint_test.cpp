@@ -7,7 +7,6 @@
 #include <fstream>
 #include <map>
 #include <regex>
-#include <set>
 #include <string>
 #include <vector>
 
@@ -99,16 +98,16 @@ std::string Lines(const std::vector<std::string>& lines) {
   return out;
 }
 
-// The functions over 80 lines that docs/architecture.md lists (file: first line), from its
-// table, so that the list there is the list here.
-std::set<std::string> ListedLongFunctions() {
+// The functions over 80 lines that docs/architecture.md lists (file: first line), with the
+// lengths it gives, from its table, so that the list there is the list here.
+std::map<std::string, int> ListedLongFunctions() {
   const std::string text = proc::Read(fs::path(ERO_SOURCE_DIR) / "docs" / "architecture.md");
   const std::size_t table = text.find("| file | function");
   const std::string doc = table == std::string::npos ? std::string() : text.substr(table);
-  std::set<std::string> listed;
-  static const std::regex row(R"(\n\| `([^`]+)` \| `([^`]+)` \|)");
+  std::map<std::string, int> listed;
+  static const std::regex row(R"(\n\| `([^`]+)` \| `([^`]+)` \| (\d+) \|)");
   for (auto it = std::sregex_iterator(doc.begin(), doc.end(), row); it != std::sregex_iterator(); ++it) {
-    listed.insert((*it)[1].str() + ": " + (*it)[2].str());
+    listed[(*it)[1].str() + ": " + (*it)[2].str()] = std::stoi((*it)[3].str());
   }
   return listed;
 }
@@ -131,19 +130,27 @@ TEST(SourceLintTest, NoSourceFileIsOver500Lines) {
 }
 
 TEST(SourceLintTest, NoFunctionIsOver80LinesButThoseTheArchitectureDocLists) {
-  const std::set<std::string> listed = ListedLongFunctions();
-  std::vector<std::string> unlisted, gone;
+  const std::map<std::string, int> listed = ListedLongFunctions();
+  std::vector<std::string> unlisted, gone, miscounted;
   const std::map<std::string, int> found = LongFunctions(Sources(ERO_SOURCE_DIR), 80);
   for (const auto& [function, length] : found) {
-    if (!listed.contains(function)) unlisted.push_back(function + " (" + std::to_string(length) + " lines)");
+    const auto it = listed.find(function);
+    if (it == listed.end()) {
+      unlisted.push_back(function + " (" + std::to_string(length) + " lines)");
+    } else if (it->second != length) {
+      miscounted.push_back(function + ": " + std::to_string(length) + " lines, listed with " +
+                           std::to_string(it->second));
+    }
   }
-  for (const std::string& function : listed) {
+  for (const auto& [function, length] : listed) {
     if (!found.contains(function)) gone.push_back(function);
   }
   EXPECT_TRUE(unlisted.empty()) << "split these, or list them in docs/architecture.md:\n"
                                 << Lines(unlisted);
   EXPECT_TRUE(gone.empty()) << "no longer over 80 lines: take them off docs/architecture.md's list:\n"
                             << Lines(gone);
+  EXPECT_TRUE(miscounted.empty()) << "docs/architecture.md gives these another length:\n"
+                                  << Lines(miscounted);
 }
 
 TEST(SourceLintTest, TheChecksFindWhatTheyLookFor) {
