@@ -194,9 +194,12 @@ TEST(MetricsTest, ScrapesSeeTheCountersMoveDuringARun) {
   const Scraped after = Scrape(url);
   EXPECT_EQ(after["ero_project_state{project=\"1\",name=\"metrics\",state=\"finished\"}"], 1);
   EXPECT_EQ(after["ero_project_generation" + labels], 12);
-  EXPECT_EQ(after["ero_project_tasks_finished_total" + labels], 20 * 12);
-  EXPECT_EQ(after["ero_results_accepted_total"], 20 * 12);
-  EXPECT_GE(after["ero_tasks_leased_total"], 20 * 12);
+  // Every result evaluated or, an elite's, carried over from the generation before.
+  const double finished = after["ero_project_tasks_finished_total" + labels];
+  EXPECT_GT(after["ero_project_tasks_carried_total" + labels], 0);
+  EXPECT_EQ(finished + after["ero_project_tasks_carried_total" + labels], 20 * 12);
+  EXPECT_EQ(after["ero_results_accepted_total"], finished);
+  EXPECT_GE(after["ero_tasks_leased_total"], finished);
   // Calls carry one task or result or more (or none: a long poll that timed out).
   EXPECT_GE(after["ero_lease_calls_total"], 1);
   EXPECT_GE(after["ero_submit_calls_total"], 1);
@@ -215,7 +218,7 @@ TEST(MetricsTest, ScrapesSeeTheCountersMoveDuringARun) {
   bool worker_done = false;
   for (const auto& [name, value] : after.values) {
     if (name.rfind("ero_worker_tasks_done_total{", 0) == 0 && name.find("name=\"w\"") != std::string::npos) {
-      EXPECT_EQ(value, 20 * 12) << name;
+      EXPECT_EQ(value, finished) << name;
       worker_done = true;
     }
   }
@@ -254,7 +257,10 @@ TEST(BatchTest, AWorkerLeasesForAllItsThreadsInOneCall) {
   const Output watched = Ero(dir, {"--server", server.address(), "watch", "1"});
   ASSERT_EQ(watched.code, 0) << watched.text;
   const Scraped metrics = Scrape(MetricsUrl(server));
-  EXPECT_EQ(metrics["ero_tasks_leased_total"], 24 * 6);
+  // Every result leased once or, an elite's, carried over from the generation before.
+  const double carried = metrics[R"(ero_project_tasks_carried_total{project="1",name="batch"})"];
+  EXPECT_GT(carried, 0);
+  EXPECT_EQ(metrics["ero_tasks_leased_total"] + carried, 24 * 6);
   // One task per call would make them equal; the first call of each generation carries 6.
   EXPECT_LT(metrics["ero_lease_calls_total"], metrics["ero_tasks_leased_total"]);
   EXPECT_LE(metrics["ero_submit_calls_total"], metrics["ero_results_accepted_total"]);
@@ -329,7 +335,9 @@ TEST(WorkerChurnTest, KilledAfterAGraceAndStartedLateLosesNothing) {
   EXPECT_GE(metrics["ero_tasks_expired_total"], 1);
   EXPECT_EQ(metrics["ero_tasks_duplicated_total"], 0);  // --no-backups
   EXPECT_EQ(metrics["ero_tasks_failed_total"], 0);
-  EXPECT_EQ(metrics["ero_results_accepted_total"], 16 * 10);
+  EXPECT_EQ(metrics["ero_results_accepted_total"] +
+                metrics[R"(ero_project_tasks_carried_total{project="1",name="churn"})"],
+            16 * 10);
 }
 
 }  // namespace

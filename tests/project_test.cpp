@@ -4,7 +4,10 @@
 #include <cmath>
 #include <random>
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
+
+#include "worker/sim/evaluation.h"
 
 namespace ero {
 namespace {
@@ -14,6 +17,7 @@ ProjectOptions Small(int environments = 1) {
   o.evolution.population_size = 12;
   o.generations = 3;
   o.evaluation.environments.assign(environments, Environment{});
+  o.carry_elites = false;  // (the stand-in results below are not a genome's)
   return o;
 }
 
@@ -211,6 +215,56 @@ TEST(ProjectTest, NoveltySearchSwitchesToFitness) {
     EXPECT_EQ(r.novelty, g < 2) << g;
     EXPECT_EQ(r.results[0].score, g < 2 ? r.results[0].novelty : r.results[0].fitness);
   }
+}
+
+// Issue 16, goal 3: without learning an elite scores what it scored, so its results are carried
+// into the next generation instead of evaluated again; the run is the one that evaluates them.
+// With learning (the seed is the individual's own) every individual is evaluated.
+TEST(ProjectTest, AnElitesResultsAreCarriedOverAndTheRunIsTheSame) {
+  auto run = [](bool carry, bool learning, std::vector<int>* tasks) {
+    ProjectOptions o = Small(2);
+    o.carry_elites = carry;
+    o.generations = 4;
+    o.evolution.initial = InitialPopulation::kRandom;
+    o.evaluation.base.seconds = 2.0;
+    o.evaluation.base.learning.enabled = learning;
+    o.evaluation.base.learning.steps = 1;
+    o.evaluation.base.learning.step_seconds = 0.5;
+    Project p(o);
+    std::vector<std::string> results;
+    while (!p.finished()) {
+      const std::vector<Task> generation = p.Tasks();
+      tasks->push_back(static_cast<int>(generation.size()));
+      for (const Task& t : generation) {
+        p.Record(t, Evaluate(p.GenomeOf(t), o.evaluation.For(t.environment), t.seed));
+      }
+      EXPECT_TRUE(p.GenerationComplete());
+      const GenerationRecord record = p.FinishGeneration();
+      for (std::size_t i = 0; i < record.results.size(); ++i) {
+        const IndividualResult& r = record.results[i];
+        std::string line = std::to_string(record.population[i].id);
+        for (const EvaluationResult& e : r.evaluations) {
+          line += fmt::format(" {:.17g} {} {} {}", e.fitness, e.steps, e.parts,
+                              StopReasonName(e.stop_reason));
+        }
+        results.push_back(line);
+      }
+    }
+    return results;
+  };
+  std::vector<int> carried_tasks, all_tasks;
+  const std::vector<std::string> carried = run(true, false, &carried_tasks);
+  EXPECT_EQ(carried, run(false, false, &all_tasks));
+  EXPECT_EQ(all_tasks, (std::vector<int>{24, 24, 24, 24}));
+  ASSERT_EQ(carried_tasks.size(), 4u);
+  EXPECT_EQ(carried_tasks[0], 24);  // generation 0 has no elites
+  for (int g = 1; g < 4; ++g) {
+    EXPECT_LT(carried_tasks[g], 24) << "generation " << g << ": its elites are not evaluated";
+    EXPECT_EQ(carried_tasks[g] % 2, 0) << "an elite carries both environments";
+  }
+  std::vector<int> learning_tasks;
+  run(true, true, &learning_tasks);
+  EXPECT_EQ(learning_tasks, (std::vector<int>{24, 24, 24, 24}));
 }
 
 TEST(ProjectTest, StrayResultsAreIgnored) {

@@ -166,7 +166,10 @@ TEST_F(RpcTest, AProjectRunsThroughTheServicesAndDownloadsAsEroRunWritesIt) {
   Drain(worker);
   ASSERT_TRUE(Get(id, &status).ok());
   EXPECT_EQ(status.state(), v1::PROJECT_FINISHED);
-  EXPECT_EQ(status.tasks_finished(), 24u);
+  // 8 x 3 results, the elites' carried over from the generation before (no learning).
+  EXPECT_GT(status.tasks_carried(), 0u);
+  EXPECT_EQ(status.tasks_finished() + status.tasks_carried(), 24u);
+  EXPECT_EQ(status.tasks_generated(), status.tasks_finished());
   EXPECT_EQ(status.last().generation(), 2u);
 
   grpc::Status download;
@@ -187,7 +190,8 @@ TEST_F(RpcTest, AProjectRunsThroughTheServicesAndDownloadsAsEroRunWritesIt) {
     v1::ProjectStatistics stats;
     ASSERT_TRUE(projects_->GetStatistics(&context, request, &stats).ok());
     EXPECT_EQ(stats.generations_size(), 3);
-    EXPECT_NEAR(stats.simulating_seconds(), 24 * 0.001, 1e-9);
+    EXPECT_NEAR(stats.simulating_seconds(), static_cast<double>(status.tasks_finished()) * 0.001,
+                1e-9);
   }
   {
     grpc::ClientContext context;
@@ -201,7 +205,7 @@ TEST_F(RpcTest, AProjectRunsThroughTheServicesAndDownloadsAsEroRunWritesIt) {
     v1::ListWorkersResponse list;
     ASSERT_TRUE(projects_->ListWorkers(&context, v1::ListWorkersRequest(), &list).ok());
     ASSERT_EQ(list.workers_size(), 1);
-    EXPECT_EQ(list.workers(0).tasks_done(), 24u);
+    EXPECT_EQ(list.workers(0).tasks_done(), status.tasks_finished());
   }
 }
 

@@ -44,6 +44,7 @@ ProjectOptions Small(int population = 6, int generations = 2) {
   o.generations = generations;
   o.evaluation.base.seconds = 1.0;
   o.evaluation.environments = {Environment{}};
+  o.carry_elites = false;  // every individual evaluated: the tests count tasks (but below)
   return o;
 }
 
@@ -613,6 +614,53 @@ class FitnessSink : public ProjectSink {
 // Issue 16, goal 2: a generation's tasks are leased largest phenotype first, and the order
 // changes no result: the same project run with and without it gives the same fitness to every
 // individual of every generation.
+// Issue 16, goal 3: an elite's results are carried over (Project::Tasks leaves it out); the
+// generation's tasks still go longest predicted first, and the status counts the carried ones.
+TEST(SchedulerTest, ElitesAreCarriedOverAndTheRestGoLongestFirst) {
+  FakeClock clock;
+  Scheduler s(Opts(clock));
+  ProjectOptions project = Small(16, 3);
+  project.carry_elites = true;
+  project.evolution.initial = InitialPopulation::kRandom;
+  int generations = 0;
+  const std::uint64_t id = s.AddProject(project, std::make_unique<CountingSink>(&generations));
+  const std::uint64_t w = s.RegisterWorker("w", 64);
+  EXPECT_EQ(s.Submit(w, Evaluated(Take(s, w, 64))).accepted, 16);
+  const std::vector<LeasedTask> second = Take(s, w, 64);
+  ASSERT_LT(second.size(), 16u) << "generation 1's elites are not leased";
+  ASSERT_GT(second.size(), 1u);
+  EXPECT_EQ(s.Get(id)->tasks_carried(), 16u - second.size());
+  for (std::size_t i = 1; i < second.size(); ++i) {
+    EXPECT_GE(PredictedCost(second[i - 1].genome(), 40), PredictedCost(second[i].genome(), 40))
+        << "task " << i;
+  }
+  s.Submit(w, Evaluated(second));
+  s.Submit(w, Evaluated(Take(s, w, 64)));  // the last generation
+  const v1::ProjectStatus status = *s.Get(id);
+  EXPECT_EQ(status.state(), v1::PROJECT_FINISHED);
+  EXPECT_EQ(status.tasks_finished() + status.tasks_carried(), 48u);
+  EXPECT_EQ(status.tasks_generated(), status.tasks_finished());
+  EXPECT_EQ(generations, 3);
+}
+
+// A generation of elites alone (a population of 2: the superchampion and its species'
+// champion) has no task at all: it is finished at once, and the project runs to its end.
+TEST(SchedulerTest, AGenerationOfElitesAloneIsFinishedAtOnce) {
+  FakeClock clock;
+  Scheduler s(Opts(clock));
+  ProjectOptions project = Small(2, 4);
+  project.carry_elites = true;
+  int generations = 0;
+  const std::uint64_t id = s.AddProject(project, std::make_unique<CountingSink>(&generations));
+  const std::uint64_t w = s.RegisterWorker("w", 8);
+  EXPECT_EQ(s.Submit(w, Evaluated(Take(s, w, 8))).accepted, 2);
+  const v1::ProjectStatus status = *s.Get(id);
+  EXPECT_EQ(status.state(), v1::PROJECT_FINISHED);
+  EXPECT_EQ(status.tasks_generated(), 2u);
+  EXPECT_EQ(status.tasks_carried(), 6u);
+  EXPECT_EQ(generations, 4);
+}
+
 TEST(SchedulerTest, TasksGoLongestPredictedFirstAndTheOrderChangesNoResult) {
   ProjectOptions project = Small(16, 3);
   project.evolution.initial = InitialPopulation::kRandom;

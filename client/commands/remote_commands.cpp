@@ -102,11 +102,13 @@ std::string StatusText(const v1::ProjectStatus& s) {
     workers += " (the project has ended)";
   }
   text += fmt::format(
-      "tasks       {} done, {} in flight, {} queued ({} made)\n"
+      "tasks       {} done, {} in flight, {} queued ({} made{})\n"
       "workers     {}\n"
       "runtime     {}\n",
-      s.tasks_finished(), s.tasks_in_flight(), s.tasks_queued(), s.tasks_generated(), workers,
-      Duration(s.runtime_seconds()));
+      s.tasks_finished(), s.tasks_in_flight(), s.tasks_queued(), s.tasks_generated(),
+      s.tasks_carried() > 0 ? fmt::format("; {} elites' results carried over", s.tasks_carried())
+                            : std::string(),
+      workers, Duration(s.runtime_seconds()));
   if (s.tasks_failed() > 0) {
     text += fmt::format("given up    {} tasks: every attempt was lost; recorded as failed, fitness 0\n",
                         s.tasks_failed());

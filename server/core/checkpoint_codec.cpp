@@ -10,6 +10,7 @@ v1::ProjectCheckpoint CheckpointOf(const ProjectState& state, const ProjectProgr
   *checkpoint.mutable_project() = ToProto(state);
   checkpoint.set_tasks_generated(static_cast<std::uint64_t>(progress.tasks_generated));
   checkpoint.set_tasks_finished(static_cast<std::uint64_t>(progress.tasks_finished));
+  checkpoint.set_tasks_carried(static_cast<std::uint64_t>(progress.tasks_carried));
   checkpoint.set_simulating_seconds(progress.simulating);
   checkpoint.set_runtime_seconds(progress.runtime);
   for (const v1::GenerationStats& g : progress.history) *checkpoint.add_history() = g;
@@ -21,6 +22,7 @@ ProjectProgress ProgressOf(const v1::ProjectCheckpoint& checkpoint) {
   ProjectProgress progress;
   progress.tasks_generated = static_cast<long>(checkpoint.tasks_generated());
   progress.tasks_finished = static_cast<long>(checkpoint.tasks_finished());
+  progress.tasks_carried = static_cast<long>(checkpoint.tasks_carried());
   progress.simulating = checkpoint.simulating_seconds();
   progress.runtime = checkpoint.runtime_seconds();
   progress.history.assign(checkpoint.history().begin(), checkpoint.history().end());

@@ -114,12 +114,12 @@ void CollectCounters(const Scheduler& scheduler, Families& families) {
       static_cast<double>(c.boundaries));
   Add(families.Make("ero_generation_boundary_seconds_total",
                     "From a generation's last result to the next generation queued (speciation, "
-                    "reproduction, saving the rows): what the workers wait for",
+                    "reproduction, the checkpoint's copy of the state): what the workers wait for",
                     MetricType::Counter),
       c.boundary_seconds);
   Add(families.Make("ero_checkpoint_write_seconds_total",
-                    "Writing checkpoints, while the next generation is evaluated (not the "
-                    "last generation's, written before its project finishes)",
+                    "Writing generations' rows and checkpoints, while the next generation is "
+                    "evaluated (not the last generation's, written before its project finishes)",
                     MetricType::Counter),
       c.checkpoint_write_seconds);
 }
@@ -177,6 +177,9 @@ void CollectProjects(const Scheduler& scheduler, Families& families) {
                                           "Tasks leased to workers now", MetricType::Gauge);
   MetricFamily& finished = families.Make("ero_project_tasks_finished_total",
                                          "Tasks finished since submission", MetricType::Counter);
+  MetricFamily& carried = families.Make(
+      "ero_project_tasks_carried_total",
+      "Results carried over since submission instead of evaluated (elites')", MetricType::Counter);
   MetricFamily& failed = families.Make("ero_project_tasks_failed_total",
                                        "Tasks given up since submission", MetricType::Counter);
   MetricFamily& task_seconds =
@@ -200,6 +203,7 @@ void CollectProjects(const Scheduler& scheduler, Families& families) {
     Add(queued, p.tasks_queued(), labels);
     Add(in_flight, p.tasks_in_flight(), labels);
     Add(finished, static_cast<double>(p.tasks_finished()), labels);
+    Add(carried, static_cast<double>(p.tasks_carried()), labels);
     Add(failed, static_cast<double>(p.tasks_failed()), labels);
     Add(task_seconds, stats->simulating_seconds(), labels);
     if (p.has_last()) Add(best, p.last().best_so_far(), labels);

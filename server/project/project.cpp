@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <unordered_map>
 
 #include "common/random/seed.h"
 
@@ -87,6 +88,7 @@ std::vector<Task> Project::Tasks() const {
   for (std::size_t i = 0; i < population.size(); ++i) {
     const EvaluationSeed seed = SeedOf(population[i]);
     for (std::size_t e = 0; e < options_.evaluation.environments.size(); ++e) {
+      if (results_[i][e]) continue;  // carried over
       tasks.push_back(Task{evolution_.generation(), static_cast<int>(i), static_cast<int>(e),
                            TaskSeed(seed, e)});
     }
@@ -201,7 +203,28 @@ GenerationRecord Project::FinishGeneration() {
     record.species = evolution_.Advance(scores, &record.population);
   }
   ResetResults();
+  if (!last) CarryElites(record);
   return record;
+}
+
+void Project::CarryElites(const GenerationRecord& record) {
+  if (!options_.carry_elites) return;
+  for (std::size_t e = 0; e < options_.evaluation.environments.size(); ++e) {
+    const LearningOptions& learning = options_.evaluation.For(e).learning;
+    if (learning.enabled && learning.steps > 0) return;  // its seed is the individual's own
+  }
+  std::unordered_map<std::uint64_t, std::size_t> parent;  // id -> index in the record
+  for (std::size_t k = 0; k < record.population.size(); ++k) parent[record.population[k].id] = k;
+  const std::vector<Individual>& population = evolution_.population();
+  for (std::size_t i = 0; i < population.size(); ++i) {
+    if (population[i].origin != Origin::kElite) continue;
+    const auto it = parent.find(population[i].parents[0]);
+    if (it == parent.end() || record.population[it->second].genome != population[i].genome) continue;
+    const std::vector<EvaluationResult>& evaluations = record.results[it->second].evaluations;
+    if (evaluations.size() != results_[i].size()) continue;
+    for (std::size_t e = 0; e < evaluations.size(); ++e) results_[i][e] = evaluations[e];
+    missing_ -= static_cast<int>(evaluations.size());
+  }
 }
 
 }  // namespace ero

@@ -108,7 +108,8 @@ class Project {
   bool finished() const { return search_.finished; }
   const Evolution& evolution() const { return evolution_; }
 
-  // Every task of the current generation, in a fixed order.
+  // Every task of the current generation, in a fixed order: but those whose results an elite
+  // carried over (ProjectOptions::carry_elites).
   std::vector<Task> Tasks() const;
   // The genome a task evaluates.
   const Genome& GenomeOf(const Task& task) const;
@@ -138,6 +139,9 @@ class Project {
   GenerationRecord FinishGeneration();
 
  private:
+  // The results of the elites of the generation just made, from `record` (their parents').
+  void CarryElites(const GenerationRecord& record);
+
   ProjectOptions options_;
   Evolution evolution_;
   // Per individual, per environment.

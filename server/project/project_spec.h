@@ -33,6 +33,10 @@ struct ProjectOptions {
   EvolutionConfig evolution;
   EvaluationPlan evaluation;
   SearchOptions search;
+  // Without lifetime learning an elite scores what it scored (Project::SeedOf): its results are
+  // carried into the next generation instead of evaluated again (docs/performance.md, goal 3).
+  // Not in the spec; false evaluates every individual (the tests compare the two).
+  bool carry_elites = true;
 };
 
 // The options `spec` asks for, every absent field at its default; InvalidArgument naming the

@@ -128,17 +128,21 @@ void Scheduler::Restore(RestoredProject restored) {
       QueueGenerationLocked(*entry);
       // The results saved at the last stop count as if they had just come in.
       if (restored.partial_generation == entry->project->generation()) {
+        std::map<std::pair<int, int>, int> slot_of;  // (individual, environment) -> slot
+        for (int i = 0; i < static_cast<int>(entry->tasks.slots().size()); ++i) {
+          const Task& task = entry->tasks.slot(i).task;
+          slot_of[{task.individual, task.environment}] = i;
+        }
         for (Project::Recorded& r : restored.partial) {
-          const std::size_t index =
-              static_cast<std::size_t>(r.individual) * entry->environment_options.size() +
-              static_cast<std::size_t>(r.environment);
-          if (index >= entry->tasks.slots().size()) continue;
-          TaskSlot& slot = entry->tasks.slot(static_cast<int>(index));
+          const auto found = slot_of.find({r.individual, r.environment});
+          if (found == slot_of.end()) continue;  // (no such task: an elite's, carried over)
+          const int index = found->second;
+          TaskSlot& slot = entry->tasks.slot(index);
           if (slot.state != TaskSlot::State::kQueued ||
               !entry->project->Record(slot.task, std::move(r.result))) {
             continue;
           }
-          FinishLocked(*entry, static_cast<int>(index));
+          FinishLocked(*entry, index);
           ++entry->progress.tasks_finished;
         }
       }
@@ -203,6 +207,7 @@ v1::ProjectStatus Scheduler::StatusLocked(const Entry& e) const {
   if (!e.progress.history.empty()) *s.mutable_last() = e.progress.history.back();
   s.set_tasks_generated(static_cast<std::uint64_t>(e.progress.tasks_generated));
   s.set_tasks_finished(static_cast<std::uint64_t>(e.progress.tasks_finished));
+  s.set_tasks_carried(static_cast<std::uint64_t>(e.progress.tasks_carried));
   s.set_tasks_in_flight(static_cast<std::uint32_t>(e.tasks.in_flight()));
   s.set_tasks_queued(static_cast<std::uint32_t>(e.tasks.queue().size()));
   s.set_workers(static_cast<std::uint32_t>(e.tasks.Holders().size()));

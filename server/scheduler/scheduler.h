@@ -56,6 +56,7 @@ namespace ero {
 // project itself.
 struct ProjectProgress {
   long tasks_generated = 0;  // before the current generation's tasks
+  long tasks_carried = 0;    // results carried over instead (ProjectOptions::carry_elites)
   long tasks_finished = 0;
   double simulating = 0.0;   // worker seconds spent on its tasks
   double runtime = 0.0;      // seconds since submission, pauses and restarts included

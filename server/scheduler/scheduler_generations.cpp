@@ -39,12 +39,16 @@ Scheduler::NextGeneration Scheduler::PrepareGeneration(const Project& project) c
   NextGeneration next;
   next.generation = project.generation();
   const int max_parts = project.options().evaluation.base.validity.max_parts;
-  const std::size_t environments = project.options().evaluation.environments.size();
-  for (const Individual& individual : project.evolution().population()) {
+  const std::vector<Individual>& population = project.evolution().population();
+  for (const Individual& individual : population) {
     next.genomes.push_back(std::make_shared<const Genome>(individual.genome));
-    if (options_.longest_first) {  // one cost per task: an individual's environments in a row
-      next.costs.insert(next.costs.end(), environments,
-                        PredictedCost(individual.genome, max_parts));
+  }
+  if (options_.longest_first) {  // one cost per task (an elite carried over has none)
+    std::vector<double> cost(population.size(), -1.0);
+    for (const Task& task : project.Tasks()) {
+      const auto i = static_cast<std::size_t>(task.individual);
+      if (cost[i] < 0.0) cost[i] = PredictedCost(population[i].genome, max_parts);
+      next.costs.push_back(cost[i]);
     }
   }
   return next;
@@ -63,6 +67,9 @@ void Scheduler::QueueGenerationLocked(Entry& e) {
     tasks_[e.tasks.slot(i).id] = {e.id, i};
   }
   e.progress.tasks_generated += static_cast<long>(e.tasks.slots().size());
+  e.progress.tasks_carried += static_cast<long>(e.project->evolution().population().size() *
+                                                e.environment_options.size()) -
+                              static_cast<long>(e.tasks.slots().size());
 }
 
 void Scheduler::MarkFinishingLocked(const std::shared_ptr<Entry>& e,
@@ -138,6 +145,7 @@ std::vector<std::shared_ptr<Scheduler::Entry>> Scheduler::SaveGeneration(
     write = nullptr;
   }
   Deferred deferred;
+  std::vector<std::shared_ptr<Entry>> complete;
   {
     std::lock_guard lock(mutex_);
     e->finishing = false;
@@ -156,10 +164,15 @@ std::vector<std::shared_ptr<Scheduler::Entry>> Scheduler::SaveGeneration(
       // The rows and the checkpoint are written while the next generation is evaluated (it is
       // not finished before: MarkFinishingLocked).
       e->writing = static_cast<bool>(write);
+      // A generation of elites alone, every result carried over, is complete at once.
+      if ((e->state == v1::PROJECT_RUNNING || e->state == v1::PROJECT_PAUSED) &&
+          e->project->GenerationComplete()) {
+        MarkFinishingLocked(e, complete);
+      }
     }
   }
   RunDeferred(deferred);
-  if (!write) return {};
+  if (!write) return complete;
   return WriteCheckpoint(e, std::move(write), generation);
 }
 
