@@ -267,6 +267,31 @@ TEST(ProjectTest, AnElitesResultsAreCarriedOverAndTheRunIsTheSame) {
   EXPECT_EQ(learning_tasks, (std::vector<int>{24, 24, 24, 24}));
 }
 
+// A result the scheduler gave up on (every attempt lost) is a stand-in, not the genome's score:
+// an elite whose parent has one is evaluated again.
+TEST(ProjectTest, AGivenUpResultIsNotCarriedOver) {
+  for (const bool given_up : {false, true}) {
+    ProjectOptions o = Small();
+    o.carry_elites = true;
+    Project p(o);
+    for (const Task& t : p.Tasks()) {
+      EvaluationResult r = Fake(t);
+      if (given_up) {
+        r.fitness = 0.0;
+        r.stop_reason = StopReason::kFailed;
+      }
+      p.Record(t, r);
+    }
+    const GenerationRecord record = p.FinishGeneration();
+    EXPECT_EQ(record.carried, 0);
+    if (given_up) {
+      EXPECT_EQ(p.Tasks().size(), 12u) << "every elite evaluated again";
+    } else {
+      EXPECT_LT(p.Tasks().size(), 12u) << "the elites carried over";
+    }
+  }
+}
+
 TEST(ProjectTest, StrayResultsAreIgnored) {
   Project p(Small());
   Task t = p.Tasks()[0];

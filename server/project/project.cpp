@@ -50,6 +50,7 @@ void Project::ResetResults() {
   results_.assign(evolution_.population().size(),
                   std::vector<std::optional<EvaluationResult>>(environments));
   missing_ = static_cast<int>(evolution_.population().size() * environments);
+  carried_ = 0;
 }
 
 double Novelty(const Eigen::Vector3d& behaviour, const std::vector<Eigen::Vector3d>& archive,
@@ -154,6 +155,7 @@ GenerationRecord Project::FinishGeneration() {
     record.results.push_back(std::move(r));
     record.evaluations += static_cast<int>(record.results.back().evaluations.size());
   }
+  record.carried = carried_;
   record.coverage = static_cast<int>(search_.visited.size());
   // 4.1: novelty, individual by individual against the archive, which takes the novel ones
   // (Algorithm 4.1.1); selection uses it until the switch to fitness (4.3.2).
@@ -222,8 +224,14 @@ void Project::CarryElites(const GenerationRecord& record) {
     if (it == parent.end() || record.population[it->second].genome != population[i].genome) continue;
     const std::vector<EvaluationResult>& evaluations = record.results[it->second].evaluations;
     if (evaluations.size() != results_[i].size()) continue;
+    // A result the scheduler gave up on (every attempt lost) is a stand-in: evaluated again.
+    const auto given_up = [](const EvaluationResult& r) {
+      return r.stop_reason == StopReason::kFailed;
+    };
+    if (std::any_of(evaluations.begin(), evaluations.end(), given_up)) continue;
     for (std::size_t e = 0; e < evaluations.size(); ++e) results_[i][e] = evaluations[e];
     missing_ -= static_cast<int>(evaluations.size());
+    carried_ += static_cast<int>(evaluations.size());
   }
 }
 

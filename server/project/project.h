@@ -68,7 +68,8 @@ struct GenerationRecord {
   // 4.3's "maximum fitness": the best fitness found in this generation or any before it.
   double best_so_far = 0.0;
   double mean_fitness = 0.0;
-  int evaluations = 0;
+  int evaluations = 0;     // results, the elites' carried over included
+  int carried = 0;         // ... of which carried over (not evaluated this generation)
   int invalid = 0;         // individuals whose worst evaluation failed the validity test
   int watchdog_stops = 0;  // ... was stopped by the watchdog
   int failed = 0;          // evaluations given up by the scheduler (StopReason::kFailed)
@@ -147,6 +148,7 @@ class Project {
   // Per individual, per environment.
   std::vector<std::vector<std::optional<EvaluationResult>>> results_;
   int missing_ = 0;
+  int carried_ = 0;  // results carried over into the current generation
   SearchState search_;
   void ResetResults();
 };

@@ -135,7 +135,7 @@ void Scheduler::Restore(RestoredProject restored) {
         }
         for (Project::Recorded& r : restored.partial) {
           const auto found = slot_of.find({r.individual, r.environment});
-          if (found == slot_of.end()) continue;  // (no such task: an elite's, carried over)
+          if (found == slot_of.end()) continue;  // (no such task)
           const int index = found->second;
           TaskSlot& slot = entry->tasks.slot(index);
           if (slot.state != TaskSlot::State::kQueued ||

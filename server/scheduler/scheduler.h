@@ -85,7 +85,8 @@ class ProjectSink {
   // OnGeneration, once the next generation is queued and before it is finished; a failing
   // writing pauses or fails the project as a failing OnCheckpoint does, and Resume runs it
   // again (OnGeneration only if it failed). The last generation's is written before the
-  // project finishes. By default OnCheckpoint, at once.
+  // project finishes. By default OnCheckpoint, at once, and an empty writing: a sink whose
+  // checkpoint must follow its rows (a server's: it records their sizes) overrides this.
   using CheckpointWrite = std::function<Status()>;
   virtual StatusOr<CheckpointWrite> PrepareCheckpoint(const Project& project,
                                                       const ProjectProgress& progress) {

@@ -29,7 +29,9 @@ v1::GenerationStats StatsOf(const GenerationRecord& record, double seconds) {
   s.set_novelty(record.novelty);
   s.set_archive(static_cast<std::uint32_t>(record.archive_size));
   s.set_seconds(seconds);
-  s.set_evaluations_per_second(seconds > 0.0 ? record.evaluations / seconds : 0.0);
+  // (The rate of the evaluations made: the elites' carried over took no time.)
+  s.set_evaluations_per_second(seconds > 0.0 ? (record.evaluations - record.carried) / seconds
+                                             : 0.0);
   return s;
 }
 
@@ -133,6 +135,7 @@ std::vector<std::shared_ptr<Scheduler::Entry>> Scheduler::SaveGeneration(
     StatusOr<ProjectSink::CheckpointWrite> prepared = e->sink->PrepareCheckpoint(*e->project, progress);
     if (prepared.ok()) {
       write = *std::move(prepared);
+      if (!write) write = [] { return Status::Ok(); };  // (nothing to write but the rows)
     } else {
       written = prepared.status();
     }
