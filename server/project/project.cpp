@@ -13,6 +13,17 @@ namespace {
 constexpr std::uint64_t kEvaluationStream = 0xe7a1;
 constexpr std::uint64_t kLearningStream = 0x1ea4;
 
+// The record's individuals stopped by the validity test or the watchdog (by their worst
+// evaluation), and its evaluations given up.
+void CountStops(GenerationRecord& record) {
+  for (const IndividualResult& r : record.results) {
+    const StopReason reason = WorstEvaluation(r).stop_reason;
+    record.invalid += reason == StopReason::kInvalid;
+    record.watchdog_stops += reason != StopReason::kInvalid && reason != StopReason::kFinished;
+    for (const EvaluationResult& e : r.evaluations) record.failed += e.stop_reason == StopReason::kFailed;
+  }
+}
+
 }  // namespace
 
 std::uint64_t TaskSeed(std::uint64_t individual_seed, std::size_t environment) {
@@ -179,12 +190,7 @@ GenerationRecord Project::FinishGeneration() {
   }
   for (std::size_t i = 0; i < n; ++i) record.results[i].score = scores[i];
   record.archive_size = static_cast<int>(search_.archive.size());
-  for (const IndividualResult& r : record.results) {
-    const StopReason reason = WorstEvaluation(r).stop_reason;
-    record.invalid += reason == StopReason::kInvalid;
-    record.watchdog_stops += reason != StopReason::kInvalid && reason != StopReason::kFinished;
-    for (const EvaluationResult& e : r.evaluations) record.failed += e.stop_reason == StopReason::kFailed;
-  }
+  CountStops(record);
   record.best = static_cast<int>(std::max_element(fitness.begin(), fitness.end()) - fitness.begin());
   record.best_fitness = fitness[record.best];
   search_.best_so_far = std::max(search_.best_so_far, record.best_fitness);
