@@ -50,9 +50,13 @@ bool FreezeHoldingATask(Process& worker, const fs::path& dir, const std::string&
   return WaitUntil(
       60.0,
       [&] {
+        // (The worker holds its threads' tasks and some ready: any number in flight will do.
+        // Exactly one, as this asked before workers leased in batches, is a generation's tail
+        // only, which a probe can miss in every generation of a short run.)
+        static const std::regex in_flight(R"( ([1-9][0-9]*) in flight)");
         worker.Signal(SIGSTOP);
-        const bool holding = Ero(dir, {"status", id, "--server", server}).text.find(" 1 in flight") !=
-                             std::string::npos;
+        const bool holding =
+            std::regex_search(Ero(dir, {"status", id, "--server", server}).text, in_flight);
         if (!holding) worker.Signal(SIGCONT);
         return holding;
       },

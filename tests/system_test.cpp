@@ -214,9 +214,11 @@ TEST(SystemTest, AWorkerKilledMidRunLosesItsTasksToAnother) {
   const bool holding = WaitUntil(
       60.0,
       [&] {
+        // (Any number in flight: exactly one, with batched leases, is a generation's tail only.)
+        static const std::regex in_flight(R"( ([1-9][0-9]*) in flight)");
         doomed->Signal(SIGSTOP);
-        const bool held = Ero(dir, {"status", "1", "--server", s}).text.find(" 1 in flight") !=
-                          std::string::npos;
+        const bool held =
+            std::regex_search(Ero(dir, {"status", "1", "--server", s}).text, in_flight);
         if (!held) doomed->Signal(SIGCONT);
         return held;
       },
