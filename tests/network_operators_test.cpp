@@ -123,12 +123,15 @@ TEST(NetworkOperatorsTest, RecombinationRepairsNeuronsLeftWithoutInput) {
   other.connections[2].weight = -1.0;
   for (std::uint64_t seed = 0; seed < 64; ++seed) {
     Random rng(seed);
-    const NeuralNetwork child = RecombineNetworks(fitter, other, rng);
+    NeuralNetwork child = fitter;
+    RecombineNetworkInto(child, fitter, other, rng);
     EXPECT_TRUE(ValidateNetwork(child, false, GenomeLimits{}, "child").ok());
     EXPECT_TRUE(child.connections[2].weight == 1.0 || child.connections[2].weight == -1.0);
   }
   Random rng(0);
-  EXPECT_EQ(RecombineNetworks(fitter, fitter, rng), fitter);
+  NeuralNetwork same = fitter;
+  RecombineNetworkInto(same, fitter, fitter, rng);
+  EXPECT_EQ(same, fitter);
 }
 
 TEST(NetworkOperatorsTest, AMatchingConnectionTakesTheOtherParentsLastOfItsKey) {

@@ -75,6 +75,12 @@ struct Endpoint {
   friend auto operator<=>(const Endpoint&, const Endpoint&) = default;
 };
 
+// An endpoint in one word, its kind above its index: equal and ordered as the endpoints are
+// (the evolution operators' keys and signatures compare connections by these).
+inline std::uint64_t Packed(const Endpoint& e) {
+  return (static_cast<std::uint64_t>(e.kind) << 32) | e.index;
+}
+
 struct Neuron {
   std::uint32_t marking = 0;  // historical marking (neuron counter, 2.4.4)
   TransferFunction function = TransferFunction::kSigmoid;

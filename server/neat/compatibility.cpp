@@ -10,10 +10,6 @@ namespace {
 
 constexpr double kPi = std::numbers::pi;
 
-std::uint64_t Pack(const Endpoint& e) {
-  return (static_cast<std::uint64_t>(e.kind) << 32) | e.index;
-}
-
 // Walks two ranges sorted by `key`: `only_a` / `only_b` for elements one side lacks, `both` for
 // pairs with equal keys.
 template <typename A, typename B, typename Key, typename OnlyA, typename OnlyB, typename Both>
@@ -48,7 +44,7 @@ CreatureSignature::Range AppendNetwork(const NeuralNetwork& network,
   range.connection_begin = static_cast<std::uint32_t>(connections.size());
   for (const NeuralConnection& c : network.connections) {
     connections.push_back(NetworkSignature::Connection{
-        {Pack(c.source), Pack(c.target) | (static_cast<std::uint64_t>(c.input) << 40)},
+        {Packed(c.source), Packed(c.target) | (static_cast<std::uint64_t>(c.input) << 40)},
         c.weight,
         c.enabled});
   }

@@ -35,7 +35,7 @@ void MutateCreature(Genome& genome, const NeatParameters& params, MarkingCounter
 
 // 2.4.4: a copy of `fitter` whose nodes and connections that match `other`'s by marking take
 // each internal property from either parent, and whose matching networks (and brains) are
-// recombined neuron by neuron (RecombineNetworks).
+// recombined neuron by neuron (RecombineNetworkInto).
 Genome RecombineCreatures(const Genome& fitter, const Genome& other, Random& rng);
 
 // Sims's crossover (2.4.1): the nodes of both parents in a row, the child taking the first

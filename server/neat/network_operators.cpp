@@ -19,10 +19,6 @@ struct ConnectionKey {
   friend auto operator<=>(const ConnectionKey&, const ConnectionKey&) = default;
 };
 
-std::uint64_t Packed(const Endpoint& e) {
-  return (std::uint64_t{static_cast<std::uint8_t>(e.kind)} << 32) | e.index;
-}
-
 ConnectionKey KeyOf(const NeuralConnection& c) {
   return {Packed(c.source), Packed(c.target), c.input};
 }
@@ -333,13 +329,6 @@ void RecombineNetworkInto(NeuralNetwork& child, const NeuralNetwork& fitter,
       }
     }
   }
-}
-
-NeuralNetwork RecombineNetworks(const NeuralNetwork& fitter, const NeuralNetwork& other,
-                                Random& rng) {
-  NeuralNetwork child = fitter;
-  RecombineNetworkInto(child, fitter, other, rng);
-  return child;
 }
 
 }  // namespace ero

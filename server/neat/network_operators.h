@@ -37,14 +37,11 @@ NeuralNetwork RandomNetwork(const NetworkGenerationParameters& params, const Gen
 void MutateNetwork(NeuralNetwork& network, const NetworkMutationParameters& params,
                    const GenomeLimits& limits, bool brain, MarkingCounters& markings, Random& rng);
 
-// 2.4.3: a copy of `fitter` whose neurons matching `other`'s by marking take their transfer
-// function (with its bias) from either parent, and whose connections matching by (source,
-// target, input) take weight and disabled flag from either; a neuron left without an enabled
-// connection in or out gets back one that is enabled in `fitter`.
-NeuralNetwork RecombineNetworks(const NeuralNetwork& fitter, const NeuralNetwork& other,
-                                Random& rng);
-// The same in place: `child` is a copy of `fitter` on entry (a recombined genome's own network)
-// and becomes what RecombineNetworks(fitter, other, rng) returns, without a second copy.
+// 2.4.3, in place: `child`, a copy of `fitter` on entry (a recombined genome's own network),
+// has its neurons matching `other`'s by marking take their transfer function (with its bias)
+// from either parent, and its connections matching by (source, target, input) take weight and
+// disabled flag from either; a neuron left without an enabled connection in or out gets back
+// one that is enabled in `fitter`.
 void RecombineNetworkInto(NeuralNetwork& child, const NeuralNetwork& fitter,
                           const NeuralNetwork& other, Random& rng);
 
