@@ -1,6 +1,7 @@
 #!/bin/bash
-# The serial part of each generation boundary as a real server measures it, and the writing of
-# the generation's rows and checkpoint that the next generation's evaluation overlaps (docs/performance.md, goal 3): an
+# The serial part of each generation boundary as a real server measures it, and the writing that
+# the next generation's evaluation overlaps (the rows, the next generation's speciation, the
+# checkpoint; docs/performance.md, goal 3): an
 # ero-server with its data dir, one ero-worker with 2 threads, a project of 300 creatures with
 # 2 s tests for 40 generations (short tests, so that the boundaries are a large part of the run).
 #
@@ -32,5 +33,5 @@ curl -s 127.0.0.1:$METRICS/metrics | grep -E '^ero_(generation_boundar|checkpoin
        END { n = v["ero_generation_boundaries_total"]
              b = 1000 * v["ero_generation_boundary_seconds_total"] / n
              w = 1000 * v["ero_checkpoint_write_seconds_total"] / n
-             printf "per boundary: %.1f ms waited for, %.1f ms of rows and checkpoint writing overlapped " \
+             printf "per boundary: %.1f ms waited for, %.1f ms of rows, speciation and checkpoint overlapped " \
                     "(%.1f ms when it was waited for too)\n", b, w, b + w }'

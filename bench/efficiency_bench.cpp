@@ -3,11 +3,14 @@
 // Every genome of a real population (--from, e.g. results/swimming/final_population.json) is
 // evaluated once on one thread with the spec's evaluation (--spec, default
 // examples/swimming.txtpb), and its time is kept. Then the next generation is made from those
-// results (Evolution::Advance, as the server would) and evaluated the same way: that generation
-// is the one modelled, since the server orders a generation before any of it has run. The serial
-// part of a generation is the median of five Evolution::Advance calls (the first on the measured
-// scores), each with the next generation's tasks prepared as the server does. The offspring generation is replayed for W one-thread workers (Makespan below: leases
-// of --latency-ms per call, tasks run in the order they came), and the generation ends when the
+// results (Evolution::Reproduce, as the server does) and evaluated the same way: that
+// generation is the one modelled, since the server orders a generation before any of it has
+// run; its elites' tasks are left out, as the server carries their results over. The serial
+// part of a generation is the median of five reproductions (the first on the measured scores),
+// each with the next generation's tasks prepared as the server does; the speciation that
+// follows each is timed apart, as the server does it while the next generation is evaluated.
+// The offspring generation is replayed for W one-thread workers (Makespan below: leases of
+// --latency-ms per call, tasks run in the order they came), and the generation ends when the
 // last result is in; the serial part follows, during which every worker waits. Printed for
 // every W of --workers, the efficiency (worker time spent simulating / (W x (generation +
 // serial part))) of:
@@ -23,6 +26,8 @@
 //                  does not use it)
 //   known order    the same with the queue sorted by the measured times, the best a
 //                  prediction could reach
+//   spec waited    +ready back, with the speciation waited for too (the server before it was
+//                  done while the next generation is evaluated)
 //
 // and "generation", the seconds one generation takes the server now; "serial wait", its share
 // of the serial part.
@@ -205,31 +210,64 @@ std::vector<double> Ordered(const std::vector<double>& tasks, const std::vector<
   return order;
 }
 
-// The median of five serial parts on a copy of `evolution`, the first on `scores`, the others on
-// random scores: each an Advance() and the next generation's tasks prepared as the server does
-// (Scheduler::PrepareGeneration: a copy of each genome and its predicted cost); `offspring`: the
-// population the first call made.
-double SerialPart(const ero::Evolution& evolution, const std::vector<double>& scores,
+// The serial part of a generation as the server has it: what every worker waits for (the
+// reproduction, and the next generation's tasks prepared as Scheduler::PrepareGeneration does:
+// a copy of each genome and its predicted cost), and the speciation of the next generation,
+// done while it is evaluated (Project::Speciation::kLater).
+struct Serial {
+  double waited = 0.0;
+  double overlapped = 0.0;
+};
+
+// The medians of five serial parts on a copy of `evolution`, the first on `scores`, the others
+// on random scores; `offspring`: the population the first made.
+Serial SerialPart(const ero::Evolution& evolution, const std::vector<double>& scores,
                   int max_parts, std::vector<ero::Individual>* offspring) {
   ero::Random rng(7);
-  std::vector<double> times;
+  std::vector<double> waited, overlapped;
   ero::Evolution copy = evolution;
   std::vector<double> s = scores;
   for (int g = 0; g < 5; ++g) {
     const auto start = Clock::now();
-    copy.Advance(s);
+    copy.Reproduce(s);
     std::vector<std::shared_ptr<const ero::Genome>> genomes;
     std::vector<double> costs;
     for (const ero::Individual& individual : copy.population()) {
       genomes.push_back(std::make_shared<const ero::Genome>(individual.genome));
       costs.push_back(ero::PredictedCost(individual.genome, max_parts));
     }
-    times.push_back(Seconds(start));
+    waited.push_back(Seconds(start));
+    const auto speciation = Clock::now();
+    copy.Speciate();
+    overlapped.push_back(Seconds(speciation));
     if (g == 0) *offspring = copy.population();
     for (double& x : s) x = rng.Uniform(0.0, 10.0);
   }
-  std::sort(times.begin(), times.end());
-  return times[times.size() / 2];
+  std::sort(waited.begin(), waited.end());
+  std::sort(overlapped.begin(), overlapped.end());
+  return {waited[waited.size() / 2], overlapped[overlapped.size() / 2]};
+}
+
+// Whether the server carries an individual's results over instead of evaluating it
+// (Project::CarryElites): an elite, without lifetime learning.
+bool Carried(const ero::Individual& individual, const ero::ProjectOptions& project) {
+  for (std::size_t e = 0; e < project.evaluation.environments.size(); ++e) {
+    const ero::LearningOptions& learning = project.evaluation.For(e).learning;
+    if (learning.enabled && learning.steps > 0) return false;
+  }
+  return project.carry_elites && individual.origin == ero::Origin::kElite;
+}
+
+// `values` (one per individual and environment) without those of the individuals carried over.
+std::vector<double> Evaluated(const std::vector<double>& values,
+                              const std::vector<ero::Individual>& offspring,
+                              const ero::ProjectOptions& project) {
+  const std::size_t environments = project.evaluation.environments.size();
+  std::vector<double> kept;
+  for (std::size_t k = 0; k < values.size(); ++k) {
+    if (!Carried(offspring[k / environments], project)) kept.push_back(values[k]);
+  }
+  return kept;
 }
 
 struct Args {
@@ -285,44 +323,54 @@ int main(int argc, char** argv) {
   config.population_size = static_cast<int>(genomes.size());
   ero::Evolution evolution(config, project->seed, genomes);
   std::vector<ero::Individual> offspring;
-  const double serial = SerialPart(evolution, parents.scores,
-                                   project->evaluation.base.validity.max_parts, &offspring);
+  const Serial part = SerialPart(evolution, parents.scores,
+                                 project->evaluation.base.validity.max_parts, &offspring);
+  const double serial = part.waited;
   std::vector<ero::Genome> children;
   for (const ero::Individual& i : offspring) children.push_back(i.genome);
   const Measured m = Measure(children, *project);
-  const std::vector<double> from_parents = FromParents(
-      evolution.population(), parents, offspring, m, project->evaluation.environments.size());
+  // The elites' tasks are not made (their results are carried over): not modelled either.
+  const std::vector<double> tasks = Evaluated(m.tasks, offspring, *project);
+  const std::vector<double> parts = Evaluated(m.parts, offspring, *project);
+  const std::vector<double> from_parents =
+      Evaluated(FromParents(evolution.population(), parents, offspring, m,
+                            project->evaluation.environments.size()),
+                offspring, *project);
 
-  const std::vector<double>& tasks = m.tasks;
   const double simulating = std::accumulate(tasks.begin(), tasks.end(), 0.0);
   std::vector<double> sorted = tasks;
   std::sort(sorted.begin(), sorted.end(), std::greater<>());
-  const std::vector<double> predicted = Ordered(tasks, m.parts);
+  const std::vector<double> predicted = Ordered(tasks, parts);
   const std::vector<double> by_parents = Ordered(tasks, from_parents);
-  std::printf("%zu tasks: the offspring of %s (%s), evaluated on one thread\n", tasks.size(),
-              args.from.c_str(), args.spec_path.c_str());
-  std::printf("task time: mean %.1f ms, median %.1f ms, longest %.1f ms; serial part %.1f ms; "
-              "round trip %.1f ms\ncorrelation with the time: phenotype parts %.2f, the parent's "
-              "time scaled by parts %.2f\n",
+  std::printf("%zu tasks: the offspring of %s (%s), evaluated on one thread; %zu elites' "
+              "carried over\n",
+              tasks.size(), args.from.c_str(), args.spec_path.c_str(), m.tasks.size() - tasks.size());
+  std::printf("task time: mean %.1f ms, median %.1f ms, longest %.1f ms; serial part %.1f ms "
+              "waited for, %.1f ms of speciation while the generation is evaluated; round trip "
+              "%.1f ms\ncorrelation with the time: phenotype parts %.2f, the parent's time scaled "
+              "by parts %.2f\n",
               1000.0 * simulating / static_cast<double>(tasks.size()),
               1000.0 * sorted[sorted.size() / 2], 1000.0 * sorted.front(), 1000.0 * serial,
-              1000.0 * args.latency, Correlation(m.parts, tasks), Correlation(from_parents, tasks));
+              1000.0 * part.overlapped, 1000.0 * args.latency, Correlation(parts, tasks),
+              Correlation(from_parents, tasks));
   std::printf("efficiency = time simulating / (workers x (generation + serial part)); one-thread "
               "workers\n");
-  std::printf("%8s %12s %11s %11s %11s %11s %11s %11s %11s\n", "workers", "generation",
+  std::printf("%8s %12s %11s %11s %11s %11s %11s %11s %11s %11s\n", "workers", "generation",
               "1 per call", "prefetch 2", "+parts", "+ready back", "parent time", "known order",
-              "serial wait");
+              "spec waited", "serial wait");
   const Policy single{0, false}, ahead{2, false}, back{2, true};
   for (int w : args.workers) {
-    auto efficiency = [&](const std::vector<double>& order, Policy policy) {
-      const double generation = Makespan(order, w, args.latency, policy) + serial;
+    auto efficiency = [&](const std::vector<double>& order, Policy policy, double waited) {
+      const double generation = Makespan(order, w, args.latency, policy) + waited;
       return 100.0 * simulating / (static_cast<double>(w) * generation);
     };
     const double generation = Makespan(predicted, w, args.latency, back) + serial;
-    std::printf("%8d %10.3f s %10.1f%% %10.1f%% %10.1f%% %10.1f%% %10.1f%% %10.1f%% %10.1f%%\n", w,
-                generation, efficiency(tasks, single), efficiency(tasks, ahead),
-                efficiency(predicted, ahead), efficiency(predicted, back),
-                efficiency(by_parents, back), efficiency(sorted, back), 100.0 * serial / generation);
+    // ("spec waited": the server now, had the workers waited for the speciation too.)
+    std::printf("%8d %10.3f s %10.1f%% %10.1f%% %10.1f%% %10.1f%% %10.1f%% %10.1f%% %10.1f%% %10.1f%%\n",
+                w, generation, efficiency(tasks, single, serial), efficiency(tasks, ahead, serial),
+                efficiency(predicted, ahead, serial), efficiency(predicted, back, serial),
+                efficiency(by_parents, back, serial), efficiency(sorted, back, serial),
+                efficiency(predicted, back, serial + part.overlapped), 100.0 * serial / generation);
   }
   return 0;
 }

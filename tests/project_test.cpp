@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include "server/project/project_checkpoint.h"
 #include "worker/sim/evaluation.h"
 
 namespace ero {
@@ -265,6 +266,97 @@ TEST(ProjectTest, AnElitesResultsAreCarriedOverAndTheRunIsTheSame) {
   std::vector<int> learning_tasks;
   run(true, true, &learning_tasks);
   EXPECT_EQ(learning_tasks, (std::vector<int>{24, 24, 24, 24}));
+}
+
+// Issue 16: the next generation's speciation can wait while it is evaluated (the server's
+// order, Project::Speciation::kLater): its tasks are the same, and so is the run, whether it is
+// done by Speciate() or by the next FinishGeneration.
+TEST(ProjectTest, TheNextGenerationsSpeciationCanWaitAndTheRunIsTheSame) {
+  ProjectOptions o = Small(2);
+  o.generations = 5;
+  o.evolution.initial = InitialPopulation::kRandom;
+  Project now(o), later(o), left(o);
+  std::size_t most_species = 0;
+  while (!now.finished()) {
+    const std::vector<Task> tasks = now.Tasks();
+    for (Project* p : {&later, &left}) {
+      const std::vector<Task> theirs = p->Tasks();
+      ASSERT_EQ(theirs.size(), tasks.size());
+      for (std::size_t k = 0; k < tasks.size(); ++k) {
+        EXPECT_EQ(theirs[k].individual, tasks[k].individual);
+        EXPECT_EQ(theirs[k].environment, tasks[k].environment);
+        EXPECT_TRUE(theirs[k].seed == tasks[k].seed);
+        EXPECT_TRUE(p->GenomeOf(theirs[k]) == now.GenomeOf(tasks[k]));
+      }
+      for (const Task& t : theirs) p->Record(t, Fake(t));
+    }
+    for (const Task& t : tasks) now.Record(t, Fake(t));
+    const GenerationRecord a = now.FinishGeneration();
+    const GenerationRecord b = later.FinishGeneration(Project::Speciation::kLater);
+    const GenerationRecord c = left.FinishGeneration(Project::Speciation::kLater);
+    EXPECT_EQ(later.speciation_pending(), !later.finished());
+    most_species = std::max(most_species, now.evolution().species().size());
+    for (const GenerationRecord* r : {&b, &c}) {
+      EXPECT_EQ(r->best_fitness, a.best_fitness);
+      EXPECT_EQ(r->threshold, a.threshold);
+      ASSERT_EQ(r->species.size(), a.species.size());
+      for (std::size_t j = 0; j < a.species.size(); ++j) {
+        EXPECT_EQ(r->species[j].id, a.species[j].id);
+        EXPECT_EQ(r->species[j].size, a.species[j].size);
+        EXPECT_EQ(r->species[j].offspring, a.species[j].offspring);
+      }
+    }
+    later.Speciate();
+    EXPECT_FALSE(later.speciation_pending());
+    EXPECT_EQ(ToProto(later.State()).SerializeAsString(), ToProto(now.State()).SerializeAsString());
+  }
+  EXPECT_TRUE(later.finished() && left.finished());
+  EXPECT_GT(most_species, 1u) << "a run of one species would not show the speciation's order";
+}
+
+// A project restored from a checkpoint taken between generations (through its encoding) does
+// not evaluate the elites of the generation it resumes: their carried results are in the
+// checkpoint, and it goes on as the project it was taken from.
+TEST(ProjectTest, ARestoredProjectCarriesItsElitesResultsOver) {
+  ProjectOptions o = Small(2);
+  o.carry_elites = true;
+  o.generations = 4;
+  Project a(o);
+  for (const Task& t : a.Tasks()) a.Record(t, Fake(t));
+  a.FinishGeneration();
+  const std::vector<Task> carried = a.Tasks();
+  ASSERT_LT(carried.size(), 24u) << "generation 1 has elites";
+  const v1::SavedProject saved = ToProto(a.State());
+  EXPECT_EQ(saved.carried_size(), static_cast<int>(24 - carried.size()));
+  StatusOr<ProjectState> state = FromProto(saved, o.evolution.neat.limits);
+  ASSERT_TRUE(state.ok()) << state.status().ToString();
+  Project b(o, *std::move(state));
+  while (!a.finished()) {
+    const std::vector<Task> tasks = a.Tasks();
+    const std::vector<Task> theirs = b.Tasks();
+    ASSERT_EQ(theirs.size(), tasks.size()) << "generation " << a.generation();
+    for (std::size_t k = 0; k < tasks.size(); ++k) {
+      EXPECT_EQ(theirs[k].individual, tasks[k].individual);
+      EXPECT_EQ(theirs[k].environment, tasks[k].environment);
+    }
+    for (const Task& t : tasks) a.Record(t, Fake(t));
+    for (const Task& t : theirs) b.Record(t, Fake(t));
+    ASSERT_TRUE(b.GenerationComplete());
+    const GenerationRecord ra = a.FinishGeneration();
+    const GenerationRecord rb = b.FinishGeneration();
+    EXPECT_EQ(rb.carried, ra.carried);
+    ASSERT_EQ(rb.results.size(), ra.results.size());
+    for (std::size_t i = 0; i < ra.results.size(); ++i) {
+      EXPECT_EQ(rb.results[i].fitness, ra.results[i].fitness) << "individual " << i;
+    }
+    EXPECT_EQ(ToProto(b.State()).SerializeAsString(), ToProto(a.State()).SerializeAsString());
+  }
+  // A damaged checkpoint's carried result that fits no task is evaluated instead.
+  v1::SavedProject damaged = saved;
+  damaged.mutable_carried(0)->set_individual(1000);
+  StatusOr<ProjectState> restored = FromProto(damaged, o.evolution.neat.limits);
+  ASSERT_TRUE(restored.ok());
+  EXPECT_EQ(Project(o, *std::move(restored)).Tasks().size(), carried.size() + 1);
 }
 
 // A result the scheduler gave up on (every attempt lost) is a stand-in, not the genome's score:

@@ -951,6 +951,49 @@ TEST(SchedulerTest, ARestoredProjectGoesOnAsTheOriginalWould) {
   EXPECT_EQ(after.AddProject(Small(), std::make_unique<CountingSink>(&generations)), 8u);
 }
 
+// A project restored from the checkpoint between two generations does not evaluate again the
+// elites of the generation it resumes: every count is the uninterrupted run's.
+TEST(SchedulerTest, ARestoredProjectDoesNotEvaluateItsElitesAgain) {
+  ProjectOptions options = Small(8, 5);
+  options.evolution.initial = InitialPopulation::kRandom;
+  options.carry_elites = true;
+  FakeClock clock;
+  auto counts = [](const v1::ProjectStatus& p) {
+    return std::vector<std::uint64_t>{p.tasks_generated(), p.tasks_finished(), p.tasks_carried()};
+  };
+  RecordingSink::Log whole;
+  Scheduler original(Opts(clock));
+  const std::uint64_t w = original.RegisterWorker("w", 64);
+  const std::uint64_t id = original.AddProject(options, std::make_unique<RecordingSink>(&whole));
+  RunToEnd(original, w, id, 5);
+  ASSERT_EQ(original.Get(id)->state(), v1::PROJECT_FINISHED);
+  ASSERT_GT(original.Get(id)->tasks_carried(), 0u);
+
+  RecordingSink::Log first;
+  Scheduler before(Opts(clock));
+  const std::uint64_t w1 = before.RegisterWorker("w", 64);
+  const std::uint64_t id1 = before.AddProject(options, std::make_unique<RecordingSink>(&first));
+  RunToEnd(before, w1, id1, 2);
+  ASSERT_TRUE(first.state.has_value());
+  ASSERT_FALSE(first.state->carried.empty()) << "generation 2 has elites";
+  RecordingSink::Log rest;
+  Scheduler after(Opts(clock));
+  RestoredProject restored;
+  restored.id = id;
+  restored.options = options;
+  restored.state = first.state;
+  restored.progress = first.progress;
+  restored.sink = std::make_unique<RecordingSink>(&rest);
+  after.Restore(std::move(restored));
+  EXPECT_EQ(counts(*after.Get(id)), counts(*before.Get(id1)));
+  RunToEnd(after, after.RegisterWorker("w", 64), id, 3);
+  EXPECT_EQ(after.Get(id)->state(), v1::PROJECT_FINISHED);
+  EXPECT_EQ(counts(*after.Get(id)), counts(*original.Get(id)));
+  std::vector<std::pair<int, std::string>> joined = first.generations;
+  joined.insert(joined.end(), rest.generations.begin(), rest.generations.end());
+  EXPECT_EQ(joined, whole.generations);
+}
+
 TEST(SchedulerTest, OneWorkerThreadAlternatesBetweenProjects) {
   FakeClock clock;
   Scheduler s(Opts(clock));
@@ -1250,6 +1293,7 @@ class WritingSink : public ProjectSink {
   }
   StatusOr<CheckpointWrite> PrepareCheckpoint(const Project& project,
                                               const ProjectProgress&) override {
+    EXPECT_FALSE(project.speciation_pending()) << "the checkpoint is of a speciated generation";
     const int generation =
         project.finished() ? project.options().generations - 1 : project.generation() - 1;
     return CheckpointWrite([this, generation]() -> Status {
@@ -1371,6 +1415,46 @@ TEST(SchedulerTest, AGenerationsRowsAreWrittenWhileTheNextGenerationIsEvaluated)
   });
   EXPECT_EQ(s.Get(id)->generation(), 2u);
   EXPECT_EQ(log.written, (std::vector<int>{0, 1}));
+  RunToEnd(s, w, id, 1);
+  EXPECT_EQ(s.Get(id)->state(), v1::PROJECT_FINISHED);
+  EXPECT_EQ(log.written, (std::vector<int>{0, 1, 2}));
+  EXPECT_EQ(log.generations, UndisturbedRun(6, 3));
+}
+
+// Issue 16: the next generation is split into species while it is evaluated, between the rows
+// and the checkpoint of the generation before (only the generation after reads its species).
+TEST(SchedulerTest, TheNextGenerationGoesOutBeforeItIsSplitIntoSpecies) {
+  FakeClock clock;
+  Scheduler s(Opts(clock));
+  std::promise<void> writing, release;
+  std::shared_future<void> released = release.get_future().share();
+  WritingSink::Log log;
+  const std::uint64_t id = s.AddProject(
+      Small(6, 3), std::make_unique<WritingSink>(&log, [](int) { return Status::Ok(); },
+                                                 [&](int generation) {
+                                                   if (generation == 0) {
+                                                     writing.set_value();
+                                                     released.wait();
+                                                   }
+                                                 }));
+  const std::uint64_t w = s.RegisterWorker("w", 8);
+  ASSERT_TRUE(s.Compatibility(id, 100, nullptr).ok());
+  const std::vector<LeasedTask> first = Take(s, w, 8);
+  ASSERT_EQ(first.size(), 6u);
+  WhileWriting([&] { s.Submit(w, Evaluated(first)); }, writing.get_future(), release, [&] {
+    // Generation 1 is out, its species not yet assigned: the compatibility map waits for them.
+    const std::vector<LeasedTask> next = Take(s, w, 8);
+    ASSERT_EQ(next.size(), 6u);
+    EXPECT_EQ(next.front().task.generation, 1);
+    const StatusOr<CompatibilityMap> map = s.Compatibility(id, 100, nullptr);
+    EXPECT_EQ(map.status().code(), StatusCode::kFailedPrecondition);
+    EXPECT_THAT(map.status().message(), HasSubstr("ask again"));
+    EXPECT_EQ(s.Submit(w, Evaluated(next)).accepted, 6);
+  });
+  EXPECT_EQ(s.Get(id)->generation(), 2u);
+  int generation = -1;
+  EXPECT_TRUE(s.Compatibility(id, 100, &generation).ok());
+  EXPECT_EQ(generation, 2);
   RunToEnd(s, w, id, 1);
   EXPECT_EQ(s.Get(id)->state(), v1::PROJECT_FINISHED);
   EXPECT_EQ(log.written, (std::vector<int>{0, 1, 2}));

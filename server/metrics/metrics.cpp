@@ -113,13 +113,14 @@ void CollectCounters(const Scheduler& scheduler, Families& families) {
                     MetricType::Counter),
       static_cast<double>(c.boundaries));
   Add(families.Make("ero_generation_boundary_seconds_total",
-                    "From a generation's last result to the next generation queued (speciation, "
-                    "reproduction, the checkpoint's copy of the state): what the workers wait for",
+                    "From a generation's last result to the next generation queued (novelty, "
+                    "reproduction, the tasks prepared): what the workers wait for",
                     MetricType::Counter),
       c.boundary_seconds);
   Add(families.Make("ero_checkpoint_write_seconds_total",
-                    "Writing generations' rows and checkpoints, while the next generation is "
-                    "evaluated (not the last generation's, written before its project finishes)",
+                    "Writing generations' rows, the next generation's speciation and the "
+                    "checkpoints, while the next generation is evaluated (not the last "
+                    "generation's, written before its project finishes)",
                     MetricType::Counter),
       c.checkpoint_write_seconds);
 }

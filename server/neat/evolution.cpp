@@ -151,6 +151,20 @@ void Evolution::SpeciateCurrent() {
 
 std::vector<SpeciesReport> Evolution::Advance(std::span<const double> scores,
                                               std::vector<Individual>* replaced) {
+  std::vector<SpeciesReport> reports = Reproduce(scores, replaced);
+  Speciate();
+  return reports;
+}
+
+void Evolution::Speciate() {
+  if (!speciation_pending_) return;
+  SpeciateCurrent();
+  speciation_pending_ = false;
+}
+
+std::vector<SpeciesReport> Evolution::Reproduce(std::span<const double> scores,
+                                                std::vector<Individual>* replaced) {
+  Speciate();  // (the generation's species are read below)
   Random rng(DeriveSeed(seed_, {static_cast<std::uint64_t>(state_.generation), kReproductionStream}));
   // Scores are fitnesses or novelties: a non-finite or negative one counts as zero. Random
   // search selects on random numbers instead (4.2).
@@ -168,7 +182,7 @@ std::vector<SpeciesReport> Evolution::Advance(std::span<const double> scores,
   std::vector<Individual> previous = std::exchange(state_.population, std::move(next));
   if (replaced) *replaced = std::move(previous);
   ++state_.generation;
-  SpeciateCurrent();
+  speciation_pending_ = true;
   return reports;
 }
 

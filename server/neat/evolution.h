@@ -6,6 +6,7 @@
 // Not thread-safe; one Evolution per project, driven by one thread.
 #pragma once
 
+#include <cassert>
 #include <cstdint>
 #include <span>
 #include <string>
@@ -88,7 +89,10 @@ class Evolution {
   Evolution(EvolutionConfig config, std::uint64_t seed, EvolutionState state);
 
   // Everything that changes from one generation to the next (the evolution's only state).
-  const EvolutionState& State() const { return state_; }
+  const EvolutionState& State() const {
+    assert(!speciation_pending_);
+    return state_;
+  }
 
   int generation() const { return state_.generation; }
   const std::vector<Individual>& population() const { return state_.population; }
@@ -106,6 +110,14 @@ class Evolution {
   // the generation replaced, as it stood (instead of a copy taken before).
   std::vector<SpeciesReport> Advance(std::span<const double> scores,
                                      std::vector<Individual>* replaced = nullptr);
+  // Advance in two halves, for a server whose workers evaluate the next generation while it
+  // is split into species (only the generation after reads its species): Reproduce makes it
+  // and leaves its speciation pending, Speciate does that. Reproduce then Speciate is Advance;
+  // State() and Advance need no speciation pending (Reproduce does a pending one first).
+  std::vector<SpeciesReport> Reproduce(std::span<const double> scores,
+                                       std::vector<Individual>* replaced = nullptr);
+  void Speciate();  // (nothing when none is pending)
+  bool speciation_pending() const { return speciation_pending_; }
 
  private:
   void SpeciateCurrent();
@@ -121,6 +133,7 @@ class Evolution {
   EvolutionConfig config_;
   std::uint64_t seed_;
   EvolutionState state_;
+  bool speciation_pending_ = false;
 };
 
 }  // namespace ero

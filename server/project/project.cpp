@@ -47,12 +47,15 @@ Project::Project(ProjectOptions options, ProjectState state)
       evolution_(options_.evolution, options_.seed, std::move(state.evolution)),
       search_(std::move(static_cast<SearchState&>(state))) {
   ResetResults();
+  // (One that does not fit this generation, from a damaged checkpoint, is evaluated instead.)
+  for (CarriedResult& c : state.carried) Carry(c.individual, c.environment, std::move(c.result));
 }
 
 ProjectState Project::State() const {
   ProjectState state;
   static_cast<SearchState&>(state) = search_;
   state.evolution = evolution_.State();
+  for (const auto& [i, e] : carried_) state.carried.push_back({i, e, *results_[i][e]});
   return state;
 }
 
@@ -61,7 +64,7 @@ void Project::ResetResults() {
   results_.assign(evolution_.population().size(),
                   std::vector<std::optional<EvaluationResult>>(environments));
   missing_ = static_cast<int>(evolution_.population().size() * environments);
-  carried_ = 0;
+  carried_.clear();
 }
 
 double Novelty(const Eigen::Vector3d& behaviour, const std::vector<Eigen::Vector3d>& archive,
@@ -113,17 +116,27 @@ const Genome& Project::GenomeOf(const Task& task) const {
 }
 
 bool Project::Record(const Task& task, EvaluationResult result) {
-  if (search_.finished || task.generation != evolution_.generation() || task.individual < 0 ||
-      task.individual >= static_cast<int>(results_.size()) || task.environment < 0 ||
-      task.environment >= static_cast<int>(results_[task.individual].size()) ||
+  if (search_.finished || task.generation != evolution_.generation()) return false;
+  return Take(task.individual, task.environment, std::move(result));
+}
+
+bool Project::Take(int individual, int environment, EvaluationResult result) {
+  if (individual < 0 || individual >= static_cast<int>(results_.size()) || environment < 0 ||
+      environment >= static_cast<int>(results_[individual].size()) ||
       !std::isfinite(result.fitness) || result.fitness < 0.0) {
     return false;
   }
-  auto& slot = results_[task.individual][task.environment];
+  auto& slot = results_[individual][environment];
   if (slot) return false;
   slot = std::move(result);
   --missing_;
   return true;
+}
+
+void Project::Carry(int individual, int environment, EvaluationResult result) {
+  if (!search_.finished && Take(individual, environment, std::move(result))) {
+    carried_.emplace_back(individual, environment);
+  }
 }
 
 bool Project::GenerationComplete() const { return missing_ == 0; }
@@ -138,8 +151,9 @@ std::vector<Project::Recorded> Project::RecordedResults() const {
   return out;
 }
 
-GenerationRecord Project::FinishGeneration() {
+GenerationRecord Project::FinishGeneration(Speciation speciation) {
   assert(GenerationComplete());
+  evolution_.Speciate();  // (one left pending: this generation's species are read below)
   GenerationRecord record;
   record.generation = evolution_.generation();
   // (The population goes into the record when the next one replaces it, or as a copy.)
@@ -166,7 +180,7 @@ GenerationRecord Project::FinishGeneration() {
     record.results.push_back(std::move(r));
     record.evaluations += static_cast<int>(record.results.back().evaluations.size());
   }
-  record.carried = carried_;
+  record.carried = static_cast<int>(carried_.size());
   record.coverage = static_cast<int>(search_.visited.size());
   // 4.1: novelty, individual by individual against the archive, which takes the novel ones
   // (Algorithm 4.1.1); selection uses it until the switch to fitness (4.3.2).
@@ -208,7 +222,8 @@ GenerationRecord Project::FinishGeneration() {
     search_.finished = true;
     record.population = population;
   } else {
-    record.species = evolution_.Advance(scores, &record.population);
+    record.species = evolution_.Reproduce(scores, &record.population);
+    if (speciation == Speciation::kNow) evolution_.Speciate();
   }
   ResetResults();
   if (!last) CarryElites(record);
@@ -235,9 +250,9 @@ void Project::CarryElites(const GenerationRecord& record) {
       return r.stop_reason == StopReason::kFailed;
     };
     if (std::any_of(evaluations.begin(), evaluations.end(), given_up)) continue;
-    for (std::size_t e = 0; e < evaluations.size(); ++e) results_[i][e] = evaluations[e];
-    missing_ -= static_cast<int>(evaluations.size());
-    carried_ += static_cast<int>(evaluations.size());
+    for (std::size_t e = 0; e < evaluations.size(); ++e) {
+      Carry(static_cast<int>(i), static_cast<int>(e), evaluations[e]);
+    }
   }
 }
 

@@ -90,9 +90,17 @@ struct SearchState {
   double best_so_far = 0.0;               // the best fitness of every generation finished so far
 };
 
+// A result of the current generation carried over from an elite's parent (CarryElites).
+struct CarriedResult {
+  int individual = 0;
+  int environment = 0;
+  EvaluationResult result;
+};
+
 // Everything a Project holds between two generations besides its options (checkpoints).
 struct ProjectState : SearchState {
   EvolutionState evolution;
+  std::vector<CarriedResult> carried;  // the current generation's, not evaluated again
 };
 
 class Project {
@@ -136,19 +144,28 @@ class Project {
   bool GenerationComplete() const;
 
   // Once GenerationComplete(): records the generation, then replaces it with the next unless
-  // it was the last.
-  GenerationRecord FinishGeneration();
+  // it was the last. With kLater the next generation's speciation is left to Speciate(), to
+  // be done while it is evaluated: its tasks (Tasks, GenomeOf) and its results (Record) do not
+  // depend on it; State() and the next FinishGeneration need it done.
+  enum class Speciation { kNow, kLater };
+  GenerationRecord FinishGeneration(Speciation speciation = Speciation::kNow);
+  void Speciate() { evolution_.Speciate(); }
+  bool speciation_pending() const { return evolution_.speciation_pending(); }
 
  private:
   // The results of the elites of the generation just made, from `record` (their parents').
   void CarryElites(const GenerationRecord& record);
+  // A result of the current generation into its empty slot, if it fits one (as Record's);
+  // Carry also counts it as carried over.
+  bool Take(int individual, int environment, EvaluationResult result);
+  void Carry(int individual, int environment, EvaluationResult result);
 
   ProjectOptions options_;
   Evolution evolution_;
   // Per individual, per environment.
   std::vector<std::vector<std::optional<EvaluationResult>>> results_;
   int missing_ = 0;
-  int carried_ = 0;  // results carried over into the current generation
+  std::vector<std::pair<int, int>> carried_;  // (individual, environment) of those carried over
   SearchState search_;
   void ResetResults();
 };

@@ -4,6 +4,7 @@
 
 #include <fmt/format.h>
 
+#include "common/evaluation/evaluation_result.h"
 #include "common/genome/genome_proto.h"
 
 namespace ero {
@@ -64,6 +65,12 @@ v1::SavedProject ToProto(const ProjectState& state) {
     cell.set_z(c[2]);
   }
   out.set_best_so_far(state.best_so_far);
+  for (const CarriedResult& c : state.carried) {
+    v1::PartialGeneration::Result& r = *out.add_carried();
+    r.set_individual(static_cast<std::uint32_t>(c.individual));
+    r.set_environment(static_cast<std::uint32_t>(c.environment));
+    *r.mutable_result() = ToProto(c.result);
+  }
   return out;
 }
 
@@ -132,6 +139,10 @@ StatusOr<ProjectState> FromProto(const v1::SavedProject& proto, const GenomeLimi
     return DataLossError(fmt::format("best_so_far: {} is not a fitness", proto.best_so_far()));
   }
   state.best_so_far = proto.best_so_far();
+  for (const v1::PartialGeneration::Result& r : proto.carried()) {
+    state.carried.push_back({static_cast<int>(r.individual()), static_cast<int>(r.environment()),
+                             FromProto(r.result())});
+  }
   return state;
 }
 

@@ -257,7 +257,7 @@ StatusOr<CompatibilityMap> Scheduler::Compatibility(std::uint64_t project, int m
     const Entry* e = Find(project);
     if (!e) return NoProject(project);
     if (!e->project) return FailedPreconditionError(fmt::format("project {} could not be read", project));
-    if (e->finishing) {
+    if (e->finishing || e->speciating) {
       return FailedPreconditionError(
           fmt::format("project {} is finishing a generation: ask again", project));
     }

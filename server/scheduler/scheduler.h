@@ -80,13 +80,15 @@ class ProjectSink {
   // as OnGeneration's does.
   virtual Status OnCheckpoint(const Project&, const ProjectProgress&) { return Status::Ok(); }
   // OnCheckpoint in two halves, so that the writing overlaps the next generation's evaluation
-  // (goal 3): called where OnCheckpoint is, it takes what it needs of the project (which does
-  // not stay at rest) and returns the writing, which the scheduler runs, after the generation's
-  // OnGeneration, once the next generation is queued and before it is finished; a failing
-  // writing pauses or fails the project as a failing OnCheckpoint does, and Resume runs it
-  // again (OnGeneration only if it failed). The last generation's is written before the
-  // project finishes. By default OnCheckpoint, at once, and an empty writing: a sink whose
-  // checkpoint must follow its rows (a server's: it records their sizes) overrides this.
+  // (goal 3): called where OnCheckpoint is, after the generation's OnGeneration, once the next
+  // generation is queued and split into species and before it is finished (the project's
+  // state is at rest meanwhile; its results are not part of it), it takes what it needs of the
+  // project and returns the writing, which the scheduler runs at once; a failing preparation
+  // or writing pauses or fails the project as a failing OnCheckpoint does, and Resume does
+  // again what failed (OnGeneration only if it failed). The last generation's is written
+  // before the project finishes. By default OnCheckpoint, at once, and an empty writing: a
+  // sink that writes its checkpoint again after a failure without taking it again (a
+  // server's: it keeps it encoded) overrides this.
   using CheckpointWrite = std::function<Status()>;
   virtual StatusOr<CheckpointWrite> PrepareCheckpoint(const Project& project,
                                                       const ProjectProgress& progress) {
@@ -268,8 +270,9 @@ class Scheduler {
     long refused = 0;         // results refused (Submit)
     long disagreements = 0;   // with verify: results that differed from another worker's
     // Generation boundaries: from a generation's last result to the next generation queued
-    // (speciation, reproduction, the rows and the checkpoint's making), what the workers wait
-    // for; and the checkpoints' writing, which the next generation's evaluation overlaps.
+    // (novelty, reproduction, the tasks prepared), what the workers wait for; and the writing
+    // (the rows, the next generation's speciation, the checkpoint), which the next
+    // generation's evaluation overlaps.
     long boundaries = 0;
     double boundary_seconds = 0.0;
     double checkpoint_write_seconds = 0.0;
@@ -361,6 +364,13 @@ class Scheduler {
   // Outside the lock, with `finishing` set. Returns the projects to finish next.
   std::vector<std::shared_ptr<Entry>> SaveGeneration(const std::shared_ptr<Entry>& e,
                                                      Unsaved unsaved);
+  // The sink's checkpoint of `e`, with `progress`: PrepareCheckpoint, then its writing
+  // (prepared again after a failure to prepare).
+  static ProjectSink::CheckpointWrite Checkpoint(Entry& e, ProjectProgress progress);
+  // `then` (none: nothing) preceded by the speciation of the generation just queued
+  // (Project::Speciation::kLater), which a run again after a failure does not do again.
+  ProjectSink::CheckpointWrite SpeciationFirst(const std::shared_ptr<Entry>& e,
+                                               ProjectSink::CheckpointWrite then);
   // `checkpoint` preceded by the rows of a generation other than the last (OnGeneration), which
   // a run again after a failure writes only if they were not written.
   static ProjectSink::CheckpointWrite RowsFirst(ProjectSink& sink, GenerationRecord record,

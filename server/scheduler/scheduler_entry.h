@@ -55,6 +55,7 @@ struct Scheduler::Entry {
   bool finishing = false;  // a generation is being finished outside the lock
   bool writing = false;    // the last generation's checkpoint is being written outside it
   bool finish_after_write = false;  // and the generation after was complete meanwhile
+  bool speciating = false;  // the writing is splitting the current generation into species
   std::atomic<bool> removed{false};
   int generation = 0;        // the project's, kept here so that status never reads the
                              // Project while a generation is being finished outside the lock

@@ -1,5 +1,6 @@
-// The Scheduler's generations: one queued as tasks, finished (speciation, reproduction) and
-// saved by the project's sink outside the lock, and the next one queued.
+// The Scheduler's generations: one queued as tasks, finished (reproduction) outside the lock,
+// the next one queued, then split into species and saved by the project's sink while it is
+// evaluated.
 #include "server/scheduler/scheduler.h"
 
 #include <algorithm>
@@ -97,9 +98,10 @@ void Scheduler::FinishGenerations(std::vector<std::shared_ptr<Entry>> entries) {
       std::lock_guard lock(mutex_);
       start = e->tasks.generation_start;
     }
-    // Speciation, reproduction and the results folder, outside the lock: nothing else touches
-    // this project's Project while `finishing` is set.
-    unsaved.record = e->project->FinishGeneration();
+    // Reproduction outside the lock: nothing else touches this project's Project while
+    // `finishing` is set. The next generation's speciation waits for its checkpoint's writing,
+    // while it is evaluated.
+    unsaved.record = e->project->FinishGeneration(Project::Speciation::kLater);
     unsaved.last = e->project->finished();
     if (!unsaved.last) e->next = PrepareGeneration(*e->project);
     unsaved.seconds = start >= 0.0 ? Now() - start : 0.0;
@@ -112,9 +114,10 @@ void Scheduler::FinishGenerations(std::vector<std::shared_ptr<Entry>> entries) {
 
 std::vector<std::shared_ptr<Scheduler::Entry>> Scheduler::SaveGeneration(
     const std::shared_ptr<Entry>& e, Unsaved unsaved) {
-  // The checkpoint is made now (outside the lock), and written with the generation's rows (the
-  // results folder) first while the next generation is evaluated; the last generation's rows
-  // and checkpoint are written before the project finishes.
+  // The progress is taken now; the generation's rows (the results folder), the next
+  // generation's speciation and the checkpoint follow, in that order, while the next generation
+  // is evaluated (WriteCheckpoint); the last generation's rows and checkpoint are written before
+  // the project finishes.
   const bool last = unsaved.last;
   const int generation = unsaved.record.generation;
   Status written = Status::Ok();
@@ -132,15 +135,11 @@ std::vector<std::shared_ptr<Scheduler::Entry>> Scheduler::SaveGeneration(
       progress.runtime = Now() - e->submitted;
       progress.history.push_back(stats);
     }
-    StatusOr<ProjectSink::CheckpointWrite> prepared = e->sink->PrepareCheckpoint(*e->project, progress);
-    if (prepared.ok()) {
-      write = *std::move(prepared);
-      if (!write) write = [] { return Status::Ok(); };  // (nothing to write but the rows)
-    } else {
-      written = prepared.status();
-    }
+    write = Checkpoint(*e, std::move(progress));
   }
-  if (write && !unsaved.written) {
+  // The next generation split into species before its checkpoint, after the rows.
+  if (written.ok() && e->project->speciation_pending()) write = SpeciationFirst(e, std::move(write));
+  if (write && e->sink && !unsaved.written) {
     write = RowsFirst(*e->sink, std::move(unsaved.record), unsaved.seconds, std::move(write));
   }
   if (write && last) {  // written before the project finishes
@@ -164,9 +163,10 @@ std::vector<std::shared_ptr<Scheduler::Entry>> Scheduler::SaveGeneration(
         ++counters_.boundaries;
         counters_.boundary_seconds += Now() - unsaved.boundary_start;
       }
-      // The rows and the checkpoint are written while the next generation is evaluated (it is
-      // not finished before: MarkFinishingLocked).
+      // The rows, the speciation and the checkpoint are done while the next generation is
+      // evaluated (it is not finished before: MarkFinishingLocked).
       e->writing = static_cast<bool>(write);
+      e->speciating = e->writing && e->project->speciation_pending();
       // A generation of elites alone, every result carried over, is complete at once.
       if ((e->state == v1::PROJECT_RUNNING || e->state == v1::PROJECT_PAUSED) &&
           e->project->GenerationComplete()) {
@@ -177,6 +177,33 @@ std::vector<std::shared_ptr<Scheduler::Entry>> Scheduler::SaveGeneration(
   RunDeferred(deferred);
   if (!write) return complete;
   return WriteCheckpoint(e, std::move(write), generation);
+}
+
+ProjectSink::CheckpointWrite Scheduler::Checkpoint(Entry& e, ProjectProgress progress) {
+  struct Made {
+    ProjectProgress progress;
+    ProjectSink::CheckpointWrite write;  // the sink's, once prepared
+  };
+  auto made = std::make_shared<Made>(Made{std::move(progress), nullptr});
+  return [&e, made]() -> Status {
+    if (!made->write) {  // (prepared again after a failure to prepare)
+      ERO_ASSIGN_OR_RETURN(made->write, e.sink->PrepareCheckpoint(*e.project, made->progress));
+      if (!made->write) made->write = [] { return Status::Ok(); };
+    }
+    return made->write();
+  };
+}
+
+ProjectSink::CheckpointWrite Scheduler::SpeciationFirst(const std::shared_ptr<Entry>& e,
+                                                        ProjectSink::CheckpointWrite then) {
+  return [this, e, then = std::move(then)]() -> Status {
+    if (e->project->speciation_pending()) {  // (not again after a failure of `then`)
+      e->project->Speciate();
+      std::lock_guard lock(mutex_);
+      e->speciating = false;
+    }
+    return then ? then() : Status::Ok();
+  };
 }
 
 ProjectSink::CheckpointWrite Scheduler::RowsFirst(ProjectSink& sink, GenerationRecord record,
