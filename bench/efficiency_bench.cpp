@@ -342,7 +342,7 @@ int main(int argc, char** argv) {
   std::sort(sorted.begin(), sorted.end(), std::greater<>());
   const std::vector<double> predicted = Ordered(tasks, parts);
   const std::vector<double> by_parents = Ordered(tasks, from_parents);
-  std::printf("%zu tasks: the offspring of %s (%s), evaluated on one thread; %zu elites' "
+  std::printf("%zu tasks: the offspring of %s (%s), evaluated on one thread; %zu elites' tasks "
               "carried over\n",
               tasks.size(), args.from.c_str(), args.spec_path.c_str(), m.tasks.size() - tasks.size());
   std::printf("task time: mean %.1f ms, median %.1f ms, longest %.1f ms; serial part %.1f ms "
