@@ -369,8 +369,7 @@ class Scheduler {
   static ProjectSink::CheckpointWrite Checkpoint(Entry& e, ProjectProgress progress);
   // `then` (none: nothing) preceded by the speciation of the generation just queued
   // (Project::Speciation::kLater), which a run again after a failure does not do again.
-  ProjectSink::CheckpointWrite SpeciationFirst(const std::shared_ptr<Entry>& e,
-                                               ProjectSink::CheckpointWrite then);
+  ProjectSink::CheckpointWrite SpeciationFirst(Entry& e, ProjectSink::CheckpointWrite then);
   // `checkpoint` preceded by the rows of a generation other than the last (OnGeneration), which
   // a run again after a failure writes only if they were not written.
   static ProjectSink::CheckpointWrite RowsFirst(ProjectSink& sink, GenerationRecord record,

@@ -138,7 +138,7 @@ std::vector<std::shared_ptr<Scheduler::Entry>> Scheduler::SaveGeneration(
     write = Checkpoint(*e, std::move(progress));
   }
   // The next generation split into species before its checkpoint, after the rows.
-  if (written.ok() && e->project->speciation_pending()) write = SpeciationFirst(e, std::move(write));
+  if (written.ok() && e->project->speciation_pending()) write = SpeciationFirst(*e, std::move(write));
   if (write && e->sink && !unsaved.written) {
     write = RowsFirst(*e->sink, std::move(unsaved.record), unsaved.seconds, std::move(write));
   }
@@ -194,13 +194,14 @@ ProjectSink::CheckpointWrite Scheduler::Checkpoint(Entry& e, ProjectProgress pro
   };
 }
 
-ProjectSink::CheckpointWrite Scheduler::SpeciationFirst(const std::shared_ptr<Entry>& e,
+ProjectSink::CheckpointWrite Scheduler::SpeciationFirst(Entry& e,
                                                         ProjectSink::CheckpointWrite then) {
-  return [this, e, then = std::move(then)]() -> Status {
-    if (e->project->speciation_pending()) {  // (not again after a failure of `then`)
-      e->project->Speciate();
+  // (`e` by reference, as Checkpoint's: a writing kept in e.failed_write must not keep e alive.)
+  return [this, &e, then = std::move(then)]() -> Status {
+    if (e.project->speciation_pending()) {  // (not again after a failure of `then`)
+      e.project->Speciate();
       std::lock_guard lock(mutex_);
-      e->speciating = false;
+      e.speciating = false;
     }
     return then ? then() : Status::Ok();
   };
