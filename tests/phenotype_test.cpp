@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
+#include "common/phenotype/validity.h"
 #include "server/neat/creature_operators.h"
 #include "tests/test_genomes.h"
 
@@ -218,6 +219,46 @@ TEST(PhenotypeTest, APartCountIsTheBuiltPhenotypesSize) {
   reflected.connections[0].reflect = {true, true, true};
   EXPECT_EQ(PartCount(reflected, 100), 41);
   EXPECT_EQ(PartCount(reflected, 40), 40);
+}
+
+// The validity test's quick refusal: a phenotype that would be truncated is found by counting
+// its parts first; any other is built as BuildPhenotype builds it, and the test says the same.
+TEST(PhenotypeTest, APhenotypeWithinItsPartLimitIsBuiltAsBeforeAndOneBeyondItIsNot) {
+  NeatParameters params;
+  params.morphology_mutation.add_node_probability = 0.5;
+  MarkingCounters markings;
+  Random rng(12);
+  int refused = 0, built = 0;
+  for (int i = 0; i < 200; ++i) {
+    Genome g = RandomCreature(params, markings, rng);
+    for (int m = 0; m < i % 20; ++m) MutateCreature(g, params, markings, rng);
+    for (const int max_parts : {1, 5, 20}) {
+      const Phenotype full = BuildPhenotype(g, max_parts);
+      const std::optional<Phenotype> within = BuildPhenotypeWithin(g, max_parts);
+      ASSERT_EQ(within.has_value(), !full.truncated) << "creature " << i << " at " << max_parts;
+      ValidityOptions options;
+      options.max_parts = max_parts;
+      const ValidityResult quick = TestValidity(g, options);
+      const ValidityResult slow = TestValidity(full, options);
+      EXPECT_EQ(quick.valid, slow.valid) << "creature " << i << " at " << max_parts;
+      EXPECT_EQ(quick.reason, slow.reason) << "creature " << i << " at " << max_parts;
+      if (!within) {
+        ++refused;
+        continue;
+      }
+      ++built;
+      ASSERT_EQ(within->parts.size(), full.parts.size());
+      for (std::size_t k = 0; k < full.parts.size(); ++k) {
+        EXPECT_EQ(within->parts[k].node, full.parts[k].node);
+        EXPECT_EQ(within->parts[k].parent, full.parts[k].parent);
+        EXPECT_EQ(within->parts[k].position, full.parts[k].position);
+        EXPECT_EQ(within->parts[k].frame, full.parts[k].frame);
+        EXPECT_EQ(within->parts[k].half_extents, full.parts[k].half_extents);
+      }
+    }
+  }
+  EXPECT_GT(refused, 100);
+  EXPECT_GT(built, 100);
 }
 
 TEST(PhenotypeTest, NodeSizesOverrideTheGenome) {

@@ -78,6 +78,17 @@ class Builder {
     }
   }
 
+  // Whether the phenotype has more than max_parts parts, counted without placing them; the
+  // builder is then as new (placing as it was made to).
+  bool Exceeds() {
+    const bool place = place_;
+    place_ = false;
+    const bool truncated = Build().truncated;
+    place_ = place;
+    phenotype_ = {};
+    return truncated;
+  }
+
   Phenotype Build() {
     const int root = genome_.FindNode(genome_.root);
     PhenotypePart part;
@@ -173,7 +184,7 @@ class Builder {
   const Genome& genome_;
   const int max_parts_;
   const std::vector<Eigen::Vector3d>* node_sizes_;
-  const bool place_;
+  bool place_;
   std::vector<std::vector<int>> outgoing_;  // per node: connection indices
   std::vector<int> node_index_;             // per connection: target node index
   std::vector<int> counts_;                 // per node: copies on the current path
@@ -191,6 +202,12 @@ Phenotype BuildPhenotype(const Genome& genome, int max_parts,
 
 int PartCount(const Genome& genome, int max_parts) {
   return static_cast<int>(Builder(genome, max_parts, nullptr, false).Build().parts.size());
+}
+
+std::optional<Phenotype> BuildPhenotypeWithin(const Genome& genome, int max_parts) {
+  Builder builder(genome, max_parts, nullptr);
+  if (builder.Exceeds()) return std::nullopt;
+  return builder.Build();
 }
 
 }  // namespace ero

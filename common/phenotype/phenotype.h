@@ -6,6 +6,7 @@
 // simulation keeps the moving state. Pure code: no ODE, no I/O.
 #pragma once
 
+#include <optional>
 #include <vector>
 
 #include <Eigen/Core>
@@ -60,6 +61,10 @@ Phenotype BuildPhenotype(const Genome& genome, int max_parts,
 
 // BuildPhenotype(genome, max_parts).parts.size(), without placing the parts.
 int PartCount(const Genome& genome, int max_parts);
+
+// BuildPhenotype(genome, max_parts), or none when it would be truncated (more than max_parts
+// parts), found by counting them first without placing any: the validity test's quick refusal.
+std::optional<Phenotype> BuildPhenotypeWithin(const Genome& genome, int max_parts);
 
 // The rotation about the anchor axes n, u, v (in that order) of a connection's angles.
 Eigen::Matrix3d ConnectionRotation(const Eigen::Vector3d& angles);

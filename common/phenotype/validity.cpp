@@ -6,10 +6,18 @@
 
 namespace ero {
 
+namespace {
+
+ValidityResult TooManyParts(const ValidityOptions& options) {
+  return {false, fmt::format("more than {} parts", options.max_parts)};
+}
+
+}  // namespace
+
 ValidityResult TestValidity(const Phenotype& phenotype, const ValidityOptions& options) {
   // (1) Part count.
   if (phenotype.truncated || static_cast<int>(phenotype.parts.size()) > options.max_parts) {
-    return {false, fmt::format("more than {} parts", options.max_parts)};
+    return TooManyParts(options);
   }
   // (3) Part sizes: scale factors must not build parts beyond the genotype's limits.
   for (std::size_t i = 0; i < phenotype.parts.size(); ++i) {
@@ -45,7 +53,10 @@ ValidityResult TestValidity(const Phenotype& phenotype, const ValidityOptions& o
 }
 
 ValidityResult TestValidity(const Genome& genome, const ValidityOptions& options) {
-  return TestValidity(BuildPhenotype(genome, options.max_parts), options);
+  // A genome of too many parts is refused before any is placed (a tenth to a sixth of the
+  // children evolution makes, and the largest phenotypes).
+  const std::optional<Phenotype> phenotype = BuildPhenotypeWithin(genome, options.max_parts);
+  return phenotype ? TestValidity(*phenotype, options) : TooManyParts(options);
 }
 
 }  // namespace ero
