@@ -18,4 +18,6 @@ add_executable(efficiency_bench efficiency_bench.cpp)
 target_link_libraries(efficiency_bench PRIVATE ero_scheduler ero_project ero_sim ero_neat ero_io ero_proto ero_warnings)
 
 add_executable(wire_bench wire_bench.cpp)
-target_link_libraries(wire_bench PRIVATE ero_project ero_sim ero_rpc ero_spec ero_io ero_proto ero_warnings)
+find_package(ZLIB REQUIRED)  # (Debian's zlib1g-dev, which libprotobuf-dev depends on)
+target_link_libraries(wire_bench PRIVATE ero_project ero_sim ero_rpc ero_spec ero_io ero_proto ZLIB::ZLIB
+                      ero_warnings)

@@ -8,7 +8,12 @@
 //
 // gRPC adds to each message a 5-byte length prefix and HTTP/2 a 9-byte DATA frame header; each
 // call also has HEADERS frames (HPACK-compressed after a connection's first call), not counted.
+// Then the batches of tasks deflated as gRPC's message compression would (zlib, levels 1 and 6,
+// as its "gzip"; not enabled in ERO), with the CPU time of compressing and inflating them.
+#include <zlib.h>
+
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <numeric>
@@ -48,12 +53,51 @@ void Row(const char* what, const Stats& s) {
 struct Sizes {
   std::vector<double> task, genome, settings, lease1, lease8, result, submit1, submit8, nodes,
       neurons;
+  std::vector<std::string> leases8, leases32;  // serialized LeaseResponses of 8 and 32 tasks
 };
+
+// A batch deflated at `level`: bytes per task, and microseconds per task to compress and to
+// inflate (the best of five runs over every batch).
+struct Deflated {
+  double bytes = 0, compress_us = 0, inflate_us = 0;
+};
+
+Deflated Deflate(const std::vector<std::string>& batches, int tasks_per_batch, int level) {
+  using Clock = std::chrono::steady_clock;
+  Deflated d;
+  d.compress_us = d.inflate_us = 1e300;
+  double tasks = 0, bytes = 0;
+  for (int run = 0; run < 5; ++run) {
+    double compress = 0, inflate = 0;
+    tasks = bytes = 0;
+    for (const std::string& batch : batches) {
+      uLongf size = compressBound(batch.size());
+      std::string out(size, '\0');
+      auto start = Clock::now();
+      compress2(reinterpret_cast<Bytef*>(out.data()), &size,
+                reinterpret_cast<const Bytef*>(batch.data()), batch.size(), level);
+      compress += std::chrono::duration<double, std::micro>(Clock::now() - start).count();
+      std::string back(batch.size(), '\0');
+      uLongf back_size = back.size();
+      start = Clock::now();
+      uncompress(reinterpret_cast<Bytef*>(back.data()), &back_size,
+                 reinterpret_cast<const Bytef*>(out.data()), size);
+      inflate += std::chrono::duration<double, std::micro>(Clock::now() - start).count();
+      if (back_size != batch.size() || back != batch) std::exit(2);  // (never: zlib round trip)
+      bytes += static_cast<double>(size);
+      tasks += tasks_per_batch;
+    }
+    d.compress_us = std::min(d.compress_us, compress / tasks);
+    d.inflate_us = std::min(d.inflate_us, inflate / tasks);
+  }
+  d.bytes = bytes / tasks;
+  return d;
+}
 
 Sizes Measure(const std::vector<ero::Genome>& genomes, const ero::EvaluationOptions& options,
               std::uint64_t project_seed) {
   Sizes z;
-  ero::v1::LeaseResponse batch;
+  ero::v1::LeaseResponse batch, batch32;
   ero::v1::SubmitResultsRequest results;
   results.set_worker_id(123456789012);
   for (std::size_t i = 0; i < genomes.size(); ++i) {
@@ -71,6 +115,11 @@ Sizes Measure(const std::vector<ero::Genome>& genomes, const ero::EvaluationOpti
     *one.add_tasks() = t;
     z.lease1.push_back(static_cast<double>(one.ByteSizeLong()));
     *batch.add_tasks() = t;
+    *batch32.add_tasks() = t;
+    if (batch32.tasks_size() == 32) {
+      z.leases32.push_back(batch32.SerializeAsString());
+      batch32.Clear();
+    }
 
     ero::v1::TaskResult r;
     r.set_task_id(t.task_id());
@@ -84,6 +133,7 @@ Sizes Measure(const std::vector<ero::Genome>& genomes, const ero::EvaluationOpti
     *results.add_results() = r;
     if (batch.tasks_size() == 8) {
       z.lease8.push_back(static_cast<double>(batch.ByteSizeLong()) / 8.0);
+      z.leases8.push_back(batch.SerializeAsString());
       z.submit8.push_back(static_cast<double>(results.ByteSizeLong()) / 8.0);
       batch.Clear();
       results.clear_results();
@@ -149,5 +199,26 @@ int main(int argc, char** argv) {
   std::printf("| %-26s | %9.1f MB/s | %9.1f MB/s |\n", "batches of 8", out8 / 1e6, in8 / 1e6);
   std::printf("| %-26s | %9.2f Gb/s | %9.2f Gb/s |\n", "one task per call (bits)", out * 8 / 1e9,
               in * 8 / 1e9);
+
+  std::printf("\nLeaseResponses deflated (zlib, as gRPC's gzip message compression):\n");
+  std::printf("| %-32s | %14s | %8s | %18s | %17s | %12s |\n", "batch", "bytes per task",
+              "of plain", "compress, per task", "inflate, per task", "server out");
+  std::printf("|%s|---:|---:|---:|---:|---:|\n", std::string(34, '-').c_str());
+  const struct {
+    const char* name;
+    const std::vector<std::string>* batches;
+    int tasks;
+    int level;
+  } kinds[] = {{"8 tasks, level 1", &z.leases8, 8, 1},
+               {"8 tasks, level 6 (zlib default)", &z.leases8, 8, 6},
+               {"32 tasks, level 1", &z.leases32, 32, 1},
+               {"32 tasks, level 6 (zlib default)", &z.leases32, 32, 6}};
+  for (const auto& k : kinds) {
+    if (k.batches->empty()) continue;
+    const Deflated d = Deflate(*k.batches, k.tasks, k.level);
+    std::printf("| %-32s | %14.0f | %7.0f%% | %15.1f us | %14.1f us | %7.1f MB/s |\n", k.name,
+                d.bytes, 100.0 * d.bytes / Of(z.lease8).mean, d.compress_us, d.inflate_us,
+                rate * (d.bytes + framing / k.tasks) / 1e6);
+  }
   return 0;
 }
