@@ -223,7 +223,7 @@ std::string Dashboard::CompatibilityOf(std::uint64_t project) {
     const auto it = compatibility_.find(project);
     if (it != compatibility_.end() && it->second.first == generation) return it->second.second;
   }
-  // None while a generation is being finished: the next drawing has it.
+  // None while a generation is being finished or split into species: the next drawing has it.
   int of = 0;
   const StatusOr<CompatibilityMap> map = scheduler_.Compatibility(project, 150, &of);
   if (!map.ok()) return "";

@@ -102,24 +102,40 @@ Evolution::Evolution(EvolutionConfig config, std::uint64_t seed, std::vector<Gen
 Evolution::Evolution(EvolutionConfig config, std::uint64_t seed, EvolutionState state)
     : config_(std::move(config)), seed_(seed), state_(std::move(state)) {}
 
+namespace {
+
+// Whether a phenotype can be built from `genome` at all: a root, and every connection between
+// nodes that exist (what the phenotype builder indexes by; the genome rules check far more).
+bool Buildable(const Genome& genome) {
+  if (genome.nodes.empty() || genome.FindNode(genome.root) < 0) return false;
+  return std::all_of(genome.connections.begin(), genome.connections.end(),
+                     [&](const MorphConnection& c) {
+                       return genome.FindNode(c.source) >= 0 && genome.FindNode(c.target) >= 0;
+                     });
+}
+
+}  // namespace
+
 template <typename Make>
 Individual Evolution::Offspring(Make make) {
   // 2.2.5: every new genotype is tested; an invalid one is replaced, up to the attempt limit,
   // after which the last is kept (and will score zero). A genome breaking the genome rules
-  // would be an operator's bug: it never enters the population.
+  // would be an operator's bug: it never enters the population. The rules are checked once,
+  // on the genotype kept (a fifth to a half of first attempts fail the validity test, which
+  // needs only a buildable genome).
   Individual individual;
   const int attempts = std::max(1, config_.neat.validity_attempts);
   for (int attempt = 0; attempt < attempts; ++attempt) {
     individual = make();
-    if (!ValidateGenome(individual.genome, config_.neat.limits).ok()) {
-      assert(false && "genetic operators keep genomes valid");
-      MarkingCounters scratch = state_.markings;
-      individual.genome = MinimalCreature(scratch);
-      individual.valid = false;
-      continue;
-    }
+    if (!Buildable(individual.genome)) break;  // (refused below)
     individual.valid = TestValidity(individual.genome, config_.validity).valid;
     if (individual.valid) break;
+  }
+  if (!ValidateGenome(individual.genome, config_.neat.limits).ok()) {
+    assert(false && "genetic operators keep genomes valid");
+    MarkingCounters scratch = state_.markings;
+    individual.genome = MinimalCreature(scratch);
+    individual.valid = false;
   }
   individual.id = state_.next_id++;
   return individual;
