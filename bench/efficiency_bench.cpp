@@ -234,7 +234,7 @@ Serial SerialPart(const ero::Evolution& evolution, const std::vector<double>& sc
     std::vector<double> costs;
     for (const ero::Individual& individual : copy.population()) {
       genomes.push_back(std::make_shared<const ero::Genome>(individual.genome));
-      costs.push_back(ero::PredictedCost(individual.genome, max_parts));
+      costs.push_back(ero::PredictedCost(individual, max_parts));
     }
     waited.push_back(Seconds(start));
     const auto speciation = Clock::now();

@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "common/genome/genome_validation.h"
+#include "common/phenotype/phenotype.h"
 
 namespace ero {
 namespace {
@@ -60,6 +61,8 @@ TEST(EvolutionTest, GenerationsKeepTheirSizeAndSpeciesSumToThePopulation) {
       std::set<std::uint64_t> ids;
       for (const Individual& i : e.population()) {
         EXPECT_TRUE(ValidateGenome(i.genome, e.config().neat.limits).ok());
+        // The parts its validity test counted (the server's predicted cost, without a count).
+        EXPECT_EQ(i.parts, PartCount(i.genome, e.config().validity.max_parts));
         EXPECT_TRUE(ids.insert(i.id).second);
         // Parents come from the previous generation.
         for (std::uint64_t parent : i.parents) {

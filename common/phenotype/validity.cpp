@@ -1,5 +1,7 @@
 #include "common/phenotype/validity.h"
 
+#include <algorithm>
+
 #include <fmt/format.h>
 
 #include "common/math/obb.h"
@@ -9,12 +11,10 @@ namespace ero {
 namespace {
 
 ValidityResult TooManyParts(const ValidityOptions& options) {
-  return {false, fmt::format("more than {} parts", options.max_parts)};
+  return {false, fmt::format("more than {} parts", options.max_parts), options.max_parts};
 }
 
-}  // namespace
-
-ValidityResult TestValidity(const Phenotype& phenotype, const ValidityOptions& options) {
+ValidityResult Tested(const Phenotype& phenotype, const ValidityOptions& options) {
   // (1) Part count.
   if (phenotype.truncated || static_cast<int>(phenotype.parts.size()) > options.max_parts) {
     return TooManyParts(options);
@@ -50,6 +50,14 @@ ValidityResult TestValidity(const Phenotype& phenotype, const ValidityOptions& o
     }
   }
   return {};
+}
+
+}  // namespace
+
+ValidityResult TestValidity(const Phenotype& phenotype, const ValidityOptions& options) {
+  ValidityResult result = Tested(phenotype, options);
+  result.parts = std::min(static_cast<int>(phenotype.parts.size()), options.max_parts);
+  return result;
 }
 
 ValidityResult TestValidity(const Genome& genome, const ValidityOptions& options) {

@@ -18,6 +18,7 @@ struct ValidityOptions {
 struct ValidityResult {
   bool valid = true;
   std::string reason;  // why not, naming the parts; empty when valid
+  int parts = 0;       // the phenotype's parts, up to max_parts (PartCount)
 };
 
 // Tests a built phenotype: part count, part sizes and volumes, and no initial overlap between

@@ -92,7 +92,9 @@ Evolution::Evolution(EvolutionConfig config, std::uint64_t seed, std::vector<Gen
     }
     Individual individual;
     individual.id = state_.next_id++;
-    individual.valid = TestValidity(genome, config_.validity).valid;
+    const ValidityResult validity = TestValidity(genome, config_.validity);
+    individual.valid = validity.valid;
+    individual.parts = validity.parts;
     individual.genome = std::move(genome);
     state_.population.push_back(std::move(individual));
   }
@@ -128,7 +130,9 @@ Individual Evolution::Offspring(Make make) {
   for (int attempt = 0; attempt < attempts; ++attempt) {
     individual = make();
     if (!Buildable(individual.genome)) break;  // (refused below)
-    individual.valid = TestValidity(individual.genome, config_.validity).valid;
+    const ValidityResult validity = TestValidity(individual.genome, config_.validity);
+    individual.valid = validity.valid;
+    individual.parts = validity.parts;
     if (individual.valid) break;
   }
   if (!ValidateGenome(individual.genome, config_.neat.limits).ok()) {
@@ -136,6 +140,7 @@ Individual Evolution::Offspring(Make make) {
     MarkingCounters scratch = state_.markings;
     individual.genome = MinimalCreature(scratch);
     individual.valid = false;
+    individual.parts = 1;
   }
   individual.id = state_.next_id++;
   return individual;
@@ -252,6 +257,7 @@ std::vector<SpeciesReport> Evolution::AdvanceNeat(std::span<const double> scores
     elite.parents[0] = state_.population[index].id;
     elite.origin = Origin::kElite;
     elite.valid = state_.population[index].valid;
+    elite.parts = state_.population[index].parts;
     elite.id = state_.next_id++;
     return elite;
   };
@@ -361,6 +367,7 @@ std::vector<SpeciesReport> Evolution::AdvanceGa(std::span<const double> scores, 
     survivor.parents[0] = state_.population[i].id;
     survivor.origin = Origin::kElite;
     survivor.valid = state_.population[i].valid;
+    survivor.parts = state_.population[i].parts;
     survivor.id = state_.next_id++;
     next.push_back(std::move(survivor));
   }

@@ -50,6 +50,9 @@ struct Individual {
   Origin origin = Origin::kInitial;
   bool valid = true;             // passed the validity test (else the last of its attempts)
   int species = -1;              // species id
+  // Its phenotype's parts as its validity test counted them (PartCount); -1 when not known (an
+  // individual taken from a checkpoint, which does not keep it).
+  int parts = -1;
   Genome genome;
 };
 

@@ -50,7 +50,7 @@ Scheduler::NextGeneration Scheduler::PrepareGeneration(const Project& project) c
     std::vector<double> cost(population.size(), -1.0);
     for (const Task& task : project.Tasks()) {
       const auto i = static_cast<std::size_t>(task.individual);
-      if (cost[i] < 0.0) cost[i] = PredictedCost(population[i].genome, max_parts);
+      if (cost[i] < 0.0) cost[i] = PredictedCost(population[i], max_parts);
       next.costs.push_back(cost[i]);
     }
   }

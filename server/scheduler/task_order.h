@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "common/genome/genome.h"
+#include "server/neat/evolution.h"
 
 namespace ero {
 
@@ -16,6 +17,8 @@ namespace ero {
 // run, parts alone explain 59 % of the variance of the measured times, parts, neurons and
 // connections together 60 % (docs/performance.md). `max_parts`: the project's limit.
 double PredictedCost(const Genome& genome, int max_parts);
+// The same for an individual, from the parts its validity test counted when it has them.
+double PredictedCost(const Individual& individual, int max_parts);
 
 // The indices 0..n-1 by decreasing cost; equal costs keep their order.
 std::vector<int> LongestFirst(const std::vector<double>& costs);
