@@ -251,11 +251,7 @@ Serial SerialPart(const ero::Evolution& evolution, const std::vector<double>& sc
 // Whether the server carries an individual's results over instead of evaluating it
 // (Project::CarryElites): an elite, without lifetime learning.
 bool Carried(const ero::Individual& individual, const ero::ProjectOptions& project) {
-  for (std::size_t e = 0; e < project.evaluation.environments.size(); ++e) {
-    const ero::LearningOptions& learning = project.evaluation.For(e).learning;
-    if (learning.enabled && learning.steps > 0) return false;
-  }
-  return project.carry_elites && individual.origin == ero::Origin::kElite;
+  return ero::CarriesElites(project) && individual.origin == ero::Origin::kElite;
 }
 
 // `values` (one per individual and environment) without those of the individuals carried over.

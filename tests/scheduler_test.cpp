@@ -1320,39 +1320,45 @@ std::vector<std::pair<int, std::string>> UndisturbedRun(int population, int gene
   return log.generations;
 }
 
-// Runs `finish` (a Submit whose checkpoint's writing blocks) on a thread, waits until the writing
-// has begun, runs `meanwhile`, then lets the writing end and joins.
-void WhileWriting(std::function<void()> finish, std::future<void> writing,
-                  std::promise<void>& release, const std::function<void()>& meanwhile) {
+// Holds the thread that calls Hold() (a sink's writing) until WhileWriting has run `meanwhile`.
+struct WritingHold {
+  std::promise<void> holding, release;
+  std::shared_future<void> released = release.get_future().share();
+  void Hold() {
+    holding.set_value();
+    released.wait();
+  }
+};
+
+// Runs `finish` (a Submit whose checkpoint's writing blocks in `hold`) on a thread, waits until
+// the writing is held, runs `meanwhile`, then lets the writing end and joins.
+void WhileWriting(std::function<void()> finish, WritingHold& hold,
+                  const std::function<void()>& meanwhile) {
   std::thread finisher(std::move(finish));
-  if (writing.wait_for(std::chrono::seconds(60)) == std::future_status::ready) {
+  if (hold.holding.get_future().wait_for(std::chrono::seconds(60)) == std::future_status::ready) {
     meanwhile();
   } else {
     ADD_FAILURE() << "the checkpoint was not written after the generation's last result";
   }
-  release.set_value();
+  hold.release.set_value();
   finisher.join();
 }
 
 TEST(SchedulerTest, ACheckpointIsWrittenWhileTheNextGenerationIsEvaluated) {
   FakeClock clock;
   Scheduler s(Opts(clock));
-  std::promise<void> writing, release;
-  std::shared_future<void> released = release.get_future().share();
+  WritingHold hold;
   WritingSink::Log log;
   const std::uint64_t id = s.AddProject(
       Small(6, 3), std::make_unique<WritingSink>(&log, [&](int generation) {
-        if (generation == 0) {
-          writing.set_value();
-          released.wait();
-        }
+        if (generation == 0) hold.Hold();
         return Status::Ok();
       }));
   const std::uint64_t w = s.RegisterWorker("w", 8);
   const std::vector<LeasedTask> first = Take(s, w, 8);
   ASSERT_EQ(first.size(), 6u);
   // The last result of generation 0 finishes it; its checkpoint's writing then holds that thread.
-  WhileWriting([&] { s.Submit(w, Evaluated(first)); }, writing.get_future(), release, [&] {
+  WhileWriting([&] { s.Submit(w, Evaluated(first)); }, hold, [&] {
     // Meanwhile generation 1 is queued, goes out and its results are taken...
     const std::vector<LeasedTask> next = Take(s, w, 8);
     EXPECT_EQ(next.size(), 6u);
@@ -1380,8 +1386,7 @@ TEST(SchedulerTest, ACheckpointIsWrittenWhileTheNextGenerationIsEvaluated) {
 TEST(SchedulerTest, AGenerationsRowsAreWrittenWhileTheNextGenerationIsEvaluated) {
   FakeClock clock;
   Scheduler s(Opts(clock));
-  std::promise<void> writing, release;
-  std::shared_future<void> released = release.get_future().share();
+  WritingHold hold;
   WritingSink::Log log;
   const std::uint64_t id = s.AddProject(
       Small(6, 3),
@@ -1394,15 +1399,12 @@ TEST(SchedulerTest, AGenerationsRowsAreWrittenWhileTheNextGenerationIsEvaluated)
             return Status::Ok();
           },
           [&](int generation) {
-            if (generation == 0) {
-              writing.set_value();
-              released.wait();
-            }
+            if (generation == 0) hold.Hold();
           }));
   const std::uint64_t w = s.RegisterWorker("w", 8);
   const std::vector<LeasedTask> first = Take(s, w, 8);
   ASSERT_EQ(first.size(), 6u);
-  WhileWriting([&] { s.Submit(w, Evaluated(first)); }, writing.get_future(), release, [&] {
+  WhileWriting([&] { s.Submit(w, Evaluated(first)); }, hold, [&] {
     // Generation 0's rows are being written: generation 1 is out already.
     const std::vector<LeasedTask> next = Take(s, w, 8);
     ASSERT_EQ(next.size(), 6u);
@@ -1426,22 +1428,18 @@ TEST(SchedulerTest, AGenerationsRowsAreWrittenWhileTheNextGenerationIsEvaluated)
 TEST(SchedulerTest, TheNextGenerationGoesOutBeforeItIsSplitIntoSpecies) {
   FakeClock clock;
   Scheduler s(Opts(clock));
-  std::promise<void> writing, release;
-  std::shared_future<void> released = release.get_future().share();
+  WritingHold hold;
   WritingSink::Log log;
   const std::uint64_t id = s.AddProject(
       Small(6, 3), std::make_unique<WritingSink>(&log, [](int) { return Status::Ok(); },
                                                  [&](int generation) {
-                                                   if (generation == 0) {
-                                                     writing.set_value();
-                                                     released.wait();
-                                                   }
+                                                   if (generation == 0) hold.Hold();
                                                  }));
   const std::uint64_t w = s.RegisterWorker("w", 8);
   ASSERT_TRUE(s.Compatibility(id, 100, nullptr).ok());
   const std::vector<LeasedTask> first = Take(s, w, 8);
   ASSERT_EQ(first.size(), 6u);
-  WhileWriting([&] { s.Submit(w, Evaluated(first)); }, writing.get_future(), release, [&] {
+  WhileWriting([&] { s.Submit(w, Evaluated(first)); }, hold, [&] {
     // Generation 1 is out, its species not yet assigned: the compatibility map waits for them.
     const std::vector<LeasedTask> next = Take(s, w, 8);
     ASSERT_EQ(next.size(), 6u);
@@ -1468,16 +1466,14 @@ TEST(SchedulerTest, AGenerationCompleteDuringAFailedCheckpointIsFinishedAfterRes
   Scheduler::Options options = Opts(clock);
   options.pause_on_save_error = true;
   Scheduler s(options);
-  std::promise<void> writing, release;
-  std::shared_future<void> released = release.get_future().share();
+  WritingHold hold;
   bool failed = false;
   WritingSink::Log log;
   const std::uint64_t id = s.AddProject(
       Small(6, 3), std::make_unique<WritingSink>(&log, [&](int generation) -> Status {
         if (generation == 0 && !failed) {
           failed = true;
-          writing.set_value();
-          released.wait();
+          hold.Hold();
           return DataLossError("state/1.db: database or disk is full");
         }
         return Status::Ok();
@@ -1485,7 +1481,7 @@ TEST(SchedulerTest, AGenerationCompleteDuringAFailedCheckpointIsFinishedAfterRes
   const std::uint64_t w = s.RegisterWorker("w", 8);
   const std::vector<LeasedTask> first = Take(s, w, 8);
   ASSERT_EQ(first.size(), 6u);
-  WhileWriting([&] { s.Submit(w, Evaluated(first)); }, writing.get_future(), release, [&] {
+  WhileWriting([&] { s.Submit(w, Evaluated(first)); }, hold, [&] {
     EXPECT_EQ(s.Submit(w, Evaluated(Take(s, w, 8))).accepted, 6);  // all of generation 1
   });
   EXPECT_EQ(s.Get(id)->state(), v1::PROJECT_PAUSED);

@@ -62,7 +62,7 @@ ValidityResult TestValidity(const Phenotype& phenotype, const ValidityOptions& o
 
 ValidityResult TestValidity(const Genome& genome, const ValidityOptions& options) {
   // A genome of too many parts is refused before any is placed (a tenth to a sixth of the
-  // children evolution makes, and the largest phenotypes).
+  // attempts evolution makes at a child, and the largest phenotypes).
   const std::optional<Phenotype> phenotype = BuildPhenotypeWithin(genome, options.max_parts);
   return phenotype ? TestValidity(*phenotype, options) : TooManyParts(options);
 }

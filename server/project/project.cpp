@@ -231,11 +231,7 @@ GenerationRecord Project::FinishGeneration(Speciation speciation) {
 }
 
 void Project::CarryElites(const GenerationRecord& record) {
-  if (!options_.carry_elites) return;
-  for (std::size_t e = 0; e < options_.evaluation.environments.size(); ++e) {
-    const LearningOptions& learning = options_.evaluation.For(e).learning;
-    if (learning.enabled && learning.steps > 0) return;  // its seed is the individual's own
-  }
+  if (!CarriesElites(options_)) return;
   std::unordered_map<std::uint64_t, std::size_t> parent;  // id -> index in the record
   for (std::size_t k = 0; k < record.population.size(); ++k) parent[record.population[k].id] = k;
   const std::vector<Individual>& population = evolution_.population();

@@ -355,4 +355,13 @@ v1::ProjectSpec SpecFromProject(const ProjectOptions& options) {
   return spec;
 }
 
+bool CarriesElites(const ProjectOptions& options) {
+  if (!options.carry_elites) return false;
+  for (std::size_t e = 0; e < options.evaluation.environments.size(); ++e) {
+    const LearningOptions& learning = options.evaluation.For(e).learning;
+    if (learning.enabled && learning.steps > 0) return false;
+  }
+  return true;
+}
+
 }  // namespace ero

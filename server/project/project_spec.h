@@ -39,6 +39,10 @@ struct ProjectOptions {
   bool carry_elites = true;
 };
 
+// Whether a project of `options` carries its elites' results over: carry_elites, and no
+// environment with lifetime learning (whose seed is the individual's own).
+bool CarriesElites(const ProjectOptions& options);
+
 // The options `spec` asks for, every absent field at its default; InvalidArgument naming the
 // field (as "evaluation.physics.drag") when a value is out of range or inconsistent.
 StatusOr<ProjectOptions> ProjectFromSpec(const v1::ProjectSpec& spec);
