@@ -28,6 +28,9 @@
 //                  prediction could reach
 //   spec waited    +ready back, with the speciation waited for too (the server before it was
 //                  done while the next generation is evaluated)
+//   streamed       +ready back, with each child's tasks queued as soon as it is made rather
+//                  than once the generation is: the children spread evenly over the serial
+//                  part, each task taking its place in the queue by its predicted cost
 //
 // and "generation", the seconds one generation takes the server now; "serial wait", its share
 // of the serial part.
@@ -44,6 +47,7 @@
 #include <memory>
 #include <numeric>
 #include <queue>
+#include <set>
 #include <sstream>
 #include <string>
 #include <tuple>
@@ -92,22 +96,48 @@ struct Policy {
   bool ready_from_back = false;
 };
 
+// A task as the model queues it: its seconds, and when it is queued (0: with the others).
+struct QueuedTask {
+  double seconds = 0.0;
+  double queued = 0.0;
+};
+
+// The tasks in queue order, all queued at once.
+std::vector<QueuedTask> AtOnce(const std::vector<double>& tasks) {
+  std::vector<QueuedTask> queued;
+  for (double t : tasks) queued.push_back({t, 0.0});
+  return queued;
+}
+
 // The seconds from the first lease to the last result of one generation whose tasks, in queue
 // order, take `tasks` seconds each, on `workers` one-thread workers: each worker leases as
 // many tasks as its thread and its prefetch have room for, in one call that takes `latency`
 // seconds, whenever it has room and no call under way; its thread runs the tasks in the order
-// they came. Without prefetch this is greedy list scheduling with a round trip per task.
-double Makespan(const std::vector<double>& tasks, int workers, double latency, Policy policy) {
-  std::deque<double> queue(tasks.begin(), tasks.end());
+// they came. Without prefetch this is greedy list scheduling with a round trip per task. A task
+// queued later than the others takes its place in the queue when it comes; a worker that
+// found nothing to take while more was coming asks again then (the server answers its long
+// poll).
+double Makespan(const std::vector<QueuedTask>& tasks, int workers, double latency, Policy policy) {
+  std::set<std::size_t> queue;  // positions in `tasks` of those queued and not yet leased
   struct Worker {
     std::deque<double> ready;
     double busy_until = -1.0;  // < 0: idle
     bool calling = false;
   };
   std::vector<Worker> pool(static_cast<std::size_t>(workers));
-  // Events: (time, worker, 0 = a task ends, 1 = a lease arrives with the tasks in `arriving`).
+  // Events: (time, worker, 0 = a task ends, 1 = a lease arrives with the tasks in `arriving`,
+  // 2 = the task at position `worker` is queued).
   using Event = std::tuple<double, int, int>;
   std::priority_queue<Event, std::vector<Event>, std::greater<>> events;
+  std::size_t coming = 0;
+  for (std::size_t i = 0; i < tasks.size(); ++i) {
+    if (tasks[i].queued <= 0.0) {
+      queue.insert(i);
+    } else {
+      events.emplace(tasks[i].queued, static_cast<int>(i), 2);
+      ++coming;
+    }
+  }
   std::vector<std::vector<double>> arriving(pool.size());
   double makespan = 0.0;
   auto call = [&](int w, double now) {
@@ -119,8 +149,9 @@ double Makespan(const std::vector<double>& tasks, int workers, double latency, P
     std::vector<double>& got = arriving[static_cast<std::size_t>(w)];
     for (int i = 0; i < room && !queue.empty(); ++i) {
       const bool back = policy.ready_from_back && held == 0 && i >= 1;
-      got.push_back(back ? queue.back() : queue.front());
-      back ? queue.pop_back() : queue.pop_front();
+      const auto it = back ? std::prev(queue.end()) : queue.begin();
+      got.push_back(tasks[*it].seconds);
+      queue.erase(it);
     }
     k.calling = true;
     events.emplace(now + latency, w, 1);
@@ -136,6 +167,13 @@ double Makespan(const std::vector<double>& tasks, int workers, double latency, P
   while (!events.empty()) {
     const auto [now, w, kind] = events.top();
     events.pop();
+    if (kind == 2) {
+      queue.insert(static_cast<std::size_t>(w));
+      --coming;
+      // The long polls waiting are answered (ServeWaitersLocked): whoever has room asks.
+      for (int v = 0; v < workers && !queue.empty(); ++v) call(v, now);
+      continue;
+    }
     Worker& k = pool[static_cast<std::size_t>(w)];
     if (kind == 1) {
       k.calling = false;
@@ -147,8 +185,9 @@ double Makespan(const std::vector<double>& tasks, int workers, double latency, P
     }
     start_next(w, now);
     call(w, now);
-    // Idle workers whose calls found the queue empty: nothing more to do for them.
+    // Idle workers whose calls found the queue empty wait for the next task queued, if any.
   }
+  (void)coming;
   return makespan;
 }
 
@@ -228,8 +267,9 @@ Serial SerialPart(const ero::Evolution& evolution, const std::vector<double>& sc
   ero::Evolution copy = evolution;
   std::vector<double> s = scores;
   for (int g = 0; g < 5; ++g) {
+    std::vector<ero::Individual> replaced;  // (the server keeps it for the results' rows)
     const auto start = Clock::now();
-    copy.Reproduce(s);
+    copy.Reproduce(s, &replaced);
     std::vector<std::shared_ptr<const ero::Genome>> genomes;
     std::vector<double> costs;
     for (const ero::Individual& individual : copy.population()) {
@@ -264,6 +304,26 @@ std::vector<double> Evaluated(const std::vector<double>& values,
     if (!Carried(offspring[k / environments], project)) kept.push_back(values[k]);
   }
   return kept;
+}
+
+// The evaluated tasks (`tasks`, `parts`: as Evaluated gives them) streamed: each child's tasks
+// queued as soon as it is made, the children made one after another over the serial part
+// (modelled as evenly spread), each task taking its place in the queue by its predicted cost.
+std::vector<QueuedTask> Streamed(const std::vector<double>& tasks, const std::vector<double>& parts,
+                                 const std::vector<ero::Individual>& offspring,
+                                 const ero::ProjectOptions& project, double serial) {
+  std::vector<double> individual_of;
+  for (std::size_t k = 0; k < offspring.size() * project.evaluation.environments.size(); ++k) {
+    individual_of.push_back(static_cast<double>(k / project.evaluation.environments.size()));
+  }
+  individual_of = Evaluated(individual_of, offspring, project);
+  std::vector<QueuedTask> streamed;
+  for (int i : ero::LongestFirst(parts)) {
+    const auto k = static_cast<std::size_t>(i);
+    streamed.push_back(
+        {tasks[k], serial * (individual_of[k] + 1.0) / static_cast<double>(offspring.size())});
+  }
+  return streamed;
 }
 
 struct Args {
@@ -333,6 +393,8 @@ int main(int argc, char** argv) {
                             project->evaluation.environments.size()),
                 offspring, *project);
 
+  const std::vector<QueuedTask> streamed = Streamed(tasks, parts, offspring, *project, serial);
+
   const double simulating = std::accumulate(tasks.begin(), tasks.end(), 0.0);
   std::vector<double> sorted = tasks;
   std::sort(sorted.begin(), sorted.end(), std::greater<>());
@@ -351,22 +413,25 @@ int main(int argc, char** argv) {
               Correlation(from_parents, tasks));
   std::printf("efficiency = time simulating / (workers x (generation + serial part)); one-thread "
               "workers\n");
-  std::printf("%8s %12s %11s %11s %11s %11s %11s %11s %11s %11s\n", "workers", "generation",
-              "1 per call", "prefetch 2", "+parts", "+ready back", "parent time", "known order",
-              "spec waited", "serial wait");
+  std::printf("%8s %12s %11s %11s %11s %11s %11s %11s %11s %11s %11s\n", "workers",
+              "generation", "1 per call", "prefetch 2", "+parts", "+ready back", "parent time",
+              "known order", "spec waited", "serial wait", "streamed");
   const Policy single{0, false}, ahead{2, false}, back{2, true};
   for (int w : args.workers) {
     auto efficiency = [&](const std::vector<double>& order, Policy policy, double waited) {
-      const double generation = Makespan(order, w, args.latency, policy) + waited;
+      const double generation = Makespan(AtOnce(order), w, args.latency, policy) + waited;
       return 100.0 * simulating / (static_cast<double>(w) * generation);
     };
-    const double generation = Makespan(predicted, w, args.latency, back) + serial;
+    const double generation = Makespan(AtOnce(predicted), w, args.latency, back) + serial;
+    const double streamed_generation = Makespan(streamed, w, args.latency, back);
     // ("spec waited": the server now, had the workers waited for the speciation too.)
-    std::printf("%8d %10.3f s %10.1f%% %10.1f%% %10.1f%% %10.1f%% %10.1f%% %10.1f%% %10.1f%% %10.1f%%\n",
+    std::printf("%8d %10.3f s %10.1f%% %10.1f%% %10.1f%% %10.1f%% %10.1f%% %10.1f%% %10.1f%% "
+                "%10.1f%% %10.1f%%\n",
                 w, generation, efficiency(tasks, single, serial), efficiency(tasks, ahead, serial),
                 efficiency(predicted, ahead, serial), efficiency(predicted, back, serial),
                 efficiency(by_parents, back, serial), efficiency(sorted, back, serial),
-                efficiency(predicted, back, serial + part.overlapped), 100.0 * serial / generation);
+                efficiency(predicted, back, serial + part.overlapped), 100.0 * serial / generation,
+                100.0 * simulating / (static_cast<double>(w) * streamed_generation));
   }
   return 0;
 }

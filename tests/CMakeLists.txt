@@ -28,6 +28,7 @@ add_executable(ero_tests
   network_operators_test.cpp
   creature_operators_test.cpp
   speciation_test.cpp
+  brood_test.cpp
   evolution_test.cpp
   project_spec_test.cpp
   project_test.cpp

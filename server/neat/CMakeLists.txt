@@ -4,8 +4,9 @@ add_library(ero_neat
   creature_operators.cpp
   compatibility.cpp
   speciation.cpp
+  brood.cpp
   evolution.cpp)
 target_include_directories(ero_neat PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(ero_neat
-  PUBLIC ero_genome ero_phenotype ero_random
+  PUBLIC ero_genome ero_phenotype ero_random Threads::Threads
   PRIVATE ero_warnings)

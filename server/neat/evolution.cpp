@@ -6,9 +6,9 @@
 #include <numeric>
 #include <utility>
 
-#include "common/genome/genome_validation.h"
 #include "common/random/random.h"
 #include "common/random/seed.h"
+#include "server/neat/brood.h"
 #include "server/neat/creature_operators.h"
 
 namespace ero {
@@ -59,8 +59,9 @@ Evolution::Evolution(EvolutionConfig config, std::uint64_t seed)
   // Every initial creature is numbered from the same markings, so that the structures random
   // generation builds in the same order correspond (docs/evolution.md).
   const MarkingCounters start = state_.markings;
+  Brood brood(static_cast<std::size_t>(std::max(0, config_.population_size)), config_.neat.limits);
   for (int i = 0; i < config_.population_size; ++i) {
-    state_.population.push_back(Offspring([&] {
+    Offspring(brood, [&] {
       MarkingCounters own = start;
       Individual individual;
       individual.genome = config_.initial == InitialPopulation::kMinimal
@@ -68,8 +69,9 @@ Evolution::Evolution(EvolutionConfig config, std::uint64_t seed)
                               : RandomCreature(config_.neat, own, rng);
       state_.markings.Merge(own);
       return individual;
-    }));
+    });
   }
+  state_.population = Hatch(brood);
   SpeciateCurrent();
 }
 
@@ -119,31 +121,31 @@ bool Buildable(const Genome& genome) {
 }  // namespace
 
 template <typename Make>
-Individual Evolution::Offspring(Make make) {
+void Evolution::Offspring(Brood& brood, Make make) {
   // 2.2.5: every new genotype is tested; an invalid one is replaced, up to the attempt limit,
-  // after which the last is kept (and will score zero). A genome breaking the genome rules
-  // would be an operator's bug: it never enters the population. The rules are checked once,
-  // on the genotype kept (a fifth to a half of first attempts fail the validity test, which
-  // needs only a buildable genome).
+  // after which the last is kept (and will score zero). The genome rules are checked by the
+  // brood, once, on the genotype kept (a fifth to a half of first attempts fail the validity
+  // test, which needs only a buildable genome).
   Individual individual;
   const int attempts = std::max(1, config_.neat.validity_attempts);
   for (int attempt = 0; attempt < attempts; ++attempt) {
     individual = make();
-    if (!Buildable(individual.genome)) break;  // (refused below)
+    if (!Buildable(individual.genome)) break;  // (the brood replaces it)
     const ValidityResult validity = TestValidity(individual.genome, config_.validity);
     individual.valid = validity.valid;
     individual.parts = validity.parts;
     if (individual.valid) break;
   }
-  if (!ValidateGenome(individual.genome, config_.neat.limits).ok()) {
-    assert(false && "genetic operators keep genomes valid");
-    MarkingCounters scratch = state_.markings;
-    individual.genome = MinimalCreature(scratch);
-    individual.valid = false;
-    individual.parts = 1;
-  }
   individual.id = state_.next_id++;
-  return individual;
+  brood.AddChild(std::move(individual), state_.markings);
+}
+
+std::vector<Individual> Evolution::Hatch(Brood& brood) {
+  int replaced = 0;
+  std::vector<Individual> individuals = brood.Take(&replaced);
+  assert(replaced == 0 && "genetic operators keep genomes valid");
+  (void)replaced;
+  return individuals;
 }
 
 void Evolution::SpeciateCurrent() {
@@ -196,11 +198,11 @@ std::vector<SpeciesReport> Evolution::Reproduce(std::span<const double> scores,
   if (config_.algorithm == Algorithm::kRandomSearch) {
     for (double& s : selection) s = rng.Uniform();
   }
-  std::vector<Individual> next;
+  Brood next(static_cast<std::size_t>(std::max(0, config_.population_size)), config_.neat.limits);
   std::vector<SpeciesReport> reports = config_.algorithm == Algorithm::kStandardGa
                                            ? AdvanceGa(selection, rng, next)
                                            : AdvanceNeat(selection, rng, next);
-  std::vector<Individual> previous = std::exchange(state_.population, std::move(next));
+  std::vector<Individual> previous = std::exchange(state_.population, Hatch(next));
   if (replaced) *replaced = std::move(previous);
   ++state_.generation;
   speciation_pending_ = true;
@@ -208,7 +210,7 @@ std::vector<SpeciesReport> Evolution::Reproduce(std::span<const double> scores,
 }
 
 std::vector<SpeciesReport> Evolution::AdvanceNeat(std::span<const double> scores, Random& rng,
-                                                  std::vector<Individual>& next) {
+                                                  Brood& next) {
   const SpeciationParameters& sp = config_.neat.speciation;
   const int n = config_.population_size;
   // The superchampion (Algorithm 2.4.1, line 4), and the species it belongs to.
@@ -250,7 +252,6 @@ std::vector<SpeciesReport> Evolution::AdvanceNeat(std::span<const double> scores
     reports.push_back(SpeciesReport{s.id, sizes[j], s.age, s.stagnation, fitness[j], slots[j]});
   }
 
-  next.reserve(n);
   auto copy_of = [&](int index) {
     Individual elite;
     elite.genome = state_.population[index].genome;
@@ -261,11 +262,11 @@ std::vector<SpeciesReport> Evolution::AdvanceNeat(std::span<const double> scores
     elite.id = state_.next_id++;
     return elite;
   };
-  next.push_back(copy_of(superchampion));
+  next.AddCopy(copy_of(superchampion));
   for (std::size_t j = 0; j < state_.species.size(); ++j) {
     if (slots[j] == 0) continue;
     // The species champion, then offspring of its elite until its slots are filled.
-    next.push_back(copy_of(ranked[j].front()));
+    next.AddCopy(copy_of(ranked[j].front()));
     const std::span<const int> elite = Elite(ranked[j], sp.elite_fraction);
     for (int k = 1; k < slots[j]; ++k) {
       // The operator and the parents are chosen once; a child that fails the validity test is
@@ -273,14 +274,14 @@ std::vector<SpeciesReport> Evolution::AdvanceNeat(std::span<const double> scores
       const int first = elite[rng.Index(elite.size())];
       if (rng.Chance(sp.mutation_only_fraction)) {
         // 25 %: mutation only.
-        next.push_back(Offspring([&] {
+        Offspring(next, [&] {
           Individual child;
           child.genome = state_.population[first].genome;
           child.parents[0] = state_.population[first].id;
           child.origin = Origin::kMutation;
           MutateCreature(child.genome, config_.neat, state_.markings, rng);
           return child;
-        }));
+        });
         continue;
       }
       // 75 %: recombination, with a partner from another species at 0.1 (2.4.2).
@@ -295,7 +296,7 @@ std::vector<SpeciesReport> Evolution::AdvanceNeat(std::span<const double> scores
       const bool swap = scores[second] > scores[first];
       const int fitter = swap ? second : first;
       const int weaker = swap ? first : second;
-      next.push_back(Offspring([&] {
+      Offspring(next, [&] {
         Individual child;
         child.genome =
             RecombineCreatures(state_.population[fitter].genome, state_.population[weaker].genome, rng);
@@ -306,7 +307,7 @@ std::vector<SpeciesReport> Evolution::AdvanceNeat(std::span<const double> scores
           MutateCreature(child.genome, config_.neat, state_.markings, rng);
         }
         return child;
-      }));
+      });
     }
   }
   // Discarded species are gone; the others take representatives from this generation (2.4.2)
@@ -324,7 +325,7 @@ std::vector<SpeciesReport> Evolution::AdvanceNeat(std::span<const double> scores
 }
 
 std::vector<SpeciesReport> Evolution::AdvanceGa(std::span<const double> scores, Random& rng,
-                                                std::vector<Individual>& next) {
+                                                Brood& next) {
   // After Sims (1994): the best fifth survive unchanged; the rest of the next generation are
   // their offspring, each parent drawn with probability proportional to its fitness.
   const StandardGaParameters& ga = config_.neat.standard_ga;
@@ -359,7 +360,6 @@ std::vector<SpeciesReport> Evolution::AdvanceGa(std::span<const double> scores, 
       SpeciesReport{s.id, static_cast<int>(state_.population.size()), s.age, s.stagnation, mean, n}};
   ++s.age;
 
-  next.reserve(n);
   for (int i : survivors) {
     if (static_cast<int>(next.size()) >= n) break;
     Individual survivor;
@@ -369,14 +369,14 @@ std::vector<SpeciesReport> Evolution::AdvanceGa(std::span<const double> scores, 
     survivor.valid = state_.population[i].valid;
     survivor.parts = state_.population[i].parts;
     survivor.id = state_.next_id++;
-    next.push_back(std::move(survivor));
+    next.AddCopy(std::move(survivor));
   }
   while (static_cast<int>(next.size()) < n) {
     // Operator and parents are chosen once; an invalid child is made again the same way.
     const int first = draw_parent();
     const double kind = rng.Uniform();
     const int second = kind < ga.mutation_fraction ? first : draw_parent();
-    next.push_back(Offspring([&] {
+    Offspring(next, [&] {
       Individual child;
       child.parents[0] = state_.population[first].id;
       if (kind < ga.mutation_fraction) {
@@ -399,7 +399,7 @@ std::vector<SpeciesReport> Evolution::AdvanceGa(std::span<const double> scores, 
         MutateCreature(child.genome, config_.neat, state_.markings, rng);
       }
       return child;
-    }));
+    });
   }
   return reports;
 }

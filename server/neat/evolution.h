@@ -1,7 +1,9 @@
 // The evolutionary algorithm of a project, one generation at a time (thesis Algorithm 2.4.1):
 // HierarchicalNEAT, and in the same framework the standard genetic algorithm of Sims (2.4.1)
-// and random search (4.2). Pure: no I/O, no clocks, no threads; every random number comes from
-// streams derived from the project seed and the generation, so a seed gives one run.
+// and random search (4.2). Pure: no I/O, no clocks; every random number comes from streams
+// derived from the project seed and the generation, so a seed gives one run. (While a
+// generation is made, the genome rules of its children are checked on a thread of their own,
+// server/neat/brood.h; nothing made depends on it.)
 //
 // Not thread-safe; one Evolution per project, driven by one thread.
 #pragma once
@@ -20,6 +22,8 @@
 #include "server/neat/speciation.h"
 
 namespace ero {
+
+class Brood;
 
 enum class Algorithm {
   kHierarchicalNeat,  // 2.4: speciation, fitness sharing, marking-based recombination
@@ -125,13 +129,14 @@ class Evolution {
  private:
   void SpeciateCurrent();
   // The next generation, made from the current one into `next` (empty); the species updated.
-  std::vector<SpeciesReport> AdvanceNeat(std::span<const double> scores, Random& rng,
-                                         std::vector<Individual>& next);
-  std::vector<SpeciesReport> AdvanceGa(std::span<const double> scores, Random& rng,
-                                       std::vector<Individual>& next);
-  // Makes a new genotype by `make` until it passes the validity test or the attempts run out.
+  std::vector<SpeciesReport> AdvanceNeat(std::span<const double> scores, Random& rng, Brood& next);
+  std::vector<SpeciesReport> AdvanceGa(std::span<const double> scores, Random& rng, Brood& next);
+  // Makes a new genotype by `make` until it passes the validity test or the attempts run out,
+  // and adds it to `brood`.
   template <typename Make>
-  Individual Offspring(Make make);
+  void Offspring(Brood& brood, Make make);
+  // The brood's individuals, which the genetic operators made by the genome rules.
+  std::vector<Individual> Hatch(Brood& brood);
 
   EvolutionConfig config_;
   std::uint64_t seed_;
