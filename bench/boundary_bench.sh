@@ -6,6 +6,7 @@
 # 2 s tests for 40 generations (short tests, so that the boundaries are a large part of the run).
 #
 #   bench/boundary_bench.sh [BUILD_DIR]        prints the server's counters and their means
+#   SERVER_FLAGS=--whole-generations ...       (each generation queued once made whole)
 set -euo pipefail
 B=$(cd "${1:-build}" && pwd)
 D=$(mktemp -d /tmp/ero_boundary_bench.XXXXXX)
@@ -20,7 +21,7 @@ generations: 40
 initial_population: MINIMAL
 evaluation { seconds: 2 fitness: DISTANCE environments { name: "water" } }
 SPEC
-"$B/server/ero-server" --listen 127.0.0.1:$PORT --data-dir "$D/data" \
+"$B/server/ero-server" --listen 127.0.0.1:$PORT --data-dir "$D/data" ${SERVER_FLAGS:-} \
     --metrics 127.0.0.1:$METRICS --log-level warn &
 sleep 1
 "$B/worker/ero-worker" --server 127.0.0.1:$PORT --threads 2 --log-level warn &

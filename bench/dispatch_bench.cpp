@@ -6,6 +6,8 @@
 //
 //   dispatch_bench [--workers 10,100,1000] [--seconds 5] [--batch 1] [--per-channel 10]
 //   dispatch_bench --soak 600 --workers 1000 --batch 8
+//   WHOLE_GENERATIONS=1 dispatch_bench ...   (each generation queued once made whole, as
+//                                            ero-server --whole-generations)
 //
 // --soak S (issue 16, goal 5): one run of S seconds with the first worker count; every S/10
 // seconds the server's resident memory, its tasks/s and its leases in hand are printed, and at
@@ -274,6 +276,7 @@ Row Measure(int workers, double seconds, int batch, int per_channel, bool soak =
   options.data_dir = std::filesystem::temp_directory_path() / "ero_dispatch_bench";
   std::filesystem::remove_all(options.data_dir);
   options.scheduler.max_tasks_per_lease = 256;
+  options.scheduler.stream_generations = std::getenv("WHOLE_GENERATIONS") == nullptr;
   auto server = ero::ServerApp::Start(options);
   if (!server.ok()) {
     std::fprintf(stderr, "%s\n", std::string(server.status().message()).c_str());

@@ -3,24 +3,24 @@
 // Every genome of a real population (--from, e.g. results/swimming/final_population.json) is
 // evaluated once on one thread with the spec's evaluation (--spec, default
 // examples/swimming.txtpb), and its time is kept. Then the next generation is made from those
-// results (Evolution::Reproduce, as the server does) and evaluated the same way: that
-// generation is the one modelled, since the server orders a generation before any of it has
-// run; its elites' tasks are left out, as the server carries their results over. The serial
-// part of a generation is the median of five reproductions (the first on the measured scores),
-// each with the next generation's tasks prepared as the server does; the speciation that
+// results (Evolution::Reproduce, as the server does, each child's tasks prepared as soon as it
+// is final: the times kept) and evaluated the same way: that generation is the one modelled;
+// its elites' tasks are left out, as the server carries their results over. The serial part of
+// a generation made whole before it is queued is the median of five more reproductions (on
+// random scores), each with the next generation's tasks prepared after it; the speciation that
 // follows each is timed apart, as the server does it while the next generation is evaluated.
 // The offspring generation is replayed for W one-thread workers (Makespan below: leases of
 // --latency-ms per call, tasks run in the order they came), and the generation ends when the
-// last result is in; the serial part follows, during which every worker waits. Printed for
-// every W of --workers, the efficiency (worker time spent simulating / (W x (generation +
-// serial part))) of:
+// last result is in. Printed for every W of --workers, the efficiency (worker time spent
+// simulating / (W x generation)) of:
 //
-//   1 per call     one task per lease, in queue order (the population's): ero-worker before
+//   1 per call     one task per lease, in queue order (the population's), the generation queued
+//                  once made whole (every worker waits for the serial part): ero-worker before
 //                  issue 16
 //   prefetch 2     each worker holding 2 tasks ready beside the one it runs, queue order
 //   +parts         ... the queue sorted longest predicted first (task_order.h: phenotype parts)
 //   +ready back    ... and a worker that holds nothing gets its ready tasks from the back of
-//                  the queue: the server now (scheduler_leases.cpp)
+//                  the queue (scheduler_leases.cpp): the server before it streamed generations
 //   parent time    the same, with each task's cost predicted from its first parent's measured
 //                  time instead, scaled by their parts (the issue's other predictor; the server
 //                  does not use it)
@@ -28,12 +28,12 @@
 //                  prediction could reach
 //   spec waited    +ready back, with the speciation waited for too (the server before it was
 //                  done while the next generation is evaluated)
-//   streamed       +ready back, with each child's tasks queued as soon as it is made rather
-//                  than once the generation is: the children spread evenly over the serial
-//                  part, each task taking its place in the queue by its predicted cost
+//   streamed       +ready back, with each child's tasks queued as soon as it is final (at the
+//                  times measured), each taking its place in the queue by its predicted cost:
+//                  the server now (Scheduler::Options::stream_generations)
 //
-// and "generation", the seconds one generation takes the server now; "serial wait", its share
-// of the serial part.
+// and "generation", the seconds one generation takes the server now (streamed); "serial wait",
+// the serial part's share of a generation made whole before it is queued (+ready back).
 //
 //   efficiency_bench --from FINAL_POPULATION.json [--spec SPEC] [--latency-ms L]
 //                    [--workers 2,20,260]
@@ -114,9 +114,9 @@ std::vector<QueuedTask> AtOnce(const std::vector<double>& tasks) {
 // many tasks as its thread and its prefetch have room for, in one call that takes `latency`
 // seconds, whenever it has room and no call under way; its thread runs the tasks in the order
 // they came. Without prefetch this is greedy list scheduling with a round trip per task. A task
-// queued later than the others takes its place in the queue when it comes; a worker that
-// found nothing to take while more was coming asks again then (the server answers its long
-// poll).
+// queued later than the others takes its place in the queue when it comes; while more is
+// coming, a worker's call is answered only with all it has room for, and a worker that could
+// not be is answered when enough has come (the server answers its long poll).
 double Makespan(const std::vector<QueuedTask>& tasks, int workers, double latency, Policy policy) {
   std::set<std::size_t> queue;  // positions in `tasks` of those queued and not yet leased
   struct Worker {
@@ -145,6 +145,8 @@ double Makespan(const std::vector<QueuedTask>& tasks, int workers, double latenc
     const int held = static_cast<int>(k.ready.size()) + (k.busy_until >= 0.0 ? 1 : 0);
     const int room = 1 + policy.prefetch - held;
     if (k.calling || room <= 0 || queue.empty()) return;
+    // While more is coming, a call is answered only in full (Scheduler::ServeWaitersLocked).
+    if (coming > 0 && static_cast<int>(queue.size()) < room) return;
     // The server takes the tasks when the call arrives; modelled at its start.
     std::vector<double>& got = arriving[static_cast<std::size_t>(w)];
     for (int i = 0; i < room && !queue.empty(); ++i) {
@@ -187,7 +189,6 @@ double Makespan(const std::vector<QueuedTask>& tasks, int workers, double latenc
     call(w, now);
     // Idle workers whose calls found the queue empty wait for the next task queued, if any.
   }
-  (void)coming;
   return makespan;
 }
 
@@ -256,36 +257,53 @@ std::vector<double> Ordered(const std::vector<double>& tasks, const std::vector<
 struct Serial {
   double waited = 0.0;
   double overlapped = 0.0;
+  // In the first reproduction, the seconds from its start at which each individual was made
+  // and its tasks prepared: when the server (streaming the generation) queues them.
+  std::vector<double> ready;
 };
 
-// The medians of five serial parts on a copy of `evolution`, the first on `scores`, the others
-// on random scores; `offspring`: the population the first made.
+// On a copy of `evolution`, six reproductions: the first on `scores`, as the server streams
+// it (`ready`; `offspring`: the population it made), then five on random scores, each made
+// whole and then its tasks prepared (the medians of `waited` and `overlapped`).
 Serial SerialPart(const ero::Evolution& evolution, const std::vector<double>& scores,
                   int max_parts, std::vector<ero::Individual>* offspring) {
   ero::Random rng(7);
+  Serial serial;
   std::vector<double> waited, overlapped;
   ero::Evolution copy = evolution;
   std::vector<double> s = scores;
-  for (int g = 0; g < 5; ++g) {
+  serial.ready.assign(static_cast<std::size_t>(evolution.config().population_size), 0.0);
+  for (int g = 0; g < 6; ++g) {
     std::vector<ero::Individual> replaced;  // (the server keeps it for the results' rows)
     const auto start = Clock::now();
-    copy.Reproduce(s, &replaced);
-    std::vector<std::shared_ptr<const ero::Genome>> genomes;
-    std::vector<double> costs;
-    for (const ero::Individual& individual : copy.population()) {
-      genomes.push_back(std::make_shared<const ero::Genome>(individual.genome));
-      costs.push_back(ero::PredictedCost(individual, max_parts));
+    // Streamed: each child's genome copied for its tasks and its cost predicted as soon as it
+    // is final, on the brood's thread, as the server's scheduler does.
+    auto streamed = [&](std::size_t k, const ero::Individual& child) {
+      const auto genome = std::make_shared<const ero::Genome>(child.genome);
+      const double cost = ero::PredictedCost(child, max_parts);
+      if (k < serial.ready.size() && genome && cost >= 0.0) serial.ready[k] = Seconds(start);
+    };
+    copy.Reproduce(s, &replaced, g == 0 ? ero::IndividualReady(streamed) : nullptr);
+    if (g > 0) {  // made whole, then the tasks prepared (Scheduler::PrepareGeneration)
+      std::vector<std::shared_ptr<const ero::Genome>> genomes;
+      std::vector<double> costs;
+      for (const ero::Individual& individual : copy.population()) {
+        genomes.push_back(std::make_shared<const ero::Genome>(individual.genome));
+        costs.push_back(ero::PredictedCost(individual, max_parts));
+      }
+      waited.push_back(Seconds(start));
     }
-    waited.push_back(Seconds(start));
     const auto speciation = Clock::now();
     copy.Speciate();
-    overlapped.push_back(Seconds(speciation));
+    if (g > 0) overlapped.push_back(Seconds(speciation));
     if (g == 0) *offspring = copy.population();
     for (double& x : s) x = rng.Uniform(0.0, 10.0);
   }
   std::sort(waited.begin(), waited.end());
   std::sort(overlapped.begin(), overlapped.end());
-  return {waited[waited.size() / 2], overlapped[overlapped.size() / 2]};
+  serial.waited = waited[waited.size() / 2];
+  serial.overlapped = overlapped[overlapped.size() / 2];
+  return serial;
 }
 
 // Whether the server carries an individual's results over instead of evaluating it
@@ -306,12 +324,13 @@ std::vector<double> Evaluated(const std::vector<double>& values,
   return kept;
 }
 
-// The evaluated tasks (`tasks`, `parts`: as Evaluated gives them) streamed: each child's tasks
-// queued as soon as it is made, the children made one after another over the serial part
-// (modelled as evenly spread), each task taking its place in the queue by its predicted cost.
+// The evaluated tasks (`tasks`, `parts`: as Evaluated gives them) streamed, as the server
+// does: each child's tasks queued when it was final (`ready`, measured), each task taking its
+// place in the queue by its predicted cost.
 std::vector<QueuedTask> Streamed(const std::vector<double>& tasks, const std::vector<double>& parts,
                                  const std::vector<ero::Individual>& offspring,
-                                 const ero::ProjectOptions& project, double serial) {
+                                 const ero::ProjectOptions& project,
+                                 const std::vector<double>& ready) {
   std::vector<double> individual_of;
   for (std::size_t k = 0; k < offspring.size() * project.evaluation.environments.size(); ++k) {
     individual_of.push_back(static_cast<double>(k / project.evaluation.environments.size()));
@@ -320,8 +339,7 @@ std::vector<QueuedTask> Streamed(const std::vector<double>& tasks, const std::ve
   std::vector<QueuedTask> streamed;
   for (int i : ero::LongestFirst(parts)) {
     const auto k = static_cast<std::size_t>(i);
-    streamed.push_back(
-        {tasks[k], serial * (individual_of[k] + 1.0) / static_cast<double>(offspring.size())});
+    streamed.push_back({tasks[k], ready[static_cast<std::size_t>(individual_of[k])]});
   }
   return streamed;
 }
@@ -393,7 +411,7 @@ int main(int argc, char** argv) {
                             project->evaluation.environments.size()),
                 offspring, *project);
 
-  const std::vector<QueuedTask> streamed = Streamed(tasks, parts, offspring, *project, serial);
+  const std::vector<QueuedTask> streamed = Streamed(tasks, parts, offspring, *project, part.ready);
 
   const double simulating = std::accumulate(tasks.begin(), tasks.end(), 0.0);
   std::vector<double> sorted = tasks;
@@ -404,15 +422,16 @@ int main(int argc, char** argv) {
               "carried over\n",
               tasks.size(), args.from.c_str(), args.spec_path.c_str(), m.tasks.size() - tasks.size());
   std::printf("task time: mean %.1f ms, median %.1f ms, longest %.1f ms; serial part %.1f ms "
-              "waited for, %.1f ms of speciation while the generation is evaluated; round trip "
-              "%.1f ms\ncorrelation with the time: phenotype parts %.2f, the parent's time scaled "
+              "waited for made whole (streamed: first child final at %.1f ms, last at %.1f ms), "
+              "%.1f ms of speciation while the generation is evaluated; round trip %.1f ms\n"
+              "correlation with the time: phenotype parts %.2f, the parent's time scaled "
               "by parts %.2f\n",
               1000.0 * simulating / static_cast<double>(tasks.size()),
               1000.0 * sorted[sorted.size() / 2], 1000.0 * sorted.front(), 1000.0 * serial,
-              1000.0 * part.overlapped, 1000.0 * args.latency, Correlation(parts, tasks),
-              Correlation(from_parents, tasks));
-  std::printf("efficiency = time simulating / (workers x (generation + serial part)); one-thread "
-              "workers\n");
+              1000.0 * part.ready.front(), 1000.0 * part.ready.back(), 1000.0 * part.overlapped,
+              1000.0 * args.latency, Correlation(parts, tasks), Correlation(from_parents, tasks));
+  std::printf("efficiency = time simulating / (workers x generation), the generation from the "
+              "last result before it (made whole first: + serial part); one-thread workers\n");
   std::printf("%8s %12s %11s %11s %11s %11s %11s %11s %11s %11s %11s\n", "workers",
               "generation", "1 per call", "prefetch 2", "+parts", "+ready back", "parent time",
               "known order", "spec waited", "serial wait", "streamed");
@@ -422,16 +441,16 @@ int main(int argc, char** argv) {
       const double generation = Makespan(AtOnce(order), w, args.latency, policy) + waited;
       return 100.0 * simulating / (static_cast<double>(w) * generation);
     };
-    const double generation = Makespan(AtOnce(predicted), w, args.latency, back) + serial;
-    const double streamed_generation = Makespan(streamed, w, args.latency, back);
+    const double made_whole = Makespan(AtOnce(predicted), w, args.latency, back) + serial;
+    const double generation = Makespan(streamed, w, args.latency, back);
     // ("spec waited": the server now, had the workers waited for the speciation too.)
     std::printf("%8d %10.3f s %10.1f%% %10.1f%% %10.1f%% %10.1f%% %10.1f%% %10.1f%% %10.1f%% "
                 "%10.1f%% %10.1f%%\n",
                 w, generation, efficiency(tasks, single, serial), efficiency(tasks, ahead, serial),
                 efficiency(predicted, ahead, serial), efficiency(predicted, back, serial),
                 efficiency(by_parents, back, serial), efficiency(sorted, back, serial),
-                efficiency(predicted, back, serial + part.overlapped), 100.0 * serial / generation,
-                100.0 * simulating / (static_cast<double>(w) * streamed_generation));
+                efficiency(predicted, back, serial + part.overlapped), 100.0 * serial / made_whole,
+                100.0 * simulating / (static_cast<double>(w) * generation));
   }
   return 0;
 }

@@ -7,6 +7,7 @@
 # finish). The server shares the machine's cores with the workers.
 #
 #   bench/worker_efficiency_bench.sh [BUILD_DIR]     (WORKERS=1 THREADS=2 GENERATIONS=10)
+#   SERVER_FLAGS=--whole-generations ...             (each generation queued once made whole)
 set -euo pipefail
 B=$(cd "${1:-build}" && pwd)
 WORKERS=${WORKERS:-1}
@@ -24,7 +25,7 @@ generations: $GENERATIONS
 initial_population: RANDOM
 evaluation { seconds: 20 environments { name: "water" } }
 SPEC
-"$B/server/ero-server" --listen 127.0.0.1:$PORT --data-dir "$D/data" \
+"$B/server/ero-server" --listen 127.0.0.1:$PORT --data-dir "$D/data" ${SERVER_FLAGS:-} \
     --metrics 127.0.0.1:$METRICS --log-level warn &
 sleep 1
 for w in $(seq "$WORKERS"); do

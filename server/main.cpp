@@ -41,6 +41,10 @@ int main(int argc, char** argv) {
   bool no_backups = false;
   app.add_flag("--no-backups", no_backups,
                "Never give idle workers copies of straggling tasks at generation ends");
+  bool whole_generations = false;
+  app.add_flag("--whole-generations", whole_generations,
+               "Queue each generation once it is made whole, not child by child as it is made "
+               "(the same results; for comparisons, docs/performance.md)");
   bool verify = false;
   app.add_flag("--verify-results", verify,
                "Untrusted pools: every task evaluated by two different workers and taken only "
@@ -88,6 +92,7 @@ int main(int argc, char** argv) {
   }
   options.data_dir = data_dir;
   options.scheduler.backups = !no_backups;
+  options.scheduler.stream_generations = !whole_generations;
   options.scheduler.verify = verify;
   const auto client_token = ero::ReadToken(client_token_file, "ERO_CLIENT_TOKEN");
   const auto worker_token = ero::ReadToken(worker_token_file, "ERO_WORKER_TOKEN");

@@ -7,6 +7,7 @@
 #include <map>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <thread>
 
 #include <fmt/format.h>
@@ -1310,9 +1311,12 @@ class WritingSink : public ProjectSink {
   std::function<void(int)> rows_;
 };
 
-std::vector<std::pair<int, std::string>> UndisturbedRun(int population, int generations) {
+std::vector<std::pair<int, std::string>> UndisturbedRun(int population, int generations,
+                                                        bool streamed = true) {
   FakeClock clock;
-  Scheduler s(Opts(clock));
+  Scheduler::Options options = Opts(clock);
+  options.stream_generations = streamed;
+  Scheduler s(options);
   RecordingSink::Log log;
   const std::uint64_t id =
       s.AddProject(Small(population, generations), std::make_unique<RecordingSink>(&log));
@@ -1457,6 +1461,110 @@ TEST(SchedulerTest, TheNextGenerationGoesOutBeforeItIsSplitIntoSpecies) {
   EXPECT_EQ(s.Get(id)->state(), v1::PROJECT_FINISHED);
   EXPECT_EQ(log.written, (std::vector<int>{0, 1, 2}));
   EXPECT_EQ(log.generations, UndisturbedRun(6, 3));
+}
+
+// Issue 16, goal 2: the next generation goes out child by child while the reproduction makes
+// it. When generation 1's fourth child is queued, a second worker leases what there is — those
+// four, while generation 0 is still being finished — and returns their results, which count
+// once generation 1 is made. The run is the same as without streaming.
+TEST(SchedulerTest, TheNextGenerationGoesOutChildByChildWhileItIsMade) {
+  FakeClock clock;
+  Scheduler::Options options = Opts(clock);
+  Scheduler* scheduler = nullptr;
+  std::uint64_t id = 0;
+  std::uint64_t second = 0;
+  int early = -1;  // generation 1's tasks the second worker evaluated while it was made
+  options.on_child_queued = [&](int individual) {
+    if (individual != 3 || early >= 0) return;
+    Scheduler& s = *scheduler;
+    const std::vector<LeasedTask> got = Take(s, second, 8);
+    early = static_cast<int>(got.size());
+    for (const LeasedTask& t : got) {
+      EXPECT_EQ(t.task.generation, 1);
+      EXPECT_LE(t.task.individual, 3);
+    }
+    EXPECT_EQ(s.Get(id)->generation(), 0u) << "generation 0 is still being finished";
+    EXPECT_EQ(s.Submit(second, Evaluated(got)).accepted, early);
+  };
+  Scheduler s(options);
+  scheduler = &s;
+  RecordingSink::Log log;
+  id = s.AddProject(Small(6, 3), std::make_unique<RecordingSink>(&log));
+  const std::uint64_t w = s.RegisterWorker("w", 8);
+  second = s.RegisterWorker("second", 8);
+  ASSERT_EQ(s.Submit(w, Evaluated(Take(s, w, 8))).accepted, 6);  // generation 1 made meanwhile
+  EXPECT_EQ(early, 4);
+  const v1::ProjectStatus status = *s.Get(id);
+  EXPECT_EQ(status.generation(), 1u);
+  EXPECT_EQ(status.tasks_finished(), 10u);
+  EXPECT_EQ(status.tasks_queued(), 2u);
+  EXPECT_EQ(status.tasks_generated(), 12u);
+  RunToEnd(s, w, id, 2);
+  EXPECT_EQ(s.Get(id)->state(), v1::PROJECT_FINISHED);
+  EXPECT_EQ(s.Get(id)->tasks_finished(), 18u);
+  EXPECT_EQ(s.counters().boundaries, 2);
+  EXPECT_EQ(log.generations, UndisturbedRun(6, 3));
+  EXPECT_EQ(log.generations, UndisturbedRun(6, 3, /*streamed=*/false));
+}
+
+// While a generation is streamed, a long poll is answered with all it has room for, not a task
+// at a time as the children come (one thread and 2 ready: 3 tasks).
+TEST(SchedulerTest, AStreamedGenerationAnswersALongPollInFull) {
+  FakeClock clock;
+  Scheduler::Options options = Opts(clock);
+  std::optional<StatusOr<std::vector<LeasedTask>>> poll;
+  std::vector<bool> answered;  // whether the poll was answered when child k was queued
+  options.on_child_queued = [&](int) {
+    if (answered.size() < 6) answered.push_back(poll.has_value());
+  };
+  Scheduler s(options);
+  int generations = 0;
+  const std::uint64_t id = s.AddProject(Small(6, 3), std::make_unique<CountingSink>(&generations));
+  const std::uint64_t w = s.RegisterWorker("w", 8);
+  const std::uint64_t second = s.RegisterWorker("second", 1);
+  const std::vector<LeasedTask> first = Take(s, w, 8);
+  ASSERT_EQ(first.size(), 6u);
+  s.Lease(second, 8, 5.0, [&](StatusOr<std::vector<LeasedTask>> r) { poll = std::move(r); });
+  EXPECT_FALSE(poll.has_value()) << "nothing queued: it waits";
+  s.Submit(w, Evaluated(first));
+  EXPECT_EQ(answered, (std::vector<bool>{false, false, true, true, true, true}));
+  ASSERT_TRUE(poll.has_value() && poll->ok());
+  std::set<int> individuals;
+  for (const LeasedTask& t : **poll) {
+    EXPECT_EQ(t.task.generation, 1);
+    individuals.insert(t.task.individual);
+  }
+  EXPECT_EQ(individuals, (std::set<int>{0, 1, 2}));
+  EXPECT_EQ(s.Get(id)->tasks_queued(), 3u);
+}
+
+// A project removed while its next generation is being made: the rest of it is not queued,
+// and nothing else is disturbed.
+TEST(SchedulerTest, AProjectRemovedWhileItsNextGenerationIsMadeQueuesNoMoreOfIt) {
+  FakeClock clock;
+  Scheduler::Options options = Opts(clock);
+  Scheduler* scheduler = nullptr;
+  std::uint64_t id = 0;
+  bool removed = false;
+  options.on_child_queued = [&](int individual) {
+    if (individual != 2 || removed) return;
+    removed = true;
+    EXPECT_TRUE(scheduler->Remove(id).ok());
+  };
+  Scheduler s(options);
+  scheduler = &s;
+  int generations = 0;
+  id = s.AddProject(Small(6, 3), std::make_unique<CountingSink>(&generations));
+  const std::uint64_t other = s.AddProject(Small(6, 1), std::make_unique<CountingSink>(&generations));
+  const std::uint64_t w = s.RegisterWorker("w", 64);
+  std::vector<LeasedTask> first = Take(s, w, 64);
+  ASSERT_EQ(first.size(), 12u);
+  std::erase_if(first, [&](const LeasedTask& t) { return t.project_id != id; });
+  EXPECT_EQ(s.Submit(w, Evaluated(first)).accepted, 6);
+  EXPECT_TRUE(removed);
+  EXPECT_EQ(s.Get(id).status().code(), StatusCode::kNotFound);
+  EXPECT_TRUE(Take(s, w, 64).empty()) << "the other project's tasks are all out";
+  EXPECT_EQ(s.Get(other)->tasks_in_flight(), 6u);
 }
 
 // The next generation completes while the checkpoint's writing fails: paused, and finished

@@ -113,8 +113,9 @@ void CollectCounters(const Scheduler& scheduler, Families& families) {
                     MetricType::Counter),
       static_cast<double>(c.boundaries));
   Add(families.Make("ero_generation_boundary_seconds_total",
-                    "From a generation's last result to the next generation queued (novelty, "
-                    "reproduction, the tasks prepared): what the workers wait for",
+                    "From a generation's last result to the next generation's first task "
+                    "queued (novelty, the reproduction up to its first child): what the workers "
+                    "wait for",
                     MetricType::Counter),
       c.boundary_seconds);
   Add(families.Make("ero_checkpoint_write_seconds_total",

@@ -10,19 +10,20 @@ namespace ero {
 namespace {
 
 constexpr std::uint32_t kNoMore = 1;
-// The checking thread sleeps while it has caught up; it is woken every few children (a child
+// The checking thread sleeps while it has caught up; it is woken for each of the first few
+// children (the first tasks of a streamed generation wait for them), then every few (a child
 // takes tens of microseconds to make, a wake-up a few), and at the end.
 constexpr std::size_t kWakeEvery = 4;
 constexpr std::size_t kMostPublished = std::size_t{1} << 30;
 
 }  // namespace
 
-Brood::Brood(std::size_t capacity, const GenomeLimits& limits)
+Brood::Brood(std::size_t capacity, const GenomeLimits& limits, Ready ready)
     : limits_(limits),
+      ready_(std::move(ready)),
       individuals_(std::min(capacity, kMostPublished)),
       markings_(individuals_.size()),
-      check_(individuals_.size(), 0),
-      broken_(individuals_.size(), 0) {
+      check_(individuals_.size(), 0) {
   if (!individuals_.empty()) checker_ = std::thread([this] { Check(); });
 }
 
@@ -41,7 +42,6 @@ void Brood::Add(Individual individual, bool check, const MarkingCounters& markin
     individuals_.emplace_back();
     markings_.emplace_back();
     check_.push_back(0);
-    broken_.push_back(0);
   }
   individuals_[size_] = std::move(individual);
   markings_[size_] = markings;
@@ -49,22 +49,30 @@ void Brood::Add(Individual individual, bool check, const MarkingCounters& markin
   ++size_;
   if (!checker_.joinable()) return;
   published_.store(static_cast<std::uint32_t>(size_ << 1), std::memory_order_release);
-  if (size_ % kWakeEvery == 0) published_.notify_one();
+  if (size_ <= kWakeEvery || size_ % kWakeEvery == 0) published_.notify_one();
 }
 
 void Brood::Check() {
-  std::size_t checked = 0;
   for (;;) {
     const std::uint32_t published = published_.load(std::memory_order_acquire);
-    for (const std::size_t ready = published >> 1; checked < ready; ++checked) {
-      if (check_[checked]) {
-        broken_[checked] = ValidateGenome(individuals_[checked].genome, limits_).ok() ? 0 : 1;
-      }
-    }
-    if (published & kNoMore) break;
+    while (checked_ < (published >> 1)) Settle(checked_++);
+    if (published & kNoMore) return;
     published_.wait(published, std::memory_order_acquire);
   }
-  checked_ = checked;
+}
+
+void Brood::Settle(std::size_t i) {
+  Individual& individual = individuals_[i];
+  if (check_[i] && !ValidateGenome(individual.genome, limits_).ok()) {
+    // Numbered from the counters as they stood after the child was made: a scratch copy,
+    // so the project's counters and every later child are as if it had kept the rules.
+    MarkingCounters scratch = markings_[i];
+    individual.genome = MinimalCreature(scratch);
+    individual.valid = false;
+    individual.parts = 1;
+    ++replaced_;
+  }
+  if (ready_) ready_(i, individual);
 }
 
 void Brood::Stop() {
@@ -76,28 +84,15 @@ void Brood::Stop() {
 
 std::vector<Individual> Brood::Take(int* replaced) {
   Stop();
-  int count = 0;
-  for (std::size_t i = 0; i < size_; ++i) {
-    if (!check_[i]) continue;
-    const bool broken = i < checked_ ? broken_[i] != 0
-                                     : !ValidateGenome(individuals_[i].genome, limits_).ok();
-    if (!broken) continue;
-    // Numbered from the counters as they stood after the child was made: a scratch copy,
-    // so the project's counters and every later child are as if it had kept the rules.
-    MarkingCounters scratch = markings_[i];
-    individuals_[i].genome = MinimalCreature(scratch);
-    individuals_[i].valid = false;
-    individuals_[i].parts = 1;
-    ++count;
-  }
-  if (replaced) *replaced = count;
+  while (checked_ < size_) Settle(checked_++);  // (those beyond the capacity)
+  if (replaced) *replaced = replaced_;
   individuals_.resize(size_);
   std::vector<Individual> taken = std::exchange(individuals_, {});
   markings_.clear();
   check_.clear();
-  broken_.clear();
   size_ = 0;
   checked_ = 0;
+  replaced_ = 0;
   return taken;
 }
 

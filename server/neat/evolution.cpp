@@ -186,7 +186,8 @@ void Evolution::Speciate() {
 }
 
 std::vector<SpeciesReport> Evolution::Reproduce(std::span<const double> scores,
-                                                std::vector<Individual>* replaced) {
+                                                std::vector<Individual>* replaced,
+                                                const IndividualReady& ready) {
   Speciate();  // (the generation's species are read below)
   Random rng(DeriveSeed(seed_, {static_cast<std::uint64_t>(state_.generation), kReproductionStream}));
   // Scores are fitnesses or novelties: a non-finite or negative one counts as zero. Random
@@ -198,7 +199,8 @@ std::vector<SpeciesReport> Evolution::Reproduce(std::span<const double> scores,
   if (config_.algorithm == Algorithm::kRandomSearch) {
     for (double& s : selection) s = rng.Uniform();
   }
-  Brood next(static_cast<std::size_t>(std::max(0, config_.population_size)), config_.neat.limits);
+  Brood next(static_cast<std::size_t>(std::max(0, config_.population_size)), config_.neat.limits,
+             ready);
   std::vector<SpeciesReport> reports = config_.algorithm == Algorithm::kStandardGa
                                            ? AdvanceGa(selection, rng, next)
                                            : AdvanceNeat(selection, rng, next);

@@ -10,6 +10,7 @@
 
 #include <cassert>
 #include <cstdint>
+#include <functional>
 #include <span>
 #include <string>
 #include <vector>
@@ -59,6 +60,10 @@ struct Individual {
   int parts = -1;
   Genome genome;
 };
+
+// An individual of the generation being made, final, with its index in it (Reproduce's
+// `ready`): called on another thread than Reproduce's, in order, before Reproduce returns.
+using IndividualReady = std::function<void(std::size_t index, const Individual& individual)>;
 
 // One species at the end of a generation: what the results folder records.
 struct SpeciesReport {
@@ -121,8 +126,11 @@ class Evolution {
   // is split into species (only the generation after reads its species): Reproduce makes it
   // and leaves its speciation pending, Speciate does that. Reproduce then Speciate is Advance;
   // State() and Advance need no speciation pending (Reproduce does a pending one first).
+  // `ready`, when given, is called with each individual of the next generation as soon as it
+  // is final, while the rest are made (a server queues its tasks then).
   std::vector<SpeciesReport> Reproduce(std::span<const double> scores,
-                                       std::vector<Individual>* replaced = nullptr);
+                                       std::vector<Individual>* replaced = nullptr,
+                                       const IndividualReady& ready = {});
   void Speciate();  // (nothing when none is pending)
   bool speciation_pending() const { return speciation_pending_; }
 

@@ -151,7 +151,7 @@ std::vector<Project::Recorded> Project::RecordedResults() const {
   return out;
 }
 
-GenerationRecord Project::FinishGeneration(Speciation speciation) {
+GenerationRecord Project::FinishGeneration(Speciation speciation, const ChildReady& ready) {
   assert(GenerationComplete());
   evolution_.Speciate();  // (one left pending: this generation's species are read below)
   GenerationRecord record;
@@ -211,7 +211,7 @@ GenerationRecord Project::FinishGeneration(Speciation speciation) {
   record.best_so_far = search_.best_so_far;
   for (double f : fitness) record.mean_fitness += f / static_cast<double>(n);
 
-  const bool last = evolution_.generation() + 1 >= options_.generations;
+  const bool last = last_generation();
   if (last) {
     // The final population stays; report the species as they are, without an allocation (the
     // results folder computes their fitness from the individuals).
@@ -222,7 +222,9 @@ GenerationRecord Project::FinishGeneration(Speciation speciation) {
     search_.finished = true;
     record.population = population;
   } else {
-    record.species = evolution_.Reproduce(scores, &record.population);
+    // Each child handed on with its tasks while the rest are made.
+    record.species = evolution_.Reproduce(scores, &record.population,
+                                          ready ? WithTasks(ready, record) : IndividualReady{});
     if (speciation == Speciation::kNow) evolution_.Speciate();
   }
   ResetResults();
@@ -231,25 +233,51 @@ GenerationRecord Project::FinishGeneration(Speciation speciation) {
 }
 
 void Project::CarryElites(const GenerationRecord& record) {
-  if (!CarriesElites(options_)) return;
-  std::unordered_map<std::uint64_t, std::size_t> parent;  // id -> index in the record
-  for (std::size_t k = 0; k < record.population.size(); ++k) parent[record.population[k].id] = k;
+  std::unordered_map<std::uint64_t, std::size_t> index;  // id -> index in the record
+  for (std::size_t k = 0; k < record.population.size(); ++k) index[record.population[k].id] = k;
   const std::vector<Individual>& population = evolution_.population();
   for (std::size_t i = 0; i < population.size(); ++i) {
-    if (population[i].origin != Origin::kElite) continue;
-    const auto it = parent.find(population[i].parents[0]);
-    if (it == parent.end() || record.population[it->second].genome != population[i].genome) continue;
-    const std::vector<EvaluationResult>& evaluations = record.results[it->second].evaluations;
-    if (evaluations.size() != results_[i].size()) continue;
-    // A result the scheduler gave up on (every attempt lost) is a stand-in: evaluated again.
-    const auto given_up = [](const EvaluationResult& r) {
-      return r.stop_reason == StopReason::kFailed;
-    };
-    if (std::any_of(evaluations.begin(), evaluations.end(), given_up)) continue;
-    for (std::size_t e = 0; e < evaluations.size(); ++e) {
-      Carry(static_cast<int>(i), static_cast<int>(e), evaluations[e]);
+    const IndividualResult* carried = CarriedFrom(population[i], record, record.population, index);
+    if (!carried) continue;
+    for (std::size_t e = 0; e < carried->evaluations.size(); ++e) {
+      Carry(static_cast<int>(i), static_cast<int>(e), carried->evaluations[e]);
     }
   }
+}
+
+IndividualReady Project::WithTasks(const ChildReady& ready, const GenerationRecord& record) const {
+  std::unordered_map<std::uint64_t, std::size_t> index;  // the generation replaced, by id
+  const std::vector<Individual>& parents = evolution_.population();
+  for (std::size_t k = 0; k < parents.size(); ++k) index[parents[k].id] = k;
+  // On the brood's thread: what this reads stays as it is until Reproduce returns (the
+  // evolution's population is the generation replaced until then).
+  return [this, &ready, &record, index = std::move(index)](std::size_t k, const Individual& child) {
+    std::vector<Task> tasks;
+    if (!CarriedFrom(child, record, evolution_.population(), index)) {
+      const EvaluationSeed seed = SeedOf(child);
+      for (std::size_t e = 0; e < options_.evaluation.environments.size(); ++e) {
+        tasks.push_back(Task{record.generation + 1, static_cast<int>(k), static_cast<int>(e),
+                             TaskSeed(seed, e)});
+      }
+    }
+    ready(static_cast<int>(k), child, std::move(tasks));
+  };
+}
+
+const IndividualResult* Project::CarriedFrom(
+    const Individual& child, const GenerationRecord& record, const std::vector<Individual>& parents,
+    const std::unordered_map<std::uint64_t, std::size_t>& index) const {
+  if (!CarriesElites(options_) || child.origin != Origin::kElite) return nullptr;
+  const auto it = index.find(child.parents[0]);
+  if (it == index.end() || parents[it->second].genome != child.genome) return nullptr;
+  const IndividualResult& theirs = record.results[it->second];
+  if (theirs.evaluations.size() != options_.evaluation.environments.size()) return nullptr;
+  // A result the scheduler gave up on (every attempt lost) is a stand-in: evaluated again.
+  const auto given_up = [](const EvaluationResult& r) {
+    return r.stop_reason == StopReason::kFailed;
+  };
+  if (std::any_of(theirs.evaluations.begin(), theirs.evaluations.end(), given_up)) return nullptr;
+  return &theirs;
 }
 
 }  // namespace ero

@@ -9,8 +9,10 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <set>
+#include <unordered_map>
 #include <vector>
 
 #include <Eigen/Core>
@@ -115,6 +117,8 @@ class Project {
   int generation() const { return evolution_.generation(); }
   // True once the last generation has been finished.
   bool finished() const { return search_.finished; }
+  // Whether the current generation is the last (FinishGeneration makes no next one).
+  bool last_generation() const { return evolution_.generation() + 1 >= options_.generations; }
   const Evolution& evolution() const { return evolution_; }
 
   // Every task of the current generation, in a fixed order: but those whose results an elite
@@ -147,14 +151,29 @@ class Project {
   // it was the last. With kLater the next generation's speciation is left to Speciate(), to
   // be done while it is evaluated: its tasks (Tasks, GenomeOf) and its results (Record) do not
   // depend on it; State() and the next FinishGeneration need it done.
+  // `ready`, when given, is called with each individual of the next generation and its tasks
+  // (as Tasks() will list them) as soon as the individual is made, while the rest are: on
+  // another thread, in order, before FinishGeneration returns (a server queues the tasks then;
+  // their results wait until it has returned: Record them after).
   enum class Speciation { kNow, kLater };
-  GenerationRecord FinishGeneration(Speciation speciation = Speciation::kNow);
+  using ChildReady =
+      std::function<void(int individual, const Individual& child, std::vector<Task> tasks)>;
+  GenerationRecord FinishGeneration(Speciation speciation = Speciation::kNow,
+                                    const ChildReady& ready = {});
   void Speciate() { evolution_.Speciate(); }
   bool speciation_pending() const { return evolution_.speciation_pending(); }
 
  private:
   // The results of the elites of the generation just made, from `record` (their parents').
   void CarryElites(const GenerationRecord& record);
+  // Reproduce's `ready` for FinishGeneration's: each child with its tasks, made from `record`
+  // (the generation replaced, still the evolution's population).
+  IndividualReady WithTasks(const ChildReady& ready, const GenerationRecord& record) const;
+  // The parent's results `child` carries over from `record`, the generation before (whose
+  // population is `parents`, `index` its index by id), or none: evaluated.
+  const IndividualResult* CarriedFrom(const Individual& child, const GenerationRecord& record,
+                                      const std::vector<Individual>& parents,
+                                      const std::unordered_map<std::uint64_t, std::size_t>& index) const;
   // A result of the current generation into its empty slot, if it fits one (as Record's);
   // Carry also counts it as carried over.
   bool Take(int individual, int environment, EvaluationResult result);

@@ -24,7 +24,9 @@
 // Thread-safe: every public function may be called from any thread. Callbacks (lease
 // completions, watchers) are called without the scheduler's lock held, on the calling thread
 // of whichever call made them due. Finishing a generation (speciation, reproduction, the sink's
-// writes) also runs outside the lock.
+// writes) also runs outside the lock; the next generation's tasks are queued child by child as
+// the reproduction makes them (on the thread that checks its children, server/neat/brood.h),
+// and their results are taken into the project once it is made.
 #pragma once
 
 #include <cstdint>
@@ -162,6 +164,13 @@ class Scheduler {
     // parts), so that it does not end waiting on a slow evaluation started last; false: in the
     // project's order (individual, environment). Either gives the same results.
     bool longest_first = true;
+    // A generation's tasks are queued child by child as the reproduction makes them, so that
+    // the workers start on the first while the rest are made (docs/performance.md, goal 2);
+    // false: once the whole generation is made. Either gives the same results.
+    bool stream_generations = true;
+    // For tests: called after each child of a streamed generation is queued (outside the lock,
+    // on the thread that made it final), with its index.
+    std::function<void(int individual)> on_child_queued;
     double backup_factor = 3.0;
     double backup_min_seconds = 1.0;
     std::uint64_t first_project_id = 1;  // the server continues after its data dir's last
@@ -269,10 +278,12 @@ class Scheduler {
     long suspects = 0;        // tasks lost together with others of one worker: not charged
     long refused = 0;         // results refused (Submit)
     long disagreements = 0;   // with verify: results that differed from another worker's
-    // Generation boundaries: from a generation's last result to the next generation queued
-    // (novelty, reproduction, the tasks prepared), what the workers wait for; and the writing
-    // (the rows, the next generation's speciation, the checkpoint), which the next
-    // generation's evaluation overlaps.
+    // Generation boundaries: from a generation's last result to the next generation's first
+    // task queued (novelty, the reproduction up to its first child: the rest is queued child
+    // by child while the workers evaluate; without stream_generations, the whole reproduction
+    // and the tasks prepared), what the workers wait for; and the writing (the rows, the next
+    // generation's speciation, the checkpoint), which the next generation's evaluation
+    // overlaps.
     long boundaries = 0;
     double boundary_seconds = 0.0;
     double checkpoint_write_seconds = 0.0;
@@ -314,8 +325,15 @@ class Scheduler {
   // A copy of the straggler the lease policy picks, or none.
   std::optional<LeasedTask> TakeBackupLocked(std::uint64_t worker, double now);
   // Answers the long polls that can be served now, in the order they came; with `only`, that
-  // worker's alone (its own results just made room in its hands).
+  // worker's alone (its own results just made room in its hands). While a generation is
+  // streamed, only while what is queued answers the next in line with all it asked for.
   void ServeWaitersLocked(Deferred& deferred, std::optional<std::uint64_t> only = std::nullopt);
+  // The tasks `w` may hold more (its threads and the prefetch, less what it holds).
+  int RoomLocked(std::uint64_t worker, const WorkerRecord& w) const;
+  // Whether the tasks queued for leasing could answer `w`'s call for `max_tasks` in full.
+  bool WholeAnswerLocked(std::uint64_t worker, const WorkerRecord& w, int max_tasks) const;
+  // Whether a project's next generation is being queued child by child.
+  bool AnyStreamingLocked() const;
   LeasedTask LeasedTaskLocked(const Entry& e, const TaskSlot& slot) const;
   // One result of Submit: recorded, ignored or refused (counted in `summary`). Returns whether
   // the task was queued again (refused, or waiting for another worker's opinion).
@@ -328,6 +346,12 @@ class Scheduler {
   // Records slot `index`'s task as failed (fitness 0, `why`); returns whether that completed
   // the generation.
   bool GiveUpLocked(Entry& e, int index, const std::string& why);
+  // Slot `index`'s result into its project, with the task's share of the progress; while the
+  // generation is streamed (the project being finished outside the lock) kept in Entry::early
+  // until it is queued (QueueStreamedLocked). Returns whether the project took it.
+  bool RecordLocked(Entry& e, int index, EvaluationResult result, double wall_seconds);
+  // Whether `e`'s generation has every result (never while it is being finished).
+  static bool CompleteLocked(const Entry& e);
   // The workers holding slot's task (its holder, a copy's) let go of it in the registry.
   void DropHoldersLocked(const TaskSlot& slot);
   // Slot `index` queued again, at the front or the back, out of its holders' hands.
@@ -349,6 +373,19 @@ class Scheduler {
   // Generations (scheduler_generations.cpp).
   // The project's current generation as tasks, all queued.
   void QueueGenerationLocked(Entry& e);
+  // The generation being made goes out child by child (Options::stream_generations): the one
+  // finished gives up its tasks and genomes.
+  void StartStreamingLocked(Entry& e, Deferred& deferred);
+  // One child of a streamed generation: its genome, and its tasks queued by predicted `cost`.
+  void QueueChildLocked(Entry& e, int individual, std::shared_ptr<const Genome> genome,
+                        const std::vector<Task>& tasks, double cost, double boundary_start,
+                        Deferred& deferred);
+  // A streamed generation, made: it becomes the project's current one, with the results that
+  // came while it was made.
+  void QueueStreamedLocked(Entry& e);
+  // What `e`'s project calls with each child of the generation it makes (QueueChildLocked);
+  // `e` outlives the call of FinishGeneration that uses it.
+  Project::ChildReady StreamTo(Entry& e, double boundary_start);
   // Entry::next for `project`'s current generation (its costs empty without longest_first).
   NextGeneration PrepareGeneration(const Project& project) const;
   // Marks `e`'s generation as being finished; FinishGenerations(complete) does it.

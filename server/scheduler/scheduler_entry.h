@@ -56,6 +56,17 @@ struct Scheduler::Entry {
   bool writing = false;    // the last generation's checkpoint is being written outside it
   bool finish_after_write = false;  // and the generation after was complete meanwhile
   bool speciating = false;  // the writing is splitting the current generation into species
+  // While `finishing`: the next generation's tasks are queued child by child as it is made
+  // (Options::stream_generations), in `tasks`; their results wait in `early` for the project.
+  bool streaming = false;
+  bool streamed_any = false;  // a task of the generation streamed was queued
+  struct Early {
+    Task task;
+    EvaluationResult result;
+    double wall_seconds = 0.0;
+    int slot = 0;
+  };
+  std::vector<Early> early;
   std::atomic<bool> removed{false};
   int generation = 0;        // the project's, kept here so that status never reads the
                              // Project while a generation is being finished outside the lock

@@ -4,6 +4,7 @@
 #include "server/scheduler/scheduler.h"
 
 #include <algorithm>
+#include <cassert>
 #include <utility>
 
 #include <fmt/format.h>
@@ -75,6 +76,74 @@ void Scheduler::QueueGenerationLocked(Entry& e) {
                               static_cast<long>(e.tasks.slots().size());
 }
 
+void Scheduler::StartStreamingLocked(Entry& e, Deferred& deferred) {
+  for (const TaskSlot& slot : e.tasks.slots()) tasks_.erase(slot.id);
+  e.tasks.Clear();
+  deferred.released.push_back(std::move(e.genomes));
+  e.genomes.assign(static_cast<std::size_t>(std::max(0, e.project->options().evolution.population_size)),
+                   nullptr);
+  e.next = {};
+  e.streaming = true;
+  e.streamed_any = false;
+  e.early.clear();
+}
+
+void Scheduler::QueueChildLocked(Entry& e, int individual, std::shared_ptr<const Genome> genome,
+                                 const std::vector<Task>& tasks, double cost, double boundary_start,
+                                 Deferred& deferred) {
+  const auto i = static_cast<std::size_t>(individual);
+  if (e.genomes.size() <= i) e.genomes.resize(i + 1);
+  e.genomes[i] = std::move(genome);
+  if (tasks.empty()) return;  // (an elite carried over)
+  if (!e.streamed_any && e.state == v1::PROJECT_RUNNING) {
+    // The workers waited from the last result to the first task of the next generation.
+    ++counters_.boundaries;
+    counters_.boundary_seconds += Now() - boundary_start;
+  }
+  e.streamed_any = true;
+  for (const Task& task : tasks) {
+    const int index = e.tasks.Add(task, next_task_, options_.longest_first ? cost : 0.0);
+    tasks_[e.tasks.slot(index).id] = {e.id, index};
+  }
+  ServeWaitersLocked(deferred);
+}
+
+Project::ChildReady Scheduler::StreamTo(Entry& e, double boundary_start) {
+  const int max_parts = e.project->options().evaluation.base.validity.max_parts;
+  return [this, &e, max_parts, boundary_start](int individual, const Individual& child,
+                                               std::vector<Task> tasks) {
+    // The genome's copy for the tasks and its predicted cost outside the lock.
+    auto genome = std::make_shared<const Genome>(child.genome);
+    const double cost = PredictedCost(child, max_parts);
+    Deferred deferred;
+    {
+      std::lock_guard lock(mutex_);
+      if (!e.removed) {
+        QueueChildLocked(e, individual, std::move(genome), tasks, cost, boundary_start, deferred);
+      }
+    }
+    RunDeferred(deferred);
+    if (options_.on_child_queued) options_.on_child_queued(individual);
+  };
+}
+
+void Scheduler::QueueStreamedLocked(Entry& e) {
+  e.streaming = false;
+  e.generation = e.project->generation();
+  assert(e.tasks.slots().size() == e.project->Tasks().size());
+  e.progress.tasks_generated += static_cast<long>(e.tasks.slots().size());
+  e.progress.tasks_carried += static_cast<long>(e.project->evolution().population().size() *
+                                                e.environment_options.size()) -
+                              static_cast<long>(e.tasks.slots().size());
+  for (Entry::Early& r : std::exchange(e.early, {})) {
+    // (The project takes every result of a task it listed; one it did not would be evaluated
+    // again rather than leave the generation waiting.)
+    if (!RecordLocked(e, r.slot, std::move(r.result), r.wall_seconds)) {
+      e.tasks.Requeue(r.slot, /*front=*/true);
+    }
+  }
+}
+
 void Scheduler::MarkFinishingLocked(const std::shared_ptr<Entry>& e,
                                     std::vector<std::shared_ptr<Entry>>& complete) {
   if (e->finishing) return;
@@ -94,16 +163,25 @@ void Scheduler::FinishGenerations(std::vector<std::shared_ptr<Entry>> entries) {
     double start = 0.0;
     Unsaved unsaved;
     unsaved.boundary_start = Now();
+    bool streaming = false;
     {
-      std::lock_guard lock(mutex_);
-      start = e->tasks.generation_start;
+      Deferred deferred;
+      {
+        std::lock_guard lock(mutex_);
+        start = e->tasks.generation_start;
+        streaming = options_.stream_generations && !e->removed && !e->project->last_generation();
+        if (streaming) StartStreamingLocked(*e, deferred);
+      }
+      RunDeferred(deferred);
     }
     // Reproduction outside the lock: nothing else touches this project's Project while
-    // `finishing` is set. The next generation's speciation waits for its checkpoint's writing,
-    // while it is evaluated.
-    unsaved.record = e->project->FinishGeneration(Project::Speciation::kLater);
+    // `finishing` is set (results of a streamed generation wait in Entry::early). The next
+    // generation's speciation waits for its checkpoint's writing, while it is evaluated.
+    Project::ChildReady ready;
+    if (streaming) ready = StreamTo(*e, unsaved.boundary_start);
+    unsaved.record = e->project->FinishGeneration(Project::Speciation::kLater, ready);
     unsaved.last = e->project->finished();
-    if (!unsaved.last) e->next = PrepareGeneration(*e->project);
+    if (!unsaved.last && !streaming) e->next = PrepareGeneration(*e->project);
     unsaved.seconds = start >= 0.0 ? Now() - start : 0.0;
     unsaved.stats = StatsOf(unsaved.record, unsaved.seconds);
     for (std::shared_ptr<Entry>& next : SaveGeneration(e, std::move(unsaved))) {
@@ -158,8 +236,10 @@ std::vector<std::shared_ptr<Scheduler::Entry>> Scheduler::SaveGeneration(
       unsaved.boundary_start = -1.0;
       e->unsaved = std::make_unique<Unsaved>(std::move(unsaved));
     } else {
+      const bool streamed = e->streaming;
       GoOnLocked(e, written, last, stats, deferred);
-      if (unsaved.boundary_start >= 0.0 && e->state == v1::PROJECT_RUNNING && !last) {
+      if (unsaved.boundary_start >= 0.0 && e->state == v1::PROJECT_RUNNING && !last &&
+          !streamed) {
         ++counters_.boundaries;
         counters_.boundary_seconds += Now() - unsaved.boundary_start;
       }
@@ -279,7 +359,16 @@ void Scheduler::GoOnLocked(const std::shared_ptr<Entry>& e, const Status& writte
                            const v1::GenerationStats& stats, Deferred& deferred) {
   e->unsaved.reset();
   e->error.clear();
-  for (const TaskSlot& slot : e->tasks.slots()) tasks_.erase(slot.id);
+  // (A streamed generation's tasks are the next generation's, already out.)
+  const bool streamed = e->streaming && written.ok() && !last;
+  if (!streamed) {
+    for (const TaskSlot& slot : e->tasks.slots()) {
+      tasks_.erase(slot.id);
+      if (e->streaming) DropHoldersLocked(slot);
+    }
+    e->streaming = false;
+    e->early.clear();
+  }
   e->progress.history.push_back(stats);
   if (!written.ok() || last) e->ended = Now();
   if (!written.ok()) {
@@ -289,6 +378,8 @@ void Scheduler::GoOnLocked(const std::shared_ptr<Entry>& e, const Status& writte
   } else if (last) {
     e->state = v1::PROJECT_FINISHED;
     e->tasks.Clear();
+  } else if (streamed) {
+    QueueStreamedLocked(*e);
   } else {
     deferred.released.push_back(std::move(e->genomes));
     QueueGenerationLocked(*e);

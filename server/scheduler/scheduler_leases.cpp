@@ -30,10 +30,8 @@ std::vector<LeasedTask> Scheduler::TakeLocked(std::uint64_t worker, int max_task
   std::vector<LeasedTask> leased;
   const double now = Now();
   const WorkerRecord& w = *workers_.Find(worker);
-  // No more than its threads and a little prefetch in its hands at once.
-  const int room = w.threads + options_.prefetch - static_cast<int>(w.tasks.size()) -
-                   replays_.HeldBy(worker);
-  max_tasks = std::min(max_tasks, std::max(0, room));
+  const int room = RoomLocked(worker, w);
+  max_tasks = std::min(max_tasks, room);
   // A worker evaluating a suspect (task_table.h) gets nothing more until it is done with it:
   // losing the suspect must be its own doing, not lost in company again.
   if (HoldsSuspectLocked(w)) max_tasks = 0;
@@ -63,6 +61,12 @@ std::vector<LeasedTask> Scheduler::TakeLocked(std::uint64_t worker, int max_task
     if (copy) leased.push_back(*std::move(copy));
   }
   return leased;
+}
+
+int Scheduler::RoomLocked(std::uint64_t worker, const WorkerRecord& w) const {
+  // No more than its threads and a little prefetch in its hands at once.
+  return std::max(0, w.threads + options_.prefetch - static_cast<int>(w.tasks.size()) -
+                         replays_.HeldBy(worker));
 }
 
 bool Scheduler::HoldsSuspectLocked(const WorkerRecord& w) const {
@@ -96,7 +100,11 @@ std::optional<LeasedTask> Scheduler::TakeQueuedLocked(std::uint64_t worker, doub
   std::vector<int> positions;
   std::vector<ProjectLoad> loads;
   for (const auto& [id, e] : projects_) {
-    if (e->state != v1::PROJECT_RUNNING || e->finishing || e->tasks.queue().empty()) continue;
+    // (A generation being finished has tasks to lease only while it is streamed.)
+    if (e->state != v1::PROJECT_RUNNING || (e->finishing && !e->streaming) ||
+        e->tasks.queue().empty()) {
+      continue;
+    }
     const int at = QueuedIndexLocked(*e, worker, alone, from_back);
     if (at < 0) continue;
     candidates.push_back(e.get());
@@ -157,16 +165,21 @@ LeasedTask Scheduler::LeasedTaskLocked(const Entry& e, const TaskSlot& slot) con
 }
 
 void Scheduler::ServeWaitersLocked(Deferred& deferred, std::optional<std::uint64_t> only) {
+  // While a generation is streamed, a long poll is answered only with all it asked for: a
+  // worker is not answered a task at a time as the children come.
+  const bool whole = AnyStreamingLocked();
   for (auto it = waiters_.begin(); it != waiters_.end();) {
     if (only && it->worker != *only) {
       ++it;
       continue;
     }
-    if (!workers_.Find(it->worker)) {
+    const WorkerRecord* w = workers_.Find(it->worker);
+    if (!w) {
       deferred.leases.emplace_back(std::move(it->done), NoWorker(it->worker));
       it = waiters_.erase(it);
       continue;
     }
+    if (whole && !WholeAnswerLocked(it->worker, *w, it->max_tasks)) return;  // (more to come)
     std::vector<LeasedTask> tasks = TakeLocked(it->worker, it->max_tasks);
     if (tasks.empty()) {
       if (!AnyQueuedLocked()) return;  // nothing for anyone
@@ -178,9 +191,29 @@ void Scheduler::ServeWaitersLocked(Deferred& deferred, std::optional<std::uint64
   }
 }
 
+bool Scheduler::WholeAnswerLocked(std::uint64_t worker, const WorkerRecord& w,
+                                  int max_tasks) const {
+  const int want = std::min(max_tasks, RoomLocked(worker, w));
+  int queued = 0;
+  for (const auto& [id, e] : projects_) {
+    if (e->state == v1::PROJECT_RUNNING && (!e->finishing || e->streaming)) {
+      queued += static_cast<int>(e->tasks.queue().size());
+    }
+  }
+  return queued >= want;
+}
+
+bool Scheduler::AnyStreamingLocked() const {
+  return std::any_of(projects_.begin(), projects_.end(),
+                     [](const auto& p) { return p.second->streaming; });
+}
+
 bool Scheduler::AnyQueuedLocked() const {
   for (const auto& [id, e] : projects_) {
-    if (e->state == v1::PROJECT_RUNNING && !e->finishing && !e->tasks.queue().empty()) return true;
+    if (e->state == v1::PROJECT_RUNNING && (!e->finishing || e->streaming) &&
+        !e->tasks.queue().empty()) {
+      return true;
+    }
   }
   return false;
 }
@@ -197,7 +230,12 @@ void Scheduler::Lease(std::uint64_t worker, int max_tasks, double wait_seconds,
     } else {
       ++counters_.lease_calls;
       const int max = std::clamp(max_tasks, 1, options_.max_tasks_per_lease);
-      std::vector<LeasedTask> tasks = TakeLocked(worker, max);
+      // While a generation is streamed, a call that would get less than it asked for waits
+      // for the next children (as in ServeWaitersLocked).
+      const bool wait_for_more = wait_seconds > 0.0 && AnyStreamingLocked() &&
+                                 !WholeAnswerLocked(worker, *workers_.Find(worker), max);
+      std::vector<LeasedTask> tasks;
+      if (!wait_for_more) tasks = TakeLocked(worker, max);
       if (!tasks.empty() || !(wait_seconds > 0.0)) {
         deferred.leases.emplace_back(std::move(done), std::move(tasks));
       } else {
@@ -342,7 +380,7 @@ bool Scheduler::AcceptLocked(std::uint64_t worker, TaskOutcome& outcome, SubmitS
     ++summary.accepted;  // taken as an opinion; the task waits for another worker's
     return true;
   }
-  if (!problem.empty() || !e->project->Record(slot.task, std::move(outcome.result))) {
+  if (!problem.empty() || !RecordLocked(*e, index, std::move(outcome.result), outcome.wall_seconds)) {
     // Not a result an evaluation gives: evaluated again, up to the attempts allowed.
     const std::string why = problem.empty() ? "unusable" : problem;
     ++summary.refused;
@@ -357,12 +395,26 @@ bool Scheduler::AcceptLocked(std::uint64_t worker, TaskOutcome& outcome, SubmitS
   }
   FinishLocked(*e, index);
   ++summary.accepted;
-  ++e->progress.tasks_finished;
-  e->progress.simulating += std::max(0.0, outcome.wall_seconds);
   e->tasks.AddWallTime(outcome.wall_seconds);
   if (WorkerRecord* w = workers_.Find(worker)) ++w->done;
-  if (e->project->GenerationComplete()) MarkFinishingLocked(e, complete);
+  if (CompleteLocked(*e)) MarkFinishingLocked(e, complete);
   return false;
+}
+
+bool Scheduler::RecordLocked(Entry& e, int index, EvaluationResult result, double wall_seconds) {
+  const Task& task = e.tasks.slot(index).task;
+  if (e.streaming) {
+    e.early.push_back(Entry::Early{task, std::move(result), wall_seconds, index});
+    return true;
+  }
+  if (!e.project->Record(task, std::move(result))) return false;
+  ++e.progress.tasks_finished;
+  e.progress.simulating += std::max(0.0, wall_seconds);
+  return true;
+}
+
+bool Scheduler::CompleteLocked(const Entry& e) {
+  return !e.finishing && e.project->GenerationComplete();
 }
 
 void Scheduler::DropHoldersLocked(const TaskSlot& slot) {
@@ -419,17 +471,15 @@ bool Scheduler::LoseAttemptLocked(Entry& e, int index, const std::string& why,
 
 bool Scheduler::GiveUpLocked(Entry& e, int index, const std::string& why) {
   // A poison task: recorded as failed, with zero fitness, and the project goes on.
-  TaskSlot& slot = e.tasks.slot(index);
   FinishLocked(e, index);
   EvaluationResult failed;
   failed.fitness = 0.0;
   failed.stop_reason = StopReason::kFailed;
   failed.stop_detail = why;
-  e.project->Record(slot.task, std::move(failed));
-  ++e.progress.tasks_finished;
+  RecordLocked(e, index, std::move(failed), 0.0);
   ++e.tasks.failed;
   ++counters_.failed;
-  return e.project->GenerationComplete();
+  return CompleteLocked(e);
 }
 
 }  // namespace ero

@@ -21,6 +21,20 @@ void TaskTable::Reset(const std::vector<Task>& tasks, std::uint64_t& next_id,
   if (order.size() == tasks.size()) queue_.assign(order.begin(), order.end());
 }
 
+int TaskTable::Add(const Task& task, std::uint64_t& next_id, double cost) {
+  TaskSlot slot;
+  slot.id = next_id++;
+  slot.task = task;
+  slot.cost = cost;
+  const int index = static_cast<int>(slots_.size());
+  slots_.push_back(std::move(slot));
+  // From the back: most of a queue being filled is still to come, and ties keep their order.
+  auto at = queue_.end();
+  while (at != queue_.begin() && slots_[static_cast<std::size_t>(*std::prev(at))].cost < cost) --at;
+  queue_.insert(at, index);
+  return index;
+}
+
 void TaskTable::Clear() {
   slots_.clear();
   queue_.clear();

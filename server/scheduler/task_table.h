@@ -37,6 +37,7 @@ struct TaskSlot {
   // losing it again is its own doing (docs/reliability.md, row 5).
   bool suspect = false;
   double first_leased = -1.0;
+  double cost = 0.0;  // predicted (task_order.h), for a task added to a queue in progress (Add)
   double heard = 0.0;  // while leased: the lease or the holder's last heartbeat; the lease runs
                        // out lease_seconds after it
 
@@ -50,7 +51,10 @@ class TaskTable {
   // 0..n-1) when it is given, else in their own order.
   void Reset(const std::vector<Task>& tasks, std::uint64_t& next_id,
              const std::vector<int>& order = {});
-  // No tasks (the project finished or failed).
+  // One more queued slot (a generation queued as it is made), with id next_id (advanced),
+  // queued after those of no lower `cost`; returns its index.
+  int Add(const Task& task, std::uint64_t& next_id, double cost);
+  // No tasks (the project finished or failed, or a generation to be added task by task).
   void Clear();
 
   std::vector<TaskSlot>& slots() { return slots_; }
