@@ -1538,6 +1538,41 @@ TEST(SchedulerTest, AStreamedGenerationAnswersALongPollInFull) {
   EXPECT_EQ(s.Get(id)->tasks_queued(), 3u);
 }
 
+// A long poll whose caller has gone (a worker that died with it open: gRPC cancels the call) is
+// given no tasks, which would be lost with it and charged an attempt when their leases ran out.
+TEST(SchedulerTest, ALongPollWhoseCallerHasGoneIsGivenNoTasks) {
+  FakeClock clock;
+  Scheduler s(Opts(clock));
+  int generations = 0;
+  const std::uint64_t id = s.AddProject(Small(4, 2), std::make_unique<CountingSink>(&generations));
+  const std::uint64_t dead = s.RegisterWorker("dead", 8);
+  const std::uint64_t live = s.RegisterWorker("live", 8);
+  const std::vector<LeasedTask> first = Take(s, live, 8);
+  ASSERT_EQ(first.size(), 4u);
+  bool gone = false;
+  std::optional<StatusOr<std::vector<LeasedTask>>> poll;
+  s.Lease(
+      dead, 8, 5.0, [&](StatusOr<std::vector<LeasedTask>> r) { poll = std::move(r); },
+      [&] { return gone; });
+  EXPECT_FALSE(poll.has_value());
+  gone = true;
+  s.Submit(live, Evaluated(first));  // generation 1 is queued: not for the poll of the dead
+  ASSERT_TRUE(poll.has_value());
+  EXPECT_EQ(poll->status().code(), StatusCode::kCancelled);
+  EXPECT_EQ(s.Get(id)->tasks_in_flight(), 0u);
+  EXPECT_EQ(Take(s, live, 8).size(), 4u);
+  // One gone while nobody has tasks for it is answered at the next tick.
+  std::optional<StatusOr<std::vector<LeasedTask>>> idle;
+  bool idle_gone = false;
+  s.Lease(
+      dead, 8, 5.0, [&](StatusOr<std::vector<LeasedTask>> r) { idle = std::move(r); },
+      [&] { return idle_gone; });
+  idle_gone = true;
+  s.Tick();
+  ASSERT_TRUE(idle.has_value());
+  EXPECT_EQ(idle->status().code(), StatusCode::kCancelled);
+}
+
 // A project removed while its next generation is being made: the rest of it is not queued,
 // and nothing else is disturbed.
 TEST(SchedulerTest, AProjectRemovedWhileItsNextGenerationIsMadeQueuesNoMoreOfIt) {

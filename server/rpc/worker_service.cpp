@@ -111,12 +111,15 @@ grpc::ServerUnaryReactor* WorkerServiceImpl::LeaseTasks(grpc::CallbackServerCont
   grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
   // The call stays open until the scheduler answers (at once, or when tasks appear, or when
   // the wait runs out); gRPC keeps `response` alive until Finish.
-  scheduler_.Lease(request->worker_id(), static_cast<int>(request->max_tasks()),
-                   request->wait_seconds(),
-                   [reactor, response](StatusOr<std::vector<LeasedTask>> tasks) {
-                     if (tasks.ok()) Encode(*tasks, *response);
-                     reactor->Finish(ToGrpc(tasks.status()));
-                   });
+  // A worker that dies with its long poll open cancels the call: the poll is then given no
+  // tasks (they would be lost with it, and charged an attempt when their leases ran out).
+  scheduler_.Lease(
+      request->worker_id(), static_cast<int>(request->max_tasks()), request->wait_seconds(),
+      [reactor, response](StatusOr<std::vector<LeasedTask>> tasks) {
+        if (tasks.ok()) Encode(*tasks, *response);
+        reactor->Finish(ToGrpc(tasks.status()));
+      },
+      [context] { return context->IsCancelled(); });
   return reactor;
 }
 

@@ -227,8 +227,11 @@ class Scheduler {
   std::uint64_t RegisterWorker(const std::string& name, int threads);
   // Up to `max_tasks` tasks; with none queued, waits up to `wait_seconds` (long poll) and then
   // answers with none. NotFound for an unknown (or forgotten) worker, Unavailable after
-  // Shutdown().
-  void Lease(std::uint64_t worker, int max_tasks, double wait_seconds, LeaseCallback done);
+  // Shutdown(). `cancelled`, when given, says whether the caller has gone (a worker that died
+  // with its long poll open): such a poll is answered Cancelled, not given tasks nobody would
+  // run (and charge them an attempt when their leases ran out).
+  void Lease(std::uint64_t worker, int max_tasks, double wait_seconds, LeaseCallback done,
+             std::function<bool()> cancelled = {});
   // Extends the leases of `tasks` that `worker` holds; returns those it should drop.
   StatusOr<std::vector<std::uint64_t>> Heartbeat(std::uint64_t worker,
                                                  const std::vector<std::uint64_t>& tasks);

@@ -93,6 +93,7 @@ struct Scheduler::Waiter {
   int max_tasks = 1;
   double deadline = 0.0;
   LeaseCallback done;
+  std::function<bool()> cancelled;  // the caller gave up on the call (none: never)
 };
 
 // Callbacks made due under the lock, run by RunDeferred once it is released.

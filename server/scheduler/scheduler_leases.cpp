@@ -179,6 +179,12 @@ void Scheduler::ServeWaitersLocked(Deferred& deferred, std::optional<std::uint64
       it = waiters_.erase(it);
       continue;
     }
+    if (it->cancelled && it->cancelled()) {  // (its worker died with the poll open)
+      deferred.leases.emplace_back(std::move(it->done),
+                                   CancelledError("the lease call was cancelled"));
+      it = waiters_.erase(it);
+      continue;
+    }
     if (whole && !WholeAnswerLocked(it->worker, *w, it->max_tasks)) return;  // (more to come)
     std::vector<LeasedTask> tasks = TakeLocked(it->worker, it->max_tasks);
     if (tasks.empty()) {
@@ -219,7 +225,7 @@ bool Scheduler::AnyQueuedLocked() const {
 }
 
 void Scheduler::Lease(std::uint64_t worker, int max_tasks, double wait_seconds,
-                      LeaseCallback done) {
+                      LeaseCallback done, std::function<bool()> cancelled) {
   Deferred deferred;
   {
     std::lock_guard lock(mutex_);
@@ -241,7 +247,7 @@ void Scheduler::Lease(std::uint64_t worker, int max_tasks, double wait_seconds,
       } else {
         waiters_.push_back(Waiter{worker, max,
                                   Now() + std::min(wait_seconds, options_.max_wait_seconds),
-                                  std::move(done)});
+                                  std::move(done), std::move(cancelled)});
       }
     }
   }

@@ -28,9 +28,13 @@ void Scheduler::Tick() {
     // Silent workers are forgotten (their leases run out on their own).
     workers_.ForgetSilent(now, options_.worker_timeout);
     ServeWaitersLocked(deferred);
-    // Long polls past their wait answer with nothing.
+    // Long polls past their wait answer with nothing; those whose caller has gone, Cancelled.
     for (auto it = waiters_.begin(); it != waiters_.end();) {
-      if (it->deadline <= now) {
+      if (it->cancelled && it->cancelled()) {
+        deferred.leases.emplace_back(std::move(it->done),
+                                     CancelledError("the lease call was cancelled"));
+        it = waiters_.erase(it);
+      } else if (it->deadline <= now) {
         deferred.leases.emplace_back(std::move(it->done), std::vector<LeasedTask>{});
         it = waiters_.erase(it);
       } else {
