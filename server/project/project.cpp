@@ -233,6 +233,7 @@ GenerationRecord Project::FinishGeneration(Speciation speciation, const ChildRea
 }
 
 void Project::CarryElites(const GenerationRecord& record) {
+  if (!CarriesElites(options_)) return;
   std::unordered_map<std::uint64_t, std::size_t> index;  // id -> index in the record
   for (std::size_t k = 0; k < record.population.size(); ++k) index[record.population[k].id] = k;
   const std::vector<Individual>& population = evolution_.population();
