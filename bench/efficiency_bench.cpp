@@ -145,8 +145,9 @@ double Makespan(const std::vector<QueuedTask>& tasks, int workers, double latenc
     const int held = static_cast<int>(k.ready.size()) + (k.busy_until >= 0.0 ? 1 : 0);
     const int room = 1 + policy.prefetch - held;
     if (k.calling || room <= 0 || queue.empty()) return;
-    // While more is coming, a call is answered only in full (Scheduler::ServeWaitersLocked).
-    if (coming > 0 && static_cast<int>(queue.size()) < room) return;
+    // While more is coming, a call is answered only in full, or with 8 at least
+    // (Scheduler::WholeAnswerLocked).
+    if (coming > 0 && static_cast<int>(queue.size()) < std::min(room, 8)) return;
     // The server takes the tasks when the call arrives; modelled at its start.
     std::vector<double>& got = arriving[static_cast<std::size_t>(w)];
     for (int i = 0; i < room && !queue.empty(); ++i) {

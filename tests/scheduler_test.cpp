@@ -1573,6 +1573,42 @@ TEST(SchedulerTest, ALongPollWhoseCallerHasGoneIsGivenNoTasks) {
   EXPECT_EQ(idle->status().code(), StatusCode::kCancelled);
 }
 
+// A task of the generation being made whose lease runs out before it is made, with no attempt
+// left: given up then, and recorded as failed once the generation is made.
+TEST(SchedulerTest, ATaskGivenUpWhileItsGenerationIsMadeIsRecordedOnceItIsMade) {
+  FakeClock clock;
+  Scheduler::Options options = Opts(clock);
+  options.max_attempts = 1;
+  options.backups = false;
+  Scheduler* scheduler = nullptr;
+  std::uint64_t second = 0;
+  int lost = -1;
+  options.on_child_queued = [&](int individual) {
+    if (individual != 3 || lost >= 0) return;
+    const std::vector<LeasedTask> got = Take(*scheduler, second, 1);
+    ASSERT_EQ(got.size(), 1u);
+    lost = got[0].task.individual;
+    clock.now += 11.0;  // its lease (10 s) runs out
+    scheduler->Tick();
+  };
+  Scheduler s(options);
+  scheduler = &s;
+  std::vector<std::vector<double>> fitness;
+  const std::uint64_t id = s.AddProject(Small(6, 2), std::make_unique<FitnessSink>(&fitness));
+  const std::uint64_t w = s.RegisterWorker("w", 8);
+  second = s.RegisterWorker("second", 1);
+  s.Submit(w, Evaluated(Take(s, w, 8)));
+  ASSERT_GE(lost, 0);
+  EXPECT_EQ(s.Get(id)->tasks_failed(), 1u);
+  EXPECT_EQ(s.Get(id)->tasks_finished(), 7u);
+  const std::vector<LeasedTask> rest = Take(s, w, 8);
+  EXPECT_EQ(rest.size(), 5u);
+  s.Submit(w, Evaluated(rest));
+  EXPECT_EQ(s.Get(id)->state(), v1::PROJECT_FINISHED);
+  ASSERT_EQ(fitness.size(), 2u);
+  EXPECT_EQ(fitness[1][static_cast<std::size_t>(lost)], 0.0);
+}
+
 // A project removed while its next generation is being made: the rest of it is not queued,
 // and nothing else is disturbed.
 TEST(SchedulerTest, AProjectRemovedWhileItsNextGenerationIsMadeQueuesNoMoreOfIt) {

@@ -187,7 +187,7 @@ void Evolution::Speciate() {
 
 std::vector<SpeciesReport> Evolution::Reproduce(std::span<const double> scores,
                                                 std::vector<Individual>* replaced,
-                                                const IndividualReady& ready) {
+                                                IndividualReady ready) {
   Speciate();  // (the generation's species are read below)
   Random rng(DeriveSeed(seed_, {static_cast<std::uint64_t>(state_.generation), kReproductionStream}));
   // Scores are fitnesses or novelties: a non-finite or negative one counts as zero. Random
@@ -200,7 +200,7 @@ std::vector<SpeciesReport> Evolution::Reproduce(std::span<const double> scores,
     for (double& s : selection) s = rng.Uniform();
   }
   Brood next(static_cast<std::size_t>(std::max(0, config_.population_size)), config_.neat.limits,
-             ready);
+             std::move(ready));
   std::vector<SpeciesReport> reports = config_.algorithm == Algorithm::kStandardGa
                                            ? AdvanceGa(selection, rng, next)
                                            : AdvanceNeat(selection, rng, next);

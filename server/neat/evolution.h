@@ -130,7 +130,7 @@ class Evolution {
   // is final, while the rest are made (a server queues its tasks then).
   std::vector<SpeciesReport> Reproduce(std::span<const double> scores,
                                        std::vector<Individual>* replaced = nullptr,
-                                       const IndividualReady& ready = {});
+                                       IndividualReady ready = {});
   void Speciate();  // (nothing when none is pending)
   bool speciation_pending() const { return speciation_pending_; }
 

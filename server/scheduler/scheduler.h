@@ -333,9 +333,10 @@ class Scheduler {
   void ServeWaitersLocked(Deferred& deferred, std::optional<std::uint64_t> only = std::nullopt);
   // The tasks `w` may hold more (its threads and the prefetch, less what it holds).
   int RoomLocked(std::uint64_t worker, const WorkerRecord& w) const;
-  // Whether the tasks queued for leasing could answer `w`'s call for `max_tasks` in full.
+  // Whether the tasks queued for leasing could answer `w`'s call for `max_tasks` in full (or
+  // with 8 tasks at least).
   bool WholeAnswerLocked(std::uint64_t worker, const WorkerRecord& w, int max_tasks) const;
-  // Whether a project's next generation is being queued child by child.
+  // Whether a running project's next generation is being queued child by child.
   bool AnyStreamingLocked() const;
   LeasedTask LeasedTaskLocked(const Entry& e, const TaskSlot& slot) const;
   // One result of Submit: recorded, ignored or refused (counted in `summary`). Returns whether

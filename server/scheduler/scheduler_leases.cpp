@@ -199,7 +199,10 @@ void Scheduler::ServeWaitersLocked(Deferred& deferred, std::optional<std::uint64
 
 bool Scheduler::WholeAnswerLocked(std::uint64_t worker, const WorkerRecord& w,
                                   int max_tasks) const {
-  const int want = std::min(max_tasks, RoomLocked(worker, w));
+  // (At most a few children's worth: a large worker first in line holds up the others no
+  // longer than that.)
+  constexpr int kMostAwaited = 8;
+  const int want = std::min({max_tasks, RoomLocked(worker, w), kMostAwaited});
   int queued = 0;
   for (const auto& [id, e] : projects_) {
     if (e->state == v1::PROJECT_RUNNING && (!e->finishing || e->streaming)) {
@@ -210,8 +213,9 @@ bool Scheduler::WholeAnswerLocked(std::uint64_t worker, const WorkerRecord& w,
 }
 
 bool Scheduler::AnyStreamingLocked() const {
-  return std::any_of(projects_.begin(), projects_.end(),
-                     [](const auto& p) { return p.second->streaming; });
+  return std::any_of(projects_.begin(), projects_.end(), [](const auto& p) {
+    return p.second->streaming && p.second->state == v1::PROJECT_RUNNING;
+  });
 }
 
 bool Scheduler::AnyQueuedLocked() const {
@@ -231,6 +235,8 @@ void Scheduler::Lease(std::uint64_t worker, int max_tasks, double wait_seconds,
     std::lock_guard lock(mutex_);
     if (shutdown_) {
       deferred.leases.emplace_back(std::move(done), UnavailableError("the server is shutting down"));
+    } else if (cancelled && cancelled()) {
+      deferred.leases.emplace_back(std::move(done), CancelledError("the lease call was cancelled"));
     } else if (!workers_.Seen(worker, Now())) {
       deferred.leases.emplace_back(std::move(done), NoWorker(worker));
     } else {
