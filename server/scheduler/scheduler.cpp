@@ -25,6 +25,8 @@ Status NoWorker(std::uint64_t worker) {
   return NotFoundError(fmt::format("unknown worker {}: register again", worker));
 }
 
+Status LeaseCancelled() { return CancelledError("the lease call was cancelled"); }
+
 void Scheduler::Entry::SetEvaluation(const EvaluationPlan& plan) {
   for (std::size_t e = 0; e < plan.environments.size(); ++e) {
     auto options = std::make_shared<const EvaluationOptions>(plan.For(e));

@@ -377,6 +377,9 @@ class Scheduler {
   // Generations (scheduler_generations.cpp).
   // The project's current generation as tasks, all queued.
   void QueueGenerationLocked(Entry& e);
+  // The project's current generation, its tasks in `e.tasks`, becomes the entry's: its number,
+  // and its tasks counted, made or carried over.
+  void CountGenerationLocked(Entry& e);
   // The generation being made goes out child by child (Options::stream_generations): the one
   // finished gives up its tasks and genomes.
   void StartStreamingLocked(Entry& e, Deferred& deferred);

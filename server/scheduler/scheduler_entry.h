@@ -108,5 +108,6 @@ struct Scheduler::Deferred {
 
 Status NoProject(std::uint64_t project);
 Status NoWorker(std::uint64_t worker);
+Status LeaseCancelled();  // a long poll whose caller has gone
 
 }  // namespace ero

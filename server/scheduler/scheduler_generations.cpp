@@ -70,6 +70,11 @@ void Scheduler::QueueGenerationLocked(Entry& e) {
   for (int i = 0; i < static_cast<int>(e.tasks.slots().size()); ++i) {
     tasks_[e.tasks.slot(i).id] = {e.id, i};
   }
+  CountGenerationLocked(e);
+}
+
+void Scheduler::CountGenerationLocked(Entry& e) {
+  e.generation = e.project->generation();
   e.progress.tasks_generated += static_cast<long>(e.tasks.slots().size());
   e.progress.tasks_carried += static_cast<long>(e.project->evolution().population().size() *
                                                 e.environment_options.size()) -
@@ -129,12 +134,8 @@ Project::ChildReady Scheduler::StreamTo(Entry& e, double boundary_start) {
 
 void Scheduler::QueueStreamedLocked(Entry& e) {
   e.streaming = false;
-  e.generation = e.project->generation();
   assert(e.tasks.slots().size() == e.project->Tasks().size());
-  e.progress.tasks_generated += static_cast<long>(e.tasks.slots().size());
-  e.progress.tasks_carried += static_cast<long>(e.project->evolution().population().size() *
-                                                e.environment_options.size()) -
-                              static_cast<long>(e.tasks.slots().size());
+  CountGenerationLocked(e);
   for (Entry::Early& r : std::exchange(e.early, {})) {
     // (The project takes every result of a task it listed; one it did not would be evaluated
     // again rather than leave the generation waiting.)

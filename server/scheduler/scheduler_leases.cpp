@@ -181,7 +181,7 @@ void Scheduler::ServeWaitersLocked(Deferred& deferred, std::optional<std::uint64
     }
     if (it->cancelled && it->cancelled()) {  // (its worker died with the poll open)
       deferred.leases.emplace_back(std::move(it->done),
-                                   CancelledError("the lease call was cancelled"));
+                                   LeaseCancelled());
       it = waiters_.erase(it);
       continue;
     }
@@ -236,7 +236,7 @@ void Scheduler::Lease(std::uint64_t worker, int max_tasks, double wait_seconds,
     if (shutdown_) {
       deferred.leases.emplace_back(std::move(done), UnavailableError("the server is shutting down"));
     } else if (cancelled && cancelled()) {
-      deferred.leases.emplace_back(std::move(done), CancelledError("the lease call was cancelled"));
+      deferred.leases.emplace_back(std::move(done), LeaseCancelled());
     } else if (!workers_.Seen(worker, Now())) {
       deferred.leases.emplace_back(std::move(done), NoWorker(worker));
     } else {

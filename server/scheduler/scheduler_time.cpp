@@ -32,7 +32,7 @@ void Scheduler::Tick() {
     for (auto it = waiters_.begin(); it != waiters_.end();) {
       if (it->cancelled && it->cancelled()) {
         deferred.leases.emplace_back(std::move(it->done),
-                                     CancelledError("the lease call was cancelled"));
+                                     LeaseCancelled());
         it = waiters_.erase(it);
       } else if (it->deadline <= now) {
         deferred.leases.emplace_back(std::move(it->done), std::vector<LeasedTask>{});
