@@ -8,6 +8,9 @@
 //   dispatch_bench --soak 600 --workers 1000 --batch 8
 //   WHOLE_GENERATIONS=1 dispatch_bench ...   (each generation queued once made whole, as
 //                                            ero-server --whole-generations)
+//   NO_PREFETCH_TAPER=1 dispatch_bench ...   (every ready place filled, as ero-server
+//                                            --no-prefetch-taper)
+//   NO_HAND_OVER=1 dispatch_bench ...        (as ero-server --no-hand-over)
 //
 // --soak S (issue 16, goal 5): one run of S seconds with the first worker count; every S/10
 // seconds the server's resident memory, its tasks/s and its leases in hand are printed, and at
@@ -277,6 +280,8 @@ Row Measure(int workers, double seconds, int batch, int per_channel, bool soak =
   std::filesystem::remove_all(options.data_dir);
   options.scheduler.max_tasks_per_lease = 256;
   options.scheduler.stream_generations = std::getenv("WHOLE_GENERATIONS") == nullptr;
+  options.scheduler.taper_prefetch = std::getenv("NO_PREFETCH_TAPER") == nullptr;
+  options.scheduler.hand_over = std::getenv("NO_HAND_OVER") == nullptr;
   auto server = ero::ServerApp::Start(options);
   if (!server.ok()) {
     std::fprintf(stderr, "%s\n", std::string(server.status().message()).c_str());

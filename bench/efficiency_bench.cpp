@@ -4,13 +4,13 @@
 // evaluated once on one thread with the spec's evaluation (--spec, default
 // examples/swimming.txtpb), and its time is kept. Then the next generation is made from those
 // results (Evolution::Reproduce, as the server does, each child's tasks prepared as soon as it
-// is final: the times kept) and evaluated the same way: that generation is the one modelled;
-// its elites' tasks are left out, as the server carries their results over. The serial part of
-// a generation made whole before it is queued is the median of five more reproductions (on
-// random scores), each with the next generation's tasks prepared after it; the speciation that
-// follows each is timed apart, as the server does it while the next generation is evaluated.
-// The offspring generation is replayed for W one-thread workers (Makespan below: leases of
-// --latency-ms per call, tasks run in the order they came), and the generation ends when the
+// is final: the times kept) and evaluated twice, the shorter time of each task kept: that
+// generation is the one modelled; its elites' tasks are left out, as the server carries their
+// results over. The serial part of a generation made whole before it is queued is the median
+// of five more reproductions (on random scores), each with the next generation's tasks
+// prepared after it; the speciation that follows each is timed apart, as the server does it
+// while the next generation is evaluated. The offspring generation is replayed for W one-thread workers (Makespan, lease_model.h: leases
+// of --latency-ms per call, tasks run in the order they came), and the generation ends when the
 // last result is in. Printed for every W of --workers, the efficiency (worker time spent
 // simulating / (W x generation)) of:
 //
@@ -20,7 +20,7 @@
 //   prefetch 2     each worker holding 2 tasks ready beside the one it runs, queue order
 //   +parts         ... the queue sorted longest predicted first (task_order.h: phenotype parts)
 //   +ready back    ... and a worker that holds nothing gets its ready tasks from the back of
-//                  the queue (scheduler_leases.cpp): the server before it streamed generations
+//                  the queue (scheduler_take.cpp): the server before it streamed generations
 //   parent time    the same, with each task's cost predicted from its first parent's measured
 //                  time instead, scaled by their parts (the other predictor; the server
 //                  does not use it)
@@ -28,32 +28,40 @@
 //                  prediction could reach
 //   spec waited    +ready back, with the speciation waited for too (the server before it was
 //                  done while the next generation is evaluated)
-//   streamed       +ready back, with each child's tasks queued as soon as it is final (at the
-//                  times measured), each taking its place in the queue by its predicted cost:
-//                  the server now (Scheduler::Options::stream_generations)
+//   serial wait    the serial part's share of a generation made whole first (+ready back)
 //
-// and "generation", the seconds one generation takes the server now (streamed); "serial wait",
-// the serial part's share of a generation made whole before it is queued (+ready back).
+// and, streamed (Scheduler::Options::stream_generations: each child's tasks queued as soon as
+// it is final, at the times measured, each taking its place in the queue by its predicted cost):
+//
+//   streamed       with +ready back's rules: the server before the taper
+//   +taper         ... and a worker's ready places filled only while the tasks not yet leased
+//                  leave each worker its share (Scheduler::PrefetchLocked)
+//   +hand-over     ... and an idle worker that finds nothing queued takes over a task waiting
+//                  on another worker (Scheduler::TakeOverLocked): the server now
+//   known times    +hand-over, with the queue ordered by the measured times
+//   bound          the shortest the generation could take, whatever the order and with no
+//                  round trips (Bound)
+//
+// and "generation", the seconds one generation takes the server now (+hand-over).
 //
 //   efficiency_bench --from FINAL_POPULATION.json [--spec SPEC] [--latency-ms L]
 //                    [--workers 2,20,260]
+//
+// The model's rules are tested on small generations in tests/lease_model_test.cpp.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <deque>
 #include <functional>
 #include <memory>
 #include <numeric>
-#include <queue>
-#include <set>
 #include <sstream>
 #include <string>
-#include <tuple>
 #include <unordered_map>
 #include <vector>
 
+#include "bench/lease_model.h"
 #include "bench/population_file.h"
 #include "bench/spec_file.h"
 #include "common/genome/genome_proto.h"
@@ -88,110 +96,11 @@ double Correlation(const std::vector<double>& a, const std::vector<double>& b) {
   return aa > 0.0 && bb > 0.0 ? ab / std::sqrt(aa * bb) : 0.0;
 }
 
-// How the server hands out a generation's tasks in the model.
-struct Policy {
-  int prefetch = 0;  // tasks a one-thread worker holds ready beside the one it runs
-  // A worker that holds nothing (at a generation's start) gets its ready tasks from the back
-  // of the queue, the shortest predicted, so that the longest go to as many workers as possible.
-  bool ready_from_back = false;
-};
-
-// A task as the model queues it: its seconds, and when it is queued (0: with the others).
-struct QueuedTask {
-  double seconds = 0.0;
-  double queued = 0.0;
-};
-
-// The tasks in queue order, all queued at once.
-std::vector<QueuedTask> AtOnce(const std::vector<double>& tasks) {
-  std::vector<QueuedTask> queued;
-  for (double t : tasks) queued.push_back({t, 0.0});
-  return queued;
-}
-
-// The seconds from the first lease to the last result of one generation whose tasks, in queue
-// order, take `tasks` seconds each, on `workers` one-thread workers: each worker leases as
-// many tasks as its thread and its prefetch have room for, in one call that takes `latency`
-// seconds, whenever it has room and no call under way; its thread runs the tasks in the order
-// they came. Without prefetch this is greedy list scheduling with a round trip per task. A task
-// queued later than the others takes its place in the queue when it comes; while more is
-// coming, a worker's call is answered only with all it has room for, and a worker that could
-// not be is answered when enough has come (the server answers its long poll).
-double Makespan(const std::vector<QueuedTask>& tasks, int workers, double latency, Policy policy) {
-  std::set<std::size_t> queue;  // positions in `tasks` of those queued and not yet leased
-  struct Worker {
-    std::deque<double> ready;
-    double busy_until = -1.0;  // < 0: idle
-    bool calling = false;
-  };
-  std::vector<Worker> pool(static_cast<std::size_t>(workers));
-  // Events: (time, worker, 0 = a task ends, 1 = a lease arrives with the tasks in `arriving`,
-  // 2 = the task at position `worker` is queued).
-  using Event = std::tuple<double, int, int>;
-  std::priority_queue<Event, std::vector<Event>, std::greater<>> events;
-  std::size_t coming = 0;
-  for (std::size_t i = 0; i < tasks.size(); ++i) {
-    if (tasks[i].queued <= 0.0) {
-      queue.insert(i);
-    } else {
-      events.emplace(tasks[i].queued, static_cast<int>(i), 2);
-      ++coming;
-    }
-  }
-  std::vector<std::vector<double>> arriving(pool.size());
-  double makespan = 0.0;
-  auto call = [&](int w, double now) {
-    Worker& k = pool[static_cast<std::size_t>(w)];
-    const int held = static_cast<int>(k.ready.size()) + (k.busy_until >= 0.0 ? 1 : 0);
-    const int room = 1 + policy.prefetch - held;
-    if (k.calling || room <= 0 || queue.empty()) return;
-    // While more is coming, a call is answered only in full, or with 8 at least
-    // (Scheduler::WholeAnswerLocked).
-    if (coming > 0 && static_cast<int>(queue.size()) < std::min(room, 8)) return;
-    // The server takes the tasks when the call arrives; modelled at its start.
-    std::vector<double>& got = arriving[static_cast<std::size_t>(w)];
-    for (int i = 0; i < room && !queue.empty(); ++i) {
-      const bool back = policy.ready_from_back && held == 0 && i >= 1;
-      const auto it = back ? std::prev(queue.end()) : queue.begin();
-      got.push_back(tasks[*it].seconds);
-      queue.erase(it);
-    }
-    k.calling = true;
-    events.emplace(now + latency, w, 1);
-  };
-  auto start_next = [&](int w, double now) {
-    Worker& k = pool[static_cast<std::size_t>(w)];
-    if (k.busy_until >= 0.0 || k.ready.empty()) return;
-    k.busy_until = now + k.ready.front();
-    k.ready.pop_front();
-    events.emplace(k.busy_until, w, 0);
-  };
-  for (int w = 0; w < workers; ++w) call(w, 0.0);
-  while (!events.empty()) {
-    const auto [now, w, kind] = events.top();
-    events.pop();
-    if (kind == 2) {
-      queue.insert(static_cast<std::size_t>(w));
-      --coming;
-      // The long polls waiting are answered (ServeWaitersLocked): whoever has room asks.
-      for (int v = 0; v < workers && !queue.empty(); ++v) call(v, now);
-      continue;
-    }
-    Worker& k = pool[static_cast<std::size_t>(w)];
-    if (kind == 1) {
-      k.calling = false;
-      for (double t : arriving[static_cast<std::size_t>(w)]) k.ready.push_back(t);
-      arriving[static_cast<std::size_t>(w)].clear();
-    } else {
-      k.busy_until = -1.0;
-      makespan = std::max(makespan, now);
-    }
-    start_next(w, now);
-    call(w, now);
-    // Idle workers whose calls found the queue empty wait for the next task queued, if any.
-  }
-  return makespan;
-}
+using ero::bench::AtOnce;
+using ero::bench::Bound;
+using ero::bench::Makespan;
+using ero::bench::Policy;
+using ero::bench::QueuedTask;
 
 // One generation's tasks (one per genome and environment, in population order), each timed alone
 // on this thread, with the costs the server predicts for them.
@@ -201,17 +110,24 @@ struct Measured {
   std::vector<double> scores;  // per genome: its fitness (the lowest over environments)
 };
 
-Measured Measure(const std::vector<ero::Genome>& genomes, const ero::ProjectOptions& project) {
+// Each task timed `repeats` times, the shortest kept: a pause of this VM (a tenth of a second
+// and more, now and then) would otherwise make one evaluation the generation's longest.
+Measured Measure(const std::vector<ero::Genome>& genomes, const ero::ProjectOptions& project,
+                 int repeats = 1) {
   const ero::EvaluationPlan& plan = project.evaluation;
   Measured m;
   m.scores.assign(genomes.size(), 0.0);
   for (std::size_t i = 0; i < genomes.size(); ++i) {
     for (std::size_t e = 0; e < plan.environments.size(); ++e) {
       m.parts.push_back(ero::PredictedCost(genomes[i], plan.base.validity.max_parts));
-      const auto start = Clock::now();
-      const ero::EvaluationResult r =
-          ero::Evaluate(genomes[i], plan.For(e), ero::EvaluationSeed(project.seed, i + 1));
-      m.tasks.push_back(Seconds(start));
+      ero::EvaluationResult r;
+      double shortest = 0.0;
+      for (int k = 0; k < repeats; ++k) {
+        const auto start = Clock::now();
+        r = ero::Evaluate(genomes[i], plan.For(e), ero::EvaluationSeed(project.seed, i + 1));
+        shortest = k == 0 ? Seconds(start) : std::min(shortest, Seconds(start));
+      }
+      m.tasks.push_back(shortest);
       m.scores[i] = e == 0 ? r.fitness : std::min(m.scores[i], r.fitness);
     }
   }
@@ -375,6 +291,27 @@ bool ParseArgs(int argc, char** argv, Args* args) {
   return true;
 }
 
+// The efficiency of each streamed policy (efficiency_bench's second table), per worker count.
+void PrintStreamed(const Args& args, const std::vector<double>& tasks,
+                   const std::vector<QueuedTask>& streamed, const std::vector<QueuedTask>& known) {
+  const double simulating = std::accumulate(tasks.begin(), tasks.end(), 0.0);
+  std::printf("streamed (each child queued once it is final):\n");
+  std::printf("%8s %12s %11s %11s %11s %11s %11s\n", "workers", "generation", "streamed",
+              "+taper", "+hand-over", "known times", "bound");
+  const Policy back{2, true}, taper{2, true, true}, hand_over{2, true, true, true};
+  for (int w : args.workers) {
+    auto efficiency = [&](const std::vector<QueuedTask>& queued, Policy policy) {
+      return 100.0 * simulating /
+             (static_cast<double>(w) * Makespan(queued, w, args.latency, policy));
+    };
+    std::printf("%8d %10.3f s %10.1f%% %10.1f%% %10.1f%% %10.1f%% %10.1f%%\n", w,
+                Makespan(streamed, w, args.latency, hand_over), efficiency(streamed, back),
+                efficiency(streamed, taper), efficiency(streamed, hand_over),
+                efficiency(known, hand_over),
+                100.0 * simulating / (static_cast<double>(w) * Bound(streamed, w)));
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -403,7 +340,7 @@ int main(int argc, char** argv) {
   const double serial = part.waited;
   std::vector<ero::Genome> children;
   for (const ero::Individual& i : offspring) children.push_back(i.genome);
-  const Measured m = Measure(children, *project);
+  const Measured m = Measure(children, *project, /*repeats=*/2);
   // The elites' tasks are not made (their results are carried over): not modelled either.
   const std::vector<double> tasks = Evaluated(m.tasks, offspring, *project);
   const std::vector<double> parts = Evaluated(m.parts, offspring, *project);
@@ -413,14 +350,16 @@ int main(int argc, char** argv) {
                 offspring, *project);
 
   const std::vector<QueuedTask> streamed = Streamed(tasks, parts, offspring, *project, part.ready);
+  // (The same, ordered by the times measured: the best a prediction could do.)
+  const std::vector<QueuedTask> known = Streamed(tasks, tasks, offspring, *project, part.ready);
 
   const double simulating = std::accumulate(tasks.begin(), tasks.end(), 0.0);
   std::vector<double> sorted = tasks;
   std::sort(sorted.begin(), sorted.end(), std::greater<>());
   const std::vector<double> predicted = Ordered(tasks, parts);
   const std::vector<double> by_parents = Ordered(tasks, from_parents);
-  std::printf("%zu tasks: the offspring of %s (%s), evaluated on one thread; %zu elites' tasks "
-              "carried over\n",
+  std::printf("%zu tasks: the offspring of %s (%s), evaluated twice on one thread (the shorter "
+              "time kept); %zu elites' tasks carried over\n",
               tasks.size(), args.from.c_str(), args.spec_path.c_str(), m.tasks.size() - tasks.size());
   std::printf("task time: mean %.1f ms, median %.1f ms, longest %.1f ms; serial part %.1f ms "
               "waited for made whole (streamed: first child final at %.1f ms, last at %.1f ms), "
@@ -433,9 +372,10 @@ int main(int argc, char** argv) {
               1000.0 * args.latency, Correlation(parts, tasks), Correlation(from_parents, tasks));
   std::printf("efficiency = time simulating / (workers x generation), the generation from the "
               "last result before it (made whole first: + serial part); one-thread workers\n");
-  std::printf("%8s %12s %11s %11s %11s %11s %11s %11s %11s %11s %11s\n", "workers",
-              "generation", "1 per call", "prefetch 2", "+parts", "+ready back", "parent time",
-              "known order", "spec waited", "serial wait", "streamed");
+  std::printf("made whole, then queued (the server before it streamed generations):\n");
+  std::printf("%8s %11s %11s %11s %11s %11s %11s %11s %11s\n", "workers", "1 per call",
+              "prefetch 2", "+parts", "+ready back", "parent time", "known order", "spec waited",
+              "serial wait");
   const Policy single{0, false}, ahead{2, false}, back{2, true};
   for (int w : args.workers) {
     auto efficiency = [&](const std::vector<double>& order, Policy policy, double waited) {
@@ -443,15 +383,13 @@ int main(int argc, char** argv) {
       return 100.0 * simulating / (static_cast<double>(w) * generation);
     };
     const double made_whole = Makespan(AtOnce(predicted), w, args.latency, back) + serial;
-    const double generation = Makespan(streamed, w, args.latency, back);
-    // ("spec waited": the server now, had the workers waited for the speciation too.)
-    std::printf("%8d %10.3f s %10.1f%% %10.1f%% %10.1f%% %10.1f%% %10.1f%% %10.1f%% %10.1f%% "
-                "%10.1f%% %10.1f%%\n",
-                w, generation, efficiency(tasks, single, serial), efficiency(tasks, ahead, serial),
+    // ("spec waited": had the workers waited for the speciation too.)
+    std::printf("%8d %10.1f%% %10.1f%% %10.1f%% %10.1f%% %10.1f%% %10.1f%% %10.1f%% %10.1f%%\n", w,
+                efficiency(tasks, single, serial), efficiency(tasks, ahead, serial),
                 efficiency(predicted, ahead, serial), efficiency(predicted, back, serial),
                 efficiency(by_parents, back, serial), efficiency(sorted, back, serial),
-                efficiency(predicted, back, serial + part.overlapped), 100.0 * serial / made_whole,
-                100.0 * simulating / (static_cast<double>(w) * generation));
+                efficiency(predicted, back, serial + part.overlapped), 100.0 * serial / made_whole);
   }
+  PrintStreamed(args, tasks, streamed, known);
   return 0;
 }

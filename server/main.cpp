@@ -45,6 +45,14 @@ int main(int argc, char** argv) {
   app.add_flag("--whole-generations", whole_generations,
                "Queue each generation once it is made whole, not child by child as it is made "
                "(the same results; for comparisons, docs/performance.md)");
+  bool no_taper = false;
+  app.add_flag("--no-prefetch-taper", no_taper,
+               "Fill every worker's ready places whatever is left of a generation (the same "
+               "results; for comparisons, docs/performance.md)");
+  bool no_hand_over = false;
+  app.add_flag("--no-hand-over", no_hand_over,
+               "Never give an idle worker a task waiting on another at a generation's end (the "
+               "same results; for comparisons, docs/performance.md)");
   bool verify = false;
   app.add_flag("--verify-results", verify,
                "Untrusted pools: every task evaluated by two different workers and taken only "
@@ -93,6 +101,8 @@ int main(int argc, char** argv) {
   options.data_dir = data_dir;
   options.scheduler.backups = !no_backups;
   options.scheduler.stream_generations = !whole_generations;
+  options.scheduler.taper_prefetch = !no_taper;
+  options.scheduler.hand_over = !no_hand_over;
   options.scheduler.verify = verify;
   const auto client_token = ero::ReadToken(client_token_file, "ERO_CLIENT_TOKEN");
   const auto worker_token = ero::ReadToken(worker_token_file, "ERO_WORKER_TOKEN");

@@ -44,6 +44,7 @@ add_executable(ero_tests
   fault_test.cpp
   include_layers_test.cpp
   lease_policy_test.cpp
+  lease_model_test.cpp
   task_table_test.cpp
   source_lint_test.cpp
   spec_defaults_test.cpp
@@ -58,7 +59,7 @@ add_executable(ero_tests
   cluster_test.cpp)
 target_include_directories(ero_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(ero_tests PRIVATE
-  ero_commands ero_dashboard PkgConfig::HTTPLIB ero_server_rpc ero_state ero_rpc ero_scheduler ero_stats ero_project ero_neat ero_sim ero_control ero_phenotype ero_genome ero_io ero_status ero_math ero_random
+  ero_lease_model ero_commands ero_dashboard PkgConfig::HTTPLIB ero_server_rpc ero_state ero_rpc ero_scheduler ero_stats ero_project ero_neat ero_sim ero_control ero_phenotype ero_genome ero_io ero_status ero_math ero_random
   GTest::gtest GTest::gtest_main GTest::gmock fmt::fmt Threads::Threads PkgConfig::SQLITE3 ero_warnings)
 target_compile_definitions(ero_tests PRIVATE ERO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   ERO_BIN="$<TARGET_FILE:ero>" ERO_SERVER_BIN="$<TARGET_FILE:ero-server>"

@@ -19,6 +19,7 @@
 
 #include "common/concurrency/thread_pool.h"
 #include "grpc/health/v1/health.grpc.pb.h"
+#include "tests/metrics_scrape.h"
 #include "tests/process_helpers.h"
 
 namespace ero {
@@ -100,51 +101,6 @@ TEST(HealthTest, ServingWhileRunningThenNotServingOnSigterm) {
   // Gone: no answer at all.
   EXPECT_EQ(Health(server.address()), HealthCheckResponse::UNKNOWN);
   EXPECT_EQ(Health(health_port), HealthCheckResponse::UNKNOWN);
-}
-
-// One scrape, as Prometheus reads it: "name{labels}" -> value, comments left out. A series
-// asked for and absent fails the test (and reads NaN, which no comparison passes).
-struct Scraped {
-  std::map<std::string, double> values;
-  double operator[](const std::string& series) const {
-    const auto it = values.find(series);
-    if (it == values.end()) {
-      ADD_FAILURE() << "no series " << series;
-      return std::nan("");
-    }
-    return it->second;
-  }
-};
-
-Scraped Scrape(const std::string& url) {
-  const std::regex parts(R"(http://([^:/]+):([0-9]+)(/.*))");
-  std::smatch m;
-  EXPECT_TRUE(std::regex_match(url, m, parts)) << url;
-  httplib::Client client(m[1].str(), std::stoi(m[2].str()));
-  const auto response = client.Get(m[3].str());
-  Scraped scraped;
-  std::map<std::string, double>& values = scraped.values;
-  if (!response || response->status != 200) {
-    ADD_FAILURE() << "scrape of " << url << " failed";
-    return scraped;
-  }
-  EXPECT_THAT(response->get_header_value("Content-Type"), HasSubstr("text/plain"));
-  std::istringstream lines(response->body);
-  std::string line;
-  while (std::getline(lines, line)) {
-    if (line.empty() || line[0] == '#') continue;
-    const std::size_t space = line.rfind(' ');
-    values[line.substr(0, space)] = std::stod(line.substr(space + 1));
-  }
-  return scraped;
-}
-
-// The metrics URL a server started with --metrics logs ("" when it logged none).
-std::string MetricsUrl(const Server& server) {
-  std::smatch m;
-  const std::string log = server.log();
-  return std::regex_search(log, m, std::regex(R"(metrics at (http://\S+/metrics))")) ? m[1].str()
-                                                                                     : "";
 }
 
 TEST(MetricsTest, ScrapesSeeTheCountersMoveDuringARun) {
@@ -269,6 +225,52 @@ TEST(BatchTest, AWorkerLeasesForAllItsThreadsInOneCall) {
       Ero(dir, {"download", "1", "-o", got.string(), "--server", server.address()});
   ASSERT_EQ(downloaded.code, 0) << downloaded.text;
   EXPECT_EQ(Folder(got), Folder(dir / "local"));
+}
+
+// Issue 16, hand-overs: one worker leases a whole generation of three (one running, two
+// waiting); a second, started once it has, takes over the task leased last, and the first,
+// told in the answer to its first results, never starts it. The results are ero run's.
+TEST(HandOverTest, AWorkerStartedLateTakesOverATaskWaitingOnAnother) {
+  const fs::path dir = Scratch("hand_over");
+  // Random creatures of 2, 4 and 5 parts tested for an hour each: a second or more apiece.
+  const fs::path spec = WriteSpec(dir, "spec", R"(name: "hand_over" population_size: 3
+      generations: 1 initial_population: RANDOM evaluation { seconds: 3600 })");
+  const Output local =
+      Ero(dir, {"run", spec.string(), "--out", (dir / "local").string(), "--quiet"});
+  ASSERT_EQ(local.code, 0) << local.text;
+  Server server(dir, "server", {"--no-backups", "--metrics", "127.0.0.1:0"});
+  ASSERT_FALSE(server.address().empty()) << server.log();
+  const Output submitted = Ero(dir, {"submit", spec.string(), "--server", server.address()});
+  ASSERT_EQ(submitted.code, 0) << submitted.text;
+  Process first({ERO_WORKER_BIN, "--server", server.address(), "--threads", "1", "--name", "a"},
+                dir / "a.log");
+  const std::string url = MetricsUrl(server);
+  for (int i = 0; i < 200 && Scrape(url)["ero_tasks_leased_total"] < 3; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(25));
+  }
+  ASSERT_EQ(Scrape(url)["ero_tasks_leased_total"], 3) << "the first worker holds them all";
+  Process second({ERO_WORKER_BIN, "--server", server.address(), "--threads", "1", "--name", "b"},
+                 dir / "b.log");
+  const Output watched = Ero(dir, {"--server", server.address(), "watch", "1"});
+  ASSERT_EQ(watched.code, 0) << watched.text;
+  const Scraped metrics = Scrape(url);
+  // (Done with it while the first still runs its first, the second takes the other waiting
+  // too: that one the first starts before it hears, and both run it.)
+  EXPECT_GE(metrics["ero_tasks_handed_over_total"], 1);
+  EXPECT_LE(metrics["ero_tasks_handed_over_total"], 2);
+  EXPECT_EQ(metrics["ero_results_accepted_total"], 3);
+  const fs::path got = dir / "got";
+  const Output downloaded =
+      Ero(dir, {"download", "1", "-o", got.string(), "--server", server.address()});
+  ASSERT_EQ(downloaded.code, 0) << downloaded.text;
+  EXPECT_EQ(Folder(got), Folder(dir / "local"));
+  // The first worker reaches the task leased last after hearing it was taken over, and leaves
+  // it (without hand-overs it would have run it: nothing to log).
+  const std::string left = "was taken over by another worker";
+  for (int i = 0; i < 300 && Read(dir / "a.log").find(left) == std::string::npos; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  EXPECT_THAT(Read(dir / "a.log"), HasSubstr(left));
 }
 
 // A worker stopped the way Slurm and Kubernetes stop one whose grace is too short (SIGTERM,

@@ -20,6 +20,7 @@
 
 #include "common/rpc/task_codec.h"
 #include "ero/v1/service.grpc.pb.h"
+#include "tests/metrics_scrape.h"
 #include "tests/process_helpers.h"
 
 namespace ero {
@@ -329,7 +330,7 @@ TEST(FaultTest, APoisonTaskThatCrashesItsWorkersIsFailedAfterThreeAttempts) {
       generations: 3 initial_population: RANDOM evaluation { seconds: 4 })");
   Server server(dir, "server",
                 {"--lease-seconds", "3", "--heartbeat-seconds", "0.5", "--max-attempts", "3",
-                 "--no-backups"});
+                 "--no-backups", "--metrics", "127.0.0.1:0"});
   ASSERT_FALSE(server.address().empty()) << server.log();
   const std::string& s = server.address();
   const std::string id = Submit(dir, s, spec);
@@ -350,12 +351,15 @@ TEST(FaultTest, APoisonTaskThatCrashesItsWorkersIsFailedAfterThreeAttempts) {
   EXPECT_THAT(final.text, HasSubstr("given up    1 tasks"));
   EXPECT_THAT(server.log(), HasSubstr("1 tasks given up: every attempt was lost"));
   // Three charged attempts. A worker holds its next tasks ready beside the one it runs, so the
-  // first crash usually loses the poison task in company: then nobody is charged, and the
-  // poison task, evaluated alone from then on, costs three more crashes.
+  // first crash may lose the poison task in company: then nobody is charged, and the poison
+  // task, evaluated alone from then on, costs three more crashes. Or the worker died with the
+  // result before it unsent, so that the server took the poison task for one waiting behind it,
+  // and the next worker took it over (a hand-over, docs/reliability.md row 5): the dead one is
+  // not charged either.
   EXPECT_GE(crashes, 3);
   EXPECT_LE(crashes, 4);
-  if (crashes == 4) {
-    EXPECT_THAT(server.log(), HasSubstr("lost together by workers"));
+  if (crashes == 4 && server.log().find("lost together by workers") == std::string::npos) {
+    EXPECT_GE(Scrape(MetricsUrl(server))["ero_tasks_handed_over_total"], 1);
   }
   // The tasks held with it were not given up with it (below: one failed individual).
   EXPECT_THAT(Read(dir / "worker0.log"), HasSubstr("ERO_FAULT_CRASH_TASK"));

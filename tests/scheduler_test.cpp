@@ -265,7 +265,9 @@ TEST(SchedulerTest, AGoneWorkersLeasesRunOutTogether) {
 // behind it when tasks appear.
 TEST(SchedulerTest, AWaiterWithoutRoomDoesNotHoldUpTheOthers) {
   FakeClock clock;
-  Scheduler s(Opts(clock));
+  Scheduler::Options options = Opts(clock);
+  options.hand_over = false;  // (the idle worker would take over one of the full one's)
+  Scheduler s(options);
   int generations = 0;
   s.AddProject(Small(3, 1), std::make_unique<CountingSink>(&generations));
   const std::uint64_t full = s.RegisterWorker("full", 1);
@@ -731,6 +733,105 @@ TEST(SchedulerTest, AWorkerHoldingNothingGetsItsReadyTasksFromTheBack) {
   const std::vector<LeasedTask> next = Take(s, a, 1);  // holding two: from the front
   ASSERT_EQ(next.size(), 1u);
   EXPECT_EQ(PredictedCost(next[0].genome(), 40), all[1]);
+}
+
+// A worker's ready places are filled only while the tasks not yet leased leave each worker its
+// share, by threads (Options::taper_prefetch): at a generation's end a task does not wait
+// behind another on one worker while another's thread is idle. Who runs what changes no result.
+TEST(SchedulerTest, ReadyPlacesAreFilledOnlyWhileEachWorkerHasItsShareOfWhatIsLeft) {
+  std::vector<std::vector<double>> fitness[2];
+  for (int taper = 0; taper < 2; ++taper) {
+    FakeClock clock;
+    Scheduler::Options options = Opts(clock);
+    options.taper_prefetch = taper == 1;
+    Scheduler s(options);
+    const std::uint64_t id =
+        s.AddProject(Small(8, 2), std::make_unique<FitnessSink>(&fitness[taper]));
+    const std::uint64_t a = s.RegisterWorker("a", 1);
+    const std::uint64_t b = s.RegisterWorker("b", 1);
+    const std::uint64_t c = s.RegisterWorker("c", 2);
+    // 8 tasks for 4 threads: 2 each, so every worker fills its 2 ready places.
+    const std::vector<LeasedTask> at_a = Take(s, a, 8);
+    EXPECT_EQ(at_a.size(), 3u);
+    // 5 left: a one-thread worker's share is 1 (5 x 1 / 4), so 1 ready place with the taper.
+    const std::vector<LeasedTask> at_b = Take(s, b, 8);
+    EXPECT_EQ(at_b.size(), taper ? 2u : 3u);
+    // 3 left (2 without the taper): a two-thread worker's share of 3 is 1 (3 x 2 / 4).
+    const std::vector<LeasedTask> at_c = Take(s, c, 8);
+    EXPECT_EQ(at_c.size(), taper ? 3u : 2u);
+    EXPECT_EQ(s.Get(id)->tasks_queued(), 0u);
+    // Every worker's hands emptied, the next generation is all queued again: full places.
+    s.Submit(a, Evaluated(at_a));
+    s.Submit(b, Evaluated(at_b));
+    s.Submit(c, Evaluated(at_c));
+    std::vector<LeasedTask> rest = Take(s, a, 8);
+    EXPECT_EQ(rest.size(), 3u);
+    // a's first result in, 5 still queued: a one-thread worker's share is 1, so a, holding 2,
+    // gets nothing more with the taper (1 without).
+    s.Submit(a, Evaluated({rest[0]}));
+    rest.erase(rest.begin());
+    std::vector<LeasedTask> more = Take(s, a, 8);
+    EXPECT_EQ(more.size(), taper ? 0u : 1u);
+    for (const std::uint64_t w : {a, b, c}) {  // the generation to its end
+      for (std::vector<LeasedTask> got = Take(s, w, 8); !got.empty(); got = Take(s, w, 8)) {
+        s.Submit(w, Evaluated(got));
+      }
+    }
+    s.Submit(a, Evaluated(rest));
+    if (!more.empty()) s.Submit(a, Evaluated(more));
+    EXPECT_EQ(s.Get(id)->state(), v1::PROJECT_FINISHED);
+  }
+  ASSERT_EQ(fitness[0].size(), 2u);
+  EXPECT_EQ(fitness[0], fitness[1]);
+}
+
+// When nothing is queued, a worker with an idle thread takes over the task leased last to the
+// worker holding the most waiting behind its threads (Options::hand_over), which is told in the
+// answer to its next results. A result from the first holder still counts if it comes first,
+// and who runs what changes no result.
+TEST(SchedulerTest, AnIdleWorkerTakesOverATaskWaitingOnAnother) {
+  std::vector<std::vector<double>> fitness[2];
+  for (int hand_over = 0; hand_over < 2; ++hand_over) {
+    FakeClock clock;
+    Scheduler::Options options = Opts(clock);
+    options.hand_over = hand_over == 1;
+    options.taper_prefetch = false;  // (so that one worker holds three)
+    options.backups = false;
+    Scheduler s(options);
+    const std::uint64_t id =
+        s.AddProject(Small(4, 2), std::make_unique<FitnessSink>(&fitness[hand_over]));
+    const std::uint64_t a = s.RegisterWorker("a", 1);
+    const std::uint64_t c = s.RegisterWorker("c", 1);
+    const std::uint64_t b = s.RegisterWorker("b", 1);
+    const std::vector<LeasedTask> at_a = Take(s, a, 8);  // one running, two waiting
+    ASSERT_EQ(at_a.size(), 3u);
+    const std::vector<LeasedTask> at_c = Take(s, c, 8);  // the last queued
+    ASSERT_EQ(at_c.size(), 1u);
+    const std::vector<LeasedTask> at_b = Take(s, b, 8);
+    if (!hand_over) {
+      EXPECT_TRUE(at_b.empty());
+      s.Submit(a, Evaluated(at_a));
+      s.Submit(c, Evaluated(at_c));
+    } else {
+      ASSERT_EQ(at_b.size(), 1u);
+      EXPECT_EQ(at_b[0].task_id, at_a[2].task_id) << "the last leased to a";
+      EXPECT_EQ(s.counters().handed_over, 1);
+      EXPECT_TRUE(Take(s, b, 8).empty()) << "its one thread is busy now";
+      const SubmitSummary first = s.Submit(a, Evaluated({at_a[0]}));
+      EXPECT_EQ(first.handed_over, std::vector<std::uint64_t>{at_a[2].task_id});
+      EXPECT_TRUE(s.Submit(a, Evaluated({at_a[1]})).handed_over.empty()) << "told once";
+      // a started it before it heard: its result comes first and counts; b's is a twin.
+      EXPECT_EQ(s.Submit(a, Evaluated({at_a[2]})).accepted, 1);
+      EXPECT_EQ(s.Submit(b, Evaluated(at_b)).ignored, 1);
+      s.Submit(c, Evaluated(at_c));
+    }
+    for (std::vector<LeasedTask> got = Take(s, a, 8); !got.empty(); got = Take(s, a, 8)) {
+      s.Submit(a, Evaluated(got));
+    }
+    EXPECT_EQ(s.Get(id)->state(), v1::PROJECT_FINISHED);
+  }
+  ASSERT_EQ(fitness[0].size(), 2u);
+  EXPECT_EQ(fitness[0], fitness[1]);
 }
 
 TEST(SchedulerTest, TaskIdsDifferFromOneStartToTheNext) {
@@ -1512,6 +1613,9 @@ TEST(SchedulerTest, TheNextGenerationGoesOutChildByChildWhileItIsMade) {
 TEST(SchedulerTest, AStreamedGenerationAnswersALongPollInFull) {
   FakeClock clock;
   Scheduler::Options options = Opts(clock);
+  // (Six tasks for nine threads would leave the one-thread worker no ready place: the taper,
+  // tested on its own below.)
+  options.taper_prefetch = false;
   std::optional<StatusOr<std::vector<LeasedTask>>> poll;
   std::vector<bool> answered;  // whether the poll was answered when child k was queued
   options.on_child_queued = [&](int) {

@@ -83,6 +83,7 @@ TEST(WorkerRegistryTest, WorkersAreForgottenWhenSilentAndHoldTheirTasks) {
   EXPECT_EQ(a, 1000u);
   EXPECT_EQ(workers.Find(a)->threads, 1);
   EXPECT_EQ(workers.Find(b)->threads, 4096);
+  EXPECT_EQ(workers.threads(), 4097);  // the pool's, for the prefetch's taper
   workers.Hold(a, 42);
   workers.Hold(99, 42);  // unknown: nothing
   EXPECT_EQ(workers.Find(a)->tasks.size(), 1u);
@@ -90,6 +91,7 @@ TEST(WorkerRegistryTest, WorkersAreForgottenWhenSilentAndHoldTheirTasks) {
   workers.ForgetSilent(60.0, 30.0);  // a last seen at 0, b at 50
   EXPECT_EQ(workers.Find(a), nullptr);
   ASSERT_NE(workers.Find(b), nullptr);
+  EXPECT_EQ(workers.threads(), 4096);
   EXPECT_FALSE(workers.Seen(a, 61.0));
   const auto infos = workers.Infos(60.0, [](std::uint64_t) { return 2; });
   ASSERT_EQ(infos.size(), 1u);

@@ -172,6 +172,7 @@ grpc::ServerUnaryReactor* WorkerServiceImpl::SubmitResults(grpc::CallbackServerC
   response->set_accepted(static_cast<std::uint32_t>(summary.accepted));
   response->set_ignored(static_cast<std::uint32_t>(summary.ignored));
   response->set_refused(static_cast<std::uint32_t>(summary.refused));
+  for (const std::uint64_t id : summary.handed_over) response->add_handed_over_task_ids(id);
   // Refusals are logged (a faulty or hostile worker shows here), a few per call.
   for (std::size_t i = 0; i < summary.refusals.size() && i < 3; ++i) {
     spdlog::warn("worker {} ({}): result refused: {}", request->worker_id(), context->peer(),

@@ -2,6 +2,7 @@
 add_library(ero_scheduler
   scheduler.cpp
   scheduler_leases.cpp
+  scheduler_take.cpp
   scheduler_generations.cpp
   scheduler_time.cpp
   task_table.cpp

@@ -1,6 +1,6 @@
 // The Scheduler's projects: added, restored, paused, resumed, removed, watched and described;
-// the lock and the deferred callbacks. Leases are in scheduler_leases.cpp, generations in
-// scheduler_generations.cpp.
+// the lock and the deferred callbacks. Leases are in scheduler_leases.cpp and
+// scheduler_take.cpp, generations in scheduler_generations.cpp.
 #include "server/scheduler/scheduler.h"
 
 #include <algorithm>

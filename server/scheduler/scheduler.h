@@ -127,6 +127,9 @@ struct SubmitSummary {
   int refused = 0;
   std::vector<std::string> refusals;
   std::vector<std::string> disagreements;  // with Options::verify: proof of a wrong worker
+  // Tasks the worker held waiting that another took over since its last call (TakeOverLocked):
+  // it is not to start them.
+  std::vector<std::uint64_t> handed_over;
 };
 
 class Scheduler {
@@ -140,6 +143,16 @@ class Scheduler {
     // A worker holds at most its declared threads plus this many tasks at once (issue 12: one
     // worker leasing everything and letting it expire failed a whole project).
     int prefetch = 2;
+    // ... and those ready places are filled only while the tasks not yet leased (queued, or
+    // still to be made in a streamed generation) leave each worker its share, by its threads,
+    // so that at a generation's end no task waits behind another on one worker while another
+    // worker's thread is idle (docs/performance.md, goal 2: the taper); false: always filled.
+    bool taper_prefetch = true;
+    // Hand-overs: when nothing is queued, a worker with an idle thread takes over the task leased
+    // last to the worker holding the most waiting behind its threads, which is told to drop it
+    // in the answer to its next results (SubmitSummary::handed_over); one it started already
+    // runs on both, and the first result counts. Not while verifying.
+    bool hand_over = true;
     // A task lost this many times (its lease ran out, or its result was unusable) is recorded
     // as failed with zero fitness and the project goes on (a poison task); 0: never give up.
     int max_attempts = 3;
@@ -278,6 +291,7 @@ class Scheduler {
     long ignored = 0;         // results not applied
     long failed = 0;          // tasks given up after max_attempts
     long backups = 0;         // copies of straggling tasks handed out
+    long handed_over = 0;     // tasks waiting on one worker taken over by an idle one
     long suspects = 0;        // tasks lost together with others of one worker: not charged
     long refused = 0;         // results refused (Submit)
     long disagreements = 0;   // with verify: results that differed from another worker's
@@ -311,7 +325,7 @@ class Scheduler {
   void StateChangedLocked(const std::shared_ptr<Entry>& e, Deferred& deferred);
   StatusOr<v1::ProjectStatus> SetPaused(std::uint64_t project, bool paused);
 
-  // Leases (scheduler_leases.cpp).
+  // Leases (scheduler_take.cpp: what a lease gives; scheduler_leases.cpp: the calls).
   std::vector<LeasedTask> TakeLocked(std::uint64_t worker, int max_tasks);
   // One queued task for `worker` from the project the lease policy picks, or none.
   // `alone`: the worker holds nothing and this lease has nothing yet, so a suspect task
@@ -333,6 +347,10 @@ class Scheduler {
   void ServeWaitersLocked(Deferred& deferred, std::optional<std::uint64_t> only = std::nullopt);
   // The tasks `w` may hold more (its threads and the prefetch, less what it holds).
   int RoomLocked(std::uint64_t worker, const WorkerRecord& w) const;
+  // The ready places `w` may fill now (Options::taper_prefetch).
+  int PrefetchLocked(const WorkerRecord& w) const;
+  // A task waiting on another worker, taken over for `worker` (Options::hand_over), or none.
+  std::optional<LeasedTask> TakeOverLocked(std::uint64_t worker, double now);
   // Whether the tasks queued for leasing could answer `w`'s call for `max_tasks` in full (or
   // with 8 tasks at least).
   bool WholeAnswerLocked(std::uint64_t worker, const WorkerRecord& w, int max_tasks) const;

@@ -1,7 +1,8 @@
-// The Scheduler's own records (scheduler.h), shared by its four source files: scheduler.cpp
-// (projects, statuses, watchers), scheduler_leases.cpp (workers, leases, results),
-// scheduler_time.cpp (expiry, long polls' ends, activity) and scheduler_generations.cpp (a
-// generation queued, finished and saved). Not for other users.
+// The Scheduler's own records (scheduler.h), shared by its five source files: scheduler.cpp
+// (projects, statuses, watchers), scheduler_leases.cpp (workers, lease calls, results),
+// scheduler_take.cpp (what a lease gives), scheduler_time.cpp (expiry, long polls' ends,
+// activity) and scheduler_generations.cpp (a generation queued, finished and saved). Not for
+// other users.
 #pragma once
 
 #include <atomic>
@@ -60,6 +61,7 @@ struct Scheduler::Entry {
   // (Options::stream_generations), in `tasks`; their results wait in `early` for the project.
   bool streaming = false;
   bool streamed_any = false;  // a task of the generation streamed was queued
+  long coming = 0;            // its tasks still to be made (the children not yet queued's)
   struct Early {
     Task task;
     EvaluationResult result;

@@ -90,6 +90,7 @@ void Scheduler::StartStreamingLocked(Entry& e, Deferred& deferred) {
   e.next = {};
   e.streaming = true;
   e.streamed_any = false;
+  e.coming = static_cast<long>(e.genomes.size() * e.environment_options.size());
   e.early.clear();
 }
 
@@ -99,6 +100,7 @@ void Scheduler::QueueChildLocked(Entry& e, int individual, std::shared_ptr<const
   const auto i = static_cast<std::size_t>(individual);
   if (e.genomes.size() <= i) e.genomes.resize(i + 1);
   e.genomes[i] = std::move(genome);
+  e.coming = std::max(0L, e.coming - static_cast<long>(e.environment_options.size()));
   if (tasks.empty()) return;  // (an elite carried over)
   if (!e.streamed_any && e.state == v1::PROJECT_RUNNING) {
     // The workers waited from the last result to the first task of the next generation.

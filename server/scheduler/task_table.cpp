@@ -61,6 +61,16 @@ int TaskTable::Lease(int at, std::uint64_t worker, double now) {
   return index;
 }
 
+std::uint64_t TaskTable::HandOver(int index, std::uint64_t worker, double now) {
+  TaskSlot& s = slot(index);
+  const std::uint64_t holder = s.worker;
+  s.worker = worker;
+  s.leased_at = now;
+  s.heard = now;
+  if (!s.HeldBy(worker)) s.holders.push_back(worker);
+  return holder;
+}
+
 void TaskTable::LeaseBackup(int index, std::uint64_t worker) {
   TaskSlot& s = slot(index);
   s.backup = worker;

@@ -40,6 +40,7 @@ struct TaskSlot {
   double cost = 0.0;  // predicted (task_order.h), for a task added to a queue in progress (Add)
   double heard = 0.0;  // while leased: the lease or the holder's last heartbeat; the lease runs
                        // out lease_seconds after it
+  std::uint64_t lease_order = 0;  // while leased: larger for a later lease (the scheduler's count)
 
   bool HeldBy(std::uint64_t w) const;
 };
@@ -67,6 +68,9 @@ class TaskTable {
   int Lease(int at, std::uint64_t worker, double now);
   // A copy of leased slot `index` (a straggler) for `worker`.
   void LeaseBackup(int index, std::uint64_t worker);
+  // Leased slot `index` taken out of its holder's hands into `worker`'s (a hand-over); returns
+  // the holder it had.
+  std::uint64_t HandOver(int index, std::uint64_t worker, double now);
   // Slot `index` off the queue, or out of its holder's hands (in flight no more); returns the
   // holder it had, or 0.
   std::uint64_t TakeOff(int index);

@@ -9,6 +9,7 @@ std::uint64_t WorkerRegistry::Register(const std::string& name, int threads, dou
   WorkerRecord& w = workers_[id];
   w.name = name;
   w.threads = std::clamp(threads, 1, 4096);
+  threads_ += w.threads;
   w.registered = w.last_seen = now;
   return id;
 }
@@ -37,9 +38,23 @@ void WorkerRegistry::Drop(std::uint64_t worker, std::uint64_t task) {
   if (WorkerRecord* w = Find(worker)) w->tasks.erase(task);
 }
 
+std::pair<std::uint64_t, int> WorkerRegistry::MostWaiting(std::uint64_t except) const {
+  std::pair<std::uint64_t, int> most{0, 0};
+  for (const auto& [id, w] : workers_) {
+    const int waiting = static_cast<int>(w.tasks.size()) - w.threads;
+    if (id != except && waiting > most.second) most = {id, waiting};
+  }
+  return most;
+}
+
 void WorkerRegistry::ForgetSilent(double now, double timeout) {
   for (auto it = workers_.begin(); it != workers_.end();) {
-    it = now - it->second.last_seen > timeout ? workers_.erase(it) : ++it;
+    if (now - it->second.last_seen <= timeout) {
+      ++it;
+      continue;
+    }
+    threads_ -= it->second.threads;
+    it = workers_.erase(it);
   }
 }
 

@@ -10,6 +10,7 @@
 #include <map>
 #include <set>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "ero/v1/service.pb.h"
@@ -23,6 +24,7 @@ struct WorkerRecord {
   double last_seen = 0.0;
   long done = 0;
   std::set<std::uint64_t> tasks;  // leased now
+  std::vector<std::uint64_t> handed_over;  // taken over from it, not yet told
 };
 
 class WorkerRegistry {
@@ -40,6 +42,11 @@ class WorkerRegistry {
   // `task` is in (out of) `worker`'s hands; nothing for an unknown worker.
   void Hold(std::uint64_t worker, std::uint64_t task);
   void Drop(std::uint64_t worker, std::uint64_t task);
+  // The threads of every worker known.
+  long threads() const { return threads_; }
+  // The worker other than `except` holding the most tasks beyond its threads (waiting: the
+  // last it was leased), and how many; 0 when none holds more than its threads.
+  std::pair<std::uint64_t, int> MostWaiting(std::uint64_t except) const;
   // Forgets every worker not heard of for more than `timeout` seconds.
   void ForgetSilent(double now, double timeout);
   // Every worker, for `ero workers`; `replays_held(id)` adds the replay tasks each holds.
@@ -49,6 +56,7 @@ class WorkerRegistry {
  private:
   std::map<std::uint64_t, WorkerRecord> workers_;
   std::uint64_t next_;
+  long threads_ = 0;
 };
 
 }  // namespace ero

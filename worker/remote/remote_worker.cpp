@@ -270,9 +270,11 @@ class RemoteWorker {
         if (Stopping()) return;  // the fetcher gives the ready tasks back
         held = std::move(ready_.front());
         ready_.pop_front();
-        if (cancelled_.erase(held.task.task_id()) > 0) {
-          // Taken back by the server before it started: not evaluated.
-          in_flight_.erase(held.task.task_id());
+        const std::uint64_t id = held.task.task_id();
+        const bool taken_over = handed_over_.erase(id) > 0;
+        if (taken_over) spdlog::info("task {} was taken over by another worker", id);
+        if (cancelled_.erase(id) > 0 || taken_over) {
+          in_flight_.erase(id);  // taken back by the server, or over by another: not evaluated
           continue;
         }
       }
@@ -280,6 +282,8 @@ class RemoteWorker {
       {
         std::lock_guard lock(mutex_);
         in_flight_.erase(held.task.task_id());
+        // (Taken over once started: sent all the same, the first result counts.)
+        handed_over_.erase(held.task.task_id());
         if (cancelled_.erase(held.task.task_id()) > 0) {
           spdlog::info("task {} was taken back by the server; its result is dropped",
                        held.task.task_id());
@@ -345,6 +349,12 @@ class RemoteWorker {
       Prepare(context, 30.0);
       const grpc::Status status = stub_->SubmitResults(&context, request, &response);
       if (status.ok()) {
+        {
+          std::lock_guard lock(mutex_);  // taken over by an idle worker: not to be started here
+          for (const std::uint64_t t : response.handed_over_task_ids()) {
+            if (in_flight_.count(t)) handed_over_.insert(t);
+          }
+        }
         if (response.refused() > 0) {
           spdlog::error("{} of {} results refused by the server (see its log for why)",
                         response.refused(), request.results_size());
@@ -472,6 +482,7 @@ class RemoteWorker {
   bool evaluating_done_ = false;                  // every simulation thread has ended
   std::set<std::uint64_t> in_flight_;             // leased and not finished: ready or running
   std::set<std::uint64_t> cancelled_;
+  std::set<std::uint64_t> handed_over_;           // taken over by another worker
   bool lost_ = false;
   bool done_ = false;
   std::atomic<bool> refused_{false};

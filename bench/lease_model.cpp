@@ -1,0 +1,203 @@
+#include "bench/lease_model.h"
+
+#include <algorithm>
+#include <cstddef>
+#include <deque>
+#include <functional>
+#include <iterator>
+#include <limits>
+#include <map>
+#include <queue>
+#include <set>
+#include <tuple>
+
+namespace ero::bench {
+namespace {
+
+class Model {
+ public:
+  Model(const std::vector<QueuedTask>& tasks, int workers, double latency, Policy policy)
+      : tasks_(tasks), latency_(latency), policy_(policy),
+        pool_(static_cast<std::size_t>(workers)), arriving_(pool_.size()),
+        done_(tasks.size(), -1.0) {
+    for (std::size_t i = 0; i < tasks.size(); ++i) {
+      if (tasks[i].queued <= 0.0) {
+        queue_.insert(i);
+      } else {
+        events_.emplace(tasks[i].queued, static_cast<int>(i), kQueued);
+        ++coming_;
+      }
+    }
+  }
+
+  double Run() {
+    for (int w = 0; w < Workers(); ++w) Call(w, 0.0);
+    while (!events_.empty()) {
+      const auto [now, w, kind] = events_.top();
+      events_.pop();
+      if (kind == kQueued) {
+        queue_.insert(static_cast<std::size_t>(w));
+        --coming_;
+        // The long polls waiting are answered (ServeWaitersLocked): whoever has room asks.
+        for (int v = 0; v < Workers() && !queue_.empty(); ++v) Call(v, now);
+        continue;
+      }
+      Worker& k = pool_[static_cast<std::size_t>(w)];
+      if (kind == kLeased) {
+        k.calling = false;
+        for (std::size_t t : arriving_[static_cast<std::size_t>(w)]) k.ready.push_back(t);
+        arriving_[static_cast<std::size_t>(w)].clear();
+      } else {
+        k.busy_until = -1.0;
+        if (done_[k.running] < 0.0) done_[k.running] = now;
+        // The answer to this result tells it of the tasks taken over from it so far.
+        for (auto& [task, taken] : k.taken) {
+          if (taken.at <= now) taken.heard = std::min(taken.heard, now + latency_);
+        }
+      }
+      StartNext(w, now);
+      Call(w, now);
+      // Idle workers whose calls found the queue empty wait for the next task queued; with
+      // hand-overs they ask again whenever a task ends.
+      if (policy_.hand_over && kind == kEnded && queue_.empty() && coming_ == 0) {
+        for (int v = 0; v < Workers(); ++v) Call(v, now);
+      }
+    }
+    return done_.empty() ? 0.0 : *std::max_element(done_.begin(), done_.end());
+  }
+
+ private:
+  enum Kind { kEnded = 0, kLeased = 1, kQueued = 2 };
+  struct Worker {
+    std::deque<std::size_t> ready;  // positions in tasks_, leased and not started
+    double busy_until = -1.0;       // < 0: idle
+    std::size_t running = 0;
+    bool calling = false;
+    struct Taken {
+      double at = 0.0;
+      double heard = std::numeric_limits<double>::infinity();
+    };
+    std::map<std::size_t, Taken> taken;  // taken over from it: when, and when it hears of it
+  };
+
+  int Workers() const { return static_cast<int>(pool_.size()); }
+
+  // The ready places `k` may fill now.
+  int Prefetch() const {
+    if (!policy_.taper) return policy_.prefetch;
+    return std::min(policy_.prefetch, static_cast<int>((queue_.size() + coming_) / pool_.size()));
+  }
+
+  // A worker with room and no call under way calls; the server takes the tasks when the call
+  // arrives, modelled at its start.
+  void Call(int w, double now) {
+    Worker& k = pool_[static_cast<std::size_t>(w)];
+    const int held = static_cast<int>(k.ready.size()) + (k.busy_until >= 0.0 ? 1 : 0);
+    const int room = 1 + Prefetch() - held;
+    if (k.calling || room <= 0) return;
+    if (queue_.empty()) {
+      if (policy_.hand_over && coming_ == 0 && held == 0) TakeOver(w, now);
+      return;
+    }
+    // While more is coming, a call is answered only in full, or with 8 at least
+    // (Scheduler::WholeAnswerLocked).
+    if (coming_ > 0 && static_cast<int>(queue_.size()) < std::min(room, 8)) return;
+    std::vector<std::size_t>& got = arriving_[static_cast<std::size_t>(w)];
+    for (int i = 0; i < room && !queue_.empty(); ++i) {
+      const bool back = policy_.ready_from_back && held == 0 && i >= 1;
+      const auto it = back ? std::prev(queue_.end()) : queue_.begin();
+      got.push_back(*it);
+      queue_.erase(it);
+    }
+    k.calling = true;
+    events_.emplace(now + latency_, w, kLeased);
+  }
+
+  // The tasks worker `v` holds waiting (those still on their way to it included) that were not
+  // taken over, the last leased first.
+  std::vector<std::size_t> Waiting(int v) const {
+    const Worker& k = pool_[static_cast<std::size_t>(v)];
+    std::vector<std::size_t> waiting;
+    const std::vector<std::size_t>& coming = arriving_[static_cast<std::size_t>(v)];
+    for (auto t = coming.rbegin(); t != coming.rend(); ++t) {
+      if (!k.taken.count(*t)) waiting.push_back(*t);
+    }
+    for (auto t = k.ready.rbegin(); t != k.ready.rend(); ++t) {
+      if (!k.taken.count(*t)) waiting.push_back(*t);
+    }
+    return waiting;
+  }
+
+  // Idle `w` takes over the last task of the worker holding the most waiting, if any. The
+  // holder hears of it in the answer to its next result; a task it reaches before then it runs
+  // as well (StartNext).
+  void TakeOver(int w, double now) {
+    int from = -1;
+    std::size_t most = 0;
+    for (int v = 0; v < Workers(); ++v) {
+      const std::size_t waiting = Waiting(v).size();
+      if (v != w && waiting > most) {
+        from = v;
+        most = waiting;
+      }
+    }
+    if (from < 0) return;
+    const std::size_t task = Waiting(from).front();
+    arriving_[static_cast<std::size_t>(w)].push_back(task);
+    pool_[static_cast<std::size_t>(from)].taken[task].at = now;
+    pool_[static_cast<std::size_t>(w)].calling = true;
+    events_.emplace(now + latency_, w, kLeased);
+  }
+
+  void StartNext(int w, double now) {
+    Worker& k = pool_[static_cast<std::size_t>(w)];
+    while (k.busy_until < 0.0 && !k.ready.empty()) {
+      const std::size_t t = k.ready.front();
+      k.ready.pop_front();
+      // One whose result is in, or that it has heard was taken over, it does not start.
+      const auto taken = k.taken.find(t);
+      if (done_[t] >= 0.0 || (taken != k.taken.end() && taken->second.heard <= now)) continue;
+      k.running = t;
+      k.busy_until = now + tasks_[t].seconds;
+      events_.emplace(k.busy_until, w, kEnded);
+    }
+  }
+
+  const std::vector<QueuedTask>& tasks_;
+  const double latency_;
+  const Policy policy_;
+  std::vector<Worker> pool_;
+  std::vector<std::vector<std::size_t>> arriving_;  // each worker's call under way
+  std::vector<double> done_;                          // each task's first result, or < 0
+  std::set<std::size_t> queue_;                       // positions queued and not leased
+  std::size_t coming_ = 0;                            // not queued yet
+  // (time, worker or, for kQueued, the task's position, kind), earliest first.
+  using Event = std::tuple<double, int, int>;
+  std::priority_queue<Event, std::vector<Event>, std::greater<>> events_;
+};
+
+}  // namespace
+
+std::vector<QueuedTask> AtOnce(const std::vector<double>& tasks) {
+  std::vector<QueuedTask> queued;
+  for (double t : tasks) queued.push_back({t, 0.0});
+  return queued;
+}
+
+double Makespan(const std::vector<QueuedTask>& tasks, int workers, double latency, Policy policy) {
+  return Model(tasks, workers, latency, policy).Run();
+}
+
+double Bound(const std::vector<QueuedTask>& tasks, int workers) {
+  std::vector<QueuedTask> late = tasks;
+  std::sort(late.begin(), late.end(),
+            [](const QueuedTask& a, const QueuedTask& b) { return a.queued > b.queued; });
+  double bound = 0.0, after = 0.0;
+  for (const QueuedTask& t : late) {
+    after += t.seconds;
+    bound = std::max({bound, t.queued + t.seconds, t.queued + after / workers});
+  }
+  return bound;
+}
+
+}  // namespace ero::bench

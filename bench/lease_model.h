@@ -1,0 +1,53 @@
+// An event model of how the server hands a generation's tasks to workers (efficiency_bench):
+// the lease protocol's rules (prefetch, longest first, ready tasks from the back, generations
+// streamed, long polls answered in full, the prefetch's taper, hand-overs) replayed on W
+// one-thread workers with tasks of known seconds, to see what each rule costs or gains at a
+// generation's boundary without a pool of that size.
+#pragma once
+
+#include <vector>
+
+namespace ero::bench {
+
+// How the server hands out a generation's tasks in the model.
+struct Policy {
+  int prefetch = 0;  // tasks a one-thread worker holds ready beside the one it runs
+  // A worker that holds nothing (at a generation's start) gets its ready tasks from the back
+  // of the queue, the shortest predicted, so that the longest go to as many workers as possible.
+  bool ready_from_back = false;
+  // Ready places filled only while enough is left: a worker holds no more ready tasks than
+  // the tasks not yet leased (queued or still to come) per worker (Scheduler::PrefetchLocked).
+  bool taper = false;
+  // An idle worker whose call finds nothing queued and nothing coming takes over the task leased
+  // last to the worker holding the most tasks waiting behind its running one. The holder learns
+  // it in the answer to its next results, a round trip after its running task ends; a task it
+  // starts before then (the only one it had waiting) it runs as well, and the first result
+  // counts.
+  bool hand_over = false;
+};
+
+// A task as the model queues it: its seconds, and when it is queued (0: with the others).
+struct QueuedTask {
+  double seconds = 0.0;
+  double queued = 0.0;
+};
+
+// The tasks in queue order, all queued at once.
+std::vector<QueuedTask> AtOnce(const std::vector<double>& tasks);
+
+// The seconds from the first lease to the last result of one generation whose tasks, in queue
+// order, are `tasks`, on `workers` one-thread workers: each worker leases as many tasks as its
+// thread and its prefetch have room for, in one call that takes `latency` seconds, whenever it
+// has room and no call under way; its thread runs the tasks in the order they came. Without
+// prefetch this is greedy list scheduling with a round trip per task. A task queued later than
+// the others takes its place in the queue when it comes; while more is coming, a worker's call
+// is answered only with all it has room for (or 8), and a worker that could not be is answered
+// when enough has come (the server answers its long poll).
+double Makespan(const std::vector<QueuedTask>& tasks, int workers, double latency, Policy policy);
+
+// The shortest a generation of `tasks` could take on `workers` one-thread workers, whatever the
+// order and with no round trips: no task starts before it is queued, and no worker runs two at
+// once, so the work queued at or after any moment t ends no earlier than t + its sum / W.
+double Bound(const std::vector<QueuedTask>& tasks, int workers);
+
+}  // namespace ero::bench

@@ -1,0 +1,52 @@
+// The lease protocol's event model that efficiency_bench replays generations on
+// (bench/lease_model.h): its rules on generations small enough to follow by hand.
+#include "bench/lease_model.h"
+
+#include <gtest/gtest.h>
+
+namespace ero::bench {
+namespace {
+
+constexpr double kTrip = 0.01;  // a lease call's round trip
+
+TEST(LeaseModelTest, OneWorkerRunsEveryTaskAfterARoundTripPerCall) {
+  const std::vector<QueuedTask> tasks = AtOnce({1.0, 2.0, 3.0});
+  // One task per call: three round trips; with two ready, one.
+  EXPECT_DOUBLE_EQ(Makespan(tasks, 1, kTrip, Policy{0}), 6.0 + 3 * kTrip);
+  EXPECT_DOUBLE_EQ(Makespan(tasks, 1, kTrip, Policy{2}), 6.0 + kTrip);
+}
+
+TEST(LeaseModelTest, ThePrefetchsTaperLeavesTheLastTasksToIdleWorkers) {
+  // Three tasks for two workers: the first to ask takes all three with full ready places, and
+  // two with the taper (3 not leased / 2 workers: one ready place), the second the last.
+  const std::vector<QueuedTask> tasks = AtOnce({1.0, 1.0, 1.0});
+  EXPECT_DOUBLE_EQ(Makespan(tasks, 2, kTrip, Policy{2}), 3.0 + kTrip);
+  EXPECT_DOUBLE_EQ(Makespan(tasks, 2, kTrip, Policy{2, false, true}), 2.0 + kTrip);
+}
+
+TEST(LeaseModelTest, AnIdleWorkerTakesOverATaskWaitingOnAnother) {
+  Policy hand_over{2};
+  hand_over.hand_over = true;
+  // The second worker takes over the first's last task at once: the first hears of it when its
+  // first task ends, before it reaches that task, and does not run it.
+  EXPECT_DOUBLE_EQ(Makespan(AtOnce({1.0, 1.0, 1.0}), 2, kTrip, hand_over), 2.0 + kTrip);
+  // Its only waiting task the first starts before it hears: both run it, the first result counts.
+  EXPECT_DOUBLE_EQ(Makespan(AtOnce({1.0, 4.0}), 2, kTrip, Policy{2}), 5.0 + kTrip);
+  EXPECT_DOUBLE_EQ(Makespan(AtOnce({1.0, 4.0}), 2, kTrip, hand_over), 4.0 + kTrip);
+}
+
+TEST(LeaseModelTest, AStreamedTaskStartsOnceQueuedAndTheBoundSaysSo) {
+  // Two at once and one queued at 5 s, on two workers: the last cannot end before 6 s.
+  const std::vector<QueuedTask> tasks = {{1.0, 0.0}, {1.0, 0.0}, {1.0, 5.0}};
+  EXPECT_DOUBLE_EQ(Bound(tasks, 2), 6.0);
+  // While more is coming a call is answered in full: with 3 places, nobody starts before the
+  // third task is queued, and one worker runs all three.
+  EXPECT_DOUBLE_EQ(Makespan(tasks, 2, kTrip, Policy{2}), 8.0 + kTrip);
+  // With the taper (3 tasks not leased for 2 workers: 1 ready place) the first takes two at once.
+  EXPECT_DOUBLE_EQ(Makespan(tasks, 2, kTrip, Policy{2, false, true}), 6.0 + kTrip);
+  // Work alone: 4 s of tasks on 2 workers take 2 s at least.
+  EXPECT_DOUBLE_EQ(Bound(AtOnce({1.0, 1.0, 1.0, 1.0}), 2), 2.0);
+}
+
+}  // namespace
+}  // namespace ero::bench
