@@ -99,9 +99,9 @@ class Model {
       if (policy_.hand_over && coming_ == 0 && held == 0) TakeOver(w, now);
       return;
     }
-    // While more is coming, a call is answered only in full, or with 8 at least
+    // While more is coming, a call is answered only in full, or with 32 at least
     // (Scheduler::WholeAnswerLocked).
-    if (coming_ > 0 && static_cast<int>(queue_.size()) < std::min(room, 8)) return;
+    if (coming_ > 0 && static_cast<int>(queue_.size()) < std::min(room, 32)) return;
     std::vector<std::size_t>& got = arriving_[static_cast<std::size_t>(w)];
     for (int i = 0; i < room && !queue_.empty(); ++i) {
       const bool back = policy_.ready_from_back && held == 0 && i >= 1;

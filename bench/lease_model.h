@@ -41,7 +41,7 @@ std::vector<QueuedTask> AtOnce(const std::vector<double>& tasks);
 // has room and no call under way; its thread runs the tasks in the order they came. Without
 // prefetch this is greedy list scheduling with a round trip per task. A task queued later than
 // the others takes its place in the queue when it comes; while more is coming, a worker's call
-// is answered only with all it has room for (or 8), and a worker that could not be is answered
+// is answered only with all it has room for (or 32), and a worker that could not be is answered
 // when enough has come (the server answers its long poll).
 double Makespan(const std::vector<QueuedTask>& tasks, int workers, double latency, Policy policy);
 

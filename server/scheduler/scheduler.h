@@ -352,7 +352,7 @@ class Scheduler {
   // A task waiting on another worker, taken over for `worker` (Options::hand_over), or none.
   std::optional<LeasedTask> TakeOverLocked(std::uint64_t worker, double now);
   // Whether the tasks queued for leasing could answer `w`'s call for `max_tasks` in full (or
-  // with 8 tasks at least).
+  // with 32 tasks at least).
   bool WholeAnswerLocked(std::uint64_t worker, const WorkerRecord& w, int max_tasks) const;
   // Whether a running project's next generation is being queued child by child.
   bool AnyStreamingLocked() const;

@@ -62,7 +62,7 @@ bool Scheduler::WholeAnswerLocked(std::uint64_t worker, const WorkerRecord& w,
                                   int max_tasks) const {
   // (At most a few children's worth: a large worker first in line holds up the others no
   // longer than that.)
-  constexpr int kMostAwaited = 8;
+  constexpr int kMostAwaited = 32;
   const int want = std::min({max_tasks, RoomLocked(worker, w), kMostAwaited});
   int queued = 0;
   for (const auto& [id, e] : projects_) {
