@@ -744,6 +744,7 @@ TEST(SchedulerTest, ReadyPlacesAreFilledOnlyWhileEachWorkerHasItsShareOfWhatIsLe
     FakeClock clock;
     Scheduler::Options options = Opts(clock);
     options.taper_prefetch = taper == 1;
+    options.hand_over = false;  // (the tail's last task would go to an idle worker)
     Scheduler s(options);
     const std::uint64_t id =
         s.AddProject(Small(8, 2), std::make_unique<FitnessSink>(&fitness[taper]));
@@ -832,6 +833,79 @@ TEST(SchedulerTest, AnIdleWorkerTakesOverATaskWaitingOnAnother) {
   }
   ASSERT_EQ(fitness[0].size(), 2u);
   EXPECT_EQ(fitness[0], fitness[1]);
+}
+
+Scheduler::Options HandOvers(FakeClock& clock) {
+  Scheduler::Options options = Opts(clock);
+  options.taper_prefetch = false;  // (so that one worker holds three)
+  options.backups = false;
+  return options;
+}
+
+// An idle worker's long poll held behind one without room is offered a hand-over too (here when
+// the project is resumed; also at each tick).
+TEST(SchedulerTest, AHandOverReachesAnIdleLongPollBehindOneWithoutRoom) {
+  FakeClock clock;
+  Scheduler s(HandOvers(clock));
+  int generations = 0;
+  const std::uint64_t id = s.AddProject(Small(4, 1), std::make_unique<CountingSink>(&generations));
+  const std::uint64_t c = s.RegisterWorker("c", 1);
+  const std::vector<LeasedTask> at_c = Take(s, c, 8);  // one running, two waiting
+  ASSERT_EQ(at_c.size(), 3u);
+  ASSERT_EQ(Take(s, s.RegisterWorker("a", 1), 8).size(), 1u);  // the last queued
+  ASSERT_TRUE(s.Pause(id).ok());
+  std::optional<StatusOr<std::vector<LeasedTask>>> for_c, for_b;
+  s.Lease(c, 1, 5.0, [&](StatusOr<std::vector<LeasedTask>> r) { for_c = std::move(r); });
+  const std::uint64_t b = s.RegisterWorker("b", 1);
+  s.Lease(b, 1, 5.0, [&](StatusOr<std::vector<LeasedTask>> r) { for_b = std::move(r); });
+  EXPECT_FALSE(for_b.has_value()) << "a paused project's tasks are not taken over";
+  ASSERT_TRUE(s.Resume(id).ok());
+  EXPECT_FALSE(for_c.has_value()) << "no room";
+  ASSERT_TRUE(for_b.has_value() && for_b->ok());
+  ASSERT_EQ((*for_b)->size(), 1u);
+  EXPECT_EQ((*for_b)->front().task_id, at_c[2].task_id);
+}
+
+// A gone worker's tasks taken over before it heard were lost in its company: the one left on it
+// is not charged an attempt when its lease runs out (with one attempt allowed, it would fail).
+TEST(SchedulerTest, ATaskLeftOnAGoneWorkerAfterAHandOverIsLostInCompany) {
+  FakeClock clock;
+  Scheduler::Options options = HandOvers(clock);
+  options.max_attempts = 1;
+  Scheduler s(options);
+  int generations = 0;
+  s.AddProject(Small(2, 1), std::make_unique<CountingSink>(&generations));
+  const std::uint64_t c = s.RegisterWorker("c", 1);
+  ASSERT_EQ(Take(s, c, 8).size(), 2u);
+  const std::uint64_t b = s.RegisterWorker("b", 1);
+  const std::vector<LeasedTask> at_b = Take(s, b, 8);
+  ASSERT_EQ(at_b.size(), 1u);  // c's waiting one; c is silent from now on
+  clock.now += 6.0;
+  ASSERT_TRUE(s.Heartbeat(b, {at_b[0].task_id}).ok());
+  clock.now += 6.0;  // c's lease has run out, b's not
+  s.Tick();
+  EXPECT_EQ(s.counters().expired, 1);
+  EXPECT_EQ(s.counters().suspects, 1);
+  EXPECT_EQ(s.counters().failed, 0);
+}
+
+// A task taken over and then leased back to its first holder (given back by the other) is not
+// one it is told to drop.
+TEST(SchedulerTest, AWorkerIsNotToldOfAHandOverOfATaskLeasedBackToIt) {
+  FakeClock clock;
+  Scheduler s(HandOvers(clock));
+  int generations = 0;
+  s.AddProject(Small(3, 1), std::make_unique<CountingSink>(&generations));
+  const std::uint64_t a = s.RegisterWorker("a", 1);
+  const std::vector<LeasedTask> at_a = Take(s, a, 8);
+  ASSERT_EQ(at_a.size(), 3u);
+  const std::uint64_t b = s.RegisterWorker("b", 1);
+  ASSERT_EQ(Take(s, b, 8).size(), 1u);
+  EXPECT_EQ(s.Release(b, {at_a[2].task_id}), 1);  // b stops: queued again
+  const std::vector<LeasedTask> back = Take(s, a, 8);
+  ASSERT_EQ(back.size(), 1u);
+  EXPECT_EQ(back[0].task_id, at_a[2].task_id);
+  EXPECT_TRUE(s.Submit(a, Evaluated({at_a[0]})).handed_over.empty());
 }
 
 TEST(SchedulerTest, TaskIdsDifferFromOneStartToTheNext) {

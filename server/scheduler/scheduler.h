@@ -351,6 +351,8 @@ class Scheduler {
   int PrefetchLocked(const WorkerRecord& w) const;
   // A task waiting on another worker, taken over for `worker` (Options::hand_over), or none.
   std::optional<LeasedTask> TakeOverLocked(std::uint64_t worker, double now);
+  // Whether some worker holds tasks waiting that an idle one could take over.
+  bool MayHandOverLocked() const;
   // Whether the tasks queued for leasing could answer `w`'s call for `max_tasks` in full (or
   // with 32 tasks at least).
   bool WholeAnswerLocked(std::uint64_t worker, const WorkerRecord& w, int max_tasks) const;

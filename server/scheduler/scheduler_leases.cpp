@@ -49,7 +49,9 @@ void Scheduler::ServeWaitersLocked(Deferred& deferred, std::optional<std::uint64
     if (whole && !WholeAnswerLocked(it->worker, *w, it->max_tasks)) return;  // (more to come)
     std::vector<LeasedTask> tasks = TakeLocked(it->worker, it->max_tasks);
     if (tasks.empty()) {
-      if (!AnyQueuedLocked()) return;  // nothing for anyone
+      // Nothing for anyone, unless a worker holds tasks waiting that an idle one behind may
+      // take over.
+      if (!AnyQueuedLocked() && !MayHandOverLocked()) return;
       ++it;  // nothing for this one (no room, or only suspects it may not take): the next
       continue;
     }
@@ -63,14 +65,20 @@ bool Scheduler::WholeAnswerLocked(std::uint64_t worker, const WorkerRecord& w,
   // (At most a few children's worth: a large worker first in line holds up the others no
   // longer than that.)
   constexpr int kMostAwaited = 32;
-  const int want = std::min({max_tasks, RoomLocked(worker, w), kMostAwaited});
-  int queued = 0;
+  int want = std::min({max_tasks, RoomLocked(worker, w), kMostAwaited});
+  long queued = 0, coming = 0;
   for (const auto& [id, e] : projects_) {
     if (e->state == v1::PROJECT_RUNNING && (!e->finishing || e->streaming)) {
-      queued += static_cast<int>(e->tasks.queue().size());
+      queued += static_cast<long>(e->tasks.queue().size());
+      if (e->streaming) coming += e->coming;
     }
   }
-  return queued >= want;
+  // (Not more than will ever be queued: the generation's last children answer it.)
+  return queued >= std::min<long>(want, queued + coming);
+}
+
+bool Scheduler::MayHandOverLocked() const {
+  return options_.hand_over && !options_.verify && workers_.MostWaiting(0).second > 0;
 }
 
 bool Scheduler::AnyStreamingLocked() const {
@@ -218,9 +226,16 @@ SubmitSummary Scheduler::Submit(std::uint64_t worker, std::vector<TaskOutcome> r
     } else {
       ServeWaitersLocked(deferred, worker);
     }
-    // (And the tasks taken over from it since its last results, which it is not to start.)
+    // (And the tasks taken over from it since its last results, which it is not to start,
+    // but those leased to it again since.)
     if (WorkerRecord* w = workers_.Find(worker)) {
-      summary.handed_over = std::exchange(w->handed_over, {});
+      for (const std::uint64_t id : std::exchange(w->handed_over, {})) {
+        const auto t = tasks_.find(id);
+        const TaskSlot* slot = nullptr;
+        if (t != tasks_.end()) slot = &projects_.at(t->second.first)->tasks.slot(t->second.second);
+        const bool back = slot && slot->state == TaskSlot::State::kLeased && slot->worker == worker;
+        if (!back) summary.handed_over.push_back(id);
+      }
     }
   }
   RunDeferred(deferred);

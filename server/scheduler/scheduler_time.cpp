@@ -85,6 +85,12 @@ void Scheduler::ExpireLeasesLocked(double now, std::vector<std::shared_ptr<Entry
       if (!timed_out) ++lost_by[slot.worker];
     }
   }
+  // Tasks taken over from a gone worker before it heard (Scheduler::TakeOverLocked) were in
+  // its hands with these: lost in company too.
+  for (auto& [holder, count] : lost_by) {
+    const WorkerRecord* w = workers_.Find(holder);
+    if (w) count += static_cast<int>(w->handed_over.size());
+  }
   for (const Lost& l : lost) {
     RequeueLocked(*l.e, l.index, /*front=*/true);
     ++counters_.expired;
