@@ -1,7 +1,8 @@
 // What a lease call gives a worker (thesis 2.3.1): its room (its threads and the prefetch, with
 // the prefetch's taper), replays first, then queued tasks by the lease policy (fair share between
-// projects, longest first, ready tasks from the back, suspects alone), else a straggler's copy.
-// The calls themselves, long polls and results are in scheduler_leases.cpp.
+// projects, longest first, ready tasks from the back, suspects alone), else a task waiting on
+// another worker taken over (a hand-over), else a straggler's copy. The calls themselves, long
+// polls and results are in scheduler_leases.cpp.
 #include <algorithm>
 #include <optional>
 #include <utility>
