@@ -353,6 +353,13 @@ class Scheduler {
   std::optional<LeasedTask> TakeOverLocked(std::uint64_t worker, double now);
   // Whether some worker holds tasks waiting that an idle one could take over.
   bool MayHandOverLocked() const;
+  // The tasks of the projects leasing now not yet leased: queued, and still to be made in a
+  // streamed generation.
+  struct Unleased {
+    long queued = 0;
+    long coming = 0;
+  };
+  Unleased UnleasedLocked() const;
   // Whether the tasks queued for leasing could answer `w`'s call for `max_tasks` in full (or
   // with 32 tasks at least).
   bool WholeAnswerLocked(std::uint64_t worker, const WorkerRecord& w, int max_tasks) const;

@@ -65,16 +65,20 @@ bool Scheduler::WholeAnswerLocked(std::uint64_t worker, const WorkerRecord& w,
   // (At most a few children's worth: a large worker first in line holds up the others no
   // longer than that.)
   constexpr int kMostAwaited = 32;
-  int want = std::min({max_tasks, RoomLocked(worker, w), kMostAwaited});
-  long queued = 0, coming = 0;
-  for (const auto& [id, e] : projects_) {
-    if (e->state == v1::PROJECT_RUNNING && (!e->finishing || e->streaming)) {
-      queued += static_cast<long>(e->tasks.queue().size());
-      if (e->streaming) coming += e->coming;
-    }
-  }
+  const int want = std::min({max_tasks, RoomLocked(worker, w), kMostAwaited});
+  const Unleased u = UnleasedLocked();
   // (Not more than will ever be queued: the generation's last children answer it.)
-  return queued >= std::min<long>(want, queued + coming);
+  return u.queued >= std::min<long>(want, u.queued + u.coming);
+}
+
+Scheduler::Unleased Scheduler::UnleasedLocked() const {
+  Unleased u;
+  for (const auto& [id, e] : projects_) {
+    if (!e->leasing()) continue;
+    u.queued += static_cast<long>(e->tasks.queue().size());
+    if (e->streaming) u.coming += e->coming;
+  }
+  return u;
 }
 
 bool Scheduler::MayHandOverLocked() const {
@@ -89,10 +93,7 @@ bool Scheduler::AnyStreamingLocked() const {
 
 bool Scheduler::AnyQueuedLocked() const {
   for (const auto& [id, e] : projects_) {
-    if (e->state == v1::PROJECT_RUNNING && (!e->finishing || e->streaming) &&
-        !e->tasks.queue().empty()) {
-      return true;
-    }
+    if (e->leasing() && !e->tasks.queue().empty()) return true;
   }
   return false;
 }

@@ -69,14 +69,9 @@ int Scheduler::RoomLocked(std::uint64_t worker, const WorkerRecord& w) const {
 
 int Scheduler::PrefetchLocked(const WorkerRecord& w) const {
   if (!options_.taper_prefetch) return options_.prefetch;
-  long unleased = 0;
-  for (const auto& [id, e] : projects_) {
-    if (e->state != v1::PROJECT_RUNNING || (e->finishing && !e->streaming)) continue;
-    unleased += static_cast<long>(e->tasks.queue().size());
-    if (e->streaming) unleased += e->coming;
-  }
+  const Unleased u = UnleasedLocked();
   // Its share of them, by its threads against the pool's.
-  const long share = unleased * w.threads / std::max(1L, workers_.threads());
+  const long share = (u.queued + u.coming) * w.threads / std::max(1L, workers_.threads());
   return static_cast<int>(std::min<long>(options_.prefetch, share));
 }
 
@@ -112,10 +107,7 @@ std::optional<LeasedTask> Scheduler::TakeQueuedLocked(std::uint64_t worker, doub
   std::vector<ProjectLoad> loads;
   for (const auto& [id, e] : projects_) {
     // (A generation being finished has tasks to lease only while it is streamed.)
-    if (e->state != v1::PROJECT_RUNNING || (e->finishing && !e->streaming) ||
-        e->tasks.queue().empty()) {
-      continue;
-    }
+    if (!e->leasing() || e->tasks.queue().empty()) continue;
     const int at = QueuedIndexLocked(*e, worker, alone, from_back);
     if (at < 0) continue;
     candidates.push_back(e.get());
@@ -187,9 +179,7 @@ std::optional<LeasedTask> Scheduler::TakeOverLocked(std::uint64_t worker, double
   held.resize(std::min(held.size(), static_cast<std::size_t>(waiting)));
   for (const Held& h : held) {
     TaskSlot& s = h.entry->tasks.slot(h.index);
-    const bool leasable = h.entry->state == v1::PROJECT_RUNNING &&
-                          (!h.entry->finishing || h.entry->streaming);
-    if (!leasable || s.state != TaskSlot::State::kLeased || s.worker != from || s.suspect ||
+    if (!h.entry->leasing() || s.state != TaskSlot::State::kLeased || s.worker != from || s.suspect ||
         s.backup != 0) {
       continue;
     }
