@@ -11,6 +11,8 @@
 //   NO_PREFETCH_TAPER=1 dispatch_bench ...   (every ready place filled, as ero-server
 //                                            --no-prefetch-taper)
 //   NO_HAND_OVER=1 dispatch_bench ...        (as ero-server --no-hand-over)
+//   DEBUG_LOCK_CHECKS=1 dispatch_bench ...   (abseil's lock-order checks on, as every binary
+//                                            before they were turned off: common/rpc/locks.h)
 //
 // --soak S (issue 16, goal 5): one run of S seconds with the first worker count; every S/10
 // seconds the server's resident memory, its tasks/s and its leases in hand are printed, and at
@@ -49,6 +51,7 @@
 
 #include "bench/resident_memory.h"
 #include "common/evaluation/evaluation_result.h"
+#include "common/rpc/locks.h"
 #include "common/rpc/task_codec.h"
 #include "ero/v1/service.grpc.pb.h"
 #include "server/project/project.h"
@@ -331,6 +334,8 @@ Row Measure(int workers, double seconds, int batch, int per_channel, bool soak =
 }  // namespace
 
 int main(int argc, char** argv) {
+  // DEBUG_LOCK_CHECKS=1: abseil's lock-order checks left on, as before (common/rpc/locks.h).
+  if (std::getenv("DEBUG_LOCK_CHECKS") == nullptr) ero::UseReleaseLockChecks();
   spdlog::set_level(spdlog::level::warn);
   std::vector<int> counts{10, 100, 1000};
   int one = 0;  // measure this many workers and print one line (a fresh process per count)

@@ -12,10 +12,12 @@
 #include "client/commands/simulate_command.h"
 #include "client/commands/view_command.h"
 #include "common/cli/exit_codes.h"
+#include "common/rpc/locks.h"
 #include "common/rpc/auth.h"
 #include "common/rpc/version.h"
 
 int main(int argc, char** argv) {
+  ero::UseReleaseLockChecks();
   CLI::App app{"ero: evolve the bodies and brains of virtual creatures"};
   app.set_version_flag("--version", ero::VersionLine("ero"), "Print the version and exit");
   app.require_subcommand(1);

@@ -1,3 +1,4 @@
+add_subdirectory(allocator)
 add_subdirectory(status)
 add_subdirectory(cli)
 add_subdirectory(concurrency)

@@ -28,8 +28,9 @@ WORKDIR /var/lib/ero
 
 FROM runtime AS ero-server
 ARG LIBRARIES="libabsl20220623 libbrotli1 libc-ares2 libc6 libcivetweb1 libcpp-httplib0.11 \
-  libfmt9 libgcc-s1 libgrpc++1.51 libgrpc29 libprometheus-cpp-core1.0 libprometheus-cpp-pull1.0 \
-  libprotobuf32 libre2-9 libspdlog1.10 libsqlite3-0 libssl3 libstdc++6 zlib1g"
+  libfmt9 libgcc-s1 libgrpc++1.51 libgrpc29 libjemalloc2 libprometheus-cpp-core1.0 \
+  libprometheus-cpp-pull1.0 libprotobuf32 libre2-9 libspdlog1.10 libsqlite3-0 libssl3 libstdc++6 \
+  zlib1g"
 RUN apt-get update -q \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends ${LIBRARIES} \
  && rm -rf /var/lib/apt/lists/* \
@@ -46,7 +47,8 @@ CMD ["--listen", "0.0.0.0:50051", "--plaintext", "--data-dir", "/var/lib/ero/dat
 FROM runtime AS ero-worker
 # ca-certificates: `--tls` trusts the system's CAs.
 ARG LIBRARIES="libabsl20220623 libc-ares2 libc6 libccd2 libfmt9 libgcc-s1 libgrpc++1.51 \
-  libgrpc29 libode8 libprotobuf32 libre2-9 libspdlog1.10 libssl3 libstdc++6 zlib1g"
+  libgrpc29 libjemalloc2 libode8 libprotobuf32 libre2-9 libspdlog1.10 libssl3 libstdc++6 \
+  zlib1g"
 ARG EXTRA="ca-certificates"
 RUN apt-get update -q \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends \
@@ -60,8 +62,8 @@ ENTRYPOINT ["ero-worker"]
 
 FROM runtime AS ero
 ARG LIBRARIES="libabsl20220623 libbrotli1 libc-ares2 libc6 libccd2 libcpp-httplib0.11 libfmt9 \
-  libgcc-s1 libgrpc++1.51 libgrpc29 libode8 libprotobuf32 libre2-9 libspdlog1.10 libsqlite3-0 \
-  libssl3 libstdc++6 zlib1g"
+  libgcc-s1 libgrpc++1.51 libgrpc29 libjemalloc2 libode8 libprotobuf32 libre2-9 libspdlog1.10 \
+  libsqlite3-0 libssl3 libstdc++6 zlib1g"
 ARG EXTRA="ca-certificates"
 RUN apt-get update -q \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends \

@@ -16,7 +16,7 @@ set(GRAPHVIZ_EXTERNAL_LIBS FALSE)
 set(GRAPHVIZ_INTERFACE_LIBS FALSE)
 set(GRAPHVIZ_GENERATE_PER_TARGET FALSE)
 set(GRAPHVIZ_GENERATE_DEPENDERS FALSE)
-set(GRAPHVIZ_IGNORE_TARGETS "ero_tests;ero_warnings;calibrate;sim_bench;generation_bench;learning_bench;dispatch_bench;efficiency_bench;.*_fuzz")
+set(GRAPHVIZ_IGNORE_TARGETS "ero_tests;ero_warnings;ero_allocator;ero_lease_model;calibrate;.*_bench;.*_fuzz")
 OPTIONS
 cmake --graphviz="$out/targets.dot" "$build" > /dev/null
 # Top (executables) to bottom (proto), links implied by others left out (tred).

@@ -10,7 +10,7 @@ packages=(
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
   libspdlog-dev libfmt-dev libcli11-dev libsqlite3-dev openssl
   libgtest-dev libgmock-dev
-  libjs-three libjs-chart.js libcpp-httplib-dev libssl-dev prometheus-cpp-dev
+  libjs-three libjs-chart.js libcpp-httplib-dev libssl-dev prometheus-cpp-dev libjemalloc-dev
 )
 if [ "${1:-}" = "--test" ]; then
   # Chromium for the browser tests; a one-node Slurm cluster (SlurmTest); Python's YAML and

@@ -9,4 +9,4 @@ add_subdirectory(http)
 
 # ero-server: flags and signals; everything else is ServerApp.
 add_executable(ero-server main.cpp)
-target_link_libraries(ero-server PRIVATE ero_server_rpc ero_cli CLI11::CLI11 spdlog::spdlog ero_warnings)
+target_link_libraries(ero-server PRIVATE ero_server_rpc ero_cli CLI11::CLI11 spdlog::spdlog ero_allocator ero_warnings)

@@ -10,10 +10,12 @@
 
 #include "common/cli/exit_codes.h"
 #include "common/cli/logging.h"
+#include "common/rpc/locks.h"
 #include "common/rpc/version.h"
 #include "server/rpc/server_app.h"
 
 int main(int argc, char** argv) {
+  ero::UseReleaseLockChecks();
   CLI::App app{"ero-server: runs projects and hands their evaluations to ero-worker processes"};
   app.set_version_flag("--version", ero::VersionLine("ero-server"), "Print the version and exit");
   ero::ServerOptions options;

@@ -56,6 +56,7 @@ add_executable(ero_tests
   data_dictionary_test.cpp
   readme_test.cpp
   logging_test.cpp
+  locks_test.cpp
   cluster_test.cpp)
 target_include_directories(ero_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(ero_tests PRIVATE

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <random>
+
 #include "server/scheduler/worker_registry.h"
 
 namespace ero {
@@ -44,6 +46,42 @@ TEST(TaskTableTest, LeasesRequeuesAndFinishesKeepTheCountsRight) {
   EXPECT_EQ(table.in_flight(), 0);
   EXPECT_TRUE(table.slot(0).HeldBy(7));
   EXPECT_FALSE(table.slot(0).HeldBy(8));
+}
+
+// Add places a task after the last queued one of no lower cost. It bisects the queue while the
+// queue is in order of cost and scans it otherwise (after a task requeued out of its place):
+// the queue must be the one a scan from the back gives, whatever the leases and requeues between.
+TEST(TaskTableTest, AddQueuesAfterTheLastTaskOfNoLowerCostWhateverCameBefore) {
+  std::mt19937 random(7);
+  for (int round = 0; round < 20; ++round) {
+    TaskTable table;
+    std::deque<int> expected;  // the queue as a scan from the back builds it
+    std::uint64_t next = 1;
+    for (int step = 0; step < 400; ++step) {
+      const int what = static_cast<int>(random() % 10);
+      if (what < 6 || expected.empty()) {
+        const double cost = static_cast<double>(random() % 6);  // ties are common
+        const int index = table.Add(Task{}, next, cost);
+        auto at = expected.end();
+        while (at != expected.begin() && table.slot(*std::prev(at)).cost < cost) --at;
+        expected.insert(at, index);
+      } else if (what < 8) {
+        const int at = static_cast<int>(random() % expected.size());
+        EXPECT_EQ(table.Lease(at, 3, 1.0), expected[static_cast<std::size_t>(at)]);
+        expected.erase(expected.begin() + at);
+      } else {
+        // Requeue a leased task, if there is one, at the front or the back.
+        for (int i = 0; i < static_cast<int>(table.slots().size()); ++i) {
+          if (table.slot(i).state != TaskSlot::State::kLeased) continue;
+          const bool front = random() % 2 == 0;
+          table.Requeue(i, front);
+          front ? expected.push_front(i) : expected.push_back(i);
+          break;
+        }
+      }
+      ASSERT_EQ(table.queue(), expected) << "round " << round << ", step " << step;
+    }
+  }
 }
 
 TEST(TaskTableTest, OneWorkersLossesCountOnce) {

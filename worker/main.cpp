@@ -11,12 +11,14 @@
 
 #include "common/cli/exit_codes.h"
 #include "common/cli/logging.h"
+#include "common/rpc/locks.h"
 #include "common/concurrency/thread_pool.h"
 #include "common/rpc/auth.h"
 #include "common/rpc/version.h"
 #include "worker/remote/remote_worker.h"
 
 int main(int argc, char** argv) {
+  ero::UseReleaseLockChecks();
   CLI::App app{"ero-worker: evaluates creatures for an ero-server"};
   app.set_version_flag("--version", ero::VersionLine("ero-worker"), "Print the version and exit");
   ero::RemoteWorkerOptions options;

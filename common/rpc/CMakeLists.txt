@@ -1,6 +1,6 @@
 # What the server, the workers and the client share about the wire: status codes, the task
 # codec, the protocol version.
-add_library(ero_rpc task_codec.cpp auth.cpp project_state.cpp version.cpp
+add_library(ero_rpc task_codec.cpp auth.cpp project_state.cpp version.cpp locks.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/git_commit.cpp)
 set_source_files_properties(version.cpp PROPERTIES COMPILE_DEFINITIONS "ERO_VERSION=\"${PROJECT_VERSION}\"")
 # The git commit in `--version`, found again at every build (cmake/git_commit.cmake).
@@ -13,6 +13,6 @@ add_custom_target(ero_git_commit
   COMMENT "git commit for --version")
 target_include_directories(ero_rpc PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(ero_rpc
-  PUBLIC ero_proto ero_evaluation ero_genome ero_status gRPC::grpc++
+  PUBLIC ero_proto ero_evaluation ero_genome ero_status gRPC::grpc++ absl::synchronization
   PRIVATE ero_io ero_warnings fmt::fmt)
 add_dependencies(ero_rpc ero_git_commit)

@@ -19,6 +19,7 @@ void TaskTable::Reset(const std::vector<Task>& tasks, std::uint64_t& next_id,
     slots_.push_back(std::move(slot));
   }
   if (order.size() == tasks.size()) queue_.assign(order.begin(), order.end());
+  // (Every slot's cost is 0 here, so the queue is in order of cost.)
 }
 
 int TaskTable::Add(const Task& task, std::uint64_t& next_id, double cost) {
@@ -28,9 +29,17 @@ int TaskTable::Add(const Task& task, std::uint64_t& next_id, double cost) {
   slot.cost = cost;
   const int index = static_cast<int>(slots_.size());
   slots_.push_back(std::move(slot));
-  // From the back: most of a queue being filled is still to come, and ties keep their order.
+  // After the last slot of no lower cost, so that ties keep their order. While the queue is in
+  // order of cost (as a streamed generation's is, but after a task requeued out of its place)
+  // that is the first slot of lower cost, found by bisection: a linear scan made a generation of
+  // 10 000 an O(n²) insert under the scheduler's lock.
+  const auto lower = [&](int i) { return slots_[static_cast<std::size_t>(i)].cost < cost; };
   auto at = queue_.end();
-  while (at != queue_.begin() && slots_[static_cast<std::size_t>(*std::prev(at))].cost < cost) --at;
+  if (in_cost_order_) {
+    at = std::partition_point(queue_.begin(), queue_.end(), [&](int i) { return !lower(i); });
+  } else {
+    while (at != queue_.begin() && lower(*std::prev(at))) --at;
+  }
   queue_.insert(at, index);
   return index;
 }
@@ -38,6 +47,7 @@ int TaskTable::Add(const Task& task, std::uint64_t& next_id, double cost) {
 void TaskTable::Clear() {
   slots_.clear();
   queue_.clear();
+  in_cost_order_ = true;
   in_flight_ = 0;
   generation_start = -1.0;
   wall_sum_ = 0.0;
@@ -48,6 +58,7 @@ void TaskTable::Clear() {
 int TaskTable::Lease(int at, std::uint64_t worker, double now) {
   const int index = queue_[static_cast<std::size_t>(at)];
   queue_.erase(queue_.begin() + at);
+  if (queue_.empty()) in_cost_order_ = true;
   TaskSlot& s = slot(index);
   s.state = TaskSlot::State::kLeased;
   s.worker = worker;
@@ -85,6 +96,7 @@ std::uint64_t TaskTable::TakeOff(int index) {
   }
   if (s.state == TaskSlot::State::kQueued) {
     queue_.erase(std::remove(queue_.begin(), queue_.end(), index), queue_.end());
+    if (queue_.empty()) in_cost_order_ = true;
   }
   return 0;
 }
@@ -94,6 +106,10 @@ std::uint64_t TaskTable::Requeue(int index, bool front) {
   TaskSlot& s = slot(index);
   s.state = TaskSlot::State::kQueued;
   s.backup = 0;
+  if (!queue_.empty()) {
+    const double next = slot(front ? queue_.front() : queue_.back()).cost;
+    in_cost_order_ = in_cost_order_ && (front ? s.cost >= next : s.cost <= next);
+  }
   if (front) {
     queue_.push_front(index);
   } else {
