@@ -950,6 +950,34 @@ TEST(SchedulerTest, ATaskLostMaxAttemptsTimesIsRecordedAsFailedAndTheProjectGoes
   EXPECT_EQ(generations, 1);
 }
 
+// A streamed boundary: the generation's task table is let go when the next generation starts to
+// be made, and its stats enter the history only once it is made. Meanwhile the status still
+// counts the tasks it gave up (it showed none for those milliseconds).
+TEST(SchedulerTest, TheTasksAGenerationGaveUpStayCountedWhileTheNextIsMade) {
+  FakeClock clock;
+  Scheduler::Options options = Opts(clock);
+  options.backups = false;
+  options.max_attempts = 1;
+  Scheduler* scheduler = nullptr;
+  std::uint64_t id = 0;
+  std::vector<std::uint64_t> seen;  // tasks_failed as each child of generation 1 is queued
+  options.on_child_queued = [&](int) { seen.push_back(scheduler->Get(id)->tasks_failed()); };
+  Scheduler s(options);
+  scheduler = &s;
+  int generations = 0;
+  id = s.AddProject(Small(2, 3), std::make_unique<CountingSink>(&generations));
+  const std::uint64_t w = s.RegisterWorker("w", 64);
+  const std::vector<LeasedTask> first = Take(s, w, 2);
+  ASSERT_EQ(first.size(), 2u);
+  EXPECT_EQ(s.Submit(w, Evaluated({first[0]})).accepted, 1);
+  clock.now += 11.0;  // the second's lease runs out: given up, and the generation is complete
+  s.Tick();
+  EXPECT_EQ(s.counters().failed, 1);
+  ASSERT_EQ(seen.size(), 2u) << "generation 1 was streamed";
+  EXPECT_EQ(seen, (std::vector<std::uint64_t>{1, 1}));
+  EXPECT_EQ(s.Get(id)->tasks_failed(), 1u);  // and once its stats are in the history
+}
+
 // Issue 12: one worker that leases and lets its leases run out, again and again, condemns no
 // task (its losses count once), and it holds no more than its threads and a small prefetch.
 TEST(SchedulerTest, OneWorkerCannotFailAProjectByLettingItsLeasesRunOut) {

@@ -213,7 +213,7 @@ v1::ProjectStatus Scheduler::StatusLocked(const Entry& e) const {
   s.set_tasks_in_flight(static_cast<std::uint32_t>(e.tasks.in_flight()));
   s.set_tasks_queued(static_cast<std::uint32_t>(e.tasks.queue().size()));
   s.set_workers(static_cast<std::uint32_t>(e.tasks.Holders().size()));
-  std::uint64_t failed = static_cast<std::uint64_t>(e.tasks.failed);
+  std::uint64_t failed = static_cast<std::uint64_t>(e.tasks.failed + e.failed_unrecorded);
   for (const v1::GenerationStats& g : e.progress.history) failed += g.failed();
   s.set_tasks_failed(failed);
   s.set_runtime_seconds((e.ended >= 0.0 ? e.ended : Now()) - e.submitted);

@@ -62,6 +62,8 @@ struct Scheduler::Entry {
   bool streaming = false;
   bool streamed_any = false;  // a task of the generation streamed was queued
   long coming = 0;            // its tasks still to be made (the children not yet queued's)
+  int failed_unrecorded = 0;  // the tasks the generation before gave up, until its stats are in
+                              // the history (its task table is gone: the status counts these)
   // Its queued tasks may be leased now: running, and not finishing a generation but one streamed.
   bool leasing() const { return state == v1::PROJECT_RUNNING && (!finishing || streaming); }
   struct Early {

@@ -83,6 +83,7 @@ void Scheduler::CountGenerationLocked(Entry& e) {
 
 void Scheduler::StartStreamingLocked(Entry& e, Deferred& deferred) {
   for (const TaskSlot& slot : e.tasks.slots()) tasks_.erase(slot.id);
+  e.failed_unrecorded = e.tasks.failed;
   e.tasks.Clear();
   deferred.released.push_back(std::move(e.genomes));
   e.genomes.assign(static_cast<std::size_t>(std::max(0, e.project->options().evolution.population_size)),
@@ -373,6 +374,7 @@ void Scheduler::GoOnLocked(const std::shared_ptr<Entry>& e, const Status& writte
     e->early.clear();
   }
   e->progress.history.push_back(stats);
+  e->failed_unrecorded = 0;
   if (!written.ok() || last) e->ended = Now();
   if (!written.ok()) {
     e->state = v1::PROJECT_FAILED;
