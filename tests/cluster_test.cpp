@@ -273,6 +273,38 @@ TEST(HandOverTest, AWorkerStartedLateTakesOverATaskWaitingOnAnother) {
   EXPECT_THAT(Read(dir / "a.log"), HasSubstr(left));
 }
 
+// A task taken back while it runs (its project removed) is stopped midway: the worker's thread is
+// free at its next heartbeat, not once the evaluation would have ended (here: hundreds of hours
+// of learning trials). Without the stop the second project would wait for it.
+TEST(StopTest, AWorkerStopsMidwayAnEvaluationTheServerTookBack) {
+  const fs::path dir = Scratch("stop_midway");
+  // The hand-over test's creatures (2, 4 and 5 parts), each with a thousand trials of an hour.
+  const fs::path endless = WriteSpec(dir, "endless", R"(name: "endless" population_size: 3
+      generations: 1 initial_population: RANDOM evaluation { seconds: 3600
+      learning { enabled: true steps: 1000 step_seconds: 3600 } })");
+  const fs::path quick = WriteSpec(dir, "quick", R"(name: "quick" population_size: 4
+      generations: 1 initial_population: RANDOM evaluation { seconds: 1 })");
+  Server server(dir, "server",
+                {"--no-backups", "--heartbeat-seconds", "0.5", "--metrics", "127.0.0.1:0"});
+  ASSERT_FALSE(server.address().empty()) << server.log();
+  const std::string& s = server.address();
+  const Output submitted = Ero(dir, {"submit", endless.string(), "--server", s});
+  ASSERT_EQ(submitted.code, 0) << submitted.text;
+  auto worker = Worker(dir, "w", s);
+  const std::string url = MetricsUrl(server);
+  ASSERT_TRUE(WaitUntil(30.0, [&] { return Scrape(url)["ero_tasks_leased_total"] >= 3; }))
+      << "the worker never leased the project's tasks";
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // its thread starts the first
+  ASSERT_EQ(Ero(dir, {"remove", "1", "--server", s}).code, 0);
+  const std::string stopped = "stopped midway: taken back by the server";
+  EXPECT_TRUE(WaitUntil(30.0, [&] { return Read(dir / "w.log").find(stopped) != std::string::npos; }))
+      << Read(dir / "w.log");
+  const Output next = Ero(dir, {"submit", quick.string(), "--server", s});
+  ASSERT_EQ(next.code, 0) << next.text;
+  EXPECT_TRUE(WaitUntil(60.0, [&] { return Scrape(url)["ero_results_accepted_total"] >= 4; }))
+      << "the worker's thread was not free for the next project";
+}
+
 // A worker stopped the way Slurm and Kubernetes stop one whose grace is too short (SIGTERM,
 // SIGKILL 100 ms later, mid-task) and another started late: the results are ero run's.
 TEST(WorkerChurnTest, KilledAfterAGraceAndStartedLateLosesNothing) {

@@ -3,6 +3,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <atomic>
+
 #include "common/genome/genome_io.h"
 #include "common/phenotype/phenotype.h"
 #include "common/random/random.h"
@@ -100,6 +102,34 @@ TEST(EvaluationTest, SameSeedSameResult) {
   EXPECT_EQ(a.final_centre, b.final_centre);
 }
 
+// Sets a stop flag once the test has run `at` steps, as ero-worker's other threads do when the
+// task is taken over or back while it runs.
+class StopAt : public StepObserver {
+ public:
+  StopAt(int at, std::atomic<bool>& stop) : at_(at), stop_(stop) {}
+  void OnStep(const Simulation& simulation) override {
+    if (simulation.steps() >= at_) stop_.store(true);
+  }
+
+ private:
+  int at_;
+  std::atomic<bool>& stop_;
+};
+
+TEST(EvaluationTest, AStopEndsTheTestAtItsNextStepAndLeftUnsetChangesNothing) {
+  EvaluationOptions options;
+  options.seconds = 5.0;  // 300 steps
+  std::atomic<bool> stop{false};
+  StopAt observer(30, stop);
+  EXPECT_EQ(Evaluate(Flapper(), options, 7, &observer, &stop).steps, 30);
+  std::atomic<bool> unset{false};
+  const EvaluationResult with = Evaluate(Flapper(), options, 7, nullptr, &unset);
+  const EvaluationResult without = Evaluate(Flapper(), options, 7);
+  EXPECT_EQ(with.steps, 300);
+  EXPECT_EQ(with.fitness, without.fitness);
+  EXPECT_EQ(with.final_centre, without.final_centre);
+}
+
 EvaluationOptions WithLearning(double seconds = 4.0) {
   EvaluationOptions options;
   options.seconds = seconds;
@@ -134,6 +164,15 @@ TEST(EvaluationTest, LearningNeverChangesTheGenomeAndStaysInBounds) {
   // With this seed the hill climber accepts a step, and the learned body scores differently.
   ASSERT_TRUE(changed);
   EXPECT_NE(r.fitness, untouched);
+}
+
+TEST(EvaluationTest, AStopEndsLearningBeforeItsNextTrial) {
+  const auto snake = LoadGenomeFile(std::string(ERO_SOURCE_DIR) + "/examples/creatures/snake.json");
+  ASSERT_TRUE(snake.ok());
+  std::atomic<bool> stop{true};  // set before it starts: no trial, and the full test not run
+  const EvaluationResult r = Evaluate(*snake, WithLearning(), EvaluationSeed(1, 2), nullptr, &stop);
+  EXPECT_EQ(r.simulated_steps, 0);
+  EXPECT_EQ(r.steps, 0);
 }
 
 TEST(EvaluationTest, LearnedSizesReachEveryCopyOfANode) {

@@ -9,8 +9,6 @@
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
-#include <cstdio>
-#include <cstdlib>
 #include <deque>
 #include <map>
 #include <mutex>
@@ -20,13 +18,11 @@
 #include <vector>
 
 #include "common/cli/exit_codes.h"
-#include "common/evaluation/evaluation_result.h"
 #include "common/rpc/auth.h"
 #include "common/rpc/grpc_status.h"
 #include "common/rpc/task_codec.h"
 #include "ero/v1/service.grpc.pb.h"
-#include "worker/sim/evaluation.h"
-#include "worker/sim/replay_recorder.h"
+#include "worker/remote/task_run.h"
 
 namespace ero {
 namespace {
@@ -36,22 +32,6 @@ using Clock = std::chrono::steady_clock;
 std::chrono::system_clock::time_point In(double seconds) {
   return std::chrono::system_clock::now() +
          std::chrono::milliseconds(static_cast<long>(seconds * 1000.0));
-}
-
-// Fault injection for the reliability tests (docs/reliability.md): with
-// ERO_FAULT_CRASH_TASK=GENERATION:INDIVIDUAL set, the worker process aborts when it is given that
-// task, as a worker would that a poison genome crashes.
-void CrashIfPoison(const v1::Task& task) {
-  static const char* poison = std::getenv("ERO_FAULT_CRASH_TASK");
-  if (!poison) return;
-  unsigned generation = 0, individual = 0;
-  if (std::sscanf(poison, "%u:%u", &generation, &individual) == 2 &&
-      task.generation() == generation && task.individual() == individual) {
-    spdlog::critical("ERO_FAULT_CRASH_TASK: crashing on task {} (generation {}, individual {})",
-                     task.task_id(), generation, individual);
-    spdlog::default_logger()->flush();
-    std::abort();
-  }
 }
 
 class RemoteWorker {
@@ -264,6 +244,8 @@ class RemoteWorker {
   void EvaluateLoop() {
     for (;;) {
       Held held;
+      // Taken over or back once started, it is stopped midway (StopLocked) and not sent.
+      std::atomic<bool> stop{false};
       {
         std::unique_lock lock(mutex_);
         while (!Stopping() && ready_.empty()) wake_.wait_for(lock, std::chrono::milliseconds(250));
@@ -277,17 +259,22 @@ class RemoteWorker {
           in_flight_.erase(id);  // taken back by the server, or over by another: not evaluated
           continue;
         }
+        running_[id] = &stop;
       }
-      v1::TaskResult result = Evaluate(held.task);
+      const std::uint64_t id = held.task.task_id();
+      v1::TaskResult result = RunTask(held.task, &stop);
       {
         std::lock_guard lock(mutex_);
-        in_flight_.erase(held.task.task_id());
-        // (Taken over once started: sent all the same, the first result counts.)
-        handed_over_.erase(held.task.task_id());
-        if (cancelled_.erase(held.task.task_id()) > 0) {
-          spdlog::info("task {} was taken back by the server; its result is dropped",
-                       held.task.task_id());
-        } else {
+        running_.erase(id);
+        in_flight_.erase(id);
+        const bool taken_over = handed_over_.erase(id) > 0;
+        const bool taken_back = cancelled_.erase(id) > 0;
+        if (stop.load()) {
+          spdlog::info("task {} stopped midway: {}", id,
+                       taken_over ? "taken over by another worker" : "taken back by the server");
+        } else if (taken_back) {
+          spdlog::info("task {} was taken back by the server; its result is dropped", id);
+        } else {  // (taken over as it ended: sent all the same, the first result counts)
           results_.push_back(Finished{held.worker, std::move(result)});
         }
       }
@@ -295,29 +282,9 @@ class RemoteWorker {
     }
   }
 
-  v1::TaskResult Evaluate(const v1::Task& task) {
-    CrashIfPoison(task);
-    const auto start = Clock::now();
-    EvaluationResult result;
-    std::optional<v1::Replay> replay;
-    StatusOr<DecodedTask> decoded = DecodeTask(task);
-    if (decoded.ok() && decoded->replay_steps_per_frame > 0) {
-      replay = RecordTest(decoded->genome, decoded->options, decoded->seed,
-                          decoded->replay_steps_per_frame, "", &result);
-    } else if (decoded.ok()) {
-      result = ero::Evaluate(decoded->genome, decoded->options, decoded->seed);
-    } else {
-      // A task this worker cannot read scores as invalid, with the reason.
-      spdlog::error("{}", decoded.status().message());
-      result.stop_reason = StopReason::kInvalid;
-      result.stop_detail = std::string(decoded.status().message());
-    }
-    v1::TaskResult r;
-    r.set_task_id(task.task_id());
-    *r.mutable_result() = ToProto(result);
-    r.set_wall_seconds(std::chrono::duration<double>(Clock::now() - start).count());
-    if (replay) *r.mutable_replay() = *std::move(replay);
-    return r;
+  // A task this worker runs now stops at its next step.
+  void StopLocked(std::uint64_t id) {
+    if (const auto it = running_.find(id); it != running_.end()) it->second->store(true);
   }
 
   // One thread sends results: all those finished since its last call, in one call per
@@ -353,6 +320,7 @@ class RemoteWorker {
           std::lock_guard lock(mutex_);  // taken over by an idle worker: not to be started here
           for (const std::uint64_t t : response.handed_over_task_ids()) {
             if (in_flight_.count(t)) handed_over_.insert(t);
+            StopLocked(t);
           }
         }
         if (response.refused() > 0) {
@@ -453,6 +421,7 @@ class RemoteWorker {
         std::lock_guard lock(mutex_);
         for (std::uint64_t t : response.cancelled_task_ids()) {
           if (in_flight_.count(t)) cancelled_.insert(t);
+          StopLocked(t);
         }
       }
     }
@@ -483,6 +452,7 @@ class RemoteWorker {
   std::set<std::uint64_t> in_flight_;             // leased and not finished: ready or running
   std::set<std::uint64_t> cancelled_;
   std::set<std::uint64_t> handed_over_;           // taken over by another worker
+  std::map<std::uint64_t, std::atomic<bool>*> running_;  // started: each one's stop (EvaluateLoop)
   bool lost_ = false;
   bool done_ = false;
   std::atomic<bool> refused_{false};

@@ -35,10 +35,14 @@ double FitnessOf(const EvaluationResult& r, const EvaluationOptions& options) {
 
 namespace {
 
+bool Stopped(const std::atomic<bool>* stop) {
+  return stop != nullptr && stop->load(std::memory_order_relaxed);
+}
+
 // One trial: a test of `seconds` with the given block sizes (the genome's when null).
 EvaluationResult RunTrial(const Genome& genome, const std::vector<Eigen::Vector3d>* sizes,
                           const EvaluationOptions& options, double seconds, std::uint64_t seed,
-                          StepObserver* observer) {
+                          StepObserver* observer, const std::atomic<bool>* stop) {
   EvaluationResult result;
   result.max_steps = static_cast<int>(std::llround(seconds * options.physics.steps_per_second));
 
@@ -82,18 +86,18 @@ EvaluationResult RunTrial(const Genome& genome, const std::vector<Eigen::Vector3
   Simulation& simulation = *owned;
   result.start_centre = simulation.CentreOfMass();
   if (observer) observer->OnStep(simulation);
-  while (simulation.steps() < result.max_steps && simulation.Step()) {
+  while (simulation.steps() < result.max_steps && !Stopped(stop) && simulation.Step()) {
     if (observer) observer->OnStep(simulation);
   }
   result.steps = simulation.steps();
   result.simulated_steps = result.steps;
   result.final_centre = simulation.CentreOfMass();
 
-  if (const auto& stop = simulation.stop()) {
+  if (const auto& watchdog = simulation.stop()) {
     // 2.2.4: the watchdog's stop means zero fitness, with the reason.
     if (observer) observer->OnStep(simulation);
-    result.stop_reason = stop->reason;
-    result.stop_detail = stop->detail;
+    result.stop_reason = watchdog->reason;
+    result.stop_detail = watchdog->detail;
     return result;
   }
   result.fitness = FitnessOf(result, options);
@@ -117,9 +121,10 @@ std::vector<Eigen::Vector3d> AdjustSizes(const std::vector<Eigen::Vector3d>& siz
 }
 
 EvaluationResult Evaluate(const Genome& genome, const EvaluationOptions& options,
-                          EvaluationSeed seed, StepObserver* observer) {
+                          EvaluationSeed seed, StepObserver* observer,
+                          const std::atomic<bool>* stop) {
   if (!options.learning.enabled || options.learning.steps == 0) {
-    return RunTrial(genome, nullptr, options, options.seconds, seed.physics, observer);
+    return RunTrial(genome, nullptr, options, options.seconds, seed.physics, observer, stop);
   }
   // Algorithm 3.2.1: hill climbing over the block sizes with short tests, from the genome's.
   std::vector<Eigen::Vector3d> best;
@@ -127,10 +132,11 @@ EvaluationResult Evaluate(const Genome& genome, const EvaluationOptions& options
   double best_fitness = 0.0;
   long simulated = 0;
   Random rng(seed.learning);
-  for (int step = 0; step < options.learning.steps; ++step) {
+  for (int step = 0; step < options.learning.steps && !Stopped(stop); ++step) {
     std::vector<Eigen::Vector3d> current = AdjustSizes(best, options.learning, rng);
-    const EvaluationResult trial =
-        RunTrial(genome, &current, options, options.learning.step_seconds, seed.physics, nullptr);
+    const EvaluationResult trial = RunTrial(genome, &current, options,
+                                            options.learning.step_seconds, seed.physics, nullptr,
+                                            stop);
     simulated += trial.steps;
     if (trial.fitness > best_fitness) {
       best_fitness = trial.fitness;
@@ -139,7 +145,7 @@ EvaluationResult Evaluate(const Genome& genome, const EvaluationOptions& options
   }
   // The final test with the best sizes found gives the fitness.
   EvaluationResult result =
-      RunTrial(genome, &best, options, options.seconds, seed.physics, observer);
+      RunTrial(genome, &best, options, options.seconds, seed.physics, observer, stop);
   result.simulated_steps = simulated + result.steps;
   result.learned_sizes = std::move(best);
   return result;

@@ -3,6 +3,7 @@
 // optional observer: the result depends only on the genome, the options and the seed.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <string>
 
@@ -30,8 +31,12 @@ class StepObserver {
 // by ValidateEvaluationOptions). With learning, Algorithm 3.2.1: `steps` short tests of randomly
 // adjusted block sizes, hill climbing from the genome's, then the full test with the best sizes;
 // the genome itself is not changed (Darwinian). The observer sees the full test only.
+// With `stop`: once another thread sets it, the evaluation ends at its next step, and what it
+// returns is incomplete, for the caller to drop (ero-worker: a task taken over by another worker
+// or back by the server while it runs). Left unset, it changes nothing.
 EvaluationResult Evaluate(const Genome& genome, const EvaluationOptions& options,
-                          EvaluationSeed seed, StepObserver* observer = nullptr);
+                          EvaluationSeed seed, StepObserver* observer = nullptr,
+                          const std::atomic<bool>* stop = nullptr);
 
 // The fitness of a finished test under `options` (4.2.1 distance, 3.3 speed, Eq. 4.2 target).
 double FitnessOf(const EvaluationResult& result, const EvaluationOptions& options);
