@@ -114,6 +114,22 @@ TEST(TaskTableTest, TheMeanWallTimeIgnoresNegativeClocks) {
   EXPECT_EQ(table.MeanWallTime(), 1.0);
 }
 
+// A worker's tasks as a std::set held them: once each, in order of id, whatever the order of
+// the leases and results.
+TEST(WorkerRegistryTest, AWorkersTasksAreHeldOnceEachInOrderOfId) {
+  HeldTasks held;
+  for (const std::uint64_t id : {7u, 3u, 9u, 3u, 5u}) held.insert(id);
+  EXPECT_EQ(std::vector<std::uint64_t>(held.begin(), held.end()),
+            (std::vector<std::uint64_t>{3, 5, 7, 9}));
+  held.erase(4);  // not held: nothing
+  held.erase(7);
+  EXPECT_EQ(held.size(), 3u);
+  EXPECT_EQ(std::vector<std::uint64_t>(held.begin(), held.end()),
+            (std::vector<std::uint64_t>{3, 5, 9}));
+  for (const std::uint64_t id : {3u, 5u, 9u}) held.erase(id);
+  EXPECT_TRUE(held.empty());
+}
+
 TEST(WorkerRegistryTest, WorkersAreForgottenWhenSilentAndHoldTheirTasks) {
   WorkerRegistry workers(1000);
   const std::uint64_t a = workers.Register("a", 0, 0.0);       // threads clamped to 1

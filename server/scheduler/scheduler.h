@@ -37,6 +37,7 @@
 #include <mutex>
 #include <optional>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "common/evaluation/evaluation_options.h"
@@ -464,7 +465,8 @@ class Scheduler {
   Options options_;
   mutable std::mutex mutex_;
   std::map<std::uint64_t, std::shared_ptr<Entry>> projects_;
-  std::map<std::uint64_t, std::pair<std::uint64_t, int>> tasks_;  // task id -> project, slot
+  // Task id -> project, slot (looked up for every result; never walked in order).
+  std::unordered_map<std::uint64_t, std::pair<std::uint64_t, int>> tasks_;
   WorkerRegistry workers_;
   std::deque<Waiter> waiters_;
   std::map<std::uint64_t, std::pair<std::uint64_t, WatchCallback>> watchers_;  // id -> project

@@ -5,10 +5,10 @@
 // Not thread-safe: the Scheduler holds its lock around every call.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <functional>
 #include <map>
-#include <set>
 #include <string>
 #include <utility>
 #include <vector>
@@ -17,13 +17,35 @@
 
 namespace ero {
 
+// The tasks a worker holds, in order of id: a handful (its threads and 2 ready), kept in one
+// sorted vector rather than a std::set's node per task (an allocation per lease and a free per
+// result, under the scheduler's lock).
+class HeldTasks {
+ public:
+  void insert(std::uint64_t id) {
+    const auto at = std::lower_bound(ids_.begin(), ids_.end(), id);
+    if (at == ids_.end() || *at != id) ids_.insert(at, id);
+  }
+  void erase(std::uint64_t id) {
+    const auto at = std::lower_bound(ids_.begin(), ids_.end(), id);
+    if (at != ids_.end() && *at == id) ids_.erase(at);
+  }
+  std::size_t size() const { return ids_.size(); }
+  bool empty() const { return ids_.empty(); }
+  std::vector<std::uint64_t>::const_iterator begin() const { return ids_.begin(); }
+  std::vector<std::uint64_t>::const_iterator end() const { return ids_.end(); }
+
+ private:
+  std::vector<std::uint64_t> ids_;
+};
+
 struct WorkerRecord {
   std::string name;
   int threads = 1;
   double registered = 0.0;
   double last_seen = 0.0;
   long done = 0;
-  std::set<std::uint64_t> tasks;  // leased now
+  HeldTasks tasks;  // leased now
   std::vector<std::uint64_t> handed_over;  // taken over from it, not yet told
 };
 
