@@ -4,7 +4,8 @@
 // evaluated once on one thread with the spec's evaluation (--spec, default
 // examples/swimming.txtpb), and its time is kept. Then the next generation is made from those
 // results (Evolution::Reproduce, as the server does, each child's tasks prepared as soon as it
-// is final: the times kept) and evaluated twice, the shorter time of each task kept: that
+// is final: the times kept) and evaluated until its two shortest times agree within a tenth
+// (2 to 6 times), the shortest time of each task kept: that
 // generation is the one modelled; its elites' tasks are left out, as the server carries their
 // results over. The serial part of a generation made whole before it is queued is the median
 // of five more reproductions (on random scores), each with the next generation's tasks
@@ -110,8 +111,18 @@ struct Measured {
   std::vector<double> scores;  // per genome: its fitness (the lowest over environments)
 };
 
+// Whether the two shortest of `times` agree within a tenth (an evaluation is deterministic: its
+// times differ by the machine's pauses only).
+bool TwoAgree(std::vector<double> times) {
+  if (times.size() < 2) return false;
+  std::sort(times.begin(), times.end());
+  return times[1] <= 1.1 * times[0];
+}
+
 // Each task timed `repeats` times, the shortest kept: a pause of this VM (a tenth of a second
-// and more, now and then) would otherwise make one evaluation the generation's longest.
+// and more, now and then) would otherwise make one evaluation the generation's longest. With
+// repeats, a task is timed again (up to 6 times) until its two shortest times agree, as pauses
+// came often enough in some hours to spoil two.
 Measured Measure(const std::vector<ero::Genome>& genomes, const ero::ProjectOptions& project,
                  int repeats = 1) {
   const ero::EvaluationPlan& plan = project.evaluation;
@@ -121,13 +132,14 @@ Measured Measure(const std::vector<ero::Genome>& genomes, const ero::ProjectOpti
     for (std::size_t e = 0; e < plan.environments.size(); ++e) {
       m.parts.push_back(ero::PredictedCost(genomes[i], plan.base.validity.max_parts));
       ero::EvaluationResult r;
-      double shortest = 0.0;
-      for (int k = 0; k < repeats; ++k) {
+      std::vector<double> times;
+      while (static_cast<int>(times.size()) < repeats ||
+             (repeats > 1 && times.size() < 6 && !TwoAgree(times))) {
         const auto start = Clock::now();
         r = ero::Evaluate(genomes[i], plan.For(e), ero::EvaluationSeed(project.seed, i + 1));
-        shortest = k == 0 ? Seconds(start) : std::min(shortest, Seconds(start));
+        times.push_back(Seconds(start));
       }
-      m.tasks.push_back(shortest);
+      m.tasks.push_back(*std::min_element(times.begin(), times.end()));
       m.scores[i] = e == 0 ? r.fitness : std::min(m.scores[i], r.fitness);
     }
   }
@@ -358,8 +370,9 @@ int main(int argc, char** argv) {
   std::sort(sorted.begin(), sorted.end(), std::greater<>());
   const std::vector<double> predicted = Ordered(tasks, parts);
   const std::vector<double> by_parents = Ordered(tasks, from_parents);
-  std::printf("%zu tasks: the offspring of %s (%s), evaluated twice on one thread (the shorter "
-              "time kept); %zu elites' tasks carried over\n",
+  std::printf("%zu tasks: the offspring of %s (%s), evaluated on one thread until the two "
+              "shortest times agree within a tenth (2 to 6 times; the shortest kept); %zu elites' "
+              "tasks carried over\n",
               tasks.size(), args.from.c_str(), args.spec_path.c_str(), m.tasks.size() - tasks.size());
   std::printf("task time: mean %.1f ms, median %.1f ms, longest %.1f ms; serial part %.1f ms "
               "waited for made whole (streamed: first child final at %.1f ms, last at %.1f ms), "

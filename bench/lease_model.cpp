@@ -197,6 +197,17 @@ double Bound(const std::vector<QueuedTask>& tasks, int workers) {
     after += t.seconds;
     bound = std::max({bound, t.queued + t.seconds, t.queued + after / workers});
   }
+  // Tasks are not divided: of the k·W + 1 longest some worker runs k + 1, one after another,
+  // which take no less than the k + 1 shortest of them (whenever they are queued).
+  std::vector<double> longest;
+  for (const QueuedTask& t : tasks) longest.push_back(t.seconds);
+  std::sort(longest.begin(), longest.end(), std::greater<>());
+  const auto w = static_cast<std::size_t>(workers);
+  for (std::size_t k = 1; k * w < longest.size(); ++k) {
+    double shortest = 0.0;
+    for (std::size_t j = k * w - k; j <= k * w; ++j) shortest += longest[j];
+    bound = std::max(bound, shortest);
+  }
   return bound;
 }
 

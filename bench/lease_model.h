@@ -47,7 +47,9 @@ double Makespan(const std::vector<QueuedTask>& tasks, int workers, double latenc
 
 // The shortest a generation of `tasks` could take on `workers` one-thread workers, whatever the
 // order and with no round trips: no task starts before it is queued, and no worker runs two at
-// once, so the work queued at or after any moment t ends no earlier than t + its sum / W.
+// once, so the work queued at or after any moment t ends no earlier than t + its sum / W; and
+// no task is divided, so of the k·W + 1 longest some worker runs k + 1 one after another, no
+// shorter together than the k + 1 shortest of them.
 double Bound(const std::vector<QueuedTask>& tasks, int workers);
 
 }  // namespace ero::bench

@@ -264,9 +264,11 @@ TEST(HandOverTest, AWorkerStartedLateTakesOverATaskWaitingOnAnother) {
       Ero(dir, {"download", "1", "-o", got.string(), "--server", server.address()});
   ASSERT_EQ(downloaded.code, 0) << downloaded.text;
   EXPECT_EQ(Folder(got), Folder(dir / "local"));
-  // The first worker reaches the task leased last after hearing it was taken over, and leaves
-  // it (without hand-overs it would have run it: nothing to log).
-  const std::string left = "was taken over by another worker";
+  // The first worker leaves the task leased last: it reaches it after hearing it was taken over
+  // ("task N was taken over by another worker"), or had started it just before it heard, and
+  // stops it midway ("task N stopped midway: taken over by another worker"). Without hand-overs
+  // it would have run it: nothing to log.
+  const std::string left = "taken over by another worker";
   for (int i = 0; i < 300 && Read(dir / "a.log").find(left) == std::string::npos; ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }

@@ -46,6 +46,11 @@ TEST(LeaseModelTest, AStreamedTaskStartsOnceQueuedAndTheBoundSaysSo) {
   EXPECT_DOUBLE_EQ(Makespan(tasks, 2, kTrip, Policy{2, false, true}), 6.0 + kTrip);
   // Work alone: 4 s of tasks on 2 workers take 2 s at least.
   EXPECT_DOUBLE_EQ(Bound(AtOnce({1.0, 1.0, 1.0, 1.0}), 2), 2.0);
+  // Tasks are not split: three equal tasks on two workers take two of them one after another
+  // (1.5 s of work per worker would be the work's bound alone), and so do five on four.
+  EXPECT_DOUBLE_EQ(Bound(AtOnce({1.0, 1.0, 1.0}), 2), 2.0);
+  EXPECT_DOUBLE_EQ(Bound(AtOnce({1.0, 1.0, 1.0, 1.0, 0.1}), 4), 1.1);
+  EXPECT_DOUBLE_EQ(Bound(AtOnce({1.0, 1.0, 1.0, 1.0, 1.0}), 4), 2.0);
 }
 
 }  // namespace
