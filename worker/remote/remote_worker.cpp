@@ -269,7 +269,7 @@ class RemoteWorker {
         in_flight_.erase(id);
         const bool taken_over = handed_over_.erase(id) > 0;
         const bool taken_back = cancelled_.erase(id) > 0;
-        if (stop.load()) {
+        if (stop.load() && held.task.replay_steps_per_frame() == 0) {  // (a replay runs on)
           spdlog::info("task {} stopped midway: {}", id,
                        taken_over ? "taken over by another worker" : "taken back by the server");
         } else if (taken_back) {

@@ -51,7 +51,8 @@ v1::TaskResult RunTask(const v1::Task& task, const std::atomic<bool>* stop) {
   v1::TaskResult r;
   r.set_task_id(task.task_id());
   *r.mutable_result() = ToProto(result);
-  r.set_wall_seconds(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  const std::chrono::duration<double> wall = std::chrono::steady_clock::now() - start;
+  r.set_wall_seconds(wall.count());
   if (replay) *r.mutable_replay() = *std::move(replay);
   return r;
 }
