@@ -285,6 +285,28 @@ TEST(SchedulerTest, AWaiterWithoutRoomDoesNotHoldUpTheOthers) {
   EXPECT_EQ((*for_idle)->size(), 1u);
 }
 
+// Removing a project frees the hands of the workers holding its tasks: a long poll held for want
+// of room is answered then with another project's tasks, not at the next tick.
+TEST(SchedulerTest, RemovingAProjectAnswersALongPollItsTasksHeldUp) {
+  FakeClock clock;
+  Scheduler::Options options = Opts(clock);
+  options.hand_over = false;
+  Scheduler s(options);
+  int generations = 0;
+  const std::uint64_t first = s.AddProject(Small(3, 1), std::make_unique<CountingSink>(&generations));
+  const std::uint64_t w = s.RegisterWorker("w", 1);
+  ASSERT_EQ(Take(s, w, 3).size(), 3u);  // one thread and 2 ready: no room
+  const std::uint64_t second = s.AddProject(Small(2, 1), std::make_unique<CountingSink>(&generations));
+  std::optional<StatusOr<std::vector<LeasedTask>>> answer;
+  s.Lease(w, 1, 5.0, [&](StatusOr<std::vector<LeasedTask>> r) { answer = std::move(r); });
+  EXPECT_FALSE(answer.has_value());
+  ASSERT_TRUE(s.Remove(first).ok());
+  ASSERT_TRUE(answer.has_value()) << "answered at once";
+  ASSERT_TRUE(answer->ok());
+  ASSERT_EQ((*answer)->size(), 1u);
+  EXPECT_EQ((*answer)->front().project_id, second);
+}
+
 TEST(SchedulerTest, LongPollsAreServedWhenTasksAppearAndAnswerEmptyWhenTheWaitEnds) {
   FakeClock clock;
   Scheduler s(Opts(clock));

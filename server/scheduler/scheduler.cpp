@@ -367,6 +367,9 @@ StatusOr<v1::ProjectStatus> Scheduler::Remove(std::uint64_t project) {
     replays_.Cancel(project, NotFoundError(fmt::format("project {} was removed", project)),
                     deferred.replays);
     projects_.erase(project);  // a generation being finished holds its own reference
+    // Its tasks are out of their holders' hands: a long poll held for want of room may be
+    // answered now with another project's.
+    ServeWaitersLocked(deferred);
   }
   RunDeferred(deferred);
   return status;
