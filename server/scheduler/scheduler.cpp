@@ -345,10 +345,6 @@ StatusOr<v1::ProjectStatus> Scheduler::Remove(std::uint64_t project) {
     std::lock_guard lock(mutex_);
     Entry* e = Find(project);
     if (!e) return NoProject(project);
-    for (const TaskSlot& slot : e->tasks.slots()) {
-      tasks_.erase(slot.id);
-      DropHoldersLocked(slot);
-    }
     status = StatusLocked(*e);
     status.set_state(v1::PROJECT_REMOVED);
     status.set_tasks_in_flight(0);
@@ -366,10 +362,11 @@ StatusOr<v1::ProjectStatus> Scheduler::Remove(std::uint64_t project) {
     }
     replays_.Cancel(project, NotFoundError(fmt::format("project {} was removed", project)),
                     deferred.replays);
-    projects_.erase(project);  // a generation being finished holds its own reference
-    // Its tasks are out of their holders' hands: a long poll held for want of room may be
-    // answered now with another project's.
-    ServeWaitersLocked(deferred);
+    // Out of the list before the long polls are served (ForgetTasksLocked); a generation being
+    // finished holds its own reference.
+    const std::shared_ptr<Entry> gone = projects_.at(project);
+    projects_.erase(project);
+    ForgetTasksLocked(*gone, deferred);
   }
   RunDeferred(deferred);
   return status;

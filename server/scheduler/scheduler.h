@@ -386,6 +386,9 @@ class Scheduler {
   static bool CompleteLocked(const Entry& e);
   // The workers holding slot's task (its holder, a copy's) let go of it in the registry.
   void DropHoldersLocked(const TaskSlot& slot);
+  // Every task of `e`'s table forgotten and out of its holders' hands (the project removed or
+  // failed); the long polls held for want of room are served, as those hands have room now.
+  void ForgetTasksLocked(const Entry& e, Deferred& deferred);
   // Slot `index` queued again, at the front or the back, out of its holders' hands.
   void RequeueLocked(Entry& e, int index, bool front);
   // Slot `index` done, off the queue or out of its holders' hands.

@@ -332,10 +332,7 @@ std::vector<std::shared_ptr<Scheduler::Entry>> Scheduler::WriteCheckpoint(
       PauseUnsavedLocked(e, SaveError(generation, written), deferred);
       e->failed_write = std::make_unique<FailedWrite>(FailedWrite{std::move(write), generation});
     } else if (!written.ok()) {
-      for (const TaskSlot& slot : e->tasks.slots()) {  // (the next generation's, leased or not)
-        tasks_.erase(slot.id);
-        DropHoldersLocked(slot);
-      }
+      ForgetTasksLocked(*e, deferred);  // (the next generation's, leased or not)
       e->state = v1::PROJECT_FAILED;
       e->error = std::string(written.message());
       e->tasks.Clear();

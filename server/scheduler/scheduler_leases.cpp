@@ -315,6 +315,14 @@ void Scheduler::DropHoldersLocked(const TaskSlot& slot) {
   if (slot.backup != 0) workers_.Drop(slot.backup, slot.id);  // its copy is no longer wanted
 }
 
+void Scheduler::ForgetTasksLocked(const Entry& e, Deferred& deferred) {
+  for (const TaskSlot& slot : e.tasks.slots()) {
+    tasks_.erase(slot.id);
+    DropHoldersLocked(slot);
+  }
+  ServeWaitersLocked(deferred);
+}
+
 void Scheduler::RequeueLocked(Entry& e, int index, bool front) {
   DropHoldersLocked(e.tasks.slot(index));
   e.tasks.Requeue(index, front);

@@ -35,6 +35,7 @@ int TaskTable::Add(const Task& task, std::uint64_t& next_id, double cost) {
   // 10 000 an O(n²) insert under the scheduler's lock.
   const auto lower = [&](int i) { return slots_[static_cast<std::size_t>(i)].cost < cost; };
   auto at = queue_.end();
+  if (queue_.empty()) in_cost_order_ = true;
   if (in_cost_order_) {
     at = std::partition_point(queue_.begin(), queue_.end(), [&](int i) { return !lower(i); });
   } else {
@@ -58,7 +59,6 @@ void TaskTable::Clear() {
 int TaskTable::Lease(int at, std::uint64_t worker, double now) {
   const int index = queue_[static_cast<std::size_t>(at)];
   queue_.erase(queue_.begin() + at);
-  if (queue_.empty()) in_cost_order_ = true;
   TaskSlot& s = slot(index);
   s.state = TaskSlot::State::kLeased;
   s.worker = worker;
@@ -96,7 +96,6 @@ std::uint64_t TaskTable::TakeOff(int index) {
   }
   if (s.state == TaskSlot::State::kQueued) {
     queue_.erase(std::remove(queue_.begin(), queue_.end(), index), queue_.end());
-    if (queue_.empty()) in_cost_order_ = true;
   }
   return 0;
 }
@@ -106,7 +105,9 @@ std::uint64_t TaskTable::Requeue(int index, bool front) {
   TaskSlot& s = slot(index);
   s.state = TaskSlot::State::kQueued;
   s.backup = 0;
-  if (!queue_.empty()) {
+  if (queue_.empty()) {
+    in_cost_order_ = true;
+  } else {
     const double next = slot(front ? queue_.front() : queue_.back()).cost;
     in_cost_order_ = in_cost_order_ && (front ? s.cost >= next : s.cost <= next);
   }

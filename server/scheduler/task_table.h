@@ -96,7 +96,9 @@ class TaskTable {
  private:
   std::vector<TaskSlot> slots_;
   std::deque<int> queue_;  // queued slots, in order
-  bool in_cost_order_ = true;  // queue_ in order of cost, highest first (Add bisects it then)
+  // queue_ in order of cost, highest first (Add bisects it then); an empty queue is, whatever
+  // this says (Clear, Add and Requeue set it again then).
+  bool in_cost_order_ = true;
   int in_flight_ = 0;
   double wall_sum_ = 0.0;
   int wall_count_ = 0;

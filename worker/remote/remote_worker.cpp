@@ -244,6 +244,7 @@ class RemoteWorker {
   void EvaluateLoop() {
     for (;;) {
       Held held;
+      std::uint64_t id = 0;
       // Taken over or back once started, it is stopped midway (StopLocked) and not sent.
       std::atomic<bool> stop{false};
       {
@@ -252,7 +253,7 @@ class RemoteWorker {
         if (Stopping()) return;  // the fetcher gives the ready tasks back
         held = std::move(ready_.front());
         ready_.pop_front();
-        const std::uint64_t id = held.task.task_id();
+        id = held.task.task_id();
         const bool taken_over = handed_over_.erase(id) > 0;
         if (taken_over) spdlog::info("task {} was taken over by another worker", id);
         if (cancelled_.erase(id) > 0 || taken_over) {
@@ -261,7 +262,6 @@ class RemoteWorker {
         }
         running_[id] = &stop;
       }
-      const std::uint64_t id = held.task.task_id();
       v1::TaskResult result = RunTask(held.task, &stop);
       {
         std::lock_guard lock(mutex_);
