@@ -1,8 +1,10 @@
 // What queuing a streamed generation costs the scheduler (under its lock): each child's task is
 // added to the project's queue by its predicted cost (TaskTable::Add), here N tasks of 1–9 parts
 // in random order, the way a reproduction makes them. "bisected" is the queue as it is in a
-// streamed generation (in order of cost); "scanned" the same adds after a task was requeued out
-// of its place, where Add walks the queue from the back as it always did before bisection.
+// streamed generation (in order of cost); "after a requeue" the same adds after a task was
+// requeued at the front out of its place (a lost lease's), which put the whole queue out of
+// order for Add until it emptied: it then walked the queue from the back, as it always had
+// before bisection. Now it scans the out-of-order front and bisects the rest.
 //
 //   queue_bench [--population 300,10000,100000]
 #include <chrono>
@@ -16,11 +18,11 @@
 
 namespace {
 
-// Milliseconds to add n tasks; `scanned`: first a task requeued out of order at the front.
-double AddAll(int n, bool scanned) {
+// Milliseconds to add n tasks; `requeued`: first a task requeued out of order at the front.
+double AddAll(int n, bool requeued) {
   ero::TaskTable table;
   std::uint64_t next = 1;
-  if (scanned) {
+  if (requeued) {
     table.Add(ero::Task{}, next, 1000.0);
     const int low = table.Add(ero::Task{}, next, 0.0);
     table.Lease(1, 1, 0.0);
@@ -49,15 +51,15 @@ int main(int argc, char** argv) {
     for (std::string item; std::getline(list, item, ',');) sizes.push_back(std::stoi(item));
   }
   std::printf("tasks queued by cost, one generation (ms; the better of 3)\n");
-  std::printf("%10s %12s %12s\n", "tasks", "bisected", "scanned");
+  std::printf("%10s %12s %16s\n", "tasks", "bisected", "after a requeue");
   for (int n : sizes) {
     double best[2] = {1e300, 1e300};
     for (int k = 0; k < 3; ++k) {
-      for (int scanned = 0; scanned < 2; ++scanned) {
-        const double ms = AddAll(n, scanned == 1);
-        if (ms < best[scanned]) best[scanned] = ms;
+      for (int requeued = 0; requeued < 2; ++requeued) {
+        const double ms = AddAll(n, requeued == 1);
+        if (ms < best[requeued]) best[requeued] = ms;
       }
     }
-    std::printf("%10d %12.2f %12.2f\n", n, best[0], best[1]);
+    std::printf("%10d %12.2f %16.2f\n", n, best[0], best[1]);
   }
 }

@@ -48,18 +48,20 @@ TEST(TaskTableTest, LeasesRequeuesAndFinishesKeepTheCountsRight) {
   EXPECT_FALSE(table.slot(0).HeldBy(8));
 }
 
-// Add places a task after the last queued one of no lower cost. It bisects the queue while the
-// queue is in order of cost and scans it otherwise (after a task requeued out of its place):
-// the queue must be the one a scan from the back gives, whatever the leases and requeues between.
+// Add places a task after the last queued one of no lower cost. It bisects the part of the
+// queue in order of cost and scans the ends that tasks requeued out of their place have put out
+// of order: the queue must be the one a scan from the back of all of it gives, whatever the
+// leases, requeues and finished tasks between.
 TEST(TaskTableTest, AddQueuesAfterTheLastTaskOfNoLowerCostWhateverCameBefore) {
   std::mt19937 random(7);
-  for (int round = 0; round < 20; ++round) {
+  for (int round = 0; round < 40; ++round) {
     TaskTable table;
     std::deque<int> expected;  // the queue as a scan from the back builds it
     std::uint64_t next = 1;
+    const int adds = 4 + round % 5;  // of 10: more or fewer requeues between the adds
     for (int step = 0; step < 400; ++step) {
       const int what = static_cast<int>(random() % 10);
-      if (what < 6 || expected.empty()) {
+      if (what < adds || expected.empty()) {
         const double cost = static_cast<double>(random() % 6);  // ties are common
         const int index = table.Add(Task{}, next, cost);
         auto at = expected.end();
@@ -69,15 +71,22 @@ TEST(TaskTableTest, AddQueuesAfterTheLastTaskOfNoLowerCostWhateverCameBefore) {
         const int at = static_cast<int>(random() % expected.size());
         EXPECT_EQ(table.Lease(at, 3, 1.0), expected[static_cast<std::size_t>(at)]);
         expected.erase(expected.begin() + at);
+      } else if (what < 9) {
+        // A queued task finished (a result saved at the last stop, or a straggler's twin).
+        const int at = static_cast<int>(random() % expected.size());
+        table.Finish(expected[static_cast<std::size_t>(at)]);
+        expected.erase(expected.begin() + at);
       } else {
         // Requeue a leased task, if there is one, at the front or the back.
+        std::vector<int> leased;
         for (int i = 0; i < static_cast<int>(table.slots().size()); ++i) {
-          if (table.slot(i).state != TaskSlot::State::kLeased) continue;
-          const bool front = random() % 2 == 0;
-          table.Requeue(i, front);
-          front ? expected.push_front(i) : expected.push_back(i);
-          break;
+          if (table.slot(i).state == TaskSlot::State::kLeased) leased.push_back(i);
         }
+        if (leased.empty()) continue;
+        const int i = leased[random() % leased.size()];
+        const bool front = random() % 2 == 0;
+        table.Requeue(i, front);
+        front ? expected.push_front(i) : expected.push_back(i);
       }
       ASSERT_EQ(table.queue(), expected) << "round " << round << ", step " << step;
     }

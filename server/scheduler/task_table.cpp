@@ -29,18 +29,24 @@ int TaskTable::Add(const Task& task, std::uint64_t& next_id, double cost) {
   slot.cost = cost;
   const int index = static_cast<int>(slots_.size());
   slots_.push_back(std::move(slot));
-  // After the last slot of no lower cost, so that ties keep their order. While the queue is in
-  // order of cost (as a streamed generation's is, but after a task requeued out of its place)
-  // that is the first slot of lower cost, found by bisection: a linear scan made a generation of
-  // 10 000 an O(n²) insert under the scheduler's lock.
+  // After the last slot of no lower cost, so that ties keep their order: the place a scan
+  // from the back finds (a linear scan made a generation of 10 000 an O(n²) insert under the
+  // scheduler's lock). Only the out-of-order ends are scanned; the middle, in order of cost, is
+  // bisected.
   const auto lower = [&](int i) { return slots_[static_cast<std::size_t>(i)].cost < cost; };
+  const auto middle = queue_.begin() + static_cast<std::ptrdiff_t>(unordered_front_);
+  const auto back = queue_.end() - static_cast<std::ptrdiff_t>(unordered_back_);
   auto at = queue_.end();
-  if (queue_.empty()) in_cost_order_ = true;
-  if (in_cost_order_) {
-    at = std::partition_point(queue_.begin(), queue_.end(), [&](int i) { return !lower(i); });
-  } else {
-    while (at != queue_.begin() && lower(*std::prev(at))) --at;
+  while (at != back && lower(*std::prev(at))) --at;
+  if (at == back) {
+    at = std::partition_point(middle, back, [&](int i) { return !lower(i); });
+    if (at == middle) {
+      while (at != queue_.begin() && lower(*std::prev(at))) --at;
+    }
   }
+  // Into an end, one more slot out of order there; into the middle, in its order.
+  if (at > back) ++unordered_back_;
+  if (at < middle) ++unordered_front_;
   queue_.insert(at, index);
   return index;
 }
@@ -48,7 +54,8 @@ int TaskTable::Add(const Task& task, std::uint64_t& next_id, double cost) {
 void TaskTable::Clear() {
   slots_.clear();
   queue_.clear();
-  in_cost_order_ = true;
+  unordered_front_ = 0;
+  unordered_back_ = 0;
   in_flight_ = 0;
   generation_start = -1.0;
   wall_sum_ = 0.0;
@@ -58,7 +65,7 @@ void TaskTable::Clear() {
 
 int TaskTable::Lease(int at, std::uint64_t worker, double now) {
   const int index = queue_[static_cast<std::size_t>(at)];
-  queue_.erase(queue_.begin() + at);
+  EraseAt(static_cast<std::size_t>(at));
   TaskSlot& s = slot(index);
   s.state = TaskSlot::State::kLeased;
   s.worker = worker;
@@ -95,9 +102,19 @@ std::uint64_t TaskTable::TakeOff(int index) {
     return s.worker;
   }
   if (s.state == TaskSlot::State::kQueued) {
-    queue_.erase(std::remove(queue_.begin(), queue_.end(), index), queue_.end());
+    const auto at = std::find(queue_.begin(), queue_.end(), index);
+    if (at != queue_.end()) EraseAt(static_cast<std::size_t>(at - queue_.begin()));
   }
   return 0;
+}
+
+void TaskTable::EraseAt(std::size_t at) {
+  if (at < unordered_front_) {
+    --unordered_front_;
+  } else if (at >= queue_.size() - unordered_back_) {
+    --unordered_back_;
+  }
+  queue_.erase(queue_.begin() + static_cast<std::ptrdiff_t>(at));
 }
 
 std::uint64_t TaskTable::Requeue(int index, bool front) {
@@ -105,15 +122,16 @@ std::uint64_t TaskTable::Requeue(int index, bool front) {
   TaskSlot& s = slot(index);
   s.state = TaskSlot::State::kQueued;
   s.backup = 0;
-  if (queue_.empty()) {
-    in_cost_order_ = true;
-  } else {
-    const double next = slot(front ? queue_.front() : queue_.back()).cost;
-    in_cost_order_ = in_cost_order_ && (front ? s.cost >= next : s.cost <= next);
-  }
+  // Out of its place unless the ordered middle reaches that end and it keeps the order there.
   if (front) {
+    const bool ordered = unordered_front_ == 0 &&
+                         (queue_.size() == unordered_back_ || s.cost >= slot(queue_.front()).cost);
+    if (!ordered) ++unordered_front_;
     queue_.push_front(index);
   } else {
+    const bool ordered = unordered_back_ == 0 &&
+                         (queue_.size() == unordered_front_ || s.cost <= slot(queue_.back()).cost);
+    if (!ordered) ++unordered_back_;
     queue_.push_back(index);
   }
   return holder;

@@ -95,10 +95,15 @@ class TaskTable {
 
  private:
   std::vector<TaskSlot> slots_;
+  // Slot `at` of the queue taken out; the out-of-order ends kept counted.
+  void EraseAt(std::size_t at);
+
   std::deque<int> queue_;  // queued slots, in order
-  // queue_ in order of cost, highest first (Add bisects it then); an empty queue is, whatever
-  // this says (Clear, Add and Requeue set it again then).
-  bool in_cost_order_ = true;
+  // queue_ is in order of cost, highest first, but for its first `unordered_front_` slots
+  // (requeued at the front out of their place) and its last `unordered_back_` (requeued at the
+  // back): Add bisects the ordered middle and scans only the ends.
+  std::size_t unordered_front_ = 0;
+  std::size_t unordered_back_ = 0;
   int in_flight_ = 0;
   double wall_sum_ = 0.0;
   int wall_count_ = 0;
