@@ -808,6 +808,28 @@ TEST(SchedulerTest, ReadyPlacesAreFilledOnlyWhileEachWorkerHasItsShareOfWhatIsLe
   EXPECT_EQ(fitness[0], fitness[1]);
 }
 
+// The taper shares what is left among the live workers' threads: a worker silent past a lease's
+// life (dead, its leases run out or about to) no longer counts, though it is not forgotten yet.
+TEST(SchedulerTest, ASilentWorkersThreadsLeaveThePoolOnceItsLeasesWouldHaveRunOut) {
+  for (const double silent : {5.0, 11.0}) {  // within, past the lease's 10 s
+    FakeClock clock;
+    Scheduler::Options options = Opts(clock);
+    options.hand_over = false;
+    Scheduler s(options);
+    int generations = 0;
+    s.AddProject(Small(8, 1), std::make_unique<CountingSink>(&generations));
+    const std::uint64_t a = s.RegisterWorker("a", 1);
+    s.RegisterWorker("dead", 7);
+    clock.now += silent;
+    ASSERT_TRUE(s.Heartbeat(a, {}).ok());
+    s.Tick();
+    ASSERT_EQ(s.Workers().size(), 2u) << "silent " << silent << " s: not forgotten yet";
+    // 8 queued: a's share is 8 x 1 / 8 = 1 ready place while the silent one's 7 threads
+    // count, its 2 ready places once they do not.
+    EXPECT_EQ(Take(s, a, 8).size(), silent < 10.0 ? 2u : 3u) << "silent " << silent << " s";
+  }
+}
+
 // When nothing is queued, a worker with an idle thread takes over the task leased last to the
 // worker holding the most waiting behind its threads (Options::hand_over), which is told in the
 // answer to its next results. A result from the first holder still counts if it comes first,

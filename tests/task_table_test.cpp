@@ -146,7 +146,7 @@ TEST(WorkerRegistryTest, WorkersAreForgottenWhenSilentAndHoldTheirTasks) {
   EXPECT_EQ(a, 1000u);
   EXPECT_EQ(workers.Find(a)->threads, 1);
   EXPECT_EQ(workers.Find(b)->threads, 4096);
-  EXPECT_EQ(workers.threads(), 4097);  // the pool's, for the prefetch's taper
+  EXPECT_EQ(workers.live_threads(), 4097);  // the pool's, for the prefetch's taper
   workers.Hold(a, 42);
   workers.Hold(99, 42);  // unknown: nothing
   EXPECT_EQ(workers.Find(a)->tasks.size(), 1u);
@@ -154,12 +154,18 @@ TEST(WorkerRegistryTest, WorkersAreForgottenWhenSilentAndHoldTheirTasks) {
   workers.ForgetSilent(60.0, 30.0);  // a last seen at 0, b at 50
   EXPECT_EQ(workers.Find(a), nullptr);
   ASSERT_NE(workers.Find(b), nullptr);
-  EXPECT_EQ(workers.threads(), 4096);
+  workers.CountLive(60.0, 30.0);
+  EXPECT_EQ(workers.live_threads(), 4096);
+  workers.CountLive(81.0, 30.0);  // b silent for 31 s: known, but not counted
+  ASSERT_NE(workers.Find(b), nullptr);
+  EXPECT_EQ(workers.live_threads(), 0);
   EXPECT_FALSE(workers.Seen(a, 61.0));
   const auto infos = workers.Infos(60.0, [](std::uint64_t) { return 2; });
   ASSERT_EQ(infos.size(), 1u);
   EXPECT_EQ(infos[0].tasks_in_flight(), 2u);
   EXPECT_EQ(infos[0].idle_seconds(), 10.0);
+  EXPECT_EQ(workers.Register("c", 3, 81.0), 1002u);
+  EXPECT_EQ(workers.live_threads(), 3);  // a new one counts at once
 }
 
 }  // namespace

@@ -70,8 +70,9 @@ int Scheduler::RoomLocked(std::uint64_t worker, const WorkerRecord& w) const {
 int Scheduler::PrefetchLocked(const WorkerRecord& w) const {
   if (!options_.taper_prefetch) return options_.prefetch;
   const Unleased u = UnleasedLocked();
-  // Its share of them, by its threads against the pool's.
-  const long share = (u.queued + u.coming) * w.threads / std::max(1L, workers_.threads());
+  // Its share of them, by its threads against the live pool's.
+  const long share =
+      (u.queued + u.coming) * w.threads / std::max<long>(w.threads, workers_.live_threads());
   return static_cast<int>(std::min<long>(options_.prefetch, share));
 }
 

@@ -25,8 +25,11 @@ void Scheduler::Tick() {
     ExpireLeasesLocked(now, complete);
     replays_.Expire(now, options_.lease_seconds, options_.task_timeout, options_.max_attempts,
                     deferred.replays);
-    // Silent workers are forgotten (their leases run out on their own).
+    // Silent workers are forgotten (their leases run out on their own); the prefetch's taper
+    // shares what is left among the threads of the workers whose leases would not have run
+    // out (a dead worker's no longer count once they would).
     workers_.ForgetSilent(now, options_.worker_timeout);
+    workers_.CountLive(now, options_.lease_seconds);
     ServeWaitersLocked(deferred);
     // Long polls past their wait answer with nothing; those whose caller has gone, Cancelled.
     for (auto it = waiters_.begin(); it != waiters_.end();) {

@@ -9,7 +9,7 @@ std::uint64_t WorkerRegistry::Register(const std::string& name, int threads, dou
   WorkerRecord& w = workers_[id];
   w.name = name;
   w.threads = std::clamp(threads, 1, 4096);
-  threads_ += w.threads;
+  live_threads_ += w.threads;
   w.registered = w.last_seen = now;
   return id;
 }
@@ -53,8 +53,14 @@ void WorkerRegistry::ForgetSilent(double now, double timeout) {
       ++it;
       continue;
     }
-    threads_ -= it->second.threads;
     it = workers_.erase(it);
+  }
+}
+
+void WorkerRegistry::CountLive(double now, double window) {
+  live_threads_ = 0;
+  for (const auto& [id, w] : workers_) {
+    if (now - w.last_seen <= window) live_threads_ += w.threads;
   }
 }
 

@@ -64,13 +64,16 @@ class WorkerRegistry {
   // `task` is in (out of) `worker`'s hands; nothing for an unknown worker.
   void Hold(std::uint64_t worker, std::uint64_t task);
   void Drop(std::uint64_t worker, std::uint64_t task);
-  // The threads of every worker known.
-  long threads() const { return threads_; }
+  // The threads of the workers alive as of the last CountLive (heard within its window), and of
+  // those registered since.
+  long live_threads() const { return live_threads_; }
   // The worker other than `except` holding the most tasks beyond its threads (waiting: the
   // last it was leased), and how many; 0 when none holds more than its threads.
   std::pair<std::uint64_t, int> MostWaiting(std::uint64_t except) const;
   // Forgets every worker not heard of for more than `timeout` seconds.
   void ForgetSilent(double now, double timeout);
+  // Counts the threads of the workers heard of within the last `window` seconds.
+  void CountLive(double now, double window);
   // Every worker, for `ero workers`; `replays_held(id)` adds the replay tasks each holds.
   std::vector<v1::WorkerInfo> Infos(double now,
                                     const std::function<int(std::uint64_t)>& replays_held) const;
@@ -78,7 +81,7 @@ class WorkerRegistry {
  private:
   std::map<std::uint64_t, WorkerRecord> workers_;
   std::uint64_t next_;
-  long threads_ = 0;
+  long live_threads_ = 0;
 };
 
 }  // namespace ero
