@@ -1,5 +1,5 @@
 // Bytes on the wire per task and per result (issue 16, goal 6): every genome of a real population
-// encoded as the server leases it (the real task codec: genome, the project's complete evaluation
+// encoded as the server leases it (the real task codec: packed genome, the project's complete evaluation
 // settings, ids and seeds), and evaluated once for a real result, then the protobuf sizes of a
 // LeaseResponse and a SubmitResultsRequest with one and with eight of them. From those, what a
 // pool of --cores cores, each evaluation taking --task-ms, costs the server's network.
@@ -10,6 +10,7 @@
 // call also has HEADERS frames (HPACK-compressed after a connection's first call), not counted.
 // Then the batches of tasks deflated as gRPC's message compression would (zlib, levels 1 and 6,
 // as its "gzip"; not enabled in ERO), with the CPU time of compressing and inflating them.
+#include <google/protobuf/wire_format_lite.h>
 #include <zlib.h>
 
 #include <algorithm>
@@ -23,6 +24,8 @@
 #include "bench/population_file.h"
 #include "bench/spec_file.h"
 #include "common/evaluation/evaluation_result.h"
+#include "common/genome/genome_packed.h"
+#include "common/genome/genome_proto.h"
 #include "common/rpc/task_codec.h"
 #include "common/spec/spec_text.h"
 #include "ero/v1/service.pb.h"
@@ -51,7 +54,7 @@ void Row(const char* what, const Stats& s) {
 
 // The sizes of every genome's task, result and the messages carrying them.
 struct Sizes {
-  std::vector<double> task, genome, settings, lease1, lease8, result, submit1, submit8, nodes,
+  std::vector<double> task, genome, message_genome, settings, lease1, lease8, result, submit1, submit8, nodes,
       neurons;
   std::vector<std::string> leases8, leases32;  // serialized LeaseResponses of 8 and 32 tasks
 };
@@ -105,7 +108,12 @@ Sizes Measure(const std::vector<ero::Genome>& genomes, const ero::EvaluationOpti
     const ero::v1::Task t =
         ero::EncodeTask(1000000 + i, 1, 150, static_cast<int>(i), 0, genomes[i], options, seed);
     z.task.push_back(static_cast<double>(t.ByteSizeLong()));
-    z.genome.push_back(static_cast<double>(t.genome().ByteSizeLong()));
+    // (A field's bytes: its tag, its length, its contents.)
+    const auto field = [](std::size_t n) {
+      return static_cast<double>(1 + google::protobuf::internal::WireFormatLite::LengthDelimitedSize(n));
+    };
+    z.genome.push_back(field(t.packed_genome().size()));
+    z.message_genome.push_back(field(ero::ToProto(genomes[i]).ByteSizeLong()));
     z.settings.push_back(static_cast<double>(t.evaluation().ByteSizeLong()));
     z.nodes.push_back(static_cast<double>(genomes[i].nodes.size()));
     std::size_t n = genomes[i].brain.neurons.size();
@@ -142,6 +150,63 @@ Sizes Measure(const std::vector<ero::Genome>& genomes, const ero::EvaluationOpti
   return z;
 }
 
+// The table of message sizes.
+void PrintSizes(const Sizes& z) {
+  std::printf("| %-48s | %8s | %8s | %8s |\n", "bytes (protobuf)", "mean", "median", "max");
+  std::printf("|%s|---:|---:|---:|\n", std::string(50, '-').c_str());
+  Row("task", Of(z.task));
+  Row("  of which the genome (packed)", Of(z.genome));
+  Row("  the genome as a message (protocol 1)", Of(z.message_genome));
+  Row("  of which the evaluation settings", Of(z.settings));
+  Row("LeaseResponse with 1 task", Of(z.lease1));
+  Row("LeaseResponse with 8 tasks, per task", Of(z.lease8));
+  Row("result (TaskResult)", Of(z.result));
+  Row("SubmitResultsRequest with 1 result", Of(z.submit1));
+  Row("SubmitResultsRequest with 8 results, per result", Of(z.submit8));
+}
+
+// Microseconds per genome to write it into a task and serialize it, as a message (protocol 1)
+// and packed (now), and to read it back and check it on a worker; the better of 5 passes over
+// the population. Printed as a table.
+void PrintCodec(const std::vector<ero::Genome>& genomes) {
+  using Clock = std::chrono::steady_clock;
+  const ero::GenomeLimits limits = ero::WireLimits();
+  double best[2][2] = {{1e300, 1e300}, {1e300, 1e300}};  // [packed][decode]
+  std::size_t nodes = 0;
+  for (int pass = 0; pass < 5; ++pass) {
+    for (int packed = 0; packed < 2; ++packed) {
+      std::vector<std::string> tasks;
+      auto start = Clock::now();
+      for (const ero::Genome& g : genomes) {
+        ero::v1::Task t;
+        packed ? ero::PackGenome(g, *t.mutable_packed_genome())
+               : ero::ToProto(g, *t.mutable_genome());
+        tasks.push_back(t.SerializeAsString());
+      }
+      const auto encoded = Clock::now();
+      for (const std::string& bytes : tasks) {
+        ero::v1::Task t;
+        t.ParseFromString(bytes);
+        const auto g = packed ? ero::UnpackGenome(t.packed_genome(), limits)
+                              : ero::FromProto(t.genome(), limits);
+        nodes += g.ok() ? g->nodes.size() : 0;
+      }
+      const double n = static_cast<double>(genomes.size());
+      const std::chrono::duration<double, std::micro> encode = encoded - start;
+      const std::chrono::duration<double, std::micro> decode = Clock::now() - encoded;
+      best[packed][0] = std::min(best[packed][0], encode.count() / n);
+      best[packed][1] = std::min(best[packed][1], decode.count() / n);
+    }
+  }
+  if (nodes == 0) std::exit(3);  // (never: every genome has a node)
+  std::printf("\nA genome into a task and serialized (server), parsed and checked (worker), per genome:\n");
+  std::printf("| %-26s | %10s | %10s |\n", "genome", "encode", "decode");
+  std::printf("|%s|---:|---:|\n", std::string(28, '-').c_str());
+  std::printf("| %-26s | %7.2f us | %7.2f us |\n", "as a message (protocol 1)", best[0][0],
+              best[0][1]);
+  std::printf("| %-26s | %7.2f us | %7.2f us |\n", "packed (now)", best[1][0], best[1][1]);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -175,16 +240,8 @@ int main(int argc, char** argv) {
       "evaluated with %s\n\n",
       genomes.size(), from.c_str(), Of(z.nodes).mean, Of(z.nodes).max, Of(z.neurons).mean,
       Of(z.neurons).max, spec_path.c_str());
-  std::printf("| %-48s | %8s | %8s | %8s |\n", "bytes (protobuf)", "mean", "median", "max");
-  std::printf("|%s|---:|---:|---:|\n", std::string(50, '-').c_str());
-  Row("task", Of(z.task));
-  Row("  of which the genome", Of(z.genome));
-  Row("  of which the evaluation settings", Of(z.settings));
-  Row("LeaseResponse with 1 task", Of(z.lease1));
-  Row("LeaseResponse with 8 tasks, per task", Of(z.lease8));
-  Row("result (TaskResult)", Of(z.result));
-  Row("SubmitResultsRequest with 1 result", Of(z.submit1));
-  Row("SubmitResultsRequest with 8 results, per result", Of(z.submit8));
+  PrintSizes(z);
+  PrintCodec(genomes);
 
   const double rate = cores / (task_ms / 1000.0);
   const double framing = 5 + 9;  // gRPC length prefix + HTTP/2 DATA frame header, per message

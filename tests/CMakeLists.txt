@@ -5,6 +5,7 @@ include(GoogleTest)
 add_executable(ero_tests
   status_test.cpp
   genome_validation_test.cpp
+  genome_packed_test.cpp
   genome_io_test.cpp
   anchor_test.cpp
   phenotype_test.cpp

@@ -318,12 +318,12 @@ TEST_F(RpcTest, WorkerCallsCheckTheirInput) {
   {
     grpc::ClientContext context;
     v1::RegisterRequest request;
-    request.set_protocol_version(kProtocolVersion + 1);
+    request.set_protocol_version(1);  // a worker from before the packed genome (2)
     request.set_threads(1);
     v1::RegisterResponse response;
     const grpc::Status s = workers_->Register(&context, request, &response);
     EXPECT_EQ(s.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
-    EXPECT_THAT(s.error_message(), HasSubstr("protocol version 2 is not this server's (1)"));
+    EXPECT_THAT(s.error_message(), HasSubstr("protocol version 1 is not this server's (2)"));
   }
   {
     grpc::ClientContext context;

@@ -3,6 +3,7 @@ add_library(ero_genome
   genome.cpp
   genome_validation.cpp
   genome_proto.cpp
+  genome_packed.cpp
   genome_io.cpp)
 target_include_directories(ero_genome PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(ero_genome

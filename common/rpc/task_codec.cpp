@@ -6,6 +6,7 @@
 #include <google/protobuf/unknown_field_set.h>
 
 #include "common/evaluation/evaluation_spec.h"
+#include "common/genome/genome_packed.h"
 #include "common/genome/genome_proto.h"
 
 namespace ero {
@@ -59,7 +60,7 @@ void EncodeTaskBorrowing(v1::Task& t, std::uint64_t task_id, std::uint64_t proje
                          int replay_steps_per_frame) {
   EncodeTaskFields(t, task_id, project_id, generation, individual, environment, seed,
                    replay_steps_per_frame);
-  ToProto(genome, *t.mutable_genome());
+  PackGenome(genome, *t.mutable_packed_genome());
   if (t.GetArena() == nullptr) {  // a message off an arena would delete what it was given
     *t.mutable_evaluation() = evaluation;
     return;
@@ -83,7 +84,9 @@ StatusOr<DecodedTask> DecodeTask(const v1::Task& task) {
   }
   StatusOr<EvaluationPlan> plan = EvaluationFromSpec(task.evaluation(), "task.evaluation");
   if (!plan.ok()) return plan.status().WithPrefix(fmt::format("task {}", task.task_id()));
-  StatusOr<Genome> genome = FromProto(task.genome(), WireLimits());
+  StatusOr<Genome> genome = task.packed_genome().empty()
+                                ? FromProto(task.genome(), WireLimits())
+                                : UnpackGenome(task.packed_genome(), WireLimits());
   if (!genome.ok()) return genome.status().WithPrefix(fmt::format("task {}: genome", task.task_id()));
   DecodedTask out;
   out.task_id = task.task_id();

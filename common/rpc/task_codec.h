@@ -17,7 +17,8 @@
 namespace ero {
 
 // Bumped whenever a message changes incompatibly; a worker of another version is refused.
-inline constexpr std::uint32_t kProtocolVersion = 1;
+// 2: a task's genome in its packed form (Task.packed_genome), which a worker of 1 cannot read.
+inline constexpr std::uint32_t kProtocolVersion = 2;
 // The most tasks one lease call may ask for (a worker with more threads asks for this many).
 inline constexpr int kMaxTasksPerLease = 256;
 // The largest message server, workers and clients send or accept.
@@ -40,6 +41,7 @@ v1::Task EncodeTask(std::uint64_t task_id, std::uint64_t project_id, int generat
                     int individual, int environment, const Genome& genome,
                     const v1::EvaluationSpec& evaluation, EvaluationSeed seed,
                     int replay_steps_per_frame = 0);
+// The genome goes in its packed form (Task.packed_genome, common/genome/genome_packed.h).
 // ... written into `t` (empty), with the settings borrowed, not copied, when `t` lives on an
 // arena (the server's lease responses): `evaluation` must then outlive the arena (the lease
 // responses keep it alive on it). Without an arena it is copied. The bytes on the wire are the
@@ -56,8 +58,9 @@ v1::Task EncodeTask(std::uint64_t task_id, std::uint64_t project_id, int generat
 // The genome limits a worker checks tasks against: the widest a project may set.
 GenomeLimits WireLimits();
 
-// InvalidArgument naming the field for a malformed genome, settings out of range, other than
-// one environment, or a replay frame step out of [0, 60].
+// The genome is read from packed_genome when it is set, else from genome. InvalidArgument
+// naming the field (or the packed genome's byte) for a malformed genome, settings out of range,
+// other than one environment, or a replay frame step out of [0, 60].
 StatusOr<DecodedTask> DecodeTask(const v1::Task& task);
 
 // The path of the first field of `message` (or of a message inside it) that this build does
