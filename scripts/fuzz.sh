@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# libFuzzer on what strangers send ERO: project specs and genome files (docs/reliability.md).
+# libFuzzer on what strangers send ERO: project specs, genome files and packed genomes in tasks
+# (docs/reliability.md).
 # Builds build-fuzz/ with clang, AddressSanitizer and UBSan, then runs each target for SECONDS
 # (default 60) from the example specs and creatures. Crashes are written to build-fuzz/crashes/.
 #   scripts/fuzz.sh [SECONDS]
@@ -16,10 +17,11 @@ for p in clang libclang-rt-dev; do
 done
 CC=clang CXX=clang++ cmake -S . -B build-fuzz -DERO_FUZZ=ON -DERO_BUILD_BENCH=OFF \
   -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
-cmake --build build-fuzz -j"$(nproc)" --target spec_fuzz genome_fuzz
+cmake --build build-fuzz -j"$(nproc)" --target spec_fuzz genome_fuzz packed_fuzz
 mkdir -p build-fuzz/crashes
-declare -A seeds=([spec_fuzz]=examples/thesis [genome_fuzz]=examples/creatures)
-for target in spec_fuzz genome_fuzz; do
+declare -A seeds=([spec_fuzz]=examples/thesis [genome_fuzz]=examples/creatures
+               [packed_fuzz]=examples/creatures)
+for target in spec_fuzz genome_fuzz packed_fuzz; do
   corpus="build-fuzz/corpus/$target"
   mkdir -p "$corpus"
   echo "fuzz: $target for ${seconds}s" >&2

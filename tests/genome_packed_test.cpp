@@ -103,17 +103,44 @@ TEST(GenomePackedTest, ABrokenFormIsRefusedNamingTheByte) {
   version[0] = 7;
   EXPECT_THAT(UnpackGenome(version).status().message(),
               HasSubstr("byte 0 (version): 7, this build reads 1"));
-  // Version, root 1, then a node count of 2^32 - 1 in five bytes.
-  const std::string forged = std::string("\x01\x01\xff\xff\xff\xff\x0f", 7) + std::string(64, '\0');
-  EXPECT_THAT(UnpackGenome(forged).status().message(),
-              HasSubstr("byte 2 (node count): 4294967295 would need more than the 64 bytes left"));
+  // Version, root 1, then a node count of 2^32 - 1 in five bytes, of 60, and a six-byte varint.
+  const std::string padding(64, '\0');
+  EXPECT_THAT(UnpackGenome(std::string("\x01\x01\xff\xff\xff\xff\x0f", 7) + padding)
+                  .status()
+                  .message(),
+              HasSubstr("byte 2 (node count): 4294967295 is more than 64"));
+  EXPECT_THAT(UnpackGenome(std::string("\x01\x01\x3c", 3) + padding).status().message(),
+              HasSubstr("byte 2 (node count): 60 would need more than the 64 bytes left"));
+  EXPECT_THAT(UnpackGenome(std::string("\x01\x81\x80\x80\x80\x80\x00", 7) + padding)
+                  .status()
+                  .message(),
+              HasSubstr("byte 1 (root): a varint longer than 5 bytes"));
+  // The last endpoint kind is 11 (to the parts); a flag the source cannot carry is named at once.
+  // Node 2's first connection: after the version, root and count (3), node 1 (marking, size,
+  // joint, limit, empty network: 29), node 2's marking, size, joint and limit (27), its one
+  // neuron (count, marking, function: 3) and its connection count (1).
+  const std::size_t source = 3 + 29 + 27 + 3 + 1;
+  ASSERT_EQ(static_cast<unsigned char>(bytes[source]),
+            static_cast<unsigned>(EndpointKind::kConstant));
+  for (const unsigned kind : {12u, 15u}) {
+    std::string k = bytes;
+    k[source] = static_cast<char>(kind);
+    EXPECT_THAT(UnpackGenome(k).status().message(),
+                HasSubstr(fmt::format("byte {} (connection source): endpoint kind {} is not one "
+                                      "of 0..11",
+                                      source, kind)));
+  }
+  std::string flag = bytes;
+  flag[source] = static_cast<char>(static_cast<unsigned>(EndpointKind::kConstant) | 32);
+  EXPECT_THAT(UnpackGenome(flag).status().message(),
+              HasSubstr(fmt::format("byte {} (connection source): unknown flags in 33", source)));
   std::string joint = bytes;
   joint[4 + 24] = 9;  // version, root, node count, marking (a byte each), size: the joint
   EXPECT_THAT(UnpackGenome(joint).status().message(),
               HasSubstr("byte 28 (node joint): 9 is not one of 0..6"));
   int refused = 0;
   for (std::size_t i = 0; i < bytes.size(); ++i) {
-    for (const unsigned char x : {0x01, 0x10, 0x80, 0xff}) {
+    for (const unsigned x : {0x01u, 0x10u, 0x80u, 0xffu}) {
       std::string changed = bytes;
       changed[i] = static_cast<char>(static_cast<unsigned char>(changed[i]) ^ x);
       const StatusOr<Genome> g = UnpackGenome(changed);

@@ -59,6 +59,7 @@ TEST(TaskTableTest, AddQueuesAfterTheLastTaskOfNoLowerCostWhateverCameBefore) {
     std::deque<int> expected;  // the queue as a scan from the back builds it
     std::uint64_t next = 1;
     const int adds = 4 + round % 5;  // of 10: more or fewer requeues between the adds
+    std::size_t requeues = 0;
     for (int step = 0; step < 400; ++step) {
       const int what = static_cast<int>(random() % 10);
       if (what < adds || expected.empty()) {
@@ -87,9 +88,51 @@ TEST(TaskTableTest, AddQueuesAfterTheLastTaskOfNoLowerCostWhateverCameBefore) {
         const bool front = random() % 2 == 0;
         table.Requeue(i, front);
         front ? expected.push_front(i) : expected.push_back(i);
+        ++requeues;
       }
       ASSERT_EQ(table.queue(), expected) << "round " << round << ", step " << step;
+      // Adds never begin a run: only requeues do, and emptied runs go.
+      ASSERT_LE(table.runs(), std::min<std::size_t>(1 + requeues, std::max<std::size_t>(1, expected.size())));
     }
+  }
+}
+
+// A task requeued out of its place begins a run of its own, at the back (a refused result's)
+// or at the front (a lost lease's); the tasks added behind or before it join a run in order, so
+// that Add bisects it instead of walking the queue, and the queue is still the walk's.
+TEST(TaskTableTest, ATaskRequeuedOutOfPlaceBeginsOneRunAndTheAddsJoinOne) {
+  for (const bool front : {false, true}) {  // requeued where it keeps the order: no new run
+    TaskTable table;
+    std::uint64_t next = 1;
+    const int high = table.Add(Task{}, next, 9.0);
+    const int low = table.Add(Task{}, next, 0.0);  // queue: 9, 0
+    table.Lease(front ? 0 : 1, 3, 1.0);
+    table.Requeue(front ? high : low, front);  // 9 before 0, or 0 after 9
+    EXPECT_EQ(table.queue(), (std::deque<int>{high, low}));
+    EXPECT_EQ(table.runs(), 1u);
+  }
+  std::mt19937 random(3);
+  for (const bool front : {false, true}) {
+    TaskTable table;
+    std::uint64_t next = 1;
+    const int low = table.Add(Task{}, next, 0.0);
+    const int high = table.Add(Task{}, next, 9.0);  // queue: 9, 0
+    table.Lease(front ? 1 : 0, 3, 1.0);
+    table.Requeue(front ? low : high, front);  // 0 before 9, or 9 after 0: out of place
+    EXPECT_EQ(table.runs(), 2u);
+    std::deque<int> expected = table.queue();
+    for (int k = 0; k < 1000; ++k) {
+      // Behind the 9 at the back (costs 1..8); before everything at the front (10..19).
+      const double cost = static_cast<double>(front ? 10 + random() % 10 : 1 + random() % 8);
+      const int index = table.Add(Task{}, next, cost);
+      auto at = expected.end();
+      while (at != expected.begin() && table.slot(*std::prev(at)).cost < cost) --at;
+      expected.insert(at, index);
+    }
+    EXPECT_EQ(table.queue(), expected);
+    EXPECT_EQ(table.runs(), 2u) << (front ? "front" : "back");
+    while (!table.queue().empty()) table.Lease(0, 3, 1.0);
+    EXPECT_EQ(table.runs(), 1u);
   }
 }
 

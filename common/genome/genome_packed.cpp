@@ -1,6 +1,7 @@
 #include "common/genome/genome_packed.h"
 
 #include <cstdint>
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -18,7 +19,7 @@ constexpr unsigned kBiasFollows = 4;
 constexpr unsigned kKindBits = 15;
 constexpr unsigned kDisabled = 16;
 constexpr unsigned kInputFollows = 32;
-constexpr int kEndpointKinds = 13;
+constexpr int kEndpointKinds = static_cast<int>(EndpointKind::kToParts) + 1;
 
 // Writing ----------------------------------------------------------------------------------
 
@@ -69,10 +70,11 @@ class Reader {
  public:
   explicit Reader(std::string_view bytes) : bytes_(bytes) {}
 
+  // Every varint of the form is of 32 bits at most: 5 bytes.
   std::uint64_t Varint(const char* what, std::uint64_t most) {
     std::uint64_t v = 0;
     const std::size_t start = at_;
-    for (int shift = 0; shift < 64; shift += 7) {
+    for (int shift = 0; shift < 35; shift += 7) {
       if (!Have(1, what)) return 0;
       const auto byte = static_cast<unsigned char>(bytes_[at_++]);
       v |= static_cast<std::uint64_t>(byte & 0x7f) << shift;
@@ -81,7 +83,7 @@ class Reader {
         return ok() ? v : 0;
       }
     }
-    Fail(start, what, "a varint longer than 10 bytes");
+    Fail(start, what, "a varint longer than 5 bytes");
     return 0;
   }
 
@@ -102,11 +104,11 @@ class Reader {
     return d;
   }
 
-  // A count of elements of at least `least_bytes` each, which the bytes left must hold (so that
-  // a forged count allocates nothing).
-  std::size_t Count(const char* what, std::size_t least_bytes) {
+  // A count of at most `most` elements of at least `least_bytes` each, which the bytes left
+  // must hold (so that a forged count allocates little).
+  std::size_t Count(const char* what, int most, std::size_t least_bytes) {
     const std::size_t start = at_;
-    const std::uint64_t n = Varint(what, UINT32_MAX);
+    const std::uint64_t n = Varint(what, static_cast<std::uint64_t>(std::max(0, most)));
     if (ok() && n > (bytes_.size() - at_) / least_bytes) {
       Fail(start, what, fmt::format("{} would need more than the {} bytes left", n,
                                     bytes_.size() - at_));
@@ -143,43 +145,45 @@ constexpr std::size_t kLeastNeuralConnection = 12;
 constexpr std::size_t kLeastNode = 1 + 24 + 1 + 1 + 2;
 constexpr std::size_t kLeastConnection = 3 + 56 + 1;
 
-Endpoint GetEndpoint(Reader& r, unsigned& flags, const char* what) {
+// An endpoint, whose kind byte may carry the flags `allowed` besides the kind; `flags` receives
+// them.
+Endpoint GetEndpoint(Reader& r, unsigned allowed, unsigned& flags, const char* what) {
   const std::size_t at = r.at();
   const unsigned byte = r.Byte(what);
-  Endpoint e;
   if (static_cast<int>(byte & kKindBits) >= kEndpointKinds) {
     r.Fail(at, what, fmt::format("endpoint kind {} is not one of 0..{}", byte & kKindBits,
                                  kEndpointKinds - 1));
   }
-  e.kind = static_cast<EndpointKind>(byte & kKindBits);
   flags = byte & ~kKindBits;
+  if ((flags & ~allowed) != 0) r.Fail(at, what, fmt::format("unknown flags in {}", byte));
+  Endpoint e;
+  e.kind = static_cast<EndpointKind>(byte & kKindBits);
   e.index = static_cast<std::uint32_t>(r.Varint(what, UINT32_MAX));
   return e;
 }
 
-NeuralNetwork GetNetwork(Reader& r) {
+NeuralNetwork GetNetwork(Reader& r, const GenomeLimits& limits) {
   NeuralNetwork network;
-  network.neurons.resize(r.Count("neuron count", kLeastNeuron));
+  network.neurons.resize(r.Count("neuron count", limits.max_neurons, kLeastNeuron));
   for (Neuron& n : network.neurons) {
     n.marking = static_cast<std::uint32_t>(r.Varint("neuron marking", UINT32_MAX));
     const std::size_t at = r.at();
     const unsigned byte = r.Byte("neuron function");
     if ((byte & ~kBiasFollows) >= static_cast<unsigned>(kTransferFunctionCount)) {
-      r.Fail(at, "neuron function", fmt::format("{} is not a function and a flag", byte));
+      r.Fail(at, "neuron function",
+             fmt::format("{} is not a function (0..{}) with the bias flag ({})", byte,
+                         kTransferFunctionCount - 1, kBiasFollows));
     }
     n.function = static_cast<TransferFunction>(byte & 3);
     if (byte & kBiasFollows) n.bias = r.Double("neuron bias");
   }
-  network.connections.resize(r.Count("neural connection count", kLeastNeuralConnection));
+  network.connections.resize(r.Count("neural connection count", limits.max_neural_connections,
+                                     kLeastNeuralConnection));
   for (NeuralConnection& c : network.connections) {
     unsigned flags = 0;
-    const std::size_t at = r.at();
-    c.source = GetEndpoint(r, flags, "connection source");
-    if ((flags & ~kDisabled) != 0) r.Fail(at, "connection source", "unknown flags");
+    c.source = GetEndpoint(r, kDisabled, flags, "connection source");
     c.enabled = (flags & kDisabled) == 0;
-    const std::size_t target_at = r.at();
-    c.target = GetEndpoint(r, flags, "connection target");
-    if ((flags & ~kInputFollows) != 0) r.Fail(target_at, "connection target", "unknown flags");
+    c.target = GetEndpoint(r, kInputFollows, flags, "connection target");
     if (flags & kInputFollows) {
       c.input = static_cast<std::uint32_t>(r.Varint("connection input", UINT32_MAX));
     }
@@ -188,9 +192,22 @@ NeuralNetwork GetNetwork(Reader& r) {
   return network;
 }
 
+// The most bytes a network and a genome take (varints of 5 bytes at most), so that the writes
+// never grow the string.
+std::size_t MostBytes(const NeuralNetwork& network) {
+  return 10 + network.neurons.size() * (5 + 1 + 8) + network.connections.size() * (2 * 6 + 5 + 8);
+}
+
+std::size_t MostBytes(const Genome& genome) {
+  std::size_t n = 1 + 5 + 5 + 5 + MostBytes(genome.brain) + genome.connections.size() * (15 + 64 + 1);
+  for (const MorphNode& node : genome.nodes) n += 5 + 24 + 1 + 5 + MostBytes(node.network);
+  return n;
+}
+
 }  // namespace
 
 void PackGenome(const Genome& genome, std::string& out) {
+  out.reserve(out.size() + MostBytes(genome));
   PutByte(out, kPackedGenomeVersion);
   PutVarint(out, genome.root);
   PutVarint(out, genome.nodes.size());
@@ -236,7 +253,7 @@ StatusOr<Genome> UnpackGenome(std::string_view bytes, const GenomeLimits& limits
   }
   Genome genome;
   genome.root = static_cast<std::uint32_t>(r.Varint("root", UINT32_MAX));
-  genome.nodes.resize(r.Count("node count", kLeastNode));
+  genome.nodes.resize(r.Count("node count", limits.max_nodes, kLeastNode));
   for (MorphNode& node : genome.nodes) {
     node.marking = static_cast<std::uint32_t>(r.Varint("node marking", UINT32_MAX));
     for (int i = 0; i < 3; ++i) node.size[i] = r.Double("node size");
@@ -248,9 +265,9 @@ StatusOr<Genome> UnpackGenome(std::string_view bytes, const GenomeLimits& limits
     node.joint = static_cast<JointType>(joint);
     node.recursive_limit = static_cast<int>(
         r.Varint("node recursive_limit", static_cast<std::uint64_t>(limits.max_recursive_limit)));
-    node.network = GetNetwork(r);
+    node.network = GetNetwork(r, limits);
   }
-  genome.connections.resize(r.Count("connection count", kLeastConnection));
+  genome.connections.resize(r.Count("connection count", limits.max_connections, kLeastConnection));
   for (MorphConnection& c : genome.connections) {
     c.marking = static_cast<std::uint32_t>(r.Varint("connection marking", UINT32_MAX));
     c.source = static_cast<std::uint32_t>(r.Varint("connection source", UINT32_MAX));
@@ -267,7 +284,7 @@ StatusOr<Genome> UnpackGenome(std::string_view bytes, const GenomeLimits& limits
     for (unsigned axis = 0; axis < 3; ++axis) c.reflect[axis] = (flags & (kReflectX << axis)) != 0;
     if (flags & kScaleFollows) c.scale = r.Double("connection scale");
   }
-  genome.brain = GetNetwork(r);
+  genome.brain = GetNetwork(r, limits);
   if (r.ok() && !r.done()) r.FailHere("end", "bytes left over after the genome");
   if (!r.ok()) return InvalidArgumentError(r.problem());
   if (Status s = ValidateGenome(genome, limits); !s.ok()) return s;

@@ -1,7 +1,7 @@
 // A genome's packed wire form (issue 16, goal 6): what the server sends a worker for each task
 // (ero.v1.Task.packed_genome) instead of the ero.v1.Genome message. The same genome in about
-// 60 % of the message's bytes, written straight from the domain form (no message tree to build,
-// size and free), and read back exactly: every double's bits, every marking, every flag.
+// two thirds of the message's bytes, written straight from the domain form (no message tree to
+// build, size and free), and read back exactly: every double's bits, every marking, every flag.
 //
 // The format (version 1): a version byte (1), then little-endian varints and raw IEEE doubles:
 //
@@ -15,8 +15,9 @@
 //   endpoint   = byte (kind | 16 disabled (on the source) | 32 input follows (on the target)),
 //                index:varint
 //
-// Reading checks the form (every count, enum and varint in range, nothing cut short or left
-// over) and then the genome rules, like FromProto.
+// Reading checks the form (every count within the limits and the bytes left, every enum in
+// range, varints of 5 bytes at most, no unknown flag, nothing cut short or left over) and then
+// the genome rules, like FromProto.
 #pragma once
 
 #include <string>

@@ -29,33 +29,37 @@ int TaskTable::Add(const Task& task, std::uint64_t& next_id, double cost) {
   slot.cost = cost;
   const int index = static_cast<int>(slots_.size());
   slots_.push_back(std::move(slot));
-  // After the last slot of no lower cost, so that ties keep their order: the place a scan
-  // from the back finds (a linear scan made a generation of 10 000 an O(n²) insert under the
-  // scheduler's lock). Only the out-of-order ends are scanned; the middle, in order of cost, is
-  // bisected.
+  // After the last slot of no lower cost, so that ties keep their order: the place a walk from
+  // the back finds (a linear walk made a generation of 10 000 an O(n²) insert under the
+  // scheduler's lock). The queue is a few runs, each in order of cost: a run whose first (its
+  // costliest) slot is of lower cost is passed whole, as the walk would, and the place is found
+  // in the first that is not by bisection.
   const auto lower = [&](int i) { return slots_[static_cast<std::size_t>(i)].cost < cost; };
-  const auto middle = queue_.begin() + static_cast<std::ptrdiff_t>(unordered_front_);
-  const auto back = queue_.end() - static_cast<std::ptrdiff_t>(unordered_back_);
-  auto at = queue_.end();
-  while (at != back && lower(*std::prev(at))) --at;
-  if (at == back) {
-    at = std::partition_point(middle, back, [&](int i) { return !lower(i); });
-    if (at == middle) {
-      while (at != queue_.begin() && lower(*std::prev(at))) --at;
+  std::size_t end = queue_.size();
+  std::size_t at = 0;  // before everything when every slot is of lower cost
+  for (std::size_t r = run_starts_.size() + 1; r-- > 0;) {
+    const std::size_t start = r == 0 ? 0 : run_starts_[r - 1];
+    if (start == end) continue;
+    if (lower(queue_[start])) {
+      end = start;
+      continue;
     }
+    const auto first = queue_.begin() + static_cast<std::ptrdiff_t>(start);
+    const auto last = queue_.begin() + static_cast<std::ptrdiff_t>(end);
+    at = static_cast<std::size_t>(
+        std::partition_point(first, last, [&](int i) { return !lower(i); }) - queue_.begin());
+    break;
   }
-  // Into an end, one more slot out of order there; into the middle, in its order.
-  if (at > back) ++unordered_back_;
-  if (at < middle) ++unordered_front_;
-  queue_.insert(at, index);
+  // It joins the run before `at` (or the first): the runs from `at` on start one later.
+  queue_.insert(queue_.begin() + static_cast<std::ptrdiff_t>(at), index);
+  for (std::size_t& start : run_starts_) start += start >= at ? 1 : 0;
   return index;
 }
 
 void TaskTable::Clear() {
   slots_.clear();
   queue_.clear();
-  unordered_front_ = 0;
-  unordered_back_ = 0;
+  run_starts_.clear();
   in_flight_ = 0;
   generation_start = -1.0;
   wall_sum_ = 0.0;
@@ -109,12 +113,16 @@ std::uint64_t TaskTable::TakeOff(int index) {
 }
 
 void TaskTable::EraseAt(std::size_t at) {
-  if (at < unordered_front_) {
-    --unordered_front_;
-  } else if (at >= queue_.size() - unordered_back_) {
-    --unordered_back_;
-  }
   queue_.erase(queue_.begin() + static_cast<std::ptrdiff_t>(at));
+  // The runs after it start one earlier; a run left empty is no more.
+  std::size_t previous = 0;
+  std::size_t kept = 0;
+  for (std::size_t start : run_starts_) {
+    if (start > at) --start;
+    if (start == previous || start >= queue_.size()) continue;
+    run_starts_[kept++] = previous = start;
+  }
+  run_starts_.resize(kept);
 }
 
 std::uint64_t TaskTable::Requeue(int index, bool front) {
@@ -122,16 +130,14 @@ std::uint64_t TaskTable::Requeue(int index, bool front) {
   TaskSlot& s = slot(index);
   s.state = TaskSlot::State::kQueued;
   s.backup = 0;
-  // Out of its place unless the ordered middle reaches that end and it keeps the order there.
+  // First or last in line: a run of its own unless it keeps the order of the run it joins.
   if (front) {
-    const bool ordered = unordered_front_ == 0 &&
-                         (queue_.size() == unordered_back_ || s.cost >= slot(queue_.front()).cost);
-    if (!ordered) ++unordered_front_;
+    const bool own = !queue_.empty() && s.cost < slot(queue_.front()).cost;
+    for (std::size_t& start : run_starts_) ++start;
+    if (own) run_starts_.insert(run_starts_.begin(), 1);
     queue_.push_front(index);
   } else {
-    const bool ordered = unordered_back_ == 0 &&
-                         (queue_.size() == unordered_front_ || s.cost <= slot(queue_.back()).cost);
-    if (!ordered) ++unordered_back_;
+    if (!queue_.empty() && s.cost > slot(queue_.back()).cost) run_starts_.push_back(queue_.size());
     queue_.push_back(index);
   }
   return holder;

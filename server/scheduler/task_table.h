@@ -62,6 +62,8 @@ class TaskTable {
   const std::vector<TaskSlot>& slots() const { return slots_; }
   TaskSlot& slot(int index) { return slots_[static_cast<std::size_t>(index)]; }
   const std::deque<int>& queue() const { return queue_; }
+  // The runs the queue is in, each in order of cost (1 until a task is requeued out of place).
+  std::size_t runs() const { return run_starts_.size() + 1; }
   int in_flight() const { return in_flight_; }
 
   // Leases the slot at queue position `at` to `worker`; returns the slot's index.
@@ -95,15 +97,14 @@ class TaskTable {
 
  private:
   std::vector<TaskSlot> slots_;
-  // Slot `at` of the queue taken out; the out-of-order ends kept counted.
+  // Slot `at` of the queue taken out; the runs kept.
   void EraseAt(std::size_t at);
 
   std::deque<int> queue_;  // queued slots, in order
-  // queue_ is in order of cost, highest first, but for its first `unordered_front_` slots
-  // (requeued at the front out of their place) and its last `unordered_back_` (requeued at the
-  // back): Add bisects the ordered middle and scans only the ends.
-  std::size_t unordered_front_ = 0;
-  std::size_t unordered_back_ = 0;
+  // queue_ is runs of slots each in order of cost, highest first: [0, run_starts_[0]),
+  // [run_starts_[0], run_starts_[1]), ..., [run_starts_.back(), size). One run while no task is
+  // requeued out of its place; each such requeue begins another (and Add bisects a run).
+  std::vector<std::size_t> run_starts_;
   int in_flight_ = 0;
   double wall_sum_ = 0.0;
   int wall_count_ = 0;
