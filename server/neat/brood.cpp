@@ -1,6 +1,7 @@
 #include "server/neat/brood.h"
 
 #include <algorithm>
+#include <chrono>
 #include <utility>
 
 #include "common/genome/genome_validation.h"
@@ -11,9 +12,12 @@ namespace {
 
 constexpr std::uint32_t kNoMore = 1;
 // The checking thread sleeps while it has caught up; it is woken for each of the first few
-// children (the first tasks of a streamed generation wait for them), then every few (a child
-// takes tens of microseconds to make, a wake-up a few), and at the end.
-constexpr std::size_t kWakeEvery = 4;
+// children (the first tasks of a streamed generation wait for them), then every so many or
+// after so long, whichever comes first (an evolved child takes tens of microseconds to make, a
+// small one a few, and a wake-up a few: it was every 4 children), and at the end.
+constexpr std::size_t kWakeFirst = 4;
+constexpr std::size_t kWakeEvery = 32;
+constexpr std::chrono::microseconds kWakeAfter{200};
 constexpr std::size_t kMostPublished = std::size_t{1} << 30;
 
 }  // namespace
@@ -49,7 +53,12 @@ void Brood::Add(Individual individual, bool check, const MarkingCounters& markin
   ++size_;
   if (!checker_.joinable()) return;
   published_.store(static_cast<std::uint32_t>(size_ << 1), std::memory_order_release);
-  if (size_ <= kWakeEvery || size_ % kWakeEvery == 0) published_.notify_one();
+  const auto now = std::chrono::steady_clock::now();
+  if (size_ <= kWakeFirst || size_ - woken_size_ >= kWakeEvery || now - woken_at_ >= kWakeAfter) {
+    woken_size_ = size_;
+    woken_at_ = now;
+    published_.notify_one();
+  }
 }
 
 void Brood::Check() {
@@ -91,6 +100,7 @@ std::vector<Individual> Brood::Take(int* replaced) {
   markings_.clear();
   check_.clear();
   size_ = 0;
+  woken_size_ = 0;
   checked_ = 0;
   replaced_ = 0;
   return taken;

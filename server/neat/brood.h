@@ -16,6 +16,7 @@
 #pragma once
 
 #include <atomic>
+#include <chrono>
 #include <cstddef>
 #include <cstdint>
 #include <thread>
@@ -64,6 +65,9 @@ class Brood {
   std::vector<MarkingCounters> markings_;
   std::vector<char> check_;  // whether individual i is a child to check
   std::size_t size_ = 0;
+  // When the checking thread was last woken: at which size, and when.
+  std::size_t woken_size_ = 0;
+  std::chrono::steady_clock::time_point woken_at_{};
   // How far the checks got, and how many were replaced: the checking thread's while it runs.
   std::size_t checked_ = 0;
   int replaced_ = 0;
