@@ -43,7 +43,11 @@
 //   bound          the shortest the generation could take, whatever the order and with no
 //                  round trips (Bound)
 //
-// and "generation", the seconds one generation takes the server now (+hand-over).
+// and "generation", the seconds one generation takes the server now (+hand-over), and where
+// the rest of the workers' time goes then (Idle, lease_model.h; shares of workers x generation,
+// so that efficiency + the three = 100 %): "start", before each worker's first task (the first
+// child made, the first round trip); "tail", after each worker's last task that counted until
+// the generation's last result; "between", waits between a worker's tasks.
 //
 //   efficiency_bench --from FINAL_POPULATION.json [--spec SPEC] [--latency-ms L]
 //                    [--workers 2,20,260]
@@ -308,19 +312,24 @@ void PrintStreamed(const Args& args, const std::vector<double>& tasks,
                    const std::vector<QueuedTask>& streamed, const std::vector<QueuedTask>& known) {
   const double simulating = std::accumulate(tasks.begin(), tasks.end(), 0.0);
   std::printf("streamed (each child queued once it is final):\n");
-  std::printf("%8s %12s %11s %11s %11s %11s %11s\n", "workers", "generation", "streamed",
-              "+taper", "+hand-over", "known times", "bound");
+  std::printf("%8s %12s %11s %11s %11s %11s %11s %7s %7s %7s\n", "workers", "generation",
+              "streamed", "+taper", "+hand-over", "known times", "bound", "start", "tail",
+              "between");
   const Policy back{2, true}, taper{2, true, true}, hand_over{2, true, true, true};
   for (int w : args.workers) {
     auto efficiency = [&](const std::vector<QueuedTask>& queued, Policy policy) {
       return 100.0 * simulating /
              (static_cast<double>(w) * Makespan(queued, w, args.latency, policy));
     };
-    std::printf("%8d %10.3f s %10.1f%% %10.1f%% %10.1f%% %10.1f%% %10.1f%%\n", w,
-                Makespan(streamed, w, args.latency, hand_over), efficiency(streamed, back),
-                efficiency(streamed, taper), efficiency(streamed, hand_over),
-                efficiency(known, hand_over),
-                100.0 * simulating / (static_cast<double>(w) * Bound(streamed, w)));
+    ero::bench::Idle idle;
+    const double now = Makespan(streamed, w, args.latency, hand_over, &idle);
+    const double share = 100.0 / (static_cast<double>(w) * now);
+    std::printf("%8d %10.3f s %10.1f%% %10.1f%% %10.1f%% %10.1f%% %10.1f%% %6.1f%% %6.1f%% "
+                "%6.1f%%\n",
+                w, now, efficiency(streamed, back), efficiency(streamed, taper),
+                share * simulating, efficiency(known, hand_over),
+                100.0 * simulating / (static_cast<double>(w) * Bound(streamed, w)),
+                share * idle.start, share * idle.tail, share * idle.between);
   }
 }
 

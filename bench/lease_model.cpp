@@ -30,7 +30,7 @@ class Model {
     }
   }
 
-  double Run() {
+  double Run(Idle* idle) {
     for (int w = 0; w < Workers(); ++w) Call(w, 0.0);
     while (!events_.empty()) {
       const auto [now, w, kind] = events_.top();
@@ -49,7 +49,10 @@ class Model {
         arriving_[static_cast<std::size_t>(w)].clear();
       } else {
         k.busy_until = -1.0;
-        if (done_[k.running] < 0.0) done_[k.running] = now;
+        if (done_[k.running] < 0.0) {
+          done_[k.running] = now;
+          k.last_counted = now;
+        }
         // The answer to this result tells it of the tasks taken over from it so far.
         for (auto& [task, taken] : k.taken) {
           if (taken.at <= now) taken.heard = std::min(taken.heard, now + latency_);
@@ -63,7 +66,18 @@ class Model {
         for (int v = 0; v < Workers(); ++v) Call(v, now);
       }
     }
-    return done_.empty() ? 0.0 : *std::max_element(done_.begin(), done_.end());
+    const double end = done_.empty() ? 0.0 : *std::max_element(done_.begin(), done_.end());
+    if (idle != nullptr) {
+      *idle = Idle{};
+      double work = 0.0;
+      for (const QueuedTask& t : tasks_) work += t.seconds;
+      for (const Worker& k : pool_) {
+        idle->start += k.first_start < 0.0 ? end : k.first_start;
+        idle->tail += k.last_counted < 0.0 ? 0.0 : end - k.last_counted;
+      }
+      idle->between = static_cast<double>(pool_.size()) * end - work - idle->start - idle->tail;
+    }
+    return end;
   }
 
  private:
@@ -71,6 +85,8 @@ class Model {
   struct Worker {
     std::deque<std::size_t> ready;  // positions in tasks_, leased and not started
     double busy_until = -1.0;       // < 0: idle
+    double first_start = -1.0;      // < 0: nothing started yet
+    double last_counted = -1.0;     // the end of its last task whose result counted; < 0: none
     std::size_t running = 0;
     bool calling = false;
     struct Taken {
@@ -158,6 +174,7 @@ class Model {
       const auto taken = k.taken.find(t);
       if (done_[t] >= 0.0 || (taken != k.taken.end() && taken->second.heard <= now)) continue;
       k.running = t;
+      if (k.first_start < 0.0) k.first_start = now;
       k.busy_until = now + tasks_[t].seconds;
       events_.emplace(k.busy_until, w, kEnded);
     }
@@ -184,8 +201,9 @@ std::vector<QueuedTask> AtOnce(const std::vector<double>& tasks) {
   return queued;
 }
 
-double Makespan(const std::vector<QueuedTask>& tasks, int workers, double latency, Policy policy) {
-  return Model(tasks, workers, latency, policy).Run();
+double Makespan(const std::vector<QueuedTask>& tasks, int workers, double latency, Policy policy,
+                Idle* idle) {
+  return Model(tasks, workers, latency, policy).Run(idle);
 }
 
 double Bound(const std::vector<QueuedTask>& tasks, int workers) {

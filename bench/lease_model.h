@@ -43,7 +43,22 @@ std::vector<QueuedTask> AtOnce(const std::vector<double>& tasks);
 // the others takes its place in the queue when it comes; while more is coming, a worker's call
 // is answered only with all it has room for (or 32), and a worker that could not be is answered
 // when enough has come (the server answers its long poll).
-double Makespan(const std::vector<QueuedTask>& tasks, int workers, double latency, Policy policy);
+// `idle`, if given, is told where the workers' time not spent on the generation's work went.
+struct Idle;
+double Makespan(const std::vector<QueuedTask>& tasks, int workers, double latency, Policy policy,
+                Idle* idle = nullptr);
+
+// The workers' time in one generation that is not its work, in worker-seconds: the three add up
+// to workers × makespan − the tasks' seconds.
+struct Idle {
+  double start = 0.0;  // before each worker's first task (the first child, the first round trip);
+                       // a worker that runs nothing, the whole generation
+  double tail = 0.0;   // after each worker's last task whose result counted, until the
+                       // generation's last result, a task run twice after it included (0 for
+                       // a worker none of whose results counted)
+  double between = 0.0;  // the rest: waits between a worker's tasks, tasks run twice before
+                         // its last result that counted
+};
 
 // The shortest a generation of `tasks` could take on `workers` one-thread workers, whatever the
 // order and with no round trips: no task starts before it is queued, and no worker runs two at

@@ -16,7 +16,8 @@ GENERATIONS=${GENERATIONS:-10}
 PORT=${PORT:-50471}
 METRICS=${METRICS:-9471}
 D=$(mktemp -d /tmp/ero_worker_efficiency.XXXXXX)
-trap 'kill $(jobs -p) 2>/dev/null || true; rm -rf "$D"' EXIT
+# (Waited for, so that a run right after this one finds the port free again.)
+trap 'kill $(jobs -p) 2>/dev/null || true; wait 2>/dev/null || true; rm -rf "$D"' EXIT
 cat > "$D/spec.txtpb" <<SPEC
 name: "worker_efficiency"
 seed: 1

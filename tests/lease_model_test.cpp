@@ -35,6 +35,33 @@ TEST(LeaseModelTest, AnIdleWorkerTakesOverATaskWaitingOnAnother) {
   EXPECT_DOUBLE_EQ(Makespan(AtOnce({1.0, 4.0}), 2, kTrip, hand_over), 4.0 + kTrip);
 }
 
+TEST(LeaseModelTest, TheIdleTimeIsSplitIntoTheStartTheTailAndTheWaitsBetween) {
+  // Three tasks of 1 s on two workers, a task a call: the first runs two, from kTrip to
+  // 1 + kTrip and from 1 + 2 kTrip (a round trip between them) to 2 + 2 kTrip; the second
+  // runs one, from kTrip, and is idle after it until the end.
+  Idle idle;
+  const double makespan = Makespan(AtOnce({1.0, 1.0, 1.0}), 2, kTrip, Policy{0}, &idle);
+  EXPECT_DOUBLE_EQ(makespan, 2.0 + 2 * kTrip);
+  EXPECT_DOUBLE_EQ(idle.start, 2 * kTrip);
+  EXPECT_DOUBLE_EQ(idle.tail, 1.0 + kTrip);
+  EXPECT_NEAR(idle.between, kTrip, 1e-12);
+  EXPECT_NEAR(idle.start + idle.tail + idle.between + 3.0, 2 * makespan, 1e-12);
+  // A worker that runs nothing is idle from the start: one task, two workers.
+  EXPECT_DOUBLE_EQ(Makespan(AtOnce({1.0}), 2, kTrip, Policy{0}, &idle), 1.0 + kTrip);
+  EXPECT_DOUBLE_EQ(idle.start, kTrip + 1.0 + kTrip);
+  EXPECT_DOUBLE_EQ(idle.tail, 0.0);
+  // A task run twice after a worker's last result that counted is in its tail: the first
+  // takes both and starts the second (4 s) at 1 + kTrip, before it hears that the other, idle,
+  // took it over at 0 and started it at kTrip. The other's result counts, at 4 + kTrip; the first's tail is all after its first
+  // task, its run of the second included.
+  Policy hand_over{2};
+  hand_over.hand_over = true;
+  EXPECT_DOUBLE_EQ(Makespan(AtOnce({1.0, 4.0}), 2, kTrip, hand_over, &idle), 4.0 + kTrip);
+  EXPECT_DOUBLE_EQ(idle.start, 2 * kTrip);
+  EXPECT_DOUBLE_EQ(idle.tail, 3.0);
+  EXPECT_NEAR(idle.between, 0.0, 1e-12);
+}
+
 TEST(LeaseModelTest, AStreamedTaskStartsOnceQueuedAndTheBoundSaysSo) {
   // Two at once and one queued at 5 s, on two workers: the last cannot end before 6 s.
   const std::vector<QueuedTask> tasks = {{1.0, 0.0}, {1.0, 0.0}, {1.0, 5.0}};
