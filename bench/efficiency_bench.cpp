@@ -47,7 +47,8 @@
 // the rest of the workers' time goes then (Idle, lease_model.h; shares of workers x generation,
 // so that efficiency + the three = 100 %): "start", before each worker's first task (the first
 // child made, the first round trip); "tail", after each worker's last task that counted until
-// the generation's last result; "between", waits between a worker's tasks.
+// the generation's last result; "between", waits between a worker's tasks (and a task run
+// twice before its last result that counted).
 //
 //   efficiency_bench --from FINAL_POPULATION.json [--spec SPEC] [--latency-ms L]
 //                    [--workers 2,20,260]

@@ -35,19 +35,6 @@ struct QueuedTask {
 // The tasks in queue order, all queued at once.
 std::vector<QueuedTask> AtOnce(const std::vector<double>& tasks);
 
-// The seconds from the first lease to the last result of one generation whose tasks, in queue
-// order, are `tasks`, on `workers` one-thread workers: each worker leases as many tasks as its
-// thread and its prefetch have room for, in one call that takes `latency` seconds, whenever it
-// has room and no call under way; its thread runs the tasks in the order they came. Without
-// prefetch this is greedy list scheduling with a round trip per task. A task queued later than
-// the others takes its place in the queue when it comes; while more is coming, a worker's call
-// is answered only with all it has room for (or 32), and a worker that could not be is answered
-// when enough has come (the server answers its long poll).
-// `idle`, if given, is told where the workers' time not spent on the generation's work went.
-struct Idle;
-double Makespan(const std::vector<QueuedTask>& tasks, int workers, double latency, Policy policy,
-                Idle* idle = nullptr);
-
 // The workers' time in one generation that is not its work, in worker-seconds: the three add up
 // to workers × makespan − the tasks' seconds.
 struct Idle {
@@ -59,6 +46,18 @@ struct Idle {
   double between = 0.0;  // the rest: waits between a worker's tasks, tasks run twice before
                          // its last result that counted
 };
+
+// The seconds from the first lease to the last result of one generation whose tasks, in queue
+// order, are `tasks`, on `workers` one-thread workers: each worker leases as many tasks as its
+// thread and its prefetch have room for, in one call that takes `latency` seconds, whenever it
+// has room and no call under way; its thread runs the tasks in the order they came. Without
+// prefetch this is greedy list scheduling with a round trip per task. A task queued later than
+// the others takes its place in the queue when it comes; while more is coming, a worker's call
+// is answered only with all it has room for (or 32), and a worker that could not be is answered
+// when enough has come (the server answers its long poll).
+// `idle`, if given, is told where the workers' time not spent on the generation's work went.
+double Makespan(const std::vector<QueuedTask>& tasks, int workers, double latency, Policy policy,
+                Idle* idle = nullptr);
 
 // The shortest a generation of `tasks` could take on `workers` one-thread workers, whatever the
 // order and with no round trips: no task starts before it is queued, and no worker runs two at

@@ -52,8 +52,8 @@ TEST(LeaseModelTest, TheIdleTimeIsSplitIntoTheStartTheTailAndTheWaitsBetween) {
   EXPECT_DOUBLE_EQ(idle.tail, 0.0);
   // A task run twice after a worker's last result that counted is in its tail: the first
   // takes both and starts the second (4 s) at 1 + kTrip, before it hears that the other, idle,
-  // took it over at 0 and started it at kTrip. The other's result counts, at 4 + kTrip; the first's tail is all after its first
-  // task, its run of the second included.
+  // took it over at 0 and started it at kTrip. The other's result counts, at 4 + kTrip; the
+  // first's tail is all after its first task, its run of the second included.
   Policy hand_over{2};
   hand_over.hand_over = true;
   EXPECT_DOUBLE_EQ(Makespan(AtOnce({1.0, 4.0}), 2, kTrip, hand_over, &idle), 4.0 + kTrip);
