@@ -39,33 +39,46 @@ struct Kills {
 };
 
 // Starts `argv` again and again, killing it with SIGKILL after a random part of `undisturbed`
-// seconds, until a start runs to its end by itself (or `max_starts`). The delays come from a
-// fixed seed: a failure can be rerun as it was.
-Kills KillUntilDone(const std::vector<std::string>& argv, const fs::path& dir, double undisturbed,
-                    int max_kills) {
+// seconds, until a start runs to its end by itself (or `max_kills` have landed; the start after
+// them runs to its end). The delays come from a fixed seed: a failure can be rerun as it was.
+// `undisturbed` is one measurement on a machine whose load varies from moment to moment: where
+// a start ends by itself before `kMinKills` kills have landed (the runs went faster than the
+// measurement said), `out` is removed and the whole sequence begins again with delays half as
+// long, up to four times, so that the kills land in the run whatever the machine's speed then.
+constexpr int kMinKills = 4;
+
+Kills KillUntilDone(const std::vector<std::string>& argv, const fs::path& dir,
+                    const fs::path& out, double undisturbed, int max_kills) {
   std::mt19937 random(14);
   std::uniform_real_distribution<double> part(0.02, 0.35);
   Kills kills;
-  for (int start = 0; start <= max_kills; ++start) {
-    const fs::path log = dir / ("start_" + std::to_string(start) + ".log");
-    Process p(argv, log);
-    ++kills.starts;
-    bool ended = true;
-    if (start < max_kills) {  // the last one runs to its end
-      ended = proc::WaitUntil(
-          part(random) * undisturbed, [&] { return p.Exited(); }, std::chrono::milliseconds(5));
-      if (!ended) {
-        p.Signal(SIGKILL);
-        ++kills.landed;
+  for (int round = 0; round < 5; ++round, undisturbed /= 2) {
+    fs::remove_all(out);
+    kills = Kills{};
+    int code = 0;
+    std::string text;
+    for (int start = 0; start <= max_kills; ++start) {
+      const fs::path log = dir / ("start_" + std::to_string(start) + ".log");
+      Process p(argv, log);
+      ++kills.starts;
+      bool ended = true;
+      if (start < max_kills) {  // the last one runs to its end
+        ended = proc::WaitUntil(
+            part(random) * undisturbed, [&] { return p.Exited(); }, std::chrono::milliseconds(5));
+        if (!ended) {
+          p.Signal(SIGKILL);
+          ++kills.landed;
+        }
       }
+      code = p.Wait();
+      text = proc::Read(log);
+      if (text.find("going on from generation") != std::string::npos) ++kills.resumed;
+      if (ended) break;
     }
-    const int code = p.Wait();
-    const std::string text = proc::Read(log);
-    if (text.find("going on from generation") != std::string::npos) ++kills.resumed;
-    if (ended) {
-      EXPECT_EQ(code, 0) << text;
-      break;
-    }
+    EXPECT_EQ(code, 0) << text;
+    if (kills.landed >= kMinKills) break;
+    std::cout << "only " << kills.landed << " kills landed with delays of parts of "
+              << undisturbed << " s; again with half that\n";
   }
   return kills;
 }
@@ -82,10 +95,10 @@ TEST(ResumeTest, ARunKilledAtRandomMomentsGoesOnToTheFolderAnUndisturbedRunWrite
 
   const Kills kills = KillUntilDone(
       {ERO_BIN, "run", spec.string(), "--out", (dir / "killed").string(), "--threads", "2"}, dir,
-      seconds, 20);
+      dir / "killed", seconds, 20);
   std::cout << "undisturbed " << seconds << " s; " << kills.starts << " starts, " << kills.landed
             << " killed, " << kills.resumed << " went on from a checkpoint\n";
-  EXPECT_GE(kills.landed, 4);
+  EXPECT_GE(kills.landed, kMinKills);
   EXPECT_GE(kills.resumed, 2);
   // Byte for byte, and no state left behind.
   EXPECT_EQ(Folder(dir / "killed"), Folder(dir / "undisturbed"));
@@ -109,10 +122,10 @@ TEST(ResumeTest, AnExperimentKilledAtRandomMomentsGoesOnWithoutRunningFinishedSe
   std::vector<std::string> argv{ERO_BIN};
   argv.insert(argv.end(), args.begin(), args.end());
   argv.insert(argv.end(), {"--out", (dir / "killed").string()});
-  const Kills kills = KillUntilDone(argv, dir, seconds, 20);
+  const Kills kills = KillUntilDone(argv, dir, dir / "killed", seconds, 20);
   std::cout << "undisturbed " << seconds << " s; " << kills.starts << " starts, " << kills.landed
             << " killed, " << kills.resumed << " went on from a checkpoint\n";
-  EXPECT_GE(kills.landed, 4);
+  EXPECT_GE(kills.landed, kMinKills);
   EXPECT_EQ(Folder(dir / "killed"), Folder(dir / "undisturbed"));
   // Once finished, a start again reads every seed back.
   const proc::Output again = proc::Ero(dir, [&] {
