@@ -11,6 +11,7 @@
 //   NO_PREFETCH_TAPER=1 dispatch_bench ...   (every ready place filled, as ero-server
 //                                            --no-prefetch-taper)
 //   NO_HAND_OVER=1 dispatch_bench ...        (as ero-server --no-hand-over)
+//   NO_IDLE_FIRST=1 dispatch_bench ...       (as ero-server --no-idle-first)
 //   DEBUG_LOCK_CHECKS=1 dispatch_bench ...   (abseil's lock-order checks on, as every binary
 //                                            before they were turned off: common/rpc/locks.h)
 //
@@ -285,6 +286,7 @@ Row Measure(int workers, double seconds, int batch, int per_channel, bool soak =
   options.scheduler.stream_generations = std::getenv("WHOLE_GENERATIONS") == nullptr;
   options.scheduler.taper_prefetch = std::getenv("NO_PREFETCH_TAPER") == nullptr;
   options.scheduler.hand_over = std::getenv("NO_HAND_OVER") == nullptr;
+  options.scheduler.idle_first = std::getenv("NO_IDLE_FIRST") == nullptr;
   auto server = ero::ServerApp::Start(options);
   if (!server.ok()) {
     std::fprintf(stderr, "%s\n", std::string(server.status().message()).c_str());

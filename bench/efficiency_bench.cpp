@@ -38,12 +38,18 @@
 //   +taper         ... and a worker's ready places filled only while the tasks not yet leased
 //                  leave each worker its share (Scheduler::PrefetchLocked)
 //   +hand-over     ... and an idle worker that finds nothing queued takes over a task waiting
-//                  on another worker (Scheduler::TakeOverLocked): the server now
-//   known times    +hand-over, with the queue ordered by the measured times
+//                  on another worker (Scheduler::TakeOverLocked)
+//   +idle first    ... and, while more is coming, a worker whose thread is idle answered as
+//                  soon as a task is queued, not only in full (Scheduler::Options::idle_first):
+//                  the server now
+//   foreseen       +idle first, and each worker calling a round trip before its running task
+//                  ends, when the task runs its full length (Policy::ends_foreseen: not the
+//                  server's; docs/performance.md says why)
+//   known times    +idle first, with the queue ordered by the measured times
 //   bound          the shortest the generation could take, whatever the order and with no
 //                  round trips (Bound)
 //
-// and "generation", the seconds one generation takes the server now (+hand-over), and where
+// and "generation", the seconds one generation takes the server now (+idle first), and where
 // the rest of the workers' time goes then (Idle, lease_model.h; shares of workers x generation,
 // so that efficiency + the three = 100 %): "start", before each worker's first task (the first
 // child made, the first round trip); "tail", after each worker's last task that counted until
@@ -114,6 +120,7 @@ struct Measured {
   std::vector<double> tasks;   // seconds
   std::vector<double> parts;   // predicted by phenotype parts (task_order.h)
   std::vector<double> scores;  // per genome: its fitness (the lowest over environments)
+  std::vector<double> to_end;  // 1 where the evaluation ran its full length
 };
 
 // Whether the two shortest of `times` agree within a tenth (an evaluation is deterministic: its
@@ -145,6 +152,7 @@ Measured Measure(const std::vector<ero::Genome>& genomes, const ero::ProjectOpti
         times.push_back(Seconds(start));
       }
       m.tasks.push_back(*std::min_element(times.begin(), times.end()));
+      m.to_end.push_back(r.stop_reason == ero::StopReason::kFinished ? 1.0 : 0.0);
       m.scores[i] = e == 0 ? r.fitness : std::min(m.scores[i], r.fitness);
     }
   }
@@ -264,7 +272,8 @@ std::vector<double> Evaluated(const std::vector<double>& values,
 std::vector<QueuedTask> Streamed(const std::vector<double>& tasks, const std::vector<double>& parts,
                                  const std::vector<ero::Individual>& offspring,
                                  const ero::ProjectOptions& project,
-                                 const std::vector<double>& ready) {
+                                 const std::vector<double>& ready,
+                                 const std::vector<double>& to_end) {
   std::vector<double> individual_of;
   for (std::size_t k = 0; k < offspring.size() * project.evaluation.environments.size(); ++k) {
     individual_of.push_back(static_cast<double>(k / project.evaluation.environments.size()));
@@ -273,7 +282,8 @@ std::vector<QueuedTask> Streamed(const std::vector<double>& tasks, const std::ve
   std::vector<QueuedTask> streamed;
   for (int i : ero::LongestFirst(parts)) {
     const auto k = static_cast<std::size_t>(i);
-    streamed.push_back({tasks[k], ready[static_cast<std::size_t>(individual_of[k])]});
+    streamed.push_back({tasks[k], ready[static_cast<std::size_t>(individual_of[k])],
+                        to_end[k] > 0.0});
   }
   return streamed;
 }
@@ -308,27 +318,68 @@ bool ParseArgs(int argc, char** argv, Args* args) {
   return true;
 }
 
+// The efficiency of each policy with the generation made whole first (efficiency_bench's
+// first table), per worker count: `tasks` in queue order, ordered by `parts`, by `from_parents`
+// or by their own times.
+void PrintMadeWhole(const Args& args, const std::vector<double>& tasks,
+                    const std::vector<double>& parts, const std::vector<double>& from_parents,
+                    const Serial& part) {
+  const double simulating = std::accumulate(tasks.begin(), tasks.end(), 0.0);
+  const double serial = part.waited;
+  std::vector<double> sorted = tasks;
+  std::sort(sorted.begin(), sorted.end(), std::greater<>());
+  const std::vector<double> predicted = Ordered(tasks, parts);
+  const std::vector<double> by_parents = Ordered(tasks, from_parents);
+  std::printf("made whole, then queued (the server before it streamed generations):\n");
+  std::printf("%8s %11s %11s %11s %11s %11s %11s %11s %11s\n", "workers", "1 per call",
+              "prefetch 2", "+parts", "+ready back", "parent time", "known order", "spec waited",
+              "serial wait");
+  const Policy single{.prefetch = 0}, ahead{.prefetch = 2},
+      back{.prefetch = 2, .ready_from_back = true};
+  for (int w : args.workers) {
+    auto efficiency = [&](const std::vector<double>& order, Policy policy, double waited) {
+      const double generation = Makespan(AtOnce(order), w, args.latency, policy) + waited;
+      return 100.0 * simulating / (static_cast<double>(w) * generation);
+    };
+    const double made_whole = Makespan(AtOnce(predicted), w, args.latency, back) + serial;
+    // ("spec waited": had the workers waited for the speciation too.)
+    std::printf("%8d %10.1f%% %10.1f%% %10.1f%% %10.1f%% %10.1f%% %10.1f%% %10.1f%% %10.1f%%\n", w,
+                efficiency(tasks, single, serial), efficiency(tasks, ahead, serial),
+                efficiency(predicted, ahead, serial), efficiency(predicted, back, serial),
+                efficiency(by_parents, back, serial), efficiency(sorted, back, serial),
+                efficiency(predicted, back, serial + part.overlapped), 100.0 * serial / made_whole);
+  }
+}
+
 // The efficiency of each streamed policy (efficiency_bench's second table), per worker count.
 void PrintStreamed(const Args& args, const std::vector<double>& tasks,
                    const std::vector<QueuedTask>& streamed, const std::vector<QueuedTask>& known) {
   const double simulating = std::accumulate(tasks.begin(), tasks.end(), 0.0);
   std::printf("streamed (each child queued once it is final):\n");
-  std::printf("%8s %12s %11s %11s %11s %11s %11s %7s %7s %7s\n", "workers", "generation",
-              "streamed", "+taper", "+hand-over", "known times", "bound", "start", "tail",
-              "between");
-  const Policy back{2, true}, taper{2, true, true}, hand_over{2, true, true, true};
+  std::printf("%8s %12s %9s %9s %10s %11s %9s %11s %8s %7s %7s %7s\n", "workers", "generation",
+              "streamed", "+taper", "+hand-over", "+idle first", "foreseen", "known times",
+              "bound", "start", "tail", "between");
+  const Policy back{.prefetch = 2, .ready_from_back = true};
+  Policy taper = back, hand_over = back;
+  taper.taper = hand_over.taper = true;
+  hand_over.hand_over = true;
+  Policy now = hand_over;  // the server now
+  now.idle_first = true;
+  Policy foreseen = now;
+  foreseen.ends_foreseen = true;
   for (int w : args.workers) {
     auto efficiency = [&](const std::vector<QueuedTask>& queued, Policy policy) {
       return 100.0 * simulating /
              (static_cast<double>(w) * Makespan(queued, w, args.latency, policy));
     };
     ero::bench::Idle idle;
-    const double now = Makespan(streamed, w, args.latency, hand_over, &idle);
-    const double share = 100.0 / (static_cast<double>(w) * now);
-    std::printf("%8d %10.3f s %10.1f%% %10.1f%% %10.1f%% %10.1f%% %10.1f%% %6.1f%% %6.1f%% "
-                "%6.1f%%\n",
-                w, now, efficiency(streamed, back), efficiency(streamed, taper),
-                share * simulating, efficiency(known, hand_over),
+    const double generation = Makespan(streamed, w, args.latency, now, &idle);
+    const double share = 100.0 / (static_cast<double>(w) * generation);
+    std::printf("%8d %10.3f s %8.1f%% %8.1f%% %9.1f%% %10.1f%% %8.1f%% %10.1f%% %7.1f%% %6.1f%% "
+                "%6.1f%% %6.1f%%\n",
+                w, generation, efficiency(streamed, back), efficiency(streamed, taper),
+                efficiency(streamed, hand_over), share * simulating,
+                efficiency(streamed, foreseen), efficiency(known, now),
                 100.0 * simulating / (static_cast<double>(w) * Bound(streamed, w)),
                 share * idle.start, share * idle.tail, share * idle.between);
   }
@@ -359,7 +410,6 @@ int main(int argc, char** argv) {
   std::vector<ero::Individual> offspring;
   const Serial part = SerialPart(evolution, parents.scores,
                                  project->evaluation.base.validity.max_parts, &offspring);
-  const double serial = part.waited;
   std::vector<ero::Genome> children;
   for (const ero::Individual& i : offspring) children.push_back(i.genome);
   const Measured m = Measure(children, *project, /*repeats=*/2);
@@ -371,15 +421,16 @@ int main(int argc, char** argv) {
                             project->evaluation.environments.size()),
                 offspring, *project);
 
-  const std::vector<QueuedTask> streamed = Streamed(tasks, parts, offspring, *project, part.ready);
+  const std::vector<double> to_end = Evaluated(m.to_end, offspring, *project);
+  const std::vector<QueuedTask> streamed =
+      Streamed(tasks, parts, offspring, *project, part.ready, to_end);
   // (The same, ordered by the times measured: the best a prediction could do.)
-  const std::vector<QueuedTask> known = Streamed(tasks, tasks, offspring, *project, part.ready);
+  const std::vector<QueuedTask> known =
+      Streamed(tasks, tasks, offspring, *project, part.ready, to_end);
 
   const double simulating = std::accumulate(tasks.begin(), tasks.end(), 0.0);
   std::vector<double> sorted = tasks;
   std::sort(sorted.begin(), sorted.end(), std::greater<>());
-  const std::vector<double> predicted = Ordered(tasks, parts);
-  const std::vector<double> by_parents = Ordered(tasks, from_parents);
   std::printf("%zu tasks: the offspring of %s (%s), evaluated on one thread until the two "
               "shortest times agree within a tenth (2 to 6 times; the shortest kept); %zu elites' "
               "tasks carried over\n",
@@ -390,29 +441,12 @@ int main(int argc, char** argv) {
               "correlation with the time: phenotype parts %.2f, the parent's time scaled "
               "by parts %.2f\n",
               1000.0 * simulating / static_cast<double>(tasks.size()),
-              1000.0 * sorted[sorted.size() / 2], 1000.0 * sorted.front(), 1000.0 * serial,
+              1000.0 * sorted[sorted.size() / 2], 1000.0 * sorted.front(), 1000.0 * part.waited,
               1000.0 * part.ready.front(), 1000.0 * part.ready.back(), 1000.0 * part.overlapped,
               1000.0 * args.latency, Correlation(parts, tasks), Correlation(from_parents, tasks));
   std::printf("efficiency = time simulating / (workers x generation), the generation from the "
               "last result before it (made whole first: + serial part); one-thread workers\n");
-  std::printf("made whole, then queued (the server before it streamed generations):\n");
-  std::printf("%8s %11s %11s %11s %11s %11s %11s %11s %11s\n", "workers", "1 per call",
-              "prefetch 2", "+parts", "+ready back", "parent time", "known order", "spec waited",
-              "serial wait");
-  const Policy single{0, false}, ahead{2, false}, back{2, true};
-  for (int w : args.workers) {
-    auto efficiency = [&](const std::vector<double>& order, Policy policy, double waited) {
-      const double generation = Makespan(AtOnce(order), w, args.latency, policy) + waited;
-      return 100.0 * simulating / (static_cast<double>(w) * generation);
-    };
-    const double made_whole = Makespan(AtOnce(predicted), w, args.latency, back) + serial;
-    // ("spec waited": had the workers waited for the speciation too.)
-    std::printf("%8d %10.1f%% %10.1f%% %10.1f%% %10.1f%% %10.1f%% %10.1f%% %10.1f%% %10.1f%%\n", w,
-                efficiency(tasks, single, serial), efficiency(tasks, ahead, serial),
-                efficiency(predicted, ahead, serial), efficiency(predicted, back, serial),
-                efficiency(by_parents, back, serial), efficiency(sorted, back, serial),
-                efficiency(predicted, back, serial + part.overlapped), 100.0 * serial / made_whole);
-  }
+  PrintMadeWhole(args, tasks, parts, from_parents, part);
   PrintStreamed(args, tasks, streamed, known);
   return 0;
 }

@@ -39,16 +39,22 @@ class Model {
         queue_.insert(static_cast<std::size_t>(w));
         --coming_;
         // The long polls waiting are answered (ServeWaitersLocked): whoever has room asks.
-        for (int v = 0; v < Workers() && !queue_.empty(); ++v) Call(v, now);
+        for (int v = 0; v < Workers() && !queue_.empty(); ++v) Call(v, now, /*at_server=*/true);
         continue;
       }
       Worker& k = pool_[static_cast<std::size_t>(w)];
+      if (kind == kEnding) {
+        if (k.busy_until >= 0.0 && k.busy_until - latency_ <= now + 1e-12) k.ending = true;
+        Call(w, now);
+        continue;
+      }
       if (kind == kLeased) {
         k.calling = false;
         for (std::size_t t : arriving_[static_cast<std::size_t>(w)]) k.ready.push_back(t);
         arriving_[static_cast<std::size_t>(w)].clear();
       } else {
         k.busy_until = -1.0;
+        k.ending = false;
         if (done_[k.running] < 0.0) {
           done_[k.running] = now;
           k.last_counted = now;
@@ -81,7 +87,7 @@ class Model {
   }
 
  private:
-  enum Kind { kEnded = 0, kLeased = 1, kQueued = 2 };
+  enum Kind { kEnded = 0, kLeased = 1, kQueued = 2, kEnding = 3 };
   struct Worker {
     std::deque<std::size_t> ready;  // positions in tasks_, leased and not started
     double busy_until = -1.0;       // < 0: idle
@@ -89,6 +95,8 @@ class Model {
     double last_counted = -1.0;     // the end of its last task whose result counted; < 0: none
     std::size_t running = 0;
     bool calling = false;
+    double polled = -1.0;  // when its long poll left it, while one waits at the server; or < 0
+    bool ending = false;  // its running task ends within a round trip (Policy::ends_foreseen)
     struct Taken {
       double at = 0.0;
       double heard = std::numeric_limits<double>::infinity();
@@ -105,28 +113,44 @@ class Model {
   }
 
   // A worker with room and no call under way calls; the server takes the tasks when the call
-  // arrives, modelled at its start.
-  void Call(int w, double now) {
+  // arrives, modelled at its start. `at_server`: the server, at `now`, answers the call that
+  // the worker left waiting there (its long poll), which then takes half a round trip back.
+  void Call(int w, double now, bool at_server = false) {
     Worker& k = pool_[static_cast<std::size_t>(w)];
-    const int held = static_cast<int>(k.ready.size()) + (k.busy_until >= 0.0 ? 1 : 0);
+    const int held =
+        static_cast<int>(k.ready.size()) + (k.busy_until >= 0.0 && !k.ending ? 1 : 0);
     const int room = 1 + Prefetch() - held;
     if (k.calling || room <= 0) return;
+    // (Its long poll: sent now, unless one is waiting at the server already.)
+    if (!at_server && k.polled < 0.0) k.polled = now;
     if (queue_.empty()) {
       if (policy_.hand_over && coming_ == 0 && held == 0) TakeOver(w, now);
       return;
     }
     // While more is coming, a call is answered only in full, or with 32 at least
     // (Scheduler::WholeAnswerLocked).
-    if (coming_ > 0 && static_cast<int>(queue_.size()) < std::min(room, 32)) return;
+    if (coming_ > 0 && static_cast<int>(queue_.size()) < std::min(room, 32) &&
+        !(policy_.idle_first && held == 0 && k.busy_until < 0.0)) {
+      return;
+    }
     std::vector<std::size_t>& got = arriving_[static_cast<std::size_t>(w)];
+    // Its ready places from the back when it holds nothing, or, with idle_first, while more is
+    // coming (Scheduler::TakeLocked).
+    const bool ready_back =
+        policy_.ready_from_back && (held == 0 || (policy_.idle_first && coming_ > 0));
+    const int idle = k.busy_until < 0.0 || k.ending ? 1 - static_cast<int>(k.ready.size()) : 0;
     for (int i = 0; i < room && !queue_.empty(); ++i) {
-      const bool back = policy_.ready_from_back && held == 0 && i >= 1;
+      const bool back = ready_back && i >= std::max(0, idle);
       const auto it = back ? std::prev(queue_.end()) : queue_.begin();
       got.push_back(*it);
       queue_.erase(it);
     }
     k.calling = true;
-    events_.emplace(now + latency_, w, kLeased);
+    const double answered =
+        at_server && k.polled >= 0.0 ? std::max(now, k.polled + latency_ / 2) + latency_ / 2
+                                     : now + latency_;
+    k.polled = -1.0;
+    events_.emplace(answered, w, kLeased);
   }
 
   // The tasks worker `v` holds waiting (those still on their way to it included) that were not
@@ -162,6 +186,7 @@ class Model {
     arriving_[static_cast<std::size_t>(w)].push_back(task);
     pool_[static_cast<std::size_t>(from)].taken[task].at = now;
     pool_[static_cast<std::size_t>(w)].calling = true;
+    pool_[static_cast<std::size_t>(w)].polled = -1.0;
     events_.emplace(now + latency_, w, kLeased);
   }
 
@@ -177,6 +202,9 @@ class Model {
       if (k.first_start < 0.0) k.first_start = now;
       k.busy_until = now + tasks_[t].seconds;
       events_.emplace(k.busy_until, w, kEnded);
+      if (policy_.ends_foreseen && tasks_[t].runs_to_end) {
+        events_.emplace(std::max(now, k.busy_until - latency_), w, kEnding);
+      }
     }
   }
 

@@ -24,12 +24,21 @@ struct Policy {
   // starts before then (the only one it had waiting) it runs as well, and the first result
   // counts.
   bool hand_over = false;
+  // While more is coming, a call from a worker whose thread is idle is answered as soon as a
+  // task is queued, not only in full (Scheduler::Options::idle_first).
+  bool idle_first = false;
+  // Not the server's: a worker calls a round trip before its running task ends, that thread
+  // counted free, when the task runs its full length (a worker sees its simulation's steps; a
+  // watchdog's stop it does not foresee), so that no thread waits on the network for its next
+  // task under the taper.
+  bool ends_foreseen = false;
 };
 
 // A task as the model queues it: its seconds, and when it is queued (0: with the others).
 struct QueuedTask {
   double seconds = 0.0;
   double queued = 0.0;
+  bool runs_to_end = true;  // not stopped early by the watchdog (Policy::ends_foreseen)
 };
 
 // The tasks in queue order, all queued at once.
@@ -54,7 +63,7 @@ struct Idle {
 // prefetch this is greedy list scheduling with a round trip per task. A task queued later than
 // the others takes its place in the queue when it comes; while more is coming, a worker's call
 // is answered only with all it has room for (or 32), and a worker that could not be is answered
-// when enough has come (the server answers its long poll).
+// when enough has come (the server answers its long poll: the answer takes half a round trip).
 // `idle`, if given, is told where the workers' time not spent on the generation's work went.
 double Makespan(const std::vector<QueuedTask>& tasks, int workers, double latency, Policy policy,
                 Idle* idle = nullptr);

@@ -55,6 +55,10 @@ int main(int argc, char** argv) {
   app.add_flag("--no-hand-over", no_hand_over,
                "Never give an idle worker a task waiting on another at a generation's end (the "
                "same results; for comparisons, docs/performance.md)");
+  bool no_idle_first = false;
+  app.add_flag("--no-idle-first", no_idle_first,
+               "While a generation streams, answer a worker with idle threads only with all it "
+               "has room for, as others (the same results; for comparisons, docs/performance.md)");
   bool verify = false;
   app.add_flag("--verify-results", verify,
                "Untrusted pools: every task evaluated by two different workers and taken only "
@@ -105,6 +109,7 @@ int main(int argc, char** argv) {
   options.scheduler.stream_generations = !whole_generations;
   options.scheduler.taper_prefetch = !no_taper;
   options.scheduler.hand_over = !no_hand_over;
+  options.scheduler.idle_first = !no_idle_first;
   options.scheduler.verify = verify;
   const auto client_token = ero::ReadToken(client_token_file, "ERO_CLIENT_TOKEN");
   const auto worker_token = ero::ReadToken(worker_token_file, "ERO_WORKER_TOKEN");

@@ -67,10 +67,11 @@ TEST(LeaseModelTest, AStreamedTaskStartsOnceQueuedAndTheBoundSaysSo) {
   const std::vector<QueuedTask> tasks = {{1.0, 0.0}, {1.0, 0.0}, {1.0, 5.0}};
   EXPECT_DOUBLE_EQ(Bound(tasks, 2), 6.0);
   // While more is coming a call is answered in full: with 3 places, nobody starts before the
-  // third task is queued, and one worker runs all three.
-  EXPECT_DOUBLE_EQ(Makespan(tasks, 2, kTrip, Policy{2}), 8.0 + kTrip);
+  // third task is queued, and one worker runs all three. Its long poll, waiting at the server
+  // since 0, is answered at 5 s: half a round trip back.
+  EXPECT_DOUBLE_EQ(Makespan(tasks, 2, kTrip, Policy{2}), 8.0 + kTrip / 2);
   // With the taper (3 tasks not leased for 2 workers: 1 ready place) the first takes two at once.
-  EXPECT_DOUBLE_EQ(Makespan(tasks, 2, kTrip, Policy{2, false, true}), 6.0 + kTrip);
+  EXPECT_DOUBLE_EQ(Makespan(tasks, 2, kTrip, Policy{2, false, true}), 6.0 + kTrip / 2);
   // Work alone: 4 s of tasks on 2 workers take 2 s at least.
   EXPECT_DOUBLE_EQ(Bound(AtOnce({1.0, 1.0, 1.0, 1.0}), 2), 2.0);
   // Tasks are not split: three equal tasks on two workers take two of them one after another
@@ -78,6 +79,31 @@ TEST(LeaseModelTest, AStreamedTaskStartsOnceQueuedAndTheBoundSaysSo) {
   EXPECT_DOUBLE_EQ(Bound(AtOnce({1.0, 1.0, 1.0}), 2), 2.0);
   EXPECT_DOUBLE_EQ(Bound(AtOnce({1.0, 1.0, 1.0, 1.0, 0.1}), 4), 1.1);
   EXPECT_DOUBLE_EQ(Bound(AtOnce({1.0, 1.0, 1.0, 1.0, 1.0}), 4), 2.0);
+}
+
+TEST(LeaseModelTest, AWorkerWithAnIdleThreadIsAnsweredAsSoonAsATaskIsQueued) {
+  // Three tasks queued at 0.1, 0.2 and 0.3 s for one worker with 2 ready places. Answered only
+  // in full, it starts at 0.3 (its long poll, at the server since 0, answered then: half a round
+  // trip back); with idle_first it starts the first at 0.1 and gets the other two in full.
+  const std::vector<QueuedTask> tasks = {{1.0, 0.1}, {1.0, 0.2}, {1.0, 0.3}};
+  Policy policy{.prefetch = 2};
+  EXPECT_DOUBLE_EQ(Makespan(tasks, 1, kTrip, policy), 3.3 + kTrip / 2);
+  policy.idle_first = true;
+  EXPECT_DOUBLE_EQ(Makespan(tasks, 1, kTrip, policy), 3.1 + kTrip / 2);
+}
+
+TEST(LeaseModelTest, AWorkerThatForeseesItsTasksEndCallsARoundTripBefore) {
+  // Six tasks of 1 s on two workers under the taper: the first takes three, the second two
+  // (one ready place for 3 left on 2 workers), and the last waits until the second's thread is
+  // free, and a round trip more; foreseen, it is there when the thread is free. A task the
+  // watchdog stops is not foreseen.
+  std::vector<QueuedTask> tasks = AtOnce({1.0, 1.0, 1.0, 1.0, 1.0, 1.0});
+  Policy policy{.prefetch = 2, .taper = true};
+  EXPECT_DOUBLE_EQ(Makespan(tasks, 2, kTrip, policy), 3.0 + 2 * kTrip);
+  policy.ends_foreseen = true;
+  EXPECT_DOUBLE_EQ(Makespan(tasks, 2, kTrip, policy), 3.0 + kTrip);
+  tasks[4].runs_to_end = false;
+  EXPECT_DOUBLE_EQ(Makespan(tasks, 2, kTrip, policy), 3.0 + 2 * kTrip);
 }
 
 }  // namespace

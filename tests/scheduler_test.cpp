@@ -1755,13 +1755,15 @@ TEST(SchedulerTest, TheNextGenerationGoesOutChildByChildWhileItIsMade) {
 }
 
 // While a generation is streamed, a long poll is answered with all it has room for, not a task
-// at a time as the children come (one thread and 2 ready: 3 tasks).
+// at a time as the children come (one thread and 2 ready: 3 tasks). (Without Options::idle_first,
+// tested next: with it, this worker's idle thread would be answered at the first child.)
 TEST(SchedulerTest, AStreamedGenerationAnswersALongPollInFull) {
   FakeClock clock;
   Scheduler::Options options = Opts(clock);
   // (Six tasks for nine threads would leave the one-thread worker no ready place: the taper,
   // tested on its own below.)
   options.taper_prefetch = false;
+  options.idle_first = false;
   std::optional<StatusOr<std::vector<LeasedTask>>> poll;
   std::vector<bool> answered;  // whether the poll was answered when child k was queued
   options.on_child_queued = [&](int) {
@@ -1786,6 +1788,98 @@ TEST(SchedulerTest, AStreamedGenerationAnswersALongPollInFull) {
   }
   EXPECT_EQ(individuals, (std::set<int>{0, 1, 2}));
   EXPECT_EQ(s.Get(id)->tasks_queued(), 3u);
+}
+
+// ... but a worker with idle threads is answered once there is a task for each of them, and
+// fills its ready places in its next call: a one-thread worker holding nothing gets the first
+// child, then the next two in full; a three-thread one the first three.
+TEST(SchedulerTest, AWorkerWithIdleThreadsIsAnsweredOnceThereIsATaskForEachOfThem) {
+  for (const int threads : {1, 3}) {
+    FakeClock clock;
+    Scheduler::Options options = Opts(clock);
+    options.taper_prefetch = false;
+    std::optional<StatusOr<std::vector<LeasedTask>>> poll;
+    std::vector<bool> answered;  // whether the poll was answered when child k was queued
+    Scheduler* scheduler = nullptr;
+    std::uint64_t second = 0;
+    std::vector<int> ready;  // what its next call, made on being answered, got
+    bool asked = false;
+    options.on_child_queued = [&](int) {
+      answered.push_back(poll.has_value());
+      if (poll.has_value() && !asked && threads == 1) {
+        asked = true;
+        scheduler->Lease(second, 8, 5.0, [&](StatusOr<std::vector<LeasedTask>> r) {
+          ASSERT_TRUE(r.ok()) << r.status().message();
+          for (const LeasedTask& t : *r) ready.push_back(t.task.individual);
+        });
+      }
+    };
+    Scheduler s(options);
+    scheduler = &s;
+    int generations = 0;
+    s.AddProject(Small(6, 3), std::make_unique<CountingSink>(&generations));
+    const std::uint64_t w = s.RegisterWorker("w", 8);
+    second = s.RegisterWorker("second", threads);
+    const std::vector<LeasedTask> first = Take(s, w, 8);
+    ASSERT_EQ(first.size(), 6u);
+    s.Lease(second, 8, 5.0, [&](StatusOr<std::vector<LeasedTask>> r) { poll = std::move(r); });
+    EXPECT_FALSE(poll.has_value()) << "nothing queued: it waits";
+    s.Submit(w, Evaluated(first));
+    ASSERT_TRUE(poll.has_value() && poll->ok());
+    std::vector<int> individuals;
+    for (const LeasedTask& t : **poll) individuals.push_back(t.task.individual);
+    std::sort(individuals.begin(), individuals.end());
+    if (threads == 1) {
+      EXPECT_EQ(answered, (std::vector<bool>{true, true, true, true, true, true}));
+      EXPECT_EQ(individuals, (std::vector<int>{0}));
+      std::sort(ready.begin(), ready.end());
+      EXPECT_EQ(ready, (std::vector<int>{1, 2})) << "its ready places: two, in full";
+    } else {
+      EXPECT_EQ(answered, (std::vector<bool>{false, false, true, true, true, true}))
+          << "not at the fifth child, which would fill its ready places too";
+      EXPECT_EQ(individuals, (std::vector<int>{0, 1, 2}));
+    }
+  }
+}
+
+// ... and that worker's ready places, filled in its next call while the generation is still
+// made, come from the back of the queue (the smallest predicted so far), as they would have in
+// an answer in full: the largest go to threads that start them.
+TEST(SchedulerTest, AWorkerAnsweredForItsIdleThreadFillsItsReadyPlacesFromTheBack) {
+  FakeClock clock;
+  Scheduler::Options options = Opts(clock);
+  options.taper_prefetch = false;
+  ProjectOptions project = Small(16, 2);
+  project.evolution.initial = InitialPopulation::kRandom;
+  Scheduler* scheduler = nullptr;
+  std::uint64_t a = 0, big = 0;
+  int queued = 0;
+  std::vector<double> ready, rest;  // a's ready tasks' predicted costs, and those left then
+  options.on_child_queued = [&](int) {
+    Scheduler& s = *scheduler;
+    if (++queued == 1) {
+      ASSERT_EQ(Take(s, a, 1).size(), 1u);  // its idle thread's
+    }
+    if (queued != 8) return;
+    for (const LeasedTask& t : Take(s, a, 2)) ready.push_back(PredictedCost(t.genome(), 40));
+    for (const LeasedTask& t : Take(s, big, 64)) rest.push_back(PredictedCost(t.genome(), 40));
+  };
+  Scheduler s(options);
+  scheduler = &s;
+  int generations = 0;
+  s.AddProject(project, std::make_unique<CountingSink>(&generations));
+  a = s.RegisterWorker("a", 1);
+  big = s.RegisterWorker("big", 64);
+  const std::vector<LeasedTask> first = Take(s, big, 64);
+  ASSERT_EQ(first.size(), 16u);
+  s.Submit(big, Evaluated(first));
+  ASSERT_EQ(ready.size(), 2u);
+  ASSERT_FALSE(rest.empty());
+  EXPECT_LE(*std::max_element(ready.begin(), ready.end()),
+            *std::min_element(rest.begin(), rest.end()));
+  ASSERT_LT(*std::min_element(ready.begin(), ready.end()),
+            *std::max_element(rest.begin(), rest.end()))
+      << "children of different sizes, or the test shows nothing";
 }
 
 // A long poll whose caller has gone (a worker that died with it open: gRPC cancels the call) is

@@ -154,6 +154,11 @@ class Scheduler {
     // in the answer to its next results (SubmitSummary::handed_over); one it started already
     // runs on both, and the first result counts. Not while verifying.
     bool hand_over = true;
+    // While a generation is streamed, a long poll is answered only with all it has room for
+    // (or 32), not a task at a time as the children come; but a worker with idle threads is
+    // answered once there is a task for each of them (its ready places filled by its next
+    // call); false: it too waits for all its room.
+    bool idle_first = true;
     // A task lost this many times (its lease ran out, or its result was unusable) is recorded
     // as failed with zero fitness and the project goes on (a poison task); 0: never give up.
     int max_attempts = 3;

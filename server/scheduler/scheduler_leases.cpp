@@ -65,7 +65,11 @@ bool Scheduler::WholeAnswerLocked(std::uint64_t worker, const WorkerRecord& w,
   // (At most a few children's worth: a large worker first in line holds up the others no
   // longer than that.)
   constexpr int kMostAwaited = 32;
-  const int want = std::min({max_tasks, RoomLocked(worker, w), kMostAwaited});
+  int want = std::min({max_tasks, RoomLocked(worker, w), kMostAwaited});
+  // A worker with idle threads is answered once there is a task for each of them: its ready
+  // places it fills in its next call, rather than leave a thread idle while the children come.
+  const int idle = w.threads - static_cast<int>(w.tasks.size()) - replays_.HeldBy(worker);
+  if (options_.idle_first && idle > 0) want = std::min(want, idle);
   const Unleased u = UnleasedLocked();
   // (Not more than will ever be queued: the generation's last children answer it.)
   return u.queued >= std::min<long>(want, u.queued + u.coming);

@@ -30,13 +30,20 @@ std::vector<LeasedTask> Scheduler::TakeLocked(std::uint64_t worker, int max_task
     leased.push_back(*std::move(replay));
   }
   const bool holds_nothing = w.tasks.empty() && replays_.HeldBy(worker) == 0;
+  // (Its idle threads when it called: the replays just taken are among its tasks now.)
+  const int idle_before = w.threads - static_cast<int>(w.tasks.size()) -
+                          replays_.HeldBy(worker) + static_cast<int>(leased.size());
+  // A worker that holds nothing (at a generation's start) runs one task per thread now and
+  // the rest later: those it holds ready come from the back of the queue, the shortest
+  // predicted (task_order.h), so that the longest start at once on as many workers as there
+  // are (docs/performance.md, "Generation boundaries"). While a generation is streamed, a
+  // worker answered for its idle threads alone (Options::idle_first) fills its ready places in
+  // its next call: from the back too.
+  const bool ready_from_back = holds_nothing || (options_.idle_first && AnyStreamingLocked());
   while (static_cast<int>(leased.size()) < max_tasks) {
     const bool alone = leased.empty() && holds_nothing;
-    // A worker that holds nothing (at a generation's start) runs one task per thread now and
-    // the rest later: those it holds ready come from the back of the queue, the shortest
-    // predicted (task_order.h), so that the longest start at once on as many workers as there
-    // are (docs/performance.md, "Generation boundaries").
-    const bool from_back = holds_nothing && static_cast<int>(leased.size()) >= w.threads;
+    const bool from_back =
+        ready_from_back && static_cast<int>(leased.size()) >= std::max(0, idle_before);
     bool suspect = false;
     std::optional<LeasedTask> task = TakeQueuedLocked(worker, now, alone, from_back, &suspect);
     if (!task) break;
