@@ -38,7 +38,10 @@ start=$(date +%s.%N)
 "$B/client/ero" submit "$D/spec.txtpb" --server 127.0.0.1:$PORT > /dev/null
 "$B/client/ero" --server 127.0.0.1:$PORT watch 1 > /dev/null
 end=$(date +%s.%N)
-curl -s 127.0.0.1:$METRICS/metrics |
+# (Python where there is no curl: the device machine's image.)
+{ curl -s 127.0.0.1:$METRICS/metrics 2>/dev/null ||
+  python3 -c 'import sys, urllib.request; print(urllib.request.urlopen(sys.argv[1]).read().decode())' \
+      http://127.0.0.1:$METRICS/metrics; } |
   awk -v cores=$((WORKERS * THREADS)) -v start="$start" -v end="$end" '
     BEGIN { wall = end - start }
     /^ero_project_task_seconds_total/ { busy = $2 }

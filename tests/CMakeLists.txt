@@ -83,6 +83,10 @@ add_test(NAME SlurmTest.WorkerArrayScancelAndLateWorker
           $<TARGET_FILE:ero-worker>)
 set_tests_properties(SlurmTest.WorkerArrayScancelAndLateWorker PROPERTIES TIMEOUT 400)
 
+# scripts/device_kit.sh's binaries need no library of the machine they go to but glibc's.
+add_test(NAME DeviceKitTest.EveryLibraryButGlibcsIsInTheKit
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/device_kit_test.sh ${CMAKE_BINARY_DIR})
+
 # docker/ and deploy/kubernetes/ checked without an engine or a cluster (tests/deploy_test.py).
 foreach(suite DockerfileTest ComposeTest KubernetesTest SlurmScriptsTest)
   add_test(NAME DeployTest.${suite}
