@@ -38,13 +38,30 @@ class Model {
       if (kind == kQueued) {
         queue_.insert(static_cast<std::size_t>(w));
         --coming_;
-        // The long polls waiting are answered (ServeWaitersLocked): whoever has room asks.
-        for (int v = 0; v < Workers() && !queue_.empty(); ++v) Call(v, now, /*at_server=*/true);
+        // The long polls waiting at the server are answered in the order they came
+        // (ServeWaitersLocked): one that would get less than its room while more is coming
+        // holds up those behind it.
+        std::vector<int> waiting;
+        for (int v = 0; v < Workers(); ++v) {
+          if (pool_[static_cast<std::size_t>(v)].polled >= 0.0) waiting.push_back(v);
+        }
+        std::stable_sort(waiting.begin(), waiting.end(), [this](int a, int b) {
+          return pool_[static_cast<std::size_t>(a)].polled <
+                 pool_[static_cast<std::size_t>(b)].polled;
+        });
+        for (int v : waiting) {
+          if (queue_.empty()) break;
+          if (Call(v, now, /*at_server=*/true) == Answer::kMoreToCome) break;
+        }
         continue;
       }
       Worker& k = pool_[static_cast<std::size_t>(w)];
       if (kind == kEnding) {
-        if (k.busy_until >= 0.0 && k.busy_until - latency_ <= now + 1e-12) k.ending = true;
+        // (Of its running task, if that is the one it foresees: not an earlier one's.)
+        if (k.busy_until >= 0.0 && k.busy_until - latency_ <= now + 1e-12 &&
+            tasks_[k.running].runs_to_end) {
+          k.ending = true;
+        }
         Call(w, now);
         continue;
       }
@@ -115,32 +132,41 @@ class Model {
   // A worker with room and no call under way calls; the server takes the tasks when the call
   // arrives, modelled at its start. `at_server`: the server, at `now`, answers the call that
   // the worker left waiting there (its long poll), which then takes half a round trip back.
-  void Call(int w, double now, bool at_server = false) {
+  // 1 when worker `w`'s thread is idle, or ends within a round trip (Policy::ends_foreseen),
+  // with no task in hand for it; else 0.
+  int IdleThreads(int w) const {
+    const Worker& k = pool_[static_cast<std::size_t>(w)];
+    return (k.busy_until < 0.0 || k.ending) && k.ready.empty() ? 1 : 0;
+  }
+
+  enum class Answer { kTasks, kNoRoom, kNothingQueued, kMoreToCome };
+
+  Answer Call(int w, double now, bool at_server = false) {
     Worker& k = pool_[static_cast<std::size_t>(w)];
     const int held =
         static_cast<int>(k.ready.size()) + (k.busy_until >= 0.0 && !k.ending ? 1 : 0);
     const int room = 1 + Prefetch() - held;
-    if (k.calling || room <= 0) return;
+    if (k.calling || room <= 0) return Answer::kNoRoom;
     // (Its long poll: sent now, unless one is waiting at the server already.)
     if (!at_server && k.polled < 0.0) k.polled = now;
     if (queue_.empty()) {
       if (policy_.hand_over && coming_ == 0 && held == 0) TakeOver(w, now);
-      return;
+      return Answer::kNothingQueued;
     }
-    // While more is coming, a call is answered only in full, or with 32 at least
-    // (Scheduler::WholeAnswerLocked).
+    // While more is coming, a call is answered only in full, or with 32 at least, or, with
+    // idle_first, with a task for its idle thread (Scheduler::WholeAnswerLocked).
+    const int idle = IdleThreads(w);
     if (coming_ > 0 && static_cast<int>(queue_.size()) < std::min(room, 32) &&
-        !(policy_.idle_first && held == 0 && k.busy_until < 0.0)) {
-      return;
+        !(policy_.idle_first && idle > 0)) {
+      return Answer::kMoreToCome;
     }
     std::vector<std::size_t>& got = arriving_[static_cast<std::size_t>(w)];
     // Its ready places from the back when it holds nothing, or, with idle_first, while more is
     // coming (Scheduler::TakeLocked).
     const bool ready_back =
         policy_.ready_from_back && (held == 0 || (policy_.idle_first && coming_ > 0));
-    const int idle = k.busy_until < 0.0 || k.ending ? 1 - static_cast<int>(k.ready.size()) : 0;
     for (int i = 0; i < room && !queue_.empty(); ++i) {
-      const bool back = ready_back && i >= std::max(0, idle);
+      const bool back = ready_back && i >= idle;
       const auto it = back ? std::prev(queue_.end()) : queue_.begin();
       got.push_back(*it);
       queue_.erase(it);
@@ -151,6 +177,7 @@ class Model {
                                      : now + latency_;
     k.polled = -1.0;
     events_.emplace(answered, w, kLeased);
+    return Answer::kTasks;
   }
 
   // The tasks worker `v` holds waiting (those still on their way to it included) that were not

@@ -1,6 +1,7 @@
 // An event model of how the server hands a generation's tasks to workers (efficiency_bench):
 // the lease protocol's rules (prefetch, longest first, ready tasks from the back, generations
-// streamed, long polls answered in full, the prefetch's taper, hand-overs) replayed on W
+// streamed, long polls answered in full and in the order they came, idle threads first, the
+// prefetch's taper, hand-overs) replayed on W
 // one-thread workers with tasks of known seconds, to see what each rule costs or gains at a
 // generation's boundary without a pool of that size.
 #pragma once
@@ -13,7 +14,8 @@ namespace ero::bench {
 struct Policy {
   int prefetch = 0;  // tasks a one-thread worker holds ready beside the one it runs
   // A worker that holds nothing (at a generation's start) gets its ready tasks from the back
-  // of the queue, the shortest predicted, so that the longest go to as many workers as possible.
+  // of the queue, the shortest predicted, so that the longest go to as many workers as possible;
+  // with idle_first, any worker does while more is coming.
   bool ready_from_back = false;
   // Ready places filled only while enough is left: a worker holds no more ready tasks than
   // the tasks not yet leased (queued or still to come) per worker (Scheduler::PrefetchLocked).
@@ -62,8 +64,10 @@ struct Idle {
 // has room and no call under way; its thread runs the tasks in the order they came. Without
 // prefetch this is greedy list scheduling with a round trip per task. A task queued later than
 // the others takes its place in the queue when it comes; while more is coming, a worker's call
-// is answered only with all it has room for (or 32), and a worker that could not be is answered
-// when enough has come (the server answers its long poll: the answer takes half a round trip).
+// is answered only with all it has room for (or 32; with idle_first, a worker whose thread is
+// idle as soon as a task is queued), and a worker that could not be is answered when enough has
+// come (the server answers its long poll: the answer takes half a round trip), the long polls
+// in the order they came, one that cannot be answered yet holding up those behind it.
 // `idle`, if given, is told where the workers' time not spent on the generation's work went.
 double Makespan(const std::vector<QueuedTask>& tasks, int workers, double latency, Policy policy,
                 Idle* idle = nullptr);

@@ -9,9 +9,13 @@
 #   bench/many_core.sh [KIT_DIR]      (.devkit; the tables also go to $OUT/many_core.txt when
 #                                     $OUT is set, as on the device machine)
 set -uo pipefail
-KIT=$(cd "${1:-.devkit}" && pwd)
+HERE=$(cd "$(dirname "$0")" && pwd)
+KIT=$(cd "${1:-.devkit}" 2>/dev/null && pwd) || { echo "many_core: no kit at ${1:-.devkit}" >&2; exit 1; }
+for b in server/ero-server worker/ero-worker client/ero bench/dispatch_bench bench/generation_bench; do
+  [ -x "$KIT/$b" ] || { echo "many_core: $KIT/$b is missing (scripts/device_kit.sh)" >&2; exit 1; }
+done
 export LD_LIBRARY_PATH=$KIT/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}
-exec > >(tee "${OUT:-/tmp}/many_core.txt") 2>&1
+{
 CORES=$(nproc)
 THREADS=$((CORES > 4 ? CORES - 2 : 2))
 echo "== $CORES cores:$(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2);" \
@@ -28,8 +32,10 @@ for cfg in "1 $THREADS" "$((THREADS / 4)) 4" "$THREADS 1"; do
   [ "$1" -ge 1 ] || continue
   for flags in "" "--whole-generations"; do
     echo "-- WORKERS=$1 THREADS=$2 SERVER_FLAGS='$flags'"
-    SERVER_FLAGS="$flags" WORKERS=$1 THREADS=$2 bench/worker_efficiency_bench.sh "$KIT" | tail -n 1
+    SERVER_FLAGS="$flags" WORKERS=$1 THREADS=$2 "$HERE/worker_efficiency_bench.sh" "$KIT" |
+        tail -n 1
   done
 done
 echo "== goal 4: generation_bench --population 10000 --grow 9:11 --generations 5"
 "$KIT/bench/generation_bench" --population 10000 --grow 9:11 --generations 5 | tail -n 6
+} 2>&1 | tee "${OUT:-/tmp}/many_core.txt"

@@ -92,6 +92,15 @@ TEST(LeaseModelTest, AWorkerWithAnIdleThreadIsAnsweredAsSoonAsATaskIsQueued) {
   EXPECT_DOUBLE_EQ(Makespan(tasks, 1, kTrip, policy), 3.1 + kTrip / 2);
 }
 
+TEST(LeaseModelTest, ALongPollThatCannotBeAnsweredYetHoldsUpThoseBehindIt) {
+  // The first worker runs a 10 s task and waits for its 2 ready places; the second runs one of
+  // 0.5 s, then waits behind it. The 1 s tasks queued at 1 and 2 s go both to the first (whose
+  // long poll came first) once both are there, the second standing idle: 12 s and a round trip.
+  const std::vector<QueuedTask> tasks = {{10.0, 0.0}, {0.5, 0.1}, {1.0, 1.0}, {1.0, 2.0}};
+  EXPECT_DOUBLE_EQ(Makespan(tasks, 2, kTrip, Policy{.prefetch = 2, .idle_first = true}),
+                   12.0 + kTrip);
+}
+
 TEST(LeaseModelTest, AWorkerThatForeseesItsTasksEndCallsARoundTripBefore) {
   // Six tasks of 1 s on two workers under the taper: the first takes three, the second two
   // (one ready place for 3 left on 2 workers), and the last waits until the second's thread is

@@ -155,9 +155,10 @@ class Scheduler {
     // runs on both, and the first result counts. Not while verifying.
     bool hand_over = true;
     // While a generation is streamed, a long poll is answered only with all it has room for
-    // (or 32), not a task at a time as the children come; but a worker with idle threads is
-    // answered once there is a task for each of them (its ready places filled by its next
-    // call); false: it too waits for all its room.
+    // (or 32), not a task at a time as the children come, and in the order they came; but a
+    // worker with idle threads is answered once there is a task for each of them (its ready
+    // places filled by its next call, from the back of the queue: ReadyFromBackLocked); false:
+    // it too waits for all its room.
     bool idle_first = true;
     // A task lost this many times (its lease ran out, or its result was unusable) is recorded
     // as failed with zero fitness and the project goes on (a poison task); 0: never give up.
@@ -335,10 +336,13 @@ class Scheduler {
   std::vector<LeasedTask> TakeLocked(std::uint64_t worker, int max_tasks);
   // One queued task for `worker` from the project the lease policy picks, or none.
   // `alone`: the worker holds nothing and this lease has nothing yet, so a suspect task
-  // (task_table.h) may be taken; `suspect` is set when one was. `from_back`: the last task of
-  // the queue the worker may take rather than the first.
+  // (task_table.h) may be taken; `suspect` is set when one was. `ready_place`: the task is for
+  // one of the worker's ready places, not an idle thread; `held_nothing`: the worker held
+  // nothing when it called.
   std::optional<LeasedTask> TakeQueuedLocked(std::uint64_t worker, double now, bool alone,
-                                             bool from_back, bool* suspect);
+                                             bool ready_place, bool held_nothing, bool* suspect);
+  // Whether a ready place is filled from the back of `e`'s queue rather than its front.
+  bool ReadyFromBackLocked(const Entry& e, bool held_nothing) const;
   // Whether `w` holds a suspect task now.
   bool HoldsSuspectLocked(const WorkerRecord& w) const;
   // Whether any running project has a task queued.

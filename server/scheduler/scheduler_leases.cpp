@@ -26,8 +26,9 @@ std::vector<v1::WorkerInfo> Scheduler::Workers() const {
 // Leases ---------------------------------------------------------------------------------------
 
 void Scheduler::ServeWaitersLocked(Deferred& deferred, std::optional<std::uint64_t> only) {
-  // While a generation is streamed, a long poll is answered only with all it asked for: a
-  // worker is not answered a task at a time as the children come.
+  // While a generation is streamed, a long poll is answered only with all it has room for (or
+  // a task for each of its idle threads: WholeAnswerLocked), in the order they came: a worker is
+  // not answered a task at a time as the children come.
   const bool whole = AnyStreamingLocked();
   for (auto it = waiters_.begin(); it != waiters_.end();) {
     if (only && it->worker != *only) {

@@ -33,19 +33,13 @@ std::vector<LeasedTask> Scheduler::TakeLocked(std::uint64_t worker, int max_task
   // (Its idle threads when it called: the replays just taken are among its tasks now.)
   const int idle_before = w.threads - static_cast<int>(w.tasks.size()) -
                           replays_.HeldBy(worker) + static_cast<int>(leased.size());
-  // A worker that holds nothing (at a generation's start) runs one task per thread now and
-  // the rest later: those it holds ready come from the back of the queue, the shortest
-  // predicted (task_order.h), so that the longest start at once on as many workers as there
-  // are (docs/performance.md, "Generation boundaries"). While a generation is streamed, a
-  // worker answered for its idle threads alone (Options::idle_first) fills its ready places in
-  // its next call: from the back too.
-  const bool ready_from_back = holds_nothing || (options_.idle_first && AnyStreamingLocked());
   while (static_cast<int>(leased.size()) < max_tasks) {
     const bool alone = leased.empty() && holds_nothing;
-    const bool from_back =
-        ready_from_back && static_cast<int>(leased.size()) >= std::max(0, idle_before);
+    // The tasks beyond one per idle thread are for its ready places (ReadyFromBackLocked).
+    const bool ready_place = static_cast<int>(leased.size()) >= std::max(0, idle_before);
     bool suspect = false;
-    std::optional<LeasedTask> task = TakeQueuedLocked(worker, now, alone, from_back, &suspect);
+    std::optional<LeasedTask> task =
+        TakeQueuedLocked(worker, now, alone, ready_place, holds_nothing, &suspect);
     if (!task) break;
     leased.push_back(*std::move(task));
     if (suspect) break;  // a suspect goes alone
@@ -108,15 +102,27 @@ int Scheduler::QueuedIndexLocked(const Entry& e, std::uint64_t worker, bool alon
   return -1;
 }
 
+bool Scheduler::ReadyFromBackLocked(const Entry& e, bool held_nothing) const {
+  // A worker that holds nothing (at a generation's start) runs one task per thread now and the
+  // rest later: those it holds ready come from the back of the queue, the shortest predicted
+  // (task_order.h), so that the longest start at once on as many workers as there are
+  // (docs/performance.md, "Generation boundaries"). While `e`'s generation is streamed, a
+  // worker answered for its idle threads alone (Options::idle_first) fills its ready places in
+  // its next call: from the back too.
+  return held_nothing || (options_.idle_first && e.streaming && e.coming > 0);
+}
+
 std::optional<LeasedTask> Scheduler::TakeQueuedLocked(std::uint64_t worker, double now, bool alone,
-                                                      bool from_back, bool* suspect) {
+                                                      bool ready_place, bool held_nothing,
+                                                      bool* suspect) {
   std::vector<Entry*> candidates;
   std::vector<int> positions;
   std::vector<ProjectLoad> loads;
   for (const auto& [id, e] : projects_) {
     // (A generation being finished has tasks to lease only while it is streamed.)
     if (!e->leasing() || e->tasks.queue().empty()) continue;
-    const int at = QueuedIndexLocked(*e, worker, alone, from_back);
+    const int at =
+        QueuedIndexLocked(*e, worker, alone, ready_place && ReadyFromBackLocked(*e, held_nothing));
     if (at < 0) continue;
     candidates.push_back(e.get());
     positions.push_back(at);
