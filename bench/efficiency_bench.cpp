@@ -57,7 +57,7 @@
 // twice before its last result that counted).
 //
 //   efficiency_bench --from FINAL_POPULATION.json [--spec SPEC] [--latency-ms L]
-//                    [--workers 2,20,260]
+//                    [--workers 2,20,100,260]   (the goal's 20 and 100 among them)
 //
 // The model's rules are tested on small generations in tests/lease_model_test.cpp.
 #include <algorithm>
@@ -291,18 +291,39 @@ std::vector<QueuedTask> Streamed(const std::vector<double>& tasks, const std::ve
 struct Args {
   std::string from;
   std::string spec_path = "examples/swimming.txtpb";
-  std::vector<int> workers = {2, 20, 260};
+  std::vector<int> workers = {2, 20, 100, 260};
   double latency = 0.001;
 };
 
 bool ParseArgs(int argc, char** argv, Args* args) {
   std::string worker_list;
-  for (int i = 1; i + 1 < argc; i += 2) {
+  for (int i = 1; i < argc; i += 2) {
     const std::string flag = argv[i];
-    if (flag == "--from") args->from = argv[i + 1];
-    if (flag == "--spec") args->spec_path = argv[i + 1];
-    if (flag == "--workers") worker_list = argv[i + 1];
-    if (flag == "--latency-ms") args->latency = std::atof(argv[i + 1]) / 1000.0;
+    if (i + 1 >= argc) {
+      std::fprintf(stderr, "%s: a value is missing\n", flag.c_str());
+      return false;
+    }
+    const std::string value = argv[i + 1];
+    if (flag == "--from") {
+      args->from = value;
+    } else if (flag == "--spec") {
+      args->spec_path = value;
+    } else if (flag == "--workers") {
+      worker_list = value;
+    } else if (flag == "--latency-ms") {
+      char* end = nullptr;
+      const double ms = std::strtod(value.c_str(), &end);
+      if (end == value.c_str() || *end != '\0' || !(ms >= 0.0)) {
+        std::fprintf(stderr, "--latency-ms: '%s' is not a round trip in milliseconds\n",
+                     value.c_str());
+        return false;
+      }
+      args->latency = ms / 1000.0;
+    } else {
+      std::fprintf(stderr, "unknown flag '%s' (--from, --spec, --workers, --latency-ms)\n",
+                   flag.c_str());
+      return false;
+    }
   }
   if (worker_list.empty()) return true;
   args->workers.clear();
@@ -390,10 +411,16 @@ void PrintStreamed(const Args& args, const std::vector<double>& tasks,
 int main(int argc, char** argv) {
   Args args;
   if (!ParseArgs(argc, argv, &args)) return 1;
-  const std::vector<ero::Genome> genomes = ero::bench::LoadPopulationGenomes(args.from);
+  std::string error;
+  const std::vector<ero::Genome> genomes =
+      ero::bench::LoadPopulationGenomes(args.from, static_cast<std::size_t>(-1), &error);
   if (genomes.empty()) {
+    if (!args.from.empty()) {
+      std::fprintf(stderr, "--from %s: %s\n", args.from.c_str(),
+                   error.empty() ? "no genomes in it" : error.c_str());
+    }
     std::fprintf(stderr, "usage: efficiency_bench --from FINAL_POPULATION.json [--spec SPEC] "
-                         "[--latency-ms L] [--workers 2,20,260]\n");
+                         "[--latency-ms L] [--workers 2,20,100,260]\n");
     return 1;
   }
   const auto project = ero::bench::LoadProject(args.spec_path);

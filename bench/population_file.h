@@ -14,13 +14,19 @@
 namespace ero::bench {
 
 // The genomes that read back (at most `limit`); empty when the file is missing or no
-// population.
+// population, and then `error`, if given, says why.
 inline std::vector<Genome> LoadPopulationGenomes(const std::string& path,
-                                                 std::size_t limit = static_cast<std::size_t>(-1)) {
+                                                 std::size_t limit = static_cast<std::size_t>(-1),
+                                                 std::string* error = nullptr) {
   std::vector<Genome> genomes;
+  if (path.empty()) return genomes;
   const StatusOr<std::string> text = ReadTextFile(path);
   v1::PopulationRecord record;
-  if (path.empty() || !text.ok() || !ParseJson(*text, &record).ok()) return genomes;
+  const Status parsed = text.ok() ? ParseJson(*text, &record) : text.status();
+  if (!parsed.ok()) {
+    if (error) *error = std::string(parsed.message());
+    return genomes;
+  }
   for (const auto& individual : record.individuals()) {
     if (genomes.size() == limit) break;
     StatusOr<Genome> genome = FromProto(individual.genome());
