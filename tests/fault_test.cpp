@@ -607,7 +607,7 @@ TEST(FaultTest, AThousandBadRequestsLeaveTheServerUpAndAnswered) {
   EXPECT_EQ(server.process().Wait(), 0);
 }
 
-// Issue 12, item 5: a real full disk (a 2 MB tmpfs under the data dir, filled mid-run). The
+// Issue 12, item 5: a real full disk (an 8 MB tmpfs under the data dir, filled mid-run). The
 // project pauses with the reason (logged, and in `ero status`), nothing is lost, and once there
 // is room `ero resume` goes on to exactly the results of an undisturbed run.
 TEST(FaultTest, AFullDiskPausesTheProjectAndResumeGoesOnOnceThereIsRoom) {
@@ -618,26 +618,30 @@ TEST(FaultTest, AFullDiskPausesTheProjectAndResumeGoesOnOnceThereIsRoom) {
   const fs::path disk = dir / "disk";
   fs::create_directories(disk);
   const int mounted = std::system(
-      fmt::format("mount -t tmpfs -o size=2m tmpfs '{}' 2>/dev/null", disk.string()).c_str());
-  ASSERT_EQ(mounted, 0) << "this test mounts a 2 MB tmpfs (as root, as the test set-up runs)";
+      fmt::format("mount -t tmpfs -o size=8m tmpfs '{}' 2>/dev/null", disk.string()).c_str());
+  ASSERT_EQ(mounted, 0) << "this test mounts an 8 MB tmpfs (as root, as the test set-up runs)";
   struct Unmount {
     fs::path at;
     ~Unmount() { (void)std::system(fmt::format("umount -l '{}'", at.string()).c_str()); }
   } unmount{disk};
   const fs::path spec = WriteSpec(dir, "spec", R"(name: "full" population_size: 16
-      generations: 8 initial_population: RANDOM evaluation { seconds: 4 })");
+      generations: 30 initial_population: RANDOM evaluation { seconds: 4 })");
   Server server(dir, "server", {}, "127.0.0.1:0", disk / "data");
   ASSERT_FALSE(server.address().empty()) << server.log();
   const std::string& s = server.address();
   const std::string id = Submit(dir, s, spec);
   auto worker = Worker(dir, "w", s);
   ASSERT_TRUE(WaitForGeneration(dir, s, id, 2));
-  // The disk fills up.
+  // The disk fills up mid-run: the worker is stopped meanwhile, so that the run (a generation
+  // takes a few milliseconds here) cannot end before the disk is full.
+  worker->Signal(SIGSTOP);
+  ASSERT_THAT(Ero(dir, {"status", id, "--server", s}).text, HasSubstr("running"));
   {
     std::ofstream filler(disk / "filler", std::ios::binary);
     const std::string block(64 * 1024, 'x');
     while (filler.write(block.data(), static_cast<std::streamsize>(block.size()))) filler.flush();
   }
+  worker->Signal(SIGCONT);
   Output status;
   WaitUntil(60.0, [&] {
     status = Ero(dir, {"status", id, "--server", s});
@@ -650,8 +654,12 @@ TEST(FaultTest, AFullDiskPausesTheProjectAndResumeGoesOnOnceThereIsRoom) {
   fs::remove(disk / "filler");
   const Output resumed = Ero(dir, {"resume", id, "--server", s});
   EXPECT_EQ(resumed.code, 0) << resumed.text;
-  const Output watched = Ero(dir, {"watch", id, "--server", s});
-  EXPECT_THAT(watched.text, HasSubstr("finished")) << watched.text << server.log();
+  // (Not `ero watch`, which would wait for ever on a project paused again.)
+  WaitUntil(120.0, [&] {
+    status = Ero(dir, {"status", id, "--server", s});
+    return status.text.find("finished") != std::string::npos;
+  });
+  ASSERT_THAT(status.text, HasSubstr("finished")) << status.text << server.log();
   EXPECT_EQ(Folder(Download(dir, s, id, "got")), Folder(LocalRun(dir, spec)));
 }
 
