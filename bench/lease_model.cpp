@@ -129,9 +129,6 @@ class Model {
     return std::min(policy_.prefetch, static_cast<int>((queue_.size() + coming_) / pool_.size()));
   }
 
-  // A worker with room and no call under way calls; the server takes the tasks when the call
-  // arrives, modelled at its start. `at_server`: the server, at `now`, answers the call that
-  // the worker left waiting there (its long poll), which then takes half a round trip back.
   // 1 when worker `w`'s thread is idle, or ends within a round trip (Policy::ends_foreseen),
   // with no task in hand for it; else 0.
   int IdleThreads(int w) const {
@@ -141,6 +138,9 @@ class Model {
 
   enum class Answer { kTasks, kNoRoom, kNothingQueued, kMoreToCome };
 
+  // A worker with room and no call under way calls; the server takes the tasks when the call
+  // arrives, modelled at its start. `at_server`: the server, at `now`, answers the call that
+  // the worker left waiting there (its long poll), which then takes half a round trip back.
   Answer Call(int w, double now, bool at_server = false) {
     Worker& k = pool_[static_cast<std::size_t>(w)];
     const int held =

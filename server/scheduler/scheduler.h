@@ -357,6 +357,8 @@ class Scheduler {
   void ServeWaitersLocked(Deferred& deferred, std::optional<std::uint64_t> only = std::nullopt);
   // The tasks `w` may hold more (its threads and the prefetch, less what it holds).
   int RoomLocked(std::uint64_t worker, const WorkerRecord& w) const;
+  // Its threads less what it holds, replays included (negative while it holds ready tasks).
+  int IdleThreadsLocked(std::uint64_t worker, const WorkerRecord& w) const;
   // The ready places `w` may fill now (Options::taper_prefetch).
   int PrefetchLocked(const WorkerRecord& w) const;
   // A task waiting on another worker, taken over for `worker` (Options::hand_over), or none.

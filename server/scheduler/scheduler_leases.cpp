@@ -69,7 +69,7 @@ bool Scheduler::WholeAnswerLocked(std::uint64_t worker, const WorkerRecord& w,
   int want = std::min({max_tasks, RoomLocked(worker, w), kMostAwaited});
   // A worker with idle threads is answered once there is a task for each of them: its ready
   // places it fills in its next call, rather than leave a thread idle while the children come.
-  const int idle = w.threads - static_cast<int>(w.tasks.size()) - replays_.HeldBy(worker);
+  const int idle = IdleThreadsLocked(worker, w);
   if (options_.idle_first && idle > 0) want = std::min(want, idle);
   const Unleased u = UnleasedLocked();
   // (Not more than will ever be queued: the generation's last children answer it.)

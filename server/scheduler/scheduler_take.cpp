@@ -31,8 +31,7 @@ std::vector<LeasedTask> Scheduler::TakeLocked(std::uint64_t worker, int max_task
   }
   const bool holds_nothing = w.tasks.empty() && replays_.HeldBy(worker) == 0;
   // (Its idle threads when it called: the replays just taken are among its tasks now.)
-  const int idle_before = w.threads - static_cast<int>(w.tasks.size()) -
-                          replays_.HeldBy(worker) + static_cast<int>(leased.size());
+  const int idle_before = IdleThreadsLocked(worker, w) + static_cast<int>(leased.size());
   while (static_cast<int>(leased.size()) < max_tasks) {
     const bool alone = leased.empty() && holds_nothing;
     // The tasks beyond one per idle thread are for its ready places (ReadyFromBackLocked).
@@ -46,8 +45,7 @@ std::vector<LeasedTask> Scheduler::TakeLocked(std::uint64_t worker, int max_task
   }
   if (leased.empty() && options_.hand_over && !options_.verify && !AnyQueuedLocked()) {
     // Nothing queued anywhere: a task waiting on another worker for each idle thread.
-    const int idle = std::min(max_tasks, w.threads - static_cast<int>(w.tasks.size()) -
-                                             replays_.HeldBy(worker));
+    const int idle = std::min(max_tasks, IdleThreadsLocked(worker, w));
     while (static_cast<int>(leased.size()) < idle) {
       std::optional<LeasedTask> task = TakeOverLocked(worker, now);
       if (!task) break;
@@ -62,10 +60,13 @@ std::vector<LeasedTask> Scheduler::TakeLocked(std::uint64_t worker, int max_task
   return leased;
 }
 
+int Scheduler::IdleThreadsLocked(std::uint64_t worker, const WorkerRecord& w) const {
+  return w.threads - static_cast<int>(w.tasks.size()) - replays_.HeldBy(worker);
+}
+
 int Scheduler::RoomLocked(std::uint64_t worker, const WorkerRecord& w) const {
   // No more than its threads and a little prefetch in its hands at once.
-  return std::max(0, w.threads + PrefetchLocked(w) - static_cast<int>(w.tasks.size()) -
-                         replays_.HeldBy(worker));
+  return std::max(0, IdleThreadsLocked(worker, w) + PrefetchLocked(w));
 }
 
 int Scheduler::PrefetchLocked(const WorkerRecord& w) const {
