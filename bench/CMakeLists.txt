@@ -24,6 +24,10 @@ target_link_libraries(ero_lease_model PRIVATE ero_warnings)
 add_executable(efficiency_bench efficiency_bench.cpp)
 target_link_libraries(efficiency_bench PRIVATE ero_lease_model ero_scheduler ero_project ero_sim ero_neat ero_io ero_proto ero_allocator ero_warnings)
 
+# Several projects on one pool, in the same model (generations saved by efficiency_bench).
+add_executable(pool_bench pool_bench.cpp)
+target_link_libraries(pool_bench PRIVATE ero_lease_model ero_warnings)
+
 add_executable(wire_bench wire_bench.cpp)
 find_package(ZLIB REQUIRED)  # (Debian's zlib1g-dev, which libprotobuf-dev depends on)
 target_link_libraries(wire_bench PRIVATE ero_project ero_sim ero_rpc ero_spec ero_io ero_proto ZLIB::ZLIB

@@ -58,6 +58,7 @@
 //
 //   efficiency_bench --from FINAL_POPULATION.json [--spec SPEC] [--latency-ms L]
 //                    [--workers 2,20,100,260]   (the goal's 20 and 100 among them)
+//                    [--save-generation FILE]   (the streamed generation, for pool_bench)
 //
 // The model's rules are tested on small generations in tests/lease_model_test.cpp.
 #include <algorithm>
@@ -68,11 +69,12 @@
 #include <functional>
 #include <memory>
 #include <numeric>
-#include <sstream>
 #include <string>
 #include <unordered_map>
 #include <vector>
 
+#include "bench/bench_flags.h"
+#include "bench/generation_file.h"
 #include "bench/lease_model.h"
 #include "bench/population_file.h"
 #include "bench/spec_file.h"
@@ -293,6 +295,7 @@ struct Args {
   std::string spec_path = "examples/swimming.txtpb";
   std::vector<int> workers = {2, 20, 100, 260};
   double latency = 0.001;
+  std::string save;  // the streamed generation, for pool_bench
 };
 
 bool ParseArgs(int argc, char** argv, Args* args) {
@@ -310,33 +313,18 @@ bool ParseArgs(int argc, char** argv, Args* args) {
       args->spec_path = value;
     } else if (flag == "--workers") {
       worker_list = value;
+    } else if (flag == "--save-generation") {
+      args->save = value;
     } else if (flag == "--latency-ms") {
-      char* end = nullptr;
-      const double ms = std::strtod(value.c_str(), &end);
-      if (end == value.c_str() || *end != '\0' || !(ms >= 0.0)) {
-        std::fprintf(stderr, "--latency-ms: '%s' is not a round trip in milliseconds\n",
-                     value.c_str());
-        return false;
-      }
-      args->latency = ms / 1000.0;
+      if (!ero::bench::LatencyFlag(value, &args->latency)) return false;
     } else {
-      std::fprintf(stderr, "unknown flag '%s' (--from, --spec, --workers, --latency-ms)\n",
+      std::fprintf(stderr, "unknown flag '%s' (--from, --spec, --workers, --latency-ms, "
+                           "--save-generation)\n",
                    flag.c_str());
       return false;
     }
   }
-  if (worker_list.empty()) return true;
-  args->workers.clear();
-  std::stringstream list(worker_list);
-  for (std::string item; std::getline(list, item, ',');) {
-    const int w = std::atoi(item.c_str());
-    if (w < 1) {
-      std::fprintf(stderr, "--workers: '%s' is not a worker count\n", item.c_str());
-      return false;
-    }
-    args->workers.push_back(w);
-  }
-  return true;
+  return worker_list.empty() || ero::bench::CountsFlag("--workers", worker_list, &args->workers);
 }
 
 // The efficiency of each policy with the generation made whole first (efficiency_bench's
@@ -420,7 +408,7 @@ int main(int argc, char** argv) {
                    error.empty() ? "no genomes in it" : error.c_str());
     }
     std::fprintf(stderr, "usage: efficiency_bench --from FINAL_POPULATION.json [--spec SPEC] "
-                         "[--latency-ms L] [--workers 2,20,100,260]\n");
+                         "[--latency-ms L] [--workers 2,20,100,260] [--save-generation FILE]\n");
     return 1;
   }
   const auto project = ero::bench::LoadProject(args.spec_path);
@@ -475,5 +463,9 @@ int main(int argc, char** argv) {
               "last result before it (made whole first: + serial part); one-thread workers\n");
   PrintMadeWhole(args, tasks, parts, from_parents, part);
   PrintStreamed(args, tasks, streamed, known);
+  if (!args.save.empty() && !ero::bench::WriteGeneration(args.save, streamed)) {
+    std::fprintf(stderr, "--save-generation %s: cannot be written\n", args.save.c_str());
+    return 1;
+  }
   return 0;
 }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstddef>
+#include <cstdint>
 #include <deque>
 #include <functional>
 #include <iterator>
@@ -10,49 +11,43 @@
 #include <queue>
 #include <set>
 #include <tuple>
+#include <utility>
 
 namespace ero::bench {
 namespace {
 
 class Model {
  public:
-  Model(const std::vector<QueuedTask>& tasks, int workers, double latency, Policy policy)
-      : tasks_(tasks), latency_(latency), policy_(policy),
+  // Every generation of every project has its tasks here, one after another: project p's
+  // generation g is [first_[p] + g·n, first_[p] + (g + 1)·n), n its generation's size.
+  Model(const std::vector<Project>& projects, int workers, double latency, Policy policy)
+      : projects_(projects), latency_(latency), policy_(policy),
         pool_(static_cast<std::size_t>(workers)), arriving_(pool_.size()),
-        done_(tasks.size(), -1.0) {
-    for (std::size_t i = 0; i < tasks.size(); ++i) {
-      if (tasks[i].queued <= 0.0) {
-        queue_.insert(i);
-      } else {
-        events_.emplace(tasks[i].queued, static_cast<int>(i), kQueued);
-        ++coming_;
+        queues_(projects.size()), state_(projects.size()) {
+    for (std::size_t p = 0; p < projects.size(); ++p) {
+      first_.push_back(tasks_.size());
+      for (int g = 0; g < projects[p].generations; ++g) {
+        for (const QueuedTask& t : projects[p].generation) {
+          tasks_.push_back(t);
+          project_of_.push_back(p);
+        }
       }
+      Release(p, 0.0);
     }
+    done_.assign(tasks_.size(), -1.0);
   }
 
-  double Run(Idle* idle) {
+  double Run(Idle* idle, Pool* pool) {
     for (int w = 0; w < Workers(); ++w) Call(w, 0.0);
     while (!events_.empty()) {
       const auto [now, w, kind] = events_.top();
       events_.pop();
       if (kind == kQueued) {
-        queue_.insert(static_cast<std::size_t>(w));
+        const std::size_t p = project_of_[static_cast<std::size_t>(w)];
+        queues_[p].insert(static_cast<std::size_t>(w));
         --coming_;
-        // The long polls waiting at the server are answered in the order they came
-        // (ServeWaitersLocked): one that would get less than its room while more is coming
-        // holds up those behind it.
-        std::vector<int> waiting;
-        for (int v = 0; v < Workers(); ++v) {
-          if (pool_[static_cast<std::size_t>(v)].polled >= 0.0) waiting.push_back(v);
-        }
-        std::stable_sort(waiting.begin(), waiting.end(), [this](int a, int b) {
-          return pool_[static_cast<std::size_t>(a)].polled <
-                 pool_[static_cast<std::size_t>(b)].polled;
-        });
-        for (int v : waiting) {
-          if (queue_.empty()) break;
-          if (Call(v, now, /*at_server=*/true) == Answer::kMoreToCome) break;
-        }
+        --state_[p].coming;
+        ServeWaiting(now);
         continue;
       }
       Worker& k = pool_[static_cast<std::size_t>(w)];
@@ -75,6 +70,8 @@ class Model {
         if (done_[k.running] < 0.0) {
           done_[k.running] = now;
           k.last_counted = now;
+          counted_.emplace_back(now - tasks_[k.running].seconds, now);
+          Counted(k.running, now);
         }
         // The answer to this result tells it of the tasks taken over from it so far.
         for (auto& [task, taken] : k.taken) {
@@ -85,7 +82,7 @@ class Model {
       Call(w, now);
       // Idle workers whose calls found the queue empty wait for the next task queued; with
       // hand-overs they ask again whenever a task ends.
-      if (policy_.hand_over && kind == kEnded && queue_.empty() && coming_ == 0) {
+      if (policy_.hand_over && kind == kEnded && Queued() == 0 && coming_ == 0) {
         for (int v = 0; v < Workers(); ++v) Call(v, now);
       }
     }
@@ -99,6 +96,15 @@ class Model {
         idle->tail += k.last_counted < 0.0 ? 0.0 : end - k.last_counted;
       }
       idle->between = static_cast<double>(pool_.size()) * end - work - idle->start - idle->tail;
+    }
+    if (pool != nullptr) {
+      *pool = Pool{};
+      for (const ProjectState& s : state_) pool->ended.push_back(s.ended);
+      pool->first_ended =
+          pool->ended.empty() ? 0.0 : *std::min_element(pool->ended.begin(), pool->ended.end());
+      for (const auto& [from, to] : counted_) {
+        pool->work_before += std::max(0.0, std::min(to, pool->first_ended) - from);
+      }
     }
     return end;
   }
@@ -123,10 +129,94 @@ class Model {
 
   int Workers() const { return static_cast<int>(pool_.size()); }
 
+  // A project's generation now: its tasks still to come, its leased ones without a result, its
+  // results still due, and when it was last served (Scheduler::TakeQueuedLocked's FairPick).
+  struct ProjectState {
+    int generation = 0;
+    std::size_t coming = 0;
+    int in_flight = 0;
+    std::size_t left = 0;
+    std::uint64_t last_served = 0;
+    double ended = 0.0;  // its last result
+  };
+
+  // Project p's generation state_[p].generation begins at `now`: its tasks queued at once, or
+  // each at its time after `now` (streamed).
+  void Release(std::size_t p, double now) {
+    const std::size_t n = projects_[p].generation.size();
+    const std::size_t from = first_[p] + static_cast<std::size_t>(state_[p].generation) * n;
+    state_[p].left = n;
+    bool queued = false;
+    for (std::size_t t = from; t < from + n; ++t) {
+      if (tasks_[t].queued <= 0.0) {
+        queues_[p].insert(t);
+        queued = true;
+      } else {
+        events_.emplace(now + tasks_[t].queued, static_cast<int>(t), kQueued);
+        ++coming_;
+        ++state_[p].coming;
+      }
+    }
+    if (queued && now > 0.0) ServeWaiting(now);
+  }
+
+  // Task t's first result is in: its project's next generation begins with its last.
+  void Counted(std::size_t t, double now) {
+    const std::size_t p = project_of_[t];
+    ProjectState& s = state_[p];
+    --s.in_flight;
+    if (--s.left > 0) return;
+    s.ended = now;
+    if (s.generation + 1 < projects_[p].generations) {
+      ++s.generation;
+      Release(p, now);
+    }
+  }
+
+  std::size_t Queued() const {
+    std::size_t queued = 0;
+    for (const auto& q : queues_) queued += q.size();
+    return queued;
+  }
+
+  // The long polls waiting at the server are answered in the order they came
+  // (ServeWaitersLocked): one that would get less than its room while more is coming holds up
+  // those behind it.
+  void ServeWaiting(double now) {
+    std::vector<int> waiting;
+    for (int v = 0; v < Workers(); ++v) {
+      if (pool_[static_cast<std::size_t>(v)].polled >= 0.0) waiting.push_back(v);
+    }
+    std::stable_sort(waiting.begin(), waiting.end(), [this](int a, int b) {
+      return pool_[static_cast<std::size_t>(a)].polled <
+             pool_[static_cast<std::size_t>(b)].polled;
+    });
+    for (int v : waiting) {
+      if (Queued() == 0) break;
+      if (Call(v, now, /*at_server=*/true) == Answer::kMoreToCome) break;
+    }
+  }
+
+  // The project a task is leased from: of those with tasks queued, the one with the fewest in
+  // flight, then the one served longest ago (FairPick); or -1.
+  int FairPick() const {
+    int pick = -1;
+    for (std::size_t p = 0; p < queues_.size(); ++p) {
+      if (queues_[p].empty()) continue;
+      const auto best = static_cast<std::size_t>(pick);
+      if (pick < 0 || state_[p].in_flight < state_[best].in_flight ||
+          (state_[p].in_flight == state_[best].in_flight &&
+           state_[p].last_served < state_[best].last_served)) {
+        pick = static_cast<int>(p);
+      }
+    }
+    return pick;
+  }
+
   // The ready places `k` may fill now.
   int Prefetch() const {
     if (!policy_.taper) return policy_.prefetch;
-    return std::min(policy_.prefetch, static_cast<int>((queue_.size() + coming_) / pool_.size()));
+    return std::min(policy_.prefetch, static_cast<int>((Queued() + coming_) / pool_.size()));
   }
 
   // 1 when worker `w`'s thread is idle, or ends within a round trip (Policy::ends_foreseen),
@@ -149,27 +239,32 @@ class Model {
     if (k.calling || room <= 0) return Answer::kNoRoom;
     // (Its long poll: sent now, unless one is waiting at the server already.)
     if (!at_server && k.polled < 0.0) k.polled = now;
-    if (queue_.empty()) {
+    if (Queued() == 0) {
       if (policy_.hand_over && coming_ == 0 && held == 0) TakeOver(w, now);
       return Answer::kNothingQueued;
     }
     // While more is coming, a call is answered only in full, or with 32 at least, or, with
     // idle_first, with a task for its idle thread (Scheduler::WholeAnswerLocked).
     const int idle = IdleThreads(w);
-    if (coming_ > 0 && static_cast<int>(queue_.size()) < std::min(room, 32) &&
+    if (coming_ > 0 && static_cast<int>(Queued()) < std::min(room, 32) &&
         !(policy_.idle_first && idle > 0)) {
       return Answer::kMoreToCome;
     }
     std::vector<std::size_t>& got = arriving_[static_cast<std::size_t>(w)];
-    // Its ready places from the back when it holds nothing, or, with idle_first, while more is
-    // coming (Scheduler::TakeLocked).
-    const bool ready_back =
-        policy_.ready_from_back && (held == 0 || (policy_.idle_first && coming_ > 0));
-    for (int i = 0; i < room && !queue_.empty(); ++i) {
-      const bool back = ready_back && i >= idle;
-      const auto it = back ? std::prev(queue_.end()) : queue_.begin();
+    // Its ready places from the back when it holds nothing, or, with idle_first, while more of
+    // that project is coming (Scheduler::ReadyFromBackLocked).
+    for (int i = 0; i < room; ++i) {
+      const int pick = FairPick();
+      if (pick < 0) break;
+      const auto p = static_cast<std::size_t>(pick);
+      const bool ready_back = policy_.ready_from_back &&
+                              (held == 0 || (policy_.idle_first && state_[p].coming > 0));
+      std::set<std::size_t>& queue = queues_[p];
+      const auto it = ready_back && i >= idle ? std::prev(queue.end()) : queue.begin();
       got.push_back(*it);
-      queue_.erase(it);
+      queue.erase(it);
+      ++state_[p].in_flight;
+      state_[p].last_served = ++served_;
     }
     k.calling = true;
     const double answered =
@@ -235,14 +330,20 @@ class Model {
     }
   }
 
-  const std::vector<QueuedTask>& tasks_;
+  const std::vector<Project>& projects_;
+  std::vector<QueuedTask> tasks_;      // every generation's of every project
+  std::vector<std::size_t> project_of_;  // each task's
+  std::vector<std::size_t> first_;       // each project's first task
   const double latency_;
   const Policy policy_;
   std::vector<Worker> pool_;
   std::vector<std::vector<std::size_t>> arriving_;  // each worker's call under way
   std::vector<double> done_;                          // each task's first result, or < 0
-  std::set<std::size_t> queue_;                       // positions queued and not leased
-  std::size_t coming_ = 0;                            // not queued yet
+  std::vector<std::set<std::size_t>> queues_;         // each project's tasks queued, not leased
+  std::vector<ProjectState> state_;
+  std::size_t coming_ = 0;                            // not queued yet, every project's
+  std::uint64_t served_ = 0;                          // tasks leased so far
+  std::vector<std::pair<double, double>> counted_;    // the runs whose results counted
   // (time, worker or, for kQueued, the task's position, kind), earliest first.
   using Event = std::tuple<double, int, int>;
   std::priority_queue<Event, std::vector<Event>, std::greater<>> events_;
@@ -258,7 +359,12 @@ std::vector<QueuedTask> AtOnce(const std::vector<double>& tasks) {
 
 double Makespan(const std::vector<QueuedTask>& tasks, int workers, double latency, Policy policy,
                 Idle* idle) {
-  return Model(tasks, workers, latency, policy).Run(idle);
+  return PoolMakespan({Project{tasks, 1}}, workers, latency, policy, idle);
+}
+
+double PoolMakespan(const std::vector<Project>& projects, int workers, double latency,
+                    Policy policy, Idle* idle, Pool* pool) {
+  return Model(projects, workers, latency, policy).Run(idle, pool);
 }
 
 double Bound(const std::vector<QueuedTask>& tasks, int workers) {

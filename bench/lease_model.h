@@ -1,4 +1,5 @@
-// An event model of how the server hands a generation's tasks to workers (efficiency_bench):
+// An event model of how the server hands a generation's tasks to workers (efficiency_bench,
+// and pool_bench for several projects):
 // the lease protocol's rules (prefetch, longest first, ready tasks from the back, generations
 // streamed, long polls answered in full and in the order they came, idle threads first, the
 // prefetch's taper, hand-overs) replayed on W
@@ -71,6 +72,28 @@ struct Idle {
 // `idle`, if given, is told where the workers' time not spent on the generation's work went.
 double Makespan(const std::vector<QueuedTask>& tasks, int workers, double latency, Policy policy,
                 Idle* idle = nullptr);
+
+// Several projects on one pool of workers, each for `generations` generations of the same
+// tasks: a generation begins when the project's last result before it is in (at 0 for the
+// first), each task queued at its `queued` seconds after that; a worker's call takes each task
+// from the project with the fewest tasks in flight, then the one served longest ago
+// (Scheduler::TakeQueuedLocked); the rules above are the server's, for all projects together
+// (the prefetch's taper, the whole answers while any is streamed) or for a task's own (its
+// ready places from the back while more of its project is coming). Returns the seconds until
+// the last result of all.
+// `pool`, if given, is told when each project ended and how busy the workers were until the
+// first did: while every project still has a generation to give.
+struct Project {
+  std::vector<QueuedTask> generation;  // in queue order
+  int generations = 1;
+};
+struct Pool {
+  std::vector<double> ended;  // each project's last result
+  double first_ended = 0.0;   // the earliest of them
+  double work_before = 0.0;   // worker-seconds of tasks that counted, run before first_ended
+};
+double PoolMakespan(const std::vector<Project>& projects, int workers, double latency,
+                    Policy policy, Idle* idle = nullptr, Pool* pool = nullptr);
 
 // The shortest a generation of `tasks` could take on `workers` one-thread workers, whatever the
 // order and with no round trips: no task starts before it is queued, and no worker runs two at

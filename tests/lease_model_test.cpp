@@ -4,6 +4,11 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
+
+#include "bench/generation_file.h"
+
 namespace ero::bench {
 namespace {
 
@@ -113,6 +118,74 @@ TEST(LeaseModelTest, AWorkerThatForeseesItsTasksEndCallsARoundTripBefore) {
   EXPECT_DOUBLE_EQ(Makespan(tasks, 2, kTrip, policy), 3.0 + kTrip);
   tasks[4].runs_to_end = false;
   EXPECT_DOUBLE_EQ(Makespan(tasks, 2, kTrip, policy), 3.0 + 2 * kTrip);
+}
+
+TEST(LeaseModelTest, AProjectsNextGenerationBeginsWithItsLastResult) {
+  // One task of 1 s a generation, three generations, one worker: a round trip and the task each.
+  Pool pool;
+  EXPECT_DOUBLE_EQ(PoolMakespan({Project{AtOnce({1.0}), 3}}, 1, kTrip, Policy{0}, nullptr, &pool),
+                   3.0 + 3 * kTrip);
+  ASSERT_EQ(pool.ended.size(), 1u);
+  EXPECT_DOUBLE_EQ(pool.ended[0], 3.0 + 3 * kTrip);
+  EXPECT_DOUBLE_EQ(pool.work_before, 3.0);
+  // One generation is Makespan's.
+  const std::vector<QueuedTask> tasks = {{2.0, 0.0}, {1.0, 0.5}, {1.0, 0.7}};
+  const Policy now{.prefetch = 2, .ready_from_back = true, .taper = true, .hand_over = true,
+                   .idle_first = true};
+  EXPECT_DOUBLE_EQ(PoolMakespan({Project{tasks, 1}}, 2, kTrip, now), Makespan(tasks, 2, kTrip, now));
+}
+
+TEST(LeaseModelTest, EachTaskComesFromTheProjectWithTheFewestInFlight) {
+  // Two projects, of two 5 s tasks and of two 1 s ones, on two workers a task at a time: the
+  // first worker takes a 5 s task, the second a 1 s one (its project has none in flight), then
+  // the other 1 s one, then the last 5 s task: 7 s and three round trips, where one queue
+  // longest first would take 6 s and two.
+  const std::vector<Project> projects = {Project{AtOnce({5.0, 5.0}), 1},
+                                         Project{AtOnce({1.0, 1.0}), 1}};
+  Pool pool;
+  EXPECT_DOUBLE_EQ(PoolMakespan(projects, 2, kTrip, Policy{0}, nullptr, &pool), 7.0 + 3 * kTrip);
+  EXPECT_DOUBLE_EQ(Makespan(AtOnce({5.0, 5.0, 1.0, 1.0}), 2, kTrip, Policy{0}), 6.0 + 2 * kTrip);
+  // The second project ended first, its two tasks run by then and 2 + 2 round trips of the
+  // first's first task.
+  ASSERT_EQ(pool.ended.size(), 2u);
+  EXPECT_DOUBLE_EQ(pool.ended[1], 2.0 + 2 * kTrip);
+  EXPECT_DOUBLE_EQ(pool.first_ended, 2.0 + 2 * kTrip);
+  EXPECT_DOUBLE_EQ(pool.work_before, 2.0 + 2.0 + kTrip);
+}
+
+TEST(LeaseModelTest, AnotherProjectFillsTheWorkersThatOneProjectsBoundaryLeavesIdle) {
+  // Generations of a 3 s and a 1 s task on two workers: alone, the second worker waits 2 s at
+  // each boundary (6 s and 1.5 round trips for two generations). Two such projects keep both
+  // busy: 16 s of work in 8 s and four round trips, not twice 6.
+  const Project project{AtOnce({3.0, 1.0}), 2};
+  EXPECT_DOUBLE_EQ(PoolMakespan({project}, 2, kTrip, Policy{0}), 6.0 + 1.5 * kTrip);
+  Pool pool;
+  EXPECT_DOUBLE_EQ(PoolMakespan({project, project}, 2, kTrip, Policy{0}, nullptr, &pool),
+                   8.0 + 4 * kTrip);
+  EXPECT_DOUBLE_EQ(pool.work_before, 16.0);
+}
+
+TEST(LeaseModelTest, AGenerationSavedForPoolBenchReadsBackAndABadLineIsNamed) {
+  const std::filesystem::path dir = testing::TempDir();
+  const std::string path = (dir / "lease_model_generation.txt").string();
+  const std::vector<QueuedTask> tasks = {{0.0125, 0.0, true}, {0.25, 0.0031, false}};
+  ASSERT_TRUE(WriteGeneration(path, tasks));
+  std::string error;
+  const auto read = ReadGeneration(path, &error);
+  ASSERT_TRUE(read.has_value()) << error;
+  ASSERT_EQ(read->size(), 2u);
+  EXPECT_DOUBLE_EQ((*read)[1].seconds, 0.25);
+  EXPECT_DOUBLE_EQ((*read)[1].queued, 0.0031);
+  EXPECT_FALSE((*read)[1].runs_to_end);
+  EXPECT_TRUE((*read)[0].runs_to_end);
+  std::ofstream(path, std::ios::app) << "0.5 -1 1\n";
+  EXPECT_FALSE(ReadGeneration(path, &error).has_value());
+  EXPECT_EQ(error, "line 4 is not 'seconds queued runs_to_end'");
+  std::ofstream(path) << "0.5 0 1\n";
+  EXPECT_FALSE(ReadGeneration(path, &error).has_value());
+  EXPECT_EQ(error, "is not a generation written by efficiency_bench --save-generation");
+  EXPECT_FALSE(ReadGeneration((dir / "none.txt").string(), &error).has_value());
+  EXPECT_EQ(error, "cannot be read");
 }
 
 }  // namespace
