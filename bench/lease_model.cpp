@@ -32,7 +32,7 @@ class Model {
           project_of_.push_back(p);
         }
       }
-      Release(p, 0.0);
+      if (projects[p].generations > 0) Release(p, 0.0, /*serve=*/false);
     }
     done_.assign(tasks_.size(), -1.0);
   }
@@ -60,6 +60,7 @@ class Model {
         Call(w, now);
         continue;
       }
+      bool counted = false;
       if (kind == kLeased) {
         k.calling = false;
         for (std::size_t t : arriving_[static_cast<std::size_t>(w)]) k.ready.push_back(t);
@@ -71,14 +72,18 @@ class Model {
           done_[k.running] = now;
           k.last_counted = now;
           counted_.emplace_back(now - tasks_[k.running].seconds, now);
-          Counted(k.running, now);
+          counted = true;
         }
         // The answer to this result tells it of the tasks taken over from it so far.
         for (auto& [task, taken] : k.taken) {
           if (taken.at <= now) taken.heard = std::min(taken.heard, now + latency_);
         }
       }
+      const std::size_t ended = k.running;
       StartNext(w, now);
+      // (Its project's next generation, if this was the last result, begins once the worker
+      // has gone on to what it holds: the long polls waiting are answered before its call.)
+      if (counted) Counted(ended, now);
       Call(w, now);
       // Idle workers whose calls found the queue empty wait for the next task queued; with
       // hand-overs they ask again whenever a task ends.
@@ -141,8 +146,8 @@ class Model {
   };
 
   // Project p's generation state_[p].generation begins at `now`: its tasks queued at once, or
-  // each at its time after `now` (streamed).
-  void Release(std::size_t p, double now) {
+  // each at its time after `now` (streamed); `serve`: the long polls waiting are answered.
+  void Release(std::size_t p, double now, bool serve) {
     const std::size_t n = projects_[p].generation.size();
     const std::size_t from = first_[p] + static_cast<std::size_t>(state_[p].generation) * n;
     state_[p].left = n;
@@ -157,7 +162,7 @@ class Model {
         ++state_[p].coming;
       }
     }
-    if (queued && now > 0.0) ServeWaiting(now);
+    if (queued && serve) ServeWaiting(now);
   }
 
   // Task t's first result is in: its project's next generation begins with its last.
@@ -169,7 +174,7 @@ class Model {
     s.ended = now;
     if (s.generation + 1 < projects_[p].generations) {
       ++s.generation;
-      Release(p, now);
+      Release(p, now, /*serve=*/true);
     }
   }
 

@@ -10,13 +10,13 @@
 // the back, hand-overs, idle threads first; leases of --latency-ms). Each K is run N times, the
 // files taken from each one in turn first, and printed as the lowest and highest of those runs:
 //
-//   steady      the workers' time simulating / (W x the time until the first project ends),
-//               while every project still has generations to give
+//   steady      the workers' useful time (runs whose results counted) / (W x the time until
+//               the first project ends), while every project still has generations to give
 //   whole run   the same until the last project ends (the slower projects' last generations
 //               then run with fewer beside them)
 //
 //   pool_bench --generation F1[,F2,...] [--projects 1,2,4,8] [--generations 20]
-//              [--workers 20,100,260] [--latency-ms 1]
+//              [--workers 20,100,260] [--latency-ms 1]     (--generation may be repeated)
 #include <algorithm>
 #include <cstdio>
 #include <numeric>
@@ -52,7 +52,13 @@ bool ParseArgs(int argc, char** argv, Args* args) {
     std::vector<int> one;
     if (flag == "--generation") {
       std::stringstream list(value);
-      for (std::string item; std::getline(list, item, ',');) args->files.push_back(item);
+      for (std::string item; std::getline(list, item, ',');) {
+        if (item.empty()) {
+          std::fprintf(stderr, "--generation: an empty file name in '%s'\n", value.c_str());
+          return false;
+        }
+        args->files.push_back(item);
+      }
     } else if (flag == "--projects") {
       if (!ero::bench::CountsFlag(flag, value, &args->projects)) return false;
     } else if (flag == "--workers") {
@@ -98,6 +104,16 @@ int main(int argc, char** argv) {
     std::printf("%s: %zu tasks, %.1f ms of simulation\n", file.c_str(), tasks->size(),
                 1000.0 * work);
     generations.push_back(std::move(*tasks));
+  }
+  // (Every generation's tasks are in the model at once: a bound on its memory.)
+  std::size_t largest = 0;
+  for (const auto& g : generations) largest = std::max(largest, g.size());
+  const int most = *std::max_element(args.projects.begin(), args.projects.end());
+  constexpr double kMostTasks = 2e7;
+  if (static_cast<double>(most) * args.generations * static_cast<double>(largest) > kMostTasks) {
+    std::fprintf(stderr, "--projects %d x --generations %d x %zu tasks: more than %.0f tasks to "
+                         "model\n", most, args.generations, largest, kMostTasks);
+    return 1;
   }
   Policy now{.prefetch = 2, .ready_from_back = true};  // the server now
   now.taper = now.hand_over = now.idle_first = true;

@@ -178,14 +178,22 @@ TEST(LeaseModelTest, AGenerationSavedForPoolBenchReadsBackAndABadLineIsNamed) {
   EXPECT_DOUBLE_EQ((*read)[1].queued, 0.0031);
   EXPECT_FALSE((*read)[1].runs_to_end);
   EXPECT_TRUE((*read)[0].runs_to_end);
+  std::ofstream(path, std::ios::app) << "\n0.5 0 1\r\n";  // a blank line, a Windows line end
+  ASSERT_TRUE(ReadGeneration(path, &error).has_value()) << error;
+  EXPECT_EQ(ReadGeneration(path, &error)->size(), 3u);
   std::ofstream(path, std::ios::app) << "0.5 -1 1\n";
   EXPECT_FALSE(ReadGeneration(path, &error).has_value());
-  EXPECT_EQ(error, "line 4 is not 'seconds queued runs_to_end'");
+  EXPECT_EQ(error, "line 6 is not 'seconds queued runs_to_end'");
   std::ofstream(path) << "0.5 0 1\n";
   EXPECT_FALSE(ReadGeneration(path, &error).has_value());
   EXPECT_EQ(error, "is not a generation written by efficiency_bench --save-generation");
   EXPECT_FALSE(ReadGeneration((dir / "none.txt").string(), &error).has_value());
   EXPECT_EQ(error, "cannot be read");
+  EXPECT_FALSE(ReadGeneration(dir.string(), &error).has_value());
+  EXPECT_EQ(error, "is not a file");
+  ASSERT_TRUE(WriteGeneration(path, {{0.0, 0.0, true}}));
+  EXPECT_FALSE(ReadGeneration(path, &error).has_value());
+  EXPECT_EQ(error, "has tasks that take no time");
 }
 
 }  // namespace
