@@ -110,6 +110,8 @@ int main(int argc, char** argv) {
       ->delimiter(',')
       ->allow_extra_args(false);
   exp->add_option("--threads", experiment.threads, "Simulation threads (default: one per core)");
+  exp->add_option("--parallel", experiment.parallel,
+                  "Runs side by side, sharing the threads (default 1; the results are the same)");
   exp->add_option("--out", experiment.out, "Folder for the runs and the summary")
       ->capture_default_str();
   exp->add_flag("--overwrite", experiment.overwrite, "Replace runs already in the folder");

@@ -170,6 +170,41 @@ TEST(ExperimentCommandTest, SummaryHasEveryConfigurationAndPValues) {
   EXPECT_THAT(err.str(), HasSubstr("unknown algorithm 'annealing'"));
 }
 
+// --parallel: runs side by side, sharing the threads, write the same folders and summary as one
+// after another; more runners than threads is a usage error that names the flag.
+TEST(ExperimentCommandTest, RunsSideBySideWriteWhatRunsOneAfterAnotherWrite) {
+  const fs::path dir = Scratch("parallel");
+  ExperimentArgs args;
+  args.spec_paths = {WriteSpec(dir, "p", R"(name: "p" population_size: 12 generations: 3
+                                                  initial_population: RANDOM
+                                                  evaluation { seconds: 2 })")
+                         .string()};
+  args.algorithms = {"neat", "ga"};
+  args.seeds = 3;
+  args.threads = 2;
+  std::ostringstream out, err;
+  args.out = (dir / "one_after_another").string();
+  ASSERT_EQ(RunExperiment(args, out, err), 0) << err.str();
+  args.parallel = 2;
+  args.out = (dir / "side_by_side").string();
+  std::ostringstream side;
+  ASSERT_EQ(RunExperiment(args, side, err), 0) << err.str();
+  const auto folder = proc::Folder(dir / "side_by_side");
+  EXPECT_EQ(folder.size(), proc::Folder(dir / "one_after_another").size());
+  EXPECT_EQ(folder, proc::Folder(dir / "one_after_another"));
+  EXPECT_TRUE(folder.count("p-ga/seed_3/generations.csv"));
+  // Every run said its line, in whatever order they ended.
+  for (const char* run : {"p-neat seed 1: best", "p-neat seed 3: best", "p-ga seed 2: best"}) {
+    EXPECT_THAT(side.str(), HasSubstr(run));
+  }
+  args.parallel = 3;
+  args.out = (dir / "three").string();
+  std::ostringstream bad;
+  EXPECT_EQ(RunExperiment(args, out, bad), 1);
+  EXPECT_THAT(bad.str(), HasSubstr("--parallel: must be in [1, 2]"));
+  EXPECT_FALSE(fs::exists(dir / "three"));
+}
+
 // Issue 14's resumption: a finished seed is read back, not run again, and gives the same
 // summary; a folder holding another spec's run is refused, not reused.
 TEST(ExperimentCommandTest, FinishedRunsAreReadBackNotRunAgain) {

@@ -3,13 +3,17 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <exception>
 #include <filesystem>
 #include <map>
+#include <memory>
+#include <mutex>
 #include <optional>
 #include <ostream>
 #include <sstream>
+#include <thread>
 
 #include "client/commands/local_run.h"
 #include "client/commands/run_command.h"
@@ -135,6 +139,82 @@ std::string MeanSd(const std::vector<double>& v) {
   return fmt::format("{:.3f} ± {:.3f}", Mean(v), StandardDeviation(v));
 }
 
+// One seed of one configuration to run, and what came of it.
+struct SeedJob {
+  std::size_t config = 0;
+  int seed = 0;
+  std::vector<Environment> cross;  // --cross-environments, or none
+};
+struct SeedOutcome {
+  int code = exit_code::kOk;
+  std::string error;  // the lines for stderr, when code is not kOk
+  std::optional<RunSummary> run;
+  std::vector<double> cross;  // per generation: the best's minimum over the cross environments
+};
+
+// Runs (or reads back) `job` on `pool` into root/label/seed_N, its lines to `out` under
+// `out_mutex` (several seeds may run side by side).
+SeedOutcome RunSeed(const ExperimentArgs& args, const Configuration& c, const SeedJob& job,
+                    const std::filesystem::path& root, ThreadPool& pool, std::ostream& out,
+                    std::mutex& out_mutex) {
+  const int seed = job.seed;
+  const auto say = [&](const std::string& line) {
+    std::lock_guard lock(out_mutex);
+    out << line;
+    out.flush();
+  };
+  SeedOutcome outcome;
+  v1::ProjectSpec spec = c.spec;
+  spec.set_seed(static_cast<std::uint64_t>(seed));
+  spec.set_name(c.label);
+  StatusOr<ProjectOptions> options = ProjectFromSpec(spec);
+  if (!options.ok()) {
+    return {exit_code::kBadInput, fmt::format("error: {}: {}\n", c.label, options.status().message()),
+            std::nullopt, {}};
+  }
+  const EvaluationOptions base = options->evaluation.base;
+  const std::filesystem::path folder = root / c.label / fmt::format("seed_{}", seed);
+  const auto start = std::chrono::steady_clock::now();
+  LocalRunExtras extras;
+  extras.interrupted = args.interrupted;
+  extras.resumed = [&](int generation) {
+    if (generation > 0) {
+      say(fmt::format("{} seed {}: unfinished in {}, going on from generation {}\n", c.label, seed,
+                      folder.string(), generation));
+    }
+  };
+  StatusOr<RunSummary> run = RunLocally(*std::move(options), folder,
+                                        FolderPolicy{args.overwrite, false}, pool, nullptr, &extras);
+  if (!run.ok()) {
+    return {RunExitCode(run.status()),
+            fmt::format("error: {} seed {}: {}\n", c.label, seed, run.status().message()),
+            std::nullopt, {}};
+  }
+  if (run->already_finished) {
+    say(fmt::format("{} seed {}: finished in {}, not run again\n", c.label, seed, folder.string()));
+  }
+  std::string cross_note;
+  if (!job.cross.empty()) {
+    StatusOr<std::vector<double>> minimum = CrossEvaluate(*run, base, job.cross, folder, pool);
+    if (!minimum.ok()) {
+      return {exit_code::kRunFailed,
+              fmt::format("error: {} seed {}: {}\n", c.label, seed, minimum.status().message()),
+              std::nullopt, {}};
+    }
+    cross_note = fmt::format(", minimum over the cross environments {:.3f}", minimum->back());
+    outcome.cross = *std::move(minimum);
+  }
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  say(fmt::format("{} seed {}: best {:.3f} (last generation {:.3f}, generation 0 {:.3f}){}, "
+                  "coverage {}, {} evaluations, {:.0f} s\n",
+                  c.label, seed, run->best_so_far.back(), run->best_fitness.back(),
+                  run->best_fitness.front(), cross_note, run->coverage.back(), run->evaluations,
+                  seconds));
+  outcome.run = *std::move(run);
+  return outcome;
+}
+
 }  // namespace
 
 int RunExperiment(const ExperimentArgs& args, std::ostream& out, std::ostream& err) {
@@ -157,12 +237,18 @@ int RunExperiment(const ExperimentArgs& args, std::ostream& out, std::ostream& e
     return exit_code::kUsage;
   }
   const int threads = args.threads > 0 ? args.threads : ThreadPool::HardwareThreads();
-  ThreadPool pool(threads);
+  if (args.parallel < 1 || args.parallel > threads) {
+    err << "error: --parallel: must be in [1, " << threads << "] (the threads), got "
+        << args.parallel << "\n";
+    return exit_code::kUsage;
+  }
   const std::filesystem::path root = args.out;
 
-  // Every configuration over every seed.
-  for (Configuration& c : *configs) {
-    // The environments every best is tested in: the configuration's own, or presets.
+  // Every configuration over every seed, in that order, with the environments every best is
+  // tested in: the configuration's own, or presets.
+  std::vector<SeedJob> jobs;
+  for (std::size_t i = 0; i < configs->size(); ++i) {
+    const Configuration& c = (*configs)[i];
     std::vector<Environment> cross;
     if (!args.cross_environments.empty()) {
       const StatusOr<ProjectOptions> plan = ProjectFromSpec(c.spec);
@@ -175,60 +261,42 @@ int RunExperiment(const ExperimentArgs& args, std::ostream& out, std::ostream& e
       }
       cross = *std::move(named);
     }
-    for (int seed = 1; seed <= args.seeds; ++seed) {
-      v1::ProjectSpec spec = c.spec;
-      spec.set_seed(static_cast<std::uint64_t>(seed));
-      spec.set_name(c.label);
-      StatusOr<ProjectOptions> options = ProjectFromSpec(spec);
-      if (!options.ok()) {
-        err << "error: " << c.label << ": " << options.status().message() << "\n";
-        return exit_code::kBadInput;
-      }
-      const EvaluationOptions base = options->evaluation.base;
-      const std::filesystem::path folder = root / c.label / fmt::format("seed_{}", seed);
-      const auto start = std::chrono::steady_clock::now();
-      LocalRunExtras extras;
-      extras.interrupted = args.interrupted;
-      extras.resumed = [&](int generation) {
-        if (generation > 0) {
-          out << fmt::format("{} seed {}: unfinished in {}, going on from generation {}\n", c.label,
-                             seed, folder.string(), generation);
-        }
-        out.flush();
-      };
-      StatusOr<RunSummary> run =
-          RunLocally(*std::move(options), folder, FolderPolicy{args.overwrite, false}, pool,
-                     nullptr, &extras);
-      if (!run.ok()) {
-        err << "error: " << c.label << " seed " << seed << ": " << run.status().message() << "\n";
-        return RunExitCode(run.status());
-      }
-      if (run->already_finished) {
-        out << fmt::format("{} seed {}: finished in {}, not run again\n", c.label, seed,
-                           folder.string());
-      }
-      std::string cross_note;
-      if (!args.cross_environments.empty()) {
-        StatusOr<std::vector<double>> minimum =
-            CrossEvaluate(*run, base, cross, folder, pool);
-        if (!minimum.ok()) {
-          err << "error: " << c.label << " seed " << seed << ": " << minimum.status().message()
-              << "\n";
-          return exit_code::kRunFailed;
-        }
-        cross_note = fmt::format(", minimum over the cross environments {:.3f}", minimum->back());
-        c.cross.push_back(*std::move(minimum));
-      }
-      const double seconds =
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      out << fmt::format("{} seed {}: best {:.3f} (last generation {:.3f}, generation 0 {:.3f}){}, "
-                         "coverage {}, {} evaluations, {:.0f} s\n",
-                         c.label, seed, run->best_so_far.back(), run->best_fitness.back(),
-                         run->best_fitness.front(), cross_note, run->coverage.back(),
-                         run->evaluations, seconds);
-      out.flush();
-      c.runs.push_back(*std::move(run));
+    for (int seed = 1; seed <= args.seeds; ++seed) jobs.push_back({i, seed, cross});
+  }
+  // Run by `parallel` runners side by side, each with its share of the threads, each taking the
+  // next job when it is done; a failed run stops them taking more (those under way finish, or
+  // stop on an interruption as a lone run does). Every run's results are its own (a run gives
+  // the same whatever its threads), so only the lines' order can change.
+  const int parallel = std::min(args.parallel, static_cast<int>(jobs.size()));
+  std::vector<std::unique_ptr<ThreadPool>> pools;
+  for (int r = 0; r < parallel; ++r) {
+    pools.push_back(std::make_unique<ThreadPool>(threads / parallel + (r < threads % parallel)));
+  }
+  std::vector<std::optional<SeedOutcome>> outcomes(jobs.size());
+  std::atomic<std::size_t> next{0};
+  std::atomic<bool> failed{false};
+  std::mutex out_mutex;
+  const auto runner = [&](ThreadPool& pool) {
+    for (std::size_t j; !failed && (j = next++) < jobs.size();) {
+      outcomes[j] = RunSeed(args, (*configs)[jobs[j].config], jobs[j], root, pool, out, out_mutex);
+      if (outcomes[j]->code != exit_code::kOk) failed = true;
     }
+  };
+  std::vector<std::thread> side;
+  for (int r = 1; r < parallel; ++r) side.emplace_back(runner, std::ref(*pools[r]));
+  runner(*pools[0]);
+  for (std::thread& t : side) t.join();
+  for (std::size_t j = 0; j < jobs.size(); ++j) {
+    if (!outcomes[j]) continue;  // (not begun: a run before it failed)
+    if (outcomes[j]->code != exit_code::kOk) {
+      err << outcomes[j]->error;
+      return outcomes[j]->code;
+    }
+  }
+  for (std::size_t j = 0; j < jobs.size(); ++j) {
+    Configuration& c = (*configs)[jobs[j].config];
+    if (!outcomes[j]->cross.empty()) c.cross.push_back(std::move(outcomes[j]->cross));
+    c.runs.push_back(*std::move(outcomes[j]->run));
   }
 
   // The summary: one row per configuration.

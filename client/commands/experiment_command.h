@@ -26,6 +26,10 @@ struct ExperimentArgs {
   // environments and the minimum is what the summary and the t-tests compare.
   std::vector<std::string> cross_environments;
   int threads = 0;                        // 0: one per hardware thread
+  // Runs side by side, the threads shared out among them (1..threads): on a machine of many
+  // cores, so that one run's generation boundaries do not leave them all idle. Each run's
+  // results are the same either way; the lines come as the runs end.
+  int parallel = 1;
   std::string out = "results/experiment";
   bool overwrite = false;
   const std::atomic<bool>* interrupted = nullptr;  // set: stop, keeping the state (a signal)
