@@ -205,6 +205,39 @@ TEST(ExperimentCommandTest, RunsSideBySideWriteWhatRunsOneAfterAnotherWrite) {
   EXPECT_FALSE(fs::exists(dir / "three"));
 }
 
+// Side by side, a run that fails stops the one under way, which keeps its state (the same
+// command goes on from there), and no more are begun; the failure's code is the command's and
+// both runs' lines are printed. Two configurations of one name are refused before any runs.
+TEST(ExperimentCommandTest, ARunThatFailsSideBySideStopsTheOthersWithTheirStateKept) {
+  const fs::path dir = Scratch("parallel_failure");
+  ExperimentArgs args;
+  args.spec_paths = {WriteSpec(dir, "q", R"(name: "q" population_size: 12 generations: 400
+                                                  initial_population: RANDOM
+                                                  evaluation { seconds: 2 })")
+                         .string()};
+  args.seeds = 3;
+  args.threads = 2;
+  args.parallel = 2;
+  args.out = (dir / "out").string();
+  // Seed 2's folder holds something else: it is refused at once, while seed 1 runs.
+  fs::create_directories(dir / "out" / "q" / "seed_2");
+  std::ofstream(dir / "out" / "q" / "seed_2" / "notes.txt") << "mine\n";
+  std::ostringstream out, err;
+  EXPECT_EQ(RunExperiment(args, out, err), 2) << err.str();
+  EXPECT_THAT(err.str(), HasSubstr("q seed 2: " + (dir / "out" / "q" / "seed_2").string() +
+                                   " is not empty and holds no run"));
+  EXPECT_THAT(err.str(), HasSubstr("q seed 1: interrupted in generation"));
+  EXPECT_TRUE(fs::exists(dir / "out" / "q" / "seed_1" / ".ero"));
+  EXPECT_FALSE(fs::exists(dir / "out" / "q" / "seed_3"));
+
+  args.spec_paths.push_back(args.spec_paths.front());
+  args.out = (dir / "twice").string();
+  std::ostringstream twice;
+  EXPECT_EQ(RunExperiment(args, out, twice), 2);
+  EXPECT_THAT(twice.str(), HasSubstr("two configurations are named 'q'"));
+  EXPECT_FALSE(fs::exists(dir / "twice"));
+}
+
 // Issue 14's resumption: a finished seed is read back, not run again, and gives the same
 // summary; a folder holding another spec's run is refused, not reused.
 TEST(ExperimentCommandTest, FinishedRunsAreReadBackNotRunAgain) {

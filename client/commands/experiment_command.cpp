@@ -116,9 +116,18 @@ StatusOr<std::vector<Configuration>> Configurations(const ExperimentArgs& args) 
           {algorithm.empty() ? name : fmt::format("{}-{}", name, algorithm), spec, {}, {}});
     }
   }
-  for (const Configuration& c : configs) {
+  for (std::size_t i = 0; i < configs.size(); ++i) {
+    const Configuration& c = configs[i];
     StatusOr<ProjectOptions> check = ProjectFromSpec(c.spec);
     if (!check.ok()) return check.status().WithPrefix(c.label);
+    for (std::size_t j = 0; j < i; ++j) {
+      if (configs[j].label == c.label) {
+        return InvalidArgumentError(fmt::format(
+            "two configurations are named '{}' (their runs would share a folder): give the specs "
+            "different names, or the algorithms once each",
+            c.label));
+      }
+    }
   }
   return configs;
 }
@@ -215,6 +224,56 @@ SeedOutcome RunSeed(const ExperimentArgs& args, const Configuration& c, const Se
   return outcome;
 }
 
+// Runs `jobs` by args.parallel runners side by side, each with its share of `threads`, each
+// taking the next job when it is done. A failed run, or an interruption, stops the runs under
+// way as an interruption stops one (their state kept) and begins no more. Every run's results
+// are its own (a run gives the same whatever its threads), so only the lines' order can change.
+// Returns kOk with every outcome; else every failed run's lines go to `err`, and the code is the
+// first failure's in the jobs' order, or kInterrupted if every one was stopped.
+int RunJobs(const ExperimentArgs& args, const std::vector<Configuration>& configs,
+            const std::vector<SeedJob>& jobs, const std::filesystem::path& root, int threads,
+            std::ostream& out, std::ostream& err, std::vector<std::optional<SeedOutcome>>& outcomes) {
+  const int parallel = std::min(args.parallel, static_cast<int>(jobs.size()));
+  std::vector<std::unique_ptr<ThreadPool>> pools;
+  for (int r = 0; r < parallel; ++r) {
+    pools.push_back(std::make_unique<ThreadPool>(threads / parallel + (r < threads % parallel)));
+  }
+  std::atomic<bool> stop{false};
+  const auto interrupted = [&args] { return args.interrupted && *args.interrupted; };
+  ExperimentArgs run_args = args;
+  run_args.interrupted = &stop;  // (what each run's ticker watches)
+  std::atomic<std::size_t> next{0};
+  std::atomic<int> running{parallel};
+  std::mutex out_mutex;
+  const auto runner = [&](ThreadPool& pool) {
+    for (std::size_t j; !stop && !interrupted() && (j = next++) < jobs.size();) {
+      outcomes[j] = RunSeed(run_args, configs[jobs[j].config], jobs[j], root, pool, out, out_mutex);
+      if (outcomes[j]->code != exit_code::kOk) stop = true;
+    }
+    --running;
+  };
+  std::thread watcher([&] {  // an interruption passed on to the runs
+    while (running > 0) {
+      if (interrupted()) stop = true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+  });
+  std::vector<std::thread> side;
+  for (int r = 1; r < parallel; ++r) side.emplace_back(runner, std::ref(*pools[r]));
+  runner(*pools[0]);
+  for (std::thread& t : side) t.join();
+  watcher.join();
+  int code = exit_code::kOk;
+  for (const std::optional<SeedOutcome>& o : outcomes) {
+    if (!o || o->code == exit_code::kOk) continue;  // (not begun: one before it failed)
+    err << o->error;
+    if (code == exit_code::kOk || (code == exit_code::kInterrupted && o->code != code)) {
+      code = o->code;
+    }
+  }
+  return code;
+}
+
 }  // namespace
 
 int RunExperiment(const ExperimentArgs& args, std::ostream& out, std::ostream& err) {
@@ -263,35 +322,10 @@ int RunExperiment(const ExperimentArgs& args, std::ostream& out, std::ostream& e
     }
     for (int seed = 1; seed <= args.seeds; ++seed) jobs.push_back({i, seed, cross});
   }
-  // Run by `parallel` runners side by side, each with its share of the threads, each taking the
-  // next job when it is done; a failed run stops them taking more (those under way finish, or
-  // stop on an interruption as a lone run does). Every run's results are its own (a run gives
-  // the same whatever its threads), so only the lines' order can change.
-  const int parallel = std::min(args.parallel, static_cast<int>(jobs.size()));
-  std::vector<std::unique_ptr<ThreadPool>> pools;
-  for (int r = 0; r < parallel; ++r) {
-    pools.push_back(std::make_unique<ThreadPool>(threads / parallel + (r < threads % parallel)));
-  }
   std::vector<std::optional<SeedOutcome>> outcomes(jobs.size());
-  std::atomic<std::size_t> next{0};
-  std::atomic<bool> failed{false};
-  std::mutex out_mutex;
-  const auto runner = [&](ThreadPool& pool) {
-    for (std::size_t j; !failed && (j = next++) < jobs.size();) {
-      outcomes[j] = RunSeed(args, (*configs)[jobs[j].config], jobs[j], root, pool, out, out_mutex);
-      if (outcomes[j]->code != exit_code::kOk) failed = true;
-    }
-  };
-  std::vector<std::thread> side;
-  for (int r = 1; r < parallel; ++r) side.emplace_back(runner, std::ref(*pools[r]));
-  runner(*pools[0]);
-  for (std::thread& t : side) t.join();
-  for (std::size_t j = 0; j < jobs.size(); ++j) {
-    if (!outcomes[j]) continue;  // (not begun: a run before it failed)
-    if (outcomes[j]->code != exit_code::kOk) {
-      err << outcomes[j]->error;
-      return outcomes[j]->code;
-    }
+  if (const int code = RunJobs(args, *configs, jobs, root, threads, out, err, outcomes);
+      code != exit_code::kOk) {
+    return code;
   }
   for (std::size_t j = 0; j < jobs.size(); ++j) {
     Configuration& c = (*configs)[jobs[j].config];
