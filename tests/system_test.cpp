@@ -133,6 +133,36 @@ TEST(SystemTest, TwoProjectsAtOnceOnePausedAndResumed) {
   EXPECT_THAT(stats.text, HasSubstr("seconds,in_flight,queued"));
 }
 
+// An experiment on a cluster (docs/distributed.md, "An experiment on a server"): each seed
+// submitted, the finished projects downloaded into OUT/NAME/seed_S, and `ero experiment` reads
+// them back, runs none, and writes the summary an experiment on this machine writes.
+TEST(SystemTest, SeedsRunOnAServerAreSummarisedByEroExperiment) {
+  const fs::path dir = Scratch("experiment_on_server");
+  const fs::path spec = WriteSpec(dir, "spec", kSpec);
+  Server server(dir, "server");
+  ASSERT_FALSE(server.address().empty()) << server.log();
+  auto w = Worker(dir, "w", server.address());
+  for (const char* seed : {"1", "2"}) {
+    const Output submitted =
+        Ero(dir, {"submit", spec.string(), "--seed", seed, "--server", server.address()});
+    ASSERT_EQ(submitted.text, std::string(seed) + "\n") << submitted.text;
+  }
+  for (const char* id : {"1", "2"}) {
+    ASSERT_EQ(Ero(dir, {"--server", server.address(), "watch", id}).code, 0);
+    const fs::path into = dir / "cluster" / "system" / ("seed_" + std::string(id));
+    ASSERT_EQ(Ero(dir, {"download", id, "-o", into.string(), "--server", server.address()}).code, 0);
+  }
+  const Output summed = Ero(dir, {"experiment", spec.string(), "--seeds", "2", "--out",
+                                  (dir / "cluster").string()});
+  ASSERT_EQ(summed.code, 0) << summed.text;
+  EXPECT_THAT(summed.text, HasSubstr("system seed 1: finished in"));
+  EXPECT_THAT(summed.text, HasSubstr("system seed 2: finished in"));
+  const Output local = Ero(dir, {"experiment", spec.string(), "--seeds", "2", "--out",
+                                 (dir / "local").string()});
+  ASSERT_EQ(local.code, 0) << local.text;
+  EXPECT_EQ(Folder(dir / "cluster"), Folder(dir / "local"));
+}
+
 TEST(SystemTest, ClientErrorsSayWhatToDo) {
   const fs::path dir = Scratch("errors");
   Server server(dir, "server");
