@@ -20,7 +20,7 @@ target_link_libraries(queue_bench PRIVATE ero_scheduler ero_allocator ero_warnin
 # The lease protocol's event model (efficiency_bench; tested in tests/lease_model_test.cpp).
 add_library(ero_lease_model lease_model.cpp)
 target_include_directories(ero_lease_model PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(ero_lease_model PRIVATE ero_warnings)
+target_link_libraries(ero_lease_model PRIVATE ero_scheduler ero_warnings)
 add_executable(efficiency_bench efficiency_bench.cpp)
 target_link_libraries(efficiency_bench PRIVATE ero_lease_model ero_scheduler ero_project ero_sim ero_neat ero_io ero_proto ero_allocator ero_warnings)
 

@@ -10,6 +10,21 @@
 
 namespace ero::bench {
 
+// Calls `take(flag, value)` for each "--flag value" pair of argv in turn; false, saying so, when
+// a flag has no value, or as soon as `take` returns false (having said why).
+template <typename Take>
+bool ForEachFlag(int argc, char** argv, Take take) {
+  for (int i = 1; i < argc; i += 2) {
+    const std::string flag = argv[i];
+    if (i + 1 >= argc) {
+      std::fprintf(stderr, "%s: a value is missing\n", flag.c_str());
+      return false;
+    }
+    if (!take(flag, std::string(argv[i + 1]))) return false;
+  }
+  return true;
+}
+
 // --latency-ms: a round trip in milliseconds, as seconds.
 inline bool LatencyFlag(const std::string& value, double* seconds) {
   char* end = nullptr;

@@ -299,32 +299,26 @@ struct Args {
 };
 
 bool ParseArgs(int argc, char** argv, Args* args) {
-  std::string worker_list;
-  for (int i = 1; i < argc; i += 2) {
-    const std::string flag = argv[i];
-    if (i + 1 >= argc) {
-      std::fprintf(stderr, "%s: a value is missing\n", flag.c_str());
-      return false;
-    }
-    const std::string value = argv[i + 1];
+  return ero::bench::ForEachFlag(argc, argv, [args](const std::string& flag,
+                                                    const std::string& value) {
     if (flag == "--from") {
       args->from = value;
     } else if (flag == "--spec") {
       args->spec_path = value;
     } else if (flag == "--workers") {
-      worker_list = value;
+      return ero::bench::CountsFlag(flag, value, &args->workers);
     } else if (flag == "--save-generation") {
       args->save = value;
     } else if (flag == "--latency-ms") {
-      if (!ero::bench::LatencyFlag(value, &args->latency)) return false;
+      return ero::bench::LatencyFlag(value, &args->latency);
     } else {
       std::fprintf(stderr, "unknown flag '%s' (--from, --spec, --workers, --latency-ms, "
                            "--save-generation)\n",
                    flag.c_str());
       return false;
     }
-  }
-  return worker_list.empty() || ero::bench::CountsFlag("--workers", worker_list, &args->workers);
+    return true;
+  });
 }
 
 // The efficiency of each policy with the generation made whole first (efficiency_bench's

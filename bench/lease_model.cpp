@@ -13,6 +13,8 @@
 #include <tuple>
 #include <utility>
 
+#include "server/scheduler/lease_policy.h"
+
 namespace ero::bench {
 namespace {
 
@@ -202,20 +204,18 @@ class Model {
     }
   }
 
-  // The project a task is leased from: of those with tasks queued, the one with the fewest in
-  // flight, then the one served longest ago (FairPick); or -1.
+  // The project a task is leased from: of those with tasks queued, the server's choice
+  // (ero::FairPick: the fewest in flight, then the one served longest ago); or -1.
   int FairPick() const {
-    int pick = -1;
+    std::vector<int> candidates;
+    std::vector<ProjectLoad> loads;
     for (std::size_t p = 0; p < queues_.size(); ++p) {
       if (queues_[p].empty()) continue;
-      const auto best = static_cast<std::size_t>(pick);
-      if (pick < 0 || state_[p].in_flight < state_[best].in_flight ||
-          (state_[p].in_flight == state_[best].in_flight &&
-           state_[p].last_served < state_[best].last_served)) {
-        pick = static_cast<int>(p);
-      }
+      candidates.push_back(static_cast<int>(p));
+      loads.push_back(ProjectLoad{state_[p].in_flight, state_[p].last_served});
     }
-    return pick;
+    const int pick = ero::FairPick(loads);
+    return pick < 0 ? -1 : candidates[static_cast<std::size_t>(pick)];
   }
 
   // The ready places `k` may fill now.

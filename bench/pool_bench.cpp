@@ -41,42 +41,44 @@ struct Args {
   double latency = 0.001;
 };
 
-bool ParseArgs(int argc, char** argv, Args* args) {
-  for (int i = 1; i < argc; i += 2) {
-    const std::string flag = argv[i];
-    if (i + 1 >= argc) {
-      std::fprintf(stderr, "%s: a value is missing\n", flag.c_str());
-      return false;
-    }
-    const std::string value = argv[i + 1];
-    std::vector<int> one;
-    if (flag == "--generation") {
-      std::stringstream list(value);
-      for (std::string item; std::getline(list, item, ',');) {
-        if (item.empty()) {
-          std::fprintf(stderr, "--generation: an empty file name in '%s'\n", value.c_str());
-          return false;
-        }
-        args->files.push_back(item);
-      }
-    } else if (flag == "--projects") {
-      if (!ero::bench::CountsFlag(flag, value, &args->projects)) return false;
-    } else if (flag == "--workers") {
-      if (!ero::bench::CountsFlag(flag, value, &args->workers)) return false;
-    } else if (flag == "--generations") {
-      if (!ero::bench::CountsFlag(flag, value, &one)) return false;
-      if (one.size() != 1) {
-        std::fprintf(stderr, "--generations: '%s' is not one count\n", value.c_str());
+// One flag's value into `args`; false, having said why, for a bad one.
+bool TakeFlag(const std::string& flag, const std::string& value, Args* args) {
+  using ero::bench::CountsFlag;
+  if (flag == "--generation") {
+    std::stringstream list(value);
+    for (std::string item; std::getline(list, item, ',');) {
+      if (item.empty()) {
+        std::fprintf(stderr, "--generation: an empty file name in '%s'\n", value.c_str());
         return false;
       }
-      args->generations = one.front();
-    } else if (flag == "--latency-ms") {
-      if (!ero::bench::LatencyFlag(value, &args->latency)) return false;
-    } else {
-      std::fprintf(stderr, "unknown flag '%s' (--generation, --projects, --generations, "
-                           "--workers, --latency-ms)\n", flag.c_str());
+      args->files.push_back(item);
+    }
+    return true;
+  }
+  if (flag == "--projects") return CountsFlag(flag, value, &args->projects);
+  if (flag == "--workers") return CountsFlag(flag, value, &args->workers);
+  if (flag == "--latency-ms") return ero::bench::LatencyFlag(value, &args->latency);
+  if (flag == "--generations") {
+    std::vector<int> one;
+    if (!CountsFlag(flag, value, &one)) return false;
+    if (one.size() != 1) {
+      std::fprintf(stderr, "--generations: '%s' is not one count\n", value.c_str());
       return false;
     }
+    args->generations = one.front();
+    return true;
+  }
+  std::fprintf(stderr, "unknown flag '%s' (--generation, --projects, --generations, --workers, "
+                       "--latency-ms)\n", flag.c_str());
+  return false;
+}
+
+bool ParseArgs(int argc, char** argv, Args* args) {
+  if (!ero::bench::ForEachFlag(argc, argv, [args](const std::string& flag,
+                                                  const std::string& value) {
+        return TakeFlag(flag, value, args);
+      })) {
+    return false;
   }
   if (args->files.empty()) {
     std::fprintf(stderr, "usage: pool_bench --generation F1[,F2,...] [--projects 1,2,4,8] "

@@ -170,18 +170,26 @@ TEST(ExperimentCommandTest, SummaryHasEveryConfigurationAndPValues) {
   EXPECT_THAT(err.str(), HasSubstr("unknown algorithm 'annealing'"));
 }
 
+// Three seeds of a spec `name` of 12 random creatures, 2 s tests, `generations` generations,
+// on 2 threads.
+ExperimentArgs SmallExperiment(const fs::path& dir, const std::string& name, int generations) {
+  ExperimentArgs args;
+  args.spec_paths = {WriteSpec(dir, name,
+                               "name: \"" + name + "\" population_size: 12 generations: " +
+                                   std::to_string(generations) +
+                                   " initial_population: RANDOM evaluation { seconds: 2 }")
+                         .string()};
+  args.seeds = 3;
+  args.threads = 2;
+  return args;
+}
+
 // --parallel: runs side by side, sharing the threads, write the same folders and summary as one
 // after another; more runners than threads is a usage error that names the flag.
 TEST(ExperimentCommandTest, RunsSideBySideWriteWhatRunsOneAfterAnotherWrite) {
   const fs::path dir = Scratch("parallel");
-  ExperimentArgs args;
-  args.spec_paths = {WriteSpec(dir, "p", R"(name: "p" population_size: 12 generations: 3
-                                                  initial_population: RANDOM
-                                                  evaluation { seconds: 2 })")
-                         .string()};
+  ExperimentArgs args = SmallExperiment(dir, "p", 3);
   args.algorithms = {"neat", "ga"};
-  args.seeds = 3;
-  args.threads = 2;
   std::ostringstream out, err;
   args.out = (dir / "one_after_another").string();
   ASSERT_EQ(RunExperiment(args, out, err), 0) << err.str();
@@ -210,13 +218,7 @@ TEST(ExperimentCommandTest, RunsSideBySideWriteWhatRunsOneAfterAnotherWrite) {
 // both runs' lines are printed. Two configurations of one name are refused before any runs.
 TEST(ExperimentCommandTest, ARunThatFailsSideBySideStopsTheOthersWithTheirStateKept) {
   const fs::path dir = Scratch("parallel_failure");
-  ExperimentArgs args;
-  args.spec_paths = {WriteSpec(dir, "q", R"(name: "q" population_size: 12 generations: 400
-                                                  initial_population: RANDOM
-                                                  evaluation { seconds: 2 })")
-                         .string()};
-  args.seeds = 3;
-  args.threads = 2;
+  ExperimentArgs args = SmallExperiment(dir, "q", 400);
   args.parallel = 2;
   args.out = (dir / "out").string();
   // Seed 2's folder holds something else: it is refused at once, while seed 1 runs.
