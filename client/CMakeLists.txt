@@ -17,4 +17,4 @@ target_link_libraries(ero_commands
   PRIVATE ero_web ero_proto gRPC::grpc++ ero_warnings fmt::fmt)
 
 add_executable(ero main.cpp)
-target_link_libraries(ero PRIVATE ero_commands CLI11::CLI11 ero_allocator ero_warnings)
+target_link_libraries(ero PRIVATE ero_commands CLI11::CLI11 spdlog::spdlog ero_allocator ero_warnings)

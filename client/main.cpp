@@ -2,6 +2,7 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
 #include <iostream>
 
 #include "client/commands/experiment_command.h"
@@ -18,6 +19,8 @@
 
 int main(int argc, char** argv) {
   ero::UseReleaseLockChecks();
+  // The commands print their own lines; the libraries' logs only say what went wrong.
+  spdlog::set_level(spdlog::level::warn);
   CLI::App app{"ero: evolve the bodies and brains of virtual creatures"};
   app.set_version_flag("--version", ero::VersionLine("ero"), "Print the version and exit");
   app.require_subcommand(1);
@@ -86,6 +89,14 @@ int main(int argc, char** argv) {
   sim->add_option("--fitness", simulate.fitness, "Fitness measure: distance, speed or target");
   sim->add_option("--seed", simulate.seed, "Evaluation seed (default: the recorded one, else 0)");
   sim->add_flag("--json", simulate.json, "Print each result as one line of JSON");
+  sim->add_flag("--check", simulate.check,
+                "The integration check: fitness at several ODE steps per step and physics seeds");
+  sim->add_option("--check-substeps", simulate.check_substeps,
+                  "ODE steps per step the check tests (default 1,2,4,16)")
+      ->delimiter(',');
+  sim->add_option("--check-seeds", simulate.check_seeds,
+                  "Physics seeds the check tests at each, the creature's own first (default 10)");
+  sim->add_option("--threads", simulate.threads, "Threads for --check (default: every core)");
   sim->add_option("--trajectory", simulate.trajectory_path,
                   "Write every part's pose at every step to this CSV file (one genome only)");
 

@@ -18,6 +18,8 @@ add_executable(ero_tests
   ode_runtime_test.cpp
   watchdog_test.cpp
   simulation_test.cpp
+  gait_test.cpp
+  integration_check_test.cpp
   evaluation_test.cpp
   evaluation_spec_test.cpp
   simulate_command_test.cpp
@@ -37,6 +39,7 @@ add_executable(ero_tests
   experiment_command_test.cpp
   statistics_test.cpp
   scheduler_test.cpp
+  scheduler_checks_test.cpp
   state_db_test.cpp
   auth_test.cpp
   rpc_test.cpp

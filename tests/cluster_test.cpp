@@ -154,7 +154,9 @@ TEST(MetricsTest, ScrapesSeeTheCountersMoveDuringARun) {
   const double finished = after["ero_project_tasks_finished_total" + labels];
   EXPECT_GT(after["ero_project_tasks_carried_total" + labels], 0);
   EXPECT_EQ(finished + after["ero_project_tasks_carried_total" + labels], 20 * 12);
-  EXPECT_EQ(after["ero_results_accepted_total"], finished);
+  // (And each new best's integration check.)
+  EXPECT_GT(after["ero_checks_total"], 0);
+  EXPECT_EQ(after["ero_results_accepted_total"], finished + after["ero_checks_total"]);
   EXPECT_GE(after["ero_tasks_leased_total"], finished);
   // Calls carry one task or result or more (or none: a long poll that timed out).
   EXPECT_GE(after["ero_lease_calls_total"], 1);
@@ -234,7 +236,8 @@ TEST(HandOverTest, AWorkerStartedLateTakesOverATaskWaitingOnAnother) {
   const fs::path dir = Scratch("hand_over");
   // Random creatures of 2, 4 and 5 parts tested for an hour each: a second or more apiece.
   const fs::path spec = WriteSpec(dir, "spec", R"(name: "hand_over" population_size: 3
-      generations: 1 initial_population: RANDOM evaluation { seconds: 3600 })");
+      generations: 1 initial_population: RANDOM
+      evaluation { seconds: 3600 check { substeps: 0 } })");
   const Output local =
       Ero(dir, {"run", spec.string(), "--out", (dir / "local").string(), "--quiet"});
   ASSERT_EQ(local.code, 0) << local.text;
@@ -371,7 +374,7 @@ TEST(WorkerChurnTest, KilledAfterAGraceAndStartedLateLosesNothing) {
   EXPECT_GE(metrics["ero_tasks_expired_total"], 1);
   EXPECT_EQ(metrics["ero_tasks_duplicated_total"], 0);  // --no-backups
   EXPECT_EQ(metrics["ero_tasks_failed_total"], 0);
-  EXPECT_EQ(metrics["ero_results_accepted_total"] +
+  EXPECT_EQ(metrics["ero_results_accepted_total"] - metrics["ero_checks_total"] +
                 metrics[R"(ero_project_tasks_carried_total{project="1",name="churn"})"],
             16 * 10);
 }

@@ -86,6 +86,7 @@ TEST(DataDictionaryTest, EveryColumnOfEveryFileIsDescribedAndNothingElse) {
       {"generations.csv", run / "generations.csv"},
       {"individuals.csv", run / "individuals.csv"},
       {"species.csv", run / "species.csv"},
+      {"robustness.csv", run / "robustness.csv"},
       {"ero simulate --trajectory FILE.csv", dir / "trajectory.csv"},
       {"summary.csv", dir / "out" / "summary.csv"},
       {"cross_environments.csv", run / "cross_environments.csv"}};

@@ -298,5 +298,53 @@ TEST(EvaluationTest, ExampleCreaturesSwim) {
   EXPECT_EQ(Evaluate(*box, options, 0).fitness, 0.0);
 }
 
+// The measures of docs/data.md on creatures whose bodies and gaits are known: the snake's wave
+// runs down its five joints, the paddler's two mirrored blades sweep and return, a hinge held at
+// a constant torque is a rotor.
+TEST(EvaluationTest, TheBodyAndGaitOfKnownCreaturesAreMeasured) {
+  const auto load = [](const char* file) {
+    auto genome = LoadGenomeFile(std::string(ERO_SOURCE_DIR) + "/examples/creatures/" + file);
+    EXPECT_TRUE(genome.ok()) << genome.status().message();
+    return *genome;
+  };
+  EvaluationOptions options;
+  options.seconds = 30.0;
+  const EvaluationResult snake = Evaluate(load("snake.json"), options, 0);
+  EXPECT_EQ(snake.parts, 6);
+  EXPECT_EQ(snake.driven_joints, 5);
+  EXPECT_TRUE(snake.recursion);
+  EXPECT_FALSE(snake.reflection);
+  EXPECT_GE(snake.wave_joints, 4);
+  EXPECT_LT(snake.max_turn, kRotorTurn);
+
+  const EvaluationResult paddler = Evaluate(load("paddler.json"), options, 0);
+  EXPECT_TRUE(paddler.reflection);
+  EXPECT_FALSE(paddler.recursion);
+  EXPECT_EQ(paddler.driven_joints, 2);
+  EXPECT_EQ(paddler.wave_joints, 0);
+  EXPECT_LT(paddler.max_turn, kRotorTurn);
+  EXPECT_GT(paddler.max_gap, 0.0);
+  EXPECT_LT(paddler.max_gap, options.watchdog.max_separation);
+
+  Genome rotor = Flapper();
+  rotor.nodes[1].network.neurons.clear();
+  rotor.nodes[1].network.connections = {
+      Wire(In(EndpointKind::kConstant), Out(EndpointKind::kEffector), 1.0)};
+  options.physics.torque_per_mass = 4.0;
+  const EvaluationResult spun = Evaluate(rotor, options, 0);
+  ASSERT_EQ(spun.stop_reason, StopReason::kFinished) << spun.stop_detail;
+  EXPECT_GT(spun.max_turn, kRotorTurn);
+  EXPECT_EQ(spun.driven_joints, 1);
+  EXPECT_EQ(spun.wave_joints, 0);
+
+  // With Sims's soft limits the same joint swings back: no rotor.
+  options.physics.joint_limit = 1.0;
+  options.physics.limit_spring = 10.0;
+  const EvaluationResult held = Evaluate(rotor, options, 0);
+  ASSERT_EQ(held.stop_reason, StopReason::kFinished) << held.stop_detail;
+  EXPECT_GT(held.max_turn, 1.0) << "the limit is soft";
+  EXPECT_LT(held.max_turn, 1.0 + 0.5);
+}
+
 }  // namespace
 }  // namespace ero

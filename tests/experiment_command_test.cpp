@@ -101,7 +101,8 @@ TEST(ExperimentCommandTest, CrossEnvironmentsTestEveryGenerationsBest) {
     different += std::abs(w - f) > 1e-6;
   }
   EXPECT_GT(different, 0);
-  EXPECT_EQ(Csv(dir / "out" / "water" / "seed_1" / "individuals.csv")[0].size(), 15u);
+  // (15 columns and the 6 of the body and gait; no per-environment pair with one environment.)
+  EXPECT_EQ(Csv(dir / "out" / "water" / "seed_1" / "individuals.csv")[0].size(), 21u);
 
   const auto summary = Csv(dir / "out" / "summary.csv");
   ASSERT_EQ(summary.size(), 3u);

@@ -201,7 +201,7 @@ TEST(FaultTest, AStoppingWorkerGivesBackTheTasksItCannotFinish) {
   // of work per task.
   const fs::path spec = WriteSpec(dir, "spec", R"(name: "long" population_size: 2 generations: 1
       initial_population: MINIMAL
-      evaluation { seconds: 3600 physics { steps_per_second: 1000 } })");
+      evaluation { seconds: 3600 physics { steps_per_second: 1000 } check { substeps: 0 } })");
   Server server(dir, "server", {"--lease-seconds", "600", "--no-backups"});
   ASSERT_FALSE(server.address().empty()) << server.log();
   const std::string& s = server.address();

@@ -269,5 +269,33 @@ TEST(PhenotypeTest, NodeSizesOverrideTheGenome) {
   ExpectVec(p.parts[2].position, {0.3 + 0.8 + 0.4, 0, 0});
 }
 
+TEST(PhenotypeTest, TheBodyPlanSaysWhetherReflectionAndRecursionAreUsed) {
+  // A node copied four times along a chain (Fig. 2.11a): recursion, no reflection.
+  const BodyPlan chain = BodyPlanOf(BuildPhenotype(Figure211(4), 100));
+  EXPECT_TRUE(chain.recursion);
+  EXPECT_FALSE(chain.reflection);
+  // One child, mirrored: reflection; its mirrored copy is not a second copy of the node.
+  Genome mirrored = Figure211(1);
+  mirrored.connections[0].reflect = {false, true, false};
+  const Phenotype p = BuildPhenotype(mirrored, 100);
+  ASSERT_EQ(p.parts.size(), 3u);
+  EXPECT_EQ(p.parts[1].reflection, 0);
+  EXPECT_EQ(p.parts[2].reflection, 2);  // mirrored in y
+  const BodyPlan plan = BodyPlanOf(p);
+  EXPECT_TRUE(plan.reflection);
+  EXPECT_FALSE(plan.recursion);
+  // Two connections to one node: recursion without a cycle.
+  Genome twice = Figure211(1);
+  twice.connections.push_back(Chain(3, 1, 2));
+  twice.connections.back().parent_anchor = {kPi, 0.0};
+  twice.connections.back().child_anchor = {0.0, 0.0};
+  EXPECT_TRUE(BodyPlanOf(BuildPhenotype(twice, 100)).recursion);
+  // A single box uses neither.
+  Genome box = Figure211(1);
+  box.connections.clear();
+  const BodyPlan none = BodyPlanOf(BuildPhenotype(box, 100));
+  EXPECT_FALSE(none.reflection || none.recursion);
+}
+
 }  // namespace
 }  // namespace ero

@@ -3,6 +3,7 @@
 // line but the timings, and holds run.sh's sample (a 9-minute run) to its spec and to itself.
 #include <cmath>
 #include <regex>
+#include <set>
 #include <sstream>
 
 #include <gmock/gmock.h>
@@ -59,7 +60,20 @@ TEST(ReadmeTest, TheQuickLookSampleIsWhatItsCommandPrints) {
   std::vector<std::string> sample = Sample("quick");
   for (std::string& line : sample) line = Untimed(line);
   ASSERT_FALSE(sample.empty()) << "README.md has no quick sample";
-  EXPECT_EQ(sample, printed) << "regenerate with scripts/readme_samples.sh quick";
+  // An alarm line comes when its check is done, while a later generation runs: the same
+  // alarms, in any place among the generation lines.
+  const auto split = [](const std::vector<std::string>& lines) {
+    std::pair<std::vector<std::string>, std::multiset<std::string>> parts;
+    for (const std::string& line : lines) {
+      if (line.rfind("alarm: ", 0) == 0) {
+        parts.second.insert(line);
+      } else {
+        parts.first.push_back(line);
+      }
+    }
+    return parts;
+  };
+  EXPECT_EQ(split(sample), split(printed)) << "regenerate with scripts/readme_samples.sh quick";
 }
 
 TEST(ReadmeTest, RunShsSampleAgreesWithItsSpecAndWithItself) {

@@ -46,6 +46,7 @@ ProjectOptions Small(int population = 6, int generations = 2) {
   o.evaluation.base.seconds = 1.0;
   o.evaluation.environments = {Environment{}};
   o.carry_elites = false;  // every individual evaluated: the tests count tasks (but below)
+  o.evaluation.check.substeps = 0;  // nor checks of the bests (CheckTest has them)
   return o;
 }
 

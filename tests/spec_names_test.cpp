@@ -146,8 +146,8 @@ TEST(SpecNamesTest, ANearMissIsSuggested) {
               HasSubstr("no field named \"populaton_size\"; did you mean 'population_size'?"));
   spec = ParseSpec("evaluation { zzzzzz: 1 }");
   EXPECT_THAT(std::string(spec.status().message()),
-              HasSubstr("(it has seconds, fitness, environments, physics, watchdog, validity or "
-                        "learning)"));
+              HasSubstr("(it has seconds, fitness, environments, physics, watchdog, validity, "
+                        "learning or check)"));
   spec = ParseSpec(R"({"populatonSize": 3})");
   EXPECT_THAT(std::string(spec.status().message()),
               HasSubstr("populatonSize: Cannot find field; did you mean 'populationSize'?"));

@@ -76,7 +76,7 @@ TEST(SystemTest, OneSpecGivesOneFolderThroughEroRunAndServersWithOneAndThreeWork
   const fs::path verified = RunOnServer(dir, verifying.address(), spec, "verified");
 
   const auto expected = Folder(dir / "local");
-  EXPECT_EQ(expected.size(), 9u);  // spec, 3 CSV, 4 best, final population
+  EXPECT_EQ(expected.size(), 10u);  // spec, 3 CSV, 4 best, final population, robustness.csv
   EXPECT_EQ(Folder(by_one), expected);
   EXPECT_EQ(Folder(by_three), expected);
   EXPECT_EQ(Folder(verified), expected);

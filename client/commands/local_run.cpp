@@ -25,8 +25,9 @@ namespace fs = std::filesystem;
 // workers when the project ends.
 class LocalSink : public ProjectSink {
  public:
-  LocalSink(std::unique_ptr<ProjectSink> stored, const Progress& progress, Scheduler& scheduler)
-      : stored_(std::move(stored)), progress_(progress), scheduler_(scheduler) {}
+  LocalSink(std::unique_ptr<ProjectSink> stored, const Progress& progress, Scheduler& scheduler,
+            const LocalRunExtras* extras)
+      : stored_(std::move(stored)), progress_(progress), scheduler_(scheduler), extras_(extras) {}
 
   Status OnGeneration(const GenerationRecord& record, bool last, double seconds) override {
     ERO_RETURN_IF_ERROR(stored_->OnGeneration(record, last, seconds));
@@ -47,11 +48,20 @@ class LocalSink : public ProjectSink {
   void OnStop(int generation, const std::vector<Project::Recorded>& results) override {
     stored_->OnStop(generation, results);
   }
+  Status OnCheck(const CheckReport& report) override {
+    const Status written = stored_->OnCheck(report);
+    if (extras_ && extras_->checked) extras_->checked(report);
+    return written;
+  }
+  std::vector<CheckRequest> UncheckedGenerations() override {
+    return stored_->UncheckedGenerations();
+  }
 
  private:
   std::unique_ptr<ProjectSink> stored_;
   const Progress& progress_;
   Scheduler& scheduler_;
+  const LocalRunExtras* extras_;
 };
 
 // Lease() made synchronous.
@@ -99,7 +109,7 @@ Status CheckUnfinished(const fs::path& folder, const v1::ProjectSpec& spec) {
 
 // Goes on with the unfinished run in `folder` from its state.
 Status ResumeFolder(Prepared& prepared, const v1::ProjectSpec& spec, Scheduler& scheduler,
-                    const Progress& progress) {
+                    const Progress& progress, const LocalRunExtras* extras) {
   const fs::path& folder = prepared.stored->path;
   ERO_RETURN_IF_ERROR(CheckUnfinished(folder, spec));
   StoredRecovery found = RecoverStored(kProject, prepared.stored);
@@ -110,13 +120,17 @@ Status ResumeFolder(Prepared& prepared, const v1::ProjectSpec& spec, Scheduler& 
                     found.kind == StoredRecovery::Kind::kRemoved ? "it was removed" : found.error));
   }
   RestoredProject& restored = found.project;
-  if (restored.state && restored.state->finished) {
-    prepared.finished = true;  // stopped after its last checkpoint, before tidying up
+  // Stopped after its last checkpoint, before tidying up: finished, once the checks of its
+  // generations' bests cut off by the stop are made (the scheduler makes them).
+  if (restored.state && restored.state->finished &&
+      (!restored.sink || restored.sink->UncheckedGenerations().empty())) {
+    prepared.finished = true;
     return Status::Ok();
   }
   prepared.resumed_at = restored.state ? restored.state->evolution.generation : 0;
   restored.project_state = v1::PROJECT_RUNNING;
-  restored.sink = std::make_unique<LocalSink>(std::move(restored.sink), progress, scheduler);
+  restored.sink =
+      std::make_unique<LocalSink>(std::move(restored.sink), progress, scheduler, extras);
   scheduler.Restore(std::move(restored));
   prepared.project = kProject;
   return Status::Ok();
@@ -151,7 +165,7 @@ Status RefuseContents(FolderContents contents, const fs::path& folder, const Fol
 
 // What to do with the locked folder: go on, read back, or start afresh.
 Status Decide(Prepared& prepared, const ProjectOptions& options, const FolderPolicy& policy,
-              Scheduler& scheduler, const Progress& progress) {
+              Scheduler& scheduler, const Progress& progress, const LocalRunExtras* extras) {
   const fs::path& folder = prepared.stored->path;
   const v1::ProjectSpec spec = SpecFromProject(options);
   // Again under the lock: another process may have been writing it.
@@ -171,7 +185,7 @@ Status Decide(Prepared& prepared, const ProjectOptions& options, const FolderPol
   std::error_code ec;
   if (contents == FolderContents::kUnfinished && !policy.overwrite &&
       fs::exists(folder / "spec.txtpb", ec)) {
-    return ResumeFolder(prepared, spec, scheduler, progress);
+    return ResumeFolder(prepared, spec, scheduler, progress, extras);
   }
   // (Unfinished without a spec: stopped while its state database was being made, before
   // anything else was written; it starts afresh.)
@@ -179,13 +193,13 @@ Status Decide(Prepared& prepared, const ProjectOptions& options, const FolderPol
   ERO_ASSIGN_OR_RETURN(std::unique_ptr<ProjectSink> sink,
                        CreateStored(prepared.stored, spec, /*submitted_unix=*/0.0));
   prepared.project = scheduler.AddProject(
-      options, std::make_unique<LocalSink>(std::move(sink), progress, scheduler));
+      options, std::make_unique<LocalSink>(std::move(sink), progress, scheduler, extras));
   return Status::Ok();
 }
 
 StatusOr<Prepared> PrepareFolder(const ProjectOptions& options, const fs::path& folder,
                                  const FolderPolicy& policy, Scheduler& scheduler,
-                                 const Progress& progress) {
+                                 const Progress& progress, const LocalRunExtras* extras) {
   // Nothing is written into a folder that is no run's.
   ERO_RETURN_IF_ERROR(
       RefuseContents(InspectFolder(folder), folder, FolderPolicy{true, policy.resume_only}));
@@ -199,7 +213,8 @@ StatusOr<Prepared> PrepareFolder(const ProjectOptions& options, const fs::path& 
   prepared.stored->path = folder;
   prepared.stored->database = RunStateDatabase(folder);
   prepared.stored->label = folder.string();
-  if (Status decided = Decide(prepared, options, policy, scheduler, progress); !decided.ok()) {
+  if (Status decided = Decide(prepared, options, policy, scheduler, progress, extras);
+      !decided.ok()) {
     // The state folder made for nothing goes again (a refused folder is left as it was).
     if (!fs::exists(prepared.stored->database, ec)) fs::remove_all(RunStateFolder(folder), ec);
     return decided;
@@ -273,7 +288,8 @@ StatusOr<RunSummary> RunLocally(ProjectOptions options, const fs::path& folder,
     scheduler.Shutdown();
     return served.status();
   }
-  StatusOr<Prepared> prepared_or = PrepareFolder(options, folder, policy, scheduler, progress);
+  StatusOr<Prepared> prepared_or =
+      PrepareFolder(options, folder, policy, scheduler, progress, extras);
   if (!prepared_or.ok() || prepared_or->finished) {
     if (*served) (*served)->Stop();
     scheduler.Shutdown();

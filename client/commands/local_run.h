@@ -17,6 +17,7 @@
 #include "ero/v1/service.pb.h"
 #include "server/project/project.h"
 #include "server/project/project_spec.h"
+#include "server/project/robustness_file.h"
 
 namespace ero {
 
@@ -35,6 +36,8 @@ struct LocalRunExtras {
   const std::atomic<bool>* interrupted = nullptr;
   // Told the generation a resumed run goes on from, before it does.
   std::function<void(int generation)> resumed;
+  // Told each generation's best's integration check (EvaluationPlan::check) as it comes.
+  std::function<void(const CheckReport&)> checked;
 };
 
 // What to do with what the results folder holds already (run_folder.h).

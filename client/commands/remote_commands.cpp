@@ -113,6 +113,10 @@ std::string StatusText(const v1::ProjectStatus& s) {
     text += fmt::format("given up    {} tasks: every attempt was lost; recorded as failed, fitness 0\n",
                         s.tasks_failed());
   }
+  if (s.alarms() > 0) {
+    text += fmt::format("alarms      {} best{} lost distance at the integration check; the last: {}\n",
+                        s.alarms(), s.alarms() == 1 ? "" : "s", s.last_alarm());
+  }
   return text;
 }
 

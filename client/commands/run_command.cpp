@@ -17,6 +17,13 @@ namespace {
 
 // The progress bar of a run on a terminal: the generation in progress, its evaluations done of
 // all, written over itself ("\r").
+// A new best's integration check that found the 60 Hz step's error (docs/physics.md).
+std::string AlarmLine(const CheckReport& r) {
+  return fmt::format("alarm: generation {}'s best keeps {:.0f} % of its fitness at {} ODE steps "
+                     "per step ({:.6g} of {:.6g}; robustness.csv)\n",
+                     r.generation, 100.0 * KeptShare(r), r.substeps, r.robust_fitness, r.fitness);
+}
+
 std::string ProgressLine(const v1::ProjectStatus& s, int per_generation) {
   const int open = static_cast<int>(s.tasks_in_flight() + s.tasks_queued());
   const int done = std::clamp(per_generation - open, 0, per_generation);
@@ -126,6 +133,12 @@ int RunProject(const RunArgs& args, std::ostream& out, std::ostream& err) {
     std::lock_guard lock(mutex);
     out << "dashboard at " << url << "\n";
     out.flush();
+  };
+  extras.checked = [&](const CheckReport& r) {
+    if (args.quiet || !r.alarm || r.repeated) return;
+    std::lock_guard lock(mutex);
+    clear();
+    out << AlarmLine(r) << std::flush;
   };
   if (args.tty && !args.quiet) {
     extras.status = [&](const v1::ProjectStatus& s) {

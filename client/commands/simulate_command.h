@@ -24,6 +24,12 @@ struct SimulateArgs {
   std::optional<std::uint64_t> seed;      // default: the recorded seed, else 0
   bool json = false;                      // print each result as one line of JSON
   std::string trajectory_path;            // one genome, one environment: every pose as CSV
+  // The integration check (docs/physics.md) instead of one test: the fitness at each of
+  // `check_substeps` ODE steps per step, over `check_seeds` physics seeds, on `threads` threads.
+  bool check = false;
+  std::vector<int> check_substeps = {1, 2, 4, 16};
+  int check_seeds = 10;
+  int threads = 0;  // 0: every core
 };
 
 // Runs the command; prints results to `out` and problems to `err`. Returns the exit code

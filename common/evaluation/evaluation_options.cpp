@@ -104,6 +104,12 @@ Status ValidateEvaluationOptions(const EvaluationOptions& o, std::string_view en
   if (o.physics.joint_limit != 0.0) {
     ERO_RETURN_IF_ERROR(Range("physics.joint_limit", o.physics.joint_limit, 0.01, 3.14159));
   }
+  ERO_RETURN_IF_ERROR(Range("physics.limit_spring", o.physics.limit_spring, 0, 1e4));
+  if (o.physics.limit_spring > 0.0 && o.physics.joint_limit == 0.0) {
+    return InvalidArgumentError(
+        "physics.limit_spring: a soft limit needs physics.joint_limit, which is 0 (no limit)");
+  }
+  ERO_RETURN_IF_ERROR(Range("physics.spin_drag", o.physics.spin_drag, 0, 1));
   ERO_RETURN_IF_ERROR(Range("physics.friction", o.physics.friction, 0, 1e3));
   ERO_RETURN_IF_ERROR(Range("physics.effector_window", o.physics.effector_window, 1,
                             kMaxEffectorWindow));

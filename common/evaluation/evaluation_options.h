@@ -29,12 +29,21 @@ struct PhysicsOptions {
   // ODE steps per simulation step, the controller's held over them: 1 is the thesis's; more
   // give a reference to measure the integration's error against (docs/physics.md, watchdog).
   int substeps = 1;
+  // ODE's finite rotation mode: each body turns over a step by the exact rotation of its
+  // angular velocity, not ODE's first-order update, whose error fast-turning parts feel most.
+  bool finite_rotation = false;
 
   // Open points, calibrated against the thesis's results (docs/physics.md).
   double density = 1.0;          // kg/m^3 of every box
   double drag = 0.3;             // viscous force per m^2 of face and m/s of normal speed, N s/m^3
   double torque_per_mass = 8.0;  // effector torque at value 1 per kg of the lighter part, N m/kg
   double joint_limit = 0.0;      // stop on every rotational axis, +- radians; 0: none (Table 2.1)
+  // 0: joint_limit is a hard ODE stop. > 0: Sims's soft limit instead, a restoring torque of
+  // this many times the joint's torque at effector value 1 per radian beyond joint_limit.
+  double limit_spring = 0.0;
+  // Multiplies the drag against a box's rotation about its own centre: 1 integrates 2.2.4's
+  // force over each face; 0 takes it at each face's centre ("the velocity of the face").
+  double spin_drag = 1.0;
   double friction = 0.5;         // Coulomb friction coefficient of every contact
   int effector_window = 10;      // 2.2.2: effector values averaged over this many steps (1..32)
 };

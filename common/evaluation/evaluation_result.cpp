@@ -44,6 +44,12 @@ v1::EvaluationResult ToProto(const EvaluationResult& result) {
   out.set_volume(result.volume);
   for (const Eigen::Vector3d& size : result.learned_sizes) *out.add_learned_sizes() = ToProto(size);
   out.set_simulated_steps(result.simulated_steps);
+  out.set_reflection(result.reflection);
+  out.set_recursion(result.recursion);
+  out.set_driven_joints(result.driven_joints);
+  out.set_max_turn(result.max_turn);
+  out.set_wave_joints(result.wave_joints);
+  out.set_max_gap(result.max_gap);
   return out;
 }
 
@@ -63,6 +69,12 @@ EvaluationResult FromProto(const v1::EvaluationResult& proto) {
   out.volume = proto.volume();
   for (const v1::Vec3& size : proto.learned_sizes()) out.learned_sizes.push_back(FromProto(size));
   out.simulated_steps = proto.simulated_steps();
+  out.reflection = proto.reflection();
+  out.recursion = proto.recursion();
+  out.driven_joints = proto.driven_joints();
+  out.max_turn = proto.max_turn();
+  out.wave_joints = proto.wave_joints();
+  out.max_gap = proto.max_gap();
   return out;
 }
 

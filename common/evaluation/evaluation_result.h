@@ -26,6 +26,11 @@ enum class StopReason : std::uint8_t {
 };
 std::string_view StopReasonName(StopReason reason);
 
+// A rotor: a joint DOF that turned one way by more than a whole turn (EvaluationResult::max_turn).
+inline constexpr double kRotorTurn = 6.283185307179586;
+// An undulating swimmer: a travelling wave along at least this many joints (wave_joints).
+inline constexpr int kUndulatingJoints = 2;
+
 struct EvaluationResult {
   double fitness = 0.0;  // zero when invalid or stopped by the watchdog
   StopReason stop_reason = StopReason::kFinished;
@@ -36,6 +41,16 @@ struct EvaluationResult {
   int max_steps = 0;  // steps of the full test
   int parts = 0;      // phenotype parts
   double volume = 0.0;  // total phenotype volume, m^3
+  // The body and how it moved (docs/data.md): a mirrored copy made by a reflection flag; a
+  // genome node copied more than once (mirrored copies not counted); joints an effector drove;
+  // the largest one-way turn of any joint DOF, rad (a rotor above 2 pi); joints in the longest
+  // chain carrying a travelling wave (0: none); the widest joint gap at any step, m.
+  bool reflection = false;
+  bool recursion = false;
+  int driven_joints = 0;
+  double max_turn = 0.0;
+  int wave_joints = 0;
+  double max_gap = 0.0;
   // Lifetime learning (3.2): the block size of every genome node the final test used (empty
   // without learning), and every step simulated, learning included.
   std::vector<Eigen::Vector3d> learned_sizes;

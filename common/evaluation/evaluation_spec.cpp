@@ -28,6 +28,9 @@ void Bind(const Io<v1::PhysicsSpec>& io, PhysicsOptions& p) {
   ERO_ANY(friction, p.friction);
   ERO_ANY(effector_window, p.effector_window);
   ERO_ANY(substeps, p.substeps);
+  ERO_ANY(limit_spring, p.limit_spring);
+  ERO_ANY(spin_drag, p.spin_drag);
+  ERO_FLAG(finite_rotation, p.finite_rotation);
 }
 
 void Bind(const Io<v1::WatchdogSpec>& io, WatchdogOptions& w) {
@@ -74,6 +77,12 @@ void Bind(const Io<v1::BarrierSpec>& io, BarrierContainer& b) {
   if (io.in->has_barrier()) b.barrier = FromProto(io.in->barrier());
 }
 
+void Bind(const Io<v1::CheckSpec>& io, RunCheckOptions& c) {
+  using P = v1::CheckSpec;
+  ERO_FIELD(substeps, c.substeps, 0, 64);
+  ERO_FIELD(alarm_loss, c.alarm_loss, 0, 1);
+}
+
 }  // namespace
 
 EvaluationOptions EvaluationPlan::For(std::size_t index) const {
@@ -106,6 +115,7 @@ StatusOr<EvaluationPlan> EvaluationFromSpec(const v1::EvaluationSpec& e, const s
   Bind(Reading(e.watchdog(), path + ".watchdog", &status), base.watchdog);
   Bind(Reading(e.validity(), path + ".validity", &status), base.validity);
   Bind(Reading(e.learning(), path + ".learning", &status), base.learning);
+  Bind(Reading(e.check(), path + ".check", &status), plan.check);
   if (e.environments_size() > 16) {
     return InvalidArgumentError(path + ".environments: at most 16");
   }
@@ -162,6 +172,7 @@ v1::EvaluationSpec SpecFromEvaluation(const EvaluationPlan& plan) {
   Bind(Writing(e->mutable_physics(), "", &unused), base.physics);
   Bind(Writing(e->mutable_watchdog(), "", &unused), base.watchdog);
   Bind(Writing(e->mutable_validity(), "", &unused), base.validity);
+  Bind(Writing(e->mutable_check(), "", &unused), o.check);
 
   return spec;
 }

@@ -13,10 +13,19 @@
 
 namespace ero {
 
+// The integration check of every generation's best during a run (docs/physics.md, "The
+// integration check"): its test again at `substeps` ODE steps per step, every environment,
+// its own seeds; a best that keeps less than 1 - alarm_loss of its fitness raises the alarm.
+struct RunCheckOptions {
+  int substeps = 16;        // 0: no check
+  double alarm_loss = 0.1;  // share of the fitness lost at which the alarm is raised
+};
+
 // How each individual is evaluated: every environment in turn, the minimum fitness kept (3.4).
 struct EvaluationPlan {
   EvaluationOptions base;                 // everything but the environment
   std::vector<Environment> environments;  // at least one
+  RunCheckOptions check;                  // of each generation's best
 
   // The options for environment `index`.
   EvaluationOptions For(std::size_t index) const;

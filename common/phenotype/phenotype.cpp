@@ -158,6 +158,7 @@ class Builder {
     child.parent = parent_index;
     child.connection = c;
     child.depth = parent.depth + 1;
+    for (int axis = 0; axis < 3; ++axis) child.reflection |= mirror[axis] < 0.0 ? 1 << axis : 0;
     child.joint = genome_.nodes[target].joint;
     child.scale = parent.scale * connection.scale;
     child.half_extents = Size(target) * child.scale / 2.0;
@@ -198,6 +199,23 @@ Phenotype BuildPhenotype(const Genome& genome, int max_parts,
                          const std::vector<Eigen::Vector3d>* node_sizes) {
   assert(!node_sizes || node_sizes->size() == genome.nodes.size());
   return Builder(genome, max_parts, node_sizes).Build();
+}
+
+BodyPlan BodyPlanOf(const Phenotype& phenotype) {
+  BodyPlan plan;
+  // Parts on no mirrored copy's path, counted per genome node.
+  std::vector<bool> original(phenotype.parts.size(), false);
+  std::vector<int> copies;
+  for (std::size_t i = 0; i < phenotype.parts.size(); ++i) {
+    const PhenotypePart& p = phenotype.parts[i];
+    if (p.reflection != 0) plan.reflection = true;
+    original[i] = p.reflection == 0 && (p.parent < 0 || original[static_cast<std::size_t>(p.parent)]);
+    if (!original[i]) continue;
+    const auto node = static_cast<std::size_t>(p.node);
+    if (copies.size() <= node) copies.resize(node + 1, 0);
+    if (++copies[node] > 1) plan.recursion = true;
+  }
+  return plan;
 }
 
 int PartCount(const Genome& genome, int max_parts) {

@@ -22,6 +22,9 @@ struct PhenotypePart {
   int connection = -1;  // index into Genome::connections of the joint to the parent
   int depth = 0;        // edges from the root
   double scale = 1.0;   // cumulative scale factor
+  // Which copy of its connection's child it is: 0 the original, else the mask of the axes of
+  // the parent's frame it is mirrored in (bit 0 x, 1 y, 2 z; 2.2.1's reflection flags).
+  int reflection = 0;
   Eigen::Vector3d half_extents = Eigen::Vector3d::Zero();  // metres, scale applied
   Eigen::Vector3d position = Eigen::Vector3d::Zero();      // centre, world
   // Part-local to world. Orthogonal; its determinant is -1 when an odd number of reflections
@@ -58,6 +61,15 @@ struct Phenotype {
 // the genome's box sizes (one entry per genome node; used by lifetime learning, 3.2).
 Phenotype BuildPhenotype(const Genome& genome, int max_parts,
                          const std::vector<Eigen::Vector3d>* node_sizes = nullptr);
+
+// How a body uses 2.2.1's encoding (docs/data.md): reflection, some part a mirrored copy made by
+// a connection's reflection flag; recursion, some genome node copied more than once, mirrored
+// copies not counted (a node that recurs along a chain, or two connections to one node).
+struct BodyPlan {
+  bool reflection = false;
+  bool recursion = false;
+};
+BodyPlan BodyPlanOf(const Phenotype& phenotype);
 
 // BuildPhenotype(genome, max_parts).parts.size(), without placing the parts.
 int PartCount(const Genome& genome, int max_parts);

@@ -12,6 +12,7 @@
 #include "server/project/project_checkpoint.h"
 #include "server/project/project_spec.h"
 #include "server/project/results_writer.h"
+#include "server/project/robustness_file.h"
 
 namespace ero {
 
@@ -21,8 +22,41 @@ namespace {
 
 class StoredSink : public ProjectSink {
  public:
-  StoredSink(std::shared_ptr<StoredFolder> folder, std::unique_ptr<ResultsWriter> writer)
-      : folder_(std::move(folder)), writer_(std::move(writer)) {}
+  StoredSink(std::shared_ptr<StoredFolder> folder, std::unique_ptr<ResultsWriter> writer,
+             std::unique_ptr<RobustnessFile> robustness, int finished)
+      : folder_(std::move(folder)),
+        writer_(std::move(writer)),
+        robustness_(std::move(robustness)),
+        finished_(finished) {}
+
+  Status OnCheck(const CheckReport& report) override {
+    if (report.alarm && !report.repeated) {
+      spdlog::info("{}: alarm: generation {}'s best (id {}) keeps {:.0f} % of its fitness at {} "
+                   "ODE steps per step ({:.6g} of {:.6g})",
+                   folder_->label, report.generation, report.id, 100.0 * KeptShare(report),
+                   report.substeps, report.robust_fitness, report.fitness);
+    } else if (!report.checked) {
+      spdlog::warn("{}: generation {}'s best could not be checked: {}", folder_->label,
+                   report.generation, report.error);
+    }
+    std::lock_guard lock(folder_->mutex);
+    if (!robustness_) return Status::Ok();
+    Status written = robustness_->Write(report);
+    if (!written.ok()) spdlog::error("{}: {}", folder_->label, written.message());
+    return written;
+  }
+
+  std::vector<CheckRequest> UncheckedGenerations() override {
+    std::lock_guard lock(folder_->mutex);
+    if (!robustness_) return {};
+    StatusOr<std::vector<CheckRequest>> unchecked = robustness_->Unchecked(finished_);
+    if (!unchecked.ok()) {
+      spdlog::error("{}: the checks cut off by the last stop cannot be made again: {}",
+                    folder_->label, unchecked.status().message());
+      return {};
+    }
+    return *std::move(unchecked);
+  }
 
   Status OnGeneration(const GenerationRecord& record, bool last, double) override {
     std::lock_guard lock(folder_->mutex);
@@ -106,13 +140,23 @@ class StoredSink : public ProjectSink {
 
   std::shared_ptr<StoredFolder> folder_;
   std::unique_ptr<ResultsWriter> writer_;  // none for a project that is done
+  std::unique_ptr<RobustnessFile> robustness_;  // none when its spec checks no best
+  int finished_ = 0;  // generations finished when it was made (restored)
 };
+
+// The robustness file of a new run, when its spec checks its bests.
+StatusOr<std::unique_ptr<RobustnessFile>> NewRobustness(const fs::path& folder,
+                                                        const v1::ProjectSpec& spec) {
+  if (spec.evaluation().check().substeps() <= 0) return std::unique_ptr<RobustnessFile>();
+  return RobustnessFile::Create(folder);
+}
 
 // Where a project goes on from: the newest checkpoint that the project and its results folder
 // can go on from, or an older one when the newest does not fit (a results file shorter than it
 // recorded, after a crash of the machine).
 struct Resumption {
   bool from_checkpoint = false;
+  int finished = 0;  // generations finished by then
   std::unique_ptr<ResultsWriter> writer;  // none for a project that is done
   std::vector<std::string> unusable;      // checkpoints skipped, and why
 };
@@ -145,6 +189,7 @@ Resumption ResumeFromNewest(const StateDb::Usable& usable, const ProjectOptions&
     restored.state = *std::move(state);
     restored.progress = ProgressOf(c);
     r.from_checkpoint = true;
+    r.finished = generation + 1;
     break;
   }
   return r;
@@ -170,7 +215,14 @@ StatusOr<std::unique_ptr<ProjectSink>> CreateStored(const std::shared_ptr<Stored
     StateDb::Remove(folder->database);
     return writer.status();
   }
-  return std::unique_ptr<ProjectSink>(new StoredSink(folder, *std::move(writer)));
+  StatusOr<std::unique_ptr<RobustnessFile>> robustness = NewRobustness(folder->path, spec_as_run);
+  if (!robustness.ok()) {
+    folder->db.reset();
+    StateDb::Remove(folder->database);
+    return robustness.status();
+  }
+  return std::unique_ptr<ProjectSink>(
+      new StoredSink(folder, *std::move(writer), *std::move(robustness), 0));
 }
 
 StoredRecovery RecoverStored(std::uint64_t id, const std::shared_ptr<StoredFolder>& folder) {
@@ -219,6 +271,14 @@ StoredRecovery RecoverStored(std::uint64_t id, const std::shared_ptr<StoredFolde
     }
     resumption.writer = *std::move(fresh);
   }
+  StatusOr<std::unique_ptr<RobustnessFile>> robustness =
+      resumption.from_checkpoint ? RobustnessFile::Resume(folder->path, resumption.finished)
+      : restored.project_state != v1::PROJECT_FAILED ? NewRobustness(folder->path, spec)
+                                                     : std::unique_ptr<RobustnessFile>();
+  if (!robustness.ok()) {
+    out.error = std::string(robustness.status().message());
+    return out;
+  }
   std::string partial_damage;
   if (const auto partial = (*db)->LoadPartial(&partial_damage)) {
     restored.partial_generation = static_cast<int>(partial->generation());
@@ -230,8 +290,8 @@ StoredRecovery RecoverStored(std::uint64_t id, const std::shared_ptr<StoredFolde
   if (!partial_damage.empty()) out.warnings.push_back(partial_damage);
   folder->db = *std::move(db);
   restored.options = *std::move(options);
-  restored.sink =
-      std::unique_ptr<ProjectSink>(new StoredSink(folder, std::move(resumption.writer)));
+  restored.sink = std::unique_ptr<ProjectSink>(new StoredSink(
+      folder, std::move(resumption.writer), *std::move(robustness), resumption.finished));
   out.kind = StoredRecovery::Kind::kRestored;
   return out;
 }

@@ -82,8 +82,10 @@ void CollectCounters(const Scheduler& scheduler, Families& families) {
         "ero_tasks_duplicated_total)"}},
       {"ero_results_accepted_total",
        {c.accepted,
-        "Results taken from workers (tasks completed; replays and second opinions "
+        "Results taken from workers (tasks completed; replays, checks and second opinions "
         "included)"}},
+      {"ero_checks_total",
+       {c.checks, "Integration checks of generations' bests answered by workers"}},
       {"ero_lease_calls_total",
        {c.lease_calls, "Lease calls of workers (each may carry several tasks)"}},
       {"ero_submit_calls_total",

@@ -10,13 +10,14 @@
 #include "common/io/file.h"
 #include "common/io/proto_json.h"
 #include "common/spec/spec_text.h"
+#include "server/project/morphology.h"
 #include "server/project/project_spec.h"
 
 namespace ero {
 namespace {
 
-constexpr const char* kFiles[] = {"spec.txtpb", "generations.csv", "individuals.csv",
-                                  "species.csv", "final_population.json"};
+constexpr const char* kFiles[] = {"spec.txtpb",  "generations.csv",       "individuals.csv",
+                                  "species.csv", "final_population.json", "robustness.csv"};
 
 // Removes the files of a run (and those it was writing when stopped) from `folder`.
 void RemoveRunFiles(const std::filesystem::path& folder) {
@@ -102,9 +103,12 @@ StatusOr<std::unique_ptr<ResultsWriter>> ResultsWriter::Create(
   }
   writer->generations_ << "generation,best_fitness,best_so_far,mean_fitness,best_id,species,"
                           "threshold,evaluations,invalid,watchdog_stops,coverage,selection,"
-                          "archive\n";
+                          "archive,best_parts,best_driven_joints,best_reflection,best_recursion,"
+                          "best_max_turn_rad,best_wave_joints,mean_parts,modal_parts_share,"
+                          "rotors,undulating,reflecting,recursing\n";
   writer->individuals_ << "generation,id,parent1,parent2,origin,species,fitness,novelty,"
-                          "stop_reason,behaviour_x_m,behaviour_y_m,behaviour_z_m,parts,volume_m3,seed";
+                          "stop_reason,behaviour_x_m,behaviour_y_m,behaviour_z_m,parts,volume_m3,seed,"
+                          "driven_joints,reflection,recursion,max_turn_rad,wave_joints,max_gap_m";
   // With several environments (3.4), each one's fitness and phenotype volume (learning may
   // give each environment its own sizes).
   if (spec_as_run.evaluation().environments_size() > 1) {
@@ -260,6 +264,9 @@ Status ResultsWriter::Append(const GenerationRecord& record, bool last) {
                                 StopReasonName(worst->stop_reason), r.behaviour.x(),
                                 r.behaviour.y(), r.behaviour.z(), worst->parts, worst->volume,
                                 r.seed.physics);
+    individuals_ << fmt::format(",{},{:d},{:d},{:.6g},{},{:.6g}", worst->driven_joints,
+                                worst->reflection, worst->recursion, worst->max_turn,
+                                worst->wave_joints, worst->max_gap);
     if (environments_ > 1) {
       for (const EvaluationResult& e : r.evaluations) {
         individuals_ << fmt::format(",{:.9g},{:.6g}", e.fitness, e.volume);
@@ -270,13 +277,19 @@ Status ResultsWriter::Append(const GenerationRecord& record, bool last) {
     sum += r.fitness;
     best = std::max(best, r.fitness);
   }
-  generations_ << fmt::format("{},{:.9g},{:.9g},{:.9g},{},{},{:.6g},{},{},{},{},{},{}\n", g,
+  const GenerationMorphology m = MorphologyOf(record);
+  generations_ << fmt::format("{},{:.9g},{:.9g},{:.9g},{},{},{:.6g},{},{},{},{},{},{},", g,
                               record.best_fitness, record.best_so_far, record.mean_fitness,
                               record.population[record.best].id, record.species.size(),
                               record.threshold, record.evaluations, record.invalid,
                               record.watchdog_stops,
                               record.coverage, record.novelty ? "novelty" : "fitness",
-                              record.archive_size);
+                              record.archive_size)
+               << fmt::format("{},{},{:d},{:d},{:.6g},{},{:.6g},{:.6g},{},{},{},{}\n", m.best_parts,
+                              m.best_driven_joints, m.best_reflection, m.best_recursion,
+                              m.best_max_turn, m.best_wave_joints, m.mean_parts,
+                              m.modal_parts_share, m.rotors, m.undulating, m.reflecting,
+                              m.recursing);
   for (const SpeciesReport& s : record.species) {
     const auto& [sum, best] = by_species[s.id];
     species_ << fmt::format("{},{},{},{},{},{:.9g},{:.9g},{:.9g},{}\n", g, s.id, s.size, s.age,

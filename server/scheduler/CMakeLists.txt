@@ -5,6 +5,7 @@ add_library(ero_scheduler
   scheduler_take.cpp
   scheduler_generations.cpp
   scheduler_time.cpp
+  scheduler_checks.cpp
   task_table.cpp
   worker_registry.cpp
   lease_policy.cpp

@@ -1,17 +1,31 @@
 #include "server/scheduler/replay_jobs.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include <fmt/format.h>
 
 namespace ero {
 
-void ReplayJobs::Add(LeasedTask task, Callback done) {
+ReplayJobs::Job& ReplayJobs::Enqueue(LeasedTask task) {
   const std::uint64_t id = task.task_id;
   Job& job = jobs_[id];
   job.task = std::move(task);
-  job.done = std::move(done);
   queue_.push_back(id);
+  return job;
+}
+
+void ReplayJobs::Add(LeasedTask task, Callback done) { Enqueue(std::move(task)).done = std::move(done); }
+
+void ReplayJobs::AddCheck(LeasedTask task, CheckCallback done) {
+  Enqueue(std::move(task)).checked = std::move(done);
+}
+
+ReplayJobs::Due ReplayJobs::Job::Fail(Status why) {
+  if (check()) {
+    return [done = std::move(checked), why = std::move(why)] { done(why); };
+  }
+  return [done = std::move(done), why = std::move(why)] { done(why); };
 }
 
 std::optional<LeasedTask> ReplayJobs::Take(std::uint64_t worker, double now) {
@@ -41,9 +55,8 @@ void ReplayJobs::Lose(std::map<std::uint64_t, Job>::iterator it, int max_attempt
   job.leased = false;
   ++job.attempts;
   if (max_attempts > 0 && job.attempts >= max_attempts) {
-    due.emplace_back(std::move(job.done),
-                     UnavailableError(fmt::format("no replay after {} attempts: {}",
-                                                  job.attempts, why)));
+    due.push_back(job.Fail(UnavailableError(fmt::format(
+        "no {} after {} attempts: {}", job.check() ? "check" : "replay", job.attempts, why))));
     jobs_.erase(it);
     return;
   }
@@ -56,15 +69,28 @@ ReplayJobs::Taken ReplayJobs::Submit(TaskOutcome& outcome, std::uint64_t worker,
   if (it == jobs_.end()) return Taken::kNotReplay;
   const std::vector<std::uint64_t>& holders = it->second.holders;
   if (std::find(holders.begin(), holders.end(), worker) == holders.end()) return Taken::kRefused;
-  if (!outcome.replay) {
+  if (it->second.check()) {
+    const EvaluationResult& result = outcome.result;
+    if (!std::isfinite(result.fitness) || result.fitness < 0.0) {
+      if (!it->second.leased || it->second.worker != worker) return Taken::kIgnored;
+      Lose(it, max_attempts, "the worker returned a fitness no test gives", due);
+      return Taken::kLost;
+    }
+    due.push_back([done = std::move(it->second.checked), result] { done(result); });
+    if (!it->second.leased) {
+      queue_.erase(std::remove(queue_.begin(), queue_.end(), it->first), queue_.end());
+    }
+    jobs_.erase(it);
+    return Taken::kChecked;
+  } else if (!outcome.replay) {
     // Only its holder now loses it; an earlier holder's late word changes nothing.
     if (!it->second.leased || it->second.worker != worker) return Taken::kIgnored;
     Lose(it, max_attempts,
          "the worker returned a result without a recording (is it older than the server?)", due);
     return Taken::kLost;
+  } else {
+    due.push_back([done = std::move(it->second.done), replay = *outcome.replay] { done(replay); });
   }
-  v1::Replay replay = *outcome.replay;
-  due.emplace_back(std::move(it->second.done), std::move(replay));
   if (!it->second.leased) {
     queue_.erase(std::remove(queue_.begin(), queue_.end(), it->first), queue_.end());
   }
@@ -103,7 +129,7 @@ void ReplayJobs::Cancel(std::uint64_t project, const Status& why, std::vector<Du
       continue;
     }
     queue_.erase(std::remove(queue_.begin(), queue_.end(), it->first), queue_.end());
-    due.emplace_back(std::move(it->second.done), why);
+    due.push_back(it->second.Fail(why));
     it = jobs_.erase(it);
   }
 }

@@ -28,10 +28,18 @@ Status NoWorker(std::uint64_t worker) {
 Status LeaseCancelled() { return CancelledError("the lease call was cancelled"); }
 
 void Scheduler::Entry::SetEvaluation(const EvaluationPlan& plan) {
+  check = plan.check;
   for (std::size_t e = 0; e < plan.environments.size(); ++e) {
     auto options = std::make_shared<const EvaluationOptions>(plan.For(e));
     environment_wire.push_back(
         std::make_shared<const v1::EvaluationSpec>(EncodeEvaluation(*options)));
+    if (check.substeps > 0) {
+      EvaluationOptions finer = *options;
+      finer.physics.substeps = check.substeps;
+      auto checking = std::make_shared<const EvaluationOptions>(std::move(finer));
+      check_wire.push_back(std::make_shared<const v1::EvaluationSpec>(EncodeEvaluation(*checking)));
+      check_options.push_back(std::move(checking));
+    }
     environment_options.push_back(std::move(options));
   }
 }
@@ -65,7 +73,7 @@ void Scheduler::RunDeferred(Deferred& deferred) {
   for (auto& [done, result] : deferred.leases) done(std::move(result));
   for (auto& [callback, event] : deferred.events) callback(event);
   for (auto& call : deferred.calls) call();
-  for (auto& [done, replay] : deferred.replays) done(std::move(replay));
+  for (auto& due : deferred.replays) due();
 }
 
 // Projects -------------------------------------------------------------------------------------
@@ -112,6 +120,11 @@ void Scheduler::Restore(RestoredProject restored) {
   entry->generation = entry->project->generation();
   const double runtime = restored.progress.runtime;
   entry->progress = std::move(restored.progress);
+  // The bests whose checks a stop cut off (none for a failed project: nothing goes on).
+  std::vector<CheckRequest> unchecked;
+  if (entry->sink && !entry->check_options.empty() && entry->state != v1::PROJECT_FAILED) {
+    unchecked = entry->sink->UncheckedGenerations();
+  }
   Deferred deferred;
   std::vector<std::shared_ptr<Entry>> complete;
   {
@@ -126,6 +139,12 @@ void Scheduler::Restore(RestoredProject restored) {
       if (entry->state != v1::PROJECT_FAILED) entry->state = v1::PROJECT_FINISHED;
     }
     projects_[entry->id] = entry;
+    for (CheckRequest& request : unchecked) RequestCheckLocked(entry, std::move(request), deferred);
+    if (done && entry->state == v1::PROJECT_FINISHED && !ChecksDoneLocked(*entry)) {
+      entry->state = v1::PROJECT_RUNNING;  // finished once its checks are in
+      entry->finish_when_checked = true;
+      entry->ended = -1.0;
+    }
     if (!done) {
       QueueGenerationLocked(*entry);
       // The results saved at the last stop count as if they had just come in.
@@ -218,6 +237,8 @@ v1::ProjectStatus Scheduler::StatusLocked(const Entry& e) const {
   s.set_tasks_failed(failed);
   s.set_runtime_seconds((e.ended >= 0.0 ? e.ended : Now()) - e.submitted);
   s.set_submitted_unix(e.submitted_unix);
+  s.set_alarms(static_cast<std::uint32_t>(e.alarms));
+  s.set_last_alarm(e.last_alarm);
   return s;
 }
 

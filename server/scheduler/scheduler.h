@@ -47,6 +47,7 @@
 #include "ero/v1/service.pb.h"
 #include "server/neat/compatibility.h"
 #include "server/project/project.h"
+#include "server/scheduler/project_sink.h"
 #include "server/scheduler/replay_jobs.h"
 #include "server/scheduler/result_check.h"
 #include "server/scheduler/task_table.h"
@@ -54,71 +55,6 @@
 #include "server/scheduler/worker_registry.h"
 
 namespace ero {
-
-// A project's progress as the scheduler counts it (2.3.1): what a checkpoint keeps besides the
-// project itself.
-struct ProjectProgress {
-  long tasks_generated = 0;  // before the current generation's tasks
-  long tasks_carried = 0;    // results carried over instead (ProjectOptions::carry_elites)
-  long tasks_finished = 0;
-  double simulating = 0.0;   // worker seconds spent on its tasks
-  double runtime = 0.0;      // seconds since submission, pauses and restarts included
-  std::vector<v1::GenerationStats> history;
-  std::vector<v1::ActivitySample> activity;
-};
-
-// Where a project's finished generations go (its results folder, its checkpoints). Called
-// outside the scheduler's lock, one call at a time per project, in order.
-class ProjectSink {
- public:
-  virtual ~ProjectSink() = default;
-  // A finished generation's rows. `seconds`: wall time from the generation's first lease to its
-  // last result. Called at the start of the checkpoint's writing, while the next generation is
-  // evaluated (docs/performance.md, goal 3), or for the last generation before
-  // PrepareCheckpoint. An error pauses the project (Options::pause_on_save_error; Resume calls
-  // it again) or fails it.
-  virtual Status OnGeneration(const GenerationRecord& record, bool last, double seconds) = 0;
-  // When a generation is finished: the project as it goes on (the next generation made, or
-  // finished) and its progress. A server checkpoints here. An error pauses or fails the project
-  // as OnGeneration's does.
-  virtual Status OnCheckpoint(const Project&, const ProjectProgress&) { return Status::Ok(); }
-  // OnCheckpoint in two halves, so that the writing overlaps the next generation's evaluation
-  // (goal 3): called where OnCheckpoint is, after the generation's OnGeneration, once the next
-  // generation is queued and split into species and before it is finished (the project's
-  // state is at rest meanwhile; its results are not part of it), it takes what it needs of the
-  // project and returns the writing, which the scheduler runs at once; a failing preparation
-  // or writing pauses or fails the project as a failing OnCheckpoint does, and Resume does
-  // again what failed (OnGeneration only if it failed). The last generation's is written
-  // before the project finishes. By default OnCheckpoint, at once, and an empty writing: a
-  // sink that writes its checkpoint again after a failure without taking it again (a
-  // server's: it keeps it encoded) overrides this.
-  using CheckpointWrite = std::function<Status()>;
-  virtual StatusOr<CheckpointWrite> PrepareCheckpoint(const Project& project,
-                                                      const ProjectProgress& progress) {
-    ERO_RETURN_IF_ERROR(OnCheckpoint(project, progress));
-    return CheckpointWrite([] { return Status::Ok(); });
-  }
-  // The project was paused, resumed, finished or failed (`error` says why).
-  virtual void OnStateChange(v1::ProjectState, const std::string& /*error*/) {}
-  // The server is stopping: the current generation's results so far, to take back at the
-  // next start.
-  virtual void OnStop(int /*generation*/, const std::vector<Project::Recorded>& /*results*/) {}
-};
-
-// A project read back from a server's disk.
-struct RestoredProject {
-  std::uint64_t id = 0;
-  ProjectOptions options;
-  std::optional<ProjectState> state;  // none: no generation had finished; start afresh
-  ProjectProgress progress;
-  v1::ProjectState project_state = v1::PROJECT_RUNNING;
-  std::string error;
-  double submitted_unix = 0.0;
-  std::unique_ptr<ProjectSink> sink;
-  // Results of the current generation saved at the last stop (OnStop); others are dropped.
-  int partial_generation = -1;
-  std::vector<Project::Recorded> partial;
-};
 
 struct SubmitSummary {
   int accepted = 0;
@@ -302,6 +238,7 @@ class Scheduler {
     long suspects = 0;        // tasks lost together with others of one worker: not charged
     long refused = 0;         // results refused (Submit)
     long disagreements = 0;   // with verify: results that differed from another worker's
+    long checks = 0;          // results of bests' integration checks (among `accepted`)
     // Generation boundaries: from a generation's last result to the next generation's first
     // task queued (novelty, the reproduction up to its first child: the rest is queued child
     // by child while the workers evaluate; without stream_generations, the whole reproduction
@@ -331,6 +268,18 @@ class Scheduler {
   // Tells the project's sink of its new state, once the lock is released.
   void StateChangedLocked(const std::shared_ptr<Entry>& e, Deferred& deferred);
   StatusOr<v1::ProjectStatus> SetPaused(std::uint64_t project, bool paused);
+
+  // Integration checks of generations' bests (scheduler_checks.cpp; EvaluationPlan::check).
+  void RequestCheckLocked(const std::shared_ptr<Entry>& e, CheckRequest request,
+                          Deferred& deferred);
+  void CheckDone(const std::weak_ptr<Entry>& e, int generation, int environment,
+                 StatusOr<EvaluationResult> result);
+  // The check's report handed to the sink, once the lock is released.
+  void ReportCheckLocked(const std::shared_ptr<Entry>& e, CheckReport report, Deferred& deferred);
+  // Whether no check of the project is in flight nor its report on the way to the sink; the
+  // project whose last generation waited for that finishes (finish_when_checked).
+  bool ChecksDoneLocked(const Entry& e) const;
+  void FinishCheckedLocked(const std::shared_ptr<Entry>& e, Deferred& deferred);
 
   // Leases (scheduler_take.cpp: what a lease gives; scheduler_leases.cpp: the calls).
   std::vector<LeasedTask> TakeLocked(std::uint64_t worker, int max_tasks);

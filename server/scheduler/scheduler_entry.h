@@ -7,6 +7,8 @@
 
 #include <atomic>
 #include <functional>
+#include <map>
+#include <optional>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -48,8 +50,31 @@ struct Scheduler::Entry {
   // Per environment, and encoded for the wire once (not per task).
   std::vector<std::shared_ptr<const EvaluationOptions>> environment_options;
   std::vector<std::shared_ptr<const v1::EvaluationSpec>> environment_wire;
-  // Both of the above from `plan`.
+  // The integration check of each generation's best (EvaluationPlan::check): the same per
+  // environment at the check's substeps; empty when the project checks none.
+  std::vector<std::shared_ptr<const EvaluationOptions>> check_options;
+  std::vector<std::shared_ptr<const v1::EvaluationSpec>> check_wire;
+  RunCheckOptions check;
+  // All of the above from `plan`.
   void SetEvaluation(const EvaluationPlan& plan);
+  struct PendingCheck {
+    CheckRequest request;
+    // Later generations' bests that are the same test (an elite still best): reported with it.
+    std::vector<CheckRequest> followers;
+    std::vector<double> fitness;  // per environment, as they come
+    int missing = 0;
+    std::string error;            // the first environment's that was given up
+  };
+  std::map<int, PendingCheck> checks;  // in flight, by generation
+  // The last check reported, and what it tested: a best with the same genome and seeds scores
+  // the same, so it is not tested again.
+  std::optional<CheckReport> last_check;
+  std::optional<CheckRequest> last_checked;
+  int reports_in_flight = 0;  // reports made, not yet in the sink's hands
+  // The last generation is done and its checks are not: finished once they are.
+  bool finish_when_checked = false;
+  int alarms = 0;          // bests whose check lost more than its alarm_loss (each once)
+  std::string last_alarm;  // what the last alarm said
   v1::ProjectState state = v1::PROJECT_RUNNING;
   std::string error;
   std::string error_name;  // a broken project's name

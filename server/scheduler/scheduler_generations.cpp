@@ -185,6 +185,18 @@ void Scheduler::FinishGenerations(std::vector<std::shared_ptr<Entry>> entries) {
     if (streaming) ready = StreamTo(*e, unsaved.boundary_start);
     unsaved.record = e->project->FinishGeneration(Project::Speciation::kLater, ready);
     unsaved.last = e->project->finished();
+    if (!e->check_options.empty()) {  // the best's integration check, while the next is run
+      const GenerationRecord& r = unsaved.record;
+      const auto best = static_cast<std::size_t>(r.best);
+      CheckRequest request{r.generation, r.population[best].id, r.population[best].genome,
+                           r.results[best].seed, r.best_fitness};
+      Deferred deferred;
+      {
+        std::lock_guard lock(mutex_);
+        if (!e->removed) RequestCheckLocked(e, std::move(request), deferred);
+      }
+      RunDeferred(deferred);
+    }
     if (!unsaved.last && !streaming) e->next = PrepareGeneration(*e->project);
     unsaved.seconds = start >= 0.0 ? Now() - start : 0.0;
     unsaved.stats = StatsOf(unsaved.record, unsaved.seconds);
@@ -372,13 +384,19 @@ void Scheduler::GoOnLocked(const std::shared_ptr<Entry>& e, const Status& writte
   }
   e->progress.history.push_back(stats);
   e->failed_unrecorded = 0;
-  if (!written.ok() || last) e->ended = Now();
+  // (A last generation whose best's check is still out finishes once it is in.)
+  const bool finished = last && ChecksDoneLocked(*e);
+  if (!written.ok() || finished) e->ended = Now();
   if (!written.ok()) {
     e->state = v1::PROJECT_FAILED;
     e->error = std::string(written.message());
     e->tasks.Clear();
   } else if (last) {
-    e->state = v1::PROJECT_FINISHED;
+    if (finished) {
+      e->state = v1::PROJECT_FINISHED;
+    } else {
+      e->finish_when_checked = true;
+    }
     e->tasks.Clear();
   } else if (streamed) {
     QueueStreamedLocked(*e);

@@ -206,8 +206,9 @@ SubmitSummary Scheduler::Submit(std::uint64_t worker, std::vector<TaskOutcome> r
     for (TaskOutcome& outcome : results) {
       const ReplayJobs::Taken replay =
           replays_.Submit(outcome, worker, options_.max_attempts, deferred.replays);
-      if (replay == ReplayJobs::Taken::kRecorded) {
+      if (replay == ReplayJobs::Taken::kRecorded || replay == ReplayJobs::Taken::kChecked) {
         ++summary.accepted;
+        counters_.checks += replay == ReplayJobs::Taken::kChecked ? 1 : 0;
       } else if (replay == ReplayJobs::Taken::kLost || replay == ReplayJobs::Taken::kIgnored) {
         ++summary.ignored;
         requeued |= replay == ReplayJobs::Taken::kLost;

@@ -3,7 +3,10 @@ add_library(ero_sim
   ode_runtime.cpp
   drag.cpp
   watchdog.cpp
+  gait.cpp
+  integration_check.cpp
   simulation.cpp
+  simulation_joints.cpp
   evaluation.cpp
   replay_recorder.cpp)
 target_include_directories(ero_sim PUBLIC ${PROJECT_SOURCE_DIR})

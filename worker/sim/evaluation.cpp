@@ -50,6 +50,9 @@ EvaluationResult RunTrial(const Genome& genome, const std::vector<Eigen::Vector3
   const Phenotype phenotype = BuildPhenotype(genome, options.validity.max_parts, sizes);
   result.parts = static_cast<int>(phenotype.parts.size());
   for (const PhenotypePart& p : phenotype.parts) result.volume += p.volume();
+  const BodyPlan plan = BodyPlanOf(phenotype);
+  result.reflection = plan.reflection;
+  result.recursion = plan.recursion;
   ValidityResult validity = TestValidity(phenotype, options.validity);
   // Nor are creatures that start inside the environment's walls.
   const std::vector<OrientedBox> walls = EnvironmentBoxes(options.environment);
@@ -84,6 +87,7 @@ EvaluationResult RunTrial(const Genome& genome, const std::vector<Eigen::Vector3
     return result;
   }
   Simulation& simulation = *owned;
+  simulation.ReserveGait(result.max_steps);
   result.start_centre = simulation.CentreOfMass();
   if (observer) observer->OnStep(simulation);
   while (simulation.steps() < result.max_steps && !Stopped(stop) && simulation.Step()) {
@@ -92,6 +96,11 @@ EvaluationResult RunTrial(const Genome& genome, const std::vector<Eigen::Vector3
   result.steps = simulation.steps();
   result.simulated_steps = result.steps;
   result.final_centre = simulation.CentreOfMass();
+  const Gait gait = simulation.gait();
+  result.driven_joints = gait.driven_joints;
+  result.max_turn = gait.max_turn;
+  result.wave_joints = gait.wave_joints;
+  result.max_gap = gait.max_gap;
 
   if (const auto& watchdog = simulation.stop()) {
     // 2.2.4: the watchdog's stop means zero fitness, with the reason.

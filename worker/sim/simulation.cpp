@@ -6,6 +6,7 @@
 
 #include <ode/ode.h>
 
+#include "worker/sim/ode_convert.h"
 #include "worker/sim/ode_runtime.h"
 
 namespace ero {
@@ -13,50 +14,6 @@ namespace {
 
 constexpr int kMaxContactsPerPair = 4;
 constexpr std::intptr_t kStaticGeom = -1;
-
-void SetRotation(dBodyID body, const Eigen::Matrix3d& r) {
-  dMatrix3 m;
-  for (int i = 0; i < 3; ++i) {
-    for (int j = 0; j < 3; ++j) m[4 * i + j] = r(i, j);
-    m[4 * i + 3] = 0.0;
-  }
-  dBodySetRotation(body, m);
-}
-
-Eigen::Matrix3d GetRotation(dBodyID body) {
-  const dReal* m = dBodyGetRotation(body);
-  Eigen::Matrix3d r;
-  for (int i = 0; i < 3; ++i) {
-    for (int j = 0; j < 3; ++j) r(i, j) = m[4 * i + j];
-  }
-  return r;
-}
-
-Eigen::Vector3d ToEigen(const dReal* v) { return {v[0], v[1], v[2]}; }
-
-// Sets a universal joint's axes. ODE recomputes its reference rotation after each setter and
-// complains when the two axes are momentarily parallel, so the order avoids that.
-void SetUniversalAxes(dJointID j, const Eigen::Vector3d& first, const Eigen::Vector3d& second) {
-  dVector3 current;
-  dJointGetUniversalAxis2(j, current);
-  auto set1 = [&](const Eigen::Vector3d& v) { dJointSetUniversalAxis1(j, v.x(), v.y(), v.z()); };
-  auto set2 = [&](const Eigen::Vector3d& v) { dJointSetUniversalAxis2(j, v.x(), v.y(), v.z()); };
-  if (std::abs(first.dot(ToEigen(current))) < 0.9) {
-    set1(first);
-    set2(second);
-    return;
-  }
-  dJointGetUniversalAxis1(j, current);
-  if (std::abs(second.dot(ToEigen(current))) < 0.9) {
-    set2(second);
-    set1(first);
-    return;
-  }
-  // The axes swap: go through a third axis perpendicular to both.
-  set1(first.cross(second).normalized());
-  set2(second);
-  set1(first);
-}
 
 // Lowest z of any corner of any box.
 double LowestPoint(const Phenotype& phenotype) {
@@ -69,6 +26,20 @@ double LowestPoint(const Phenotype& phenotype) {
     lowest = std::min(lowest, p.position.z() - extent);
   }
   return lowest;
+}
+
+std::vector<int> Parents(const Phenotype& phenotype) {
+  std::vector<int> out;
+  for (const PhenotypePart& p : phenotype.parts) out.push_back(p.parent);
+  return out;
+}
+
+std::vector<int> JointDofs(const Phenotype& phenotype) {
+  std::vector<int> out;
+  for (const PhenotypePart& p : phenotype.parts) {
+    out.push_back(p.parent < 0 ? 0 : DegreesOfFreedom(p.joint));
+  }
+  return out;
 }
 
 }  // namespace
@@ -93,9 +64,11 @@ Simulation::Simulation(const Genome& genome, const Phenotype& phenotype,
       phenotype_(phenotype),
       dt_(1.0 / options.physics.steps_per_second),
       h_(dt_ / options.physics.substeps),
+      soft_limit_(options.physics.limit_spring > 0.0 && options.physics.joint_limit > 0.0),
       ode_seed_(ode_seed),
       controller_(genome, phenotype),
-      watchdog_(options.watchdog, static_cast<int>(phenotype.parts.size())) {
+      watchdog_(options.watchdog, static_cast<int>(phenotype.parts.size())),
+      gait_(Parents(phenotype), JointDofs(phenotype)) {
   EnsureOdeThreadData();
   threading_.reset(dThreadingAllocateSelfThreadedImplementation());
   world_.reset(dWorldCreate());
@@ -162,6 +135,7 @@ void Simulation::CreateBodies(const Phenotype& phenotype) {
     dMass m;
     dMassSetBox(&m, options_.physics.density, sides.x(), sides.y(), sides.z());
     dBodySetMass(part.body, &m);
+    if (options_.physics.finite_rotation) dBodySetFiniteRotationMode(part.body, 1);
     part.mass = m.mass;
     const Eigen::Vector3d position = spec.position + offset_;
     dBodySetPosition(part.body, position.x(), position.y(), position.z());
@@ -172,8 +146,9 @@ void Simulation::CreateBodies(const Phenotype& phenotype) {
     dGeomSetData(part.geom, reinterpret_cast<void*>(static_cast<std::intptr_t>(i)));
 
     const Eigen::Vector3d inertia(m.I[0], m.I[5], m.I[10]);
-    part.drag = StableDragCoefficients(BoxDragCoefficients(spec.half_extents, drag), part.mass,
-                                       inertia, h_);
+    DragCoefficients exact = BoxDragCoefficients(spec.half_extents, drag);
+    exact.angular *= options_.physics.spin_drag;
+    part.drag = StableDragCoefficients(exact, part.mass, inertia, h_);
     for (auto& filter : part.filters) filter = EffectorFilter(options_.physics.effector_window);
   }
 
@@ -192,91 +167,6 @@ void Simulation::CreateBodies(const Phenotype& phenotype) {
     part.anchor_on_parent = parent.rotation().transpose() * (spec.joint_anchor - parent.position);
     part.anchor_on_child = spec.rotation().transpose() * (spec.joint_anchor - spec.position);
     CreateJoint(spec, part);
-  }
-}
-
-void Simulation::CreateJoint(const PhenotypePart& spec, Part& part) {
-  dWorldID world = world_.get();
-  dBodyID parent = parts_[part.parent].body;
-  const Eigen::Vector3d a = spec.joint_anchor + offset_;
-  const Eigen::Vector3d n = spec.joint_axes.col(0);
-  const Eigen::Vector3d u = spec.joint_axes.col(1);
-  const Eigen::Vector3d v = spec.joint_axes.col(2);
-  const double limit = options_.physics.joint_limit;
-
-  auto hinge = [&](const Eigen::Vector3d& axis) {
-    dJointID j = dJointCreateHinge(world, nullptr);
-    dJointAttach(j, parent, part.body);
-    dJointSetHingeAnchor(j, a.x(), a.y(), a.z());
-    dJointSetHingeAxis(j, axis.x(), axis.y(), axis.z());
-    if (limit > 0.0) {
-      dJointSetHingeParam(j, dParamLoStop, -limit);
-      dJointSetHingeParam(j, dParamHiStop, limit);
-    }
-    return j;
-  };
-  // Universal joint: `first` fixed in the parent, `second` turning with the child (Table 2.1's
-  // order of rotations).
-  auto universal = [&](const Eigen::Vector3d& first, const Eigen::Vector3d& second) {
-    dJointID j = dJointCreateUniversal(world, nullptr);
-    dJointAttach(j, parent, part.body);
-    dJointSetUniversalAnchor(j, a.x(), a.y(), a.z());
-    SetUniversalAxes(j, first, second);
-    if (limit > 0.0) {
-      dJointSetUniversalParam(j, dParamLoStop, -limit);
-      dJointSetUniversalParam(j, dParamHiStop, limit);
-      dJointSetUniversalParam(j, dParamLoStop2, -limit);
-      dJointSetUniversalParam(j, dParamHiStop2, limit);
-    }
-    return j;
-  };
-
-  switch (spec.joint) {
-    case JointType::kFixed:
-      part.main_joint = dJointCreateFixed(world, nullptr);
-      dJointAttach(part.main_joint, parent, part.body);
-      dJointSetFixed(part.main_joint);
-      break;
-    case JointType::kHinge:
-      part.main_joint = hinge(u);
-      break;
-    case JointType::kTwist:
-      part.main_joint = hinge(n);
-      break;
-    case JointType::kHingeTwist:
-      part.main_joint = universal(u, n);
-      break;
-    case JointType::kTwistHinge:
-      part.main_joint = universal(n, u);
-      break;
-    case JointType::kUniversal:
-      part.main_joint = universal(u, v);
-      break;
-    case JointType::kSpherical: {
-      // Ball joint plus an Euler angular motor: n fixed in the parent, v in the child, the
-      // middle axis u = v x n; ODE needs the middle angle inside (-pi/2, pi/2).
-      part.main_joint = dJointCreateBall(world, nullptr);
-      dJointAttach(part.main_joint, parent, part.body);
-      dJointSetBallAnchor(part.main_joint, a.x(), a.y(), a.z());
-      part.motor = dJointCreateAMotor(world, nullptr);
-      dJointAttach(part.motor, parent, part.body);
-      dJointSetAMotorMode(part.motor, dAMotorEuler);
-      dJointSetAMotorAxis(part.motor, 0, 1, n.x(), n.y(), n.z());
-      dJointSetAMotorAxis(part.motor, 2, 2, v.x(), v.y(), v.z());
-      const double middle = limit > 0.0 ? std::min(limit, 1.5) : 1.5;
-      if (limit > 0.0) {
-        dJointSetAMotorParam(part.motor, dParamLoStop, -limit);
-        dJointSetAMotorParam(part.motor, dParamHiStop, limit);
-        dJointSetAMotorParam(part.motor, dParamLoStop3, -limit);
-        dJointSetAMotorParam(part.motor, dParamHiStop3, limit);
-      }
-      dJointSetAMotorParam(part.motor, dParamLoStop2, -middle);
-      dJointSetAMotorParam(part.motor, dParamHiStop2, middle);
-      const Eigen::Matrix3d parent_rotation = GetRotation(parent);
-      part.euler_axes = parent_rotation.transpose() * spec.joint_axes;
-      part.initial_relative = parent_rotation.transpose() * GetRotation(part.body);
-      break;
-    }
   }
 }
 
@@ -313,7 +203,9 @@ void Simulation::ReadSensors() {
         break;
       }
     }
+    for (int d = 0; d < part.dof; ++d) gait_.OnAngle(i, d, angles[d]);
   }
+  gait_.NextStep();
 }
 
 void Simulation::ComputeTorques() {
@@ -322,7 +214,22 @@ void Simulation::ComputeTorques() {
     if (part.parent < 0 || part.dof == 0) continue;
     // 2.2.2: clip, average the last ten values, scale by the lighter part's mass.
     for (int d = 0; d < part.dof; ++d) {
-      part.torque[d] = part.torque_scale * part.filters[d].Push(controller_.effector(i, d));
+      const double share = part.filters[d].Push(controller_.effector(i, d));
+      part.torque[d] = part.torque_scale * share;
+      gait_.OnTorque(i, share);
+    }
+    // Sims's soft limit: a spring pulls an angle beyond the limit back (the spherical joint's
+    // middle axis keeps its ODE stop, inside which its Euler angles are defined).
+    if (soft_limit_) {
+      for (int d = 0; d < part.dof; ++d) {
+        if (part.joint == JointType::kSpherical && d == 1) continue;
+        const double angle = controller_.joint_angle(i, d);
+        const double beyond = std::max(0.0, std::abs(angle) - options_.physics.joint_limit);
+        if (beyond > 0.0) {
+          part.torque[d] -= std::copysign(options_.physics.limit_spring * part.torque_scale *
+                                              beyond, angle);
+        }
+      }
     }
   }
 }
@@ -420,6 +327,7 @@ void Simulation::CheckWatchdog() {
     gap.on_child = ToEigen(p);
   }
   stop_ = watchdog_.Check(kinematics_, gaps_);
+  gait_.OnGap(max_joint_gap());
 }
 
 bool Simulation::Step() {

@@ -23,6 +23,7 @@
 #include "worker/control/controller.h"
 #include "worker/control/effector_filter.h"
 #include "worker/sim/drag.h"
+#include "worker/sim/gait.h"
 #include "worker/sim/watchdog.h"
 
 // ODE's opaque handles.
@@ -74,6 +75,10 @@ class Simulation {
   Eigen::Vector3d angular_velocity(int part) const;
   // Largest distance between the two anchor points of any joint after the last step.
   double max_joint_gap() const;
+  // How the joints moved so far (gait.h); ReserveGait(steps) first, for a test of that many
+  // steps, so that its steps allocate nothing.
+  void ReserveGait(int steps) { gait_.Reserve(steps); }
+  Gait gait() const { return gait_.Summary(options_.physics.steps_per_second); }
   double mass(int part) const { return parts_[part].mass; }
   // Torque applied on DOF `dof` of the joint to `part`'s parent in the last step, N m.
   double joint_torque(int part, int dof) const { return parts_[part].torque[dof]; }
@@ -136,6 +141,7 @@ class Simulation {
   Phenotype phenotype_;
   double dt_;  // a step: sensors, network and effectors run once per step
   double h_;   // an ODE step: dt_ / substeps
+  bool soft_limit_;  // joint limits are springs (PhysicsOptions::limit_spring)
   std::uint32_t ode_seed_;
   Eigen::Vector3d offset_ = Eigen::Vector3d::Zero();  // phenotype to world (sea floor lift)
   // ODE's default threading object is one global shared by every world, with unsynchronised
@@ -148,6 +154,7 @@ class Simulation {
   std::vector<std::uint8_t> joined_;  // parts_ x parts_: 1 where a joint links the pair
   Controller controller_;
   Watchdog watchdog_;
+  GaitTracker gait_;
   std::vector<PartKinematics> kinematics_;
   std::vector<JointGap> gaps_;
   int steps_ = 0;

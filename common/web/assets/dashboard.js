@@ -92,14 +92,17 @@
 
     function showProjects() {
       table(projectsTable, ['id', 'name', 'state', 'generation', 'progress', 'best', 'best so far',
-                            'tasks in flight / queued', 'workers', 'runtime'],
+                            'tasks in flight / queued', 'workers', 'runtime', 'alarms'],
         state.projects.map((p) => ({id: Number(p.id), cells: [
           String(p.id), p.name, STATES[p.state] || p.state,
           p.generation + ' of ' + p.generations, progress(p.generation, p.generations),
           p.last ? Number(p.last.best_fitness).toFixed(3) : '-',
           p.last ? Number(p.last.best_so_far).toFixed(3) : '-',
           p.tasks_in_flight + ' / ' + p.tasks_queued, String(p.workers),
-          duration(p.runtime_seconds)]})),
+          duration(p.runtime_seconds),
+          // The integration check's alarms (docs/physics.md): bests whose distance a finer
+          // integration does not keep.
+          p.alarms ? p.alarms + ': ' + p.last_alarm : '0']})),
         (id) => { state.selected = id; showProjects(); loadProject(); });
     }
 

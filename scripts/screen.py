@@ -1,0 +1,208 @@
+#!/usr/bin/env python3
+"""Screens one reading of the physics: short evolutions on a few seeds, then what bodies they
+made and whether their best creatures' distances survive a finer integration (docs/physics.md,
+"Screening a reading").
+
+    scripts/screen.py NAME [--set physics.joint_limit=2.5 ...] [--seeds 101,102,103]
+                      [--spec examples/thesis/ch4_swimming_fitness.txtpb]
+                      [--population 300] [--generations 40] [--out screens]
+                      [--table data/screens/screens.csv]
+
+Each seed is `ero run SPEC --seed S` with the settings (`--set BLOCK.FIELD=VALUE`, BLOCK one of
+physics, watchdog, validity, learning) written into the spec's evaluation. Then the final
+generation (individuals.csv) is read, and the final best is checked with
+`ero simulate --check`. One row per seed is appended to the table (a CSV); `--summary` prints
+the table's readings as Markdown, one line per reading, means over its seeds.
+"""
+import argparse
+import csv
+import json
+import os
+import re
+import statistics
+import subprocess
+import sys
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ERO = os.path.join(ROOT, "build", "client", "ero")
+ROTOR = 2 * 3.141592653589793
+BLOCKS = ("physics", "watchdog", "validity", "learning")
+FIELDS = [
+    "reading", "settings", "spec", "seed", "population", "generations",
+    "best_so_far", "final_best", "best_parts", "best_reflection", "best_recursion",
+    "best_rotor", "best_wave_joints", "best_max_gap_m",
+    "modal_parts", "modal_parts_share", "median_parts", "rotors_share", "undulating_share",
+    "top10_undulating", "reflecting_share", "recursing_share", "watchdog_share",
+    "median_gap_m", "kept_2", "kept_4", "kept_16", "seed_cv", "robust_fitness",
+]
+
+
+def spec_with(spec_path, settings):
+    """The spec's text with `settings` ({block: {field: value}}) inside its evaluation."""
+    text = open(spec_path).read()
+    blocks = "".join(
+        "  %s { %s }\n" % (block, " ".join("%s: %s" % kv for kv in fields.items()))
+        for block, fields in settings.items())
+    if not blocks:
+        return text
+    if not re.search(r"^evaluation \{", text, re.M):
+        return text + "evaluation {\n" + blocks + "}\n"
+    return re.sub(r"^evaluation \{\n", "evaluation {\n" + blocks, text, count=1, flags=re.M)
+
+
+def parse_settings(items):
+    settings = {}
+    for item in items:
+        key, _, value = item.partition("=")
+        block, _, field = key.partition(".")
+        if block not in BLOCKS or not field or not value:
+            sys.exit("error: --set %r: want BLOCK.FIELD=VALUE, BLOCK one of %s" % (item, BLOCKS))
+        settings.setdefault(block, {})[field] = value
+    return settings
+
+
+def final_generation(folder):
+    with open(os.path.join(folder, "individuals.csv")) as f:
+        rows = list(csv.DictReader(f))
+    last = max(int(r["generation"]) for r in rows)
+    return [r for r in rows if int(r["generation"]) == last], last
+
+
+def analyse(folder, check_seeds, threads):
+    rows, last = final_generation(folder)
+    n = len(rows)
+    parts = [int(r["parts"]) for r in rows]
+    counts = {}
+    for p in parts:
+        counts[p] = counts.get(p, 0) + 1
+    modal = max(counts, key=lambda p: (counts[p], -p))
+    by_fitness = sorted(rows, key=lambda r: -float(r["fitness"]))
+    best = by_fitness[0]
+    finished = [r for r in rows if r["stop_reason"] == "finished"]
+    with open(os.path.join(folder, "generations.csv")) as f:
+        generations = list(csv.DictReader(f))
+    out = {
+        "best_so_far": float(generations[-1]["best_so_far"]),
+        "final_best": float(best["fitness"]),
+        "best_parts": int(best["parts"]),
+        "best_reflection": int(best["reflection"]),
+        "best_recursion": int(best["recursion"]),
+        "best_rotor": int(float(best["max_turn_rad"]) > ROTOR),
+        "best_wave_joints": int(best["wave_joints"]),
+        "best_max_gap_m": float(best["max_gap_m"]),
+        "modal_parts": modal,
+        "modal_parts_share": counts[modal] / n,
+        "median_parts": statistics.median(parts),
+        "rotors_share": sum(float(r["max_turn_rad"]) > ROTOR for r in rows) / n,
+        "undulating_share": sum(int(r["wave_joints"]) >= 2 for r in rows) / n,
+        "top10_undulating": sum(int(r["wave_joints"]) >= 2 for r in by_fitness[:10]),
+        "reflecting_share": sum(int(r["reflection"]) for r in rows) / n,
+        "recursing_share": sum(int(r["recursion"]) for r in rows) / n,
+        "watchdog_share": sum(r["stop_reason"] not in ("finished", "invalid") for r in rows) / n,
+        "median_gap_m": statistics.median(float(r["max_gap_m"]) for r in finished) if finished else 0,
+    }
+    # The final generation's best, checked from the results folder.
+    best_file = os.path.join(folder, "best", "gen_%04d.json" % last)
+    check = subprocess.run(
+        [ERO, "simulate", best_file, "--project", folder, "--check", "--check-substeps",
+         "1,2,4,16", "--check-seeds", str(check_seeds), "--threads", str(threads), "--json"],
+        capture_output=True, text=True)
+    if check.returncode != 0:
+        sys.exit("error: ero simulate --check: %s" % check.stderr.strip())
+    result = json.loads(check.stdout.splitlines()[-1])
+    rows_by_k = {r["substeps"]: r for r in result["rows"]}
+    for k in (2, 4, 16):
+        out["kept_%d" % k] = rows_by_k[k]["kept"]
+    out["seed_cv"] = rows_by_k[1]["cv"]
+    out["robust_fitness"] = min(result["fitness"], rows_by_k[4]["fitness"][0],
+                                rows_by_k[16]["fitness"][0])
+    return out
+
+
+def summary(table):
+    with open(table) as f:
+        rows = list(csv.DictReader(f))
+    readings = []
+    for r in rows:
+        key = (r["reading"], r["spec"], r["population"], r["generations"])
+        if key not in readings:
+            readings.append(key)
+    print("| reading | settings | size | seeds | best so far (m) | robust (m) | best's parts "
+          "| modal parts (share) | rotors | undulating (top 10) | refl. / rec. | kept at 4 / 16 "
+          "| seed CV | median gap (m) | min / seed |")
+    print("|" + "---|" * 15)
+    for key in readings:
+        rs = [r for r in rows if (r["reading"], r["spec"], r["population"], r["generations"]) == key]
+        mean = lambda f: statistics.mean(float(r[f]) for r in rs)
+        print("| %s | %s | %s × %s | %d | %.1f (%s) | %.1f | %s | %s | %.0f %% | %.0f %% (%s) "
+              "| %.0f / %.0f %% | %.0f / %.0f %% | %.1f %% | %.3f | %.1f |" % (
+                  key[0], rs[0]["settings"] or "defaults", key[2], key[3], len(rs),
+                  mean("best_so_far"), ", ".join("%.1f" % float(r["best_so_far"]) for r in rs),
+                  mean("robust_fitness"), ", ".join(r["best_parts"] for r in rs),
+                  ", ".join("%s (%.0f %%)" % (r["modal_parts"], 100 * float(r["modal_parts_share"]))
+                            for r in rs),
+                  100 * mean("rotors_share"), 100 * mean("undulating_share"),
+                  ", ".join(r["top10_undulating"] for r in rs),
+                  100 * mean("reflecting_share"), 100 * mean("recursing_share"),
+                  100 * mean("kept_4"), 100 * mean("kept_16"), 100 * mean("seed_cv"),
+                  mean("median_gap_m"), mean("minutes")))
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("name", nargs="?")
+    ap.add_argument("--set", action="append", default=[], metavar="BLOCK.FIELD=VALUE")
+    ap.add_argument("--seeds", default="101,102,103")
+    ap.add_argument("--spec", default="examples/thesis/ch4_swimming_fitness.txtpb")
+    ap.add_argument("--population", type=int, default=300)
+    ap.add_argument("--generations", type=int, default=40)
+    ap.add_argument("--threads", type=int, default=os.cpu_count() or 2)
+    ap.add_argument("--check-seeds", type=int, default=5)
+    ap.add_argument("--out", default="screens")
+    ap.add_argument("--table", default="data/screens/screens.csv")
+    ap.add_argument("--summary", action="store_true", help="print the table as Markdown")
+    args = ap.parse_args()
+    os.chdir(ROOT)
+    if args.summary:
+        summary(args.table)
+        return
+    if not args.name or not re.fullmatch(r"[A-Za-z0-9_.+-]+", args.name):
+        sys.exit("error: a reading's NAME (letters, digits, _ . + -) is needed")
+    settings = parse_settings(args.set)
+    os.makedirs(os.path.join(args.out, args.name), exist_ok=True)
+    spec = os.path.join(args.out, args.name, "spec.txtpb")
+    with open(spec, "w") as f:
+        f.write(spec_with(args.spec, settings))
+    os.makedirs(os.path.dirname(args.table) or ".", exist_ok=True)
+    fresh = not os.path.exists(args.table)
+    for seed in [int(s) for s in args.seeds.split(",")]:
+        folder = os.path.join(args.out, args.name, "seed_%d" % seed)
+        start = time.time()
+        run = subprocess.run(
+            [ERO, "run", spec, "--seed", str(seed), "--population", str(args.population),
+             "--generations", str(args.generations), "--threads", str(args.threads), "--out",
+             folder, "--overwrite", "--quiet"], capture_output=True, text=True)
+        if run.returncode != 0:
+            sys.exit("error: ero run (seed %d): %s" % (seed, run.stderr.strip()))
+        minutes = (time.time() - start) / 60
+        row = analyse(folder, args.check_seeds, args.threads)
+        row.update(reading=args.name, settings=" ".join(args.set), spec=args.spec, seed=seed,
+                   population=args.population, generations=args.generations)
+        row["minutes"] = round(minutes, 2)
+        with open(args.table, "a", newline="") as f:
+            writer = csv.DictWriter(f, fieldnames=FIELDS + ["minutes"], extrasaction="ignore")
+            if fresh:
+                writer.writeheader()
+                fresh = False
+            writer.writerow({k: (round(v, 6) if isinstance(v, float) else v) for k, v in row.items()})
+        print("%s seed %d: best %.1f m (%d parts), modal %d parts (%.0f %%), rotors %.0f %%, "
+              "undulating %.0f %%, kept %.0f/%.0f %% at 4/16, %.1f min" % (
+                  args.name, seed, row["best_so_far"], row["best_parts"], row["modal_parts"],
+                  100 * row["modal_parts_share"], 100 * row["rotors_share"],
+                  100 * row["undulating_share"], 100 * row["kept_4"], 100 * row["kept_16"],
+                  minutes), flush=True)
+
+
+if __name__ == "__main__":
+    main()
