@@ -25,7 +25,7 @@ import sys
 import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-ERO = os.path.join(ROOT, "build", "client", "ero")
+ERO = os.environ.get("ERO_BIN", os.path.join(ROOT, "build", "client", "ero"))
 ROTOR = 2 * 3.141592653589793
 BLOCKS = ("physics", "watchdog", "validity", "learning")
 FIELDS = [

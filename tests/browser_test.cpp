@@ -131,6 +131,15 @@ TEST(BrowserTest, TheReportHoldsTheRunsNumbersAndDrawsItsReplay) {
   EXPECT_EQ(Numbers(fitness.at("best_so_far")), *generations->Numbers("best_so_far"));
   EXPECT_EQ(Numbers(fitness.at("mean")), *generations->Numbers("mean_fitness"));
   EXPECT_EQ(fitness.at("points").number_value(), 16 * 5);
+  // ... and each best's integration check (robustness.csv), and the bodies' graph generations.csv's.
+  const auto checks = CsvTable::Read(dir / "run" / "robustness.csv");
+  ASSERT_TRUE(checks.ok()) << checks.status().message();
+  EXPECT_EQ(Numbers(fitness.at("robust")), *checks->Numbers("robust_fitness"));
+  const auto& morphology = f.at("morphology").struct_value().fields();
+  EXPECT_EQ(Numbers(morphology.at("best_parts")), *generations->Numbers("best_parts"));
+  std::vector<double> rotors = *generations->Numbers("rotors");  // (a share of 16, in %)
+  for (double& r : rotors) r = 100 * r / 16;
+  EXPECT_EQ(Numbers(morphology.at("rotors")), rotors);
   EXPECT_EQ(Numbers(f.at("coverage")), *generations->Numbers("coverage"));
   EXPECT_EQ(f.at("positions").number_value(), 16 * 5);
   // The speciation graph: a row per generation, each the whole population.

@@ -337,6 +337,15 @@ TEST(EvaluationTest, TheBodyAndGaitOfKnownCreaturesAreMeasured) {
   EXPECT_EQ(spun.driven_joints, 1);
   EXPECT_EQ(spun.wave_joints, 0);
 
+  // A motor's torque-speed line holds the same rotor under its speed: 3 rad/s, 30 s.
+  options.physics.max_joint_speed = 3.0;
+  const EvaluationResult slow = Evaluate(rotor, options, 0);
+  ASSERT_EQ(slow.stop_reason, StopReason::kFinished) << slow.stop_detail;
+  EXPECT_GT(slow.max_turn, kRotorTurn);
+  EXPECT_LT(slow.max_turn, 3.0 * 30.0);
+  EXPECT_LT(slow.max_turn, spun.max_turn);
+  options.physics.max_joint_speed = 0.0;
+
   // With Sims's soft limits the same joint swings back: no rotor.
   options.physics.joint_limit = 1.0;
   options.physics.limit_spring = 10.0;

@@ -97,17 +97,12 @@ int RunReport(const ReportArgs& args, std::ostream& out, std::ostream& err) {
     return exit_code::kBadInput;
   }
 
-  web::RunTables tables;
-  for (auto [name, table] : {std::pair{"generations.csv", &tables.generations},
-                             std::pair{"individuals.csv", &tables.individuals},
-                             std::pair{"species.csv", &tables.species}}) {
-    StatusOr<CsvTable> csv = CsvTable::Read(folder / name);
-    if (!csv.ok()) {
-      err << "error: " << csv.status().message() << "\n";
-      return exit_code::kBadInput;
-    }
-    *table = *std::move(csv);
+  StatusOr<web::RunTables> read = web::ReadRunTables(folder);
+  if (!read.ok()) {
+    err << "error: " << read.status().message() << "\n";
+    return exit_code::kBadInput;
   }
+  web::RunTables tables = *std::move(read);
   // The compatibility map of the final population, when the run finished.
   if (fs::exists(folder / "final_population.json")) {
     StatusOr<std::string> compatibility = FinalCompatibility(folder, *spec, limits);

@@ -110,6 +110,7 @@ Status ValidateEvaluationOptions(const EvaluationOptions& o, std::string_view en
         "physics.limit_spring: a soft limit needs physics.joint_limit, which is 0 (no limit)");
   }
   ERO_RETURN_IF_ERROR(Range("physics.spin_drag", o.physics.spin_drag, 0, 1));
+  ERO_RETURN_IF_ERROR(Range("physics.max_joint_speed", o.physics.max_joint_speed, 0, 1e4));
   ERO_RETURN_IF_ERROR(Range("physics.friction", o.physics.friction, 0, 1e3));
   ERO_RETURN_IF_ERROR(Range("physics.effector_window", o.physics.effector_window, 1,
                             kMaxEffectorWindow));

@@ -44,6 +44,10 @@ struct PhysicsOptions {
   // Multiplies the drag against a box's rotation about its own centre: 1 integrates 2.2.4's
   // force over each face; 0 takes it at each face's centre ("the velocity of the face").
   double spin_drag = 1.0;
+  // 0: an effector's torque does not depend on its joint's speed. > 0: a motor's torque-speed
+  // line: the torque that drives a DOF the way it already turns falls with the DOF's speed, to
+  // none at this many rad/s (braking torque is whole).
+  double max_joint_speed = 0.0;
   double friction = 0.5;         // Coulomb friction coefficient of every contact
   int effector_window = 10;      // 2.2.2: effector values averaged over this many steps (1..32)
 };

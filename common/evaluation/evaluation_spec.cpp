@@ -31,6 +31,7 @@ void Bind(const Io<v1::PhysicsSpec>& io, PhysicsOptions& p) {
   ERO_ANY(limit_spring, p.limit_spring);
   ERO_ANY(spin_drag, p.spin_drag);
   ERO_FLAG(finite_rotation, p.finite_rotation);
+  ERO_ANY(max_joint_speed, p.max_joint_speed);
 }
 
 void Bind(const Io<v1::WatchdogSpec>& io, WatchdogOptions& w) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 
 #include <fmt/format.h>
 #include <google/protobuf/text_format.h>
@@ -17,6 +18,26 @@ namespace {
 constexpr const char* kGenerationColumns[] = {
     "generation", "best_fitness", "best_so_far", "mean_fitness", "species", "threshold",
     "evaluations", "invalid", "watchdog_stops", "coverage"};
+// ... and the body plans' (docs/data.md), in the folders that have them.
+constexpr const char* kMorphologyColumns[] = {"generation", "best_parts", "mean_parts",
+                                              "modal_parts_share", "rotors", "undulating",
+                                              "reflecting", "recursing"};
+
+// robustness.csv's checked rows: {"generation": [...], "robust_fitness": [...], "alarm": [...]}.
+StatusOr<std::string> RobustnessJson(const CsvTable& table) {
+  ERO_ASSIGN_OR_RETURN(const int generation, table.Column("generation"));
+  ERO_ASSIGN_OR_RETURN(const int robust, table.Column("robust_fitness"));
+  ERO_ASSIGN_OR_RETURN(const int alarm, table.Column("alarm"));
+  std::string g = "[", r = "[", a = "[";
+  for (int row = 0; row < table.rows(); ++row) {
+    if (table.Cell(row, robust).empty()) continue;  // (a check given up)
+    const bool first = g.size() == 1;
+    g += (first ? "" : ",") + table.Cell(row, generation);
+    r += (first ? "" : ",") + JsonNumber(std::strtod(table.Cell(row, robust).c_str(), nullptr));
+    a += (first ? "" : ",") + std::string(table.Cell(row, alarm) == "1" ? "1" : "0");
+  }
+  return fmt::format(R"({{"generation":{}],"robust_fitness":{}],"alarm":{}]}})", g, r, a);
+}
 
 std::string NumberArray(const std::vector<double>& values) {
   std::string out = "[";
@@ -152,15 +173,41 @@ StatusOr<RunData> MakeRunData(const v1::ProjectSpec& spec, const RunTables& tabl
   google::protobuf::TextFormat::PrintToString(spec, &spec_text);
 
   const bool novelty = spec.search().objective() == v1::SearchSpec::NOVELTY;
+  std::string morphology = "null";
+  if (tables.generations.Has("best_parts")) {
+    ERO_ASSIGN_OR_RETURN(
+        morphology,
+        Columns(tables.generations, {std::begin(kMorphologyColumns), std::end(kMorphologyColumns)},
+                false));
+  }
+  std::string robustness = "null";
+  if (tables.robustness) {
+    ERO_ASSIGN_OR_RETURN(robustness, RobustnessJson(*tables.robustness));
+  }
   data.json = fmt::format(
       "{{\"name\":{},\"facts\":{},\"spec\":{},\"unit\":{},\"novelty\":{},\"generations\":{},"
       "\"selection\":{},\"species\":{},\"individuals\":{},\"environments\":{},"
-      "\"compatibility\":{}}}",
+      "\"compatibility\":{},\"morphology\":{},\"robustness\":{}}}",
       JsonString(spec.name()), facts_json, JsonString(spec_text),
       JsonString(spec.evaluation().fitness() == v1::EvaluationSpec::SPEED ? "m/s" : "m"),
       novelty ? "true" : "false", generations, selection, species, individuals, environments_json,
-      tables.compatibility.empty() ? "null" : tables.compatibility);
+      tables.compatibility.empty() ? "null" : tables.compatibility, morphology, robustness);
   return data;
+}
+
+StatusOr<RunTables> ReadRunTables(const std::filesystem::path& folder) {
+  RunTables tables;
+  for (auto [name, table] : {std::pair{"generations.csv", &tables.generations},
+                             std::pair{"individuals.csv", &tables.individuals},
+                             std::pair{"species.csv", &tables.species}}) {
+    ERO_ASSIGN_OR_RETURN(*table, CsvTable::Read(folder / name));
+  }
+  std::error_code ec;
+  if (std::filesystem::exists(folder / "robustness.csv", ec)) {
+    ERO_ASSIGN_OR_RETURN(CsvTable checks, CsvTable::Read(folder / "robustness.csv"));
+    tables.robustness = std::move(checks);
+  }
+  return tables;
 }
 
 std::string CompatibilityJson(int population, int generation, const std::vector<int>& species,

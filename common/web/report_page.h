@@ -4,6 +4,8 @@
 // 3D replays, in one HTML file with Chart.js and three.js inlined. Pure functions of the data.
 #pragma once
 
+#include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -19,8 +21,13 @@ struct RunTables {
   CsvTable generations;
   CsvTable individuals;
   CsvTable species;
+  std::optional<CsvTable> robustness;  // the integration checks, when the run made them
   std::string compatibility;  // CompatibilityJson of a population, or empty: none
 };
+
+// The CSV files of the results folder `folder` (robustness.csv when there is one); DataLoss or
+// NotFound naming the file that cannot be read.
+StatusOr<RunTables> ReadRunTables(const std::filesystem::path& folder);
 
 // The compatibility map's data (Fig. 2.16; server/neat MapCompatibility): {"population": the
 // individuals it was drawn from, "generation", "species": per row, "distance": base64 of one

@@ -282,14 +282,9 @@ void Dashboard::Routes() {
     const std::filesystem::path folder = folder_of_(id);
     const StatusOr<v1::ProjectSpec> spec = LoadSpecFile(folder / "spec.txtpb");
     if (!spec.ok()) return Error(res, 404, spec.status().message());
-    web::RunTables tables;
-    for (auto [name, table] : {std::pair{"generations.csv", &tables.generations},
-                               std::pair{"individuals.csv", &tables.individuals},
-                               std::pair{"species.csv", &tables.species}}) {
-      StatusOr<CsvTable> csv = CsvTable::Read(folder / name);
-      if (!csv.ok()) return Error(res, 503, csv.status().message());
-      *table = *std::move(csv);
-    }
+    StatusOr<web::RunTables> read = web::ReadRunTables(folder);
+    if (!read.ok()) return Error(res, 503, read.status().message());
+    web::RunTables tables = *std::move(read);
     tables.compatibility = CompatibilityOf(id);
     StatusOr<web::RunData> data = web::MakeRunData(*spec, tables);
     if (!data.ok()) return Error(res, 503, data.status().message());

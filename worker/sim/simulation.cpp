@@ -65,6 +65,7 @@ Simulation::Simulation(const Genome& genome, const Phenotype& phenotype,
       dt_(1.0 / options.physics.steps_per_second),
       h_(dt_ / options.physics.substeps),
       soft_limit_(options.physics.limit_spring > 0.0 && options.physics.joint_limit > 0.0),
+      max_joint_speed_(options.physics.max_joint_speed),
       ode_seed_(ode_seed),
       controller_(genome, phenotype),
       watchdog_(options.watchdog, static_cast<int>(phenotype.parts.size())),
@@ -217,6 +218,15 @@ void Simulation::ComputeTorques() {
       const double share = part.filters[d].Push(controller_.effector(i, d));
       part.torque[d] = part.torque_scale * share;
       gait_.OnTorque(i, share);
+    }
+    // A motor's torque-speed line: driving torque falls with the speed it drives at.
+    if (max_joint_speed_ > 0.0) {
+      for (int d = 0; d < part.dof; ++d) {
+        const double rate = DofRate(part, d);
+        if (part.torque[d] * rate > 0.0) {
+          part.torque[d] *= std::max(0.0, 1.0 - std::abs(rate) / max_joint_speed_);
+        }
+      }
     }
     // Sims's soft limit: a spring pulls an angle beyond the limit back (the spherical joint's
     // middle axis keeps its ODE stop, inside which its Euler angles are defined).

@@ -117,6 +117,8 @@ class Simulation {
   void CreateJoint(const PhenotypePart& spec, Part& part);
   void ReadSensors();
   void ComputeTorques();  // the effectors' torques of this step (2.2.2)
+  // How fast `part`'s DOF `dof` turns the child the way a positive torque turns it, rad/s.
+  double DofRate(const Part& part, int dof) const;
   void AddTorques();      // ... handed to ODE, once per ODE step
   void ApplyDrag();
   void PhysicsStep();
@@ -142,6 +144,7 @@ class Simulation {
   double dt_;  // a step: sensors, network and effectors run once per step
   double h_;   // an ODE step: dt_ / substeps
   bool soft_limit_;  // joint limits are springs (PhysicsOptions::limit_spring)
+  double max_joint_speed_;  // PhysicsOptions::max_joint_speed
   std::uint32_t ode_seed_;
   Eigen::Vector3d offset_ = Eigen::Vector3d::Zero();  // phenotype to world (sea floor lift)
   // ODE's default threading object is one global shared by every world, with unsynchronised

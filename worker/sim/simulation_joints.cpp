@@ -120,4 +120,33 @@ void Simulation::CreateJoint(const PhenotypePart& spec, Part& part) {
   }
 }
 
+double Simulation::DofRate(const Part& part, int dof) const {
+  // A positive torque turns the child positively about the joint's axis as ODE gives it
+  // (AddTorques): the child's angular velocity relative to its parent about that axis.
+  dVector3 axis = {0.0, 0.0, 0.0, 0.0};
+  switch (part.joint) {
+    case JointType::kFixed:
+      return 0.0;
+    case JointType::kHinge:
+    case JointType::kTwist:
+      dJointGetHingeAxis(part.main_joint, axis);
+      break;
+    case JointType::kHingeTwist:
+    case JointType::kTwistHinge:
+    case JointType::kUniversal:
+      if (dof == 0) {
+        dJointGetUniversalAxis1(part.main_joint, axis);
+      } else {
+        dJointGetUniversalAxis2(part.main_joint, axis);
+      }
+      break;
+    case JointType::kSpherical:
+      dJointGetAMotorAxis(part.motor, dof, axis);
+      break;
+  }
+  const Eigen::Vector3d relative = ToEigen(dBodyGetAngularVel(part.body)) -
+                                   ToEigen(dBodyGetAngularVel(parts_[part.parent].body));
+  return relative.dot(ToEigen(axis));
+}
+
 }  // namespace ero

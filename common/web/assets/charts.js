@@ -105,11 +105,49 @@
          pointRadius: 0, borderColor: '#ffd166', borderDash: [6, 4], borderWidth: 1.5, order: 0},
         {label: 'mean', data: series(g.generation, g.mean_fitness), showLine: true,
          pointRadius: 0, borderColor: '#c9d3d8', borderWidth: 1, order: 2},
+        // The integration check of each best (docs/physics.md): its fitness at the finer step.
+        {label: 'best at the check\'s finer step', data: run.robustness
+           ? series(run.robustness.generation, run.robustness.robust_fitness) : [],
+         showLine: true, pointRadius: 2, borderColor: '#7bd389', borderWidth: 1, order: 1},
         ...individuals.slice(1),
       ]},
       options: options(axis('generation'), axis('fitness (' + run.unit + ')'),
                        {plugins: {legend: {labels: {color: TEXT,
-                         filter: (item) => item.datasetIndex < 4}}}}),
+                         filter: (item) => item.datasetIndex < (run.robustness ? 5 : 4)}}}}),
+    });
+  }
+
+  // The bodies a run holds (docs/data.md): the best's parts and the mean, and the shares of the
+  // population that are rotors, undulating swimmers, and use reflection and recursion.
+  function morphology(canvas, run) {
+    const m = run.morphology;
+    // (A generation's population: its evaluations over its environments.)
+    const environments = (run.environments || ['water']).length;
+    const population = (i) => Math.max(1, run.generations.evaluations[i] / environments);
+    const share = (column) => m.generation.map((x, i) => ({x: x,
+                                                          y: 100 * m[column][i] / population(i)}));
+    const line = (label, data, color, axisId, dash) => ({label: label, data: data,
+      showLine: true, pointRadius: 0, borderColor: color, borderWidth: 1.5, yAxisID: axisId,
+      borderDash: dash || []});
+    return new Chart(canvas, {
+      type: 'scatter',
+      data: {datasets: [
+        line('best\'s parts', series(m.generation, m.best_parts), '#4ea3ff', 'parts'),
+        line('mean parts', series(m.generation, m.mean_parts), '#c9d3d8', 'parts'),
+        line('rotors %', share('rotors'), '#ff6b6b', 'share', [6, 3]),
+        line('undulating %', share('undulating'), '#7bd389', 'share', [6, 3]),
+        line('reflection %', share('reflecting'), '#ffd166', 'share', [2, 3]),
+        line('recursion %', share('recursing'), '#8e7dff', 'share', [2, 3]),
+        line('commonest part count %', m.generation.map((x, i) => ({x: x,
+          y: 100 * m.modal_parts_share[i]})), '#e0e0e0', 'share', [1, 4]),
+      ]},
+      options: options(null, null, {scales: {
+        x: axis('generation'), parts: {position: 'left', min: 0,
+          title: {display: true, text: 'parts', color: TEXT}, ticks: {color: TEXT}},
+        share: {position: 'right', min: 0, max: 100, grid: {display: false},
+          title: {display: true, text: '% of the population', color: TEXT},
+          ticks: {color: TEXT}}},
+        plugins: {legend: {labels: {color: TEXT}}}}),
     });
   }
 
@@ -273,6 +311,6 @@
     });
   }
 
-  global.EroCharts = {fitness, speciation, coverage, positions, trajectories, efficiency,
+  global.EroCharts = {fitness, morphology, speciation, coverage, positions, trajectories, efficiency,
                       compatibility};
 })(typeof window !== 'undefined' ? window : this);

@@ -224,7 +224,13 @@
         detail.appendChild(element('h2', 'ero-project-title', run.name + ' (project ' + id + ')'));
         state.charts.fitness = EroCharts.fitness(section('Fitness',
           'Every individual a faint red mark (Fig. 2.17); blue: the best of each generation; ' +
-          'dashed: the best so far.', true), run);
+          'dashed: the best so far; green: the best at the integration check\'s finer step.',
+          true), run);
+        if (run.morphology) {
+          state.charts.morphology = EroCharts.morphology(section('Bodies',
+            'The best\'s parts and the mean; the shares of rotors, undulating swimmers, ' +
+            'reflection, recursion and the commonest part count (docs/data.md).'), run);
+        }
         state.charts.speciation = EroCharts.speciation(section('Species',
           'A row per generation, the population split into its species (Fig. 2.18).', true), run);
         if (run.compatibility) {

@@ -82,8 +82,17 @@
     }
     lazy('fitness', chartBox(section(root, 'Fitness',
       'Every individual is a faint red mark (thesis Fig. 2.17); species show as strands. ' +
-      'Blue: the best of each generation; dashed: the best found so far.'), true),
+      'Blue: the best of each generation; dashed: the best found so far; green: the best at ' +
+      'the integration check\'s finer step (robustness.csv, docs/physics.md).'), true),
       (c) => EroCharts.fitness(c, run));
+    if (run.morphology) {
+      lazy('morphology', chartBox(section(root, 'Bodies',
+        'The best\'s parts and the mean (left), and the shares of the population (right) that ' +
+        'are rotors (a joint turned one way by more than a turn), undulating swimmers (a ' +
+        'travelling wave along two joints or more), use reflection or recursion, and hold the ' +
+        'commonest part count (docs/data.md).')),
+        (c) => EroCharts.morphology(c, run));
+    }
     lazy('speciation', chartBox(section(root, 'Species',
       'Each row is a generation (the first at the top), the population split into its ' +
       'species (Fig. 2.18), each in its own grey; new species appear on the right.'), true),
@@ -140,15 +149,18 @@
       const loaded = global.performance ? global.performance.now() : 0;
       const inView = Object.assign({}, drawn);
       drawAll();
-      // The fitness graph's marks: its first dataset and those after the three lines.
-      const marks = charts.fitness.data.datasets.filter((d, i) => i === 0 || i >= 4);
+      // The fitness graph's marks: the datasets of every individual, one a shade.
+      const marks = charts.fitness.data.datasets.filter((d) => d.label === 'every individual');
+      const robust = charts.fitness.data.datasets.find((d) => d.label.indexOf('check') >= 0);
       return {
         load_ms: loaded,
         drawn_in_view_ms: inView,
         fitness: {points: marks.reduce((t, d) => t + d.data.reduce((u, m) => u + m.n, 0), 0),
                   marks: marks.reduce((t, d) => t + d.data.length, 0),
                   best: ys(charts.fitness, 1), best_so_far: ys(charts.fitness, 2),
-                  mean: ys(charts.fitness, 3)},
+                  mean: ys(charts.fitness, 3), robust: robust.data.map((p) => p.y)},
+        morphology: charts.morphology ? {best_parts: ys(charts.morphology, 0),
+                                         rotors: ys(charts.morphology, 2)} : null,
         speciation: {rows: charts.speciation.data.labels.length,
                      species: charts.speciation.data.datasets.length,
                      totals: charts.speciation.data.labels.map((_, g) =>
