@@ -9,9 +9,11 @@ made and whether their best creatures' distances survive a finer integration (do
                       [--table data/screens/screens.csv]
 
 Each seed is `ero run SPEC --seed S` with the settings (`--set BLOCK.FIELD=VALUE`, BLOCK one of
-physics, watchdog, validity, learning) written into the spec's evaluation. Then the final
-generation (individuals.csv) is read, and the final best is checked with
-`ero simulate --check`. One row per seed is appended to the table (a CSV); `--summary` prints
+physics, watchdog, validity, learning, check) written into the spec's evaluation. Then the final
+generation (individuals.csv) is read for its bodies, the run's best is checked with
+`ero simulate --check` (1, 2, 4 and 16 ODE steps per step, `--check-seeds` physics seeds), and
+robustness.csv gives the best distance found that the run's own 16-step check kept. ERO_BIN
+names another `ero` to run (a copy, so that a build meanwhile changes nothing). One row per seed is appended to the table (a CSV); `--summary` prints
 the table's readings as Markdown, one line per reading, means over its seeds.
 """
 import argparse
@@ -19,6 +21,7 @@ import csv
 import json
 import os
 import re
+import shutil
 import statistics
 import subprocess
 import sys
@@ -27,7 +30,7 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 ERO = os.environ.get("ERO_BIN", os.path.join(ROOT, "build", "client", "ero"))
 ROTOR = 2 * 3.141592653589793
-BLOCKS = ("physics", "watchdog", "validity", "learning")
+BLOCKS = ("physics", "watchdog", "validity", "learning", "check")
 FIELDS = [
     "reading", "settings", "spec", "seed", "population", "generations",
     "best_so_far", "final_best", "best_parts", "best_reflection", "best_recursion",
@@ -35,6 +38,7 @@ FIELDS = [
     "modal_parts", "modal_parts_share", "median_parts", "rotors_share", "undulating_share",
     "top10_undulating", "reflecting_share", "recursing_share", "watchdog_share",
     "median_gap_m", "kept_2", "kept_4", "kept_16", "seed_cv", "robust_fitness",
+    "checked_generation", "robust_best",
 ]
 
 
@@ -102,8 +106,12 @@ def analyse(folder, check_seeds, threads):
         "watchdog_share": sum(r["stop_reason"] not in ("finished", "invalid") for r in rows) / n,
         "median_gap_m": statistics.median(float(r["max_gap_m"]) for r in finished) if finished else 0,
     }
-    # The final generation's best, checked from the results folder.
-    best_file = os.path.join(folder, "best", "gen_%04d.json" % last)
+    # The best found in the run (the first generation whose best reached the best so far),
+    # checked from the results folder.
+    checked = next(int(g["generation"]) for g in generations
+                   if float(g["best_fitness"]) >= out["best_so_far"])
+    out["checked_generation"] = checked
+    best_file = os.path.join(folder, "best", "gen_%04d.json" % checked)
     check = subprocess.run(
         [ERO, "simulate", best_file, "--project", folder, "--check", "--check-substeps",
          "1,2,4,16", "--check-seeds", str(check_seeds), "--threads", str(threads), "--json"],
@@ -117,10 +125,77 @@ def analyse(folder, check_seeds, threads):
     out["seed_cv"] = rows_by_k[1]["cv"]
     out["robust_fitness"] = min(result["fitness"], rows_by_k[4]["fitness"][0],
                                 rows_by_k[16]["fitness"][0])
+    # The run's own check of every generation's best (robustness.csv): the best distance found
+    # that the 16-step test keeps.
+    out["robust_best"] = 0.0
+    robustness = os.path.join(folder, "robustness.csv")
+    if os.path.exists(robustness):
+        with open(robustness) as f:
+            for r in csv.DictReader(f):
+                if r["robust_fitness"]:
+                    out["robust_best"] = max(out["robust_best"],
+                                             min(float(r["fitness"]), float(r["robust_fitness"])))
     return out
 
 
-def summary(table):
+def keep(folder, record, row):
+    """A run's compact record: what its row rests on, a few tens of kB."""
+    os.makedirs(record, exist_ok=True)
+    for name in ("spec.txtpb", "generations.csv", "robustness.csv"):
+        if os.path.exists(os.path.join(folder, name)):
+            shutil.copy(os.path.join(folder, name), os.path.join(record, name))
+    rows, last = final_generation(folder)
+    with open(os.path.join(folder, "individuals.csv")) as f:
+        fields = csv.DictReader(f).fieldnames
+    with open(os.path.join(record, "final_generation.csv"), "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=fields)
+        writer.writeheader()
+        writer.writerows(rows)
+    best = "gen_%04d.json" % row["checked_generation"]
+    shutil.copy(os.path.join(folder, "best", best), os.path.join(record, "best_" + best))
+
+
+def append(table, row):
+    """Appends `row` to the table, rewriting it first when its columns are older ones."""
+    fields = FIELDS + ["minutes"]
+    if os.path.exists(table):
+        with open(table) as f:
+            reader = csv.DictReader(f)
+            if reader.fieldnames != fields:
+                rows = list(reader)
+                with open(table + ".tmp", "w", newline="") as out:
+                    writer = csv.DictWriter(out, fieldnames=fields, extrasaction="ignore")
+                    writer.writeheader()
+                    writer.writerows(rows)
+                os.replace(table + ".tmp", table)
+    fresh = not os.path.exists(table)
+    with open(table, "a", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=fields, extrasaction="ignore")
+        if fresh:
+            writer.writeheader()
+        writer.writerow(row)
+
+
+def summary(table, doc=None):
+    """Prints the table as Markdown, or writes it into `doc` between <!-- screens --> and
+    <!-- /screens -->."""
+    lines = []
+    emit = lines.append
+    _summary(table, emit)
+    if not doc:
+        print("\n".join(lines))
+        return
+    text = open(doc).read()
+    start, end = "<!-- screens -->\n", "<!-- /screens -->"
+    if start not in text or end not in text:
+        sys.exit("error: %s has no %s ... %s block" % (doc, start.strip(), end))
+    head, rest = text.split(start, 1)
+    _, tail = rest.split(end, 1)
+    with open(doc, "w") as f:
+        f.write(head + start + "\n".join(lines) + "\n" + end + tail)
+
+
+def _summary(table, emit):
     with open(table) as f:
         rows = list(csv.DictReader(f))
     readings = []
@@ -128,14 +203,14 @@ def summary(table):
         key = (r["reading"], r["spec"], r["population"], r["generations"])
         if key not in readings:
             readings.append(key)
-    print("| reading | settings | size | seeds | best so far (m) | robust (m) | best's parts "
-          "| modal parts (share) | rotors | undulating (top 10) | refl. / rec. | kept at 4 / 16 "
-          "| seed CV | median gap (m) | min / seed |")
-    print("|" + "---|" * 15)
+    emit("| reading | settings | size | seeds | best so far (m) | robust (m) | best's parts "
+         "| modal parts (share) | rotors | undulating (top 10) | refl. / rec. | kept at 4 / 16 "
+         "| seed CV | median gap (m) | min / seed |")
+    emit("|" + "---|" * 15)
     for key in readings:
         rs = [r for r in rows if (r["reading"], r["spec"], r["population"], r["generations"]) == key]
         mean = lambda f: statistics.mean(float(r[f]) for r in rs)
-        print("| %s | %s | %s × %s | %d | %.1f (%s) | %.1f | %s | %s | %.0f %% | %.0f %% (%s) "
+        emit("| %s | %s | %s × %s | %d | %.1f (%s) | %.1f | %s | %s | %.0f %% | %.0f %% (%s) "
               "| %.0f / %.0f %% | %.0f / %.0f %% | %.1f %% | %.3f | %.1f |" % (
                   key[0], rs[0]["settings"] or "defaults", key[2], key[3], len(rs),
                   mean("best_so_far"), ", ".join("%.1f" % float(r["best_so_far"]) for r in rs),
@@ -161,11 +236,16 @@ def main():
     ap.add_argument("--check-seeds", type=int, default=5)
     ap.add_argument("--out", default="screens")
     ap.add_argument("--table", default="data/screens/screens.csv")
+    ap.add_argument("--keep", metavar="DIR",
+                    help="copy each run's compact record to DIR/NAME/seed_S (spec, generations, "
+                         "robustness, the final generation's rows, the checked best)")
     ap.add_argument("--summary", action="store_true", help="print the table as Markdown")
+    ap.add_argument("--write-doc", metavar="DOC",
+                    help="with --summary: write the table into DOC's <!-- screens --> block")
     args = ap.parse_args()
     os.chdir(ROOT)
     if args.summary:
-        summary(args.table)
+        summary(args.table, args.write_doc)
         return
     if not args.name or not re.fullmatch(r"[A-Za-z0-9_.+-]+", args.name):
         sys.exit("error: a reading's NAME (letters, digits, _ . + -) is needed")
@@ -175,7 +255,6 @@ def main():
     with open(spec, "w") as f:
         f.write(spec_with(args.spec, settings))
     os.makedirs(os.path.dirname(args.table) or ".", exist_ok=True)
-    fresh = not os.path.exists(args.table)
     for seed in [int(s) for s in args.seeds.split(",")]:
         folder = os.path.join(args.out, args.name, "seed_%d" % seed)
         start = time.time()
@@ -190,12 +269,9 @@ def main():
         row.update(reading=args.name, settings=" ".join(args.set), spec=args.spec, seed=seed,
                    population=args.population, generations=args.generations)
         row["minutes"] = round(minutes, 2)
-        with open(args.table, "a", newline="") as f:
-            writer = csv.DictWriter(f, fieldnames=FIELDS + ["minutes"], extrasaction="ignore")
-            if fresh:
-                writer.writeheader()
-                fresh = False
-            writer.writerow({k: (round(v, 6) if isinstance(v, float) else v) for k, v in row.items()})
+        if args.keep:
+            keep(folder, os.path.join(args.keep, args.name, "seed_%d" % seed), row)
+        append(args.table, {k: (round(v, 6) if isinstance(v, float) else v) for k, v in row.items()})
         print("%s seed %d: best %.1f m (%d parts), modal %d parts (%.0f %%), rotors %.0f %%, "
               "undulating %.0f %%, kept %.0f/%.0f %% at 4/16, %.1f min" % (
                   args.name, seed, row["best_so_far"], row["best_parts"], row["modal_parts"],

@@ -40,6 +40,7 @@ add_executable(ero_tests
   statistics_test.cpp
   scheduler_test.cpp
   scheduler_checks_test.cpp
+  robustness_file_test.cpp
   state_db_test.cpp
   auth_test.cpp
   rpc_test.cpp

@@ -346,6 +346,20 @@ TEST(EvaluationTest, TheBodyAndGaitOfKnownCreaturesAreMeasured) {
   EXPECT_LT(slow.max_turn, spun.max_turn);
   options.physics.max_joint_speed = 0.0;
 
+  // The face-centre reading of the drag resists no box's turning about its own centre: the
+  // same rotor turns farther.
+  options.physics.spin_drag = 0.0;
+  const EvaluationResult free_spin = Evaluate(rotor, options, 0);
+  ASSERT_EQ(free_spin.stop_reason, StopReason::kFinished) << free_spin.stop_detail;
+  EXPECT_GT(free_spin.max_turn, spun.max_turn);
+  options.physics.spin_drag = 1.0;
+  // ODE's finite rotation mode is another integration of the same rotor, as repeatable.
+  options.physics.finite_rotation = true;
+  const EvaluationResult finite = Evaluate(rotor, options, 0);
+  EXPECT_NE(finite.max_turn, spun.max_turn);
+  EXPECT_EQ(Evaluate(rotor, options, 0).max_turn, finite.max_turn);
+  options.physics.finite_rotation = false;
+
   // With Sims's soft limits the same joint swings back: no rotor.
   options.physics.joint_limit = 1.0;
   options.physics.limit_spring = 10.0;

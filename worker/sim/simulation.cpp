@@ -337,7 +337,7 @@ void Simulation::CheckWatchdog() {
     gap.on_child = ToEigen(p);
   }
   stop_ = watchdog_.Check(kinematics_, gaps_);
-  gait_.OnGap(max_joint_gap());
+  gait_.OnGap(watchdog_.widest_gap());
 }
 
 bool Simulation::Step() {

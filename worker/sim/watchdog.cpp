@@ -68,8 +68,10 @@ std::optional<Stop> Watchdog::Check(std::span<const PartKinematics> parts,
                               std::max(moves, turns), options_.oscillation_window)};
     }
   }
+  widest_gap_ = 0.0;
   for (const JointGap& j : joints) {
     const double gap = (j.on_parent - j.on_child).norm();
+    widest_gap_ = std::max(widest_gap_, gap);
     if (!(gap <= options_.max_separation)) {
       return Stop{StopReason::kSeparation,
                   fmt::format("the joint of part {} opened {:.3g} m, above {:.3g}", j.child, gap,

@@ -41,6 +41,8 @@ class Watchdog {
 
   // Checks the state after a step; a Stop when the run must end.
   std::optional<Stop> Check(std::span<const PartKinematics> parts, std::span<const JointGap> joints);
+  // The widest joint gap the last Check saw (up to the joint it stopped at), m.
+  double widest_gap() const { return widest_gap_; }
 
  private:
   WatchdogOptions options_;
@@ -50,6 +52,7 @@ class Watchdog {
   std::vector<Eigen::Vector3d> previous_spin_;
   std::vector<std::uint64_t> reversals_;
   std::vector<std::uint64_t> spin_reversals_;
+  double widest_gap_ = 0.0;
 };
 
 }  // namespace ero
