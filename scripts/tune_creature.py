@@ -21,7 +21,8 @@ import subprocess
 import sys
 import tempfile
 
-ERO = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "build", "client", "ero")
+ERO = os.environ.get("ERO_BIN", os.path.join(os.path.dirname(os.path.abspath(__file__)), "..",
+                                         "build", "client", "ero"))
 CANDIDATES = 24
 
 

@@ -282,7 +282,7 @@ TEST(EvaluationTest, ExampleCreaturesSwim) {
   };
   const Example examples[] = {
       {"snake.json", 8.0}, {"squid.json", 0.7}, {"eel_with_brain.json", 5.0},
-      {"paddler.json", 14.0}};
+      {"paddler.json", 10.0}};
   EvaluationOptions options;
   options.seconds = 20.0;
   for (const Example& e : examples) {
@@ -331,6 +331,8 @@ TEST(EvaluationTest, TheBodyAndGaitOfKnownCreaturesAreMeasured) {
   rotor.nodes[1].network.connections = {
       Wire(In(EndpointKind::kConstant), Out(EndpointKind::kEffector), 1.0)};
   options.physics.torque_per_mass = 4.0;
+  options.physics.joint_limit = 0.0;  // free joints (Table 2.1 read without stops)
+  options.physics.max_joint_speed = 0.0;
   const EvaluationResult spun = Evaluate(rotor, options, 0);
   ASSERT_EQ(spun.stop_reason, StopReason::kFinished) << spun.stop_detail;
   EXPECT_GT(spun.max_turn, kRotorTurn);

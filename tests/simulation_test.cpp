@@ -67,6 +67,7 @@ TEST(SimulationTest, EffectorTorqueIsClippedAveragedAndScaledByTheLighterMass) {
     const Phenotype p = BuildPhenotype(g, 10);
     EvaluationOptions options;
     options.physics.torque_per_mass = 4.0;  // full torque on the small cube stays under the spin limit
+    options.physics.max_joint_speed = 0.0;  // the effector's torque alone (no motor line)
     Simulation sim(g, p, options, 1);
     const double lighter = std::min(sim.mass(0), sim.mass(1));
     EXPECT_DOUBLE_EQ(lighter, std::pow(std::min(0.6, child_side), 3) * options.physics.density);
@@ -110,6 +111,38 @@ TEST(SimulationTest, TheWatchdogStopsAnExplodingCreature) {
   EXPECT_NE(sim.stop()->reason, StopReason::kFinished);
   EXPECT_FALSE(sim.stop()->detail.empty());
   EXPECT_FALSE(sim.Step());  // stays stopped
+}
+
+// The watchdog's speed limits are per ODE step: a limit the flapper passes twice over at 60 Hz
+// stops it there and lets it be at 4 ODE steps per step, where it is 4 times as many rad/s.
+TEST(SimulationTest, TheWatchdogsSpeedLimitsAreAmountsPerOdeStep) {
+  const Genome g = Flapper();
+  const Phenotype p = BuildPhenotype(g, 40);
+  double peak = 0.0;
+  {
+    Simulation sim(g, p, EvaluationOptions{}, 1);
+    for (int i = 0; i < 600 && sim.Step(); ++i) {
+      for (int part = 0; part < sim.part_count(); ++part) {
+        peak = std::max(peak, sim.angular_velocity(part).norm());
+      }
+    }
+    ASSERT_FALSE(sim.stop().has_value()) << sim.stop()->detail;
+  }
+  ASSERT_GT(peak, 0.1);
+  for (const int substeps : {1, 4}) {
+    EvaluationOptions options;
+    options.watchdog.max_angular_speed = peak / 2;
+    options.physics.substeps = substeps;
+    Simulation sim(g, p, options, 1);
+    for (int i = 0; i < 600 && sim.Step(); ++i) {
+    }
+    if (substeps == 1) {
+      ASSERT_TRUE(sim.stop().has_value());
+      EXPECT_EQ(sim.stop()->reason, StopReason::kAngularSpeed);
+    } else {
+      EXPECT_FALSE(sim.stop().has_value()) << sim.stop()->detail;
+    }
+  }
 }
 
 // Table 2.1 names the rotations a joint leaves free and no stops: a hinge held at a constant

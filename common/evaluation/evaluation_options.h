@@ -37,7 +37,7 @@ struct PhysicsOptions {
   double density = 1.0;          // kg/m^3 of every box
   double drag = 0.3;             // viscous force per m^2 of face and m/s of normal speed, N s/m^3
   double torque_per_mass = 8.0;  // effector torque at value 1 per kg of the lighter part, N m/kg
-  double joint_limit = 0.0;      // stop on every rotational axis, +- radians; 0: none (Table 2.1)
+  double joint_limit = 1.4;      // stop on every rotational axis, +- radians; 0: none (Table 2.1)
   // 0: joint_limit is a hard ODE stop. > 0: Sims's soft limit instead, a restoring torque of
   // this many times the joint's torque at effector value 1 per radian beyond joint_limit.
   double limit_spring = 0.0;
@@ -47,7 +47,7 @@ struct PhysicsOptions {
   // 0: an effector's torque does not depend on its joint's speed. > 0: a motor's torque-speed
   // line: the torque that drives a DOF the way it already turns falls with the DOF's speed, to
   // none at this many rad/s (braking torque is whole).
-  double max_joint_speed = 0.0;
+  double max_joint_speed = 8.0;
   double friction = 0.5;         // Coulomb friction coefficient of every contact
   int effector_window = 10;      // 2.2.2: effector values averaged over this many steps (1..32)
 };

@@ -28,6 +28,15 @@ double LowestPoint(const Phenotype& phenotype) {
   return lowest;
 }
 
+// The watchdog's speed limits are so much turn or travel in one ODE step (docs/physics.md): with
+// K ODE steps per step they are K times as many radians and metres a second.
+WatchdogOptions PerOdeStep(const EvaluationOptions& options) {
+  WatchdogOptions w = options.watchdog;
+  w.max_angular_speed *= options.physics.substeps;
+  w.max_linear_speed *= options.physics.substeps;
+  return w;
+}
+
 std::vector<int> Parents(const Phenotype& phenotype) {
   std::vector<int> out;
   for (const PhenotypePart& p : phenotype.parts) out.push_back(p.parent);
@@ -68,7 +77,7 @@ Simulation::Simulation(const Genome& genome, const Phenotype& phenotype,
       max_joint_speed_(options.physics.max_joint_speed),
       ode_seed_(ode_seed),
       controller_(genome, phenotype),
-      watchdog_(options.watchdog, static_cast<int>(phenotype.parts.size())),
+      watchdog_(PerOdeStep(options), static_cast<int>(phenotype.parts.size())),
       gait_(Parents(phenotype), JointDofs(phenotype)) {
   EnsureOdeThreadData();
   threading_.reset(dThreadingAllocateSelfThreadedImplementation());
