@@ -121,7 +121,9 @@ def analyse(folder, check_seeds, threads):
     result = json.loads(check.stdout.splitlines()[-1])
     rows_by_k = {r["substeps"]: r for r in result["rows"]}
     for k in (2, 4, 16):
-        out["kept_%d" % k] = rows_by_k[k]["kept"]
+        # (null: a best of no fitness that moves at the finer step; nothing of it is lost)
+        kept = rows_by_k[k]["kept"]
+        out["kept_%d" % k] = 1.0 if kept is None else min(kept, 10.0)
     out["seed_cv"] = rows_by_k[1]["cv"]
     out["robust_fitness"] = min(result["fitness"], rows_by_k[4]["fitness"][0],
                                 rows_by_k[16]["fitness"][0])
@@ -136,6 +138,26 @@ def analyse(folder, check_seeds, threads):
                     out["robust_best"] = max(out["robust_best"],
                                              min(float(r["fitness"]), float(r["robust_fitness"])))
     return out
+
+
+def recheck(table, out, check_seeds, threads):
+    """Every row analysed again from its run folder under `out`."""
+    with open(table) as f:
+        rows = list(csv.DictReader(f))
+    for row in rows:
+        folder = os.path.join(out, row["reading"], "seed_%s" % row["seed"])
+        if not os.path.exists(os.path.join(folder, "individuals.csv")):
+            sys.exit("error: %s: no run folder to check again" % folder)
+        row.update({k: (round(v, 6) if isinstance(v, float) else v)
+                    for k, v in analyse(folder, check_seeds, threads).items()})
+        print("%s seed %s: kept %.0f/%.0f %% at 4/16" % (row["reading"], row["seed"],
+              100 * float(row["kept_4"]), 100 * float(row["kept_16"])), flush=True)
+    fields = FIELDS + ["minutes"]
+    with open(table + ".tmp", "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=fields, extrasaction="ignore")
+        writer.writeheader()
+        writer.writerows(rows)
+    os.replace(table + ".tmp", table)
 
 
 def keep(folder, record, row):
@@ -239,6 +261,8 @@ def main():
     ap.add_argument("--keep", metavar="DIR",
                     help="copy each run's compact record to DIR/NAME/seed_S (spec, generations, "
                          "robustness, the final generation's rows, the checked best)")
+    ap.add_argument("--recheck", action="store_true",
+                    help="analyse every row's run folder again (the check as the current ero makes it)")
     ap.add_argument("--summary", action="store_true", help="print the table as Markdown")
     ap.add_argument("--write-doc", metavar="DOC",
                     help="with --summary: write the table into DOC's <!-- screens --> block")
@@ -246,6 +270,9 @@ def main():
     os.chdir(ROOT)
     if args.summary:
         summary(args.table, args.write_doc)
+        return
+    if args.recheck:
+        recheck(args.table, args.out, args.check_seeds, args.threads)
         return
     if not args.name or not re.fullmatch(r"[A-Za-z0-9_.+-]+", args.name):
         sys.exit("error: a reading's NAME (letters, digits, _ . + -) is needed")

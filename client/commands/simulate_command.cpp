@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <ostream>
 
@@ -62,9 +63,11 @@ void PrintCheck(const Creature& creature, const EvaluationPlan& plan, const Inte
     for (const IntegrationRow& row : check.rows) {
       std::string seeds;
       for (double f : row.fitness) seeds += fmt::format("{}{:.9g}", seeds.empty() ? "" : ",", f);
+      // (A creature of no fitness that moves at a finer step keeps an unbounded share: null.)
+      const std::string kept = std::isfinite(row.kept) ? fmt::format("{:.6g}", row.kept) : "null";
       rows += fmt::format("{}{{\"substeps\":{},\"fitness\":[{}],\"mean\":{:.9g},\"cv\":{:.6g},"
-                          "\"kept\":{:.6g}}}",
-                          rows.empty() ? "" : ",", row.substeps, seeds, row.mean, row.cv, row.kept);
+                          "\"kept\":{}}}",
+                          rows.empty() ? "" : ",", row.substeps, seeds, row.mean, row.cv, kept);
     }
     out << fmt::format("{{\"genome\":{},\"fitness\":{:.9g},\"substeps\":{},\"rows\":[{}]}}\n",
                        JsonString(creature.path), check.fitness, planned, rows);

@@ -231,6 +231,7 @@ void Simulation::ComputeTorques() {
     // A motor's torque-speed line: driving torque falls with the speed it drives at.
     if (max_joint_speed_ > 0.0) {
       for (int d = 0; d < part.dof; ++d) {
+        if (part.torque[d] == 0.0) continue;  // (nothing to cut)
         const double rate = DofRate(part, d);
         if (part.torque[d] * rate > 0.0) {
           part.torque[d] *= std::max(0.0, 1.0 - std::abs(rate) / max_joint_speed_);
