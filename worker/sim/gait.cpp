@@ -182,8 +182,13 @@ Gait GaitTracker::Summary(int steps_per_second) const {
         main = &d;
       }
     }
-    // A rotor's angle climbs without a beat; its chain is no wave.
-    if (main->high - main->low > kRotorTurn || main->samples.size() <= skip + 8) continue;
+    // A rotor's angle climbs without a beat, and a joint whose angle never spans 1.5 x
+    // kMinAmplitude has none as strong (a square wave's beat is 4/pi of its half span): neither
+    // is part of a wave, and neither costs a spectrum.
+    const double range = main->high - main->low;
+    if (range > kRotorTurn || range < 1.5 * kMinAmplitude || main->samples.size() <= skip + 8) {
+      continue;
+    }
     joint_of[i] = static_cast<int>(samples.size());
     samples.emplace_back(main->samples.begin() + static_cast<std::ptrdiff_t>(skip),
                          main->samples.end());
