@@ -198,9 +198,9 @@ def append(table, row):
         writer.writerow(row)
 
 
-def summary(table, doc=None):
-    """Prints the table as Markdown, or writes it into `doc` between <!-- screens --> and
-    <!-- /screens -->."""
+def summary(table, doc=None, block="screens"):
+    """Prints the table as Markdown, or writes it into `doc` between <!-- BLOCK --> and
+    <!-- /BLOCK -->."""
     lines = []
     emit = lines.append
     _summary(table, emit)
@@ -208,7 +208,7 @@ def summary(table, doc=None):
         print("\n".join(lines))
         return
     text = open(doc).read()
-    start, end = "<!-- screens -->\n", "<!-- /screens -->"
+    start, end = "<!-- %s -->\n" % block, "<!-- /%s -->" % block
     if start not in text or end not in text:
         sys.exit("error: %s has no %s ... %s block" % (doc, start.strip(), end))
     head, rest = text.split(start, 1)
@@ -265,11 +265,12 @@ def main():
                     help="analyse every row's run folder again (the check as the current ero makes it)")
     ap.add_argument("--summary", action="store_true", help="print the table as Markdown")
     ap.add_argument("--write-doc", metavar="DOC",
-                    help="with --summary: write the table into DOC's <!-- screens --> block")
+                    help="with --summary: write the table into DOC's <!-- BLOCK --> block")
+    ap.add_argument("--block", default="screens", help="the block --write-doc replaces")
     args = ap.parse_args()
     os.chdir(ROOT)
     if args.summary:
-        summary(args.table, args.write_doc)
+        summary(args.table, args.write_doc, args.block)
         return
     if args.recheck:
         recheck(args.table, args.out, args.check_seeds, args.threads)
