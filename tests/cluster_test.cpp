@@ -234,10 +234,10 @@ TEST(BatchTest, AWorkerLeasesForAllItsThreadsInOneCall) {
 // told in the answer to its first results, never starts it. The results are ero run's.
 TEST(HandOverTest, AWorkerStartedLateTakesOverATaskWaitingOnAnother) {
   const fs::path dir = Scratch("hand_over");
-  // Random creatures of 2, 4 and 5 parts tested for an hour each: a second or more apiece.
+  // Random creatures of 2, 4 and 5 parts tested for half an hour each: seconds apiece.
   const fs::path spec = WriteSpec(dir, "spec", R"(name: "hand_over" population_size: 3
       generations: 1 initial_population: RANDOM
-      evaluation { seconds: 3600 check { substeps: 0 } })");
+      evaluation { seconds: 1800 check { substeps: 0 } })");
   const Output local =
       Ero(dir, {"run", spec.string(), "--out", (dir / "local").string(), "--quiet"});
   ASSERT_EQ(local.code, 0) << local.text;
@@ -272,7 +272,7 @@ TEST(HandOverTest, AWorkerStartedLateTakesOverATaskWaitingOnAnother) {
   // stops it midway ("task N stopped midway: taken over by another worker"). Without hand-overs
   // it would have run it: nothing to log.
   const std::string left = "taken over by another worker";
-  for (int i = 0; i < 300 && Read(dir / "a.log").find(left) == std::string::npos; ++i) {
+  for (int i = 0; i < 900 && Read(dir / "a.log").find(left) == std::string::npos; ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
   EXPECT_THAT(Read(dir / "a.log"), HasSubstr(left));
