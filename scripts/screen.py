@@ -203,7 +203,7 @@ def summary(table, doc=None, block="screens"):
     <!-- /BLOCK -->."""
     lines = []
     emit = lines.append
-    _summary(table, emit)
+    (_acceptance if block == "acceptance" else _summary)(table, emit)
     if not doc:
         print("\n".join(lines))
         return
@@ -215,6 +215,51 @@ def summary(table, doc=None, block="screens"):
     _, tail = rest.split(end, 1)
     with open(doc, "w") as f:
         f.write(head + start + "\n".join(lines) + "\n" + end + tail)
+
+
+def _acceptance(table, emit):
+    """The creatures issue's acceptance, measured over the table's runs (each reading an arm)."""
+    with open(table) as f:
+        rows = list(csv.DictReader(f))
+    if not rows:
+        return
+    num = lambda r, k: float(r[k])
+    n = len(rows)
+    share = lambda pred, rs: "%d of %d" % (sum(1 for r in rs if pred(r)), len(rs))
+    emit("| criterion | target | measured | met |")
+    emit("|---|---|---|---|")
+    parts = statistics.median(num(r, "best_parts") for r in rows)
+    emit("| final bests' median parts | ≥ 4 | %g (%s) | %s |" % (
+        parts, ", ".join(r["best_parts"] for r in rows), "yes" if parts >= 4 else "no"))
+    refl = sum(1 for r in rows if r["best_reflection"] == "1" or r["best_recursion"] == "1")
+    emit("| bests using reflection or recursion | ≥ 30 %% | %s | %s |" % (
+        share(lambda r: r["best_reflection"] == "1" or r["best_recursion"] == "1", rows),
+        "yes" if refl >= 0.3 * n else "no"))
+    rot = sum(1 for r in rows if r["best_rotor"] == "1")
+    emit("| bests that are rotors | ≤ 50 %% | %s | %s |" % (
+        share(lambda r: r["best_rotor"] == "1", rows), "yes" if rot <= 0.5 * n else "no"))
+    und = sum(1 for r in rows if int(r["top10_undulating"]) > 0)
+    emit("| runs with an undulating swimmer among the ten best | ≥ 25 %% | %s | %s |" % (
+        share(lambda r: int(r["top10_undulating"]) > 0, rows), "yes" if und >= 0.25 * n else "no"))
+    mono = max(num(r, "modal_parts_share") for r in rows)
+    emit("| the commonest part count's share of a final population | ≤ 80 %% | at most %.0f %% | %s |" % (
+        100 * mono, "yes" if mono <= 0.8 else "no"))
+    for arm in sorted(set(r["reading"] for r in rows)):
+        rs = [r for r in rows if r["reading"] == arm]
+        kept = sum(1 for r in rs if num(r, "kept_4") >= 0.9 and num(r, "kept_16") >= 0.9)
+        emit("| %s: bests keeping ≥ 90 %% at 4 and 16 steps | ≥ 90 %% | %s | %s |" % (
+            arm, share(lambda r: num(r, "kept_4") >= 0.9 and num(r, "kept_16") >= 0.9, rs),
+            "yes" if kept >= 0.9 * len(rs) else "no"))
+        cv = max(num(r, "seed_cv") for r in rs)
+        emit("| %s: CV over 10 physics seeds | ≤ 10 %% | %s | %s |" % (
+            arm, ", ".join("%.0f %%" % (100 * num(r, "seed_cv")) for r in rs),
+            "yes" if cv <= 0.1 else "no"))
+        gap = statistics.median(num(r, "median_gap_m") for r in rs)
+        emit("| %s: the median creature's widest joint gap | ≤ 0.01 m | %.3f m | %s |" % (
+            arm, gap, "yes" if gap <= 0.01 else "no"))
+        emit("| %s: robust best (16 steps), mean | see below | %.1f m (%s) | – |" % (
+            arm, statistics.mean(num(r, "robust_best") for r in rs),
+            ", ".join("%.1f" % num(r, "robust_best") for r in rs)))
 
 
 def _summary(table, emit):
