@@ -12,9 +12,34 @@ Each seed is `ero run SPEC --seed S` with the settings (`--set BLOCK.FIELD=VALUE
 physics, watchdog, validity, learning, check) written into the spec's evaluation. Then the final
 generation (individuals.csv) is read for its bodies, the run's best is checked with
 `ero simulate --check` (1, 2, 4 and 16 ODE steps per step, `--check-seeds` physics seeds), and
-robustness.csv gives the best distance found that the run's own 16-step check kept. ERO_BIN
-names another `ero` to run (a copy, so that a build meanwhile changes nothing). One row per seed is appended to the table (a CSV); `--summary` prints
-the table's readings as Markdown, one line per reading, means over its seeds.
+robustness.csv gives the best distance found that the run's own 16-step check kept. One row
+per seed is appended to the table (a CSV); `--keep DIR` also copies the run's compact record.
+ERO_BIN names another `ero` to run (a copy, so that a build meanwhile changes nothing).
+
+    scripts/screen.py --summary [--table T] [--block screens|confirmation|acceptance]
+                      [--write-doc DOC]
+    scripts/screen.py --recheck [--table T] [--out screens]
+
+--summary prints the table's readings as Markdown, one line per reading, means over its seeds
+(--block acceptance: the creatures' criteria over its runs), or writes it into DOC between
+<!-- BLOCK --> and <!-- /BLOCK -->; --recheck analyses every row's run folder again.
+
+The table's columns (fitness in the spec's unit, m for distance; shares 0-1):
+  reading, settings, spec, seed, population, generations   what ran
+  best_so_far, final_best          the best found in the run, and the last generation's
+  best_parts, best_reflection, best_recursion, best_rotor, best_wave_joints, best_max_gap_m
+                                   the last generation's best (docs/data.md's measures)
+  modal_parts, modal_parts_share, median_parts   the final generation's part counts
+  rotors_share, undulating_share, reflecting_share, recursing_share, watchdog_share
+                                   shares of the final generation
+  top10_undulating                 undulating swimmers among its ten best
+  median_gap_m                     the median widest joint gap of its creatures that finished
+  checked_generation               the generation whose best was checked (the best found)
+  kept_2, kept_4, kept_16          that best's fitness at 2, 4, 16 ODE steps per step, as a share
+  seed_cv                          the coefficient of variation of its fitness over the seeds
+  robust_fitness                   the smallest of its fitness at 1, 4 and 16 steps
+  robust_best                      the best of min(fitness, robust_fitness) in robustness.csv
+  minutes                          the run's and its check's wall time
 """
 import argparse
 import csv
