@@ -56,6 +56,12 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 ERO = os.environ.get("ERO_BIN", os.path.join(ROOT, "build", "client", "ero"))
 ROTOR = 2 * 3.141592653589793
 BLOCKS = ("physics", "watchdog", "validity", "learning", "check")
+# The thesis's Chapter 4 numbers as targets for the robust best: (at least, metres); fitness-based
+# search in the barrier is to stay caught under the cup's top at 5 m.
+THESIS_TARGETS = {
+    "swimming_fitness": (True, 80), "swimming_novelty": (True, 70),
+    "barrier_novelty": (True, 10), "barrier_fitness": (False, 5),
+}
 FIELDS = [
     "reading", "settings", "spec", "seed", "population", "generations",
     "best_so_far", "final_best", "best_parts", "best_reflection", "best_recursion",
@@ -243,7 +249,7 @@ def summary(table, doc=None, block="screens"):
 
 
 def _acceptance(table, emit):
-    """The creatures issue's acceptance, measured over the table's runs (each reading an arm)."""
+    """The thesis's creatures as criteria, measured over the table's runs (each reading an arm)."""
     with open(table) as f:
         rows = list(csv.DictReader(f))
     if not rows:
@@ -282,9 +288,13 @@ def _acceptance(table, emit):
         gap = statistics.median(num(r, "median_gap_m") for r in rs)
         emit("| %s: the median creature's widest joint gap | ≤ 0.01 m | %.3f m | %s |" % (
             arm, gap, "yes" if gap <= 0.01 else "no"))
-        emit("| %s: robust best (16 steps), mean | see below | %.1f m (%s) | – |" % (
-            arm, statistics.mean(num(r, "robust_best") for r in rs),
-            ", ".join("%.1f" % num(r, "robust_best") for r in rs)))
+        robust = statistics.mean(num(r, "robust_best") for r in rs)
+        at_least, target = THESIS_TARGETS.get(arm, (None, None))
+        emit("| %s: robust best (16 steps), mean | %s | %.1f m (%s) | %s |" % (
+            arm, "≥ %g m" % target if at_least else "≤ %g m (trapped)" % target if target else "–",
+            robust, ", ".join("%.1f" % num(r, "robust_best") for r in rs),
+            "–" if target is None else
+            "yes" if (robust >= target if at_least else robust <= target) else "no"))
 
 
 def _summary(table, emit):

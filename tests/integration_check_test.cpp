@@ -4,7 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include "client/commands/creature_input.h"
 #include "common/genome/genome_io.h"
+#include "server/project/project.h"
 #include "worker/sim/evaluation.h"
 
 namespace ero {
@@ -56,6 +58,36 @@ TEST(IntegrationCheckTest, APlanOfSeveralEnvironmentsCountsTheWorst) {
   const double water = Evaluate(*genome, plan.For(0), own[0]).fitness;
   const double thin = Evaluate(*genome, plan.For(1), own[1]).fitness;
   EXPECT_EQ(check.fitness, std::min(water, thin));
+}
+
+// The best of a full run under the defaults (docs/results.md, swimming seed 201): nine boxes in
+// four-fold symmetry. Its distance swings over physics seeds because its paddles strike each
+// other (docs/physics.md, "Collisions"); with self_collision off it swims a steadier distance.
+TEST(IntegrationCheckTest, AnEvolvedSwimmersSpreadOverSeedsComesFromItsPartsStrikingEachOther) {
+  const std::string run =
+      std::string(ERO_SOURCE_DIR) + "/data/runs/stops-motor/swimming_fitness/seed_201";
+  GenomeLimits limits;
+  EvaluationFlags flags;
+  flags.project = run;
+  auto plan = MakeEvaluationPlan(flags, &limits);
+  ASSERT_TRUE(plan.ok()) << plan.status().message();
+  const auto creature = LoadCreature(run + "/best_gen_0149.json", limits);
+  ASSERT_TRUE(creature.ok()) << creature.status().message();
+  ASSERT_TRUE(creature->record.has_value());
+  const std::vector<EvaluationSeed> own = {TaskSeed(
+      EvaluationSeed(creature->record->seed(), creature->record->learning_seed()), 0)};
+  const IntegrationCheck with =
+      CheckIntegration(creature->genome, *plan, own, {{1}, 10}, kInOrder);
+  // The run's record comes out again under today's defaults.
+  EXPECT_NEAR(with.fitness, creature->record->fitness(), 1e-6);
+  EXPECT_GT(with.fitness, 30.0);
+  plan->base.physics.self_collision = false;
+  const IntegrationCheck without =
+      CheckIntegration(creature->genome, *plan, own, {{1}, 10}, kInOrder);
+  EXPECT_NE(without.fitness, with.fitness);
+  EXPECT_GT(with.Row(1)->cv, 0.3);
+  EXPECT_LT(without.Row(1)->cv, 0.05);
+  EXPECT_GT(without.Row(1)->mean, 0.8 * with.fitness);
 }
 
 }  // namespace

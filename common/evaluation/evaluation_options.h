@@ -48,6 +48,9 @@ struct PhysicsOptions {
   // line: the torque that drives a DOF the way it already turns falls with the DOF's speed, to
   // none at this many rad/s (braking torque is whole).
   double max_joint_speed = 8.0;
+  // Whether parts that no joint joins collide with each other (the environment's walls and
+  // floor always collide with every part).
+  bool self_collision = true;
   double friction = 0.5;         // Coulomb friction coefficient of every contact
   int effector_window = 10;      // 2.2.2: effector values averaged over this many steps (1..32)
 };

@@ -32,6 +32,7 @@ void Bind(const Io<v1::PhysicsSpec>& io, PhysicsOptions& p) {
   ERO_ANY(spin_drag, p.spin_drag);
   ERO_FLAG(finite_rotation, p.finite_rotation);
   ERO_ANY(max_joint_speed, p.max_joint_speed);
+  ERO_FLAG(self_collision, p.self_collision);
 }
 
 void Bind(const Io<v1::WatchdogSpec>& io, WatchdogOptions& w) {

@@ -297,8 +297,12 @@ void Simulation::Collide(dGeomID a, dGeomID b) {
   const auto ia = reinterpret_cast<std::intptr_t>(dGeomGetData(a));
   const auto ib = reinterpret_cast<std::intptr_t>(dGeomGetData(b));
   if (ia == kStaticGeom && ib == kStaticGeom) return;
-  // Parts joined by a joint do not collide with each other.
-  if (ia >= 0 && ib >= 0 && joined_[static_cast<std::size_t>(ia) * parts_.size() + ib]) return;
+  // Parts joined by a joint do not collide with each other, nor any two without self-collision.
+  if (ia >= 0 && ib >= 0 &&
+      (!options_.physics.self_collision ||
+       joined_[static_cast<std::size_t>(ia) * parts_.size() + ib])) {
+    return;
+  }
 
   dContact contact[kMaxContactsPerPair];
   const int count = dCollide(a, b, kMaxContactsPerPair, &contact[0].geom, sizeof(dContact));
