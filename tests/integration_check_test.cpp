@@ -90,5 +90,24 @@ TEST(IntegrationCheckTest, AnEvolvedSwimmersSpreadOverSeedsComesFromItsPartsStri
   EXPECT_GT(without.Row(1)->mean, 0.8 * with.fitness);
 }
 
+// dWorldStep solves the constraints exactly: the physics seed, which orders QuickStep's passes,
+// changes nothing, and the paddler swims about as far as under QuickStep.
+TEST(IntegrationCheckTest, TheExactStepLeavesThePhysicsSeedNothingToOrder) {
+  const auto genome =
+      LoadGenomeFile(std::string(ERO_SOURCE_DIR) + "/examples/creatures/paddler.json");
+  ASSERT_TRUE(genome.ok());
+  EvaluationPlan plan;
+  plan.base.seconds = 10.0;
+  plan.environments = {Environment{}};
+  const std::vector<EvaluationSeed> own = {EvaluationSeed(12345, 6)};
+  const IntegrationCheck quick = CheckIntegration(*genome, plan, own, {{1}, 3}, kInOrder);
+  plan.base.physics.exact_step = true;
+  const IntegrationCheck exact = CheckIntegration(*genome, plan, own, {{1}, 3}, kInOrder);
+  EXPECT_GT(quick.Row(1)->cv, 0.0);
+  for (double f : exact.Row(1)->fitness) EXPECT_EQ(f, exact.fitness);
+  EXPECT_NE(exact.fitness, quick.fitness);
+  EXPECT_NEAR(exact.fitness, quick.fitness, 0.1 * quick.fitness);
+}
+
 }  // namespace
 }  // namespace ero

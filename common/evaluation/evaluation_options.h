@@ -32,6 +32,9 @@ struct PhysicsOptions {
   // ODE's finite rotation mode: each body turns over a step by the exact rotation of its
   // angular velocity, not ODE's first-order update, whose error fast-turning parts feel most.
   bool finite_rotation = false;
+  // ODE's big-matrix step (dWorldStep: the constraints solved exactly, a Dantzig LCP) instead of
+  // QuickStep's iterations; the physics seed then orders nothing.
+  bool exact_step = false;
 
   // Open points, calibrated against the thesis's results (docs/physics.md).
   double density = 1.0;          // kg/m^3 of every box

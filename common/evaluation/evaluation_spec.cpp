@@ -33,6 +33,7 @@ void Bind(const Io<v1::PhysicsSpec>& io, PhysicsOptions& p) {
   ERO_FLAG(finite_rotation, p.finite_rotation);
   ERO_ANY(max_joint_speed, p.max_joint_speed);
   ERO_FLAG(self_collision, p.self_collision);
+  ERO_FLAG(exact_step, p.exact_step);
 }
 
 void Bind(const Io<v1::WatchdogSpec>& io, WatchdogOptions& w) {

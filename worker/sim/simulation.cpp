@@ -328,7 +328,11 @@ void Simulation::PhysicsStep() {
         SetOdeThreadSeed(thread);
       }
     } swap(ode_seed_);
-    dWorldQuickStep(world_.get(), h_);
+    if (options_.physics.exact_step) {
+      dWorldStep(world_.get(), h_);
+    } else {
+      dWorldQuickStep(world_.get(), h_);
+    }
   }
   dJointGroupEmpty(contacts_.get());
 }
