@@ -259,6 +259,11 @@ def _acceptance(table, emit):
     share = lambda pred, rs: "%d of %d" % (sum(1 for r in rs if pred(r)), len(rs))
     emit("| criterion | target | measured | met |")
     emit("|---|---|---|---|")
+    arms = sorted(set(r["reading"] for r in rows))
+    counts = [sum(1 for r in rows if r["reading"] == arm) for arm in arms]
+    emit("| fresh seeds per arm | ≥ 3 | %s | %s |" % (
+        ", ".join("%s %d" % (arm, c) for arm, c in zip(arms, counts)),
+        "yes" if min(counts) >= 3 and len(arms) >= 4 else "no"))
     parts = statistics.median(num(r, "best_parts") for r in rows)
     emit("| final bests' median parts | ≥ 4 | %g (%s) | %s |" % (
         parts, ", ".join(r["best_parts"] for r in rows), "yes" if parts >= 4 else "no"))
