@@ -16,18 +16,28 @@ const CheckJobs kInOrder = [](std::vector<std::function<void()>>& jobs) {
   for (auto& job : jobs) job();
 };
 
-TEST(IntegrationCheckTest, EachRowTestsItsSubstepsAndTheFirstSeedIsTheCreaturesOwn) {
-  const auto genome =
-      LoadGenomeFile(std::string(ERO_SOURCE_DIR) + "/examples/creatures/paddler.json");
-  ASSERT_TRUE(genome.ok()) << genome.status().message();
+Genome Paddler() {
+  auto genome = LoadGenomeFile(std::string(ERO_SOURCE_DIR) + "/examples/creatures/paddler.json");
+  EXPECT_TRUE(genome.ok()) << genome.status().message();
+  return genome.ok() ? *genome : Genome{};
+}
+
+// The defaults in open water, for `seconds`.
+EvaluationPlan WaterPlan(double seconds) {
   EvaluationPlan plan;
-  plan.base.seconds = 10.0;
+  plan.base.seconds = seconds;
   plan.environments = {Environment{}};
+  return plan;
+}
+
+TEST(IntegrationCheckTest, EachRowTestsItsSubstepsAndTheFirstSeedIsTheCreaturesOwn) {
+  const Genome genome = Paddler();
+  const EvaluationPlan plan = WaterPlan(10.0);
   const EvaluationSeed own(12345, 6);
-  const IntegrationCheck check = CheckIntegration(*genome, plan, {own}, {{1, 4}, 3}, kInOrder);
+  const IntegrationCheck check = CheckIntegration(genome, plan, {own}, {{1, 4}, 3}, kInOrder);
   ASSERT_EQ(check.rows.size(), 2u);
   // The plan's own row reproduces the creature's fitness exactly.
-  EXPECT_EQ(check.fitness, Evaluate(*genome, plan.For(0), own).fitness);
+  EXPECT_EQ(check.fitness, Evaluate(genome, plan.For(0), own).fitness);
   ASSERT_NE(check.Row(1), nullptr);
   EXPECT_EQ(check.Row(1)->fitness.front(), check.fitness);
   EXPECT_DOUBLE_EQ(check.Row(1)->kept, 1.0);
@@ -35,11 +45,11 @@ TEST(IntegrationCheckTest, EachRowTestsItsSubstepsAndTheFirstSeedIsTheCreaturesO
   EvaluationOptions fine = plan.For(0);
   fine.physics.substeps = 4;
   ASSERT_NE(check.Row(4), nullptr);
-  EXPECT_EQ(check.Row(4)->fitness.front(), Evaluate(*genome, fine, own).fitness);
+  EXPECT_EQ(check.Row(4)->fitness.front(), Evaluate(genome, fine, own).fitness);
   EXPECT_DOUBLE_EQ(check.Row(4)->kept, check.Row(4)->fitness.front() / check.fitness);
   // Other seeds are other solver orders: the same creature, nearly the same distance.
   ASSERT_EQ(check.Row(1)->fitness.size(), 3u);
-  EXPECT_EQ(check.Row(1)->fitness[1], Evaluate(*genome, plan.For(0), CheckSeed(own, 1)).fitness);
+  EXPECT_EQ(check.Row(1)->fitness[1], Evaluate(genome, plan.For(0), CheckSeed(own, 1)).fitness);
   EXPECT_NE(CheckSeed(own, 1).physics, own.physics);
   EXPECT_GT(check.Row(1)->cv, 0.0);
   EXPECT_LT(check.Row(1)->cv, 0.1);
@@ -47,16 +57,14 @@ TEST(IntegrationCheckTest, EachRowTestsItsSubstepsAndTheFirstSeedIsTheCreaturesO
 }
 
 TEST(IntegrationCheckTest, APlanOfSeveralEnvironmentsCountsTheWorst) {
-  const auto genome =
-      LoadGenomeFile(std::string(ERO_SOURCE_DIR) + "/examples/creatures/paddler.json");
-  ASSERT_TRUE(genome.ok());
+  const Genome genome = Paddler();
   EvaluationPlan plan;
   plan.base.seconds = 5.0;
   plan.environments = {*Environment::Named("water"), *Environment::Named("low-viscosity")};
   const std::vector<EvaluationSeed> own = {EvaluationSeed(1, 1), EvaluationSeed(2, 2)};
-  const IntegrationCheck check = CheckIntegration(*genome, plan, own, {{1}, 1}, kInOrder);
-  const double water = Evaluate(*genome, plan.For(0), own[0]).fitness;
-  const double thin = Evaluate(*genome, plan.For(1), own[1]).fitness;
+  const IntegrationCheck check = CheckIntegration(genome, plan, own, {{1}, 1}, kInOrder);
+  const double water = Evaluate(genome, plan.For(0), own[0]).fitness;
+  const double thin = Evaluate(genome, plan.For(1), own[1]).fitness;
   EXPECT_EQ(check.fitness, std::min(water, thin));
 }
 
@@ -93,16 +101,12 @@ TEST(IntegrationCheckTest, AnEvolvedSwimmersSpreadOverSeedsComesFromItsPartsStri
 // dWorldStep solves the constraints exactly: the physics seed, which orders QuickStep's passes,
 // changes nothing, and the paddler swims about as far as under QuickStep.
 TEST(IntegrationCheckTest, TheExactStepLeavesThePhysicsSeedNothingToOrder) {
-  const auto genome =
-      LoadGenomeFile(std::string(ERO_SOURCE_DIR) + "/examples/creatures/paddler.json");
-  ASSERT_TRUE(genome.ok());
-  EvaluationPlan plan;
-  plan.base.seconds = 10.0;
-  plan.environments = {Environment{}};
+  const Genome genome = Paddler();
+  EvaluationPlan plan = WaterPlan(10.0);
   const std::vector<EvaluationSeed> own = {EvaluationSeed(12345, 6)};
-  const IntegrationCheck quick = CheckIntegration(*genome, plan, own, {{1}, 3}, kInOrder);
+  const IntegrationCheck quick = CheckIntegration(genome, plan, own, {{1}, 3}, kInOrder);
   plan.base.physics.exact_step = true;
-  const IntegrationCheck exact = CheckIntegration(*genome, plan, own, {{1}, 3}, kInOrder);
+  const IntegrationCheck exact = CheckIntegration(genome, plan, own, {{1}, 3}, kInOrder);
   EXPECT_GT(quick.Row(1)->cv, 0.0);
   for (double f : exact.Row(1)->fitness) EXPECT_EQ(f, exact.fitness);
   EXPECT_NE(exact.fitness, quick.fitness);

@@ -402,12 +402,6 @@ Eigen::Vector3d Simulation::angular_velocity(int part) const {
   return ToEigen(dBodyGetAngularVel(parts_[part].body));
 }
 
-double Simulation::max_joint_gap() const {
-  double gap = 0.0;
-  for (const JointGap& j : gaps_) gap = std::max(gap, (j.on_parent - j.on_child).norm());
-  return gap;
-}
-
 Eigen::Vector3d Simulation::CentreOfMass() const {
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   double mass = 0.0;

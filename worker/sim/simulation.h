@@ -73,8 +73,9 @@ class Simulation {
   Eigen::Vector3d CentreOfMass() const;
   Eigen::Vector3d linear_velocity(int part) const;
   Eigen::Vector3d angular_velocity(int part) const;
-  // Largest distance between the two anchor points of any joint after the last step.
-  double max_joint_gap() const;
+  // Largest distance between the two anchor points of any joint after the last step (the
+  // watchdog's reading, up to the joint it stopped at).
+  double max_joint_gap() const { return watchdog_.widest_gap(); }
   // How the joints moved so far (gait.h); ReserveGait(steps) first, for a test of that many
   // steps, so that its steps allocate nothing.
   void ReserveGait(int steps) { gait_.Reserve(steps); }
